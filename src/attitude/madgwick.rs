@@ -1,0 +1,352 @@
+//! Madgwick's gradient-descent orientation filter (Madgwick 2010, "An efficient orientation filter
+//! for inertial and inertial/magnetic sensor arrays"), IMU and MARG variants.
+//!
+//! # Frames and conventions
+//! The filter's state `q` rotates device-frame vectors (x right, y up the screen, z out of the
+//! screen) into Madgwick's earth frame, in which gravity is along +z and the horizontal magnetic
+//! field along +x: **north-west-up** (NWU). [`Madgwick::quaternion_nwu`] returns this raw state,
+//! identical to the `ahrs` Python package's `Madgwick` output. Everything else is reported in the
+//! project's navigation frame [`crate::NavFrame::Enu`]: `q_enu = Rz(+90°) · q_nwu`.
+//! With the IMU variant, yaw has no absolute reference (it starts at the initial attitude).
+//!
+//! Integration uses the true interval of each sample, not a nominal rate.
+
+use nalgebra::{Quaternion, Rotation3, SMatrix, SVector, Unit, UnitQuaternion, Vector3};
+use serde::Serialize;
+
+/// Which sensors correct the gyroscope integration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MadgwickVariant {
+    /// Accelerometer + gyroscope: roll and pitch corrected, yaw free.
+    Imu,
+    /// Accelerometer + gyroscope + magnetometer: yaw referenced to magnetic north.
+    #[default]
+    Marg,
+}
+
+/// How the first attitude is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InitialAttitude {
+    /// The identity quaternion (device frame = NWU).
+    Identity,
+    /// Roll and pitch from the first accelerometer sample, yaw from the first magnetometer sample
+    /// (MARG) or zero (IMU).
+    #[default]
+    Sensors,
+}
+
+/// Settings of the Madgwick filter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MadgwickSettings {
+    /// Gradient-descent gain β, rad/s. Default 0.1 (Madgwick's 0.041 is for a still-mounted
+    /// IMU; walking phones need faster correction).
+    pub beta: f64,
+    /// Variant (sensors used). Default [`MadgwickVariant::Marg`].
+    pub variant: MadgwickVariant,
+    /// Initial attitude. Default [`InitialAttitude::Sensors`].
+    pub initial: InitialAttitude,
+    /// Largest accepted sample interval, s; longer gaps are rejected (not integrated). Default 1 s.
+    pub max_dt_s: f64,
+}
+
+impl Default for MadgwickSettings {
+    fn default() -> Self {
+        Self { beta: 0.1, variant: MadgwickVariant::Marg, initial: InitialAttitude::Sensors, max_dt_s: 1.0 }
+    }
+}
+
+/// Counters of what the filter did with its inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct MadgwickDiagnostics {
+    /// Updates applied.
+    pub updates: u64,
+    /// Updates rejected because an input was NaN or infinite.
+    pub rejected_non_finite: u64,
+    /// Updates rejected because dt was ≤ 0 or above `max_dt_s`.
+    pub rejected_dt: u64,
+    /// Updates that had no usable accelerometer (zero norm): gyroscope only.
+    pub gyro_only: u64,
+    /// MARG updates that fell back to IMU because the magnetometer read zero.
+    pub mag_unusable: u64,
+}
+
+/// Why an update was not applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum UpdateRejected {
+    /// An input held NaN or infinity.
+    #[error("non-finite input")]
+    NonFinite,
+    /// dt was not in `(0, max_dt_s]`.
+    #[error("sample interval out of range")]
+    Dt,
+}
+
+/// Madgwick filter state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Madgwick {
+    settings: MadgwickSettings,
+    q: Quaternion<f64>,
+    initialised: bool,
+    diagnostics: MadgwickDiagnostics,
+}
+
+/// Rotation taking NWU to ENU coordinates: +90° about up.
+fn nwu_to_enu() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2)
+}
+
+impl Madgwick {
+    /// A filter with `settings`; attitude identity until the first update (or [`Self::set_quaternion_nwu`]).
+    pub fn new(settings: MadgwickSettings) -> Self {
+        Self {
+            settings,
+            q: Quaternion::identity(),
+            initialised: settings.initial == InitialAttitude::Identity,
+            diagnostics: MadgwickDiagnostics::default(),
+        }
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &MadgwickSettings {
+        &self.settings
+    }
+
+    /// Sets the state (NWU convention) and marks the filter initialised.
+    pub fn set_quaternion_nwu(&mut self, q: UnitQuaternion<f64>) {
+        self.q = *q.quaternion();
+        self.initialised = true;
+    }
+
+    /// True once an attitude has been set or estimated.
+    pub fn is_initialised(&self) -> bool {
+        self.initialised
+    }
+
+    /// Raw state: rotation device → NWU (Madgwick's and `ahrs`'s convention).
+    pub fn quaternion_nwu(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::new_normalize(self.q)
+    }
+
+    /// Rotation device → ENU.
+    pub fn device_to_enu(&self) -> UnitQuaternion<f64> {
+        nwu_to_enu() * self.quaternion_nwu()
+    }
+
+    /// Euler angles `(roll, pitch, yaw)` of [`Self::device_to_enu`], radians (nalgebra's
+    /// x-y-z convention: yaw about up, counter-clockwise from east).
+    pub fn euler_enu(&self) -> (f64, f64, f64) {
+        self.device_to_enu().euler_angles()
+    }
+
+    /// Heading of the device's forward direction, rad, counter-clockwise from east.
+    /// See [`forward_heading_rad`].
+    pub fn heading_rad(&self) -> f64 {
+        forward_heading_rad(&self.device_to_enu())
+    }
+
+    /// Acceleration without gravity in ENU, m/s², for a device-frame accelerometer sample.
+    pub fn linear_accel_enu(&self, accel_mps2: &Vector3<f64>, gravity_mps2: f64) -> Vector3<f64> {
+        self.device_to_enu() * accel_mps2 - Vector3::new(0.0, 0.0, gravity_mps2)
+    }
+
+    /// Diagnostics counters.
+    pub fn diagnostics(&self) -> &MadgwickDiagnostics {
+        &self.diagnostics
+    }
+
+    /// One filter step. `mag_ut` is used by the MARG variant when present and non-zero.
+    /// On rejection the state is unchanged and the reason counted.
+    pub fn update(
+        &mut self,
+        gyro_rps: &Vector3<f64>,
+        accel_mps2: &Vector3<f64>,
+        mag_ut: Option<&Vector3<f64>>,
+        dt_s: f64,
+    ) -> Result<(), UpdateRejected> {
+        let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        if !finite(gyro_rps) || !finite(accel_mps2) || mag_ut.is_some_and(|m| !finite(m)) || !dt_s.is_finite() {
+            self.diagnostics.rejected_non_finite += 1;
+            return Err(UpdateRejected::NonFinite);
+        }
+        if dt_s <= 0.0 || dt_s > self.settings.max_dt_s {
+            self.diagnostics.rejected_dt += 1;
+            return Err(UpdateRejected::Dt);
+        }
+        let mag = match (self.settings.variant, mag_ut) {
+            (MadgwickVariant::Marg, Some(m)) if m.norm() > 0.0 => Some(m),
+            (MadgwickVariant::Marg, _) => {
+                self.diagnostics.mag_unusable += 1;
+                None
+            }
+            (MadgwickVariant::Imu, _) => None,
+        };
+        if !self.initialised {
+            if let Some(q0) = attitude_from_sensors(accel_mps2, mag) {
+                self.q = *q0.quaternion();
+                self.initialised = true;
+            }
+        }
+        let q = self.q;
+        let mut q_dot = 0.5 * q * Quaternion::from_imag(*gyro_rps);
+        let a_norm = accel_mps2.norm();
+        if a_norm > 0.0 {
+            let grad = match mag {
+                Some(m) => marg_gradient(&q, &(accel_mps2 / a_norm), &m.normalize()),
+                None => imu_gradient(&q, &(accel_mps2 / a_norm)),
+            };
+            let n = grad.norm();
+            if n > 0.0 {
+                let g = grad / n;
+                q_dot -= self.settings.beta * Quaternion::new(g[0], g[1], g[2], g[3]);
+            }
+        } else {
+            self.diagnostics.gyro_only += 1;
+        }
+        let next = q + q_dot * dt_s;
+        let norm = next.norm();
+        if norm > 0.0 && norm.is_finite() {
+            self.q = next / norm;
+        }
+        self.diagnostics.updates += 1;
+        Ok(())
+    }
+}
+
+/// Heading of the device's forward direction in ENU, rad, counter-clockwise from east.
+///
+/// The forward direction is the horizontal part of `y − z` (device frame): for a phone held flat
+/// or in the texting pose, that is where the top of the screen points; for a phone held upright
+/// facing the user, it is where the back of the phone points. Both are the walking direction,
+/// and their sum stays well defined in every pose in between.
+pub fn forward_heading_rad(device_to_enu: &UnitQuaternion<f64>) -> f64 {
+    let f = device_to_enu * Vector3::new(0.0, 1.0, -1.0);
+    f.y.atan2(f.x)
+}
+
+/// Attitude (device → NWU) from one accelerometer and optional magnetometer sample.
+pub fn attitude_from_sensors(accel_mps2: &Vector3<f64>, mag_ut: Option<&Vector3<f64>>) -> Option<UnitQuaternion<f64>> {
+    let up = accel_mps2.try_normalize(1e-9)?;
+    if let Some(m) = mag_ut {
+        if let Some(east) = m.cross(&up).try_normalize(1e-9) {
+            let north = up.cross(&east);
+            // Rows of the device → NWU matrix are the NWU axes in device coordinates.
+            let r = nalgebra::Matrix3::from_rows(&[north.transpose(), (-east).transpose(), up.transpose()]);
+            return Some(UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)));
+        }
+    }
+    UnitQuaternion::rotation_between_axis(&Unit::new_unchecked(up), &Vector3::z_axis())
+        .or_else(|| Some(UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)))
+}
+
+/// Gradient `Jᵀf` of the gravity objective (Madgwick 2010, eqs. 25-26), order (w, x, y, z).
+fn imu_gradient(q: &Quaternion<f64>, a: &Vector3<f64>) -> SVector<f64, 4> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let f = Vector3::new(2.0 * (x * z - w * y) - a.x, 2.0 * (w * x + y * z) - a.y, 2.0 * (0.5 - x * x - y * y) - a.z);
+    #[rustfmt::skip]
+    let j = SMatrix::<f64, 3, 4>::new(
+        -2.0 * y, 2.0 * z, -2.0 * w, 2.0 * x,
+        2.0 * x, 2.0 * w, 2.0 * z, 2.0 * y,
+        0.0, -4.0 * x, -4.0 * y, 0.0,
+    );
+    j.transpose() * f
+}
+
+/// Gradient of the gravity + magnetic objective (Madgwick 2010, eqs. 29-34), order (w, x, y, z).
+fn marg_gradient(q: &Quaternion<f64>, a: &Vector3<f64>, m: &Vector3<f64>) -> SVector<f64, 4> {
+    // Earth-frame reference field: the measured field rotated to earth, with its horizontal part on x.
+    let h = q * Quaternion::from_imag(*m) * q.conjugate();
+    let bx = (h.i * h.i + h.j * h.j).sqrt();
+    let bz = h.k;
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let f = SVector::<f64, 6>::from_column_slice(&[
+        2.0 * (x * z - w * y) - a.x,
+        2.0 * (w * x + y * z) - a.y,
+        2.0 * (0.5 - x * x - y * y) - a.z,
+        2.0 * bx * (0.5 - y * y - z * z) + 2.0 * bz * (x * z - w * y) - m.x,
+        2.0 * bx * (x * y - w * z) + 2.0 * bz * (w * x + y * z) - m.y,
+        2.0 * bx * (w * y + x * z) + 2.0 * bz * (0.5 - x * x - y * y) - m.z,
+    ]);
+    #[rustfmt::skip]
+    let j = SMatrix::<f64, 6, 4>::from_row_slice(&[
+        -2.0 * y, 2.0 * z, -2.0 * w, 2.0 * x,
+        2.0 * x, 2.0 * w, 2.0 * z, 2.0 * y,
+        0.0, -4.0 * x, -4.0 * y, 0.0,
+        -2.0 * bz * y, 2.0 * bz * z, -4.0 * bx * y - 2.0 * bz * w, -4.0 * bx * z + 2.0 * bz * x,
+        -2.0 * bx * z + 2.0 * bz * x, 2.0 * bx * y + 2.0 * bz * w, 2.0 * bx * x + 2.0 * bz * z, -2.0 * bx * w + 2.0 * bz * y,
+        2.0 * bx * y, 2.0 * bx * z - 4.0 * bz * x, 2.0 * bx * w - 4.0 * bz * y, 2.0 * bx * x,
+    ]);
+    j.transpose() * f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    const G: f64 = 9.81;
+    /// Earth field in the device frame for a phone lying flat with its y axis pointing north.
+    fn field_flat_north() -> Vector3<f64> {
+        Vector3::new(0.0, 20.0, -43.0)
+    }
+
+    #[test]
+    fn flat_phone_pointing_north_has_heading_90deg_enu() {
+        let q = attitude_from_sensors(&Vector3::new(0.0, 0.0, G), Some(&field_flat_north())).unwrap();
+        let mut f = Madgwick::new(MadgwickSettings::default());
+        f.set_quaternion_nwu(q);
+        assert!((f.heading_rad().to_degrees() - 90.0).abs() < 1e-9, "{}", f.heading_rad().to_degrees());
+    }
+
+    #[test]
+    fn rotating_flat_phone_90deg_ccw_about_z_turns_heading_plus_90deg() {
+        // Gyro-only integration of +90° about device z (counter-clockwise seen from above).
+        let mut f = Madgwick::new(MadgwickSettings { beta: 0.0, variant: MadgwickVariant::Imu, ..Default::default() });
+        let a = Vector3::new(0.0, 0.0, G);
+        let before = f.heading_rad();
+        let n = 1000;
+        for _ in 0..n {
+            f.update(&Vector3::new(0.0, 0.0, FRAC_PI_2), &a, None, 1.0 / n as f64).unwrap();
+        }
+        let d = crate::heading::wrap_pi(f.heading_rad() - before).to_degrees();
+        assert!((d - 90.0).abs() < 1e-3, "{d}"); // first-order integration error only
+    }
+
+    #[test]
+    fn marg_converges_to_the_magnetic_heading() {
+        // Identity start: device y points west (heading 180°). The field says y points north (90°).
+        let mut f = Madgwick::new(MadgwickSettings { beta: 0.5, initial: InitialAttitude::Identity, ..Default::default() });
+        assert!((f.heading_rad().to_degrees() - 180.0).abs() < 1e-9);
+        for _ in 0..10_000 {
+            f.update(&Vector3::zeros(), &Vector3::new(0.0, 0.0, G), Some(&field_flat_north()), 0.01).unwrap();
+        }
+        // The correction step is normalised, so the state chatters by up to 2·β·dt rad around the fix.
+        let chatter_deg = (2.0 * 0.5 * 0.01f64).to_degrees();
+        assert!((f.heading_rad().to_degrees() - 90.0).abs() <= chatter_deg, "{}", f.heading_rad().to_degrees());
+    }
+
+    #[test]
+    fn rejects_bad_input_and_keeps_state() {
+        let mut f = Madgwick::new(MadgwickSettings::default());
+        let a = Vector3::new(0.0, 0.0, G);
+        f.update(&Vector3::zeros(), &a, None, 0.01).unwrap();
+        let q = f.quaternion_nwu();
+        let unusable = f.diagnostics().mag_unusable;
+        assert_eq!(f.update(&Vector3::new(f64::NAN, 0.0, 0.0), &a, None, 0.01), Err(UpdateRejected::NonFinite));
+        assert_eq!(f.update(&Vector3::zeros(), &a, None, 0.0), Err(UpdateRejected::Dt));
+        assert_eq!(f.update(&Vector3::zeros(), &a, None, 5.0), Err(UpdateRejected::Dt));
+        assert_eq!(f.quaternion_nwu(), q);
+        // All-zero magnetometer: IMU update, counted.
+        f.update(&Vector3::zeros(), &a, Some(&Vector3::zeros()), 0.01).unwrap();
+        assert_eq!(f.diagnostics().mag_unusable, unusable + 1);
+        assert_eq!(f.diagnostics().rejected_dt, 2);
+    }
+
+    #[test]
+    fn linear_acceleration_removes_gravity() {
+        let f = Madgwick::new(MadgwickSettings { initial: InitialAttitude::Identity, ..Default::default() });
+        let lin = f.linear_accel_enu(&Vector3::new(0.0, 0.0, G), G);
+        assert!(lin.norm() < 1e-12);
+    }
+}

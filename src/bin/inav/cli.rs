@@ -1,0 +1,159 @@
+//! Command line: `inav replay`, `inav eval`. A client of the library's public API only.
+use clap::{Parser, Subcommand};
+use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording};
+use inertial_nav::io::{read_log, ReaderSettings};
+use inertial_nav::pipeline::{PipelineSettings, Replay};
+use inertial_nav::sample::Recording;
+use inertial_nav::svg::{trajectory_svg, TrajectoryFigure};
+use inertial_nav::synthetic;
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(name = "inav", version, about = "Indoor pedestrian navigation from phone motion sensors")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the pipeline over a log and print a summary.
+    Replay {
+        /// Log file (GetSensorData .txt/.txt.gz, or x-io CSV). Omit with --synthetic.
+        file: Option<PathBuf>,
+        /// Replay the embedded synthetic walk instead of a file.
+        #[arg(long)]
+        synthetic: bool,
+        /// Print the summary as one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Write the trajectory (with landmarks) as SVG.
+        #[arg(long, value_name = "OUT.svg")]
+        svg: Option<PathBuf>,
+        /// Sample rate for logs with no time column, Hz.
+        #[arg(long, value_name = "HZ")]
+        rate: Option<f64>,
+        /// Step length, m.
+        #[arg(long, value_name = "M")]
+        step_length: Option<f64>,
+    },
+    /// Score logs with ground truth (IPIN landmarks): landmark error statistics.
+    Eval {
+        /// Log files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Print one JSON object (the stable interface).
+        #[arg(long)]
+        json: bool,
+        /// Landmark protocol.
+        #[arg(long, default_value = "start-pose", value_parser = ["start-pose"])]
+        protocol: String,
+        /// Write one SVG per trial (estimate over landmarks) into this folder.
+        #[arg(long, value_name = "DIR")]
+        svg: Option<PathBuf>,
+        /// Sample rate for logs with no time column, Hz.
+        #[arg(long, value_name = "HZ")]
+        rate: Option<f64>,
+    },
+}
+
+fn load(path: &Path, rate: Option<f64>) -> Result<Recording, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    read_log(&bytes, &ReaderSettings { rate_hz: rate }).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn write_svg(path: &Path, fig: &TrajectoryFigure<'_>) -> Result<(), String> {
+    let svg = trajectory_svg(fig)?;
+    std::fs::write(path, svg).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Runs the CLI; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("inav: error: {e}");
+            1
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    match cli.command {
+        Command::Replay { file, synthetic: synth, json, svg, rate, step_length } => {
+            let (rec, truth) = match (file, synth) {
+                (None, true) => {
+                    let w = synthetic::default_walk();
+                    let truth: Vec<(f64, f64)> = w.truth.iter().map(|p| (p.x_m, p.y_m)).collect();
+                    (w.recording, truth)
+                }
+                (Some(f), false) => (load(&f, rate)?, Vec::new()),
+                _ => return Err("give either a FILE or --synthetic".into()),
+            };
+            let mut settings = PipelineSettings::default();
+            if let Some(l) = step_length {
+                settings.stride.step_length_m = l;
+            }
+            let replay = Replay::run(&rec, settings);
+            let s = replay.summary();
+            if json {
+                println!("{}", serde_json::to_string(&s).map_err(|e| e.to_string())?);
+            } else {
+                println!("duration   {:.1} s", s.duration_s);
+                println!("steps      {}", s.steps);
+                println!("distance   {:.2} m", s.distance_m);
+                println!("final      east {:.3} m, north {:.3} m", s.final_x_m, s.final_y_m);
+                println!("heading    {:.1}° (counter-clockwise from east)", s.final_heading_deg);
+                println!("rejected   {} samples", s.rejected);
+            }
+            if let Some(out) = svg {
+                let est: Vec<(f64, f64)> = replay.pipeline.trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
+                // Landmarks are drawn in the estimate's frame after start-pose alignment when the log has them.
+                let lms = rec.landmarks();
+                let (est, lm_en) = match inertial_nav::eval::evaluate_start_pose(replay.pipeline.trajectory(), &lms) {
+                    Ok(r) => (r.aligned_path.iter().map(|p| (p.1, p.2)).collect(), r.landmarks_en.iter().map(|p| (p.1, p.2)).collect()),
+                    Err(_) => (est, Vec::new()),
+                };
+                write_svg(&out, &TrajectoryFigure { title: "inav replay", estimate: &est, truth: &truth, landmarks: &lm_en })?;
+            }
+            Ok(())
+        }
+        Command::Eval { files, json, protocol, svg, rate } => {
+            let methods = default_methods();
+            if let Some(dir) = &svg {
+                std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            }
+            let mut trials = Vec::new();
+            for f in &files {
+                let res = load(f, rate).and_then(|rec| evaluate_recording(&rec, &methods));
+                if let (Some(dir), Ok(results)) = (&svg, &res) {
+                    for (name, r) in results {
+                        let est: Vec<(f64, f64)> = r.aligned_path.iter().map(|p| (p.1, p.2)).collect();
+                        let lms: Vec<(f64, f64)> = r.landmarks_en.iter().map(|p| (p.1, p.2)).collect();
+                        let stem = f.file_name().map(|s| s.to_string_lossy().replace(".txt.gz", "").replace(".txt", "")).unwrap_or_default();
+                        let title = format!("{stem} ({name})");
+                        write_svg(&dir.join(format!("{stem}_{name}.svg")), &TrajectoryFigure { title: &title, estimate: &est, truth: &lms, landmarks: &lms })?;
+                    }
+                }
+                trials.push((f.display().to_string(), res));
+            }
+            let report = build_report(&protocol, trials);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
+            } else {
+                for t in &report.trials {
+                    match (&t.error, t.methods.get("pdr")) {
+                        (Some(e), _) => println!("{}: {e}", t.file),
+                        (None, Some(s)) => println!("{}: n {} mean {:.2} m p50 {:.2} p90 {:.2}", t.file, s.n, s.mean_m, s.p50_m, s.p90_m),
+                        _ => println!("{}: no landmarks scored", t.file),
+                    }
+                }
+                for (m, s) in &report.methods {
+                    println!("{m} ({}): n {} mean {:.2} m p50 {:.2} p75 {:.2} p90 {:.2} max {:.2}", report.protocol, s.n, s.mean_m, s.p50_m, s.p75_m, s.p90_m, s.max_m);
+                }
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! `inav`: the native command line client of the `inertial_nav` library.
+#[cfg(not(target_arch = "wasm32"))]
+mod cli;
+
+fn main() {
+    #[cfg(not(target_arch = "wasm32"))]
+    std::process::exit(cli::main());
+}

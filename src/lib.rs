@@ -1,0 +1,50 @@
+//! # inertial-nav
+//!
+//! Indoor pedestrian navigation from a phone's motion sensors, for the browser (WebAssembly) and
+//! for native tools. The pipeline, one module per stage:
+//!
+//! * [`io`]: log readers → one time-ordered stream of typed [`sample::Sample`]s;
+//! * [`signal`]: streaming filters;
+//! * [`attitude`]: Madgwick IMU/MARG orientation;
+//! * [`steps`]: step detection;
+//! * [`stride`]: step length;
+//! * [`heading`]: walking heading per step;
+//! * [`position`]: Rho-Theta dead reckoning and the trajectory;
+//! * [`pipeline`]: the stages wired together (sample in → state and trajectory out);
+//! * [`synthetic`]: a generated walk with exact ground truth;
+//! * [`eval`]: landmark error protocols and statistics.
+//!
+//! Frames and units are documented once, in [`sample`]: device frame of Android / W3C
+//! DeviceMotion (x right, y up the screen, z out of the screen), navigation frame
+//! [`NavFrame::Enu`] (x east, y north, z up; headings counter-clockwise from east).
+//!
+//! The core has no browser types; `wasm` (compiled for `wasm32` only) is thin glue over it.
+//!
+//! ```
+//! use inertial_nav::{pipeline::{Pipeline, PipelineSettings}, synthetic};
+//! let walk = synthetic::default_walk();
+//! let mut nav = Pipeline::new(PipelineSettings::default());
+//! for s in &walk.recording.samples {
+//!     let _ = nav.push(s);
+//! }
+//! assert!(nav.state().steps > 0);
+//! ```
+#![warn(missing_docs)]
+
+pub mod attitude;
+pub mod eval;
+pub mod heading;
+pub mod io;
+pub mod pipeline;
+pub mod position;
+pub mod sample;
+pub mod signal;
+pub mod steps;
+pub mod stride;
+pub mod synthetic;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod svg;
+#[cfg(target_arch = "wasm32")]
+pub mod wasm;
+
+pub use sample::{DeviceFrame, NavFrame};

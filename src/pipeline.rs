@@ -1,0 +1,372 @@
+//! The navigation pipeline: samples in, state and trajectory out.
+//!
+//! signal → attitude (Madgwick, stepped by each gyroscope sample with the latest accelerometer and
+//! magnetometer) → steps (accelerometer magnitude peaks) → stride (step length) → heading (mean
+//! attitude heading over the step) → position (Rho-Theta in ENU). Each stage is its own module
+//! with its own settings; the pipeline only routes samples and keeps state. Per-sample work is
+//! constant time and allocation-free; the trajectory has a fixed capacity.
+
+use crate::attitude::{Madgwick, MadgwickSettings};
+use crate::heading::{HeadingSettings, StepHeading};
+use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
+use crate::sample::{Recording, Sample};
+use crate::steps::{StepDetector, StepDetectorSettings};
+use crate::stride::{FixedStride, FixedStrideSettings, StepLength};
+use nalgebra::Vector3;
+use serde::Serialize;
+
+/// Settings of the whole pipeline, one struct per stage.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PipelineSettings {
+    /// Attitude filter.
+    pub attitude: MadgwickSettings,
+    /// Step detector.
+    pub steps: StepDetectorSettings,
+    /// Step length.
+    pub stride: FixedStrideSettings,
+    /// Step heading.
+    pub heading: HeadingSettings,
+    /// Trajectory capacity, points (one per step plus the start). Default 100 000 (≈ 14 h of walking).
+    pub trajectory_capacity: usize,
+}
+
+impl Default for PipelineSettings {
+    fn default() -> Self {
+        Self {
+            attitude: MadgwickSettings::default(),
+            steps: StepDetectorSettings::default(),
+            stride: FixedStrideSettings::default(),
+            heading: HeadingSettings::default(),
+            trajectory_capacity: 100_000,
+        }
+    }
+}
+
+/// A step as the pipeline reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepEvent {
+    /// Time of the step, s.
+    pub t_s: f64,
+    /// Step number, from 1.
+    pub index: u64,
+    /// Step length, m.
+    pub length_m: f64,
+    /// Step heading, rad, counter-clockwise from east.
+    pub heading_rad: f64,
+    /// Position after the step, east, m.
+    pub x_m: f64,
+    /// Position after the step, north, m.
+    pub y_m: f64,
+}
+
+/// Snapshot of the pipeline state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PipelineState {
+    /// Time of the last accepted sample, s (NaN before any).
+    pub t_s: f64,
+    /// Steps detected.
+    pub steps: u64,
+    /// Distance walked, m.
+    pub distance_m: f64,
+    /// Position, east, m.
+    pub x_m: f64,
+    /// Position, north, m.
+    pub y_m: f64,
+    /// Current attitude heading, degrees counter-clockwise from east.
+    pub heading_deg: f64,
+    /// Samples rejected (non-finite values, time going backwards, bad intervals).
+    pub rejected: u64,
+}
+
+/// Why a sample was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum SampleRejected {
+    /// A value was NaN or infinite.
+    #[error("non-finite value")]
+    NonFinite,
+    /// The time stamp is earlier than the previous sample of the same sensor.
+    #[error("time went backwards")]
+    TimeBackwards,
+    /// The attitude filter refused the interval.
+    #[error("attitude update rejected: {0}")]
+    Attitude(#[from] crate::attitude::madgwick::UpdateRejected),
+}
+
+/// The streaming pipeline.
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    settings: PipelineSettings,
+    attitude: Madgwick,
+    detector: StepDetector,
+    stride: FixedStride,
+    heading: StepHeading,
+    position: RhoTheta,
+    trajectory: Trajectory,
+    accel: Option<(f64, Vector3<f64>)>,
+    mag: Option<Vector3<f64>>,
+    gyro_t_s: Option<f64>,
+    t_s: f64,
+    steps: u64,
+    rejected: u64,
+    last_step: Option<StepEvent>,
+}
+
+impl Pipeline {
+    /// A pipeline at the origin.
+    pub fn new(settings: PipelineSettings) -> Self {
+        Self {
+            settings,
+            attitude: Madgwick::new(settings.attitude),
+            detector: StepDetector::new(settings.steps),
+            stride: FixedStride::new(settings.stride),
+            heading: StepHeading::new(settings.heading),
+            position: RhoTheta::new(0.0, 0.0),
+            trajectory: Trajectory::with_capacity(settings.trajectory_capacity),
+            accel: None,
+            mag: None,
+            gyro_t_s: None,
+            t_s: f64::NAN,
+            steps: 0,
+            rejected: 0,
+            last_step: None,
+        }
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &PipelineSettings {
+        &self.settings
+    }
+
+    /// Feeds one sample. Returns the step it completed, if any. A rejected sample leaves the
+    /// state unchanged (apart from the rejection counter).
+    pub fn push(&mut self, sample: &Sample) -> Result<Option<StepEvent>, SampleRejected> {
+        let r = self.push_inner(sample);
+        if r.is_err() {
+            self.rejected += 1;
+        }
+        r
+    }
+
+    fn push_inner(&mut self, sample: &Sample) -> Result<Option<StepEvent>, SampleRejected> {
+        let t = sample.t_s();
+        if !t.is_finite() {
+            return Err(SampleRejected::NonFinite);
+        }
+        let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        match sample {
+            Sample::Accel(a) => {
+                if !finite(&a.accel_mps2) {
+                    return Err(SampleRejected::NonFinite);
+                }
+                if self.accel.is_some_and(|(t0, _)| t < t0) {
+                    return Err(SampleRejected::TimeBackwards);
+                }
+                self.start_at(t);
+                self.accel = Some((t, a.accel_mps2));
+                self.t_s = t;
+                if let Some(step) = self.detector.update(t, a.accel_mps2.norm()) {
+                    return Ok(Some(self.complete_step(step.t_s)));
+                }
+            }
+            Sample::Gyro(g) => {
+                if !finite(&g.gyro_rps) {
+                    return Err(SampleRejected::NonFinite);
+                }
+                let prev = self.gyro_t_s;
+                if prev.is_some_and(|t0| t < t0) {
+                    return Err(SampleRejected::TimeBackwards);
+                }
+                let Some((_, accel)) = self.accel else {
+                    // No gravity reference yet: remember the time, integrate from the next sample.
+                    self.gyro_t_s = Some(t);
+                    return Ok(None);
+                };
+                if let Some(t0) = prev {
+                    match self.attitude.update(&g.gyro_rps, &accel, self.mag.as_ref(), t - t0) {
+                        Ok(()) => self.heading.update(self.attitude.heading_rad()),
+                        // A gap: restart integration from this sample, but report it.
+                        Err(e) => {
+                            self.gyro_t_s = Some(t);
+                            return Err(e.into());
+                        }
+                    }
+                }
+                self.gyro_t_s = Some(t);
+                self.t_s = self.t_s.max(t);
+            }
+            Sample::Mag(m) => {
+                if !finite(&m.mag_ut) {
+                    return Err(SampleRejected::NonFinite);
+                }
+                self.mag = Some(m.mag_ut);
+            }
+            Sample::Orientation(_) | Sample::Landmark(_) => {}
+        }
+        Ok(None)
+    }
+
+    fn start_at(&mut self, t_s: f64) {
+        if self.trajectory.is_empty() {
+            let (x_m, y_m) = self.position.position_m();
+            self.trajectory.push(TrajectoryPoint { t_s, x_m, y_m });
+        }
+    }
+
+    fn complete_step(&mut self, t_s: f64) -> StepEvent {
+        let length_m = self.stride.step_length_m(t_s);
+        let heading_rad = self.heading.finish_step();
+        self.position.step(length_m, heading_rad);
+        let (x_m, y_m) = self.position.position_m();
+        self.steps += 1;
+        self.trajectory.push(TrajectoryPoint { t_s, x_m, y_m });
+        let ev = StepEvent { t_s, index: self.steps, length_m, heading_rad, x_m, y_m };
+        self.last_step = Some(ev);
+        ev
+    }
+
+    /// Current state.
+    pub fn state(&self) -> PipelineState {
+        let (x_m, y_m) = self.position.position_m();
+        PipelineState {
+            t_s: self.t_s,
+            steps: self.steps,
+            distance_m: self.position.distance_m(),
+            x_m,
+            y_m,
+            heading_deg: self.attitude.heading_rad().to_degrees(),
+            rejected: self.rejected,
+        }
+    }
+
+    /// The last step, if any.
+    pub fn last_step(&self) -> Option<&StepEvent> {
+        self.last_step.as_ref()
+    }
+
+    /// The attitude filter (for diagnostics).
+    pub fn attitude(&self) -> &Madgwick {
+        &self.attitude
+    }
+
+    /// The step detector (for diagnostics).
+    pub fn step_detector(&self) -> &StepDetector {
+        &self.detector
+    }
+
+    /// Trajectory: the start point and one point per step.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+}
+
+/// Result of running a whole recording.
+#[derive(Debug, Clone)]
+pub struct Replay {
+    /// Final pipeline (state, trajectory, diagnostics).
+    pub pipeline: Pipeline,
+    /// Every step.
+    pub steps: Vec<StepEvent>,
+    /// Time span of the recording, s.
+    pub start_t_s: f64,
+    /// End of the recording, s.
+    pub end_t_s: f64,
+}
+
+/// Summary numbers of a replay (what `inav replay --json` prints).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReplaySummary {
+    /// Recording duration, s.
+    pub duration_s: f64,
+    /// First sample time, s.
+    pub start_t_s: f64,
+    /// Last sample time, s.
+    pub end_t_s: f64,
+    /// Steps detected.
+    pub steps: u64,
+    /// Distance walked, m.
+    pub distance_m: f64,
+    /// Final east position, m.
+    pub final_x_m: f64,
+    /// Final north position, m.
+    pub final_y_m: f64,
+    /// Final attitude heading, degrees counter-clockwise from east.
+    pub final_heading_deg: f64,
+    /// Samples rejected.
+    pub rejected: u64,
+}
+
+impl Replay {
+    /// Runs `recording` through a new pipeline with `settings`.
+    pub fn run(recording: &Recording, settings: PipelineSettings) -> Self {
+        let mut pipeline = Pipeline::new(settings);
+        let mut steps = Vec::new();
+        for s in &recording.samples {
+            if let Ok(Some(ev)) = pipeline.push(s) {
+                steps.push(ev);
+            }
+        }
+        let (start_t_s, end_t_s) = recording.time_span_s().unwrap_or((0.0, 0.0));
+        Self { pipeline, steps, start_t_s, end_t_s }
+    }
+
+    /// Summary numbers.
+    pub fn summary(&self) -> ReplaySummary {
+        let s = self.pipeline.state();
+        ReplaySummary {
+            duration_s: self.end_t_s - self.start_t_s,
+            start_t_s: self.start_t_s,
+            end_t_s: self.end_t_s,
+            steps: s.steps,
+            distance_m: s.distance_m,
+            final_x_m: s.x_m,
+            final_y_m: s.y_m,
+            final_heading_deg: s.heading_deg,
+            rejected: s.rejected,
+        }
+    }
+
+    /// State at time `t_s` (steps, distance and position after the last step at or before it).
+    pub fn state_at(&self, t_s: f64) -> PipelineState {
+        let n = self.steps.partition_point(|e| e.t_s <= t_s);
+        let (x_m, y_m, heading_rad) = match n {
+            0 => (0.0, 0.0, self.steps.first().map_or(0.0, |e| e.heading_rad)),
+            _ => (self.steps[n - 1].x_m, self.steps[n - 1].y_m, self.steps[n - 1].heading_rad),
+        };
+        let distance_m = self.steps[..n].iter().map(|e| e.length_m).sum();
+        PipelineState {
+            t_s,
+            steps: n as u64,
+            distance_m,
+            x_m,
+            y_m,
+            heading_deg: heading_rad.to_degrees(),
+            rejected: self.pipeline.state().rejected,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sample::{AccelSample, GyroSample};
+
+    #[test]
+    fn rejected_samples_leave_state_unchanged() {
+        let mut p = Pipeline::new(PipelineSettings::default());
+        let a = |t: f64, z: f64| Sample::Accel(AccelSample { t_s: t, accel_mps2: Vector3::new(0.0, 0.0, z) });
+        let g = |t: f64, z: f64| Sample::Gyro(GyroSample { t_s: t, gyro_rps: Vector3::new(0.0, 0.0, z) });
+        p.push(&a(0.0, 9.81)).unwrap();
+        p.push(&g(0.0, 0.0)).unwrap();
+        p.push(&g(0.01, 0.0)).unwrap();
+        let before = p.state();
+        let q = p.attitude().quaternion_nwu();
+        assert!(p.push(&a(0.02, f64::NAN)).is_err());
+        assert!(p.push(&g(0.005, 0.0)).is_err());
+        assert!(p.push(&g(f64::INFINITY, 0.0)).is_err());
+        assert!(p.push(&g(0.02, f64::NAN)).is_err());
+        let after = p.state();
+        assert_eq!(after.rejected, 4);
+        assert_eq!((after.x_m, after.y_m, after.steps), (before.x_m, before.y_m, before.steps));
+        assert_eq!(p.attitude().quaternion_nwu(), q);
+    }
+}

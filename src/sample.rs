@@ -1,0 +1,150 @@
+//! Typed sensor samples: one time-ordered stream per log, units and frames in the names.
+//!
+//! # Frames
+//! * **Device frame** ([`DeviceFrame`]): the frame of Android's sensor API and of the W3C
+//!   DeviceMotion specification: x to the right of the screen, y to the top of the screen, z out of
+//!   the screen (right-handed). A phone lying face up at rest measures `accel_mps2 ≈ (0, 0, +9.81)`.
+//! * **Navigation frame** ([`NavFrame::Enu`]): local east-north-up, metres, origin at the start
+//!   of the walk (or at the first landmark in evaluation). Headings are angles in the horizontal
+//!   plane measured counter-clockwise from east (x axis), so that Rho-Theta reads
+//!   `x += SL·cos θ` (east), `y += SL·sin θ` (north). A compass azimuth (clockwise from north)
+//!   is `90° − θ`.
+
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+
+/// The device (sensor) frame: Android / W3C DeviceMotion, x right, y up the screen, z out of the screen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum DeviceFrame {
+    /// Android sensor coordinate system, identical to the W3C DeviceMotion device frame.
+    AndroidW3c,
+}
+
+/// The navigation frame in which positions and headings are expressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum NavFrame {
+    /// Local tangent plane: x east, y north, z up (metres). Heading θ counter-clockwise from east.
+    #[default]
+    Enu,
+}
+
+/// Accelerometer sample: specific force including gravity, device frame, m/s².
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AccelSample {
+    /// Time stamp, seconds, on the log's common clock.
+    pub t_s: f64,
+    /// Acceleration including gravity in the device frame, m/s² (≈ +9.81 on z lying face up).
+    pub accel_mps2: Vector3<f64>,
+}
+
+/// Gyroscope sample: angular rate in the device frame, rad/s, right-handed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GyroSample {
+    /// Time stamp, seconds, on the log's common clock.
+    pub t_s: f64,
+    /// Angular rate about the device axes, rad/s.
+    pub gyro_rps: Vector3<f64>,
+}
+
+/// Magnetometer sample: magnetic flux density in the device frame, µT.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MagSample {
+    /// Time stamp, seconds, on the log's common clock.
+    pub t_s: f64,
+    /// Magnetic field in the device frame, µT.
+    pub mag_ut: Vector3<f64>,
+}
+
+/// The phone's own orientation estimate (Android rotation vector), rotating device → ENU.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct OrientationSample {
+    /// Time stamp, seconds, on the log's common clock.
+    pub t_s: f64,
+    /// Rotation taking device-frame vectors to [`NavFrame::Enu`].
+    pub device_to_enu: UnitQuaternion<f64>,
+}
+
+/// A ground-truth landmark: the walker stood on a known point at `t_s`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Landmark {
+    /// Time stamp, seconds, on the log's common clock.
+    pub t_s: f64,
+    /// Index in the log (1-based in IPIN files).
+    pub index: u32,
+    /// WGS-84 latitude, degrees.
+    pub lat_deg: f64,
+    /// WGS-84 longitude, degrees.
+    pub lon_deg: f64,
+    /// Floor number as given by the log.
+    pub floor: i32,
+}
+
+/// One sample of the merged, time-ordered stream a reader produces.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Sample {
+    /// Accelerometer.
+    Accel(AccelSample),
+    /// Gyroscope.
+    Gyro(GyroSample),
+    /// Magnetometer.
+    Mag(MagSample),
+    /// The device's own attitude estimate.
+    Orientation(OrientationSample),
+    /// Ground-truth landmark.
+    Landmark(Landmark),
+}
+
+impl Sample {
+    /// Time stamp of the sample, seconds.
+    pub fn t_s(&self) -> f64 {
+        match self {
+            Sample::Accel(s) => s.t_s,
+            Sample::Gyro(s) => s.t_s,
+            Sample::Mag(s) => s.t_s,
+            Sample::Orientation(s) => s.t_s,
+            Sample::Landmark(s) => s.t_s,
+        }
+    }
+}
+
+/// A whole recording: time-ordered samples plus what the reader learnt about the file.
+#[derive(Debug, Clone, Default)]
+pub struct Recording {
+    /// Samples sorted by time (stable: equal times keep file order).
+    pub samples: Vec<Sample>,
+    /// Which reader produced it (for reports).
+    pub kind: LogKind,
+    /// Lines of record types the reader does not use (skipped, counted).
+    pub skipped_lines: usize,
+}
+
+/// Kind of log a recording came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LogKind {
+    /// GetSensorData log (IPIN competition format).
+    #[default]
+    GetSensorData,
+    /// x-io Technologies CSV (gyroscope deg/s, accelerometer g).
+    XioCsv,
+    /// The project's synthetic walk.
+    Synthetic,
+}
+
+impl Recording {
+    /// Landmarks in time order.
+    pub fn landmarks(&self) -> Vec<Landmark> {
+        self.samples
+            .iter()
+            .filter_map(|s| match s {
+                Sample::Landmark(l) => Some(*l),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Time span `(first, last)` of all samples, seconds; `None` when empty.
+    pub fn time_span_s(&self) -> Option<(f64, f64)> {
+        Some((self.samples.first()?.t_s(), self.samples.last()?.t_s()))
+    }
+}

@@ -1,0 +1,77 @@
+//! SVG figures (native only): a trajectory over its landmarks, drawn with `plotters`.
+use plotters::prelude::*;
+
+/// Layers of a trajectory figure, ENU metres.
+#[derive(Debug, Clone, Default)]
+pub struct TrajectoryFigure<'a> {
+    /// Title line.
+    pub title: &'a str,
+    /// Estimated path `(east, north)`.
+    pub estimate: &'a [(f64, f64)],
+    /// Ground-truth path, if known.
+    pub truth: &'a [(f64, f64)],
+    /// Landmarks `(east, north)`, numbered from 1 in the figure.
+    pub landmarks: &'a [(f64, f64)],
+}
+
+/// Renders the figure to an SVG document (equal scale on both axes, metre grid).
+pub fn trajectory_svg(fig: &TrajectoryFigure<'_>) -> Result<String, String> {
+    let all = fig.estimate.iter().chain(fig.truth).chain(fig.landmarks).filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for p in all {
+        x0 = x0.min(p.0);
+        x1 = x1.max(p.0);
+        y0 = y0.min(p.1);
+        y1 = y1.max(p.1);
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
+    }
+    // Equal aspect: square extent around the centre, with a margin.
+    let half = ((x1 - x0).max(y1 - y0) / 2.0).max(1.0) * 1.08;
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (720, 760)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(fig.title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(44)
+            .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))
+            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().x_desc("east (m)").y_desc("north (m)").light_line_style(WHITE.mix(0.0)).draw().map_err(|e| e.to_string())?;
+        if !fig.truth.is_empty() {
+            chart
+                .draw_series(LineSeries::new(fig.truth.iter().copied(), RGBColor(120, 120, 120).stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label("truth")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(120, 120, 120)));
+        }
+        chart
+            .draw_series(LineSeries::new(fig.estimate.iter().copied(), RGBColor(20, 90, 200).stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label("estimate")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(20, 90, 200)));
+        chart
+            .draw_series(fig.landmarks.iter().enumerate().map(|(i, &p)| {
+                EmptyElement::at(p) + Circle::new((0, 0), 5, RGBColor(200, 40, 40).filled()) + Text::new(format!("{}", i + 1), (7, -14), ("sans-serif", 12))
+            }))
+            .map_err(|e| e.to_string())?;
+        chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.85)).draw().map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn renders_an_svg() {
+        let svg = trajectory_svg(&TrajectoryFigure { title: "t", estimate: &[(0.0, 0.0), (3.0, 4.0)], truth: &[], landmarks: &[(0.0, 0.0)] }).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("polyline"));
+        assert!(trajectory_svg(&TrajectoryFigure::default()).is_ok());
+    }
+}
