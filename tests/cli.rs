@@ -1,0 +1,76 @@
+//! The `inav` binary: summaries, JSON, SVG, and clear errors with line numbers on malformed logs.
+#![cfg(not(target_arch = "wasm32"))]
+#[path = "common/shared.rs"]
+mod shared;
+
+use std::process::Command;
+
+fn inav(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_inav")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+fn temp(name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("inav-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+#[test]
+fn replay_synthetic_json_and_svg() {
+    let svg = std::env::temp_dir().join(format!("inav-syn-{}.svg", std::process::id()));
+    let (code, out, err) = inav(&["replay", "--synthetic", "--json", "--svg", svg.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["steps"].as_u64().unwrap() > 50);
+    for k in ["duration_s", "distance_m", "final_x_m", "final_y_m"] {
+        assert!(v[k].as_f64().unwrap().is_finite(), "{k}");
+    }
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+}
+
+#[test]
+fn malformed_logs_give_line_numbered_errors() {
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("number.txt", b"% h\nACCE;0.1;1.0;0.2;abc;9.8;3\n".to_vec(), "line 2: ACCE y (field 5): 'abc' is not a number"),
+        ("fields.txt", b"% h\n% h\nGYRO;0.1;1.0\n".to_vec(), "line 3: GYRO record has 3 fields, expected at least 6"),
+        ("truncated.txt.gz", truncated_gzip(), "truncated or corrupt gzip stream"),
+    ];
+    for (name, bytes, want) in cases {
+        let p = temp(name, &bytes);
+        let (code, _, err) = inav(&["replay", p.to_str().unwrap()]);
+        assert_eq!(code, 1, "{name}: {err}");
+        assert!(err.contains(want), "{name}: {err}");
+        assert!(err.contains("line "), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+}
+
+fn truncated_gzip() -> Vec<u8> {
+    use flate2::{write::GzEncoder, Compression};
+    use std::io::Write;
+    let mut enc = GzEncoder::new(Vec::new(), Compression::default());
+    for i in 0..20000 {
+        writeln!(enc, "ACCE;{i}.0;{i}.0;0.1;0.2;9.8;3").unwrap();
+    }
+    let gz = enc.finish().unwrap();
+    gz[..gz.len() / 3].to_vec()
+}
+
+#[test]
+fn eval_prints_the_schema() {
+    let Some(d) = shared::shared_data() else { return };
+    let f = d.join("ipin2023/IPIN2023_T3_TrainingTrial02_repetition01.txt.gz");
+    let (code, out, err) = inav(&["eval", f.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["protocol"], "start-pose");
+    for m in [&v["methods"]["pdr"], &v["trials"][0]["methods"]["pdr"]] {
+        for k in ["n", "mean_m", "p50_m", "p75_m", "p90_m", "max_m"] {
+            assert!(m[k].is_number(), "{k} in {m}");
+        }
+    }
+    assert!(v["trials"][0]["file"].as_str().unwrap().ends_with(".txt.gz"));
+}

@@ -1,0 +1,16 @@
+// Locating `../shared/data`. Tests that need it run, never skip, when CI=true.
+use std::path::PathBuf;
+
+/// The shared data folder, or `None` (test skipped) when absent outside CI.
+#[allow(dead_code)]
+pub fn shared_data() -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    if p.is_dir() {
+        return Some(p);
+    }
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("../shared/data is missing but CI=true: these tests must run in CI");
+    }
+    eprintln!("skipping: ../shared/data not found");
+    None
+}

@@ -1,0 +1,75 @@
+//! Integration tests on the real recordings in `../shared/data` (never copied into the repository).
+#![cfg(not(target_arch = "wasm32"))]
+#[path = "common/shared.rs"]
+mod shared;
+
+use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording};
+use inertial_nav::io::{read_log, ReaderSettings};
+use inertial_nav::pipeline::{PipelineSettings, Replay};
+use inertial_nav::sample::{LogKind, Sample};
+
+#[test]
+fn ipin_trial_parses_runs_and_scores_plausibly() {
+    let Some(d) = shared::shared_data() else { return };
+    let bytes = std::fs::read(d.join("ipin2023/IPIN2023_T3_TrainingTrial01_repetition01.txt.gz")).unwrap();
+    let rec = read_log(&bytes, &ReaderSettings::default()).unwrap();
+    assert_eq!(rec.kind, LogKind::GetSensorData);
+    let count = |f: fn(&Sample) -> bool| rec.samples.iter().filter(|s| f(s)).count();
+    // Counts of this file's records (grep -c '^ACCE' etc.).
+    assert_eq!(count(|s| matches!(s, Sample::Accel(_))), 11521);
+    assert_eq!(count(|s| matches!(s, Sample::Gyro(_))), 23048);
+    assert_eq!(count(|s| matches!(s, Sample::Mag(_))), 11522);
+    assert_eq!(rec.landmarks().len(), 14);
+    assert!(rec.skipped_lines > 0, "WIFI/BLE4/... lines are skipped");
+    // Sensor streams are near 50/100 Hz on the common clock.
+    let (t0, t1) = rec.time_span_s().unwrap();
+    assert!((t1 - t0 - 232.0).abs() < 2.0, "{t0} {t1}");
+
+    let replay = Replay::run(&rec, PipelineSettings::default());
+    let s = replay.summary();
+    assert!(s.final_x_m.is_finite() && s.final_y_m.is_finite());
+    // About 165 s of walking after the first landmark at ~1.7 steps/s, plus calibration motion.
+    assert!((150..=400).contains(&s.steps), "steps {}", s.steps);
+    assert_eq!(s.rejected, 0);
+
+    let res = evaluate_recording(&rec, &default_methods()).unwrap();
+    let errs: Vec<f64> = res[0].1.errors.iter().map(|e| e.error_m).collect();
+    assert_eq!(errs.len(), 12);
+    // The route is ~20 m across: a working pipeline stays within tens of metres.
+    assert!(errs.iter().all(|e| e.is_finite() && *e < 30.0), "{errs:?}");
+}
+
+#[test]
+fn xio_walk_parses_and_runs() {
+    let Some(d) = shared::shared_data() else { return };
+    let bytes = std::fs::read(d.join("xio-gait/short_walk.csv")).unwrap();
+    let rec = read_log(&bytes, &ReaderSettings::default()).unwrap();
+    assert_eq!(rec.kind, LogKind::XioCsv);
+    assert_eq!(rec.samples.len(), 2 * 16539);
+    let (t0, t1) = rec.time_span_s().unwrap();
+    assert!(t0 == 0.0 && (t1 - 41.6).abs() < 0.5, "{t1}");
+    let s = Replay::run(&rec, PipelineSettings::default()).summary();
+    assert!(s.final_x_m.is_finite() && s.final_y_m.is_finite());
+    // Duplicate time stamps in the file are rejected with a reason, not integrated.
+    assert!(s.rejected < 500, "{}", s.rejected);
+}
+
+#[test]
+fn eval_runs_over_every_ipin_trial() {
+    let Some(d) = shared::shared_data() else { return };
+    let mut files: Vec<_> = std::fs::read_dir(d.join("ipin2023")).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    assert_eq!(files.len(), 40);
+    let methods = default_methods();
+    let trials = files
+        .iter()
+        .map(|f| {
+            let rec = read_log(&std::fs::read(f).unwrap(), &ReaderSettings::default()).map_err(|e| e.to_string());
+            (f.display().to_string(), rec.and_then(|r| evaluate_recording(&r, &methods)))
+        })
+        .collect();
+    let report = build_report("start-pose", trials);
+    assert!(report.trials.iter().all(|t| t.error.is_none()));
+    let pdr = &report.methods["pdr"];
+    assert!(pdr.n > 400 && pdr.p50_m.is_finite() && pdr.p50_m < pdr.p90_m);
+}
