@@ -6,11 +6,13 @@ use crate::io::{read_log, ReaderSettings};
 use crate::pipeline::{Pipeline, PipelineSettings, Replay as CoreReplay};
 use crate::sample::{AccelSample, GyroSample, MagSample, Sample};
 use nalgebra::Vector3;
+use serde::Serialize as _;
 use wasm_bindgen::prelude::*;
 use web_sys::{CanvasRenderingContext2d, HtmlCanvasElement};
 
+/// Serialises to a plain JS object (maps as objects, not `Map`s).
 fn to_js<T: serde::Serialize>(v: &T) -> JsValue {
-    serde_wasm_bindgen::to_value(v).unwrap_or(JsValue::NULL)
+    v.serialize(&serde_wasm_bindgen::Serializer::json_compatible()).unwrap_or(JsValue::NULL)
 }
 
 /// Live navigation: push sensor samples as they arrive, read the state, draw the path.

@@ -1,0 +1,35 @@
+// Full test suite, in order, stopping at the first failure:
+//   1. cargo test --release                         native unit + integration tests
+//   2. cargo test --release --target wasm32-unknown-unknown --test wasm
+//                                                   wasm-bindgen-test in headless Node
+//                                                   (runner set in .cargo/config.toml)
+//   3. node scripts/build.mjs                       pkg/ for the browser
+//   4. cargo build --release --bin inav             CLI used as the reference by the browser tests
+//   5. node --test tests/browser/                   Playwright + Debian chromium
+import { run, isMain } from './util.mjs';
+import { build } from './build.mjs';
+
+const steps = [
+  ['native tests', () => run('cargo', ['test', '--release'])],
+  ['wasm tests (node)', () => run('cargo', ['test', '--release', '--target', 'wasm32-unknown-unknown', '--test', 'wasm'])],
+  ['build pkg/', () => build()],
+  ['build CLI', () => run('cargo', ['build', '--release', '--bin', 'inav'])],
+  ['browser tests', () => run(process.execPath, ['--test', 'tests/browser/'])],
+];
+
+export async function test() {
+  for (const [i, [name, fn]] of steps.entries()) {
+    const t0 = Date.now();
+    console.log(`\n=== [${i + 1}/${steps.length}] ${name} ===`);
+    await fn();
+    console.log(`=== [${i + 1}/${steps.length}] ${name}: ok (${((Date.now() - t0) / 1000).toFixed(1)} s) ===`);
+  }
+  console.log('\nall tests passed');
+}
+
+if (isMain(import.meta.url)) {
+  test().catch((err) => {
+    console.error(`\nFAILED: ${err.message}`);
+    process.exit(1);
+  });
+}

@@ -1,0 +1,354 @@
+// Browser tests of the demo page (www/) with the wasm build (pkg/), driven by
+// playwright-core in Debian's chromium (never a downloaded browser).
+//
+// Run with `node --test tests/browser/` after `node scripts/build.mjs` and
+// `cargo build --release --bin inav` (scripts/test.mjs does all of it; this
+// file also builds what is missing). Env: CHROMIUM_PATH overrides
+// /usr/bin/chromium, INAV_BIN the CLI path; CI=true turns a missing ../shared/data into a failure.
+import { after, before, describe, it } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import { existsSync, mkdtempSync, rmSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import path from 'node:path';
+import { chromium } from 'playwright-core';
+import { repoRoot, toolEnv } from '../../scripts/util.mjs';
+import { startServer } from '../../scripts/serve.mjs';
+import { build } from '../../scripts/build.mjs';
+
+const CHROMIUM = process.env.CHROMIUM_PATH || '/usr/bin/chromium';
+const INAV = process.env.INAV_BIN || path.join(repoRoot, 'target', 'release', process.platform === 'win32' ? 'inav.exe' : 'inav');
+const IPIN_LOG = path.resolve(repoRoot, '../shared/data/ipin2023/IPIN2023_T3_TrainingTrial01_repetition01.txt.gz');
+const HAVE_SHARED = existsSync(IPIN_LOG);
+const CI = process.env.CI === 'true';
+const MM = 1e-3;
+const WAIT_MS = 60_000;
+
+/** Run the native CLI and parse its one JSON object. */
+function cli(...args) {
+  const out = execFileSync(INAV, args, { cwd: repoRoot, encoding: 'utf8', maxBuffer: 64 << 20 });
+  try {
+    return JSON.parse(out.trim());
+  } catch (err) {
+    throw new Error(`inav ${args.join(' ')} printed no JSON object: ${err.message}\n${out.slice(0, 2000)}`);
+  }
+}
+
+let server;
+let baseUrl;
+let browser;
+let tmp;
+
+before(async () => {
+  if (!existsSync(path.join(repoRoot, 'pkg', 'inertial_nav.js'))) await build();
+  if (!existsSync(INAV)) {
+    execFileSync('cargo', ['build', '--release', '--bin', 'inav'], { cwd: repoRoot, env: toolEnv(), stdio: 'inherit' });
+  }
+  assert.ok(existsSync(CHROMIUM), `${CHROMIUM} is missing: apt-get install -y chromium`);
+
+  server = startServer(0, '127.0.0.1');
+  await new Promise((resolve, reject) => {
+    if (server.listening) return resolve();
+    server.once('listening', resolve);
+    server.once('error', reject);
+  });
+  // "localhost" is a secure context, as devicemotion needs.
+  baseUrl = `http://localhost:${server.address().port}`;
+
+  tmp = mkdtempSync(path.join(tmpdir(), 'inav-browser-'));
+  browser = await chromium.launch({
+    executablePath: CHROMIUM,
+    headless: true,
+    args: [
+      '--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic',
+    ],
+  });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await new Promise((resolve) => server.close(resolve));
+  if (tmp) rmSync(tmp, { recursive: true, force: true });
+});
+
+/** New page on the demo; collects uncaught page errors and console errors. */
+async function openPage(query = '?anim_s=1') {
+  const context = await browser.newContext({ viewport: { width: 900, height: 900 } });
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (err) => errors.push(`pageerror: ${err.message}`));
+  page.on('console', (msg) => {
+    if (msg.type() === 'error') errors.push(`console.error: ${msg.text()}`);
+  });
+  await page.goto(`${baseUrl}/${query}`);
+  await page.waitForFunction(() => window.inavReady === true || window.inavError, null, { timeout: WAIT_MS });
+  const initError = await page.evaluate(() => window.inavError);
+  assert.equal(initError, null, `page failed to start: ${initError}`);
+  return { page, errors, close: () => context.close() };
+}
+
+/** Wait until the replay of `source` has finished animating; returns inavFinal. */
+async function waitDone(page, source) {
+  await page.waitForFunction(
+    (src) => (window.inavDone === true && window.inavSource === src) || window.inavError,
+    source,
+    { timeout: WAIT_MS },
+  );
+  const { error, final } = await page.evaluate(() => ({ error: window.inavError, final: window.inavFinal }));
+  assert.equal(error, null, `replay of ${source} failed: ${error}`);
+  assert.ok(final && typeof final === 'object', 'window.inavFinal is not set');
+  return final;
+}
+
+/** Pixels of #track that differ from its most common colour (the background). */
+async function foregroundPixels(page) {
+  return page.evaluate(() => {
+    const c = document.getElementById('track');
+    const copy = document.createElement('canvas');
+    copy.width = c.width;
+    copy.height = c.height;
+    const ctx = copy.getContext('2d');
+    ctx.drawImage(c, 0, 0);
+    const px = new Uint32Array(ctx.getImageData(0, 0, copy.width, copy.height).data.buffer);
+    const counts = new Map();
+    for (const p of px) counts.set(p, (counts.get(p) || 0) + 1);
+    let bgCount = 0;
+    for (const n of counts.values()) bgCount = Math.max(bgCount, n);
+    return { total: px.length, foreground: px.length - bgCount, colours: counts.size, width: c.width, height: c.height };
+  });
+}
+
+function assertSamePosition(final, ref, what) {
+  for (const k of ['final_x_m', 'final_y_m']) {
+    assert.equal(typeof final[k], 'number', `${what}: inavFinal.${k} missing`);
+    assert.ok(Number.isFinite(ref[k]), `${what}: CLI ${k} missing`);
+    assert.ok(Math.abs(final[k] - ref[k]) <= MM, `${what}: ${k} browser ${final[k]} vs CLI ${ref[k]} (> 1 mm)`);
+  }
+  assert.equal(final.steps, ref.steps, `${what}: steps browser ${final.steps} vs CLI ${ref.steps}`);
+}
+
+/** Device-frame accelerationIncludingGravity (m/s^2) and rotation rate
+ * (deg/s) of a phone held in front of the body (pitched 35 deg, screen up),
+ * carried by a walker at 1.8 steps/s: vertical bounce of +-2.5 m/s^2 and a
+ * little lateral sway at half the step rate. Same function in the page. */
+const WALK_FN = `(t) => {
+  const g = 9.81, pitch = 35 * Math.PI / 180, f = 1.8;
+  const v = g + 2.5 * Math.sin(2 * Math.PI * f * t);
+  const sway = 0.6 * Math.sin(Math.PI * f * t);
+  return {
+    x: sway,
+    y: v * Math.sin(pitch) + 0.4 * Math.cos(2 * Math.PI * f * t),
+    z: v * Math.cos(pitch),
+    alpha: 2 * Math.sin(Math.PI * f * t),
+    beta: 1.5 * Math.cos(2 * Math.PI * f * t),
+    gamma: 0.5 * Math.sin(Math.PI * f * t),
+  };
+}`;
+
+describe('demo page', { timeout: 180_000 }, () => {
+  it('serves the page, the wasm with application/wasm and 404s', async () => {
+    const wasm = await fetch(`${baseUrl}/pkg/inertial_nav_bg.wasm`);
+    assert.equal(wasm.status, 200);
+    assert.equal(wasm.headers.get('content-type'), 'application/wasm');
+    const js = await fetch(`${baseUrl}/pkg/inertial_nav.js`);
+    assert.match(js.headers.get('content-type'), /^text\/javascript/);
+    const html = await fetch(`${baseUrl}/`);
+    assert.match(html.headers.get('content-type'), /^text\/html/);
+    assert.equal((await fetch(`${baseUrl}/nope.html`)).status, 404);
+    assert.equal((await fetch(`${baseUrl}/pkg/%2e%2e/Cargo.toml`)).status, 404);
+    assert.equal((await fetch(`${baseUrl}/%2e%2e/package.json`)).status, 404);
+  });
+
+  it('replays the synthetic walk like the native CLI', async () => {
+    const ref = cli('replay', '--synthetic', '--json');
+    const { page, errors, close } = await openPage();
+    try {
+      const final = await waitDone(page, 'synthetic');
+      assertSamePosition(final, ref, 'synthetic');
+      const px = await foregroundPixels(page);
+      assert.ok(px.width > 0 && px.height > 0, 'canvas has no size');
+      assert.ok(px.foreground > 200 && px.colours > 1, `canvas looks empty: ${JSON.stringify(px)}`);
+      // The finished drawing has the whole path: clearly more ink than the
+      // same replay drawn at its start time (landmarks and scale bar only).
+      const atStart = await page.evaluate(() => {
+        const c = document.getElementById('track');
+        const c2 = document.createElement('canvas');
+        c2.width = c.width;
+        c2.height = c.height;
+        const r = window.inavWasm.replaySynthetic();
+        try {
+          const s = r.summary();
+          r.draw(c2, (s instanceof Map ? s.get('start_t_s') : s.start_t_s));
+        } finally {
+          r.free();
+        }
+        const px = new Uint32Array(c2.getContext('2d').getImageData(0, 0, c2.width, c2.height).data.buffer);
+        const counts = new Map();
+        for (const p of px) counts.set(p, (counts.get(p) || 0) + 1);
+        return px.length - Math.max(...counts.values());
+      });
+      assert.ok(px.foreground > atStart + 500, `no path drawn: ${px.foreground} ink pixels at the end, ${atStart} at the start`);
+      const shown = Number(await page.textContent('#steps'));
+      assert.equal(shown, final.steps, '#steps does not show the final step count');
+      assert.equal(await page.textContent('#distance'), `${final.distance_m.toFixed(1)} m`);
+      assert.match(await page.textContent('#heading'), /\d/);
+      const status = await page.textContent('#status');
+      assert.doesNotMatch(status, /undefined|NaN/, `#status: ${status}`);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('replays a real IPIN log selected in the file input like the native CLI', {
+    skip: !HAVE_SHARED && !CI && `${IPIN_LOG} not found (fails instead when CI=true)`,
+  }, async () => {
+    assert.ok(HAVE_SHARED, `${IPIN_LOG} is missing`);
+    const ref = cli('replay', IPIN_LOG, '--json');
+    const { page, errors, close } = await openPage();
+    try {
+      await waitDone(page, 'synthetic');
+      await page.setInputFiles('#log-file', IPIN_LOG);
+      const final = await waitDone(page, path.basename(IPIN_LOG));
+      assertSamePosition(final, ref, 'IPIN log');
+      assert.ok(final.steps > 50, `only ${final.steps} steps in a 2-minute walk`);
+      const px = await foregroundPixels(page);
+      assert.ok(px.foreground > 200, `canvas looks empty: ${JSON.stringify(px)}`);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('shows the line of a malformed log in #error without crashing', async () => {
+    const lines = [
+      '% LogFile created by the \'GetSensorData\' App for Android.',
+      '% Accelerometer data: \t\'ACCE;AppTimestamp(s);SensorTimestamp(s);Acc_X(m/s^2);Acc_Y(m/s^2);Acc_Z(m/s^2);Accuracy(integer)\'',
+      '% Gyroscope data:     \t\'GYRO;AppTimestamp(s);SensorTimestamp(s);Gyr_X(rad/s);Gyr_Y(rad/s);Gyr_Z(rad/s);Accuracy(integer)\'',
+      '',
+    ];
+    for (let i = 0; lines.length < 11; i++) {
+      const t = (0.02 * i).toFixed(4);
+      const ts = (100 + 0.02 * i).toFixed(4);
+      lines.push(i % 2 ? `GYRO;${t};${ts};0.01000;-0.02000;0.00300;3` : `ACCE;${t};${ts};0.10000;5.62000;8.04000;3`);
+    }
+    lines.push('ACCE;0.2200;100.2200;abc;5.62000;8.04000;3'); // line 12
+    for (let i = 12; i < 20; i++) {
+      const t = (0.02 * i).toFixed(4);
+      lines.push(`ACCE;${t};${(100 + 0.02 * i).toFixed(4)};0.10000;5.62000;8.04000;3`);
+    }
+    const bad = path.join(tmp, 'malformed_log.txt');
+    writeFileSync(bad, lines.join('\n') + '\n');
+
+    const { page, errors, close } = await openPage();
+    try {
+      await waitDone(page, 'synthetic');
+      await page.setInputFiles('#log-file', bad);
+      await page.waitForFunction(() => window.inavError, null, { timeout: WAIT_MS });
+      const text = await page.textContent('#error');
+      assert.match(text, /line/i, `#error says: ${text}`);
+      assert.match(text, /line 12\b/, `#error should name line 12: ${text}`);
+      assert.equal(await page.isVisible('#error'), true, '#error is hidden');
+      // The page still works: the demo replays again.
+      await page.click('#replay-demo');
+      await waitDone(page, 'synthetic');
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('navigates live from dispatched devicemotion events', async () => {
+    const { page, errors, close } = await openPage();
+    try {
+      await page.click('#start-live');
+      await page.waitForFunction(() => window.inavLive && window.inavSource === 'live', null, { timeout: WAIT_MS });
+      // ~6.5 s of real time, one event every ~10 ms; the signal is a function
+      // of the event's own time stamp, so timer jitter does not matter.
+      const sent = await page.evaluate(async (walkSrc) => {
+        const walk = eval(walkSrc); // eslint-disable-line no-eval
+        const t0 = performance.now();
+        let n = 0;
+        while (performance.now() - t0 < 6500 && n < 700) {
+          const s = walk(performance.now() / 1000);
+          const ev = new DeviceMotionEvent('devicemotion', {
+            accelerationIncludingGravity: { x: s.x, y: s.y, z: s.z },
+            rotationRate: { alpha: s.alpha, beta: s.beta, gamma: s.gamma },
+            interval: 10,
+          });
+          window.dispatchEvent(ev);
+          n += 1;
+          await new Promise((r) => setTimeout(r, 10));
+        }
+        return n;
+      }, WALK_FN);
+      assert.ok(sent >= 400, `only ${sent} events dispatched`);
+      // Let at least one animation frame draw the live track.
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      const state = await page.evaluate(() => window.inavLive.state());
+      assert.ok(state.steps > 0, `no steps detected from ${sent} events: ${JSON.stringify(state)}`);
+      assert.ok(Math.hypot(state.x_m, state.y_m) > 0.5, `position did not move: ${JSON.stringify(state)}`);
+      assert.equal(Number(await page.textContent('#steps')), state.steps);
+      const px = await foregroundPixels(page);
+      assert.ok(px.foreground > 50, `live canvas looks empty: ${JSON.stringify(px)}`);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('Navigator.pushDeviceMotion with explicit time stamps: steps, distance, rejected samples', async () => {
+    const { page, errors, close } = await openPage('?anim_s=0');
+    try {
+      const r = await page.evaluate((walkSrc) => {
+        const walk = eval(walkSrc); // eslint-disable-line no-eval
+        const nav = new window.inavWasm.Navigator();
+        try {
+          let accepted = 0;
+          const n = 2000; // 20 s at 100 Hz
+          for (let i = 0; i < n; i++) {
+            const t = i / 100;
+            const s = walk(t);
+            if (nav.pushDeviceMotion(1000 + t * 1000, s.x, s.y, s.z, s.alpha, s.beta, s.gamma)) accepted += 1;
+          }
+          const before = nav.state();
+          // A sample whose sensors gave null, as the page passes it on.
+          const okMissing = nav.pushDeviceMotion(1000 + 20000, undefined, undefined, undefined, undefined, undefined, undefined);
+          const okNaN = nav.pushDeviceMotion(1000 + 20010, NaN, NaN, NaN, NaN, NaN, NaN);
+          const afterBad = nav.state();
+          const traj = nav.trajectory();
+          const kind = (v) => Object.prototype.toString.call(v);
+          const replay = window.inavWasm.replaySynthetic();
+          let shapes;
+          try {
+            shapes = { state: kind(nav.state()), summary: kind(replay.summary()), stateAt: kind(replay.stateAt(1)) };
+          } finally {
+            replay.free();
+          }
+          return { shapes, n, accepted, before, afterBad, okMissing, okNaN, trajLen: traj.length, trajIsF64: traj instanceof Float64Array };
+        } finally {
+          nav.free();
+        }
+      }, WALK_FN);
+      // The JS API hands out plain objects (not Maps): summary().final_x_m etc.
+      assert.deepEqual(r.shapes, { state: '[object Object]', summary: '[object Object]', stateAt: '[object Object]' },
+        'state()/summary()/stateAt() must return plain objects');
+      const expected = 1.8 * 20;
+      assert.equal(r.accepted, r.n, `clean samples were rejected: ${JSON.stringify(r)}`);
+      assert.ok(r.before.steps >= expected * 0.7 && r.before.steps <= expected * 1.15,
+        `expected ~${expected} steps in 20 s at 1.8 Hz, got ${r.before.steps}`);
+      assert.ok(r.before.distance_m > 0.3 * r.before.steps && r.before.distance_m < 1.2 * r.before.steps,
+        `implausible distance ${r.before.distance_m} m for ${r.before.steps} steps`);
+      assert.ok(Math.abs(r.before.t_s - 19.99) < 1e-6 || Math.abs(r.before.t_s - (1 + 19.99)) < 1e-6,
+        `state().t_s ${r.before.t_s} is not the last sample time`);
+      assert.equal(r.okMissing, false, 'a sample of nulls was accepted');
+      assert.equal(r.okNaN, false, 'a sample of NaNs was accepted');
+      assert.ok(r.afterBad.rejected >= r.before.rejected + 2, `rejected samples not counted: ${JSON.stringify(r)}`);
+      assert.ok(r.trajIsF64 && r.trajLen % 3 === 0 && r.trajLen >= 6, `trajectory(): ${r.trajLen} values`);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+});
