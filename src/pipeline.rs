@@ -6,7 +6,7 @@
 //! with its own settings; the pipeline only routes samples and keeps state. Per-sample work is
 //! constant time and allocation-free; the trajectory has a fixed capacity.
 
-use crate::attitude::{Madgwick, MadgwickSettings};
+use crate::attitude::{Gating, GatingSettings, Madgwick, MadgwickSettings};
 use crate::heading::{HeadingSettings, StepHeading};
 use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
 use crate::sample::{Recording, Sample};
@@ -15,17 +15,33 @@ use crate::stride::{FixedStride, FixedStrideSettings, StepLength};
 use nalgebra::Vector3;
 use serde::Serialize;
 
+/// Where the step heading comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HeadingSource {
+    /// The project's attitude filter.
+    #[default]
+    Filter,
+    /// The device's own orientation records (Android rotation vector, W3C
+    /// `deviceorientationabsolute`): a reference to compare the filter with.
+    Device,
+}
+
 /// Settings of the whole pipeline, one struct per stage.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PipelineSettings {
     /// Attitude filter.
     pub attitude: MadgwickSettings,
+    /// Which attitude corrections to trust per sample (accelerometer near g, undisturbed field).
+    pub gating: GatingSettings,
     /// Step detector.
     pub steps: StepDetectorSettings,
     /// Step length.
     pub stride: FixedStrideSettings,
     /// Step heading.
     pub heading: HeadingSettings,
+    /// Source of the heading. Default [`HeadingSource::Filter`].
+    pub heading_source: HeadingSource,
     /// Trajectory capacity, points (one per step plus the start). Default 100 000 (≈ 14 h of walking).
     pub trajectory_capacity: usize,
 }
@@ -34,9 +50,11 @@ impl Default for PipelineSettings {
     fn default() -> Self {
         Self {
             attitude: MadgwickSettings::default(),
+            gating: GatingSettings::default(),
             steps: StepDetectorSettings::default(),
             stride: FixedStrideSettings::default(),
             heading: HeadingSettings::default(),
+            heading_source: HeadingSource::Filter,
             trajectory_capacity: 100_000,
         }
     }
@@ -97,6 +115,7 @@ pub enum SampleRejected {
 pub struct Pipeline {
     settings: PipelineSettings,
     attitude: Madgwick,
+    gating: Gating,
     detector: StepDetector,
     stride: FixedStride,
     heading: StepHeading,
@@ -117,6 +136,7 @@ impl Pipeline {
         Self {
             settings,
             attitude: Madgwick::new(settings.attitude),
+            gating: Gating::new(settings.gating),
             detector: StepDetector::new(settings.steps),
             stride: FixedStride::new(settings.stride),
             heading: StepHeading::new(settings.heading),
@@ -182,8 +202,19 @@ impl Pipeline {
                     return Ok(None);
                 };
                 if let Some(t0) = prev {
-                    match self.attitude.update(&g.gyro_rps, &accel, self.mag.as_ref(), t - t0) {
-                        Ok(()) => self.heading.update(self.attitude.heading_rad()),
+                    let gate = if t > t0 {
+                        self.gating.decide(t, &self.attitude.quaternion_nwu(), &accel, self.mag.as_ref())
+                    } else {
+                        crate::attitude::gating::GateDecision { use_accel: true, use_mag: true }
+                    };
+                    let accel = gate.use_accel.then_some(&accel);
+                    let mag = self.mag.as_ref().filter(|_| gate.use_mag);
+                    match self.attitude.update_with(&g.gyro_rps, accel, mag, t - t0) {
+                        Ok(()) => {
+                            if self.settings.heading_source == HeadingSource::Filter {
+                                self.heading.update(self.attitude.heading_rad())
+                            }
+                        }
                         // A gap: restart integration from this sample, but report it.
                         Err(e) => {
                             self.gyro_t_s = Some(t);
@@ -200,7 +231,12 @@ impl Pipeline {
                 }
                 self.mag = Some(m.mag_ut);
             }
-            Sample::Orientation(_) | Sample::Landmark(_) => {}
+            Sample::Orientation(o) => {
+                if self.settings.heading_source == HeadingSource::Device {
+                    self.heading.update(crate::attitude::madgwick::forward_heading_rad(&o.device_to_enu));
+                }
+            }
+            Sample::Landmark(_) => {}
         }
         Ok(None)
     }
@@ -246,6 +282,11 @@ impl Pipeline {
     /// The attitude filter (for diagnostics).
     pub fn attitude(&self) -> &Madgwick {
         &self.attitude
+    }
+
+    /// The attitude gate (for diagnostics).
+    pub fn gating(&self) -> &Gating {
+        &self.gating
     }
 
     /// The step detector (for diagnostics).
@@ -298,12 +339,19 @@ pub struct ReplaySummary {
 impl Replay {
     /// Runs `recording` through a new pipeline with `settings`.
     pub fn run(recording: &Recording, settings: PipelineSettings) -> Self {
+        Self::run_with(recording, settings, |_, _| {})
+    }
+
+    /// Like [`Self::run`], calling `observe(pipeline, sample)` after every sample (for evaluations
+    /// that compare the state with reference records as the log goes by).
+    pub fn run_with(recording: &Recording, settings: PipelineSettings, mut observe: impl FnMut(&Pipeline, &Sample)) -> Self {
         let mut pipeline = Pipeline::new(settings);
         let mut steps = Vec::new();
         for s in &recording.samples {
             if let Ok(Some(ev)) = pipeline.push(s) {
                 steps.push(ev);
             }
+            observe(&pipeline, s);
         }
         let (start_t_s, end_t_s) = recording.time_span_s().unwrap_or((0.0, 0.0));
         Self { pipeline, steps, start_t_s, end_t_s }

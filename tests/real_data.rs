@@ -33,7 +33,7 @@ fn ipin_trial_parses_runs_and_scores_plausibly() {
     assert_eq!(s.rejected, 0);
 
     let res = evaluate_recording(&rec, &default_methods()).unwrap();
-    let errs: Vec<f64> = res[0].1.errors.iter().map(|e| e.error_m).collect();
+    let errs: Vec<f64> = res[0].landmarks.errors.iter().map(|e| e.error_m).collect();
     assert_eq!(errs.len(), 12);
     // The route is ~20 m across: a working pipeline stays within tens of metres.
     assert!(errs.iter().all(|e| e.is_finite() && *e < 30.0), "{errs:?}");
@@ -70,6 +70,20 @@ fn eval_runs_over_every_ipin_trial() {
         .collect();
     let report = build_report("start-pose", trials);
     assert!(report.trials.iter().all(|t| t.error.is_none()));
+    // Agreement with the phones' own attitude (Android rotation vector, AHRS records), one
+    // constant offset per trial removed, from landmark 1 on. Bound: both fuse the same
+    // magnetometer, so a working MARG filter should agree to ~10°; a frame or sign error gives
+    // RMS near 100° (uniformly wrong), and no magnetometer (IMU, gyro drift) measures ~28° here.
+    // 15° separates a working MARG from both failure modes.
+    let marg = report.methods["pdr-marg"].phone_heading_rms_deg.unwrap();
+    let imu = report.methods["pdr-imu"].phone_heading_rms_deg.unwrap();
+    println!("phone heading RMS: MARG {marg:.1}°, IMU {imu:.1}°");
+    assert!(marg < 15.0, "MARG vs phone heading RMS {marg:.1}°");
+    assert!(imu > marg, "the magnetometer must tie the heading to the phone's north: IMU {imu:.1}° vs MARG {marg:.1}°");
+    for m in ["pdr", "pdr-imu", "pdr-marg", "pdr-marg-dr", "pdr-phone-ahrs"] {
+        let h = report.methods[m].heading_error_deg.unwrap();
+        assert!(h.p50 <= h.p75 && h.p75 <= h.p90 && h.p90 < 90.0, "{m}: {h:?}");
+    }
     let pdr = &report.methods["pdr"];
-    assert!(pdr.n > 400 && pdr.p50_m.is_finite() && pdr.p50_m < pdr.p90_m);
+    assert!(pdr.landmarks.n > 400 && pdr.landmarks.p50_m.is_finite() && pdr.landmarks.p50_m < pdr.landmarks.p90_m);
 }

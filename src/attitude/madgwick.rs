@@ -165,8 +165,25 @@ impl Madgwick {
         mag_ut: Option<&Vector3<f64>>,
         dt_s: f64,
     ) -> Result<(), UpdateRejected> {
+        self.update_with(gyro_rps, Some(accel_mps2), mag_ut, dt_s)
+    }
+
+    /// One filter step with the corrections chosen by the caller: `accel_mps2 = None` integrates
+    /// the gyroscope only (e.g. while the accelerometer is far from g), `mag_ut = None` makes a
+    /// MARG filter do an IMU step (e.g. during a magnetic disturbance).
+    pub fn update_with(
+        &mut self,
+        gyro_rps: &Vector3<f64>,
+        accel_mps2: Option<&Vector3<f64>>,
+        mag_ut: Option<&Vector3<f64>>,
+        dt_s: f64,
+    ) -> Result<(), UpdateRejected> {
         let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
-        if !finite(gyro_rps) || !finite(accel_mps2) || mag_ut.is_some_and(|m| !finite(m)) || !dt_s.is_finite() {
+        if !finite(gyro_rps)
+            || accel_mps2.is_some_and(|a| !finite(a))
+            || mag_ut.is_some_and(|m| !finite(m))
+            || !dt_s.is_finite()
+        {
             self.diagnostics.rejected_non_finite += 1;
             return Err(UpdateRejected::NonFinite);
         }
@@ -182,6 +199,8 @@ impl Madgwick {
             }
             (MadgwickVariant::Imu, _) => None,
         };
+        let zero = Vector3::zeros();
+        let accel_mps2 = accel_mps2.unwrap_or(&zero);
         if !self.initialised {
             if let Some(q0) = attitude_from_sensors(accel_mps2, mag) {
                 self.q = *q0.quaternion();

@@ -1,3 +1,5 @@
 //! Attitude estimation: the orientation of the device in the navigation frame.
+pub mod gating;
 pub mod madgwick;
+pub use gating::{Gating, GatingSettings};
 pub use madgwick::{Madgwick, MadgwickSettings, MadgwickVariant};

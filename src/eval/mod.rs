@@ -1,5 +1,6 @@
 //! Accuracy evaluation against ground truth: landmark errors and their statistics.
 pub mod geo;
+pub mod heading;
 pub mod landmarks;
 pub mod report;
 pub mod stats;

@@ -1,18 +1,36 @@
 //! The evaluation report printed by `inav eval --json` (a stable interface: extend, don't break).
+use super::heading::{rms, segment_heading_errors_deg, HeadingStats, OffsetFreeDifference, SegmentSettings};
 use super::landmarks::{evaluate_start_pose, LandmarkResult};
 use super::stats::ErrorStats;
+use crate::attitude::madgwick::forward_heading_rad;
+use crate::attitude::MadgwickVariant;
 use crate::pipeline::{PipelineSettings, Replay};
-use crate::sample::Recording;
+use crate::sample::{Recording, Sample};
 use serde::Serialize;
 use std::collections::BTreeMap;
+
+/// Statistics of one method on one trial or on all of them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MethodReport {
+    /// Landmark errors.
+    #[serde(flatten)]
+    pub landmarks: ErrorStats,
+    /// Absolute error of the mean walking heading per landmark segment, after alignment.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heading_error_deg: Option<HeadingStats>,
+    /// RMS difference between this method's attitude heading and the phone's own (AHRS records),
+    /// one constant offset per trial removed, from landmark 1 on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub phone_heading_rms_deg: Option<f64>,
+}
 
 /// Per-trial result.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrialReport {
     /// File name as given.
     pub file: String,
-    /// Error statistics per method.
-    pub methods: BTreeMap<String, ErrorStats>,
+    /// Statistics per method.
+    pub methods: BTreeMap<String, MethodReport>,
     /// Why the trial could not be scored, if so.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
@@ -23,8 +41,8 @@ pub struct TrialReport {
 pub struct EvalReport {
     /// Protocol name, e.g. `start-pose`.
     pub protocol: String,
-    /// Statistics per method over all landmarks of all scored trials.
-    pub methods: BTreeMap<String, ErrorStats>,
+    /// Statistics per method over all landmarks (segments, samples) of all scored trials.
+    pub methods: BTreeMap<String, MethodReport>,
     /// One entry per input file.
     pub trials: Vec<TrialReport>,
 }
@@ -38,36 +56,102 @@ pub struct Method {
     pub settings: PipelineSettings,
 }
 
-/// The methods evaluated today.
+/// The methods evaluated today: the default pipeline (`pdr`), its attitude variants, and the
+/// same pipeline steered by the phone's own orientation (`pdr-phone-ahrs`, a reference).
 pub fn default_methods() -> Vec<Method> {
-    vec![Method { name: "pdr", settings: PipelineSettings::default() }]
+    let base = PipelineSettings::default();
+    let mut imu = base;
+    imu.attitude.variant = MadgwickVariant::Imu;
+    let mut marg = base;
+    marg.attitude.variant = MadgwickVariant::Marg;
+    marg.gating.mag_gating = false;
+    let mut marg_dr = base;
+    marg_dr.attitude.variant = MadgwickVariant::Marg;
+    marg_dr.gating.mag_gating = true;
+    let mut phone = base;
+    phone.heading_source = crate::pipeline::HeadingSource::Device;
+    vec![
+        Method { name: "pdr", settings: base },
+        Method { name: "pdr-phone-ahrs", settings: phone },
+        Method { name: "pdr-imu", settings: imu },
+        Method { name: "pdr-marg", settings: marg },
+        Method { name: "pdr-marg-dr", settings: marg_dr },
+    ]
 }
 
-/// Scores one recording with every method; returns the per-method landmark results.
-pub fn evaluate_recording(rec: &Recording, methods: &[Method]) -> Result<Vec<(&'static str, LandmarkResult)>, String> {
+/// What one method gave on one recording.
+#[derive(Debug, Clone)]
+pub struct MethodOutcome {
+    /// Method name.
+    pub name: &'static str,
+    /// Landmark errors and the aligned path.
+    pub landmarks: LandmarkResult,
+    /// Signed walking-heading errors per segment, degrees.
+    pub heading_errors_deg: Vec<f64>,
+    /// Offset-free attitude heading differences to the phone's AHRS, degrees (empty without AHRS).
+    pub phone_residuals_deg: Vec<f64>,
+}
+
+/// Scores one recording with every method.
+pub fn evaluate_recording(rec: &Recording, methods: &[Method]) -> Result<Vec<MethodOutcome>, String> {
     let landmarks = rec.landmarks();
+    let t_first = landmarks.first().map_or(f64::NEG_INFINITY, |l| l.t_s);
     methods
         .iter()
         .map(|m| {
-            let replay = Replay::run(rec, m.settings);
-            evaluate_start_pose(replay.pipeline.trajectory(), &landmarks).map(|r| (m.name, r)).map_err(|e| e.to_string())
+            let mut phone = OffsetFreeDifference::new();
+            let replay = Replay::run_with(rec, m.settings, |p, s| {
+                if let Sample::Orientation(o) = s {
+                    if o.t_s >= t_first && p.attitude().is_initialised() {
+                        phone.push(p.attitude().heading_rad(), forward_heading_rad(&o.device_to_enu));
+                    }
+                }
+            });
+            let lm = evaluate_start_pose(replay.pipeline.trajectory(), &landmarks).map_err(|e| e.to_string())?;
+            let heading_errors_deg =
+                segment_heading_errors_deg(&replay.steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
+            Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg() })
         })
         .collect()
 }
 
+#[derive(Default)]
+struct Pool {
+    landmark_m: Vec<f64>,
+    heading_deg: Vec<f64>,
+    phone_deg: Vec<f64>,
+}
+
+impl Pool {
+    fn report(&self) -> Option<MethodReport> {
+        Some(MethodReport {
+            landmarks: ErrorStats::from_errors(&self.landmark_m)?,
+            heading_error_deg: HeadingStats::from_errors_deg(&self.heading_deg),
+            phone_heading_rms_deg: (!self.phone_deg.is_empty()).then(|| rms(&self.phone_deg)),
+        })
+    }
+}
+
 /// Builds a report from per-trial outcomes (`Err` = trial that could not be read or scored).
-pub fn build_report(protocol: &str, trials: Vec<(String, Result<Vec<(&'static str, LandmarkResult)>, String>)>) -> EvalReport {
-    let mut pooled: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+pub fn build_report(protocol: &str, trials: Vec<(String, Result<Vec<MethodOutcome>, String>)>) -> EvalReport {
+    let mut pooled: BTreeMap<String, Pool> = BTreeMap::new();
     let mut out = Vec::new();
     for (file, res) in trials {
         match res {
             Ok(results) => {
                 let mut methods = BTreeMap::new();
-                for (name, r) in results {
-                    let errs: Vec<f64> = r.errors.iter().map(|e| e.error_m).collect();
-                    pooled.entry(name.to_string()).or_default().extend(&errs);
-                    if let Some(s) = ErrorStats::from_errors(&errs) {
-                        methods.insert(name.to_string(), s);
+                for r in results {
+                    let trial = Pool {
+                        landmark_m: r.landmarks.errors.iter().map(|e| e.error_m).collect(),
+                        heading_deg: r.heading_errors_deg,
+                        phone_deg: r.phone_residuals_deg,
+                    };
+                    let all = pooled.entry(r.name.to_string()).or_default();
+                    all.landmark_m.extend(&trial.landmark_m);
+                    all.heading_deg.extend(&trial.heading_deg);
+                    all.phone_deg.extend(&trial.phone_deg);
+                    if let Some(s) = trial.report() {
+                        methods.insert(r.name.to_string(), s);
                     }
                 }
                 out.push(TrialReport { file, methods, error: None });
@@ -75,6 +159,6 @@ pub fn build_report(protocol: &str, trials: Vec<(String, Result<Vec<(&'static st
             Err(e) => out.push(TrialReport { file, methods: BTreeMap::new(), error: Some(e) }),
         }
     }
-    let methods = pooled.into_iter().filter_map(|(k, v)| ErrorStats::from_errors(&v).map(|s| (k, s))).collect();
+    let methods = pooled.into_iter().filter_map(|(k, v)| v.report().map(|s| (k, s))).collect();
     EvalReport { protocol: protocol.to_string(), methods, trials: out }
 }

@@ -128,7 +128,8 @@ fn run(cli: Cli) -> Result<(), String> {
             for f in &files {
                 let res = load(f, rate).and_then(|rec| evaluate_recording(&rec, &methods));
                 if let (Some(dir), Ok(results)) = (&svg, &res) {
-                    for (name, r) in results {
+                    for o in results {
+                        let (name, r) = (o.name, &o.landmarks);
                         let est: Vec<(f64, f64)> = r.aligned_path.iter().map(|p| (p.1, p.2)).collect();
                         let lms: Vec<(f64, f64)> = r.landmarks_en.iter().map(|p| (p.1, p.2)).collect();
                         let stem = f.file_name().map(|s| s.to_string_lossy().replace(".txt.gz", "").replace(".txt", "")).unwrap_or_default();
@@ -145,12 +146,20 @@ fn run(cli: Cli) -> Result<(), String> {
                 for t in &report.trials {
                     match (&t.error, t.methods.get("pdr")) {
                         (Some(e), _) => println!("{}: {e}", t.file),
-                        (None, Some(s)) => println!("{}: n {} mean {:.2} m p50 {:.2} p90 {:.2}", t.file, s.n, s.mean_m, s.p50_m, s.p90_m),
+                        (None, Some(s)) => println!("{}: n {} mean {:.2} m p50 {:.2} p90 {:.2}", t.file, s.landmarks.n, s.landmarks.mean_m, s.landmarks.p50_m, s.landmarks.p90_m),
                         _ => println!("{}: no landmarks scored", t.file),
                     }
                 }
-                for (m, s) in &report.methods {
-                    println!("{m} ({}): n {} mean {:.2} m p50 {:.2} p75 {:.2} p90 {:.2} max {:.2}", report.protocol, s.n, s.mean_m, s.p50_m, s.p75_m, s.p90_m, s.max_m);
+                for (m, r) in &report.methods {
+                    let s = &r.landmarks;
+                    print!("{m} ({}): n {} mean {:.2} m p50 {:.2} p75 {:.2} p90 {:.2} max {:.2}", report.protocol, s.n, s.mean_m, s.p50_m, s.p75_m, s.p90_m, s.max_m);
+                    if let Some(h) = r.heading_error_deg {
+                        print!(" | heading p50 {:.1}° p75 {:.1}° p90 {:.1}°", h.p50, h.p75, h.p90);
+                    }
+                    if let Some(p) = r.phone_heading_rms_deg {
+                        print!(" | vs phone RMS {p:.1}°");
+                    }
+                    println!();
                 }
             }
             Ok(())
