@@ -24,8 +24,9 @@ pub struct MagneticReference {
 /// Settings of the gate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GatingSettings {
-    /// Largest `| |a| − g |` with which the accelerometer still corrects, m/s². Default 1.5
-    /// (walking bounce peaks are 2-4 m/s²; at rest or slow motion it stays under 0.5).
+    /// Largest `| |a| − g |` with which the accelerometer still corrects, m/s². Default 3.0:
+    /// above the 2-3 m/s² bounce of ordinary handheld walking, so that only shocks and swings are
+    /// gated (1.5 gated half of every gait cycle and was worse on the tuning routes 01, 02, 21-23).
     pub accel_tolerance_mps2: f64,
     /// Gravity, m/s². Default 9.81.
     pub gravity_mps2: f64,
@@ -47,7 +48,7 @@ pub struct GatingSettings {
 impl Default for GatingSettings {
     fn default() -> Self {
         Self {
-            accel_tolerance_mps2: 1.5,
+            accel_tolerance_mps2: 3.0,
             gravity_mps2: 9.81,
             mag_gating: true,
             mag_norm_tolerance: 0.15,
@@ -213,7 +214,7 @@ mod tests {
     fn accelerometer_far_from_g_is_gated() {
         let mut g = Gating::new(GatingSettings::default());
         assert!(g.decide(0.0, &flat(), &Vector3::new(0.0, 0.0, 9.9), None).use_accel);
-        assert!(!g.decide(0.0, &flat(), &Vector3::new(0.0, 3.0, 12.5), None).use_accel);
+        assert!(!g.decide(0.0, &flat(), &Vector3::new(0.0, 5.0, 14.5), None).use_accel);
         assert!(!g.decide(0.0, &flat(), &Vector3::new(f64::NAN, 0.0, 9.8), None).use_accel);
     }
 }
