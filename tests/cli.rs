@@ -74,3 +74,16 @@ fn eval_prints_the_schema() {
     }
     assert!(v["trials"][0]["file"].as_str().unwrap().ends_with(".txt.gz"));
 }
+
+#[test]
+fn eval_start_position_scores_from_landmark_two() {
+    let Some(d) = shared::shared_data() else { return };
+    let f = d.join("ipin2023/IPIN2023_T3_TrainingTrial01_repetition01.txt.gz");
+    let (code, out, err) = inav(&["eval", f.to_str().unwrap(), "--json", "--protocol", "start-position", "--declination", "4.0"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["protocol"], "start-position");
+    // 14 landmarks: start-position scores 2..14, start-pose 3..14.
+    assert_eq!(v["methods"]["pdr-marg"]["n"], 13);
+    assert!(v["methods"]["pdr-marg"]["heading_error_deg"]["p50"].is_number());
+}

@@ -1,10 +1,15 @@
-//! Landmark error protocol `start-pose` (IPIN logs and the synthetic walk).
+//! Landmark error protocols (IPIN logs and the synthetic walk).
 //!
-//! Landmarks are converted to east/north metres around the first landmark. The estimated path
-//! is translated so that it is at landmark 1 at landmark 1's time, then rotated about that point
-//! so that its displacement between the times of landmarks 1 and 2 points along the true bearing
-//! from landmark 1 to landmark 2 (no scale fitting). The error is the Euclidean distance at
-//! every landmark from the third on, at the landmark's time stamp.
+//! Landmarks are converted to east/north metres around the first landmark, and the estimated
+//! path is translated so that it is at landmark 1 at landmark 1's time. Then:
+//! * `start-pose`: the path is rotated about that point so that its displacement between the
+//!   times of landmarks 1 and 2 points along the true bearing from landmark 1 to landmark 2 (no
+//!   scale fitting); errors are scored at every landmark from the third on;
+//! * `start-position`: only landmark 1's position is given; the heading is the filter's own,
+//!   referenced to magnetic north, turned to true north by the magnetic declination (map north =
+//!   true north); errors are scored at landmarks 2..N.
+//!
+//! The error is the Euclidean distance at the landmark's time stamp.
 
 use super::geo::LocalTangent;
 use crate::position::Trajectory;
@@ -50,21 +55,58 @@ pub enum EvalError {
     EmptyTrajectory,
 }
 
+/// A landmark protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Protocol {
+    /// Start position and the bearing of the first segment given.
+    StartPose,
+    /// Start position given; heading from the magnetometer-referenced attitude.
+    StartPosition {
+        /// Magnetic declination at the site, rad, east of true north positive (IPIN site: +4.0°).
+        declination_rad: f64,
+    },
+}
+
+impl Protocol {
+    /// Name in reports: `start-pose` or `start-position`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Protocol::StartPose => "start-pose",
+            Protocol::StartPosition { .. } => "start-position",
+        }
+    }
+}
+
 /// Scores `trajectory` against `landmarks` with the `start-pose` protocol.
 pub fn evaluate_start_pose(trajectory: &Trajectory, landmarks: &[Landmark]) -> Result<LandmarkResult, EvalError> {
-    if landmarks.len() < 3 {
+    evaluate(trajectory, landmarks, Protocol::StartPose)
+}
+
+/// Scores `trajectory` against `landmarks` with `protocol`.
+pub fn evaluate(trajectory: &Trajectory, landmarks: &[Landmark], protocol: Protocol) -> Result<LandmarkResult, EvalError> {
+    let min = match protocol {
+        Protocol::StartPose => 3,
+        Protocol::StartPosition { .. } => 2,
+    };
+    if landmarks.len() < min {
         return Err(EvalError::TooFewLandmarks(landmarks.len()));
     }
-    let (l1, l2) = (landmarks[0], landmarks[1]);
+    let l1 = landmarks[0];
     let tangent = LocalTangent::new(l1.lat_deg, l1.lon_deg);
     let en: Vec<(f64, f64)> = landmarks.iter().map(|l| tangent.to_en(l.lat_deg, l.lon_deg)).collect();
     let p1 = trajectory.position_at(l1.t_s).ok_or(EvalError::EmptyTrajectory)?;
-    let p2 = trajectory.position_at(l2.t_s).ok_or(EvalError::EmptyTrajectory)?;
-    let est_bearing = (p2.1 - p1.1).atan2(p2.0 - p1.0);
-    let true_bearing = (en[1].1 - en[0].1).atan2(en[1].0 - en[0].0);
-    // With no displacement between the first two landmarks there is nothing to align: no rotation.
-    let moved = (p2.0 - p1.0).hypot(p2.1 - p1.1) > 0.0;
-    let rotation_rad = if moved { true_bearing - est_bearing } else { 0.0 };
+    let (rotation_rad, skip) = match protocol {
+        Protocol::StartPose => {
+            let p2 = trajectory.position_at(landmarks[1].t_s).ok_or(EvalError::EmptyTrajectory)?;
+            let est_bearing = (p2.1 - p1.1).atan2(p2.0 - p1.0);
+            let true_bearing = (en[1].1 - en[0].1).atan2(en[1].0 - en[0].0);
+            // With no displacement between the first two landmarks there is nothing to align.
+            let moved = (p2.0 - p1.0).hypot(p2.1 - p1.1) > 0.0;
+            (if moved { true_bearing - est_bearing } else { 0.0 }, 2)
+        }
+        // True azimuth = magnetic azimuth + D; ENU angles run counter-clockwise, hence −D.
+        Protocol::StartPosition { declination_rad } => (-declination_rad, 1),
+    };
     let (c, s) = (rotation_rad.cos(), rotation_rad.sin());
     let align = |p: (f64, f64)| {
         let (dx, dy) = (p.0 - p1.0, p.1 - p1.1);
@@ -73,7 +115,7 @@ pub fn evaluate_start_pose(trajectory: &Trajectory, landmarks: &[Landmark]) -> R
     let errors = landmarks
         .iter()
         .zip(&en)
-        .skip(2)
+        .skip(skip)
         .map(|(l, &t)| {
             let e = align(trajectory.position_at(l.t_s).unwrap_or(p1));
             LandmarkError { index: l.index, t_s: l.t_s, true_en_m: t, est_en_m: e, error_m: (e.0 - t.0).hypot(e.1 - t.1) }
@@ -95,6 +137,25 @@ pub fn evaluate_start_pose(trajectory: &Trajectory, landmarks: &[Landmark]) -> R
 mod tests {
     use super::*;
     use crate::position::TrajectoryPoint;
+
+    #[test]
+    fn start_position_turns_magnetic_to_true_north() {
+        let tangent = LocalTangent::new(49.0, 11.0);
+        let (lat_deg, lon_deg) = tangent.to_geodetic(0.0, 0.0);
+        let l1 = Landmark { t_s: 0.0, index: 1, lat_deg, lon_deg, floor: 0 };
+        // Walking to true north with declination +4° (magnetic north 4° east of true north).
+        let d = 4f64.to_radians();
+        let (lat_deg, lon_deg) = tangent.to_geodetic(0.0, 10.0);
+        let l2 = Landmark { t_s: 10.0, index: 2, lat_deg, lon_deg, floor: 0 };
+        let mut traj = Trajectory::with_capacity(4);
+        // Magnetic azimuth of true north = −D: in ENU angles, 90° + D.
+        let th = std::f64::consts::FRAC_PI_2 + d;
+        traj.push(TrajectoryPoint { t_s: 0.0, x_m: 0.0, y_m: 0.0 });
+        traj.push(TrajectoryPoint { t_s: 10.0, x_m: 10.0 * th.cos(), y_m: 10.0 * th.sin() });
+        let r = evaluate(&traj, &[l1, l2], Protocol::StartPosition { declination_rad: d }).unwrap();
+        assert_eq!(r.errors.len(), 1);
+        assert!(r.errors[0].error_m < 1e-6, "{:?}", r.errors);
+    }
 
     #[test]
     fn rotated_but_exact_path_scores_zero() {

@@ -1,6 +1,6 @@
 //! The evaluation report printed by `inav eval --json` (a stable interface: extend, don't break).
 use super::heading::{rms, segment_heading_errors_deg, HeadingStats, OffsetFreeDifference, SegmentSettings};
-use super::landmarks::{evaluate_start_pose, LandmarkResult};
+use super::landmarks::{evaluate, LandmarkResult, Protocol};
 use super::stats::ErrorStats;
 use crate::attitude::madgwick::forward_heading_rad;
 use crate::attitude::MadgwickVariant;
@@ -92,8 +92,13 @@ pub struct MethodOutcome {
     pub phone_residuals_deg: Vec<f64>,
 }
 
-/// Scores one recording with every method.
+/// Scores one recording with every method (protocol `start-pose`).
 pub fn evaluate_recording(rec: &Recording, methods: &[Method]) -> Result<Vec<MethodOutcome>, String> {
+    evaluate_recording_with(rec, methods, Protocol::StartPose)
+}
+
+/// Scores one recording with every method under `protocol`.
+pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Protocol) -> Result<Vec<MethodOutcome>, String> {
     let landmarks = rec.landmarks();
     let t_first = landmarks.first().map_or(f64::NEG_INFINITY, |l| l.t_s);
     methods
@@ -107,7 +112,7 @@ pub fn evaluate_recording(rec: &Recording, methods: &[Method]) -> Result<Vec<Met
                     }
                 }
             });
-            let lm = evaluate_start_pose(replay.pipeline.trajectory(), &landmarks).map_err(|e| e.to_string())?;
+            let lm = evaluate(replay.pipeline.trajectory(), &landmarks, protocol).map_err(|e| e.to_string())?;
             let heading_errors_deg =
                 segment_heading_errors_deg(&replay.steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
             Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg() })

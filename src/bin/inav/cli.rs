@@ -1,6 +1,7 @@
 //! Command line: `inav replay`, `inav eval`. A client of the library's public API only.
 use clap::{Parser, Subcommand};
-use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording};
+use inertial_nav::eval::landmarks::Protocol;
+use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with};
 use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::pipeline::{PipelineSettings, Replay};
 use inertial_nav::sample::Recording;
@@ -45,9 +46,13 @@ enum Command {
         /// Print one JSON object (the stable interface).
         #[arg(long)]
         json: bool,
-        /// Landmark protocol.
-        #[arg(long, default_value = "start-pose", value_parser = ["start-pose"])]
+        /// Landmark protocol: `start-pose` (start position and first bearing given) or
+        /// `start-position` (start position only; heading from the magnetometer).
+        #[arg(long, default_value = "start-pose", value_parser = ["start-pose", "start-position"])]
         protocol: String,
+        /// Magnetic declination at the site, degrees east (IPIN 2023 site: +4.0), for `start-position`.
+        #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_negative_numbers = true)]
+        declination: f64,
         /// Write one SVG per trial (estimate over landmarks) into this folder.
         #[arg(long, value_name = "DIR")]
         svg: Option<PathBuf>,
@@ -119,14 +124,18 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Eval { files, json, protocol, svg, rate } => {
+        Command::Eval { files, json, protocol, declination, svg, rate } => {
+            let proto = match protocol.as_str() {
+                "start-position" => Protocol::StartPosition { declination_rad: declination.to_radians() },
+                _ => Protocol::StartPose,
+            };
             let methods = default_methods();
             if let Some(dir) = &svg {
                 std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
             }
             let mut trials = Vec::new();
             for f in &files {
-                let res = load(f, rate).and_then(|rec| evaluate_recording(&rec, &methods));
+                let res = load(f, rate).and_then(|rec| evaluate_recording_with(&rec, &methods, proto));
                 if let (Some(dir), Ok(results)) = (&svg, &res) {
                     for o in results {
                         let (name, r) = (o.name, &o.landmarks);
@@ -139,7 +148,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 }
                 trials.push((f.display().to_string(), res));
             }
-            let report = build_report(&protocol, trials);
+            let report = build_report(proto.name(), trials);
             if json {
                 println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
             } else {
