@@ -74,4 +74,70 @@ mod tests {
         assert!(svg.starts_with("<svg") && svg.contains("polyline"));
         assert!(trajectory_svg(&TrajectoryFigure::default()).is_ok());
     }
+    #[test]
+    fn renders_a_cdf() {
+        let svg = error_cdf_svg("cdf", &[("a".into(), vec![1.0, 2.0, f64::NAN]), ("b".into(), vec![])]).unwrap();
+        assert!(svg.contains("polyline"));
+    }
+}
+
+/// Renders empirical CDFs of errors (metres), one curve per named set, to an SVG document.
+pub fn error_cdf_svg(title: &str, curves: &[(String, Vec<f64>)]) -> Result<String, String> {
+    const COLORS: [RGBColor; 8] = [
+        RGBColor(21, 101, 192),
+        RGBColor(198, 40, 40),
+        RGBColor(46, 125, 50),
+        RGBColor(239, 108, 0),
+        RGBColor(106, 27, 154),
+        RGBColor(0, 131, 143),
+        RGBColor(93, 64, 55),
+        RGBColor(96, 96, 96),
+    ];
+    let sorted: Vec<(&str, Vec<f64>)> = curves
+        .iter()
+        .map(|(n, v)| {
+            let mut v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+            v.sort_by(f64::total_cmp);
+            (n.as_str(), v)
+        })
+        .collect();
+    // x range up to the largest 95th percentile, so that one outlier does not squash the plot.
+    let x_max = sorted
+        .iter()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(_, v)| v[((v.len() - 1) as f64 * 0.95) as usize])
+        .fold(1.0f64, f64::max)
+        * 1.2;
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (760, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(44)
+            .build_cartesian_2d(0.0..x_max, 0.0..1.0)
+            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().x_desc("error (m)").y_desc("fraction of landmarks").draw().map_err(|e| e.to_string())?;
+        for (i, (name, v)) in sorted.iter().enumerate() {
+            let c = COLORS[i % COLORS.len()];
+            let n = v.len().max(1) as f64;
+            let pts = v.iter().enumerate().flat_map(|(k, &x)| [(x, k as f64 / n), (x, (k + 1) as f64 / n)]);
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(*name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.85))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(out)
 }

@@ -5,7 +5,7 @@ use inertial_nav::eval::report::{build_report, default_methods, evaluate_recordi
 use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::pipeline::{PipelineSettings, Replay};
 use inertial_nav::sample::Recording;
-use inertial_nav::svg::{trajectory_svg, TrajectoryFigure};
+use inertial_nav::svg::{error_cdf_svg, trajectory_svg, TrajectoryFigure};
 use inertial_nav::synthetic;
 use std::path::{Path, PathBuf};
 
@@ -134,6 +134,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
             }
             let mut trials = Vec::new();
+            let mut cdf: Vec<(String, Vec<f64>)> = Vec::new();
             for f in &files {
                 let res = load(f, rate).and_then(|rec| evaluate_recording_with(&rec, &methods, proto));
                 if let (Some(dir), Ok(results)) = (&svg, &res) {
@@ -146,7 +147,22 @@ fn run(cli: Cli) -> Result<(), String> {
                         write_svg(&dir.join(format!("{stem}_{name}.svg")), &TrajectoryFigure { title: &title, estimate: &est, truth: &lms, landmarks: &lms })?;
                     }
                 }
+                if let Ok(results) = &res {
+                    for o in results {
+                        let e = o.landmarks.errors.iter().map(|e| e.error_m);
+                        match cdf.iter_mut().find(|(n, _)| n == o.name) {
+                            Some((_, v)) => v.extend(e),
+                            None => cdf.push((o.name.to_string(), e.collect())),
+                        }
+                    }
+                }
                 trials.push((f.display().to_string(), res));
+            }
+            if let Some(dir) = &svg {
+                let title = format!("landmark error CDF, {} trials, protocol {}", files.len(), proto.name());
+                let doc = error_cdf_svg(&title, &cdf)?;
+                let p = dir.join(format!("cdf_{}.svg", proto.name()));
+                std::fs::write(&p, doc).map_err(|e| format!("{}: {e}", p.display()))?;
             }
             let report = build_report(proto.name(), trials);
             if json {
