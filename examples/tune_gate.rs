@@ -6,7 +6,7 @@ use inertial_nav::pipeline::PipelineSettings;
 fn main() {
     let files: Vec<String> = std::env::args().skip(1).collect();
     let recs: Vec<_> = files.iter().map(|f| read_log(&std::fs::read(f).unwrap(), &ReaderSettings::default()).unwrap()).collect();
-    for (nt, dt, at) in [(0.15, 8.0, 1.5), (0.15, 8.0, 3.0), (0.15, 8.0, 100.0), (0.1, 5.0, 3.0)] {
+    for (nt, dt, at) in [(0.15, 8.0, 1.5), (0.15, 8.0, 3.0), (0.15, 8.0, 100.0)] {
         let mut s = PipelineSettings::default();
         s.gating.mag_norm_tolerance = nt;
         s.gating.mag_dip_tolerance_rad = f64::to_radians(dt);

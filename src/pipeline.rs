@@ -11,7 +11,7 @@ use crate::heading::{HeadingSettings, StepHeading};
 use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
 use crate::sample::{Recording, Sample};
 use crate::steps::{StepDetector, StepDetectorSettings};
-use crate::stride::{FixedStride, FixedStrideSettings, StepLength};
+use crate::stride::{StepLength, Stride, StrideSettings};
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -36,8 +36,8 @@ pub struct PipelineSettings {
     pub gating: GatingSettings,
     /// Step detector.
     pub steps: StepDetectorSettings,
-    /// Step length.
-    pub stride: FixedStrideSettings,
+    /// Step length (model and its settings). Default: fixed 0.7 m.
+    pub stride: StrideSettings,
     /// Step heading.
     pub heading: HeadingSettings,
     /// Source of the heading. Default [`HeadingSource::Filter`].
@@ -52,7 +52,7 @@ impl Default for PipelineSettings {
             attitude: MadgwickSettings::default(),
             gating: GatingSettings::default(),
             steps: StepDetectorSettings::default(),
-            stride: FixedStrideSettings::default(),
+            stride: StrideSettings::default(),
             heading: HeadingSettings::default(),
             heading_source: HeadingSource::Filter,
             trajectory_capacity: 100_000,
@@ -117,7 +117,7 @@ pub struct Pipeline {
     attitude: Madgwick,
     gating: Gating,
     detector: StepDetector,
-    stride: FixedStride,
+    stride: Stride,
     heading: StepHeading,
     position: RhoTheta,
     trajectory: Trajectory,
@@ -138,7 +138,7 @@ impl Pipeline {
             attitude: Madgwick::new(settings.attitude),
             gating: Gating::new(settings.gating),
             detector: StepDetector::new(settings.steps),
-            stride: FixedStride::new(settings.stride),
+            stride: Stride::new(&settings.stride),
             heading: StepHeading::new(settings.heading),
             position: RhoTheta::new(0.0, 0.0),
             trajectory: Trajectory::with_capacity(settings.trajectory_capacity),
@@ -184,6 +184,11 @@ impl Pipeline {
                 self.start_at(t);
                 self.accel = Some((t, a.accel_mps2));
                 self.t_s = t;
+                // The stride model sees the vertical linear acceleration once an attitude exists.
+                if self.attitude.is_initialised() {
+                    let up = self.attitude.linear_accel_enu(&a.accel_mps2, self.settings.stride.gravity_mps2).z;
+                    self.stride.update(t, up);
+                }
                 if let Some(step) = self.detector.update(t, a.accel_mps2.norm()) {
                     return Ok(Some(self.complete_step(step.t_s)));
                 }
@@ -287,6 +292,11 @@ impl Pipeline {
     /// The attitude gate (for diagnostics).
     pub fn gating(&self) -> &Gating {
         &self.gating
+    }
+
+    /// The step-length model (for diagnostics).
+    pub fn stride(&self) -> &Stride {
+        &self.stride
     }
 
     /// The step detector (for diagnostics).

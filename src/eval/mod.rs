@@ -1,4 +1,5 @@
 //! Accuracy evaluation against ground truth: landmark errors and their statistics.
+pub mod distance;
 pub mod geo;
 pub mod heading;
 pub mod landmarks;

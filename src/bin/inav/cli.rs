@@ -37,6 +37,8 @@ enum Command {
         /// Step length, m.
         #[arg(long, value_name = "M")]
         step_length: Option<f64>,
+        #[command(flatten)]
+        stride: crate::stride::ReplayStrideArgs,
     },
     /// Score logs with ground truth (IPIN landmarks): landmark error statistics.
     Eval {
@@ -59,7 +61,11 @@ enum Command {
         /// Sample rate for logs with no time column, Hz.
         #[arg(long, value_name = "HZ")]
         rate: Option<f64>,
+        #[command(flatten)]
+        stride: crate::stride::EvalStrideArgs,
     },
+    /// Step-length models: calibrate K on training logs, report distance and landmark errors.
+    StrideEval(crate::stride::StrideEvalArgs),
 }
 
 fn load(path: &Path, rate: Option<f64>) -> Result<Recording, String> {
@@ -86,7 +92,7 @@ pub fn main() -> i32 {
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
-        Command::Replay { file, synthetic: synth, json, svg, rate, step_length } => {
+        Command::Replay { file, synthetic: synth, json, svg, rate, step_length, stride } => {
             let (rec, truth) = match (file, synth) {
                 (None, true) => {
                     let w = synthetic::default_walk();
@@ -99,6 +105,11 @@ fn run(cli: Cli) -> Result<(), String> {
             let mut settings = PipelineSettings::default();
             if let Some(l) = step_length {
                 settings.stride.step_length_m = l;
+            }
+            if let Some(k) = crate::stride::apply_replay(&stride, &mut settings, &rec)? {
+                // Keep stdout one JSON object with --json.
+                let line = format!("k          {k:.4} ({} model, calibrated on this walk)", stride.stride.name());
+                if json { eprintln!("{line}") } else { println!("{line}") }
             }
             let replay = Replay::run(&rec, settings);
             let s = replay.summary();
@@ -124,12 +135,13 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Eval { files, json, protocol, declination, svg, rate } => {
+        Command::Eval { files, json, protocol, declination, svg, rate, stride } => {
             let proto = match protocol.as_str() {
                 "start-position" => Protocol::StartPosition { declination_rad: declination.to_radians() },
                 _ => Protocol::StartPose,
             };
-            let methods = default_methods();
+            let mut methods = default_methods();
+            methods.extend(crate::stride::eval_methods(&stride, rate)?);
             if let Some(dir) = &svg {
                 std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
             }
@@ -189,5 +201,6 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
+        Command::StrideEval(args) => crate::stride::stride_eval(&args),
     }
 }

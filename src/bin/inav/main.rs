@@ -1,6 +1,8 @@
 //! `inav`: the native command line client of the `inertial_nav` library.
 #[cfg(not(target_arch = "wasm32"))]
 mod cli;
+#[cfg(not(target_arch = "wasm32"))]
+mod stride;
 
 fn main() {
     #[cfg(not(target_arch = "wasm32"))]
