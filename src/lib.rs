@@ -13,6 +13,7 @@
 //! * [`pipeline`]: the stages wired together (sample in → state and trajectory out);
 //! * [`synthetic`]: a generated walk with exact ground truth;
 //! * [`eval`]: landmark error protocols and statistics.
+//! * [`foot`]: foot-mounted IMU dead reckoning between zero-velocity (stance) phases.
 //!
 //! Frames and units are documented once, in [`sample`]: device frame of Android / W3C
 //! DeviceMotion (x right, y up the screen, z out of the screen), navigation frame
@@ -33,6 +34,7 @@
 
 pub mod attitude;
 pub mod eval;
+pub mod foot;
 pub mod heading;
 pub mod io;
 pub mod pipeline;

@@ -66,6 +66,32 @@ enum Command {
     },
     /// Step-length models: calibrate K on training logs, report distance and landmark errors.
     StrideEval(crate::stride::StrideEvalArgs),
+    /// Foot-mounted IMU dead reckoning (zero-velocity updates) with loop-closure metrics.
+    Foot {
+        /// Log file (x-io CSV, or any log with accelerometer and gyroscope).
+        file: PathBuf,
+        /// Print the summary as one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Integration method.
+        #[arg(long, default_value = "eskf", value_parser = ["zupt", "eskf", "eskf-smooth"])]
+        method: String,
+        /// Sample rate for logs with no time column, Hz.
+        #[arg(long, value_name = "HZ")]
+        rate: Option<f64>,
+        /// Write the horizontal trajectory as SVG.
+        #[arg(long, value_name = "OUT.svg")]
+        svg: Option<PathBuf>,
+        /// Stance detector.
+        #[arg(long, default_value = "shoe", value_parser = ["shoe", "magnitude"])]
+        detector: String,
+        /// SHOE detector threshold (default: the library's).
+        #[arg(long, value_name = "GAMMA")]
+        shoe_threshold: Option<f64>,
+        /// Also apply zero-angular-rate updates in stance (Kalman filter).
+        #[arg(long)]
+        zaru: bool,
+    },
 }
 
 fn load(path: &Path, rate: Option<f64>) -> Result<Recording, String> {
@@ -92,6 +118,9 @@ pub fn main() -> i32 {
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
+        Command::Foot { file, json, method, rate, svg, detector, shoe_threshold, zaru } => {
+            crate::foot::run(&crate::foot::FootArgs { file: &file, json, method: &method, rate, svg: svg.as_deref(), detector: &detector, shoe_threshold, zaru })
+        }
         Command::Replay { file, synthetic: synth, json, svg, rate, step_length, stride } => {
             let (rec, truth) = match (file, synth) {
                 (None, true) => {

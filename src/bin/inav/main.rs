@@ -3,6 +3,7 @@
 mod cli;
 #[cfg(not(target_arch = "wasm32"))]
 mod stride;
+mod foot;
 
 fn main() {
     #[cfg(not(target_arch = "wasm32"))]

@@ -1,0 +1,118 @@
+//! Foot-mounted dead reckoning on the x-io Gait-Tracking walks (`../shared/data/xio-gait`, read
+//! in place, never copied): closed loops, so the distance between the first and the last
+//! position is the error. Reference: the x-io authors' own pipeline ends 0.082 m (short walk,
+//! ~25 m) and 0.421 m (long walk, ~60 m) from its start.
+//!
+//! Honesty protocol: every setting is a published default (OpenShoe filter and SHOE detector,
+//! x-io's gyroscope offset time constant) except two choices made on `short_walk` only (the SHOE
+//! threshold kept at OpenShoe's 3·10⁴, zero-angular-rate updates off); `long_walk` is held out.
+//! Bounds on closure are the x-io figures where we beat them, else the measured value with a
+//! small margin for numeric changes (regression bounds), each with the reason.
+#![cfg(not(target_arch = "wasm32"))]
+#[path = "common/shared.rs"]
+mod shared;
+
+use inertial_nav::foot::{track_log, FootMethod, FootResult, FootSettings};
+use inertial_nav::io::{read_log, ReaderSettings};
+use inertial_nav::sample::Recording;
+
+fn load(name: &str) -> Option<Recording> {
+    let d = shared::shared_data()?;
+    let bytes = std::fs::read(d.join("xio-gait").join(name)).unwrap();
+    Some(read_log(&bytes, &ReaderSettings::default()).unwrap())
+}
+
+fn run(rec: &Recording, method: FootMethod, smooth: bool) -> FootResult {
+    track_log(rec, &FootSettings { method, smooth, ..Default::default() })
+}
+
+/// Checks shared by every method: path length near the README's figure, plausible strides,
+/// duplicated rows rejected (and nothing else).
+fn check_walk(r: &FootResult, approx_path_m: f64, duplicate_rows: u64) {
+    let m = &r.summary;
+    // The README gives the paths as "~25 m" / "~60 m": accept ±15 %.
+    for (what, v) in [("path", m.path_m), ("strides", m.stride_distance_m)] {
+        assert!((v - approx_path_m).abs() < 0.15 * approx_path_m, "{}: {what} {v} m", m.method);
+    }
+    // Same-foot strides of walking adults are 1.1-1.8 m: a miscounted stance phase (a split
+    // stance, a missed one) moves the mean out of that band.
+    let stride = m.stride_distance_m / (m.steps - 1) as f64;
+    assert!((1.1..=1.8).contains(&stride), "{}: {} steps, mean stride {stride} m", m.method, m.steps);
+    // Each duplicated row (same time stamp, same values) is one accelerometer and one gyroscope
+    // sample with dt = 0; the files have no other defect (largest gap 18 ms < max_dt_s).
+    assert_eq!(r.diagnostics.rejected_dt, 2 * duplicate_rows, "{}", m.method);
+    assert_eq!(r.diagnostics.rejected(), 2 * duplicate_rows, "{}", m.method);
+    assert!(m.closure_m.is_finite() && m.closure_3d_m >= m.closure_m);
+}
+
+#[test]
+fn short_walk_closes() {
+    let Some(rec) = load("short_walk.csv") else { return };
+    // 205 rows of short_walk.csv repeat the previous row's time stamp.
+    let reset = run(&rec, FootMethod::ZuptReset, false);
+    let eskf = run(&rec, FootMethod::Eskf, false);
+    let smooth = run(&rec, FootMethod::Eskf, true);
+    for r in [&reset, &eskf, &smooth] {
+        check_walk(r, 25.0, 205);
+    }
+    // The Kalman filter beats the published 0.082 m (measured 0.045 m).
+    assert!(eskf.summary.closure_m <= 0.082, "{:?}", eskf.summary);
+    // The reset method does not (measured 0.129 m): its swing attitude is gyroscope-only and
+    // nothing corrects yaw or the accelerometer. Regression bound.
+    assert!(reset.summary.closure_m <= 0.15, "{:?}", reset.summary);
+    check_smoother(&eskf, &smooth);
+}
+
+#[test]
+fn long_walk_closes_held_out() {
+    let Some(rec) = load("long_walk.csv") else { return };
+    // 252 rows of long_walk.csv repeat the previous row's time stamp.
+    let reset = run(&rec, FootMethod::ZuptReset, false);
+    let eskf = run(&rec, FootMethod::Eskf, false);
+    let smooth = run(&rec, FootMethod::Eskf, true);
+    for r in [&reset, &eskf, &smooth] {
+        check_walk(r, 60.0, 252);
+    }
+    // The reset method beats the published 0.421 m (measured 0.115 m): it learns the gyroscope
+    // bias in the two ~12 s standing periods.
+    assert!(reset.summary.closure_m <= 0.421, "{:?}", reset.summary);
+    // The Kalman filter does not (measured 0.50 m): without zero-angular-rate updates the
+    // vertical component of the gyroscope bias is unobservable and yaw drifts over 70 s.
+    // (With `zaru` it measures 0.335 m, but short_walk, the tuning file, preferred it off.)
+    // Regression bound.
+    assert!(eskf.summary.closure_m <= 0.6, "{:?}", eskf.summary);
+    check_smoother(&eskf, &smooth);
+}
+
+/// RTS smoothing leaves the end point as filtered (the smoothed last state is the filtered
+/// one) and the start at rest, so the closure is the filter's; it removes the position jumps of
+/// the zero-velocity corrections, so the per-sample path gets shorter and closer to the strides.
+fn check_smoother(eskf: &FootResult, smooth: &FootResult) {
+    let (f, s) = (&eskf.summary, &smooth.summary);
+    assert!((f.closure_m - s.closure_m).abs() < 1e-3, "{f:?} {s:?}");
+    assert!(s.path_m < f.path_m, "{f:?} {s:?}");
+    assert!((s.path_m - s.stride_distance_m).abs() < (f.path_m - f.stride_distance_m).abs(), "{f:?} {s:?}");
+    assert_eq!(eskf.points.len(), smooth.points.len());
+}
+
+#[test]
+fn cli_prints_foot_json_and_svg() {
+    let Some(d) = shared::shared_data() else { return };
+    let file = d.join("xio-gait/short_walk.csv");
+    let svg = std::env::temp_dir().join(format!("inav-foot-{}.svg", std::process::id()));
+    for method in ["zupt", "eskf", "eskf-smooth"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_inav"))
+            .args(["foot", file.to_str().unwrap(), "--json", "--method", method, "--svg", svg.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        for k in ["closure_m", "path_m", "duration_s"] {
+            assert!(v[k].as_f64().is_some_and(f64::is_finite), "{method}: {k} in {v}");
+        }
+        assert!(v["steps"].as_u64().is_some_and(|s| s > 1), "{method}: {v}");
+        assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    }
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_inav")).args(["foot", "/nonexistent.csv"]).output().unwrap();
+    assert!(!bad.status.success());
+}
