@@ -10,7 +10,7 @@ use crate::attitude::{Gating, GatingSettings, Madgwick, MadgwickSettings};
 use crate::heading::{HeadingSettings, StepHeading};
 use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
 use crate::sample::{Recording, Sample};
-use crate::steps::{StepDetector, StepDetectorSettings};
+use crate::steps::{StepDetector, StepDetectorSettings, StepMethod, WindowedStepDetector, WindowedStepSettings};
 use crate::stride::{StepLength, Stride, StrideSettings};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -34,8 +34,12 @@ pub struct PipelineSettings {
     pub attitude: MadgwickSettings,
     /// Which attitude corrections to trust per sample (accelerometer near g, undisturbed field).
     pub gating: GatingSettings,
-    /// Step detector.
+    /// Step detector (thesis), used when `step_method` is [`StepMethod::Thesis`].
     pub steps: StepDetectorSettings,
+    /// Which step detector runs. Default [`StepMethod::Thesis`].
+    pub step_method: StepMethod,
+    /// Windowed step detector, used when `step_method` is [`StepMethod::Windowed`].
+    pub windowed_steps: WindowedStepSettings,
     /// Step length (model and its settings). Default: fixed 0.7 m.
     pub stride: StrideSettings,
     /// Step heading.
@@ -52,6 +56,8 @@ impl Default for PipelineSettings {
             attitude: MadgwickSettings::default(),
             gating: GatingSettings::default(),
             steps: StepDetectorSettings::default(),
+            step_method: StepMethod::default(),
+            windowed_steps: WindowedStepSettings::default(),
             stride: StrideSettings::default(),
             heading: HeadingSettings::default(),
             heading_source: HeadingSource::Filter,
@@ -117,6 +123,7 @@ pub struct Pipeline {
     attitude: Madgwick,
     gating: Gating,
     detector: StepDetector,
+    windowed: Option<WindowedStepDetector>,
     stride: Stride,
     heading: StepHeading,
     position: RhoTheta,
@@ -138,6 +145,10 @@ impl Pipeline {
             attitude: Madgwick::new(settings.attitude),
             gating: Gating::new(settings.gating),
             detector: StepDetector::new(settings.steps),
+            windowed: match settings.step_method {
+                StepMethod::Windowed => Some(WindowedStepDetector::new(settings.windowed_steps)),
+                StepMethod::Thesis => None,
+            },
             stride: Stride::new(&settings.stride),
             heading: StepHeading::new(settings.heading),
             position: RhoTheta::new(0.0, 0.0),
@@ -189,7 +200,11 @@ impl Pipeline {
                     let up = self.attitude.linear_accel_enu(&a.accel_mps2, self.settings.stride.gravity_mps2).z;
                     self.stride.update(t, up);
                 }
-                if let Some(step) = self.detector.update(t, a.accel_mps2.norm()) {
+                let step = match &mut self.windowed {
+                    Some(w) => w.update(t, &a.accel_mps2),
+                    None => self.detector.update(t, a.accel_mps2.norm()),
+                };
+                if let Some(step) = step {
                     return Ok(Some(self.complete_step(step.t_s)));
                 }
             }
@@ -299,9 +314,14 @@ impl Pipeline {
         &self.stride
     }
 
-    /// The step detector (for diagnostics).
+    /// The thesis step detector (for diagnostics; idle when `step_method` is windowed).
     pub fn step_detector(&self) -> &StepDetector {
         &self.detector
+    }
+
+    /// The windowed step detector, when `step_method` selects it (for diagnostics).
+    pub fn windowed_step_detector(&self) -> Option<&WindowedStepDetector> {
+        self.windowed.as_ref()
     }
 
     /// Trajectory: the start point and one point per step.

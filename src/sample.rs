@@ -129,6 +129,9 @@ pub enum LogKind {
     XioCsv,
     /// The project's synthetic walk.
     Synthetic,
+    /// Headerless accelerometer CSV (`timestamp, ax, ay, az`, or the Oxford
+    /// `timestamp, accuracy, ax, ay, az`), see [`crate::io::accel_csv`].
+    AccelCsv,
 }
 
 impl Recording {

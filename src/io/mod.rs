@@ -4,6 +4,7 @@
 //! bytes come from a dropped file. Gzip input is recognised by its magic number and decompressed
 //! on the fly. Every failure is a [`ParseError`] naming the line; no reader panics.
 
+pub mod accel_csv;
 pub mod getsensordata;
 pub mod xio;
 
@@ -94,10 +95,13 @@ pub fn detect_kind(bytes: &[u8]) -> Result<crate::sample::LogKind, ParseError> {
             LogKind::GetSensorData
         } else if l.to_ascii_lowercase().contains("gyroscope") {
             LogKind::XioCsv
+        } else if accel_csv::looks_like(l) {
+            LogKind::AccelCsv
         } else {
             return Err(ParseError::new(
                 n,
-                "unrecognised log format (expected a GetSensorData log or an x-io CSV)",
+                "unrecognised log format (expected a GetSensorData log, an x-io CSV or a headerless \
+                 timestamp,ax,ay,az CSV)",
             ));
         });
         Ok(false)
@@ -109,6 +113,7 @@ pub fn detect_kind(bytes: &[u8]) -> Result<crate::sample::LogKind, ParseError> {
 pub fn read_log(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, ParseError> {
     match detect_kind(bytes)? {
         crate::sample::LogKind::XioCsv => xio::read(bytes, settings),
+        crate::sample::LogKind::AccelCsv => accel_csv::read(bytes),
         _ => getsensordata::read(bytes),
     }
 }

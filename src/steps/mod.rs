@@ -5,9 +5,55 @@
 //! the remaining signal above `threshold_mps2`, at least `min_interval_s` after the previous step.
 //! A peak is confirmed when the signal falls back below `threshold_mps2 · release_fraction`, so
 //! each step is reported a fraction of a step late, with the peak's own time stamp.
+//!
+//! This is the thesis baseline. [`windowed`] holds a position-robust windowed peak detector
+//! (after the Oxford step counter); [`StepMethod`] selects one of the two in
+//! [`crate::pipeline::PipelineSettings`] (default: the thesis detector).
+
+#[cfg(not(target_arch = "wasm32"))]
+pub mod oxford;
+pub mod windowed;
+
+pub use windowed::{WindowedStepDetector, WindowedStepSettings};
 
 use crate::signal::{Ewma, MovingAverage};
 use serde::Serialize;
+
+/// Which step detector a pipeline runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StepMethod {
+    /// [`StepDetector`]: the thesis detector (moving average, EWMA baseline, fixed threshold).
+    #[default]
+    Thesis,
+    /// [`WindowedStepDetector`]: windowed peak detection with a threshold relative to the local
+    /// score statistics (Oxford-style), robust to the carrying position.
+    Windowed,
+}
+
+impl StepMethod {
+    /// Both methods, thesis first.
+    pub const ALL: [StepMethod; 2] = [StepMethod::Thesis, StepMethod::Windowed];
+
+    /// The method's name as the CLI and reports write it (`thesis`, `windowed`).
+    pub fn name(self) -> &'static str {
+        match self {
+            StepMethod::Thesis => "thesis",
+            StepMethod::Windowed => "windowed",
+        }
+    }
+}
+
+impl std::str::FromStr for StepMethod {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "thesis" => Ok(StepMethod::Thesis),
+            "windowed" => Ok(StepMethod::Windowed),
+            other => Err(format!("unknown step detector '{other}' (expected thesis or windowed)")),
+        }
+    }
+}
 
 /// Settings of the step detector.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -144,5 +190,27 @@ mod tests {
         }
         assert!(d.update(10.0, f64::NAN).is_none());
         assert_eq!(d.diagnostics().rejected, 1);
+    }
+}
+
+#[cfg(test)]
+mod selection_tests {
+    use super::*;
+    use crate::pipeline::{PipelineSettings, Replay};
+
+    #[test]
+    fn pipeline_default_is_thesis_and_both_count_the_synthetic_walk() {
+        let settings = PipelineSettings::default();
+        assert_eq!(settings.step_method, StepMethod::Thesis);
+        let walk = crate::synthetic::default_walk();
+        for m in StepMethod::ALL {
+            let replay = Replay::run(&walk.recording, PipelineSettings { step_method: m, ..settings });
+            let n = replay.pipeline.state().steps;
+            assert_eq!(replay.pipeline.windowed_step_detector().is_some(), m == StepMethod::Windowed);
+            // Start-up (first stats window) and the last step's look-ahead may cost a step each.
+            assert!(n.abs_diff(walk.true_steps) <= 2, "{}: {n} vs {}", m.name(), walk.true_steps);
+        }
+        assert_eq!("Windowed".parse::<StepMethod>(), Ok(StepMethod::Windowed));
+        assert!("magic".parse::<StepMethod>().is_err());
     }
 }

@@ -1,4 +1,4 @@
-//! Command line: `inav replay`, `inav eval`. A client of the library's public API only.
+//! Command line: `inav replay`, `inav eval`, `inav steps`. A client of the library's public API only.
 use clap::{Parser, Subcommand};
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with};
@@ -92,6 +92,8 @@ enum Command {
         #[arg(long)]
         zaru: bool,
     },
+    /// Count steps in an accelerometer log, or score the step detectors on the Oxford traces.
+    Steps(crate::steps::StepsArgs),
 }
 
 fn load(path: &Path, rate: Option<f64>) -> Result<Recording, String> {
@@ -231,5 +233,6 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::StrideEval(args) => crate::stride::stride_eval(&args),
+        Command::Steps(args) => crate::steps::run(args),
     }
 }

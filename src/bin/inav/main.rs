@@ -2,8 +2,11 @@
 #[cfg(not(target_arch = "wasm32"))]
 mod cli;
 #[cfg(not(target_arch = "wasm32"))]
-mod stride;
 mod foot;
+#[cfg(not(target_arch = "wasm32"))]
+mod steps;
+#[cfg(not(target_arch = "wasm32"))]
+mod stride;
 
 fn main() {
     #[cfg(not(target_arch = "wasm32"))]
