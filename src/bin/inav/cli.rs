@@ -42,9 +42,13 @@ enum Command {
     },
     /// Score logs with ground truth (IPIN landmarks): landmark error statistics.
     Eval {
-        /// Log files.
+        /// Log files: IPIN GetSensorData logs (landmark errors), foot-mounted x-io CSVs (loop
+        /// closure) and `oxford-steps` folders (step counts against `stats.csv`).
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Kind of every input, or `auto` to detect each one.
+        #[arg(long, default_value = "auto", value_parser = ["auto", "ipin", "foot", "oxford-steps"])]
+        kind: String,
         /// Print one JSON object (the stable interface).
         #[arg(long)]
         json: bool,
@@ -166,7 +170,19 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Eval { files, json, protocol, declination, svg, rate, stride } => {
+        Command::Eval { files, kind, json, protocol, declination, svg, rate, stride } => {
+            // Split the inputs by kind: landmark logs go through the method table below.
+            let mut foot_files = Vec::new();
+            let mut oxford_dirs = Vec::new();
+            let mut landmark_files = Vec::new();
+            for f in files {
+                match classify(&f, &kind)? {
+                    InputKind::Landmarks => landmark_files.push(f),
+                    InputKind::Foot => foot_files.push(f),
+                    InputKind::OxfordSteps => oxford_dirs.push(f),
+                }
+            }
+            let files = landmark_files;
             let proto = match protocol.as_str() {
                 "start-position" => Protocol::StartPosition { declination_rad: declination.to_radians() },
                 _ => Protocol::StartPose,
@@ -208,9 +224,28 @@ fn run(cli: Cli) -> Result<(), String> {
                 std::fs::write(&p, doc).map_err(|e| format!("{}: {e}", p.display()))?;
             }
             let report = build_report(proto.name(), trials);
+            let foot = foot_files.iter().map(|f| foot_trial(f, rate)).collect::<Result<Vec<_>, _>>()?;
+            let steps = oxford_dirs.iter().map(|d| crate::steps::eval_oxford(d)).collect::<Result<Vec<_>, _>>()?;
             if json {
-                println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
+                let mut v = serde_json::to_value(&report).map_err(|e| e.to_string())?;
+                if !foot.is_empty() {
+                    v["foot"] = serde_json::to_value(&foot).map_err(|e| e.to_string())?;
+                }
+                if let [one] = steps.as_slice() {
+                    v["step_counts"] = serde_json::to_value(one).map_err(|e| e.to_string())?;
+                } else if !steps.is_empty() {
+                    v["step_counts"] = serde_json::to_value(&steps).map_err(|e| e.to_string())?;
+                }
+                println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
             } else {
+                for t in &foot {
+                    for (m, s) in &t.methods {
+                        println!("{} ({m}): closure {:.3} m, path {:.2} m, {} steps", t.file, s.closure_m, s.path_m, s.steps);
+                    }
+                }
+                for r in &steps {
+                    println!("{}", serde_json::to_string(r).map_err(|e| e.to_string())?);
+                }
                 for t in &report.trials {
                     match (&t.error, t.methods.get("pdr")) {
                         (Some(e), _) => println!("{}: {e}", t.file),
@@ -235,4 +270,52 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::StrideEval(args) => crate::stride::stride_eval(&args),
         Command::Steps(args) => crate::steps::run(args),
     }
+}
+
+/// What `inav eval` does with an input.
+enum InputKind {
+    Landmarks,
+    Foot,
+    OxfordSteps,
+}
+
+fn classify(path: &Path, kind: &str) -> Result<InputKind, String> {
+    Ok(match kind {
+        "ipin" => InputKind::Landmarks,
+        "foot" => InputKind::Foot,
+        "oxford-steps" => InputKind::OxfordSteps,
+        _ if path.is_dir() => InputKind::OxfordSteps,
+        _ => {
+            let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            match inertial_nav::io::detect_kind(&bytes) {
+                Ok(inertial_nav::sample::LogKind::XioCsv) => InputKind::Foot,
+                _ => InputKind::Landmarks,
+            }
+        }
+    })
+}
+
+/// One foot-mounted log scored by every foot method.
+#[derive(serde::Serialize)]
+struct FootTrial {
+    file: String,
+    methods: std::collections::BTreeMap<String, inertial_nav::foot::offline::FootSummary>,
+}
+
+fn foot_trial(path: &Path, rate: Option<f64>) -> Result<FootTrial, String> {
+    use inertial_nav::foot::{offline::track_log, FootMethod, FootSettings};
+    let rec = load(path, rate)?;
+    let mut methods = std::collections::BTreeMap::new();
+    for (name, method, smooth, zaru) in [
+        ("zupt-reset", FootMethod::ZuptReset, false, false),
+        ("eskf", FootMethod::Eskf, false, false),
+        ("eskf-smooth", FootMethod::Eskf, true, false),
+        ("eskf-zaru", FootMethod::Eskf, false, true),
+    ] {
+        let mut s = FootSettings::default();
+        (s.method, s.smooth) = (method, smooth);
+        s.eskf.zaru = zaru;
+        methods.insert(name.to_string(), track_log(&rec, &s).summary);
+    }
+    Ok(FootTrial { file: path.display().to_string(), methods })
 }
