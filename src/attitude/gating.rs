@@ -60,6 +60,13 @@ impl Default for GatingSettings {
     }
 }
 
+impl GatingSettings {
+    /// A gate that trusts every sample: plain Madgwick.
+    pub fn disabled() -> Self {
+        Self { accel_tolerance_mps2: f64::INFINITY, mag_gating: false, ..Self::default() }
+    }
+}
+
 /// Which corrections to apply to this update.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct GateDecision {

@@ -10,6 +10,17 @@
 //! With the IMU variant, yaw has no absolute reference (it starts at the initial attitude).
 //!
 //! Integration uses the true interval of each sample, not a nominal rate.
+//!
+//! # Agreement with `ahrs`
+//! On the same inputs the state equals `ahrs.filters.Madgwick.updateIMU` / `updateMARG`
+//! (ahrs 0.4.0) to rounding (max component difference ~1e-14 over the 41 s x-io short walk, see
+//! `tests/ahrs_agreement.rs` and `scripts/ahrs_reference.py`). Deliberate differences, none of
+//! which occurs in that recording: an all-zero gyroscope still gets the accelerometer/magnetometer
+//! correction here (ahrs returns `q` unchanged); dt ≤ 0 or above `max_dt_s` and non-finite inputs
+//! are rejected and counted (ahrs integrates or propagates NaN); a sensor-initialised filter
+//! takes the sensors' attitude on its first update without integrating the interval before it.
+//! Like the original, the correction is evaluated at the previous state against the current
+//! measurement, so while turning the state runs up to one sample (ω·dt) ahead.
 
 use nalgebra::{Quaternion, Rotation3, SMatrix, SVector, Unit, UnitQuaternion, Vector3};
 use serde::Serialize;
@@ -68,8 +79,10 @@ pub struct MadgwickDiagnostics {
     pub rejected_dt: u64,
     /// Updates that had no usable accelerometer (zero norm): gyroscope only.
     pub gyro_only: u64,
-    /// MARG updates that fell back to IMU because the magnetometer read zero.
+    /// MARG updates that fell back to IMU because the magnetometer read zero (or was absent).
     pub mag_unusable: u64,
+    /// Updates rejected because the integrated state overflowed `f64` (absurdly large inputs).
+    pub rejected_overflow: u64,
 }
 
 /// Why an update was not applied.
@@ -81,6 +94,9 @@ pub enum UpdateRejected {
     /// dt was not in `(0, max_dt_s]`.
     #[error("sample interval out of range")]
     Dt,
+    /// The inputs were finite but so large that the integrated state overflowed.
+    #[error("numeric overflow")]
+    Overflow,
 }
 
 /// Madgwick filter state.
@@ -113,10 +129,13 @@ impl Madgwick {
         &self.settings
     }
 
-    /// Sets the state (NWU convention) and marks the filter initialised.
-    pub fn set_quaternion_nwu(&mut self, q: UnitQuaternion<f64>) {
-        self.q = *q.quaternion();
+    /// Sets the state (NWU convention, renormalised) and marks the filter initialised.
+    /// A non-finite or zero quaternion is refused ([`UpdateRejected::NonFinite`]), state unchanged.
+    pub fn set_quaternion_nwu(&mut self, q: UnitQuaternion<f64>) -> Result<(), UpdateRejected> {
+        let q = unit_quaternion(q.quaternion()).ok_or(UpdateRejected::NonFinite)?;
+        self.q = q;
         self.initialised = true;
+        Ok(())
     }
 
     /// True once an attitude has been set or estimated.
@@ -126,7 +145,9 @@ impl Madgwick {
 
     /// Raw state: rotation device → NWU (Madgwick's and `ahrs`'s convention).
     pub fn quaternion_nwu(&self) -> UnitQuaternion<f64> {
-        UnitQuaternion::new_normalize(self.q)
+        // Every assignment of `q` normalises it: not renormalised here, so that tests see the
+        // true state.
+        UnitQuaternion::new_unchecked(self.q)
     }
 
     /// Rotation device → ENU.
@@ -157,7 +178,11 @@ impl Madgwick {
     }
 
     /// One filter step. `mag_ut` is used by the MARG variant when present and non-zero.
-    /// On rejection the state is unchanged and the reason counted.
+    /// On rejection the state is unchanged (bit for bit) and the reason counted.
+    ///
+    /// A zero angular rate is a measurement like any other: the accelerometer (and magnetometer)
+    /// correction is still applied. (The `ahrs` Python package instead returns `q` unchanged when
+    /// the gyroscope reads exactly zero; Madgwick's reference C code has no such special case.)
     pub fn update(
         &mut self,
         gyro_rps: &Vector3<f64>,
@@ -191,46 +216,75 @@ impl Madgwick {
             self.diagnostics.rejected_dt += 1;
             return Err(UpdateRejected::Dt);
         }
-        let mag = match (self.settings.variant, mag_ut) {
-            (MadgwickVariant::Marg, Some(m)) if m.norm() > 0.0 => Some(m),
-            (MadgwickVariant::Marg, _) => {
-                self.diagnostics.mag_unusable += 1;
-                None
-            }
-            (MadgwickVariant::Imu, _) => None,
+        // Everything is computed into locals and committed at the end, so that a late rejection
+        // (overflow) leaves the state and the counters untouched.
+        let accel = accel_mps2.and_then(unit_vector);
+        let (mag, mag_unusable) = match (self.settings.variant, mag_ut) {
+            (MadgwickVariant::Marg, Some(m)) => match unit_vector(m) {
+                Some(u) => (Some(u), false),
+                None => (None, true),
+            },
+            (MadgwickVariant::Marg, None) => (None, true),
+            (MadgwickVariant::Imu, _) => (None, false),
         };
         let zero = Vector3::zeros();
         let accel_mps2 = accel_mps2.unwrap_or(&zero);
         if !self.initialised {
-            if let Some(q0) = attitude_from_sensors(accel_mps2, mag) {
+            if let Some(q0) = attitude_from_sensors(accel_mps2, mag.as_ref()) {
+                // The sensors give the attitude at this sample's time: integrating the interval
+                // before it on top would put the state one step ahead (and MARG's yaw correction
+                // is slow to remove that).
                 self.q = *q0.quaternion();
                 self.initialised = true;
+                self.diagnostics.mag_unusable += u64::from(mag_unusable);
+                self.diagnostics.updates += 1;
+                return Ok(());
             }
         }
         let q = self.q;
         let mut q_dot = 0.5 * q * Quaternion::from_imag(*gyro_rps);
-        let a_norm = accel_mps2.norm();
-        if a_norm > 0.0 {
+        if let Some(a) = accel {
             let grad = match mag {
-                Some(m) => marg_gradient(&q, &(accel_mps2 / a_norm), &m.normalize()),
-                None => imu_gradient(&q, &(accel_mps2 / a_norm)),
+                Some(m) => marg_gradient(&q, &a, &m),
+                None => imu_gradient(&q, &a),
             };
             let n = grad.norm();
             if n > 0.0 {
                 let g = grad / n;
                 q_dot -= self.settings.beta * Quaternion::new(g[0], g[1], g[2], g[3]);
             }
-        } else {
-            self.diagnostics.gyro_only += 1;
         }
-        let next = q + q_dot * dt_s;
-        let norm = next.norm();
-        if norm > 0.0 && norm.is_finite() {
-            self.q = next / norm;
-        }
+        let Some(next) = unit_quaternion(&(q + q_dot * dt_s)) else {
+            self.diagnostics.rejected_overflow += 1;
+            return Err(UpdateRejected::Overflow);
+        };
+        self.q = next;
+        self.diagnostics.gyro_only += u64::from(accel.is_none());
+        self.diagnostics.mag_unusable += u64::from(mag_unusable);
         self.diagnostics.updates += 1;
         Ok(())
     }
+}
+
+/// `v / |v|`, or `None` for a zero or non-finite vector. Scaled by the largest component first so
+/// that huge or tiny (but finite, non-zero) inputs neither overflow nor underflow the norm.
+fn unit_vector(v: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let s = v.amax();
+    if !(s.is_finite() && s > 0.0) {
+        return None;
+    }
+    let v = v / s;
+    Some(v / v.norm())
+}
+
+/// `q / |q|` with the same scaling as [`unit_vector`]; `None` when `q` is zero or not finite.
+fn unit_quaternion(q: &Quaternion<f64>) -> Option<Quaternion<f64>> {
+    let s = q.coords.amax();
+    if !(s.is_finite() && s > 0.0) {
+        return None;
+    }
+    let q = q / s;
+    Some(q / q.norm())
 }
 
 /// Heading of the device's forward direction in ENU, rad, counter-clockwise from east.
@@ -246,8 +300,9 @@ pub fn forward_heading_rad(device_to_enu: &UnitQuaternion<f64>) -> f64 {
 
 /// Attitude (device → NWU) from one accelerometer and optional magnetometer sample.
 pub fn attitude_from_sensors(accel_mps2: &Vector3<f64>, mag_ut: Option<&Vector3<f64>>) -> Option<UnitQuaternion<f64>> {
-    let up = accel_mps2.try_normalize(1e-9)?;
-    if let Some(m) = mag_ut {
+    let up = unit_vector(accel_mps2)?;
+    if let Some(m) = mag_ut.and_then(unit_vector) {
+        // Below this |sin| between field and gravity, east is numerically undefined.
         if let Some(east) = m.cross(&up).try_normalize(1e-9) {
             let north = up.cross(&east);
             // Rows of the device → NWU matrix are the NWU axes in device coordinates.
@@ -314,7 +369,7 @@ mod tests {
     fn flat_phone_pointing_north_has_heading_90deg_enu() {
         let q = attitude_from_sensors(&Vector3::new(0.0, 0.0, G), Some(&field_flat_north())).unwrap();
         let mut f = Madgwick::new(MadgwickSettings::default());
-        f.set_quaternion_nwu(q);
+        f.set_quaternion_nwu(q).unwrap();
         assert!((f.heading_rad().to_degrees() - 90.0).abs() < 1e-9, "{}", f.heading_rad().to_degrees());
     }
 
@@ -323,13 +378,69 @@ mod tests {
         // Gyro-only integration of +90° about device z (counter-clockwise seen from above).
         let mut f = Madgwick::new(MadgwickSettings { beta: 0.0, variant: MadgwickVariant::Imu, ..Default::default() });
         let a = Vector3::new(0.0, 0.0, G);
-        let before = f.heading_rad();
         let n = 1000;
+        f.update(&Vector3::zeros(), &a, None, 1.0 / n as f64).unwrap(); // initialises from the accelerometer
+        let before = f.heading_rad();
         for _ in 0..n {
             f.update(&Vector3::new(0.0, 0.0, FRAC_PI_2), &a, None, 1.0 / n as f64).unwrap();
         }
         let d = crate::heading::wrap_pi(f.heading_rad() - before).to_degrees();
         assert!((d - 90.0).abs() < 1e-3, "{d}"); // first-order integration error only
+    }
+
+    /// Earth field (ENU, µT: 20 north, 43 down) seen by a flat, face-up phone whose top (device y)
+    /// points at `heading` (rad, counter-clockwise from east).
+    fn field_flat_heading(heading: f64) -> Vector3<f64> {
+        let device_to_enu = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), heading - FRAC_PI_2);
+        device_to_enu.inverse() * Vector3::new(0.0, 20.0, -43.0)
+    }
+
+    #[test]
+    fn marg_initial_attitude_from_sensors_in_the_four_compass_directions() {
+        // East, north, west, south: compass azimuths 90°, 0°, 270°, 180°.
+        for heading_deg in [0.0f64, 90.0, 180.0, 270.0] {
+            let h = heading_deg.to_radians();
+            let a = Vector3::new(0.0, 0.0, G);
+            let q = attitude_from_sensors(&a, Some(&field_flat_heading(h))).unwrap();
+            let mut f = Madgwick::new(MadgwickSettings::default());
+            f.set_quaternion_nwu(q).unwrap();
+            let d = crate::heading::wrap_pi(f.heading_rad() - h).to_degrees();
+            assert!(d.abs() < 1e-9, "{heading_deg}°: {d}");
+            // The same through the filter's own initialisation on its first update: the state is
+            // the sensors' attitude at that sample, with no integration on top.
+            let mut f = Madgwick::new(MadgwickSettings::default());
+            f.update(&Vector3::new(0.0, 0.0, 1.0), &a, Some(&field_flat_heading(h)), 0.01).unwrap();
+            let d = crate::heading::wrap_pi(f.heading_rad() - h).to_degrees();
+            assert!(d.abs() < 1e-9, "{heading_deg}° via update: {d}");
+        }
+    }
+
+    #[test]
+    fn marg_flat_phone_rotated_90deg_ccw_from_each_compass_direction() {
+        // Gyroscope and magnetometer tell the same story; if their sign conventions disagreed the
+        // filter would end between them, far from +90°.
+        let (beta, n) = (0.1, 1000);
+        let dt = 1.0 / n as f64;
+        for heading_deg in [0.0f64, 90.0, 180.0, 270.0] {
+            let h0 = heading_deg.to_radians();
+            let a = Vector3::new(0.0, 0.0, G);
+            let mut f = Madgwick::new(MadgwickSettings { beta, ..Default::default() });
+            f.update(&Vector3::zeros(), &a, Some(&field_flat_heading(h0)), dt).unwrap(); // initialises
+            for k in 1..=n {
+                let h = h0 + FRAC_PI_2 * k as f64 / n as f64;
+                f.update(&Vector3::new(0.0, 0.0, FRAC_PI_2), &a, Some(&field_flat_heading(h)), dt).unwrap();
+            }
+            let d = crate::heading::wrap_pi(f.heading_rad() - h0).to_degrees();
+            // Madgwick's step evaluates the correction at the previous state against the current
+            // measurement, so with consistent data the state settles up to one sample ahead,
+            // ω·dt (the same in `ahrs` and Madgwick's reference code). On top: gyro-only
+            // integration error < 1e-3° (test above), and the normalised correction step chatters
+            // by up to 2·β·dt rad of rotation, which a tilt error turns into up to √2 times as
+            // much heading of the forward vector y − z.
+            let lead_rad = FRAC_PI_2 * dt;
+            let tol_deg = (lead_rad + std::f64::consts::SQRT_2 * 2.0 * beta * dt).to_degrees() + 1e-3;
+            assert!((d - 90.0).abs() < tol_deg, "from {heading_deg}°: turned {d}° (tolerance {tol_deg}°)");
+        }
     }
 
     #[test]

@@ -2,4 +2,6 @@
 pub mod gating;
 pub mod madgwick;
 pub use gating::{Gating, GatingSettings};
+pub mod replay;
 pub use madgwick::{Madgwick, MadgwickSettings, MadgwickVariant};
+pub use replay::{AttitudeReplay, AttitudeStepper};

@@ -75,7 +75,8 @@ impl ResetStrapdown {
         let mut attitude = Madgwick::new(settings.attitude);
         // Madgwick's state is device → NWU; NWU = Rz(−90°)·ENU.
         let enu_to_nwu = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -std::f64::consts::FRAC_PI_2);
-        attitude.set_quaternion_nwu(enu_to_nwu * device_to_enu);
+        // A non-finite attitude is refused; the filter then initialises from its first samples.
+        let _ = attitude.set_quaternion_nwu(enu_to_nwu * device_to_enu);
         Self {
             settings,
             attitude,

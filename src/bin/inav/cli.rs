@@ -98,6 +98,8 @@ enum Command {
     },
     /// Count steps in an accelerometer log, or score the step detectors on the Oxford traces.
     Steps(crate::steps::StepsArgs),
+    /// Run the attitude filter alone: quaternions per update (--csv) or a summary.
+    Attitude(crate::attitude::AttitudeArgs),
 }
 
 fn load(path: &Path, rate: Option<f64>) -> Result<Recording, String> {
@@ -127,6 +129,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Foot { file, json, method, rate, svg, detector, shoe_threshold, zaru } => {
             crate::foot::run(&crate::foot::FootArgs { file: &file, json, method: &method, rate, svg: svg.as_deref(), detector: &detector, shoe_threshold, zaru })
         }
+        Command::Attitude(args) => crate::attitude::run(args),
         Command::Replay { file, synthetic: synth, json, svg, rate, step_length, stride } => {
             let (rec, truth) = match (file, synth) {
                 (None, true) => {

@@ -1,5 +1,7 @@
 //! `inav`: the native command line client of the `inertial_nav` library.
 #[cfg(not(target_arch = "wasm32"))]
+mod attitude;
+#[cfg(not(target_arch = "wasm32"))]
 mod cli;
 #[cfg(not(target_arch = "wasm32"))]
 mod foot;
