@@ -6,7 +6,6 @@ use crate::io::{read_log, ReaderSettings};
 use crate::pipeline::{Pipeline, PipelineSettings, Replay as CoreReplay};
 use crate::sample::{AccelSample, GyroSample, MagSample, Sample};
 use nalgebra::Vector3;
-use serde::Serialize as _;
 use wasm_bindgen::prelude::*;
 use web_sys::{CanvasRenderingContext2d, HtmlCanvasElement};
 

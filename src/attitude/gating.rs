@@ -30,7 +30,11 @@ pub struct GatingSettings {
     pub accel_tolerance_mps2: f64,
     /// Gravity, m/s². Default 9.81.
     pub gravity_mps2: f64,
-    /// Whether the magnetometer is gated at all. Default true.
+    /// Whether the magnetometer is gated at all. Default false: on the tuning routes (IPIN 01,
+    /// 02, 21-23) gating at the default tolerances kept the magnetometer out 70-95 % of the time,
+    /// which helped the `start-pose` protocol (landmark p50 3.05 m vs 3.92 m) but made the
+    /// absolute heading worse (`start-position` p50 6.75 m vs 3.76 m); absolute heading is what a
+    /// user who only knows where they start needs. See `examples/tune_gate.rs`.
     pub mag_gating: bool,
     /// Largest relative deviation of the field norm from the reference. Default 0.15 (indoor
     /// undisturbed fields vary by a few percent; steel structures change it by tens of percent).
@@ -50,7 +54,7 @@ impl Default for GatingSettings {
         Self {
             accel_tolerance_mps2: 3.0,
             gravity_mps2: 9.81,
-            mag_gating: true,
+            mag_gating: false,
             mag_norm_tolerance: 0.15,
             mag_dip_tolerance_rad: 8f64.to_radians(),
             hold_s: 1.0,
@@ -198,7 +202,7 @@ mod tests {
 
     #[test]
     fn learns_reference_then_flags_steel() {
-        let mut g = Gating::new(GatingSettings { learn_samples: 10, hold_s: 0.5, ..Default::default() });
+        let mut g = Gating::new(GatingSettings { learn_samples: 10, hold_s: 0.5, mag_gating: true, ..Default::default() });
         let a = Vector3::new(0.0, 0.0, 9.81);
         // Earth field for a flat phone: 20 µT horizontal, 43 µT down → dip ≈ 65°.
         let earth = Vector3::new(0.0, 20.0, -43.0);
