@@ -6,6 +6,7 @@
 //! * [`io`]: log readers → one time-ordered stream of typed [`sample::Sample`]s;
 //! * [`signal`]: streaming filters;
 //! * [`attitude`]: Madgwick IMU/MARG orientation;
+//! * [`calibration`]: accelerometer, gyroscope and magnetometer calibration from the motion a log starts with;
 //! * [`steps`]: step detection;
 //! * [`stride`]: step length;
 //! * [`heading`]: walking heading per step;
@@ -33,6 +34,7 @@
 #![warn(missing_docs)]
 
 pub mod attitude;
+pub mod calibration;
 pub mod eval;
 pub mod foot;
 pub mod heading;

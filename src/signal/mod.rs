@@ -1,5 +1,14 @@
 //! Signal conditioning: small streaming filters with constant memory, allocated once at
 //! construction (no allocation per sample).
+//!
+//! [`Ewma`] and [`MovingAverage`] are here; [`median`] (running median), [`lowpass`]
+//! (Butterworth biquad), [`standardize`] (z-scores with stored statistics) and [`resample`]
+//! (asynchronous streams onto one grid) are submodules.
+
+pub mod lowpass;
+pub mod median;
+pub mod resample;
+pub mod standardize;
 
 /// Exponentially weighted moving average: `E_t = α·Y_t + (1 − α)·E_{t−1}`, seeded by the first input.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,4 +1,5 @@
-//! Command line: `inav replay`, `inav eval`, `inav steps`. A client of the library's public API only.
+//! Command line: `inav replay`, `inav eval` and the per-stage tools (`attitude`, `calibrate`,
+//! `steps`, `stride-eval`, `foot`). A client of the library's public API only.
 use clap::{Parser, Subcommand};
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with};
@@ -100,6 +101,16 @@ enum Command {
     Steps(crate::steps::StepsArgs),
     /// Run the attitude filter alone: quaternions per update (--csv) or a summary.
     Attitude(crate::attitude::AttitudeArgs),
+    /// Fit the calibrations on each log's calibration phase (before the first landmark) and
+    /// report how much they help.
+    Calibrate {
+        /// Log files with landmarks (IPIN GetSensorData).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn load(path: &Path, rate: Option<f64>) -> Result<Recording, String> {
@@ -272,6 +283,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::StrideEval(args) => crate::stride::stride_eval(&args),
         Command::Steps(args) => crate::steps::run(args),
+        Command::Calibrate { files, json } => crate::calibrate::run(&files, json),
     }
 }
 

@@ -2,6 +2,8 @@
 #[cfg(not(target_arch = "wasm32"))]
 mod attitude;
 #[cfg(not(target_arch = "wasm32"))]
+mod calibrate;
+#[cfg(not(target_arch = "wasm32"))]
 mod cli;
 #[cfg(not(target_arch = "wasm32"))]
 mod foot;

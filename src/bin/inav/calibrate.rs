@@ -1,0 +1,86 @@
+//! `inav calibrate FILE... [--json]`: fits the calibrations on each trial's calibration phase
+//! (before the first landmark) and reports how much they help (see
+//! `inertial_nav::calibration::evaluate`).
+use inertial_nav::calibration::evaluate::{evaluate_trial, summarise, EvaluateSettings, TrialCheck};
+use inertial_nav::io::{read_log, ReaderSettings};
+use serde::Serialize;
+use std::path::PathBuf;
+
+#[derive(Serialize)]
+struct Trial {
+    file: String,
+    error: Option<String>,
+    check: Option<TrialCheck>,
+}
+
+#[derive(Serialize)]
+struct Report {
+    settings: EvaluateSettings,
+    trials: Vec<Trial>,
+    summary: inertial_nav::calibration::evaluate::CheckSummary,
+}
+
+fn opt(v: Option<f64>, prec: usize) -> String {
+    v.map_or("-".into(), |x| format!("{x:.prec$}"))
+}
+
+/// Runs the subcommand.
+pub fn run(files: &[PathBuf], json: bool) -> Result<(), String> {
+    let settings = EvaluateSettings::default();
+    let trials: Vec<Trial> = files
+        .iter()
+        .map(|f| {
+            let res = std::fs::read(f)
+                .map_err(|e| e.to_string())
+                .and_then(|b| read_log(&b, &ReaderSettings::default()).map_err(|e| e.to_string()))
+                .and_then(|rec| evaluate_trial(&rec, &settings));
+            let file = f.display().to_string();
+            match res {
+                Ok(c) => Trial { file, error: None, check: Some(c) },
+                Err(e) => Trial { file, error: Some(e), check: None },
+            }
+        })
+        .collect();
+    let checks: Vec<&TrialCheck> = trials.iter().filter_map(|t| t.check.as_ref()).collect();
+    let summary = summarise(checks.iter().copied());
+    let report = Report { settings, trials, summary };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
+        return Ok(());
+    }
+    println!("file: mag CV calib before→after | walk before→after | static interval | drift raw→corrected (deg)");
+    for t in &report.trials {
+        let name = PathBuf::from(&t.file).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let Some(c) = &t.check else {
+            println!("{name}: error: {}", t.error.as_deref().unwrap_or(""));
+            continue;
+        };
+        let m = &c.mag;
+        let g = &c.gyro;
+        let iv = g.interval.map_or("none".into(), |i| format!("{:.1}-{:.1} s", i.start_s, i.end_s));
+        println!(
+            "{name}: {}→{} | {}→{} | {iv} | {}→{} (vs AHRS {}→{}){}",
+            opt(m.cv_calibration_before, 4),
+            opt(m.cv_calibration_after, 4),
+            opt(m.cv_walk_before, 4),
+            opt(m.cv_walk_after, 4),
+            opt(g.drift_raw_deg, 2),
+            opt(g.drift_corrected_deg, 2),
+            opt(g.error_vs_ahrs_raw_deg, 2),
+            opt(g.error_vs_ahrs_corrected_deg, 2),
+            m.error.as_ref().map_or(String::new(), |e| format!(" (mag fit rejected: {e})")),
+        );
+    }
+    let s = &report.summary;
+    let p = |name: &str, p: &inertial_nav::calibration::evaluate::PairSummary| {
+        println!("{name}: median {:.4} → {:.4}, improved on {} of {}", p.median_before, p.median_after, p.improved, p.n)
+    };
+    println!("trials {}, mag fits accepted {}, static intervals found {}", s.trials, s.mag_fitted, s.static_found);
+    p("mag CV, calibration phase (fit data)", &s.mag_cv_calibration);
+    p("mag CV, walking (held out)", &s.mag_cv_walk);
+    p("|heading drift| over static 2nd half, deg", &s.gyro_abs_drift_deg);
+    p("|heading error vs phone AHRS| over static 2nd half, deg", &s.gyro_abs_error_vs_ahrs_deg);
+    println!("accelerometer calibrations accepted {}", s.accel_calibrated);
+    p("| |mean accel| - g | over static interval, m/s²", &s.accel_static_gravity_error_mps2);
+    Ok(())
+}
