@@ -36,6 +36,12 @@ pub struct EvaluateSettings {
     /// Longest gyroscope sample interval integrated for the drift, s; longer gaps are skipped.
     /// Default 0.1 s (ten times the 100 Hz interval of the IPIN logs).
     pub max_gyro_dt_s: f64,
+    /// The bias is applied in the `gated` figures only when its component about "up" exceeds
+    /// this many times its own uncertainty, estimated from the split-half difference (the means
+    /// of the two quarters of the first half: σ ≈ |b₁ − b₂| / 2). A hand-held "still" phone turns
+    /// a little, and Android already compensates most gyro bias: an estimate smaller than its
+    /// own spread is hand motion, and removing it adds error. Default 2 (≈ 95 %).
+    pub bias_significance: f64,
 }
 
 impl Default for EvaluateSettings {
@@ -45,6 +51,7 @@ impl Default for EvaluateSettings {
             static_detector: StaticDetectorSettings::default(),
             accel: AccelCalibratorSettings::default(),
             max_gyro_dt_s: 0.1,
+            bias_significance: 2.0,
         }
     }
 }
@@ -89,6 +96,12 @@ pub struct GyroCheck {
     pub error_vs_ahrs_raw_deg: Option<f64>,
     /// `drift_corrected_deg − ahrs_yaw_change_deg` over the same span.
     pub error_vs_ahrs_corrected_deg: Option<f64>,
+    /// Whether the bias passed the significance gate (`EvaluateSettings::bias_significance`).
+    pub bias_significant: Option<bool>,
+    /// Drift over the second half with the bias removed only when significant, degrees.
+    pub drift_gated_deg: Option<f64>,
+    /// `drift_gated_deg − ahrs_yaw_change_deg`.
+    pub error_vs_ahrs_gated_deg: Option<f64>,
 }
 
 /// Accelerometer part of a trial's check: min/max calibration on the calibration phase, judged
@@ -180,6 +193,9 @@ pub fn evaluate_trial(rec: &Recording, settings: &EvaluateSettings) -> Result<Tr
             ahrs_yaw_change_deg: None,
             error_vs_ahrs_raw_deg: None,
             error_vs_ahrs_corrected_deg: None,
+            bias_significant: None,
+            drift_gated_deg: None,
+            error_vs_ahrs_gated_deg: None,
         },
         Ok(iv) => {
             let mid = 0.5 * (iv.start_s + iv.end_s);
@@ -193,6 +209,23 @@ pub fn evaluate_trial(rec: &Recording, settings: &EvaluateSettings) -> Result<Tr
             let bias = (n1 > 0).then(|| sum1 / n1 as f64);
             // "Up" as seen by the device during the second half.
             let up = iv.mean_accel_mps2.try_normalize(1e-9);
+            // Split-half uncertainty of the bias about "up".
+            let quarter = 0.5 * (iv.start_s + mid);
+            let mean_of = |a: f64, b: f64| {
+                let (n, sum) = gyros(a, b).fold((0u64, Vector3::zeros()), |(n, s), (_, g)| (n + 1, s + g));
+                (n > 0).then(|| sum / n as f64)
+            };
+            let significant = match (bias, mean_of(iv.start_s, quarter), mean_of(quarter, mid), up) {
+                (Some(b), Some(b1), Some(b2), Some(u)) => {
+                    Some(b.dot(&u).abs() > settings.bias_significance * 0.5 * (b1 - b2).dot(&u).abs())
+                }
+                _ => None,
+            };
+            let gated = match significant {
+                Some(true) => bias,
+                Some(false) => Some(Vector3::zeros()),
+                None => None,
+            };
             let integrate_over = |b: Vector3<f64>, from: f64, to: f64| -> Option<f64> {
                 let up = up?;
                 let mut prev: Option<f64> = None;
@@ -232,6 +265,9 @@ pub fn evaluate_trial(rec: &Recording, settings: &EvaluateSettings) -> Result<Tr
                 ahrs_yaw_change_deg: reference.map(|r| r.2),
                 error_vs_ahrs_raw_deg: vs(Some(Vector3::zeros())),
                 error_vs_ahrs_corrected_deg: vs(bias),
+                bias_significant: significant,
+                drift_gated_deg: gated.and_then(integrate),
+                error_vs_ahrs_gated_deg: vs(gated),
                 interval: Some(iv),
                 error: None,
                 bias_first_half_rps: bias,
@@ -318,6 +354,12 @@ pub struct CheckSummary {
     pub gyro_abs_drift_deg: PairSummary,
     /// |integrated heading − AHRS heading change| over the second half, degrees, raw/corrected.
     pub gyro_abs_error_vs_ahrs_deg: PairSummary,
+    /// Trials whose bias passed the significance gate.
+    pub gyro_bias_significant: usize,
+    /// |heading drift|, raw / bias removed only when significant, degrees.
+    pub gyro_abs_drift_gated_deg: PairSummary,
+    /// |integrated heading − AHRS heading change|, raw / gated, degrees.
+    pub gyro_abs_error_vs_ahrs_gated_deg: PairSummary,
     /// Trials whose accelerometer calibration was accepted.
     pub accel_calibrated: usize,
     /// `| |mean a| − g |` over the static interval, m/s², raw/corrected.
@@ -342,6 +384,13 @@ pub fn summarise<'a>(checks: impl IntoIterator<Item = &'a TrialCheck> + Clone) -
         ),
         gyro_abs_error_vs_ahrs_deg: PairSummary::from_pairs(
             c().map(|t| (t.gyro.error_vs_ahrs_raw_deg.map(f64::abs), t.gyro.error_vs_ahrs_corrected_deg.map(f64::abs))),
+        ),
+        gyro_bias_significant: c().filter(|t| t.gyro.bias_significant == Some(true)).count(),
+        gyro_abs_drift_gated_deg: PairSummary::from_pairs(
+            c().map(|t| (t.gyro.drift_raw_deg.map(f64::abs), t.gyro.drift_gated_deg.map(f64::abs))),
+        ),
+        gyro_abs_error_vs_ahrs_gated_deg: PairSummary::from_pairs(
+            c().map(|t| (t.gyro.error_vs_ahrs_raw_deg.map(f64::abs), t.gyro.error_vs_ahrs_gated_deg.map(f64::abs))),
         ),
     }
 }
