@@ -100,6 +100,22 @@ pub struct PipelineState {
     pub heading_deg: f64,
     /// Samples rejected (non-finite values, time going backwards, bad intervals).
     pub rejected: u64,
+    /// Length of the last step, m (0 before the first step).
+    pub last_step_length_m: f64,
+    /// Motion mode of this pipeline.
+    pub motion_mode: MotionMode,
+}
+
+/// How the device is carried. The handheld [`Pipeline`] detects steps from the phone's
+/// acceleration; the foot-mounted mode is [`crate::foot::FootTracker`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MotionMode {
+    /// Phone in the hand, a pocket, a bag: step detection + step length + heading.
+    #[default]
+    Handheld,
+    /// IMU on the shoe: zero-velocity-aided strapdown integration.
+    FootMounted,
 }
 
 /// Why a sample was rejected.
@@ -291,6 +307,8 @@ impl Pipeline {
             y_m,
             heading_deg: self.attitude.heading_rad().to_degrees(),
             rejected: self.rejected,
+            last_step_length_m: self.last_step.map_or(0.0, |s| s.length_m),
+            motion_mode: MotionMode::Handheld,
         }
     }
 
@@ -419,6 +437,8 @@ impl Replay {
             y_m,
             heading_deg: heading_rad.to_degrees(),
             rejected: self.pipeline.state().rejected,
+            last_step_length_m: if n > 0 { self.steps[n - 1].length_m } else { 0.0 },
+            motion_mode: MotionMode::Handheld,
         }
     }
 }

@@ -18,6 +18,7 @@ fn to_js<T: serde::Serialize>(v: &T) -> JsValue {
 #[wasm_bindgen]
 pub struct Navigator {
     pipeline: Pipeline,
+    on_step: Option<js_sys::Function>,
 }
 
 impl Default for Navigator {
@@ -31,11 +32,28 @@ impl Navigator {
     /// A navigator with default settings, at the origin.
     #[wasm_bindgen(constructor)]
     pub fn new() -> Navigator {
-        Navigator { pipeline: Pipeline::new(PipelineSettings::default()) }
+        Navigator { pipeline: Pipeline::new(PipelineSettings::default()), on_step: None }
+    }
+
+    /// Calls `callback(step)` on every detected step, with
+    /// `{ t_s, index, length_m, heading_rad, x_m, y_m }`; `null` removes it. An exception thrown
+    /// by the callback is caught and does not reach the pipeline.
+    #[wasm_bindgen(js_name = onStep)]
+    pub fn on_step(&mut self, callback: Option<js_sys::Function>) {
+        self.on_step = callback;
     }
 
     fn push(&mut self, s: Sample) -> bool {
-        self.pipeline.push(&s).is_ok()
+        match self.pipeline.push(&s) {
+            Ok(Some(step)) => {
+                if let Some(f) = &self.on_step {
+                    let _ = f.call1(&JsValue::NULL, &to_js(&step));
+                }
+                true
+            }
+            Ok(None) => true,
+            Err(_) => false,
+        }
     }
 
     /// Accelerometer sample (device frame, m/s², including gravity) at `t_s` seconds.
@@ -80,7 +98,7 @@ impl Navigator {
         a && g
     }
 
-    /// `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected }`.
+    /// `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected, last_step_length_m, motion_mode }`.
     pub fn state(&self) -> JsValue {
         to_js(&self.pipeline.state())
     }

@@ -304,6 +304,8 @@ describe('demo page', { timeout: 180_000 }, () => {
       const r = await page.evaluate((walkSrc) => {
         const walk = eval(walkSrc); // eslint-disable-line no-eval
         const nav = new window.inavWasm.Navigator();
+        const events = [];
+        nav.onStep((e) => events.push(e));
         try {
           let accepted = 0;
           const n = 2000; // 20 s at 100 Hz
@@ -326,7 +328,7 @@ describe('demo page', { timeout: 180_000 }, () => {
           } finally {
             replay.free();
           }
-          return { shapes, n, accepted, before, afterBad, okMissing, okNaN, trajLen: traj.length, trajIsF64: traj instanceof Float64Array };
+          return { shapes, n, accepted, before, afterBad, okMissing, okNaN, trajLen: traj.length, trajIsF64: traj instanceof Float64Array, events };
         } finally {
           nav.free();
         }
@@ -346,6 +348,13 @@ describe('demo page', { timeout: 180_000 }, () => {
       assert.equal(r.okNaN, false, 'a sample of NaNs was accepted');
       assert.ok(r.afterBad.rejected >= r.before.rejected + 2, `rejected samples not counted: ${JSON.stringify(r)}`);
       assert.ok(r.trajIsF64 && r.trajLen % 3 === 0 && r.trajLen >= 6, `trajectory(): ${r.trajLen} values`);
+      // One onStep event per step, carrying what state() reports after it.
+      assert.equal(r.events.length, r.before.steps, 'onStep events vs steps');
+      const last = r.events[r.events.length - 1];
+      assert.equal(last.index, r.before.steps);
+      assert.ok(Math.abs(last.x_m - r.before.x_m) < 1e-12 && Math.abs(last.y_m - r.before.y_m) < 1e-12, 'last event position');
+      assert.equal(last.length_m, r.before.last_step_length_m);
+      assert.equal(r.before.motion_mode, 'handheld');
       assert.deepEqual(errors, []);
     } finally {
       await close();
