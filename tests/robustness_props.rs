@@ -1,0 +1,76 @@
+//! Any input, no panic: the readers and the streaming pipeline on arbitrary data.
+#![cfg(not(target_arch = "wasm32"))]
+use inertial_nav::io::{read_log, ReaderSettings};
+use inertial_nav::pipeline::{Pipeline, PipelineSettings};
+use inertial_nav::sample::{AccelSample, GyroSample, MagSample, Sample};
+use nalgebra::Vector3;
+use proptest::prelude::*;
+
+/// Lines that look like log records, with fields that may be numbers, text, NaN or missing.
+fn log_line() -> impl Strategy<Value = String> {
+    let field = prop_oneof![
+        any::<f64>().prop_map(|v| v.to_string()),
+        Just("NaN".to_string()),
+        Just("inf".to_string()),
+        Just(String::new()),
+        "[a-z]{1,4}",
+        (-1000.0f64..1000.0).prop_map(|v| format!("{v:.4}")),
+    ];
+    let kind = prop_oneof![
+        Just("ACCE"), Just("GYRO"), Just("MAGN"), Just("AHRS"), Just("POSI"), Just("WIFI"), Just("%"),
+        Just("Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g)"),
+    ];
+    (kind, prop::collection::vec(field, 0..11), prop_oneof![Just(";"), Just(",")])
+        .prop_map(|(k, f, sep)| format!("{k}{sep}{}", f.join(sep)))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn readers_never_panic_on_bytes(bytes in prop::collection::vec(any::<u8>(), 0..512), gz_head in any::<bool>()) {
+        let mut b = bytes;
+        if gz_head && b.len() >= 2 {
+            b[0] = 0x1f;
+            b[1] = 0x8b;
+        }
+        let _ = read_log(&b, &ReaderSettings::default());
+        let _ = read_log(&b, &ReaderSettings { rate_hz: Some(f64::NAN) });
+    }
+
+    #[test]
+    fn readers_never_panic_on_record_like_text(lines in prop::collection::vec(log_line(), 0..40), rate in prop_oneof![Just(None), any::<f64>().prop_map(Some)]) {
+        let text = lines.join("\n");
+        match read_log(text.as_bytes(), &ReaderSettings { rate_hz: rate }) {
+            Ok(rec) => prop_assert!(rec.samples.windows(2).all(|w| w[0].t_s() <= w[1].t_s())),
+            Err(e) => prop_assert!(e.line <= lines.len() + 1, "{e}"),
+        }
+    }
+
+    #[test]
+    fn pipeline_never_panics_and_stays_finite(samples in prop::collection::vec((0u8..3, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.05), 0..300)) {
+        let mut p = Pipeline::new(PipelineSettings::default());
+        let mut t = 0.0;
+        for (kind, wild_t, v, dt) in samples {
+            // Mostly well-formed time, sometimes anything at all.
+            t += dt;
+            let t_s = if wild_t.is_finite() && wild_t.abs() < 1e-300 { wild_t } else { t };
+            let v = Vector3::from(v);
+            let s = match kind {
+                0 => Sample::Accel(AccelSample { t_s, accel_mps2: v }),
+                1 => Sample::Gyro(GyroSample { t_s, gyro_rps: v }),
+                _ => Sample::Mag(MagSample { t_s, mag_ut: v }),
+            };
+            let before = p.state();
+            if p.push(&s).is_err() {
+                let after = p.state();
+                prop_assert_eq!((after.x_m, after.y_m, after.steps), (before.x_m, before.y_m, before.steps));
+                prop_assert_eq!(after.rejected, before.rejected + 1);
+            }
+            let q = p.attitude().quaternion_nwu();
+            prop_assert!((q.norm() - 1.0).abs() < 1e-9);
+            let st = p.state();
+            prop_assert!(st.x_m.is_finite() && st.y_m.is_finite() && st.distance_m.is_finite());
+        }
+    }
+}
