@@ -118,9 +118,17 @@ fn load(path: &Path, rate: Option<f64>) -> Result<Recording, String> {
     read_log(&bytes, &ReaderSettings { rate_hz: rate }).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// Writes an output file, creating its folder first.
+pub(crate) fn write_text(path: &Path, text: &str) -> Result<(), String> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 fn write_svg(path: &Path, fig: &TrajectoryFigure<'_>) -> Result<(), String> {
     let svg = trajectory_svg(fig)?;
-    std::fs::write(path, svg).map_err(|e| format!("{}: {e}", path.display()))
+    write_text(path, &svg)
 }
 
 /// Runs the CLI; returns the process exit code.

@@ -61,7 +61,7 @@ pub fn run(a: &FootArgs<'_>) -> Result<(), String> {
         let title = format!("inav foot ({}): closure {:.3} m", m.method, m.closure_m);
         let start: Vec<(f64, f64)> = est.first().copied().into_iter().collect();
         let svg = trajectory_svg(&TrajectoryFigure { title: &title, estimate: &est, truth: &[], landmarks: &start })?;
-        std::fs::write(out, svg).map_err(|e| format!("{}: {e}", out.display()))?;
+        crate::cli::write_text(out, &svg)?;
     }
     Ok(())
 }
