@@ -35,6 +35,55 @@ impl Navigator {
         Navigator { pipeline: Pipeline::new(PipelineSettings::default()), on_step: None }
     }
 
+    /// A navigator with options (all optional; unknown keys are an error):
+    /// `{ stepLengthM: 0.68, variant: "marg" | "imu", beta: 0.1, stepDetector: "thesis" | "windowed" }`.
+    /// Throws on invalid options; nothing is created then.
+    #[wasm_bindgen(js_name = withOptions)]
+    pub fn with_options(options: JsValue) -> Result<Navigator, JsError> {
+        #[derive(serde::Deserialize, Default)]
+        #[serde(rename_all = "camelCase", deny_unknown_fields)]
+        struct Options {
+            step_length_m: Option<f64>,
+            variant: Option<String>,
+            beta: Option<f64>,
+            step_detector: Option<String>,
+        }
+        let o: Options = if options.is_undefined() || options.is_null() {
+            Options::default()
+        } else {
+            // Through a JSON value: serde-wasm-bindgen alone reads only the known keys, and a
+            // misspelt option must not pass silently.
+            let v: serde_json::Value = serde_wasm_bindgen::from_value(options).map_err(|e| JsError::new(&format!("options: {e}")))?;
+            serde_json::from_value(v).map_err(|e| JsError::new(&format!("options: {e}")))?
+        };
+        let mut s = PipelineSettings::default();
+        if let Some(l) = o.step_length_m {
+            if !(l.is_finite() && l > 0.0 && l < 3.0) {
+                return Err(JsError::new(&format!("options: stepLengthM {l} is not a step length in metres (0-3)")));
+            }
+            s.stride.step_length_m = l;
+        }
+        if let Some(b) = o.beta {
+            if !(b.is_finite() && b >= 0.0) {
+                return Err(JsError::new(&format!("options: beta {b} must be a non-negative number")));
+            }
+            s.attitude.beta = b;
+        }
+        s.attitude.variant = match o.variant.as_deref() {
+            None => s.attitude.variant,
+            Some("marg") => crate::attitude::MadgwickVariant::Marg,
+            Some("imu") => crate::attitude::MadgwickVariant::Imu,
+            Some(v) => return Err(JsError::new(&format!("options: variant '{v}' is not 'marg' or 'imu'"))),
+        };
+        s.step_method = match o.step_detector.as_deref() {
+            None => s.step_method,
+            Some("thesis") => crate::steps::StepMethod::Thesis,
+            Some("windowed") => crate::steps::StepMethod::Windowed,
+            Some(v) => return Err(JsError::new(&format!("options: stepDetector '{v}' is not 'thesis' or 'windowed'"))),
+        };
+        Ok(Navigator { pipeline: Pipeline::new(s), on_step: None })
+    }
+
     /// Calls `callback(step)` on every detected step, with
     /// `{ t_s, index, length_m, heading_rad, x_m, y_m }`; `null` removes it. An exception thrown
     /// by the callback is caught and does not reach the pipeline.

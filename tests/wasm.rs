@@ -24,3 +24,15 @@ fn navigator_rejects_missing_values_without_panicking() {
     assert!(nav.push_device_motion(Some(0.0), Some(0.0), Some(5.0), Some(8.0), Some(0.0), Some(0.0), Some(0.0)));
     assert!(!nav.push_device_motion(Some(10.0), Some(f64::NAN), Some(5.0), Some(8.0), Some(0.0), Some(0.0), Some(0.0)));
 }
+
+#[wasm_bindgen_test]
+fn navigator_options_are_checked() {
+    use inertial_nav::wasm::Navigator;
+    use wasm_bindgen::JsValue;
+    let opts = |json: &str| js_sys::JSON::parse(json).unwrap();
+    assert!(Navigator::with_options(JsValue::UNDEFINED).is_ok());
+    assert!(Navigator::with_options(opts(r#"{"stepLengthM": 0.65, "variant": "imu", "stepDetector": "windowed"}"#)).is_ok());
+    for bad in [r#"{"stepLengthM": -1}"#, r#"{"variant": "x"}"#, r#"{"typo": 1}"#, r#"{"beta": "fast"}"#, "42"] {
+        assert!(Navigator::with_options(opts(bad)).is_err(), "{bad}");
+    }
+}
