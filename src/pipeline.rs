@@ -6,13 +6,13 @@
 //! with its own settings; the pipeline only routes samples and keeps state. Per-sample work is
 //! constant time and allocation-free; the trajectory has a fixed capacity.
 
+use crate::attitude::replay::{AttitudeRejection, AttitudeStepper};
 use crate::attitude::{Gating, GatingSettings, Madgwick, MadgwickSettings};
 use crate::heading::{HeadingSettings, StepHeading};
 use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
 use crate::sample::{Recording, Sample};
 use crate::steps::{StepDetector, StepDetectorSettings, StepMethod, WindowedStepDetector, WindowedStepSettings};
 use crate::stride::{StepLength, Stride, StrideSettings};
-use nalgebra::Vector3;
 use serde::Serialize;
 
 /// Where the step heading comes from.
@@ -127,26 +127,32 @@ pub enum SampleRejected {
     /// The time stamp is earlier than the previous sample of the same sensor.
     #[error("time went backwards")]
     TimeBackwards,
-    /// The attitude filter refused the interval.
+    /// The attitude stage refused the sample (duplicate time, gap, overflow).
     #[error("attitude update rejected: {0}")]
-    Attitude(#[from] crate::attitude::madgwick::UpdateRejected),
+    Attitude(AttitudeRejection),
+}
+
+impl From<AttitudeRejection> for SampleRejected {
+    fn from(r: AttitudeRejection) -> Self {
+        match r {
+            AttitudeRejection::NonFinite => SampleRejected::NonFinite,
+            AttitudeRejection::TimeBackwards => SampleRejected::TimeBackwards,
+            other => SampleRejected::Attitude(other),
+        }
+    }
 }
 
 /// The streaming pipeline.
 #[derive(Debug, Clone)]
 pub struct Pipeline {
     settings: PipelineSettings,
-    attitude: Madgwick,
-    gating: Gating,
+    attitude: AttitudeStepper,
     detector: StepDetector,
     windowed: Option<WindowedStepDetector>,
     stride: Stride,
     heading: StepHeading,
     position: RhoTheta,
     trajectory: Trajectory,
-    accel: Option<(f64, Vector3<f64>)>,
-    mag: Option<Vector3<f64>>,
-    gyro_t_s: Option<f64>,
     t_s: f64,
     steps: u64,
     rejected: u64,
@@ -158,8 +164,7 @@ impl Pipeline {
     pub fn new(settings: PipelineSettings) -> Self {
         Self {
             settings,
-            attitude: Madgwick::new(settings.attitude),
-            gating: Gating::new(settings.gating),
+            attitude: AttitudeStepper::with_gating(Madgwick::new(settings.attitude), settings.gating),
             detector: StepDetector::new(settings.steps),
             windowed: match settings.step_method {
                 StepMethod::Windowed => Some(WindowedStepDetector::new(settings.windowed_steps)),
@@ -169,9 +174,6 @@ impl Pipeline {
             heading: StepHeading::new(settings.heading),
             position: RhoTheta::new(0.0, 0.0),
             trajectory: Trajectory::with_capacity(settings.trajectory_capacity),
-            accel: None,
-            mag: None,
-            gyro_t_s: None,
             t_s: f64::NAN,
             steps: 0,
             rejected: 0,
@@ -195,25 +197,18 @@ impl Pipeline {
     }
 
     fn push_inner(&mut self, sample: &Sample) -> Result<Option<StepEvent>, SampleRejected> {
+        // The attitude stage validates every sensor sample and keeps the latest accelerometer
+        // and magnetometer readings; a gyroscope sample steps the filter.
+        let update = self.attitude.push(sample).map_err(|r| SampleRejected::from(r.reason))?;
         let t = sample.t_s();
-        if !t.is_finite() {
-            return Err(SampleRejected::NonFinite);
-        }
-        let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
         match sample {
             Sample::Accel(a) => {
-                if !finite(&a.accel_mps2) {
-                    return Err(SampleRejected::NonFinite);
-                }
-                if self.accel.is_some_and(|(t0, _)| t < t0) {
-                    return Err(SampleRejected::TimeBackwards);
-                }
                 self.start_at(t);
-                self.accel = Some((t, a.accel_mps2));
                 self.t_s = t;
                 // The stride model sees the vertical linear acceleration once an attitude exists.
-                if self.attitude.is_initialised() {
-                    let up = self.attitude.linear_accel_enu(&a.accel_mps2, self.settings.stride.gravity_mps2).z;
+                let filter = self.attitude.filter();
+                if filter.is_initialised() {
+                    let up = filter.linear_accel_enu(&a.accel_mps2, self.settings.stride.gravity_mps2).z;
                     self.stride.update(t, up);
                 }
                 let step = match &mut self.windowed {
@@ -224,55 +219,20 @@ impl Pipeline {
                     return Ok(Some(self.complete_step(step.t_s)));
                 }
             }
-            Sample::Gyro(g) => {
-                if !finite(&g.gyro_rps) {
-                    return Err(SampleRejected::NonFinite);
+            Sample::Gyro(_) => {
+                if update.is_some() && self.settings.heading_source == HeadingSource::Filter {
+                    self.heading.update(self.attitude.filter().heading_rad());
                 }
-                let prev = self.gyro_t_s;
-                if prev.is_some_and(|t0| t < t0) {
-                    return Err(SampleRejected::TimeBackwards);
+                if self.attitude.accel_mps2().is_some() {
+                    self.t_s = self.t_s.max(t);
                 }
-                let Some((_, accel)) = self.accel else {
-                    // No gravity reference yet: remember the time, integrate from the next sample.
-                    self.gyro_t_s = Some(t);
-                    return Ok(None);
-                };
-                if let Some(t0) = prev {
-                    let gate = if t > t0 {
-                        self.gating.decide(t, &self.attitude.quaternion_nwu(), &accel, self.mag.as_ref())
-                    } else {
-                        crate::attitude::gating::GateDecision { use_accel: true, use_mag: true }
-                    };
-                    let accel = gate.use_accel.then_some(&accel);
-                    let mag = self.mag.as_ref().filter(|_| gate.use_mag);
-                    match self.attitude.update_with(&g.gyro_rps, accel, mag, t - t0) {
-                        Ok(()) => {
-                            if self.settings.heading_source == HeadingSource::Filter {
-                                self.heading.update(self.attitude.heading_rad())
-                            }
-                        }
-                        // A gap: restart integration from this sample, but report it.
-                        Err(e) => {
-                            self.gyro_t_s = Some(t);
-                            return Err(e.into());
-                        }
-                    }
-                }
-                self.gyro_t_s = Some(t);
-                self.t_s = self.t_s.max(t);
-            }
-            Sample::Mag(m) => {
-                if !finite(&m.mag_ut) {
-                    return Err(SampleRejected::NonFinite);
-                }
-                self.mag = Some(m.mag_ut);
             }
             Sample::Orientation(o) => {
                 if self.settings.heading_source == HeadingSource::Device {
                     self.heading.update(crate::attitude::madgwick::forward_heading_rad(&o.device_to_enu));
                 }
             }
-            Sample::Landmark(_) => {}
+            Sample::Mag(_) | Sample::Landmark(_) => {}
         }
         Ok(None)
     }
@@ -305,7 +265,7 @@ impl Pipeline {
             distance_m: self.position.distance_m(),
             x_m,
             y_m,
-            heading_deg: self.attitude.heading_rad().to_degrees(),
+            heading_deg: self.attitude.filter().heading_rad().to_degrees(),
             rejected: self.rejected,
             last_step_length_m: self.last_step.map_or(0.0, |s| s.length_m),
             motion_mode: MotionMode::Handheld,
@@ -319,12 +279,12 @@ impl Pipeline {
 
     /// The attitude filter (for diagnostics).
     pub fn attitude(&self) -> &Madgwick {
-        &self.attitude
+        self.attitude.filter()
     }
 
     /// The attitude gate (for diagnostics).
     pub fn gating(&self) -> &Gating {
-        &self.gating
+        self.attitude.gating()
     }
 
     /// The step-length model (for diagnostics).
@@ -447,6 +407,7 @@ impl Replay {
 mod tests {
     use super::*;
     use crate::sample::{AccelSample, GyroSample};
+    use nalgebra::Vector3;
 
     #[test]
     fn rejected_samples_leave_state_unchanged() {

@@ -1,10 +1,12 @@
-//! The attitude filter alone over a stream of samples, paired exactly as [`crate::pipeline::Pipeline`]
-//! pairs them: each gyroscope sample steps the filter with the latest accelerometer and magnetometer
-//! sample, over the interval since the previous gyroscope sample.
+//! Pairing a stream of samples into attitude updates: each gyroscope sample steps the filter with
+//! the latest accelerometer and magnetometer sample, over the interval since the previous
+//! gyroscope sample, with the corrections that the [`Gating`] allows.
 //!
-//! For tools and tests that need every attitude (the `inav attitude` command, the comparison with
-//! the `ahrs` reference implementation) without the rest of the pipeline.
+//! [`crate::pipeline::Pipeline`] runs its attitude through an [`AttitudeStepper`]; tools and tests
+//! that need every attitude without the rest of the pipeline (the `inav attitude` command, the
+//! comparison with the `ahrs` reference implementation) use it directly.
 
+use super::gating::{GateDecision, Gating, GatingSettings};
 use super::madgwick::{Madgwick, MadgwickSettings, UpdateRejected};
 use crate::sample::{Recording, Sample};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -93,6 +95,7 @@ impl AttitudeReplayCounts {
 #[derive(Debug, Clone)]
 pub struct AttitudeStepper {
     filter: Madgwick,
+    gating: Gating,
     accel: Option<(f64, Vector3<f64>)>,
     mag: Option<Vector3<f64>>,
     gyro_t_s: Option<f64>,
@@ -100,14 +103,37 @@ pub struct AttitudeStepper {
 }
 
 impl AttitudeStepper {
-    /// A stepper driving `filter` (which may already hold an initial attitude).
+    /// A stepper driving `filter` (which may already hold an initial attitude) with every
+    /// correction applied: plain Madgwick.
     pub fn new(filter: Madgwick) -> Self {
-        Self { filter, accel: None, mag: None, gyro_t_s: None, counts: AttitudeReplayCounts::default() }
+        Self::with_gating(filter, GatingSettings::disabled())
+    }
+
+    /// A stepper whose corrections are gated by `gating`.
+    pub fn with_gating(filter: Madgwick, gating: GatingSettings) -> Self {
+        Self {
+            filter,
+            gating: Gating::new(gating),
+            accel: None,
+            mag: None,
+            gyro_t_s: None,
+            counts: AttitudeReplayCounts::default(),
+        }
     }
 
     /// The filter.
     pub fn filter(&self) -> &Madgwick {
         &self.filter
+    }
+
+    /// The gate (for diagnostics).
+    pub fn gating(&self) -> &Gating {
+        &self.gating
+    }
+
+    /// The latest accepted accelerometer sample, device frame, m/s².
+    pub fn accel_mps2(&self) -> Option<&Vector3<f64>> {
+        self.accel.as_ref().map(|(_, a)| a)
     }
 
     /// Counters.
@@ -168,7 +194,15 @@ impl AttitudeStepper {
                 // No gravity reference yet, or first gyroscope sample: only the time is kept.
                 let (Some((_, accel)), Some(t0)) = (self.accel, prev) else { return Ok(None) };
                 let dt_s = t - t0;
-                return match self.filter.update(&g.gyro_rps, &accel, self.mag.as_ref(), dt_s) {
+                // The gate sees only real intervals: a zero or negative one is rejected below.
+                let gate = if dt_s > 0.0 {
+                    self.gating.decide(t, &self.filter.quaternion_nwu(), &accel, self.mag.as_ref())
+                } else {
+                    GateDecision { use_accel: true, use_mag: true }
+                };
+                let accel = gate.use_accel.then_some(&accel);
+                let mag = self.mag.as_ref().filter(|_| gate.use_mag);
+                return match self.filter.update_with(&g.gyro_rps, accel, mag, dt_s) {
                     Ok(()) => Ok(Some(AttitudeUpdate {
                         t_s: t,
                         dt_s,
