@@ -62,14 +62,36 @@ fn calibration_on_every_ipin_trial() {
         }
     }
 
-    // Gyroscope bias: NOT asserted to reduce drift, because on these logs it does not. Measured
-    // (bias from the first half of the static interval, drift over the second half): median
-    // |drift| 2.6° raw vs 3.3° corrected, improved on 17 of 40. The logged rates are already
-    // bias-compensated by Android except on a few trials (TrainingTrial26 rep. 03/04: 9.8° → 1.8°,
-    // 19.4° → 0.6°), and a hand-held "still" phone turns by a few degrees, which the mean over
-    // 3-15 s turns into a bias error of ±0.5°/s. Only that the numbers are finite is checked here.
+    // Gyroscope bias: NOT asserted to reduce drift over all trials, because on these logs it does
+    // not. Measured (bias from the first half of the static interval, drift over the second
+    // half): median |drift| 2.6° raw vs 3.3° corrected, improved on 17 of 40; against the
+    // gyroscope-free accelerometer + magnetometer reference, median |error| 1.1° raw vs 3.1°
+    // corrected (9 of 40), 1.3° with the motion-compensated bias (18 of 40). The logged rates are
+    // already bias-compensated by Android, and a hand-held "still" phone turns by a few degrees,
+    // which the mean over 3-15 s turns into a bias error of ±0.5°/s.
     assert_eq!(s.gyro_abs_drift_deg.n, 40);
     assert!(s.gyro_abs_drift_deg.median_before.is_finite() && s.gyro_abs_drift_deg.median_after.is_finite());
+    // The gyroscope-free reference sees the same turning as the phone's own orientation (which
+    // fuses the gyroscope): median difference measured 1.0° (their spans differ by up to half
+    // a reference window at each end, in which the hand turns).
+    assert_eq!(s.gyro_abs_error_vs_mag_deg.n, 40);
+    let mut d: Vec<f64> = checks
+        .iter()
+        .map(|c| (c.gyro.mag_yaw_change_deg.unwrap() - c.gyro.ahrs_yaw_change_deg.unwrap()).abs())
+        .collect();
+    d.sort_by(f64::total_cmp);
+    assert!(d[d.len() / 2] < 2.0, "{d:?}");
+    // Where the logged gyroscope does have a bias (TrainingTrial26 rep. 03 and 04, the two trials
+    // whose first-half and second-half rates about "up" both exceed 1°/s against the reference),
+    // removing it must cut the heading error against the gyroscope-free reference at least
+    // four-fold (measured 9.9° → 0.6°, 16.1° → 0.8°).
+    for (f, c) in files.iter().zip(&checks) {
+        let name = f.file_name().unwrap().to_string_lossy();
+        if name.contains("Trial26_repetition03") || name.contains("Trial26_repetition04") {
+            let (raw, cor) = (c.gyro.error_vs_mag_raw_deg.unwrap(), c.gyro.error_vs_mag_corrected_deg.unwrap());
+            assert!(raw.abs() > 5.0 && cor.abs() * 4.0 < raw.abs(), "{name}: {raw} → {cor}");
+        }
+    }
 }
 
 /// `inav calibrate --json` on one trial gives the per-trial check and the summary; a file that is

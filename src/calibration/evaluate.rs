@@ -10,6 +10,13 @@
 //!   A hand never holds perfectly still, so that drift also contains the hand's real turning; the
 //!   phone's own orientation (AHRS lines, magnetometer-referenced) gives that real turning, and
 //!   the difference is the gyroscope's heading error, also reported with and without the bias.
+//!   That orientation is Android's fusion of the same (already bias-compensated) gyroscope, so
+//!   it is not independent of it; the second reference is: the attitude from the mean
+//!   accelerometer and magnetometer readings (no gyroscope) over `reference_window_s` at each end
+//!   of the test span. A phone that does not move keeps the same local field, however disturbed
+//!   it is indoors, so the relative rotation between the two ends is the hand's real turning.
+//!   The same reference over the first half gives a *motion-compensated* bias: the mean rate
+//!   minus the hand's real turning rate.
 //!
 //! * Accelerometer: min/max calibration on the calibration phase, judged by how far the norm of
 //!   the mean reading over the static interval is from `g`.
@@ -42,6 +49,10 @@ pub struct EvaluateSettings {
     /// a little, and Android already compensates most gyro bias: an estimate smaller than its
     /// own spread is hand motion, and removing it adds error. Default 2 (≈ 95 %).
     pub bias_significance: f64,
+    /// Averaging window of the accelerometer + magnetometer reference attitude at each end of a
+    /// span, s. Default 1 (50 samples of each at the IPIN rates: averages the magnetometer's
+    /// noise while the hand's turning in that second stays small).
+    pub reference_window_s: f64,
 }
 
 impl Default for EvaluateSettings {
@@ -52,6 +63,7 @@ impl Default for EvaluateSettings {
             accel: AccelCalibratorSettings::default(),
             max_gyro_dt_s: 0.1,
             bias_significance: 2.0,
+            reference_window_s: 1.0,
         }
     }
 }
@@ -102,6 +114,21 @@ pub struct GyroCheck {
     pub drift_gated_deg: Option<f64>,
     /// `drift_gated_deg − ahrs_yaw_change_deg`.
     pub error_vs_ahrs_gated_deg: Option<f64>,
+    /// Turning about "up" over the test span (the second half, less half a reference window at
+    /// each end) from the accelerometer + magnetometer attitudes at its two ends, degrees: a
+    /// reference that uses no gyroscope. `None` without magnetometer samples.
+    pub mag_yaw_change_deg: Option<f64>,
+    /// Gyroscope heading over the same span, raw, minus `mag_yaw_change_deg`, degrees.
+    pub error_vs_mag_raw_deg: Option<f64>,
+    /// The same with the first-half bias removed.
+    pub error_vs_mag_corrected_deg: Option<f64>,
+    /// The same with the bias removed only when significant.
+    pub error_vs_mag_gated_deg: Option<f64>,
+    /// Motion-compensated bias on the first half: mean rate minus the accelerometer +
+    /// magnetometer reference's rotation rate over it, rad/s.
+    pub bias_motion_compensated_rps: Option<Vector3<f64>>,
+    /// The same as `error_vs_mag_raw_deg` with the motion-compensated bias removed.
+    pub error_vs_mag_compensated_deg: Option<f64>,
 }
 
 /// Accelerometer part of a trial's check: min/max calibration on the calibration phase, judged
@@ -196,6 +223,12 @@ pub fn evaluate_trial(rec: &Recording, settings: &EvaluateSettings) -> Result<Tr
             bias_significant: None,
             drift_gated_deg: None,
             error_vs_ahrs_gated_deg: None,
+            mag_yaw_change_deg: None,
+            error_vs_mag_raw_deg: None,
+            error_vs_mag_corrected_deg: None,
+            error_vs_mag_gated_deg: None,
+            bias_motion_compensated_rps: None,
+            error_vs_mag_compensated_deg: None,
         },
         Ok(iv) => {
             let mid = 0.5 * (iv.start_s + iv.end_s);
@@ -261,7 +294,51 @@ pub fn evaluate_trial(rec: &Recording, settings: &EvaluateSettings) -> Result<Tr
                 let (ta, tb, yaw) = reference?;
                 Some(integrate_over(b?, ta, tb)? - yaw)
             };
+            // Reference without the gyroscope: attitudes from the mean accelerometer and
+            // magnetometer readings over a window at each end of a span; the relative rotation
+            // (device frame) and the span between the window centres.
+            let w = settings.reference_window_s;
+            let mean_vec = |a: f64, b: f64, mag: bool| -> Option<Vector3<f64>> {
+                let (n, sum) = rec
+                    .samples
+                    .iter()
+                    .filter_map(|s| match s {
+                        Sample::Accel(x) if !mag && x.t_s >= a && x.t_s < b => Some(x.accel_mps2),
+                        Sample::Mag(x) if mag && x.t_s >= a && x.t_s < b => Some(x.mag_ut),
+                        _ => None,
+                    })
+                    .fold((0u64, Vector3::zeros()), |(n, s), v| (n + 1, s + v));
+                (n > 0).then(|| sum / n as f64)
+            };
+            let am_attitude = |a: f64, b: f64| {
+                let acc = mean_vec(a, b, false)?;
+                let mag = mean_vec(a, b, true)?;
+                crate::attitude::madgwick::attitude_from_sensors(&acc, Some(&mag))
+            };
+            let mag_reference = |from: f64, to: f64| -> Option<(f64, f64, Vector3<f64>)> {
+                if !(w > 0.0) || to - from <= 2.0 * w {
+                    return None;
+                }
+                let qa = am_attitude(from, from + w)?;
+                let qb = am_attitude(to - w, to)?;
+                Some((from + 0.5 * w, to - 0.5 * w, (qa.inverse() * qb).scaled_axis()))
+            };
+            let test_ref = mag_reference(mid, iv.end_s);
+            let vs_mag = |b: Option<Vector3<f64>>| {
+                let (ta, tb, rot) = test_ref?;
+                Some(integrate_over(b?, ta, tb)? - rot.dot(&up?).to_degrees())
+            };
+            let compensated = mag_reference(iv.start_s, mid).and_then(|(ta, tb, rot)| {
+                let (n, sum) = gyros(ta, tb).fold((0u64, Vector3::zeros()), |(n, s), (_, g)| (n + 1, s + g));
+                (n > 0 && tb > ta).then(|| sum / n as f64 - rot / (tb - ta))
+            });
             GyroCheck {
+                mag_yaw_change_deg: test_ref.and_then(|(_, _, rot)| Some(rot.dot(&up?).to_degrees())),
+                error_vs_mag_raw_deg: vs_mag(Some(Vector3::zeros())),
+                error_vs_mag_corrected_deg: vs_mag(bias),
+                error_vs_mag_gated_deg: vs_mag(gated),
+                error_vs_mag_compensated_deg: vs_mag(compensated),
+                bias_motion_compensated_rps: compensated,
                 ahrs_yaw_change_deg: reference.map(|r| r.2),
                 error_vs_ahrs_raw_deg: vs(Some(Vector3::zeros())),
                 error_vs_ahrs_corrected_deg: vs(bias),
@@ -360,6 +437,13 @@ pub struct CheckSummary {
     pub gyro_abs_drift_gated_deg: PairSummary,
     /// |integrated heading − AHRS heading change|, raw / gated, degrees.
     pub gyro_abs_error_vs_ahrs_gated_deg: PairSummary,
+    /// |integrated heading − accelerometer + magnetometer heading change| over the test span,
+    /// degrees, raw / first-half bias removed.
+    pub gyro_abs_error_vs_mag_deg: PairSummary,
+    /// The same, raw / bias removed only when significant.
+    pub gyro_abs_error_vs_mag_gated_deg: PairSummary,
+    /// The same, raw / motion-compensated bias removed.
+    pub gyro_abs_error_vs_mag_compensated_deg: PairSummary,
     /// Trials whose accelerometer calibration was accepted.
     pub accel_calibrated: usize,
     /// `| |mean a| − g |` over the static interval, m/s², raw/corrected.
@@ -391,6 +475,15 @@ pub fn summarise<'a>(checks: impl IntoIterator<Item = &'a TrialCheck> + Clone) -
         ),
         gyro_abs_error_vs_ahrs_gated_deg: PairSummary::from_pairs(
             c().map(|t| (t.gyro.error_vs_ahrs_raw_deg.map(f64::abs), t.gyro.error_vs_ahrs_gated_deg.map(f64::abs))),
+        ),
+        gyro_abs_error_vs_mag_deg: PairSummary::from_pairs(
+            c().map(|t| (t.gyro.error_vs_mag_raw_deg.map(f64::abs), t.gyro.error_vs_mag_corrected_deg.map(f64::abs))),
+        ),
+        gyro_abs_error_vs_mag_gated_deg: PairSummary::from_pairs(
+            c().map(|t| (t.gyro.error_vs_mag_raw_deg.map(f64::abs), t.gyro.error_vs_mag_gated_deg.map(f64::abs))),
+        ),
+        gyro_abs_error_vs_mag_compensated_deg: PairSummary::from_pairs(
+            c().map(|t| (t.gyro.error_vs_mag_raw_deg.map(f64::abs), t.gyro.error_vs_mag_compensated_deg.map(f64::abs))),
         ),
     }
 }
