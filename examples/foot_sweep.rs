@@ -19,9 +19,9 @@ fn main() {
     let mut zupt = FootSettings::default();
     zupt.method = FootMethod::ZuptReset;
     let eskf = FootSettings::default();
-    let mut zaru = FootSettings::default();
-    zaru.eskf.zaru = true;
-    let methods = [("zupt-reset", zupt), ("eskf", eskf), ("eskf-zaru", zaru)];
+    let mut no_zaru = FootSettings::default();
+    no_zaru.eskf.zaru = false;
+    let methods = [("zupt-reset", zupt), ("eskf (zaru)", eskf), ("eskf-no-zaru", no_zaru)];
     let tweaks: [(&str, Tweak); 6] = [
         ("SHOE threshold", |s, k| s.detector.shoe_threshold *= k),
         ("SHOE window", |s, k| s.detector.window = ((s.detector.window as f64) * k).round().max(1.0) as usize),

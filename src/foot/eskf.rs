@@ -44,7 +44,11 @@ pub struct EskfSettings {
     /// Zero-velocity measurement noise, m/s. Default 0.01 (OpenShoe).
     pub sigma_zupt_mps: f64,
     /// Apply the zero-angular-rate measurement as well when standing still (see
-    /// `zaru_min_stance_s`). Default false.
+    /// `zaru_min_stance_s`). Default true: with zero-velocity updates alone the gyroscope bias
+    /// about the vertical is unobservable (so is yaw), and the filter lets model errors steer
+    /// that bias state; standing still pins it. On the x-io walks the closure without it swings
+    /// from 0.04 to 0.96 m when one noise setting moves by ×0.5-2, with it 0.30-0.40 m
+    /// (`examples/foot_sweep.rs`; docs/accuracy.md says how this default was chosen).
     pub zaru: bool,
     /// Continuous stance after which the foot counts as standing still and zero angular rate is
     /// assumed, s (0: every stance sample). Default 1 (longer than a walking stance, in which the
@@ -77,7 +81,7 @@ impl Default for EskfSettings {
             accel_bias_walk: 1e-4,
             gyro_bias_walk: 1e-5,
             sigma_zupt_mps: 0.01,
-            zaru: false,
+            zaru: true,
             zaru_min_stance_s: 1.0,
             sigma_zaru_rps: 0.5_f64.to_radians(),
             estimate_biases: true,

@@ -93,9 +93,10 @@ enum Command {
         /// SHOE detector threshold (default: the library's).
         #[arg(long, value_name = "GAMMA")]
         shoe_threshold: Option<f64>,
-        /// Also apply zero-angular-rate updates in stance (Kalman filter).
+        /// Kalman filter without the zero-angular-rate updates when standing still (the plain
+        /// OpenShoe filter).
         #[arg(long)]
-        zaru: bool,
+        no_zaru: bool,
     },
     /// Count steps in an accelerometer log, or score the step detectors on the Oxford traces.
     Steps(crate::steps::StepsArgs),
@@ -145,8 +146,8 @@ pub fn main() -> i32 {
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
-        Command::Foot { file, json, method, rate, svg, detector, shoe_threshold, zaru } => {
-            crate::foot::run(&crate::foot::FootArgs { file: &file, json, method: &method, rate, svg: svg.as_deref(), detector: &detector, shoe_threshold, zaru })
+        Command::Foot { file, json, method, rate, svg, detector, shoe_threshold, no_zaru } => {
+            crate::foot::run(&crate::foot::FootArgs { file: &file, json, method: &method, rate, svg: svg.as_deref(), detector: &detector, shoe_threshold, zaru: !no_zaru })
         }
         Command::Attitude(args) => crate::attitude::run(args),
         Command::Replay { file, synthetic: synth, json, svg, rate, step_length, stride } => {
@@ -331,9 +332,9 @@ fn foot_trial(path: &Path, rate: Option<f64>) -> Result<FootTrial, String> {
     let mut methods = std::collections::BTreeMap::new();
     for (name, method, smooth, zaru) in [
         ("zupt-reset", FootMethod::ZuptReset, false, false),
-        ("eskf", FootMethod::Eskf, false, false),
-        ("eskf-smooth", FootMethod::Eskf, true, false),
-        ("eskf-zaru", FootMethod::Eskf, false, true),
+        ("eskf", FootMethod::Eskf, false, true),
+        ("eskf-smooth", FootMethod::Eskf, true, true),
+        ("eskf-no-zaru", FootMethod::Eskf, false, false),
     ] {
         let mut s = FootSettings::default();
         (s.method, s.smooth) = (method, smooth);
