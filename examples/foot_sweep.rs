@@ -16,8 +16,7 @@ fn main() {
         .map(|f| read_log(&std::fs::read(format!("{dir}/{f}")).expect("read"), &ReaderSettings::default()).expect("parse"))
         .collect();
     let run = |s: &FootSettings| recs.iter().map(|r| track_log(r, s).summary.closure_m).collect::<Vec<_>>();
-    let mut zupt = FootSettings::default();
-    zupt.method = FootMethod::ZuptReset;
+    let zupt = FootSettings { method: FootMethod::ZuptReset, ..Default::default() };
     let eskf = FootSettings::default();
     let mut no_zaru = FootSettings::default();
     no_zaru.eskf.zaru = false;

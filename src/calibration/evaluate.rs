@@ -316,7 +316,7 @@ pub fn evaluate_trial(rec: &Recording, settings: &EvaluateSettings) -> Result<Tr
                 crate::attitude::madgwick::attitude_from_sensors(&acc, Some(&mag))
             };
             let mag_reference = |from: f64, to: f64| -> Option<(f64, f64, Vector3<f64>)> {
-                if !(w > 0.0) || to - from <= 2.0 * w {
+                if w.is_nan() || w <= 0.0 || to - from <= 2.0 * w {
                     return None;
                 }
                 let qa = am_attitude(from, from + w)?;

@@ -29,17 +29,11 @@ impl ParseError {
 }
 
 /// Settings shared by the readers.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReaderSettings {
     /// Sample rate in Hz for logs without a time column (x-io CSV without `Time (s)`); `None`
     /// makes such files an error.
     pub rate_hz: Option<f64>,
-}
-
-impl Default for ReaderSettings {
-    fn default() -> Self {
-        Self { rate_hz: None }
-    }
 }
 
 /// True when `bytes` start with the gzip magic number.
