@@ -328,10 +328,7 @@ pub fn evaluate_trial(rec: &Recording, settings: &EvaluateSettings) -> Result<Tr
                 let (ta, tb, rot) = test_ref?;
                 Some(integrate_over(b?, ta, tb)? - rot.dot(&up?).to_degrees())
             };
-            let compensated = mag_reference(iv.start_s, mid).and_then(|(ta, tb, rot)| {
-                let (n, sum) = gyros(ta, tb).fold((0u64, Vector3::zeros()), |(n, s), (_, g)| (n + 1, s + g));
-                (n > 0 && tb > ta).then(|| sum / n as f64 - rot / (tb - ta))
-            });
+            let compensated = mag_reference(iv.start_s, mid).and_then(|(ta, tb, rot)| Some(mean_of(ta, tb)? - rot / (tb - ta)));
             GyroCheck {
                 mag_yaw_change_deg: test_ref.and_then(|(_, _, rot)| Some(rot.dot(&up?).to_degrees())),
                 error_vs_mag_raw_deg: vs_mag(Some(Vector3::zeros())),
