@@ -18,7 +18,7 @@
 //! A handheld phone does not move exactly like the centre of mass (the arm damps the bounce), so
 //! `K` absorbs the difference: default 1 (the bare model); calibrate it per user with
 //! [`super::calibrate_k`].
-use super::window::{SampleWindow, StepSpan};
+use super::window::{SampleWindow, StepClock, StepSpan};
 use super::{sanitize_positive, StepLength};
 use serde::Serialize;
 
@@ -115,8 +115,7 @@ pub struct Pendulum {
     settings: PendulumSettings,
     window: SampleWindow,
     integ: Integrator,
-    prev_step_t_s: f64,
-    last_length_m: Option<f64>,
+    clock: StepClock,
     diagnostics: PendulumDiagnostics,
 }
 
@@ -194,8 +193,7 @@ impl Pendulum {
             settings,
             window: SampleWindow::new(settings.history_samples),
             integ: Integrator::default(),
-            prev_step_t_s: f64::NEG_INFINITY,
-            last_length_m: None,
+            clock: StepClock::new(),
             diagnostics: PendulumDiagnostics::default(),
         }
     }
@@ -259,20 +257,18 @@ impl StepLength for Pendulum {
             None => {
                 // The position restarts: earlier samples are not comparable with later ones.
                 self.diagnostics.restarts += 1;
-                self.prev_step_t_s = self.prev_step_t_s.max(t_s);
+                self.clock.restart_at(t_s);
                 self.window.push(t_s, 0.0);
             }
         }
     }
 
     fn step_length_m(&mut self, step_t_s: f64) -> f64 {
-        let fallback = self.last_length_m.unwrap_or(sanitize_positive(self.settings.fallback_step_length_m));
-        if !step_t_s.is_finite() {
+        let fallback = self.clock.fallback_m(self.settings.fallback_step_length_m);
+        let Some(t0) = self.clock.begin(step_t_s, self.settings.max_step_s) else {
             self.diagnostics.fallbacks += 1;
             return fallback;
-        }
-        let t0 = self.prev_step_t_s.max(step_t_s - self.settings.max_step_s);
-        self.prev_step_t_s = step_t_s;
+        };
         self.diagnostics.steps += 1;
         let (h, gain, span) = self.displacement_m(t0, step_t_s, step_t_s - t0);
         self.diagnostics.last_span = span;
@@ -281,9 +277,7 @@ impl StepLength for Pendulum {
         match h {
             Some(h) => {
                 self.diagnostics.last_h_m = h;
-                let sl = self.length_for_displacement_m(h);
-                self.last_length_m = Some(sl);
-                sl
+                self.clock.measured(self.length_for_displacement_m(h))
             }
             None => {
                 self.diagnostics.fallbacks += 1;

@@ -6,7 +6,7 @@
 //! not the magnitude: it is the bounce the model describes, and it does not depend on how the
 //! phone is held. It is smoothed by a short moving average first (a single noisy sample would set
 //! the extremes). The range is offset-free, so gravity errors do not matter.
-use super::window::{SampleWindow, StepSpan};
+use super::window::{SampleWindow, StepClock, StepSpan};
 use super::{sanitize_positive, StepLength};
 use crate::signal::MovingAverage;
 use serde::Serialize;
@@ -63,8 +63,7 @@ pub struct Weinberg {
     settings: WeinbergSettings,
     smooth: MovingAverage,
     window: SampleWindow,
-    prev_step_t_s: f64,
-    last_length_m: Option<f64>,
+    clock: StepClock,
     diagnostics: WeinbergDiagnostics,
 }
 
@@ -75,8 +74,7 @@ impl Weinberg {
             settings,
             smooth: MovingAverage::new(settings.smoothing_samples),
             window: SampleWindow::new(settings.history_samples),
-            prev_step_t_s: f64::NEG_INFINITY,
-            last_length_m: None,
+            clock: StepClock::new(),
             diagnostics: WeinbergDiagnostics::default(),
         }
     }
@@ -109,13 +107,11 @@ impl StepLength for Weinberg {
     }
 
     fn step_length_m(&mut self, step_t_s: f64) -> f64 {
-        let fallback = self.last_length_m.unwrap_or(sanitize_positive(self.settings.fallback_step_length_m));
-        if !step_t_s.is_finite() {
+        let fallback = self.clock.fallback_m(self.settings.fallback_step_length_m);
+        let Some(t0) = self.clock.begin(step_t_s, self.settings.max_step_s) else {
             self.diagnostics.fallbacks += 1;
             return fallback;
-        }
-        let t0 = self.prev_step_t_s.max(step_t_s - self.settings.max_step_s);
-        self.prev_step_t_s = step_t_s;
+        };
         self.diagnostics.steps += 1;
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let span = self.window.for_each_in(t0, step_t_s, |_, a| {
@@ -129,9 +125,7 @@ impl StepLength for Weinberg {
             return fallback;
         }
         self.diagnostics.last_range_mps2 = hi - lo;
-        let sl = self.length_for_range_m(hi - lo);
-        self.last_length_m = Some(sl);
-        sl
+        self.clock.measured(self.length_for_range_m(hi - lo))
     }
 }
 

@@ -90,6 +90,48 @@ impl SampleWindow {
     }
 }
 
+/// Step bookkeeping shared by the window-based models: where the next step begins, and the
+/// length a step gets when it cannot be measured (the last measured one, else the setting).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct StepClock {
+    prev_step_t_s: f64,
+    last_length_m: Option<f64>,
+}
+
+impl StepClock {
+    /// No step yet.
+    pub(crate) fn new() -> Self {
+        Self { prev_step_t_s: f64::NEG_INFINITY, last_length_m: None }
+    }
+
+    /// Start of the step ending at `step_t_s`: the previous step, at most `max_step_s` earlier;
+    /// the next step then starts at `step_t_s`. `None` (state unchanged) for a non-finite time.
+    pub(crate) fn begin(&mut self, step_t_s: f64, max_step_s: f64) -> Option<f64> {
+        if !step_t_s.is_finite() {
+            return None;
+        }
+        let t0 = self.prev_step_t_s.max(step_t_s - max_step_s);
+        self.prev_step_t_s = step_t_s;
+        Some(t0)
+    }
+
+    /// Samples before `t_s` no longer belong to the next step (the signal restarted).
+    pub(crate) fn restart_at(&mut self, t_s: f64) {
+        self.prev_step_t_s = self.prev_step_t_s.max(t_s);
+    }
+
+    /// Length of a step that could not be measured, m.
+    pub(crate) fn fallback_m(&self, fallback_setting_m: f64) -> f64 {
+        self.last_length_m.unwrap_or(super::sanitize_positive(fallback_setting_m))
+    }
+
+    /// Records a measured length and returns it.
+    pub(crate) fn measured(&mut self, length_m: f64) -> f64 {
+        self.last_length_m = Some(length_m);
+        length_m
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
