@@ -5,7 +5,8 @@
 //                                                   (runner set in .cargo/config.toml)
 //   3. node scripts/build.mjs                       pkg/ for the browser
 //   4. cargo build --release --bin inav             CLI used as the reference by the browser tests
-//   5. node --test tests/browser/                   Playwright + Debian chromium
+//   5. node --test tests/browser/                   Playwright + the Chromium/Chrome that
+//                                                   setup.mjs's findBrowser() finds
 import { run, isMain } from './util.mjs';
 import { build } from './build.mjs';
 

@@ -1,10 +1,13 @@
 // Browser tests of the demo page (www/) with the wasm build (pkg/), driven by
-// playwright-core in Debian's chromium (never a downloaded browser).
+// playwright-core in an installed Chromium or Chrome (never a downloaded browser).
 //
 // Run with `node --test tests/browser/` after `node scripts/build.mjs` and
 // `cargo build --release --bin inav` (scripts/test.mjs does all of it; this
-// file also builds what is missing). Env: CHROMIUM_PATH overrides
-// /usr/bin/chromium, INAV_BIN the CLI path; CI=true turns a missing ../shared/data into a failure.
+// file also builds what is missing). The browser is the one `node
+// scripts/setup.mjs --browser` found or installed: the same findBrowser()
+// (CHROMIUM_PATH, CHROME_PATH or PUPPETEER_EXECUTABLE_PATH, else the usual
+// install paths). Env: INAV_BIN the CLI path; CI=true turns a missing
+// ../shared/data into a failure.
 import { after, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
@@ -15,8 +18,8 @@ import { chromium } from 'playwright-core';
 import { repoRoot, toolEnv } from '../../scripts/util.mjs';
 import { startServer } from '../../scripts/serve.mjs';
 import { build } from '../../scripts/build.mjs';
+import { findBrowser, missingBrowserMessage } from '../../scripts/setup.mjs';
 
-const CHROMIUM = process.env.CHROMIUM_PATH || '/usr/bin/chromium';
 const INAV = process.env.INAV_BIN || path.join(repoRoot, 'target', 'release', process.platform === 'win32' ? 'inav.exe' : 'inav');
 const IPIN_LOG = path.resolve(repoRoot, '../shared/data/ipin2023/IPIN2023_T3_TrainingTrial01_repetition01.txt.gz');
 const HAVE_SHARED = existsSync(IPIN_LOG);
@@ -40,11 +43,14 @@ let browser;
 let tmp;
 
 before(async () => {
+  // The browser first: no point building for minutes without one.
+  const rejected = [];
+  const found = findBrowser(rejected);
+  assert.ok(found, missingBrowserMessage(rejected));
   if (!existsSync(path.join(repoRoot, 'pkg', 'inertial_nav.js'))) await build();
   if (!existsSync(INAV)) {
     execFileSync('cargo', ['build', '--release', '--bin', 'inav'], { cwd: repoRoot, env: toolEnv(), stdio: 'inherit' });
   }
-  assert.ok(existsSync(CHROMIUM), `${CHROMIUM} is missing: apt-get install -y chromium`);
 
   server = startServer(0, '127.0.0.1');
   await new Promise((resolve, reject) => {
@@ -57,7 +63,7 @@ before(async () => {
 
   tmp = mkdtempSync(path.join(tmpdir(), 'inav-browser-'));
   browser = await chromium.launch({
-    executablePath: CHROMIUM,
+    executablePath: found.path,
     headless: true,
     args: [
       '--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
