@@ -4,7 +4,8 @@
 //! docs/accuracy.md ("Foot-mounted") for how the defaults were fixed and why no variant seen on
 //! both files is claimed.
 //! `cargo run --release --example foot_sweep -- ../shared/data/xio-gait`
-use inertial_nav::foot::{track_log, FootMethod, FootSettings};
+use inertial_nav::eval::foot::summarize;
+use inertial_nav::nav::foot::{track_log, FootMethod, FootSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 
 type Tweak = fn(&mut FootSettings, f64);
@@ -15,7 +16,7 @@ fn main() {
         .iter()
         .map(|f| read_log(&std::fs::read(format!("{dir}/{f}")).expect("read"), &ReaderSettings::default()).expect("parse"))
         .collect();
-    let run = |s: &FootSettings| recs.iter().map(|r| track_log(r, s).summary.closure_m).collect::<Vec<_>>();
+    let run = |s: &FootSettings| recs.iter().map(|r| track_log(r, s).map_or(f64::NAN, |run| summarize(&run).closure_m)).collect::<Vec<_>>();
     let zupt = FootSettings { method: FootMethod::ZuptReset, ..Default::default() };
     let eskf = FootSettings::default();
     let mut no_zaru = FootSettings::default();

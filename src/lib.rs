@@ -3,6 +3,8 @@
 //! Indoor pedestrian navigation from a phone's motion sensors, for the browser (WebAssembly) and
 //! for native tools. The pipeline, one module per stage:
 //!
+//! * [`sample`]: typed samples, frames and units; [`hygiene`]: what a valid sample is;
+//!   [`settings`]: the one settings error; [`geo`]: WGS-84 to local east-north;
 //! * [`io`]: log readers → one time-ordered stream of typed [`sample::Sample`]s;
 //! * [`signal`]: streaming filters;
 //! * [`attitude`]: Madgwick IMU/MARG orientation;
@@ -11,10 +13,13 @@
 //! * [`stride`]: step length;
 //! * [`heading`]: walking heading per step;
 //! * [`position`]: Rho-Theta dead reckoning and the trajectory;
-//! * [`pipeline`]: the stages wired together (sample in → state and trajectory out);
+//! * [`foot`]: foot-mounted stages: zero-velocity detection, strapdown, Kalman filter;
 //! * [`synthetic`]: a generated walk with exact ground truth;
-//! * [`eval`]: landmark error protocols and statistics.
-//! * [`foot`]: foot-mounted IMU dead reckoning between zero-velocity (stance) phases.
+//! * [`nav`]: the navigation layer: every method (handheld, foot-mounted) behind one streaming
+//!   contract, [`nav::Navigate`], built from one settings enum, [`nav::NavSettings`];
+//! * [`eval`]: all evaluation (landmarks, loop closure, step counts, calibration checks).
+//!
+//! Modules import only from the modules listed before them (checked by `tests/layers.rs`).
 //!
 //! Frames and units are documented once, in [`sample`]: device frame of Android / W3C
 //! DeviceMotion (x right, y up the screen, z out of the screen), navigation frame
@@ -23,9 +28,9 @@
 //! The core has no browser types; `wasm` (compiled for `wasm32` only) is thin glue over it.
 //!
 //! ```
-//! use inertial_nav::{pipeline::{Pipeline, PipelineSettings}, synthetic};
+//! use inertial_nav::{nav::{NavSettings, Navigate, Navigator}, synthetic};
 //! let walk = synthetic::default_walk();
-//! let mut nav = Pipeline::new(PipelineSettings::default());
+//! let mut nav = Navigator::new(&NavSettings::default()).unwrap();
 //! for s in &walk.recording.samples {
 //!     let _ = nav.push(s);
 //! }
@@ -37,11 +42,14 @@ pub mod attitude;
 pub mod calibration;
 pub mod eval;
 pub mod foot;
+pub mod geo;
 pub mod heading;
+pub mod hygiene;
 pub mod io;
-pub mod pipeline;
+pub mod nav;
 pub mod position;
 pub mod sample;
+pub mod settings;
 pub mod signal;
 pub mod steps;
 pub mod stride;

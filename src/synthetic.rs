@@ -10,7 +10,7 @@
 //! `field_ut` and `dip_deg` (magnetic north = true north). Landmarks are logged where each leg
 //! starts and ends, as latitude/longitude around `origin_lat_deg/lon_deg`.
 
-use crate::eval::geo::LocalTangent;
+use crate::geo::LocalTangent;
 use crate::sample::{AccelSample, GyroSample, Landmark, LogKind, MagSample, Recording, Sample};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::SeedableRng;

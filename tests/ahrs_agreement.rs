@@ -8,7 +8,7 @@ mod shared;
 use inertial_nav::attitude::madgwick::{InitialAttitude, Madgwick, MadgwickSettings, MadgwickVariant};
 use inertial_nav::attitude::AttitudeStepper;
 use inertial_nav::io::{read_log, ReaderSettings};
-use inertial_nav::pipeline::{Pipeline, PipelineSettings};
+use inertial_nav::nav::{HandheldPdr, HandheldSettings, Navigate};
 use inertial_nav::sample::Sample;
 use inertial_nav::sample::{MagSample, Recording};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -108,8 +108,12 @@ fn madgwick_matches_ahrs_on_the_short_walk() {
         }
         assert_eq!(states.len(), gyro.len(), "{name}: one state per row");
         let c = stepper.counts();
-        assert_eq!((c.duplicate_time, c.gap, c.rejected()), (duplicates, 0, duplicates), "{name}: {c:?}");
-        assert_eq!(c.updates + duplicates, gyro.len() as u64 - 1, "{name}");
+        // A duplicated row repeats the time stamp of every stream: each of its samples is rejected
+        // as a duplicate (inertial_nav::hygiene), the first reading of each kept.
+        // The MARG runs' constant field, read at every gyroscope time, repeats them too.
+        let streams = 2 + u64::from(run.mag_ut.is_some());
+        assert_eq!((c.duplicate_time, c.gap, c.total()), (streams * duplicates, 0, streams * duplicates), "{name}: {c:?}");
+        assert_eq!(stepper.updates() + duplicates, gyro.len() as u64 - 1, "{name}");
         assert_eq!(stepper.filter().diagnostics().mag_unusable, 0, "{name}");
 
         let (mut worst, mut at) = (0.0f64, 0usize);
@@ -134,12 +138,12 @@ fn pipeline_attitude_is_the_replayed_attitude_on_the_short_walk() {
     let attitude = MadgwickSettings { variant: MadgwickVariant::Imu, ..Default::default() };
     // The pipeline's gate is off here: the stepper is plain Madgwick.
     let gating = inertial_nav::attitude::GatingSettings::disabled();
-    let mut p = Pipeline::new(PipelineSettings { attitude, gating, ..Default::default() });
+    let mut p = HandheldPdr::new(HandheldSettings { attitude, gating, ..Default::default() }).unwrap();
     let mut stepper = AttitudeStepper::new(Madgwick::new(attitude));
     for s in &rec.samples {
         let _ = p.push(s);
         let _ = stepper.push(s);
     }
     assert_eq!(stepper.filter().quaternion_nwu(), p.attitude().quaternion_nwu());
-    assert_eq!(stepper.counts().rejected(), p.state().rejected);
+    assert_eq!(stepper.counts().total(), p.state().rejected);
 }

@@ -7,7 +7,8 @@
 use inertial_nav::attitude::madgwick::{
     InitialAttitude, Madgwick, MadgwickDiagnostics, MadgwickSettings, MadgwickVariant, UpdateRejected,
 };
-use inertial_nav::attitude::replay::{AttitudeRejection, AttitudeStepper};
+use inertial_nav::attitude::replay::AttitudeStepper;
+use inertial_nav::hygiene::{Rejection, RejectionCounts};
 use inertial_nav::sample::{AccelSample, GyroSample, MagSample, Sample};
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -126,35 +127,36 @@ proptest! {
                 _ => Sample::Mag(MagSample { t_s: ts, mag_ut: *v }),
             };
             let before = state_bits(stepper.filter());
-            let c0 = *stepper.counts();
+            let (c0, u0) = (*stepper.counts(), stepper.updates());
             let r = stepper.push(&sample);
-            let c1 = *stepper.counts();
+            let (c1, u1) = (*stepper.counts(), stepper.updates());
             match r {
                 Ok(u) => {
-                    prop_assert_eq!(c1.rejected(), c0.rejected());
-                    prop_assert_eq!(c1.updates, c0.updates + u64::from(u.is_some()));
+                    prop_assert_eq!(c1.total(), c0.total());
+                    prop_assert_eq!(u1, u0 + u64::from(u.is_some()));
                     if u.is_none() {
                         prop_assert_eq!(state_bits(stepper.filter()), before);
                     }
                 }
                 Err(e) => {
-                    prop_assert_eq!(c1.rejected(), c0.rejected() + 1);
-                    let counter = |c: &inertial_nav::attitude::replay::AttitudeReplayCounts| match e.reason {
-                        AttitudeRejection::NonFinite => c.non_finite,
-                        AttitudeRejection::TimeBackwards => c.time_backwards,
-                        AttitudeRejection::DuplicateTime => c.duplicate_time,
-                        AttitudeRejection::Gap => c.gap,
-                        AttitudeRejection::Overflow => c.overflow,
+                    prop_assert_eq!(c1.total(), c0.total() + 1);
+                    let counter = |c: &RejectionCounts| match e.reason {
+                        Rejection::NonFinite => c.non_finite,
+                        Rejection::TimeBackwards => c.time_backwards,
+                        Rejection::DuplicateTime => c.duplicate_time,
+                        Rejection::Gap => c.gap,
+                        Rejection::Magnitude => c.magnitude,
+                        Rejection::Unpaired => c.unpaired,
+                        Rejection::Overflow => c.overflow,
                     };
                     prop_assert_eq!(counter(&c1), counter(&c0) + 1);
-                    prop_assert_eq!(c1.updates, c0.updates);
+                    prop_assert_eq!(u1, u0);
                     prop_assert_eq!(state_bits(stepper.filter()), before);
                 }
             }
             let q = stepper.filter().quaternion_nwu();
             prop_assert!((q.quaternion().norm() - 1.0).abs() < 1e-9);
         }
-        let c = stepper.counts();
-        prop_assert_eq!(c.updates, stepper.filter().diagnostics().updates);
+        prop_assert_eq!(stepper.updates(), stepper.filter().diagnostics().updates);
     }
 }

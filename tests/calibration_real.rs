@@ -5,7 +5,7 @@
 #[path = "common/shared.rs"]
 mod shared;
 
-use inertial_nav::calibration::evaluate::{evaluate_trial, summarise, EvaluateSettings};
+use inertial_nav::eval::calibration::{evaluate_trial, summarise, EvaluateSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 
 #[test]

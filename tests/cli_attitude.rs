@@ -97,7 +97,8 @@ fn summary_counts_rejections_by_reason() {
     let (code, out, err) = inav(&["attitude", &f, "--variant", "marg", "--init", "identity", "--beta", "0", "--frame", "nwu"]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("updates    400\n"), "{out}");
-    assert!(out.contains("rejected   1 (non-finite 0, time backwards 0, duplicate time 1, gap 0, overflow 0)"), "{out}");
+    // The duplicated row: its gyroscope and its accelerometer sample (one rule for every stream).
+    assert!(out.contains("rejected   2 (non-finite 0, time backwards 0, duplicate time 2, gap 0, overflow 0)"), "{out}");
     // x-io files have no magnetometer: every MARG update fell back to IMU, and says so.
     assert!(out.contains("no mag     400 MARG updates"), "{out}");
     let yaw: f64 = out.split("yaw ").nth(1).unwrap().split('°').next().unwrap().parse().unwrap();

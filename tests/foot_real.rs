@@ -14,7 +14,8 @@
 #[path = "common/shared.rs"]
 mod shared;
 
-use inertial_nav::foot::{track_log, FootMethod, FootResult, FootSettings};
+use inertial_nav::eval::foot::{summarize, FootSummary};
+use inertial_nav::nav::foot::{track_log, FootMethod, FootRun, FootSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::sample::Recording;
 
@@ -24,15 +25,26 @@ fn load(name: &str) -> Option<Recording> {
     Some(read_log(&bytes, &ReaderSettings::default()).unwrap())
 }
 
+/// A run and its loop-closure summary.
+struct FootResult {
+    summary: FootSummary,
+    run: FootRun,
+}
+
+fn scored(rec: &Recording, s: &FootSettings) -> FootResult {
+    let run = track_log(rec, s).unwrap();
+    FootResult { summary: summarize(&run), run }
+}
+
 fn run(rec: &Recording, method: FootMethod, smooth: bool) -> FootResult {
-    track_log(rec, &FootSettings { method, smooth, ..Default::default() })
+    scored(rec, &FootSettings { method, smooth, ..Default::default() })
 }
 
 /// The Kalman filter without zero-angular-rate updates (the plain OpenShoe filter).
 fn run_no_zaru(rec: &Recording) -> FootResult {
     let mut s = FootSettings::default();
     s.eskf.zaru = false;
-    track_log(rec, &s)
+    scored(rec, &s)
 }
 
 /// Checks shared by every method: path length near the README's figure, plausible strides,
@@ -49,8 +61,8 @@ fn check_walk(r: &FootResult, approx_path_m: f64, duplicate_rows: u64) {
     assert!((1.1..=1.8).contains(&stride), "{}: {} steps, mean stride {stride} m", m.method, m.steps);
     // Each duplicated row (same time stamp, same values) is one accelerometer and one gyroscope
     // sample with dt = 0; the files have no other defect (largest gap 18 ms < max_dt_s).
-    assert_eq!(r.diagnostics.rejected_dt, 2 * duplicate_rows, "{}", m.method);
-    assert_eq!(r.diagnostics.rejected(), 2 * duplicate_rows, "{}", m.method);
+    assert_eq!(r.run.diagnostics.rejections.duplicate_time, 2 * duplicate_rows, "{}", m.method);
+    assert_eq!(r.run.diagnostics.rejections.total(), 2 * duplicate_rows, "{}", m.method);
     assert!(m.closure_m.is_finite() && m.closure_3d_m >= m.closure_m);
 }
 
@@ -107,7 +119,7 @@ fn check_smoother(eskf: &FootResult, smooth: &FootResult) {
     assert!((f.closure_m - s.closure_m).abs() < 1e-3, "{f:?} {s:?}");
     assert!(s.path_m < f.path_m, "{f:?} {s:?}");
     assert!((s.path_m - s.stride_distance_m).abs() < (f.path_m - f.stride_distance_m).abs(), "{f:?} {s:?}");
-    assert_eq!(eskf.points.len(), smooth.points.len());
+    assert_eq!(eskf.run.points.len(), smooth.run.points.len());
 }
 
 #[test]

@@ -4,8 +4,9 @@
 mod shared;
 
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording};
+use inertial_nav::eval::EvalError;
 use inertial_nav::io::{read_log, ReaderSettings};
-use inertial_nav::pipeline::{PipelineSettings, Replay};
+use inertial_nav::nav::{NavSettings, Replay};
 use inertial_nav::sample::{LogKind, Sample};
 
 #[test]
@@ -25,7 +26,7 @@ fn ipin_trial_parses_runs_and_scores_plausibly() {
     let (t0, t1) = rec.time_span_s().unwrap();
     assert!((t1 - t0 - 232.0).abs() < 2.0, "{t0} {t1}");
 
-    let replay = Replay::run(&rec, PipelineSettings::default());
+    let replay = Replay::run(&rec, &NavSettings::default()).unwrap();
     let s = replay.summary();
     assert!(s.final_x_m.is_finite() && s.final_y_m.is_finite());
     // About 165 s of walking after the first landmark at ~1.7 steps/s, plus calibration motion.
@@ -48,7 +49,7 @@ fn xio_walk_parses_and_runs() {
     assert_eq!(rec.samples.len(), 2 * 16539);
     let (t0, t1) = rec.time_span_s().unwrap();
     assert!(t0 == 0.0 && (t1 - 41.6).abs() < 0.5, "{t1}");
-    let s = Replay::run(&rec, PipelineSettings::default()).summary();
+    let s = Replay::run(&rec, &NavSettings::default()).unwrap().summary();
     assert!(s.final_x_m.is_finite() && s.final_y_m.is_finite());
     // Duplicate time stamps in the file are rejected with a reason, not integrated.
     assert!(s.rejected < 500, "{}", s.rejected);
@@ -64,11 +65,11 @@ fn eval_runs_over_every_ipin_trial() {
     let trials = files
         .iter()
         .map(|f| {
-            let rec = read_log(&std::fs::read(f).unwrap(), &ReaderSettings::default()).map_err(|e| e.to_string());
+            let rec = inertial_nav::io::read_log_file(f, &ReaderSettings::default()).map_err(EvalError::from);
             (f.display().to_string(), rec.and_then(|r| evaluate_recording(&r, &methods)))
         })
         .collect();
-    let report = build_report("start-pose", trials);
+    let report = build_report("start-pose", trials, Vec::new(), Vec::new());
     assert!(report.trials.iter().all(|t| t.error.is_none()));
     // Agreement with the phones' own attitude (Android rotation vector, AHRS records), one
     // constant offset per trial removed, from landmark 1 on. Bound: both fuse the same

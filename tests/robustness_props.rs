@@ -1,7 +1,7 @@
 //! Any input, no panic: the readers and the streaming pipeline on arbitrary data.
 #![cfg(not(target_arch = "wasm32"))]
 use inertial_nav::io::{read_log, ReaderSettings};
-use inertial_nav::pipeline::{Pipeline, PipelineSettings};
+use inertial_nav::nav::{FootSettings, HandheldPdr, HandheldSettings, NavSettings, Navigate, Navigator};
 use inertial_nav::sample::{AccelSample, GyroSample, MagSample, Sample};
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -49,7 +49,7 @@ proptest! {
 
     #[test]
     fn pipeline_never_panics_and_stays_finite(samples in prop::collection::vec((0u8..3, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.05), 0..300)) {
-        let mut p = Pipeline::new(PipelineSettings::default());
+        let mut p = HandheldPdr::new(HandheldSettings::default()).unwrap();
         let mut t = 0.0;
         for (kind, wild_t, v, dt) in samples {
             // Mostly well-formed time, sometimes anything at all.
@@ -70,6 +70,33 @@ proptest! {
             let q = p.attitude().quaternion_nwu();
             prop_assert!((q.norm() - 1.0).abs() < 1e-9);
             let st = p.state();
+            prop_assert!(st.x_m.is_finite() && st.y_m.is_finite() && st.distance_m.is_finite());
+        }
+    }
+
+    #[test]
+    fn every_method_rejects_without_changing_its_state(foot in any::<bool>(), samples in prop::collection::vec((0u8..4, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
+        let settings = if foot { NavSettings::Foot(FootSettings::default()) } else { NavSettings::default() };
+        let mut nav = Navigator::new(&settings).unwrap();
+        let mut t = 0.0;
+        for (kind, wild, v, dt) in samples {
+            t += dt;
+            // Mostly plausible readings, sometimes anything at all (time, values, magnitudes).
+            let (t_s, v) = if kind == 3 { (wild, Vector3::from(v)) } else { (t, Vector3::from(v).map(|x| x.clamp(-20.0, 20.0))) };
+            let s = match kind % 3 {
+                0 => Sample::Accel(AccelSample { t_s, accel_mps2: v }),
+                1 => Sample::Gyro(GyroSample { t_s, gyro_rps: v }),
+                _ => Sample::Mag(MagSample { t_s, mag_ut: v }),
+            };
+            let (before, tr) = (nav.state(), nav.trajectory().len());
+            if nav.push(&s).is_err() {
+                let after = nav.state();
+                prop_assert_eq!((after.x_m.to_bits(), after.y_m.to_bits(), after.steps, after.t_s.to_bits()), (before.x_m.to_bits(), before.y_m.to_bits(), before.steps, before.t_s.to_bits()));
+                prop_assert_eq!(after.rejected, before.rejected + 1);
+                prop_assert_eq!(nav.trajectory().len(), tr);
+            }
+            let st = nav.state();
+            prop_assert_eq!(nav.diagnostics().rejections.total(), st.rejected);
             prop_assert!(st.x_m.is_finite() && st.y_m.is_finite() && st.distance_m.is_finite());
         }
     }

@@ -5,8 +5,8 @@
 mod shared;
 
 use inertial_nav::io::accel_csv::{read_with_info, AccelCsvLayout, TimeUnit};
-use inertial_nav::pipeline::PipelineSettings;
-use inertial_nav::steps::oxford::{eval_oxford, read_stats, Split};
+use inertial_nav::nav::HandheldSettings;
+use inertial_nav::eval::steps::{eval_oxford, read_stats, Split};
 use inertial_nav::steps::{WindowedStepDetector, WindowedStepSettings};
 use inertial_nav::sample::Sample;
 use nalgebra::Vector3;
@@ -20,7 +20,7 @@ fn inav(args: &[&str]) -> (i32, String, String) {
 #[test]
 fn oxford_step_counts() {
     let Some(d) = shared::shared_data() else { return };
-    let r = eval_oxford(&d.join("oxford-steps"), &PipelineSettings::default()).unwrap();
+    let r = eval_oxford(&d.join("oxford-steps"), &HandheldSettings::default()).unwrap();
     assert!(r.failed.is_empty(), "{:?}", r.failed);
     assert_eq!(r.traces.len(), 48);
     eprintln!("mean |count - truth| / truth, %      traces  thesis windowed");
@@ -31,7 +31,7 @@ fn oxford_step_counts() {
     ]) {
         eprintln!("{name:<36} {:>6} {:>7.2} {:>8.2}", g.traces, 100.0 * g.mean_rel_error["thesis"], 100.0 * g.mean_rel_error["windowed"]);
     }
-    let w = |g: &inertial_nav::steps::oxford::GroupError| g.mean_rel_error["windowed"];
+    let w = |g: &inertial_nav::eval::steps::GroupError| g.mean_rel_error["windowed"];
     // The target of issue 4: the published optimised Oxford algorithm reaches 95 % average accuracy
     // on these traces, i.e. a 5 % mean relative count error; the windowed detector must do at least
     // as well, on all traces and on the held-out split it was not tuned on.
@@ -122,7 +122,7 @@ fn tune_windowed_on_split_1() {
         .iter()
         .filter(|t| Split::of(&t.trace) == Split::Tuning)
         .map(|t| {
-            let rec = inertial_nav::steps::oxford::read_trace(&d.join(&t.trace)).unwrap();
+            let rec = inertial_nav::eval::steps::read_trace(&d.join(&t.trace)).unwrap();
             let xs = rec.samples.iter().filter_map(|s| if let Sample::Accel(a) = s { Some((a.t_s, a.accel_mps2)) } else { None }).collect();
             (t.trace.clone(), t.steps, xs)
         })

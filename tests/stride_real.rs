@@ -9,7 +9,7 @@
 mod shared;
 
 use inertial_nav::eval::distance::{stride_methods, stride_report};
-use inertial_nav::io::{read_log, ReaderSettings};
+use inertial_nav::io::{read_log_file, ReaderSettings};
 use inertial_nav::stride::StrideSettings;
 use std::process::Command;
 
@@ -28,7 +28,7 @@ fn calibrated_models_transfer_to_held_out_routes() {
     let Some(d) = shared::shared_data() else { return };
     let dir = d.join("ipin2023");
     let (train, held_out) = (files(&dir, &TRAIN_ROUTES), files(&dir, &HELD_OUT_ROUTES));
-    let load = |n: &str| read_log(&std::fs::read(n).map_err(|e| e.to_string())?, &ReaderSettings::default()).map_err(|e| e.to_string());
+    let load = |n: &str| Ok(read_log_file(std::path::Path::new(n), &ReaderSettings::default())?);
     let r = stride_report(&stride_methods(StrideSettings::default()), &train, &held_out, load).unwrap();
     assert_eq!(r.trials.len(), 40);
     let dist = |m: &str, split: &str| r.summary[m][split].distance.unwrap();

@@ -11,6 +11,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
+use crate::settings::{check_open_closed, check_range, SettingsError};
 
 /// Undisturbed magnetic field at the site.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -63,6 +64,25 @@ impl Default for GatingSettings {
         }
     }
 }
+
+impl GatingSettings {
+    /// Checks the settings (tolerances positive, gravity 1-20 m/s², 1-1024 learning samples).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        // Infinity is allowed: it turns the accelerometer gate off (see `disabled`).
+        if !(self.accel_tolerance_mps2 > 0.0) {
+            return Err(SettingsError::new("accel_tolerance_mps2", self.accel_tolerance_mps2, "must be positive, m/s² (inf: never gate)"));
+        }
+        check_range("gravity_mps2", self.gravity_mps2, 1.0, 20.0, "must be in [1, 20] m/s²")?;
+        check_open_closed("mag_norm_tolerance", self.mag_norm_tolerance, 0.0, 10.0, "must be in (0, 10] (relative)")?;
+        check_open_closed("mag_dip_tolerance_rad", self.mag_dip_tolerance_rad, 0.0, std::f64::consts::PI, "must be in (0, π] rad")?;
+        check_range("hold_s", self.hold_s, 0.0, 3600.0, "must be in [0, 3600] s")?;
+        if !(1..=1024).contains(&self.learn_samples) {
+            return Err(SettingsError::new("learn_samples", self.learn_samples, "must be 1 to 1024 samples"));
+        }
+        Ok(())
+    }
+}
+
 
 impl GatingSettings {
     /// A gate that trusts every sample: plain Madgwick.

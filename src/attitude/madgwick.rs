@@ -24,6 +24,7 @@
 
 use nalgebra::{Quaternion, Rotation3, SMatrix, SVector, Unit, UnitQuaternion, Vector3};
 use serde::Serialize;
+use crate::settings::{check_open_closed, check_range, SettingsError};
 
 /// Which sensors correct the gyroscope integration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -67,6 +68,15 @@ impl Default for MadgwickSettings {
         Self { beta: 0.1, variant: MadgwickVariant::Marg, initial: InitialAttitude::Sensors, max_dt_s: 1.0 }
     }
 }
+
+impl MadgwickSettings {
+    /// Checks the settings: `beta` in [0, 10] rad/s, `max_dt_s` in (0, 60] s.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        check_range("beta", self.beta, 0.0, 10.0, "must be in [0, 10] rad/s")?;
+        check_open_closed("max_dt_s", self.max_dt_s, 0.0, 60.0, "must be in (0, 60] s")
+    }
+}
+
 
 /// Counters of what the filter did with its inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]

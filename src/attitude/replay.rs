@@ -2,12 +2,13 @@
 //! the latest accelerometer and magnetometer sample, over the interval since the previous
 //! gyroscope sample, with the corrections that the [`Gating`] allows.
 //!
-//! [`crate::pipeline::Pipeline`] runs its attitude through an [`AttitudeStepper`]; tools and tests
+//! The handheld method ([`crate::nav::HandheldPdr`]) runs its attitude through an [`AttitudeStepper`]; tools and tests
 //! that need every attitude without the rest of the pipeline (the `inav attitude` command, the
 //! comparison with the `ahrs` reference implementation) use it directly.
 
-use super::gating::{GateDecision, Gating, GatingSettings};
+use super::gating::{Gating, GatingSettings};
 use super::madgwick::{Madgwick, MadgwickSettings, UpdateRejected};
+use crate::hygiene::{Rejection, RejectionCounts, SampleGate};
 use crate::sample::{Recording, Sample};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
@@ -25,69 +26,13 @@ pub struct AttitudeUpdate {
     pub device_to_enu: UnitQuaternion<f64>,
 }
 
-/// Why a sample did not update the attitude.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, thiserror::Error)]
-#[serde(rename_all = "snake_case")]
-pub enum AttitudeRejection {
-    /// A value or the time stamp was NaN or infinite.
-    #[error("non-finite value")]
-    NonFinite,
-    /// The time stamp is earlier than the previous sample of the same sensor.
-    #[error("time went backwards")]
-    TimeBackwards,
-    /// Same time stamp as the previous gyroscope sample (dt = 0).
-    #[error("duplicate time stamp")]
-    DuplicateTime,
-    /// Interval since the previous gyroscope sample above [`MadgwickSettings::max_dt_s`]:
-    /// not integrated; integration restarts from this sample.
-    #[error("gap in the gyroscope stream")]
-    Gap,
-    /// The filter's state overflowed (absurdly large inputs).
-    #[error("numeric overflow")]
-    Overflow,
-}
-
 /// A rejected sample and the reason.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RejectedSample {
     /// Time stamp of the sample, s (may be non-finite).
     pub t_s: f64,
     /// Reason.
-    pub reason: AttitudeRejection,
-}
-
-/// Counters of what the stepper did, one per outcome.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub struct AttitudeReplayCounts {
-    /// Filter updates applied.
-    pub updates: u64,
-    /// Samples rejected as [`AttitudeRejection::NonFinite`].
-    pub non_finite: u64,
-    /// Samples rejected as [`AttitudeRejection::TimeBackwards`].
-    pub time_backwards: u64,
-    /// Samples rejected as [`AttitudeRejection::DuplicateTime`].
-    pub duplicate_time: u64,
-    /// Samples rejected as [`AttitudeRejection::Gap`].
-    pub gap: u64,
-    /// Samples rejected as [`AttitudeRejection::Overflow`].
-    pub overflow: u64,
-}
-
-impl AttitudeReplayCounts {
-    /// All rejected samples.
-    pub fn rejected(&self) -> u64 {
-        self.non_finite + self.time_backwards + self.duplicate_time + self.gap + self.overflow
-    }
-
-    fn count(&mut self, r: AttitudeRejection) {
-        match r {
-            AttitudeRejection::NonFinite => self.non_finite += 1,
-            AttitudeRejection::TimeBackwards => self.time_backwards += 1,
-            AttitudeRejection::DuplicateTime => self.duplicate_time += 1,
-            AttitudeRejection::Gap => self.gap += 1,
-            AttitudeRejection::Overflow => self.overflow += 1,
-        }
-    }
+    pub reason: Rejection,
 }
 
 /// Streaming pairing of gyroscope, accelerometer and magnetometer samples into filter updates.
@@ -96,10 +41,11 @@ impl AttitudeReplayCounts {
 pub struct AttitudeStepper {
     filter: Madgwick,
     gating: Gating,
-    accel: Option<(f64, Vector3<f64>)>,
+    gate: SampleGate,
+    accel: Option<Vector3<f64>>,
     mag: Option<Vector3<f64>>,
-    gyro_t_s: Option<f64>,
-    counts: AttitudeReplayCounts,
+    updates: u64,
+    counts: RejectionCounts,
 }
 
 impl AttitudeStepper {
@@ -112,12 +58,13 @@ impl AttitudeStepper {
     /// A stepper whose corrections are gated by `gating`.
     pub fn with_gating(filter: Madgwick, gating: GatingSettings) -> Self {
         Self {
+            gate: SampleGate::new(filter.settings().max_dt_s),
             filter,
             gating: Gating::new(gating),
             accel: None,
             mag: None,
-            gyro_t_s: None,
-            counts: AttitudeReplayCounts::default(),
+            updates: 0,
+            counts: RejectionCounts::default(),
         }
     }
 
@@ -133,24 +80,29 @@ impl AttitudeStepper {
 
     /// The latest accepted accelerometer sample, device frame, m/s².
     pub fn accel_mps2(&self) -> Option<&Vector3<f64>> {
-        self.accel.as_ref().map(|(_, a)| a)
+        self.accel.as_ref()
     }
 
-    /// Counters.
-    pub fn counts(&self) -> &AttitudeReplayCounts {
+    /// Rejected samples, per reason ([`crate::hygiene`]).
+    pub fn counts(&self) -> &RejectionCounts {
         &self.counts
+    }
+
+    /// Filter updates applied.
+    pub fn updates(&self) -> u64 {
+        self.updates
     }
 
     /// Feeds one sample. `Ok(Some(_))` when a gyroscope sample updated the attitude; `Ok(None)`
     /// for samples that only store a reference (accelerometer, magnetometer, the first gyroscope
-    /// sample) or that the attitude ignores. A rejection is counted and changes no state, except
-    /// that a gyroscope sample rejected for its interval becomes the start of the next one (as in
-    /// the pipeline).
+    /// sample) or that the attitude ignores. The sample is checked by the [`crate::hygiene`] rules
+    /// first. A rejection is counted and changes no state, except that a gyroscope sample after a
+    /// gap becomes the start of the next interval.
     pub fn push(&mut self, sample: &Sample) -> Result<Option<AttitudeUpdate>, RejectedSample> {
         let t_s = sample.t_s();
         match self.push_inner(sample) {
             Ok(u) => {
-                self.counts.updates += u64::from(u.is_some());
+                self.updates += u64::from(u.is_some());
                 Ok(u)
             }
             Err(reason) => {
@@ -160,64 +112,52 @@ impl AttitudeStepper {
         }
     }
 
-    fn push_inner(&mut self, sample: &Sample) -> Result<Option<AttitudeUpdate>, AttitudeRejection> {
-        let t = sample.t_s();
-        let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
-        if !t.is_finite() {
-            return Err(AttitudeRejection::NonFinite);
+    fn push_inner(&mut self, sample: &Sample) -> Result<Option<AttitudeUpdate>, Rejection> {
+        if let Err(r) = self.gate.check(sample) {
+            if r == Rejection::Gap {
+                self.gate.commit(sample);
+            }
+            return Err(r);
         }
-        match sample {
+        let update = match sample {
             Sample::Accel(a) => {
-                if !finite(&a.accel_mps2) {
-                    return Err(AttitudeRejection::NonFinite);
-                }
-                if self.accel.is_some_and(|(t0, _)| t < t0) {
-                    return Err(AttitudeRejection::TimeBackwards);
-                }
-                self.accel = Some((t, a.accel_mps2));
+                self.accel = Some(a.accel_mps2);
+                None
             }
             Sample::Mag(m) => {
-                if !finite(&m.mag_ut) {
-                    return Err(AttitudeRejection::NonFinite);
-                }
                 self.mag = Some(m.mag_ut);
+                None
             }
             Sample::Gyro(g) => {
-                if !finite(&g.gyro_rps) {
-                    return Err(AttitudeRejection::NonFinite);
-                }
-                let prev = self.gyro_t_s;
-                if prev.is_some_and(|t0| t < t0) {
-                    return Err(AttitudeRejection::TimeBackwards);
-                }
-                self.gyro_t_s = Some(t);
+                let t = g.t_s;
+                let prev = self.gate.last_gyro_t_s();
                 // No gravity reference yet, or first gyroscope sample: only the time is kept.
-                let (Some((_, accel)), Some(t0)) = (self.accel, prev) else { return Ok(None) };
-                let dt_s = t - t0;
-                // The gate sees only real intervals: a zero or negative one is rejected below.
-                let gate = if dt_s > 0.0 {
-                    self.gating.decide(t, &self.filter.quaternion_nwu(), &accel, self.mag.as_ref())
-                } else {
-                    GateDecision { use_accel: true, use_mag: true }
-                };
-                let accel = gate.use_accel.then_some(&accel);
-                let mag = self.mag.as_ref().filter(|_| gate.use_mag);
-                return match self.filter.update_with(&g.gyro_rps, accel, mag, dt_s) {
-                    Ok(()) => Ok(Some(AttitudeUpdate {
-                        t_s: t,
-                        dt_s,
-                        device_to_nwu: self.filter.quaternion_nwu(),
-                        device_to_enu: self.filter.device_to_enu(),
-                    })),
-                    Err(UpdateRejected::Dt) if dt_s == 0.0 => Err(AttitudeRejection::DuplicateTime),
-                    Err(UpdateRejected::Dt) => Err(AttitudeRejection::Gap),
-                    Err(UpdateRejected::NonFinite) => Err(AttitudeRejection::NonFinite),
-                    Err(UpdateRejected::Overflow) => Err(AttitudeRejection::Overflow),
-                };
+                match (self.accel, prev) {
+                    (Some(accel), Some(t0)) => {
+                        let dt_s = t - t0;
+                        let gate = self.gating.decide(t, &self.filter.quaternion_nwu(), &accel, self.mag.as_ref());
+                        let accel = gate.use_accel.then_some(&accel);
+                        let mag = self.mag.as_ref().filter(|_| gate.use_mag);
+                        // The hygiene gate has checked the interval; the filter's own guard stays.
+                        match self.filter.update_with(&g.gyro_rps, accel, mag, dt_s) {
+                            Ok(()) => Some(AttitudeUpdate {
+                                t_s: t,
+                                dt_s,
+                                device_to_nwu: self.filter.quaternion_nwu(),
+                                device_to_enu: self.filter.device_to_enu(),
+                            }),
+                            Err(UpdateRejected::Dt) => return Err(Rejection::Gap),
+                            Err(UpdateRejected::NonFinite) => return Err(Rejection::NonFinite),
+                            Err(UpdateRejected::Overflow) => return Err(Rejection::Overflow),
+                        }
+                    }
+                    _ => None,
+                }
             }
-            Sample::Orientation(_) | Sample::Landmark(_) => {}
-        }
-        Ok(None)
+            Sample::Orientation(_) | Sample::Landmark(_) => None,
+        };
+        self.gate.commit(sample);
+        Ok(update)
     }
 }
 
@@ -264,25 +204,7 @@ impl Iterator for AttitudeReplay<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::{Pipeline, PipelineSettings};
     use crate::sample::{AccelSample, GyroSample};
-
-    #[test]
-    fn matches_the_pipeline_attitude_bit_for_bit_on_the_synthetic_walk() {
-        let walk = crate::synthetic::default_walk();
-        let settings = PipelineSettings::default();
-        let mut p = Pipeline::new(settings);
-        for s in &walk.recording.samples {
-            let _ = p.push(s);
-        }
-        let mut replay = AttitudeReplay::new(&walk.recording, settings.attitude);
-        let n = replay.by_ref().filter(|r| r.is_ok()).count() as u64;
-        let f = replay.stepper().filter();
-        assert!(n > 1000);
-        assert_eq!(n, p.attitude().diagnostics().updates);
-        assert_eq!(f.quaternion_nwu(), p.attitude().quaternion_nwu());
-        assert_eq!(f.diagnostics(), p.attitude().diagnostics());
-    }
 
     #[test]
     fn classifies_rejections() {
@@ -293,16 +215,16 @@ mod tests {
         assert_eq!(s.push(&a(0.0)), Ok(None));
         assert_eq!(s.push(&g(0.01, 0.0)).map(|u| u.map(|u| u.dt_s)), Ok(Some(0.01)));
         let reason = |r: Result<Option<AttitudeUpdate>, RejectedSample>| r.unwrap_err().reason;
-        assert_eq!(reason(s.push(&g(0.01, 0.0))), AttitudeRejection::DuplicateTime);
-        assert_eq!(reason(s.push(&g(0.005, 0.0))), AttitudeRejection::TimeBackwards);
-        assert_eq!(reason(s.push(&g(0.02, f64::NAN))), AttitudeRejection::NonFinite);
-        assert_eq!(reason(s.push(&a(f64::INFINITY))), AttitudeRejection::NonFinite);
-        assert_eq!(reason(s.push(&g(5.0, 0.0))), AttitudeRejection::Gap);
+        assert_eq!(reason(s.push(&g(0.01, 0.0))), Rejection::DuplicateTime);
+        assert_eq!(reason(s.push(&g(0.005, 0.0))), Rejection::TimeBackwards);
+        assert_eq!(reason(s.push(&g(0.02, f64::NAN))), Rejection::NonFinite);
+        assert_eq!(reason(s.push(&a(f64::INFINITY))), Rejection::NonFinite);
+        assert_eq!(reason(s.push(&g(5.0, 0.0))), Rejection::Gap);
         // Integration restarts after the gap.
         assert!(matches!(s.push(&g(5.01, 0.0)), Ok(Some(_))));
         let c = s.counts();
-        assert_eq!((c.updates, c.duplicate_time, c.time_backwards, c.non_finite, c.gap), (2, 1, 1, 2, 1));
-        assert_eq!(c.rejected(), 5);
+        assert_eq!((s.updates(), c.duplicate_time, c.time_backwards, c.non_finite, c.gap), (2, 1, 1, 2, 1));
+        assert_eq!(c.total(), 5);
         assert_eq!(s.filter().diagnostics().updates, 2);
     }
 }

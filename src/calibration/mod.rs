@@ -9,7 +9,7 @@
 //! typed [`CalibrationError`], never a silently poor calibration.
 
 pub mod accel;
-pub mod evaluate;
+
 pub mod gyro;
 pub mod mag;
 

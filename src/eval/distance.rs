@@ -50,9 +50,11 @@
 use super::geo::LocalTangent;
 use super::landmarks::evaluate_start_pose;
 use super::stats::ErrorStats;
-use crate::pipeline::{PipelineSettings, Replay};
+use super::stride::k_from_distances;
+use super::EvalError;
+use crate::nav::{HandheldSettings, NavSettings, Navigate, Replay};
 use crate::sample::{Landmark, Recording};
-use crate::stride::{k_from_distances, StrideModel, StrideSettings};
+use crate::stride::{StrideModel, StrideSettings};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -77,8 +79,8 @@ pub fn walked_m(replay: &Replay, t0_s: f64, t1_s: f64) -> f64 {
 pub struct StrideMethod {
     /// Name in reports.
     pub name: &'static str,
-    /// Pipeline settings (the stride model and its default `K`).
-    pub settings: PipelineSettings,
+    /// Handheld settings (the stride model and its default `K`).
+    pub settings: HandheldSettings,
     /// Calibrate `K` on the training walks.
     pub calibrate: bool,
 }
@@ -96,19 +98,19 @@ pub fn method_name(model: StrideModel) -> &'static str {
 /// models with `K` calibrated (`pdr-fixed` is the fixed length fitted on the training walks: the
 /// honest baseline for the signal models), starting from `stride` defaults.
 pub fn stride_methods(stride: StrideSettings) -> Vec<StrideMethod> {
-    let mut out = vec![StrideMethod { name: "pdr", settings: PipelineSettings::default(), calibrate: false }];
+    let mut out = vec![StrideMethod { name: "pdr", settings: HandheldSettings::default(), calibrate: false }];
     for model in StrideModel::ALL {
-        let settings = PipelineSettings { stride: StrideSettings { model, ..stride }, ..PipelineSettings::default() };
+        let settings = HandheldSettings { stride: StrideSettings { model, ..stride }, ..HandheldSettings::default() };
         out.push(StrideMethod { name: method_name(model), settings, calibrate: true });
     }
     out
 }
 
 /// The scoring window of a recording: first and last landmark times and the true path length.
-fn window(landmarks: &[Landmark]) -> Result<(f64, f64, f64), String> {
+fn window(landmarks: &[Landmark]) -> Result<(f64, f64, f64), EvalError> {
     match (landmarks.first(), landmarks.last(), path_length_m(landmarks)) {
         (Some(a), Some(b), Some(d)) if d > 0.0 => Ok((a.t_s, b.t_s, d)),
-        _ => Err(format!("need at least 2 distinct landmarks, the log has {}", landmarks.len())),
+        _ => Err(EvalError::TooFewLandmarks { need: 2, have: landmarks.len() }),
     }
 }
 
@@ -117,17 +119,17 @@ fn window(landmarks: &[Landmark]) -> Result<(f64, f64, f64), String> {
 pub fn calibrate_methods(
     methods: &[StrideMethod],
     train: &[String],
-    mut load: impl FnMut(&str) -> Result<Recording, String>,
-) -> Result<Vec<StrideMethod>, String> {
+    mut load: impl FnMut(&str) -> Result<Recording, EvalError>,
+) -> Result<Vec<StrideMethod>, EvalError> {
     let mut est = vec![0.0; methods.len()];
     let mut truth = 0.0;
     for name in train {
         let rec = load(name)?;
-        let (t0, t1, d) = window(&rec.landmarks()).map_err(|e| format!("{name}: {e}"))?;
+        let (t0, t1, d) = window(&rec.landmarks()).map_err(|e| e.within(name))?;
         truth += d;
         for (m, e) in methods.iter().zip(est.iter_mut()) {
             if m.calibrate {
-                *e += walked_m(&Replay::run(&rec, m.settings), t0, t1);
+                *e += walked_m(&Replay::run(&rec, &NavSettings::Handheld(m.settings))?, t0, t1);
             }
         }
     }
@@ -138,8 +140,8 @@ pub fn calibrate_methods(
             if !m.calibrate {
                 return Ok(*m);
             }
-            let k = k_from_distances(m.settings.stride.k(), e, truth).map_err(|err| format!("{}: {err}", m.name))?;
-            Ok(StrideMethod { settings: PipelineSettings { stride: m.settings.stride.with_k(k), ..m.settings }, ..*m })
+            let k = k_from_distances(m.settings.stride.k(), e, truth).map_err(|err| EvalError::from(err).within(m.name))?;
+            Ok(StrideMethod { settings: HandheldSettings { stride: m.settings.stride.with_k(k), ..m.settings }, ..*m })
         })
         .collect()
 }
@@ -232,8 +234,8 @@ pub fn stride_report(
     methods: &[StrideMethod],
     train: &[String],
     held_out: &[String],
-    mut load: impl FnMut(&str) -> Result<Recording, String>,
-) -> Result<StrideReport, String> {
+    mut load: impl FnMut(&str) -> Result<Recording, EvalError>,
+) -> Result<StrideReport, EvalError> {
     let methods = calibrate_methods(methods, train, &mut load)?;
     let mut trials = Vec::new();
     let mut landmark_errors: BTreeMap<(String, &str), Vec<f64>> = BTreeMap::new();
@@ -241,12 +243,12 @@ pub fn stride_report(
         for name in names {
             let rec = load(name)?;
             let lms = rec.landmarks();
-            let (t0, t1, true_path_m) = window(&lms).map_err(|e| format!("{name}: {e}"))?;
+            let (t0, t1, true_path_m) = window(&lms).map_err(|e| e.within(name))?;
             let mut per = BTreeMap::new();
             for m in &methods {
-                let replay = Replay::run(&rec, m.settings);
+                let replay = Replay::run(&rec, &NavSettings::Handheld(m.settings))?;
                 let est_m = walked_m(&replay, t0, t1);
-                let errs: Vec<f64> = evaluate_start_pose(replay.pipeline.trajectory(), &lms)
+                let errs: Vec<f64> = evaluate_start_pose(replay.navigator.trajectory(), &lms)
                     .map(|r| r.errors.iter().map(|e| e.error_m).collect())
                     .unwrap_or_default();
                 landmark_errors.entry((m.name.to_string(), split)).or_default().extend(&errs);

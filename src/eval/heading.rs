@@ -1,7 +1,7 @@
 //! Heading accuracy: walking heading against ground-truth segments, and attitude heading against
 //! the phone's own orientation estimate.
 use crate::heading::wrap_pi;
-use crate::pipeline::StepEvent;
+use crate::nav::StepEvent;
 use serde::Serialize;
 
 /// Percentiles of absolute heading errors, degrees.

@@ -46,7 +46,7 @@ pub struct LandmarkResult {
 
 /// Why a trial cannot be scored.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum EvalError {
+pub enum ProtocolError {
     /// Fewer than three landmarks.
     #[error("need at least 3 landmarks, the log has {0}")]
     TooFewLandmarks(usize),
@@ -78,26 +78,26 @@ impl Protocol {
 }
 
 /// Scores `trajectory` against `landmarks` with the `start-pose` protocol.
-pub fn evaluate_start_pose(trajectory: &Trajectory, landmarks: &[Landmark]) -> Result<LandmarkResult, EvalError> {
+pub fn evaluate_start_pose(trajectory: &Trajectory, landmarks: &[Landmark]) -> Result<LandmarkResult, ProtocolError> {
     evaluate(trajectory, landmarks, Protocol::StartPose)
 }
 
 /// Scores `trajectory` against `landmarks` with `protocol`.
-pub fn evaluate(trajectory: &Trajectory, landmarks: &[Landmark], protocol: Protocol) -> Result<LandmarkResult, EvalError> {
+pub fn evaluate(trajectory: &Trajectory, landmarks: &[Landmark], protocol: Protocol) -> Result<LandmarkResult, ProtocolError> {
     let min = match protocol {
         Protocol::StartPose => 3,
         Protocol::StartPosition { .. } => 2,
     };
     if landmarks.len() < min {
-        return Err(EvalError::TooFewLandmarks(landmarks.len()));
+        return Err(ProtocolError::TooFewLandmarks(landmarks.len()));
     }
     let l1 = landmarks[0];
     let tangent = LocalTangent::new(l1.lat_deg, l1.lon_deg);
     let en: Vec<(f64, f64)> = landmarks.iter().map(|l| tangent.to_en(l.lat_deg, l.lon_deg)).collect();
-    let p1 = trajectory.position_at(l1.t_s).ok_or(EvalError::EmptyTrajectory)?;
+    let p1 = trajectory.position_at(l1.t_s).ok_or(ProtocolError::EmptyTrajectory)?;
     let (rotation_rad, skip) = match protocol {
         Protocol::StartPose => {
-            let p2 = trajectory.position_at(landmarks[1].t_s).ok_or(EvalError::EmptyTrajectory)?;
+            let p2 = trajectory.position_at(landmarks[1].t_s).ok_or(ProtocolError::EmptyTrajectory)?;
             let est_bearing = (p2.1 - p1.1).atan2(p2.0 - p1.0);
             let true_bearing = (en[1].1 - en[0].1).atan2(en[1].0 - en[0].0);
             // With no displacement between the first two landmarks there is nothing to align.

@@ -1,9 +1,66 @@
-//! Accuracy evaluation against ground truth: landmark errors and their statistics.
+//! Evaluation, all of it: landmark protocols and their statistics ([`landmarks`], [`report`]),
+//! walking heading ([`heading`]), distance and step-length calibration ([`distance`],
+//! [`stride`]), step counts ([`steps`]), foot-mounted loop closure ([`foot`]) and the sensor
+//! calibration checks ([`calibration`]). Methods come in as [`crate::nav::NavSettings`]; the
+//! whole `inav eval` report is built here ([`report::EvalReport`]).
+pub mod calibration;
 pub mod distance;
-pub mod geo;
+pub mod foot;
 pub mod heading;
 pub mod landmarks;
 pub mod report;
 pub mod stats;
-pub use landmarks::{evaluate_start_pose, LandmarkError, LandmarkResult};
+pub mod steps;
+pub mod stride;
+pub use crate::geo;
+pub use landmarks::{evaluate_start_pose, LandmarkError, LandmarkResult, ProtocolError};
 pub use stats::ErrorStats;
+
+use crate::io::FileError;
+use crate::settings::SettingsError;
+
+/// Why an evaluation could not be done.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    /// A file could not be read or parsed.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// A method's settings are refused.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    /// The landmark protocol cannot score the trial.
+    #[error(transparent)]
+    Protocol(#[from] ProtocolError),
+    /// The step-length scale could not be calibrated.
+    #[error(transparent)]
+    Stride(#[from] stride::StrideCalibrationError),
+    /// Too few landmarks for the measure.
+    #[error("need at least {need} distinct landmarks, the log has {have}")]
+    TooFewLandmarks {
+        /// Landmarks the measure needs.
+        need: usize,
+        /// Landmarks the log has.
+        have: usize,
+    },
+    /// No landmark, so no calibration phase before it.
+    #[error("no landmark: the calibration phase is undefined")]
+    NoCalibrationPhase,
+    /// None of the inputs could be scored.
+    #[error("no input could be scored")]
+    NothingScored,
+    /// An error about one input or method, named.
+    #[error("{context}: {source}")]
+    Within {
+        /// File or method name.
+        context: String,
+        /// The error.
+        source: Box<EvalError>,
+    },
+}
+
+impl EvalError {
+    /// The same error, prefixed with `context` (a file or method name).
+    pub fn within(self, context: &str) -> Self {
+        EvalError::Within { context: context.to_string(), source: Box::new(self) }
+    }
+}

@@ -1,10 +1,13 @@
 //! The evaluation report printed by `inav eval --json` (a stable interface: extend, don't break).
+use super::foot::FootTrial;
 use super::heading::{rms, segment_heading_errors_deg, HeadingStats, OffsetFreeDifference, SegmentSettings};
 use super::landmarks::{evaluate, LandmarkResult, Protocol};
 use super::stats::ErrorStats;
 use crate::attitude::madgwick::forward_heading_rad;
 use crate::attitude::MadgwickVariant;
-use crate::pipeline::{PipelineSettings, Replay};
+use super::steps::OxfordReport;
+use super::EvalError;
+use crate::nav::{HandheldSettings, HeadingSource, NavSettings, Navigate, Replay};
 use crate::sample::{Recording, Sample};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -36,15 +39,44 @@ pub struct TrialReport {
     pub error: Option<String>,
 }
 
-/// The whole report.
+/// The whole report of `inav eval`: landmark logs, foot-mounted logs, step-count folders.
 #[derive(Debug, Clone, Serialize)]
 pub struct EvalReport {
     /// Protocol name, e.g. `start-pose`.
     pub protocol: String,
     /// Statistics per method over all landmarks (segments, samples) of all scored trials.
     pub methods: BTreeMap<String, MethodReport>,
-    /// One entry per input file.
+    /// One entry per landmark log.
     pub trials: Vec<TrialReport>,
+    /// One entry per foot-mounted log (absent when none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub foot: Vec<FootTrial>,
+    /// Step counts: one report for one folder, a list for several (absent when none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_counts: Option<StepCounts>,
+}
+
+/// The step-count section of the report.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum StepCounts {
+    /// One Oxford folder.
+    One(Box<OxfordReport>),
+    /// Several folders.
+    Many(Vec<OxfordReport>),
+}
+
+impl EvalReport {
+    /// The stable JSON form: pretty-printed, keys of every object in alphabetical order.
+    pub fn to_json_pretty(&self) -> String {
+        // Through a `Value` so that keys are sorted (serde_json's map is ordered by key).
+        serde_json::to_value(self).and_then(|v| serde_json::to_string_pretty(&v)).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+
+    /// Whether anything was scored: a landmark trial, a foot log or a step-count folder.
+    pub fn scored_anything(&self) -> bool {
+        self.trials.iter().any(|t| t.error.is_none()) || !self.foot.is_empty() || self.step_counts.is_some()
+    }
 }
 
 /// A method: a named way to turn a recording into a trajectory.
@@ -52,14 +84,14 @@ pub struct EvalReport {
 pub struct Method {
     /// Name in the report.
     pub name: &'static str,
-    /// Pipeline settings.
-    pub settings: PipelineSettings,
+    /// Navigation settings (the method and its configuration).
+    pub settings: NavSettings,
 }
 
 /// The methods evaluated today: the default pipeline (`pdr`), its attitude variants, and the
 /// same pipeline steered by the phone's own orientation (`pdr-phone-ahrs`, a reference).
 pub fn default_methods() -> Vec<Method> {
-    let base = PipelineSettings::default();
+    let base = HandheldSettings::default();
     let mut imu = base;
     imu.attitude.variant = MadgwickVariant::Imu;
     let mut marg = base;
@@ -69,14 +101,9 @@ pub fn default_methods() -> Vec<Method> {
     marg_dr.attitude.variant = MadgwickVariant::Marg;
     marg_dr.gating.mag_gating = true;
     let mut phone = base;
-    phone.heading_source = crate::pipeline::HeadingSource::Device;
-    vec![
-        Method { name: "pdr", settings: base },
-        Method { name: "pdr-phone-ahrs", settings: phone },
-        Method { name: "pdr-imu", settings: imu },
-        Method { name: "pdr-marg", settings: marg },
-        Method { name: "pdr-marg-dr", settings: marg_dr },
-    ]
+    phone.heading_source = HeadingSource::Device;
+    let m = |name, s| Method { name, settings: NavSettings::Handheld(s) };
+    vec![m("pdr", base), m("pdr-phone-ahrs", phone), m("pdr-imu", imu), m("pdr-marg", marg), m("pdr-marg-dr", marg_dr)]
 }
 
 /// What one method gave on one recording.
@@ -93,26 +120,27 @@ pub struct MethodOutcome {
 }
 
 /// Scores one recording with every method (protocol `start-pose`).
-pub fn evaluate_recording(rec: &Recording, methods: &[Method]) -> Result<Vec<MethodOutcome>, String> {
+pub fn evaluate_recording(rec: &Recording, methods: &[Method]) -> Result<Vec<MethodOutcome>, EvalError> {
     evaluate_recording_with(rec, methods, Protocol::StartPose)
 }
 
 /// Scores one recording with every method under `protocol`.
-pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Protocol) -> Result<Vec<MethodOutcome>, String> {
+pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Protocol) -> Result<Vec<MethodOutcome>, EvalError> {
     let landmarks = rec.landmarks();
     let t_first = landmarks.first().map_or(f64::NEG_INFINITY, |l| l.t_s);
     methods
         .iter()
         .map(|m| {
             let mut phone = OffsetFreeDifference::new();
-            let replay = Replay::run_with(rec, m.settings, |p, s| {
-                if let Sample::Orientation(o) = s {
-                    if o.t_s >= t_first && p.attitude().is_initialised() {
-                        phone.push(p.attitude().heading_rad(), forward_heading_rad(&o.device_to_enu));
+            let replay = Replay::run_with(rec, &m.settings, |nav, s| {
+                // The attitude's agreement with the phone's own (handheld methods only).
+                if let (Sample::Orientation(o), Some(h)) = (s, nav.handheld()) {
+                    if o.t_s >= t_first && h.attitude().is_initialised() {
+                        phone.push(h.attitude().heading_rad(), forward_heading_rad(&o.device_to_enu));
                     }
                 }
-            });
-            let lm = evaluate(replay.pipeline.trajectory(), &landmarks, protocol).map_err(|e| e.to_string())?;
+            })?;
+            let lm = evaluate(replay.navigator.trajectory(), &landmarks, protocol)?;
             let heading_errors_deg =
                 segment_heading_errors_deg(&replay.steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
             Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg() })
@@ -137,8 +165,14 @@ impl Pool {
     }
 }
 
-/// Builds a report from per-trial outcomes (`Err` = trial that could not be read or scored).
-pub fn build_report(protocol: &str, trials: Vec<(String, Result<Vec<MethodOutcome>, String>)>) -> EvalReport {
+/// Builds a report from per-trial outcomes (`Err` = trial that could not be read or scored), the
+/// foot-mounted trials and the step-count reports.
+pub fn build_report(
+    protocol: &str,
+    trials: Vec<(String, Result<Vec<MethodOutcome>, EvalError>)>,
+    foot: Vec<FootTrial>,
+    mut step_counts: Vec<OxfordReport>,
+) -> EvalReport {
     let mut pooled: BTreeMap<String, Pool> = BTreeMap::new();
     let mut out = Vec::new();
     for (file, res) in trials {
@@ -161,9 +195,14 @@ pub fn build_report(protocol: &str, trials: Vec<(String, Result<Vec<MethodOutcom
                 }
                 out.push(TrialReport { file, methods, error: None });
             }
-            Err(e) => out.push(TrialReport { file, methods: BTreeMap::new(), error: Some(e) }),
+            Err(e) => out.push(TrialReport { file, methods: BTreeMap::new(), error: Some(e.to_string()) }),
         }
     }
     let methods = pooled.into_iter().filter_map(|(k, v)| v.report().map(|s| (k, s))).collect();
-    EvalReport { protocol: protocol.to_string(), methods, trials: out }
+    let step_counts = match step_counts.len() {
+        0 => None,
+        1 => step_counts.pop().map(|r| StepCounts::One(Box::new(r))),
+        _ => Some(StepCounts::Many(step_counts)),
+    };
+    EvalReport { protocol: protocol.to_string(), methods, trials: out, foot, step_counts }
 }

@@ -18,6 +18,7 @@
 
 use nalgebra::Vector3;
 use serde::Serialize;
+use crate::settings::{check_open_closed, check_range, SettingsError};
 
 /// Which statistic decides stance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -69,6 +70,22 @@ impl Default for ZuptSettings {
         }
     }
 }
+
+impl ZuptSettings {
+    /// Checks the settings (window 1-1024 samples, positive noises, threshold and bounds).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        if !(1..=1024).contains(&self.window) {
+            return Err(SettingsError::new("window", self.window, "must be 1 to 1024 samples"));
+        }
+        check_open_closed("sigma_accel_mps2", self.sigma_accel_mps2, 0.0, 100.0, "must be in (0, 100] m/s²")?;
+        check_open_closed("sigma_gyro_rps", self.sigma_gyro_rps, 0.0, 10.0, "must be in (0, 10] rad/s")?;
+        check_open_closed("shoe_threshold", self.shoe_threshold, 0.0, 1e12, "must be in (0, 1e12]")?;
+        check_open_closed("accel_band_mps2", self.accel_band_mps2, 0.0, 100.0, "must be in (0, 100] m/s²")?;
+        check_open_closed("gyro_max_rps", self.gyro_max_rps, 0.0, 50.0, "must be in (0, 50] rad/s")?;
+        check_range("gravity_mps2", self.gravity_mps2, 1.0, 20.0, "must be in [1, 20] m/s²")
+    }
+}
+
 
 /// Largest accepted window, samples (bounds the one allocation).
 pub const MAX_WINDOW: usize = 1024;

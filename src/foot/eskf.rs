@@ -20,6 +20,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 use serde::Serialize;
+use crate::settings::{check_open_closed, check_range, SettingsError};
 
 /// Number of error states.
 pub const N: usize = 15;
@@ -94,6 +95,32 @@ impl Default for EskfSettings {
         }
     }
 }
+
+impl EskfSettings {
+    /// Checks the settings: noises and initial uncertainties positive and finite (random walks
+    /// may be 0), gravity 1-20 m/s².
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let positive = [
+            ("sigma_accel_mps2", self.sigma_accel_mps2),
+            ("sigma_gyro_rps", self.sigma_gyro_rps),
+            ("sigma_zupt_mps", self.sigma_zupt_mps),
+            ("sigma_zaru_rps", self.sigma_zaru_rps),
+            ("init_sigma_pos_m", self.init_sigma_pos_m),
+            ("init_sigma_vel_mps", self.init_sigma_vel_mps),
+            ("init_sigma_att_rad", self.init_sigma_att_rad),
+            ("init_sigma_accel_bias_mps2", self.init_sigma_accel_bias_mps2),
+            ("init_sigma_gyro_bias_rps", self.init_sigma_gyro_bias_rps),
+        ];
+        for (name, v) in positive {
+            check_open_closed(name, v, 0.0, 1e6, "must be a positive number (at most 1e6)")?;
+        }
+        check_range("accel_bias_walk", self.accel_bias_walk, 0.0, 1e6, "must be in [0, 1e6]")?;
+        check_range("gyro_bias_walk", self.gyro_bias_walk, 0.0, 1e6, "must be in [0, 1e6]")?;
+        check_range("zaru_min_stance_s", self.zaru_min_stance_s, 0.0, 3600.0, "must be in [0, 3600] s")?;
+        check_range("gravity_mps2", self.gravity_mps2, 1.0, 20.0, "must be in [1, 20] m/s²")
+    }
+}
+
 
 /// The nominal (whole) navigation state.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

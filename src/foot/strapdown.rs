@@ -19,6 +19,7 @@
 use crate::attitude::madgwick::{InitialAttitude, Madgwick, MadgwickSettings, MadgwickVariant};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
+use crate::settings::{check_open_closed, check_range, SettingsError};
 
 /// Settings of the zero-velocity-reset strapdown.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -53,6 +54,17 @@ impl Default for StrapdownSettings {
         }
     }
 }
+
+impl StrapdownSettings {
+    /// Checks the settings (the attitude filter's, positive times, gravity 1-20 m/s²).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        self.attitude.validate().map_err(|e| e.within("attitude"))?;
+        check_range("bias_min_stance_s", self.bias_min_stance_s, 0.0, 3600.0, "must be in [0, 3600] s")?;
+        check_open_closed("bias_tau_s", self.bias_tau_s, 0.0, 3600.0, "must be in (0, 3600] s")?;
+        check_range("gravity_mps2", self.gravity_mps2, 1.0, 20.0, "must be in [1, 20] m/s²")
+    }
+}
+
 
 /// Zero-velocity-reset strapdown state.
 #[derive(Debug, Clone, PartialEq)]

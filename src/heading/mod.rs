@@ -4,6 +4,7 @@
 //! every step; the step's heading is the circular mean of the attitude headings sampled since
 //! the previous step, plus a fixed offset (magnetic declination, or a mounting angle).
 use serde::Serialize;
+use crate::settings::{check_range, SettingsError};
 
 /// Settings of the step-heading estimator.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
@@ -13,6 +14,15 @@ pub struct HeadingSettings {
     /// and ENU angles run the other way.
     pub offset_rad: f64,
 }
+
+impl HeadingSettings {
+    /// Checks the settings: `offset_rad` finite, within ±2π.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let tau = std::f64::consts::TAU;
+        check_range("offset_rad", self.offset_rad, -tau, tau, "must be in [-2π, 2π] rad")
+    }
+}
+
 
 /// Circular mean of the attitude heading over the current step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -28,6 +28,31 @@ impl ParseError {
     }
 }
 
+/// A file that could not be read or parsed; displays as `path: reason`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct FileError {
+    /// The path as given.
+    pub path: String,
+    /// The operating system's message, or the [`ParseError`] (`line N: ...`).
+    pub message: String,
+    /// The line of a parse error (0 for the file as a whole or an I/O error).
+    pub line: usize,
+}
+
+/// Reads the file at `path` with [`read_log`]: the one loader of the command line, evaluation
+/// and benchmarks. Errors name the path.
+pub fn read_log_file(path: &std::path::Path, settings: &ReaderSettings) -> Result<Recording, FileError> {
+    let name = path.display().to_string();
+    let bytes = read_file(path)?;
+    read_log(&bytes, settings).map_err(|e| FileError { path: name, line: e.line, message: e.to_string() })
+}
+
+/// Reads the bytes of the file at `path`; errors name the path.
+pub fn read_file(path: &std::path::Path) -> Result<Vec<u8>, FileError> {
+    std::fs::read(path).map_err(|e| FileError { path: path.display().to_string(), message: e.to_string(), line: 0 })
+}
+
 /// Settings shared by the readers.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReaderSettings {

@@ -8,16 +8,17 @@
 //!
 //! This is the thesis baseline. [`windowed`] holds a position-robust windowed peak detector
 //! (after the Oxford step counter); [`StepMethod`] selects one of the two in
-//! [`crate::pipeline::PipelineSettings`] (default: the thesis detector).
+//! [`crate::nav::HandheldSettings`] (default: the thesis detector).
 
 #[cfg(not(target_arch = "wasm32"))]
-pub mod oxford;
+
 pub mod windowed;
 
 pub use windowed::{WindowedStepDetector, WindowedStepSettings};
 
 use crate::signal::{Ewma, MovingAverage};
 use serde::Serialize;
+use crate::settings::{check_open_closed, check_range, SettingsError};
 
 /// Which step detector a pipeline runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -75,6 +76,20 @@ impl Default for StepDetectorSettings {
         Self { smoothing_samples: 5, baseline_alpha: 0.01, threshold_mps2: 1.0, release_fraction: 0.3, min_interval_s: 0.3 }
     }
 }
+
+impl StepDetectorSettings {
+    /// Checks the settings (1-256 smoothing samples, factors in (0, 1], positive threshold and interval).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        if !(1..=256).contains(&self.smoothing_samples) {
+            return Err(SettingsError::new("smoothing_samples", self.smoothing_samples, "must be 1 to 256 samples"));
+        }
+        check_open_closed("baseline_alpha", self.baseline_alpha, 0.0, 1.0, "must be in (0, 1]")?;
+        check_open_closed("threshold_mps2", self.threshold_mps2, 0.0, 100.0, "must be in (0, 100] m/s²")?;
+        check_range("release_fraction", self.release_fraction, 0.0, 1.0, "must be in [0, 1]")?;
+        check_range("min_interval_s", self.min_interval_s, 0.0, 10.0, "must be in [0, 10] s")
+    }
+}
+
 
 /// A detected step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -190,27 +205,5 @@ mod tests {
         }
         assert!(d.update(10.0, f64::NAN).is_none());
         assert_eq!(d.diagnostics().rejected, 1);
-    }
-}
-
-#[cfg(test)]
-mod selection_tests {
-    use super::*;
-    use crate::pipeline::{PipelineSettings, Replay};
-
-    #[test]
-    fn pipeline_default_is_thesis_and_both_count_the_synthetic_walk() {
-        let settings = PipelineSettings::default();
-        assert_eq!(settings.step_method, StepMethod::Thesis);
-        let walk = crate::synthetic::default_walk();
-        for m in StepMethod::ALL {
-            let replay = Replay::run(&walk.recording, PipelineSettings { step_method: m, ..settings });
-            let n = replay.pipeline.state().steps;
-            assert_eq!(replay.pipeline.windowed_step_detector().is_some(), m == StepMethod::Windowed);
-            // Start-up (first stats window) and the last step's look-ahead may cost a step each.
-            assert!(n.abs_diff(walk.true_steps) <= 2, "{}: {n} vs {}", m.name(), walk.true_steps);
-        }
-        assert_eq!("Windowed".parse::<StepMethod>(), Ok(StepMethod::Windowed));
-        assert!("magic".parse::<StepMethod>().is_err());
     }
 }

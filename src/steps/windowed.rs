@@ -41,6 +41,7 @@
 use super::Step;
 use nalgebra::Vector3;
 use serde::Serialize;
+use crate::settings::{check_open_closed, check_range, SettingsError};
 
 /// Settings of the windowed detector. Every parameter is in seconds, Hz or m/s².
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -82,6 +83,21 @@ impl Default for WindowedStepSettings {
         }
     }
 }
+
+impl WindowedStepSettings {
+    /// Checks the settings (positive frequencies and windows, finite thresholds).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        check_open_closed("lowpass_hz", self.lowpass_hz, 0.0, 100.0, "must be in (0, 100] Hz")?;
+        check_open_closed("score_window_s", self.score_window_s, 0.0, 10.0, "must be in (0, 10] s")?;
+        check_open_closed("stats_window_s", self.stats_window_s, 0.0, 60.0, "must be in (0, 60] s")?;
+        check_range("threshold_std", self.threshold_std, -10.0, 10.0, "must be in [-10, 10]")?;
+        check_range("min_score_mps2", self.min_score_mps2, 0.0, 100.0, "must be in [0, 100] m/s²")?;
+        check_range("min_interval_s", self.min_interval_s, 0.0, 10.0, "must be in [0, 10] s")?;
+        check_open_closed("max_rate_hz", self.max_rate_hz, 0.0, 10_000.0, "must be in (0, 10000] Hz")?;
+        check_open_closed("max_gap_s", self.max_gap_s, 0.0, 60.0, "must be in (0, 60] s")
+    }
+}
+
 
 /// Diagnostics of the windowed detector.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]

@@ -8,20 +8,19 @@
 //! the signal keep a fixed-size history ([`window::SampleWindow`], allocated once) and evaluate the
 //! samples between the previous step and this one, so per-sample work is constant and allocation-free.
 //!
-//! Both signal models are linear in their scale `K`: [`calibrate`] finds the `K` that makes the
+//! Both signal models are linear in their scale `K`: [`crate::eval::stride`] finds the `K` that makes the
 //! step lengths of one walk of known length add up to that length.
 //!
 //! Evaluation on the IPIN walks (K calibrated on routes 01, 02, 21, 22, 23, reported on 03, 04,
 //! 24, 25, 26): see [`crate::eval::distance`]. There a calibrated fixed length is as good as or
 //! better than both signal models, so [`StrideSettings::default`] stays the fixed 0.7 m.
 use serde::Serialize;
+use crate::settings::{check_open_closed, check_range, SettingsError};
 
-pub mod calibrate;
 pub mod pendulum;
 pub mod weinberg;
 pub mod window;
 
-pub use calibrate::{calibrate_k, k_from_distances, CalibrationError};
 pub use pendulum::{Pendulum, PendulumDiagnostics, PendulumSettings};
 pub use weinberg::{Weinberg, WeinbergDiagnostics, WeinbergSettings};
 
@@ -57,11 +56,16 @@ pub struct FixedStride {
 }
 
 impl FixedStride {
-    /// A model with `settings`; a non-finite or negative length becomes 0.
-    pub fn new(settings: FixedStrideSettings) -> Self {
-        let l = settings.step_length_m;
-        Self { settings: FixedStrideSettings { step_length_m: if l.is_finite() && l > 0.0 { l } else { 0.0 } } }
+    /// A model with `settings`; a length outside (0, 3] m is refused.
+    pub fn new(settings: FixedStrideSettings) -> Result<Self, SettingsError> {
+        check_step_length("step_length_m", settings.step_length_m)?;
+        Ok(Self { settings })
     }
+}
+
+/// The rule of every step length in the library's settings: finite, in (0, 3] m.
+pub fn check_step_length(name: &str, l: f64) -> Result<(), SettingsError> {
+    check_open_closed(name, l, 0.0, 3.0, "must be a step length in (0, 3] m")
 }
 
 impl StepLength for FixedStride {
@@ -160,6 +164,36 @@ impl StrideSettings {
         }
     }
 
+    /// Checks the settings: step lengths in (0, 3] m, scales K in (0, 10], leg length in (0, 3] m,
+    /// windows and gravity positive.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        check_step_length("step_length_m", self.step_length_m)?;
+        check_range("gravity_mps2", self.gravity_mps2, 1.0, 20.0, "must be in [1, 20] m/s²")?;
+        let p = &self.pendulum;
+        check_open_closed("pendulum.k", p.k, 0.0, 10.0, "must be in (0, 10]")?;
+        check_step_length("pendulum.leg_length_m", p.leg_length_m)?;
+        check_open_closed("pendulum.max_step_s", p.max_step_s, 0.0, 10.0, "must be in (0, 10] s")?;
+        check_open_closed("pendulum.highpass_hz", p.highpass_hz, 0.0, 50.0, "must be in (0, 50] Hz")?;
+        check_open_closed("pendulum.max_gap_s", p.max_gap_s, 0.0, 60.0, "must be in (0, 60] s")?;
+        check_step_length("pendulum.fallback_step_length_m", p.fallback_step_length_m)?;
+        let w = &self.weinberg;
+        check_open_closed("weinberg.k", w.k, 0.0, 10.0, "must be in (0, 10]")?;
+        check_open_closed("weinberg.max_step_s", w.max_step_s, 0.0, 10.0, "must be in (0, 10] s")?;
+        check_step_length("weinberg.fallback_step_length_m", w.fallback_step_length_m)?;
+        for (name, n) in [
+            ("pendulum.min_samples", p.min_samples),
+            ("pendulum.history_samples", p.history_samples),
+            ("weinberg.smoothing_samples", w.smoothing_samples),
+            ("weinberg.min_samples", w.min_samples),
+            ("weinberg.history_samples", w.history_samples),
+        ] {
+            if !(1..=65_536).contains(&n) {
+                return Err(SettingsError::new(name, n, "must be 1 to 65536 samples"));
+            }
+        }
+        Ok(())
+    }
+
     /// A copy with the scale of the model in use set to `k`.
     pub fn with_k(mut self, k: f64) -> Self {
         match self.model {
@@ -183,13 +217,14 @@ pub enum Stride {
 }
 
 impl Stride {
-    /// The model selected by `settings`.
-    pub fn new(settings: &StrideSettings) -> Self {
-        match settings.model {
-            StrideModel::Fixed => Stride::Fixed(FixedStride::new(FixedStrideSettings { step_length_m: settings.step_length_m })),
+    /// The model selected by `settings`; settings outside their rules are refused.
+    pub fn new(settings: &StrideSettings) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        Ok(match settings.model {
+            StrideModel::Fixed => Stride::Fixed(FixedStride::new(FixedStrideSettings { step_length_m: settings.step_length_m })?),
             StrideModel::Pendulum => Stride::Pendulum(Pendulum::new(settings.pendulum)),
             StrideModel::Weinberg => Stride::Weinberg(Weinberg::new(settings.weinberg)),
-        }
+        })
     }
 
     /// Which model this is.
@@ -240,47 +275,21 @@ mod tests {
 
     #[test]
     fn fixed_ignores_the_signal() {
-        let mut s = Stride::new(&StrideSettings::default());
+        let mut s = Stride::new(&StrideSettings::default()).unwrap();
         s.update(0.0, 100.0);
         s.update(f64::NAN, f64::NAN);
         assert_eq!(s.step_length_m(1.0), 0.7);
         assert_eq!(s.model(), StrideModel::Fixed);
     }
-}
-
-#[cfg(test)]
-mod pipeline_tests {
-    use super::*;
-    use crate::pipeline::{PipelineSettings, Replay};
-    use crate::synthetic;
-    use std::f64::consts::PI;
-
-    fn median_step_m(model: StrideModel) -> f64 {
-        let walk = synthetic::default_walk();
-        let settings = PipelineSettings { stride: StrideSettings::with_model(model), ..PipelineSettings::default() };
-        let r = Replay::run(&walk.recording, settings);
-        let mut l: Vec<f64> = r.steps.iter().map(|e| e.length_m).collect();
-        l.sort_by(f64::total_cmp);
-        l[l.len() / 2]
-    }
 
     #[test]
-    fn pipeline_feeds_the_true_vertical_bounce() {
-        // The synthetic walk bounces by a = A·sin(ωt) vertically (A = 2.5 m/s², f = 1.8 Hz) with the
-        // phone pitched 30° and swaying: h = 2A/ω². Recovering the pendulum length end to end
-        // checks gravity removal with the Madgwick attitude and the ENU vertical axis. Bound: 3 %
-        // (attitude tilt errors of a degree or two leak horizontal surge into the vertical, plus
-        // the 1.3 % sampling bound of the unit test).
-        let s = synthetic::SyntheticSettings::default();
-        let w = 2.0 * PI * s.step_frequency_hz;
-        let h = 2.0 * s.bounce_mps2 / (w * w);
-        let l = PendulumSettings::default().leg_length_m;
-        let want = 2.0 * (2.0 * l * h - h * h).sqrt();
-        let got = median_step_m(StrideModel::Pendulum);
-        assert!((got - want).abs() < 0.03 * want, "pendulum {got} vs {want}");
-        // Weinberg: range 2A, smoothed by the 5-sample average at 100 Hz (−0.5 %).
-        let want = WeinbergSettings::default().k * (2.0 * s.bounce_mps2).powf(0.25);
-        let got = median_step_m(StrideModel::Weinberg);
-        assert!((got - want).abs() < 0.03 * want, "weinberg {got} vs {want}");
+    fn one_rule_for_step_lengths() {
+        for bad in [-1.0, 0.0, 3.5, f64::NAN, f64::INFINITY] {
+            assert!(FixedStride::new(FixedStrideSettings { step_length_m: bad }).is_err(), "{bad}");
+            let s = StrideSettings { step_length_m: bad, ..Default::default() };
+            assert_eq!(s.validate().unwrap_err().name, "step_length_m", "{bad}");
+            assert!(Stride::new(&s).is_err());
+        }
+        assert!(FixedStride::new(FixedStrideSettings { step_length_m: 0.65 }).is_ok());
     }
 }

@@ -1,14 +1,14 @@
 // Known-answer checks on the synthetic walk, shared by the native and the wasm test suites.
 // (Included with `include!` so that both compile the same assertions.)
-use inertial_nav::pipeline::{PipelineSettings, Replay};
+use inertial_nav::nav::{HandheldSettings, NavSettings, Replay};
 use inertial_nav::synthetic;
 
 /// Runs the default synthetic walk with the true step length and checks steps and final position.
 pub fn synthetic_known_answer() -> (f64, f64) {
     let walk = synthetic::default_walk();
-    let mut settings = PipelineSettings::default();
+    let mut settings = HandheldSettings::default();
     settings.stride.step_length_m = synthetic::SyntheticSettings::default().step_length_m;
-    let replay = Replay::run(&walk.recording, settings);
+    let replay = Replay::run(&walk.recording, &NavSettings::Handheld(settings)).unwrap();
     let s = replay.summary();
     let (tx, ty) = walk.final_position_m();
     let err = (s.final_x_m - tx).hypot(s.final_y_m - ty);

@@ -2,7 +2,7 @@
 use clap::{Args, ValueEnum};
 use inertial_nav::attitude::madgwick::{forward_heading_rad, InitialAttitude, MadgwickSettings, MadgwickVariant};
 use inertial_nav::attitude::AttitudeReplay;
-use inertial_nav::io::{read_log, ReaderSettings};
+use crate::load::load;
 use nalgebra::UnitQuaternion;
 use std::io::Write;
 use std::path::PathBuf;
@@ -32,18 +32,24 @@ pub struct AttitudeArgs {
     csv: bool,
 }
 
+// The value enums' variants have no doc comments: clap would print them as per-value help and
+// change the `--help` layout.
+
+/// `--init`: `identity` or `sensors` (from the first accelerometer and magnetometer samples).
 #[derive(Clone, Copy, ValueEnum)]
 enum Init {
     Identity,
     Sensors,
 }
 
+/// `--variant`: `imu` (accelerometer + gyroscope) or `marg` (+ magnetometer).
 #[derive(Clone, Copy, ValueEnum)]
 enum Variant {
     Imu,
     Marg,
 }
 
+/// `--frame`: `enu` (device → east-north-up) or `nwu` (Madgwick's raw frame).
 #[derive(Clone, Copy, ValueEnum)]
 enum Frame {
     Enu,
@@ -52,9 +58,7 @@ enum Frame {
 
 /// Runs the command.
 pub fn run(args: AttitudeArgs) -> Result<(), String> {
-    let path = &args.file;
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let rec = read_log(&bytes, &ReaderSettings { rate_hz: args.rate }).map_err(|e| format!("{}: {e}", path.display()))?;
+    let rec = load(&args.file, args.rate).map_err(|e| e.to_string())?;
     let mut settings = MadgwickSettings {
         variant: match args.variant {
             Variant::Imu => MadgwickVariant::Imu,
@@ -107,10 +111,12 @@ pub fn run(args: AttitudeArgs) -> Result<(), String> {
         Frame::Nwu => "NWU",
     };
     println!("duration   {:.3} s", t1 - t0);
-    println!("updates    {}", c.updates);
+    println!("updates    {}", stepper.updates());
+    // Magnitude rejections are listed only when there are some (the line's format is older).
+    let magnitude = if c.magnitude > 0 { format!(", magnitude {}", c.magnitude) } else { String::new() };
     println!(
-        "rejected   {} (non-finite {}, time backwards {}, duplicate time {}, gap {}, overflow {})",
-        c.rejected(),
+        "rejected   {} (non-finite {}, time backwards {}, duplicate time {}, gap {}, overflow {}{magnitude})",
+        c.total(),
         c.non_finite,
         c.time_backwards,
         c.duplicate_time,

@@ -1,39 +1,60 @@
 //! `inav calibrate FILE... [--json]`: fits the calibrations on each trial's calibration phase
 //! (before the first landmark) and reports how much they help (see
 //! `inertial_nav::calibration::evaluate`).
-use inertial_nav::calibration::evaluate::{evaluate_trial, summarise, EvaluateSettings, TrialCheck};
-use inertial_nav::io::{read_log, ReaderSettings};
+use inertial_nav::eval::calibration::{evaluate_trial, summarise, EvaluateSettings, TrialCheck};
+use crate::load::load_unprefixed;
+use crate::output::json_pretty;
+use clap::Args;
 use serde::Serialize;
 use std::path::PathBuf;
 
+/// Arguments of `inav calibrate`.
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// Log files with landmarks (IPIN GetSensorData).
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One log's result: the check, or why there is none.
 #[derive(Serialize)]
 struct Trial {
+    /// The log as given on the command line.
     file: String,
+    /// Why the log could not be read or checked.
     error: Option<String>,
+    /// The check, when it ran.
     check: Option<TrialCheck>,
 }
 
+/// The JSON report.
 #[derive(Serialize)]
 struct Report {
+    /// Settings of the checks.
     settings: EvaluateSettings,
+    /// One entry per log, in command-line order.
     trials: Vec<Trial>,
-    summary: inertial_nav::calibration::evaluate::CheckSummary,
+    /// Totals over the logs that were checked.
+    summary: inertial_nav::eval::calibration::CheckSummary,
 }
 
+/// `v` with `prec` decimals, or `-`.
 fn opt(v: Option<f64>, prec: usize) -> String {
     v.map_or("-".into(), |x| format!("{x:.prec$}"))
 }
 
 /// Runs the subcommand.
-pub fn run(files: &[PathBuf], json: bool) -> Result<(), String> {
+pub fn run(args: CalibrateArgs) -> Result<(), String> {
     let settings = EvaluateSettings::default();
-    let trials: Vec<Trial> = files
+    let trials: Vec<Trial> = args
+        .files
         .iter()
         .map(|f| {
-            let res = std::fs::read(f)
-                .map_err(|e| e.to_string())
-                .and_then(|b| read_log(&b, &ReaderSettings::default()).map_err(|e| e.to_string()))
-                .and_then(|rec| evaluate_trial(&rec, &settings));
+            // The report gives the file beside the error, so the error does not repeat it.
+            let res = load_unprefixed(f, None).and_then(|rec| evaluate_trial(&rec, &settings).map_err(|e| e.to_string()));
             let file = f.display().to_string();
             match res {
                 Ok(c) => Trial { file, error: None, check: Some(c) },
@@ -44,8 +65,8 @@ pub fn run(files: &[PathBuf], json: bool) -> Result<(), String> {
     let checks: Vec<&TrialCheck> = trials.iter().filter_map(|t| t.check.as_ref()).collect();
     let summary = summarise(checks.iter().copied());
     let report = Report { settings, trials, summary };
-    if json {
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
+    if args.json {
+        println!("{}", json_pretty(&report)?);
         return Ok(());
     }
     println!("file: mag CV calib before→after | walk before→after | static interval | drift raw→corrected (deg)");
@@ -72,7 +93,7 @@ pub fn run(files: &[PathBuf], json: bool) -> Result<(), String> {
         );
     }
     let s = &report.summary;
-    let p = |name: &str, p: &inertial_nav::calibration::evaluate::PairSummary| {
+    let p = |name: &str, p: &inertial_nav::eval::calibration::PairSummary| {
         println!("{name}: median {:.4} → {:.4}, improved on {} of {}", p.median_before, p.median_after, p.improved, p.n)
     };
     println!("trials {}, mag fits accepted {}, static intervals found {}", s.trials, s.mag_fitted, s.static_found);

@@ -1,53 +1,83 @@
 //! `inav foot`: foot-mounted IMU dead reckoning over a log, with loop-closure metrics.
-use inertial_nav::foot::{track_log, DetectorKind, FootMethod, FootSettings};
-use inertial_nav::io::{read_log, ReaderSettings};
-use inertial_nav::svg::{trajectory_svg, TrajectoryFigure};
-use std::path::Path;
+use crate::load::load;
+use crate::output::{json, write_trajectory_svg};
+use clap::{Args, ValueEnum};
+use inertial_nav::eval::foot::summarize;
+use inertial_nav::foot::DetectorKind;
+use inertial_nav::nav::foot::{track_log, FootMethod, FootSettings};
+use inertial_nav::svg::TrajectoryFigure;
+use std::path::PathBuf;
 
-/// Options of `inav foot`.
-pub struct FootArgs<'a> {
-    /// Log file.
-    pub file: &'a Path,
-    /// Print JSON.
-    pub json: bool,
-    /// `zupt`, `eskf` or `eskf-smooth`.
-    pub method: &'a str,
-    /// Sample rate for logs without a time column, Hz.
-    pub rate: Option<f64>,
-    /// SVG output.
-    pub svg: Option<&'a Path>,
-    /// Detector: `shoe` or `magnitude`.
-    pub detector: &'a str,
-    /// SHOE threshold override.
-    pub shoe_threshold: Option<f64>,
-    /// Zero-angular-rate updates in the Kalman filter.
-    pub zaru: bool,
+/// Arguments of `inav foot`.
+#[derive(Args)]
+pub struct FootArgs {
+    /// Log file (x-io CSV, or any log with accelerometer and gyroscope).
+    file: PathBuf,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Integration method.
+    #[arg(long, value_enum, default_value_t = Method::Eskf)]
+    method: Method,
+    /// Sample rate for logs with no time column, Hz.
+    #[arg(long, value_name = "HZ")]
+    rate: Option<f64>,
+    /// Write the horizontal trajectory as SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    svg: Option<PathBuf>,
+    /// Stance detector.
+    #[arg(long, value_enum, default_value_t = Detector::Shoe)]
+    detector: Detector,
+    /// SHOE detector threshold (default: the library's).
+    #[arg(long, value_name = "GAMMA")]
+    shoe_threshold: Option<f64>,
+    /// Kalman filter without the zero-angular-rate updates when standing still (the plain
+    /// OpenShoe filter).
+    #[arg(long)]
+    no_zaru: bool,
+}
+
+// The value enums' variants have no doc comments: clap would print them as per-value help and
+// change the `--help` layout.
+
+/// `--method`: `zupt` (strapdown, velocity reset to zero in stance), `eskf` (zero-velocity-aided
+/// error-state Kalman filter) or `eskf-smooth` (the filter with a backward RTS pass).
+#[derive(Clone, Copy, ValueEnum)]
+enum Method {
+    Zupt,
+    Eskf,
+    EskfSmooth,
+}
+
+/// `--detector`: `shoe` (SHOE / GLRT) or `magnitude` (specific-force magnitude near g plus
+/// gyroscope energy).
+#[derive(Clone, Copy, ValueEnum)]
+enum Detector {
+    Shoe,
+    Magnitude,
 }
 
 /// Runs `inav foot`.
-pub fn run(a: &FootArgs<'_>) -> Result<(), String> {
-    let bytes = std::fs::read(a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
-    let rec = read_log(&bytes, &ReaderSettings { rate_hz: a.rate }).map_err(|e| format!("{}: {e}", a.file.display()))?;
+pub fn run(a: FootArgs) -> Result<(), String> {
+    let rec = load(&a.file, a.rate).map_err(|e| e.to_string())?;
     let mut s = FootSettings::default();
     (s.method, s.smooth) = match a.method {
-        "zupt" => (FootMethod::ZuptReset, false),
-        "eskf" => (FootMethod::Eskf, false),
-        "eskf-smooth" => (FootMethod::Eskf, true),
-        m => return Err(format!("unknown method '{m}' (zupt, eskf, eskf-smooth)")),
+        Method::Zupt => (FootMethod::ZuptReset, false),
+        Method::Eskf => (FootMethod::Eskf, false),
+        Method::EskfSmooth => (FootMethod::Eskf, true),
     };
     s.detector.kind = match a.detector {
-        "shoe" => DetectorKind::Shoe,
-        "magnitude" => DetectorKind::Magnitude,
-        d => return Err(format!("unknown detector '{d}' (shoe, magnitude)")),
+        Detector::Shoe => DetectorKind::Shoe,
+        Detector::Magnitude => DetectorKind::Magnitude,
     };
     if let Some(g) = a.shoe_threshold {
         s.detector.shoe_threshold = g;
     }
-    s.eskf.zaru = a.zaru;
-    let r = track_log(&rec, &s);
-    let m = &r.summary;
+    s.eskf.zaru = !a.no_zaru;
+    let r = track_log(&rec, &s).map_err(|e| e.to_string())?;
+    let m = &summarize(&r);
     if a.json {
-        println!("{}", serde_json::to_string(m).map_err(|e| e.to_string())?);
+        println!("{}", json(m)?);
     } else {
         println!("method     {}", m.method);
         println!("duration   {:.1} s", m.duration_s);
@@ -56,12 +86,11 @@ pub fn run(a: &FootArgs<'_>) -> Result<(), String> {
         println!("closure    {:.3} m horizontal, {:.3} m 3-D", m.closure_m, m.closure_3d_m);
         println!("rejected   {} samples", m.rejected);
     }
-    if let Some(out) = a.svg {
+    if let Some(out) = &a.svg {
         let est = r.path_en();
         let title = format!("inav foot ({}): closure {:.3} m", m.method, m.closure_m);
         let start: Vec<(f64, f64)> = est.first().copied().into_iter().collect();
-        let svg = trajectory_svg(&TrajectoryFigure { title: &title, estimate: &est, truth: &[], landmarks: &start })?;
-        crate::cli::write_text(out, &svg)?;
+        write_trajectory_svg(out, &TrajectoryFigure { title: &title, estimate: &est, truth: &[], landmarks: &start })?;
     }
     Ok(())
 }

@@ -1,7 +1,9 @@
 //! `inav steps`: count steps in any accelerometer log, or score both detectors on the Oxford
 //! step-counter folder.
-use inertial_nav::pipeline::{PipelineSettings, Replay};
-use inertial_nav::steps::oxford::{self, OxfordReport};
+use crate::load::{load, load_oxford_trace};
+use crate::output::json_pretty;
+use inertial_nav::nav::{HandheldSettings, NavSettings, Replay};
+use inertial_nav::eval::steps::{self as oxford, OxfordReport};
 use inertial_nav::steps::StepMethod;
 use std::path::{Path, PathBuf};
 
@@ -11,24 +13,43 @@ pub struct StepsArgs {
     /// Log file (GetSensorData, x-io CSV, headerless timestamp,ax,ay,az CSV, gzip or plain), or an
     /// Oxford trace folder (its accelerometer.csv.gz is read).
     #[arg(required_unless_present = "oxford", conflicts_with = "oxford")]
-    pub file: Option<PathBuf>,
+    file: Option<PathBuf>,
     /// Score both detectors on every trace of this Oxford step-counter folder (with stats.csv).
     #[arg(long, value_name = "DIR")]
-    pub oxford: Option<PathBuf>,
+    oxford: Option<PathBuf>,
     /// Step detector (default: the pipeline's default).
-    #[arg(long, value_parser = ["thesis", "windowed"])]
-    pub detector: Option<String>,
+    #[arg(long, value_enum)]
+    detector: Option<Detector>,
     /// Print one JSON object.
     #[arg(long)]
-    pub json: bool,
+    json: bool,
     /// Sample rate for logs with no time column, Hz.
     #[arg(long, value_name = "HZ")]
-    pub rate: Option<f64>,
+    rate: Option<f64>,
+}
+
+// The value enum's variants have no doc comments: clap would print them as per-value help and
+// change the `--help` layout.
+
+/// `--detector`: `thesis` or `windowed` (see `inertial_nav::steps::StepMethod`).
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Detector {
+    Thesis,
+    Windowed,
+}
+
+impl From<Detector> for StepMethod {
+    fn from(d: Detector) -> Self {
+        match d {
+            Detector::Thesis => StepMethod::Thesis,
+            Detector::Windowed => StepMethod::Windowed,
+        }
+    }
 }
 
 /// Evaluates both detectors on the Oxford folder `dir` with the default pipeline settings.
-pub fn eval_oxford(dir: &Path) -> Result<OxfordReport, String> {
-    oxford::eval_oxford(dir, &PipelineSettings::default())
+fn eval_oxford(dir: &Path) -> Result<OxfordReport, String> {
+    oxford::eval_oxford(dir, &HandheldSettings::default()).map_err(|e| e.to_string())
 }
 
 /// Runs `inav steps`.
@@ -36,26 +57,20 @@ pub fn run(args: StepsArgs) -> Result<(), String> {
     if let Some(dir) = &args.oxford {
         let report = eval_oxford(dir)?;
         if args.json {
-            println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
+            println!("{}", json_pretty(&report)?);
         } else {
             print_report(&report);
         }
         return Ok(());
     }
     let path = args.file.ok_or("give a FILE or --oxford DIR")?;
-    let mut settings = PipelineSettings::default();
-    if let Some(d) = &args.detector {
-        settings.step_method = d.parse()?;
+    let mut settings = HandheldSettings::default();
+    if let Some(d) = args.detector {
+        settings.step_method = d.into();
     }
-    let rec = if path.is_dir() {
-        oxford::read_trace(&path)?
-    } else {
-        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        inertial_nav::io::read_log(&bytes, &inertial_nav::io::ReaderSettings { rate_hz: args.rate })
-            .map_err(|e| format!("{}: {e}", path.display()))?
-    };
-    let replay = Replay::run(&rec, settings);
-    let steps = replay.pipeline.state().steps;
+    let rec = if path.is_dir() { load_oxford_trace(&path) } else { load(&path, args.rate) }.map_err(|e| e.to_string())?;
+    let replay = Replay::run(&rec, &NavSettings::Handheld(settings)).map_err(|e| e.to_string())?;
+    let steps = replay.summary().steps;
     if args.json {
         let v = serde_json::json!({ "steps": steps, "detector": settings.step_method.name() });
         println!("{v}");
@@ -65,6 +80,7 @@ pub fn run(args: StepsArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// The Oxford report as a table: counts per trace, then mean errors per group.
 fn print_report(r: &OxfordReport) {
     let methods: Vec<&str> = StepMethod::ALL.iter().map(|m| m.name()).collect();
     let pct = |g: &std::collections::BTreeMap<String, f64>, m: &str| g.get(m).map_or(f64::NAN, |v| 100.0 * v);

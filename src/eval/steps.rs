@@ -2,7 +2,7 @@
 //!
 //! The folder holds one sub-folder per trace (`<phone>_<person>_<floor>_<position>_<n>`, with an
 //! `accelerometer.csv.gz`) and a `stats.csv` whose `steps` column is the true count of each trace.
-//! Each trace is run through a [`Pipeline`](crate::pipeline::Pipeline) once per [`StepMethod`], and
+//! Each trace is run through the handheld method once per [`StepMethod`], and
 //! the relative count error `|count − truth| / truth` is averaged per trace, per carrying position,
 //! over the tuning split (traces ending in `_1`, the only ones the windowed defaults were tuned
 //! on), over the held-out split (`_2`, `_3`, `_4`) and over all traces.
@@ -10,10 +10,12 @@
 //! Position names are compared case-insensitively (`stats.csv` writes both `Armband` and `ArmBand`)
 //! and reported in lower case.
 
-use super::StepMethod;
-use crate::io::{read_log, ReaderSettings};
-use crate::pipeline::{PipelineSettings, Replay};
+use super::EvalError;
+use crate::io::{read_log_file, FileError, ReaderSettings};
+use crate::nav::{HandheldSettings, NavSettings, Replay};
 use crate::sample::Recording;
+use crate::settings::SettingsError;
+use crate::steps::StepMethod;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -75,15 +77,13 @@ pub fn read_stats(text: &str) -> Result<Vec<OxfordTruth>, crate::io::ParseError>
 }
 
 /// Reads one trace folder's `accelerometer.csv.gz`.
-pub fn read_trace(trace_dir: &Path) -> Result<Recording, String> {
-    let f = trace_dir.join("accelerometer.csv.gz");
-    let bytes = std::fs::read(&f).map_err(|e| format!("{}: {e}", f.display()))?;
-    read_log(&bytes, &ReaderSettings::default()).map_err(|e| format!("{}: {e}", f.display()))
+pub fn read_trace(trace_dir: &Path) -> Result<Recording, FileError> {
+    read_log_file(&trace_dir.join("accelerometer.csv.gz"), &ReaderSettings::default())
 }
 
-/// Steps the pipeline counts over `recording` with `settings`.
-pub fn count_steps(recording: &Recording, settings: PipelineSettings) -> u64 {
-    Replay::run(recording, settings).pipeline.state().steps
+/// Steps the handheld method counts over `recording` with `settings`.
+pub fn count_steps(recording: &Recording, settings: HandheldSettings) -> Result<u64, SettingsError> {
+    Ok(Replay::run(recording, &NavSettings::Handheld(settings))?.summary().steps)
 }
 
 /// Result of one trace.
@@ -163,22 +163,23 @@ pub fn build_report(traces: Vec<TraceResult>, failed: Vec<(String, String)>) -> 
 /// Runs every trace of the Oxford folder `dir` with both step detectors (other stages as in
 /// `settings`) and scores the counts against `stats.csv`. Unreadable traces are listed in
 /// [`OxfordReport::failed`]; a missing or malformed `stats.csv` is an error.
-pub fn eval_oxford(dir: &Path, settings: &PipelineSettings) -> Result<OxfordReport, String> {
+pub fn eval_oxford(dir: &Path, settings: &HandheldSettings) -> Result<OxfordReport, EvalError> {
     let stats = dir.join("stats.csv");
-    let text = std::fs::read_to_string(&stats).map_err(|e| format!("{}: {e}", stats.display()))?;
-    let truth = read_stats(&text).map_err(|e| format!("{}: {e}", stats.display()))?;
+    let file_error = |message: String, line: usize| FileError { path: stats.display().to_string(), message, line };
+    let text = std::fs::read_to_string(&stats).map_err(|e| file_error(e.to_string(), 0))?;
+    let truth = read_stats(&text).map_err(|e| file_error(e.to_string(), e.line))?;
     let (mut traces, mut failed) = (Vec::new(), Vec::new());
     for t in truth {
         let rec = match read_trace(&dir.join(&t.trace)) {
             Ok(r) => r,
             Err(e) => {
-                failed.push((t.trace.clone(), e));
+                failed.push((t.trace.clone(), e.to_string()));
                 continue;
             }
         };
         let (mut counts, mut rel_error) = (BTreeMap::new(), BTreeMap::new());
         for m in StepMethod::ALL {
-            let n = count_steps(&rec, PipelineSettings { step_method: m, ..*settings });
+            let n = count_steps(&rec, HandheldSettings { step_method: m, ..*settings })?;
             counts.insert(m.name().to_string(), n);
             rel_error.insert(m.name().to_string(), (n as f64 - t.steps as f64).abs() / t.steps as f64);
         }

@@ -23,10 +23,11 @@
 //!
 //! Evaluation code: it allocates freely (one pass over the recording per quantity).
 
-use super::accel::{AccelCalibration, AccelCalibrator, AccelCalibratorSettings};
-use super::gyro::{StaticDetector, StaticDetectorSettings, StaticInterval};
-use super::mag::{MagCalibrator, MagCalibratorSettings, MagFit};
-use crate::eval::stats::percentile_sorted;
+use crate::calibration::accel::{AccelCalibration, AccelCalibrator, AccelCalibratorSettings};
+use crate::calibration::gyro::{StaticDetector, StaticDetectorSettings, StaticInterval};
+use crate::calibration::mag::{MagCalibrator, MagCalibratorSettings, MagFit};
+use super::stats::percentile_sorted;
+use super::EvalError;
 use crate::sample::{Recording, Sample};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -173,8 +174,8 @@ pub fn coefficient_of_variation(values: impl IntoIterator<Item = f64>) -> Option
 }
 
 /// Runs the checks on `rec`. Errors when the recording has no landmark (no calibration phase).
-pub fn evaluate_trial(rec: &Recording, settings: &EvaluateSettings) -> Result<TrialCheck, String> {
-    let t1 = rec.landmarks().first().map(|l| l.t_s).ok_or("no landmark: the calibration phase is undefined")?;
+pub fn evaluate_trial(rec: &Recording, settings: &EvaluateSettings) -> Result<TrialCheck, EvalError> {
+    let t1 = rec.landmarks().first().map(|l| l.t_s).ok_or(EvalError::NoCalibrationPhase)?;
     let calib = || rec.samples.iter().filter(move |s| s.t_s() < t1);
     let mags = |before: bool| {
         rec.samples.iter().filter_map(move |s| match s {

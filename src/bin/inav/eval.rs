@@ -1,0 +1,210 @@
+//! `inav eval`: scores logs against their ground truth: IPIN logs by landmark errors (every
+//! method of the table), foot-mounted x-io CSVs by loop closure, Oxford folders by step counts.
+use crate::load::{load, log_kind};
+use crate::output::{create_dir, json, write_cdf_svg, write_trajectory_svg};
+use crate::stride::{eval_methods, EvalStrideArgs};
+use clap::{Args, ValueEnum};
+use inertial_nav::eval::landmarks::Protocol;
+use inertial_nav::eval::foot::foot_trial;
+use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, EvalReport, Method, MethodOutcome, StepCounts};
+use inertial_nav::eval::steps::eval_oxford;
+use inertial_nav::eval::EvalError;
+use inertial_nav::nav::HandheldSettings;
+use inertial_nav::sample::LogKind;
+use inertial_nav::svg::TrajectoryFigure;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `inav eval`.
+#[derive(Args)]
+pub struct EvalArgs {
+    /// Log files: IPIN GetSensorData logs (landmark errors), foot-mounted x-io CSVs (loop
+    /// closure) and `oxford-steps` folders (step counts against `stats.csv`).
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Kind of every input, or `auto` to detect each one.
+    #[arg(long, value_enum, default_value_t = Kind::Auto)]
+    kind: Kind,
+    /// Print one JSON object (the stable interface).
+    #[arg(long)]
+    json: bool,
+    /// Landmark protocol: `start-pose` (start position and first bearing given) or
+    /// `start-position` (start position only; heading from the magnetometer).
+    #[arg(long, value_enum, default_value_t = ProtocolName::StartPose)]
+    protocol: ProtocolName,
+    /// Magnetic declination at the site, degrees east (IPIN 2023 site: +4.0), for `start-position`.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_negative_numbers = true)]
+    declination: f64,
+    /// Write one SVG per trial (estimate over landmarks) into this folder.
+    #[arg(long, value_name = "DIR")]
+    svg: Option<PathBuf>,
+    /// Sample rate for logs with no time column, Hz.
+    #[arg(long, value_name = "HZ")]
+    rate: Option<f64>,
+    /// `--stride`, `--calibrate-on`, `--body-height`.
+    #[command(flatten)]
+    stride: EvalStrideArgs,
+}
+
+// The value enums' variants have no doc comments: clap would print them as per-value help and
+// change the `--help` layout.
+
+/// `--kind`: `auto` (a folder is an Oxford folder, an x-io CSV a foot log, anything else an IPIN
+/// log), or `ipin`, `foot` or `oxford-steps` for every input.
+#[derive(Clone, Copy, ValueEnum)]
+enum Kind {
+    Auto,
+    Ipin,
+    Foot,
+    OxfordSteps,
+}
+
+/// `--protocol`: the landmark protocol, `start-pose` or `start-position` (see
+/// `inertial_nav::eval::landmarks::Protocol`).
+#[derive(Clone, Copy, ValueEnum)]
+enum ProtocolName {
+    StartPose,
+    StartPosition,
+}
+
+/// What `inav eval` does with an input.
+enum InputKind {
+    /// IPIN log: landmark errors of every method.
+    Landmarks,
+    /// Foot-mounted log: loop closure of every foot method.
+    Foot,
+    /// Oxford step-counter folder: step counts against `stats.csv`.
+    OxfordSteps,
+}
+
+/// Runs `inav eval`.
+pub fn run(args: EvalArgs) -> Result<(), String> {
+    // Split the inputs by kind: landmark logs go through the method table.
+    let mut foot_files = Vec::new();
+    let mut oxford_dirs = Vec::new();
+    let mut landmark_files = Vec::new();
+    for f in args.files {
+        match classify(&f, args.kind)? {
+            InputKind::Landmarks => landmark_files.push(f),
+            InputKind::Foot => foot_files.push(f),
+            InputKind::OxfordSteps => oxford_dirs.push(f),
+        }
+    }
+    let proto = match args.protocol {
+        ProtocolName::StartPose => Protocol::StartPose,
+        ProtocolName::StartPosition => Protocol::StartPosition { declination_rad: args.declination.to_radians() },
+    };
+    let mut methods = default_methods();
+    methods.extend(eval_methods(&args.stride, args.rate)?);
+    let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), args.rate)?;
+    let foot = foot_files
+        .iter()
+        .map(|f| foot_trial(&f.display().to_string(), &load(f, args.rate)?).map_err(EvalError::from))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let steps = oxford_dirs
+        .iter()
+        .map(|d| eval_oxford(d, &HandheldSettings::default()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let report = build_report(proto.name(), trials, foot, steps);
+    if args.json {
+        println!("{}", report.to_json_pretty());
+        Ok(())
+    } else {
+        print_text(&report)
+    }
+}
+
+/// Resolves `--kind` for one input; `auto` reads the file to detect its kind.
+fn classify(path: &Path, kind: Kind) -> Result<InputKind, String> {
+    Ok(match kind {
+        Kind::Ipin => InputKind::Landmarks,
+        Kind::Foot => InputKind::Foot,
+        Kind::OxfordSteps => InputKind::OxfordSteps,
+        Kind::Auto if path.is_dir() => InputKind::OxfordSteps,
+        Kind::Auto => match log_kind(path).map_err(|e| e.to_string())? {
+            Some(LogKind::XioCsv) => InputKind::Foot,
+            _ => InputKind::Landmarks,
+        },
+    })
+}
+
+/// The outcome of one landmark log with every method (`Err`: it could not be loaded or scored).
+type Trial = (String, Result<Vec<MethodOutcome>, EvalError>);
+
+/// Scores every landmark log with every method; with `svg`, draws each (log, method) and the
+/// pooled error CDF into that folder. A log that fails to load or score is a failed trial in the
+/// report, not an error.
+fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: Option<&Path>, rate: Option<f64>) -> Result<Vec<Trial>, String> {
+    if let Some(dir) = svg {
+        create_dir(dir)?;
+    }
+    let mut trials = Vec::new();
+    let mut cdf: Vec<(String, Vec<f64>)> = Vec::new();
+    for f in files {
+        let res = load(f, rate).map_err(EvalError::from).and_then(|rec| evaluate_recording_with(&rec, methods, proto));
+        if let (Some(dir), Ok(results)) = (svg, &res) {
+            for o in results {
+                let (name, r) = (o.name, &o.landmarks);
+                let est: Vec<(f64, f64)> = r.aligned_path.iter().map(|p| (p.1, p.2)).collect();
+                let lms: Vec<(f64, f64)> = r.landmarks_en.iter().map(|p| (p.1, p.2)).collect();
+                let stem = f.file_name().map(|s| s.to_string_lossy().replace(".txt.gz", "").replace(".txt", "")).unwrap_or_default();
+                let title = format!("{stem} ({name})");
+                write_trajectory_svg(&dir.join(format!("{stem}_{name}.svg")), &TrajectoryFigure { title: &title, estimate: &est, truth: &lms, landmarks: &lms })?;
+            }
+        }
+        if let Ok(results) = &res {
+            for o in results {
+                let e = o.landmarks.errors.iter().map(|e| e.error_m);
+                match cdf.iter_mut().find(|(n, _)| n == o.name) {
+                    Some((_, v)) => v.extend(e),
+                    None => cdf.push((o.name.to_string(), e.collect())),
+                }
+            }
+        }
+        trials.push((f.display().to_string(), res));
+    }
+    if let Some(dir) = svg {
+        let title = format!("landmark error CDF, {} trials, protocol {}", files.len(), proto.name());
+        write_cdf_svg(&dir.join(format!("cdf_{}.svg", proto.name())), &title, &cdf)?;
+    }
+    Ok(trials)
+}
+
+/// One line per foot log and method, per Oxford folder, per landmark trial, then the landmark
+/// statistics per method.
+fn print_text(report: &EvalReport) -> Result<(), String> {
+    for t in &report.foot {
+        for (m, s) in &t.methods {
+            println!("{} ({m}): closure {:.3} m, path {:.2} m, {} steps", t.file, s.closure_m, s.path_m, s.steps);
+        }
+    }
+    match &report.step_counts {
+        Some(StepCounts::One(r)) => println!("{}", json(r)?),
+        Some(StepCounts::Many(rs)) => {
+            for r in rs {
+                println!("{}", json(r)?);
+            }
+        }
+        None => {}
+    }
+    for t in &report.trials {
+        match (&t.error, t.methods.get("pdr")) {
+            (Some(e), _) => println!("{}: {e}", t.file),
+            (None, Some(s)) => println!("{}: n {} mean {:.2} m p50 {:.2} p90 {:.2}", t.file, s.landmarks.n, s.landmarks.mean_m, s.landmarks.p50_m, s.landmarks.p90_m),
+            _ => println!("{}: no landmarks scored", t.file),
+        }
+    }
+    for (m, r) in &report.methods {
+        let s = &r.landmarks;
+        print!("{m} ({}): n {} mean {:.2} m p50 {:.2} p75 {:.2} p90 {:.2} max {:.2}", report.protocol, s.n, s.mean_m, s.p50_m, s.p75_m, s.p90_m, s.max_m);
+        if let Some(h) = r.heading_error_deg {
+            print!(" | heading p50 {:.1}° p75 {:.1}° p90 {:.1}°", h.p50, h.p75, h.p90);
+        }
+        if let Some(p) = r.phone_heading_rms_deg {
+            print!(" | vs phone RMS {p:.1}°");
+        }
+        println!();
+    }
+    Ok(())
+}

@@ -1,0 +1,28 @@
+//! Reading inputs: every log the CLI opens goes through here, so that "read the file, parse it,
+//! name the path in the error" is written once, and the library's readers are called from one place.
+use inertial_nav::io::{detect_kind, read_file, read_log_file, FileError, ReaderSettings};
+use inertial_nav::sample::{LogKind, Recording};
+use std::path::Path;
+
+/// Reads and parses the log at `path` (any supported kind, gzip or plain); `rate` is the sample
+/// rate for logs with no time column. Errors start with the path.
+pub fn load(path: &Path, rate: Option<f64>) -> Result<Recording, FileError> {
+    read_log_file(path, &ReaderSettings { rate_hz: rate })
+}
+
+/// [`load`] without the path in the error, for reports that give the file beside the error
+/// (`inav calibrate`).
+pub fn load_unprefixed(path: &Path, rate: Option<f64>) -> Result<Recording, String> {
+    load(path, rate).map_err(|e| e.message)
+}
+
+/// Reads an Oxford step-counter trace folder (its accelerometer file; the traces have a time
+/// column, so no rate).
+pub fn load_oxford_trace(dir: &Path) -> Result<Recording, FileError> {
+    inertial_nav::eval::steps::read_trace(dir)
+}
+
+/// The kind of log at `path`, or `None` when it is not recognised; only a read error is an error.
+pub fn log_kind(path: &Path) -> Result<Option<LogKind>, FileError> {
+    Ok(detect_kind(&read_file(path)?).ok())
+}

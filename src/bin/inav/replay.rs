@@ -1,0 +1,99 @@
+//! `inav replay`: a navigation method over one log (or the synthetic walk), as a summary or
+//! JSON, optionally drawn as SVG.
+use crate::load::load;
+use crate::output::{json, write_trajectory_svg};
+use crate::stride::{apply_replay, ReplayStrideArgs};
+use clap::{Args, ValueEnum};
+use inertial_nav::eval::evaluate_start_pose;
+use inertial_nav::nav::{FootSettings, HandheldSettings, NavSettings, Navigate, Replay};
+use inertial_nav::svg::TrajectoryFigure;
+use inertial_nav::synthetic;
+use std::path::PathBuf;
+
+/// Arguments of `inav replay`.
+#[derive(Args)]
+pub struct ReplayArgs {
+    /// Log file (GetSensorData .txt/.txt.gz, or x-io CSV). Omit with --synthetic.
+    file: Option<PathBuf>,
+    /// Replay the embedded synthetic walk instead of a file.
+    #[arg(long)]
+    synthetic: bool,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Write the trajectory (with landmarks) as SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    svg: Option<PathBuf>,
+    /// Sample rate for logs with no time column, Hz.
+    #[arg(long, value_name = "HZ")]
+    rate: Option<f64>,
+    /// Step length, m.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    step_length: Option<f64>,
+    /// How the device is carried: `handheld` (steps, step length, heading) or `foot` (IMU on
+    /// the shoe, zero-velocity updates; the step-length options do not apply).
+    #[arg(long, value_enum, default_value_t = Mode::Handheld)]
+    mode: Mode,
+    /// `--stride`, `--stride-k`, `--body-height`, `--calibrate-distance`.
+    #[command(flatten)]
+    stride: ReplayStrideArgs,
+}
+
+/// `--mode`.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Mode {
+    Handheld,
+    Foot,
+}
+
+/// Runs `inav replay`.
+pub fn run(args: ReplayArgs) -> Result<(), String> {
+    // The synthetic walk brings its ground truth; a log has none to draw.
+    let (rec, truth) = match (&args.file, args.synthetic) {
+        (None, true) => {
+            let w = synthetic::default_walk();
+            let truth: Vec<(f64, f64)> = w.truth.iter().map(|p| (p.x_m, p.y_m)).collect();
+            (w.recording, truth)
+        }
+        (Some(f), false) => (load(f, args.rate).map_err(|e| e.to_string())?, Vec::new()),
+        _ => return Err("give either a FILE or --synthetic".into()),
+    };
+    let settings = match args.mode {
+        Mode::Foot => NavSettings::Foot(FootSettings::default()),
+        Mode::Handheld => {
+            let mut settings = HandheldSettings::default();
+            if let Some(l) = args.step_length {
+                settings.stride.step_length_m = l;
+            }
+            if let Some(k) = apply_replay(&args.stride, &mut settings, &rec)? {
+                // Keep stdout one JSON object with --json.
+                let line = format!("k          {k:.4} ({} model, calibrated on this walk)", args.stride.stride.name());
+                if args.json { eprintln!("{line}") } else { println!("{line}") }
+            }
+            NavSettings::Handheld(settings)
+        }
+    };
+    let replay = Replay::run(&rec, &settings).map_err(|e| e.to_string())?;
+    let s = replay.summary();
+    if args.json {
+        println!("{}", json(&s)?);
+    } else {
+        println!("duration   {:.1} s", s.duration_s);
+        println!("steps      {}", s.steps);
+        println!("distance   {:.2} m", s.distance_m);
+        println!("final      east {:.3} m, north {:.3} m", s.final_x_m, s.final_y_m);
+        println!("heading    {:.1}° (counter-clockwise from east)", s.final_heading_deg);
+        println!("rejected   {} samples", s.rejected);
+    }
+    if let Some(out) = &args.svg {
+        let est: Vec<(f64, f64)> = replay.navigator.trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
+        // Landmarks are drawn in the estimate's frame after start-pose alignment when the log has them.
+        let lms = rec.landmarks();
+        let (est, lm_en) = match evaluate_start_pose(replay.navigator.trajectory(), &lms) {
+            Ok(r) => (r.aligned_path.iter().map(|p| (p.1, p.2)).collect(), r.landmarks_en.iter().map(|p| (p.1, p.2)).collect()),
+            Err(_) => (est, Vec::new()),
+        };
+        write_trajectory_svg(out, &TrajectoryFigure { title: "inav replay", estimate: &est, truth: &truth, landmarks: &lm_en })?;
+    }
+    Ok(())
+}

@@ -1,0 +1,539 @@
+//! The foot-mounted method: an IMU on the shoe, integrated between zero-velocity (stance)
+//! phases by the stages of [`crate::foot`]. Streaming ([`FootTracker`], behind the
+//! [`Navigate`] contract) and whole logs with optional RTS smoothing ([`track_log`]).
+//!
+//! ```
+//! use inertial_nav::foot::synthetic;
+//! use inertial_nav::nav::{foot::{track_log, FootSettings, FootTracker}, Navigate};
+//! let walk = synthetic::foot_walk(&synthetic::FootWalkSettings::default());
+//! // Streaming: one sample at a time, a step event at every new stance phase.
+//! let mut tracker = FootTracker::new(FootSettings::default()).unwrap();
+//! for s in &walk.recording.samples {
+//!     let _event = tracker.push(s);
+//! }
+//! assert_eq!(tracker.state().steps, 13); // 12 strides and the initial stance
+//! // Whole log: the per-sample path, for loop closure (crate::eval::foot).
+//! let run = track_log(&walk.recording, &FootSettings::default()).unwrap();
+//! assert_eq!(run.state.steps, 13);
+//! ```
+
+use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
+use crate::foot::{Eskf, EskfSettings, ResetStrapdown, StrapdownSettings, ZuptDetector, ZuptSettings};
+use crate::hygiene::{Rejection, RejectionCounts, SampleGate};
+use crate::position::{Trajectory, TrajectoryPoint};
+use crate::sample::Sample;
+use crate::settings::{check_open_closed, SettingsError};
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+
+pub use super::foot_log::{track_log, FootPoint, FootRun};
+
+/// How the foot's motion is integrated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FootMethod {
+    /// Strapdown in motion, velocity reset to zero in stance (the thesis method).
+    ZuptReset,
+    /// Zero-velocity-aided error-state Kalman filter.
+    #[default]
+    Eskf,
+}
+
+/// Settings of the foot tracker.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FootSettings {
+    /// Integration method. Default [`FootMethod::Eskf`].
+    pub method: FootMethod,
+    /// Stance detector.
+    pub detector: ZuptSettings,
+    /// Settings of [`FootMethod::ZuptReset`].
+    pub strapdown: StrapdownSettings,
+    /// Settings of [`FootMethod::Eskf`].
+    pub eskf: EskfSettings,
+    /// Smooth the filter run backwards (RTS) in [`track_log`] ([`FootMethod::Eskf`] only; the
+    /// streaming tracker ignores it). Default false.
+    pub smooth: bool,
+    /// Largest accepted interval between IMU samples, s: a longer gap is rejected (not
+    /// integrated) and integration restarts at the sample after it. Default 0.05 (20 samples at
+    /// 400 Hz; the x-io logs' longest gap is 18 ms).
+    pub max_dt_s: f64,
+    /// Largest time difference between a gyroscope sample and the accelerometer sample paired
+    /// with it, s. Default 0.005.
+    pub max_pair_dt_s: f64,
+    /// Shortest motion that ends a stance phase, s: the detector's stance decision flickers
+    /// around heel strike and toe-off, and a shorter motion is not a swing (a human swing phase
+    /// lasts about 0.35-0.45 s). Counting only: zero-velocity updates follow the detector
+    /// sample by sample. Default 0.25.
+    pub min_swing_s: f64,
+    /// Capacity of the stance trajectory, points (one per stance phase). Default 100 000.
+    pub trajectory_capacity: usize,
+}
+
+impl Default for FootSettings {
+    fn default() -> Self {
+        Self {
+            method: FootMethod::Eskf,
+            detector: ZuptSettings::default(),
+            strapdown: StrapdownSettings::default(),
+            eskf: EskfSettings::default(),
+            smooth: false,
+            max_dt_s: 0.05,
+            max_pair_dt_s: 0.005,
+            min_swing_s: 0.25,
+            trajectory_capacity: 100_000,
+        }
+    }
+}
+
+impl FootSettings {
+    /// Checks every stage's settings and the tracker's own (the one place their rules live).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        self.detector.validate().map_err(|e| e.within("detector"))?;
+        self.strapdown.validate().map_err(|e| e.within("strapdown"))?;
+        self.eskf.validate().map_err(|e| e.within("eskf"))?;
+        check_open_closed("max_dt_s", self.max_dt_s, 0.0, 10.0, "must be in (0, 10] s")?;
+        check_open_closed("max_pair_dt_s", self.max_pair_dt_s, 0.0, 1.0, "must be in (0, 1] s")?;
+        crate::settings::check_range("min_swing_s", self.min_swing_s, 0.0, 10.0, "must be in [0, 10] s")?;
+        super::validate_capacity(self.trajectory_capacity)
+    }
+}
+
+/// What happened at a stance transition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FootEventKind {
+    /// The foot came to rest after a swing (a new stance phase: one step).
+    StanceStart,
+    /// The foot has been moving for `min_swing_s` (the event's time is when the motion began).
+    StanceEnd,
+}
+
+/// A stance transition.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FootEvent {
+    /// Start or end of stance.
+    pub kind: FootEventKind,
+    /// Time, s.
+    pub t_s: f64,
+    /// Stance phases so far (the current one included).
+    pub steps: u64,
+    /// Position, ENU, m.
+    pub position_enu_m: Vector3<f64>,
+    /// For [`FootEventKind::StanceStart`]: horizontal distance from the previous stance position
+    /// (the stride), m; 0 otherwise.
+    pub stride_m: f64,
+}
+
+/// Snapshot of the tracker.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FootState {
+    /// Time of the last integrated sample, s (NaN before any).
+    pub t_s: f64,
+    /// Position, ENU, m.
+    pub position_enu_m: Vector3<f64>,
+    /// Velocity, ENU, m/s.
+    pub velocity_enu_mps: Vector3<f64>,
+    /// Attitude, device → ENU (arbitrary yaw origin).
+    pub device_to_enu: UnitQuaternion<f64>,
+    /// True while the detector says the foot is at rest (zero-velocity updates applied).
+    pub in_stance: bool,
+    /// Time the detector has said "at rest" without interruption, s (0 in motion).
+    pub stance_duration_s: f64,
+    /// Stance phases so far, the first (standing before the walk) included: strides = steps − 1
+    /// for a walk that starts and ends standing.
+    pub steps: u64,
+    /// Horizontal distance walked: sum of the strides between stance positions, m.
+    pub distance_m: f64,
+    /// Samples rejected (see [`FootDiagnostics`]).
+    pub rejected: u64,
+}
+
+/// Counters of what the tracker did with its inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct FootDiagnostics {
+    /// IMU samples integrated.
+    pub integrated: u64,
+    /// IMU samples seen before the first stance (no attitude yet): used by the detector only.
+    pub before_first_stance: u64,
+    /// Samples rejected, per reason ([`crate::hygiene`]).
+    pub rejections: RejectionCounts,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Engine {
+    Reset(ResetStrapdown),
+    Eskf(Box<Eskf>),
+}
+
+/// The streaming foot tracker. Feed it the merged sample stream (accelerometer and gyroscope;
+/// other sample kinds are ignored): each gyroscope sample, paired with the latest accelerometer
+/// sample, is one IMU step. Constant memory: the detector window and the trajectory are
+/// allocated at construction.
+#[derive(Debug, Clone)]
+pub struct FootTracker {
+    settings: FootSettings,
+    detector: ZuptDetector,
+    engine: Engine,
+    started: bool,
+    gate: SampleGate,
+    accel: Option<(f64, Vector3<f64>)>,
+    imu_started: bool,
+    t_s: f64,
+    in_stance: bool,
+    stance_s: f64,
+    phase_stance: bool,
+    motion_s: f64,
+    motion_start_t_s: f64,
+    steps: u64,
+    distance_m: f64,
+    stance_position_m: Vector3<f64>,
+    last_stride_heading_rad: f64,
+    last_stride_m: f64,
+    trajectory: Trajectory,
+    diagnostics: FootDiagnostics,
+}
+
+impl FootTracker {
+    /// A tracker at the origin; the attitude is set at the first detected stance. Settings
+    /// outside their rules are refused.
+    pub fn new(settings: FootSettings) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        Ok(Self {
+            settings,
+            detector: ZuptDetector::new(settings.detector),
+            engine: Self::engine(&settings, UnitQuaternion::identity()),
+            started: false,
+            gate: SampleGate::new(settings.max_dt_s),
+            accel: None,
+            imu_started: false,
+            t_s: f64::NAN,
+            in_stance: false,
+            stance_s: 0.0,
+            phase_stance: false,
+            motion_s: 0.0,
+            motion_start_t_s: f64::NAN,
+            steps: 0,
+            distance_m: 0.0,
+            stance_position_m: Vector3::zeros(),
+            last_stride_heading_rad: 0.0,
+            last_stride_m: 0.0,
+            trajectory: Trajectory::with_capacity(settings.trajectory_capacity),
+            diagnostics: FootDiagnostics::default(),
+        })
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &FootSettings {
+        &self.settings
+    }
+
+    /// Feeds one sample. Returns the stance transition it caused, if any. The sample is checked
+    /// by the [`crate::hygiene`] rules (the gap limit is `max_dt_s`), then a gyroscope sample
+    /// needs an accelerometer sample within `max_pair_dt_s`. A rejected sample leaves the state
+    /// unchanged apart from the rejection counters (and, for a gap, the time from which
+    /// integration restarts).
+    pub fn update(&mut self, sample: &Sample) -> Result<Option<FootEvent>, Rejection> {
+        let r = self.update_inner(sample);
+        if let Err(reason) = r {
+            self.diagnostics.rejections.count(reason);
+        }
+        r
+    }
+
+    fn update_inner(&mut self, sample: &Sample) -> Result<Option<FootEvent>, Rejection> {
+        if let Err(r) = self.gate.check(sample) {
+            if r == Rejection::Gap {
+                self.gate.commit(sample);
+            }
+            return Err(r);
+        }
+        let t = sample.t_s();
+        let event = match sample {
+            Sample::Accel(a) => {
+                self.accel = Some((t, a.accel_mps2));
+                None
+            }
+            Sample::Gyro(g) => {
+                let Some((_, accel)) = self.accel.filter(|(ta, _)| (t - ta).abs() <= self.settings.max_pair_dt_s) else {
+                    return Err(Rejection::Unpaired);
+                };
+                let prev = self.gate.last_gyro_t_s().filter(|_| self.imu_started);
+                self.gate.commit(sample);
+                self.imu_started = true;
+                // The first IMU sample only starts the clock.
+                return Ok(prev.and_then(|t0| self.imu_step(t, &accel, &g.gyro_rps, t - t0)));
+            }
+            Sample::Mag(_) | Sample::Orientation(_) | Sample::Landmark(_) => None,
+        };
+        self.gate.commit(sample);
+        Ok(event)
+    }
+
+    fn imu_step(&mut self, t: f64, accel: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64) -> Option<FootEvent> {
+        let stance = self.detector.update(accel, gyro);
+        if !self.started {
+            if !stance {
+                self.diagnostics.before_first_stance += 1;
+                return None;
+            }
+            let up = self.detector.mean_accel_mps2().unwrap_or(*accel);
+            let q0 = UnitQuaternion::rotation_between(&up, &Vector3::z())
+                .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+            // Re-initialise in place: no allocation once constructed.
+            match &mut self.engine {
+                Engine::Reset(r) => *r = ResetStrapdown::new(self.settings.strapdown, q0),
+                Engine::Eskf(f) => **f = Eskf::new(self.settings.eskf, q0),
+            }
+            self.started = true;
+        }
+        self.stance_s = if stance { self.stance_s + dt } else { 0.0 };
+        let standing = self.stance_s >= self.settings.eskf.zaru_min_stance_s;
+        match &mut self.engine {
+            Engine::Reset(r) => r.step(accel, gyro, dt, stance),
+            Engine::Eskf(f) => {
+                f.propagate(accel, gyro, dt);
+                if stance {
+                    f.zero_velocity_update(gyro, standing);
+                }
+            }
+        }
+        self.t_s = t;
+        self.in_stance = stance;
+        self.diagnostics.integrated += 1;
+        let p = self.position_m();
+        // Stance phases with hysteresis: a phase ends after `min_swing_s` of motion.
+        if stance {
+            self.motion_s = 0.0;
+            if !self.phase_stance {
+                self.phase_stance = true;
+                self.steps += 1;
+                let d = p - self.stance_position_m;
+                let stride_m = if self.steps > 1 { d.xy().norm() } else { 0.0 };
+                if stride_m > 0.0 {
+                    self.last_stride_heading_rad = d.y.atan2(d.x);
+                }
+                self.last_stride_m = stride_m;
+                self.distance_m += stride_m;
+                self.stance_position_m = p;
+                self.trajectory.push(TrajectoryPoint { t_s: t, x_m: p.x, y_m: p.y });
+                return Some(FootEvent { kind: FootEventKind::StanceStart, t_s: t, steps: self.steps, position_enu_m: p, stride_m });
+            }
+            return None;
+        }
+        if self.motion_s == 0.0 {
+            self.motion_start_t_s = t - dt;
+        }
+        self.motion_s += dt;
+        if self.phase_stance && self.motion_s >= self.settings.min_swing_s {
+            self.phase_stance = false;
+            let t_s = self.motion_start_t_s;
+            return Some(FootEvent { kind: FootEventKind::StanceEnd, t_s, steps: self.steps, position_enu_m: p, stride_m: 0.0 });
+        }
+        None
+    }
+
+    fn engine(settings: &FootSettings, q0: UnitQuaternion<f64>) -> Engine {
+        match settings.method {
+            FootMethod::ZuptReset => Engine::Reset(ResetStrapdown::new(settings.strapdown, q0)),
+            FootMethod::Eskf => Engine::Eskf(Box::new(Eskf::new(settings.eskf, q0))),
+        }
+    }
+
+    fn position_m(&self) -> Vector3<f64> {
+        match &self.engine {
+            Engine::Reset(r) => r.position_m(),
+            Engine::Eskf(f) => f.nominal().position_m,
+        }
+    }
+
+    /// Current state of the foot: 3-D position, velocity, attitude, stance.
+    pub fn foot_state(&self) -> FootState {
+        let (velocity_enu_mps, device_to_enu) = match &self.engine {
+            Engine::Reset(r) => (r.velocity_mps(), r.device_to_enu()),
+            Engine::Eskf(f) => (f.nominal().velocity_mps, f.nominal().attitude),
+        };
+        FootState {
+            t_s: self.t_s,
+            position_enu_m: self.position_m(),
+            velocity_enu_mps,
+            device_to_enu,
+            in_stance: self.in_stance,
+            stance_duration_s: self.stance_s,
+            steps: self.steps,
+            distance_m: self.distance_m,
+            rejected: self.diagnostics.rejections.total(),
+        }
+    }
+
+    /// Counters of what the tracker did with its inputs.
+    pub fn foot_diagnostics(&self) -> &FootDiagnostics {
+        &self.diagnostics
+    }
+
+    /// The stance detector (its last statistic, for plots).
+    pub fn detector(&self) -> &ZuptDetector {
+        &self.detector
+    }
+
+    /// The Kalman filter, when the method is [`FootMethod::Eskf`] and it has started.
+    pub fn eskf(&self) -> Option<&Eskf> {
+        match &self.engine {
+            Engine::Eskf(f) if self.started => Some(f),
+            _ => None,
+        }
+    }
+
+}
+
+impl Navigate for FootTracker {
+    /// A new stance phase is a [`NavEvent::Step`] (its length the stride since the previous
+    /// stance, 0 for the first); the end of a stance is [`NavEvent::StanceEnd`].
+    fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
+        Ok(self.update(sample)?.map(|e| match e.kind {
+            FootEventKind::StanceStart => NavEvent::Step(StepEvent {
+                t_s: e.t_s,
+                index: e.steps,
+                length_m: e.stride_m,
+                heading_rad: self.last_stride_heading_rad,
+                x_m: e.position_enu_m.x,
+                y_m: e.position_enu_m.y,
+            }),
+            FootEventKind::StanceEnd => NavEvent::StanceEnd { t_s: e.t_s },
+        }))
+    }
+
+    /// Position of the foot now (between stances too); heading is the direction of the last
+    /// stride (the IMU's yaw origin is arbitrary without a magnetometer).
+    fn state(&self) -> NavState {
+        let p = self.position_m();
+        NavState {
+            t_s: self.t_s,
+            steps: self.steps,
+            distance_m: self.distance_m,
+            x_m: p.x,
+            y_m: p.y,
+            heading_deg: self.last_stride_heading_rad.to_degrees(),
+            rejected: self.diagnostics.rejections.total(),
+            last_step_length_m: self.last_stride_m,
+            motion_mode: MotionMode::FootMounted,
+        }
+    }
+
+    /// Stance positions: one point per stance phase (horizontal, ENU).
+    fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    fn diagnostics(&self) -> NavDiagnostics {
+        NavDiagnostics { method: "foot", updates: self.diagnostics.integrated, rejections: self.diagnostics.rejections }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::foot::summarize;
+    use crate::foot::synthetic::{foot_walk, FootWalkSettings};
+    use crate::foot::DetectorKind;
+    use crate::sample::{AccelSample, GyroSample};
+
+    fn methods() -> [(FootMethod, bool); 3] {
+        [(FootMethod::ZuptReset, false), (FootMethod::Eskf, false), (FootMethod::Eskf, true)]
+    }
+
+    #[test]
+    fn synthetic_square_walk_closes_with_true_strides() {
+        let walk = foot_walk(&FootWalkSettings::default());
+        let nine_state = |mut s: FootSettings| {
+            s.eskf.estimate_biases = false;
+            s
+        };
+        let runs = methods().map(|(method, smooth)| FootSettings { method, smooth, ..Default::default() });
+        for s in runs.into_iter().chain([nine_state(runs[1])]) {
+            let (method, smooth) = (s.method, s.smooth);
+            let r = track_log(&walk.recording, &s).unwrap();
+            let m = &summarize(&r);
+            // Noise-free sensors: what is left is discretisation (400 Hz rectangular
+            // integration), millimetres over 14.4 m (4 mm per stride, mostly vertical). The
+            // 15-state filter explains part of those residuals as sensor biases, which then tilt
+            // later strides: a few centimetres (0.3 % of the path; 9-state and reset stay < 1 cm).
+            let bound = if method == FootMethod::Eskf && s.eskf.estimate_biases { 0.05 } else { 0.01 };
+            assert!(m.closure_m < bound, "{method:?} {smooth}: closure {}", m.closure_m);
+            assert_eq!(m.steps, 13, "{method:?}: 12 strides and the initial stance");
+            assert_eq!(r.diagnostics.rejections.total(), 0);
+            let strides: Vec<f64> = r.events.iter().filter_map(NavEvent::step).skip(1).map(|e| e.length_m).collect();
+            assert_eq!(strides.len(), 12);
+            assert!(strides.iter().all(|l| (l - 1.2).abs() < 0.005), "{method:?}: {strides:?}");
+            assert!((m.stride_distance_m - walk.path_m).abs() < 12.0 * 0.005, "{method:?}: {}", m.stride_distance_m);
+            assert!((m.path_m - walk.path_m).abs() < 0.05, "{method:?} {smooth}: path {}", m.path_m);
+            // The square's shape: the stance positions are the truth rotated by the unknown
+            // initial yaw (the first attitude only levels the IMU). Compare distances from the start.
+            let est: Vec<(f64, f64)> = r.events.iter().filter_map(NavEvent::step).map(|e| (e.x_m, e.y_m)).collect();
+            for (e, t) in est.iter().zip(&walk.stance_positions_m) {
+                let from_start = (e.0 - est[0].0).hypot(e.1 - est[0].1);
+                assert!((from_start - t.xy().norm()).abs() < bound, "{method:?}: {e:?} vs {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn magnitude_detector_tracks_the_synthetic_walk_too() {
+        let walk = foot_walk(&FootWalkSettings::default());
+        let mut s = FootSettings::default();
+        s.detector.kind = DetectorKind::Magnitude;
+        let m = summarize(&track_log(&walk.recording, &s).unwrap());
+        assert_eq!(m.steps, 13);
+        // Noise-free: discretisation only; the same bound as the 15-state filter with SHOE.
+        assert!(m.closure_m < 0.05 && (m.stride_distance_m - walk.path_m).abs() < 12.0 * 0.005, "{m:?}");
+    }
+
+    #[test]
+    fn bad_input_is_rejected_counted_and_leaves_the_state_unchanged() {
+        let walk = foot_walk(&FootWalkSettings::default());
+        for (method, _) in methods() {
+            let mut t = FootTracker::new(FootSettings { method, ..Default::default() }).unwrap();
+            // Up to the middle of the third swing (stand 2 s, two strides of 1 s, stance 0.4 s):
+            // the foot is moving.
+            let n = walk.recording.samples.iter().position(|s| s.t_s() > 2.0 + 2.0 + 0.3).unwrap();
+            for s in &walk.recording.samples[..n] {
+                t.update(s).unwrap();
+            }
+            let before = t.foot_state();
+            assert!(!before.in_stance && before.velocity_enu_mps.norm() > 0.5);
+            let t0 = before.t_s;
+            let a = |t_s: f64, x: f64| Sample::Accel(AccelSample { t_s, accel_mps2: Vector3::new(x, 0.0, 9.8) });
+            let g = |t_s: f64, x: f64| Sample::Gyro(GyroSample { t_s, gyro_rps: Vector3::new(x, 0.0, 0.0) });
+            assert_eq!(t.update(&a(t0 + 0.0025, f64::NAN)), Err(Rejection::NonFinite));
+            assert_eq!(t.update(&g(t0 + 0.0025, f64::INFINITY)), Err(Rejection::NonFinite));
+            assert_eq!(t.update(&g(f64::NAN, 0.0)), Err(Rejection::NonFinite));
+            assert_eq!(t.update(&a(t0, 0.0)), Err(Rejection::DuplicateTime), "same time as the last accelerometer sample");
+            assert_eq!(t.update(&g(t0, 0.0)), Err(Rejection::DuplicateTime), "dt = 0");
+            assert_eq!(t.update(&a(t0 - 1.0, 0.0)), Err(Rejection::TimeBackwards));
+            assert_eq!(t.update(&g(t0 + 0.02, 0.0)), Err(Rejection::Unpaired), "the last accelerometer sample is 20 ms old");
+            assert_eq!(t.update(&g(t0 + 0.0025, 200.0)), Err(Rejection::Magnitude), "deg/s given as rad/s");
+            assert_eq!(t.update(&a(t0 + 1.0, 0.0)), Ok(None));
+            assert_eq!(t.update(&g(t0 + 1.0, 0.0)), Err(Rejection::Gap));
+            let after = t.foot_state();
+            assert_eq!(after.rejected, 9);
+            assert_eq!(
+                (after.position_enu_m, after.velocity_enu_mps, after.device_to_enu, after.steps, after.t_s),
+                (before.position_enu_m, before.velocity_enu_mps, before.device_to_enu, before.steps, before.t_s),
+                "{method:?}"
+            );
+            let d = t.foot_diagnostics().rejections;
+            assert_eq!((d.non_finite, d.duplicate_time, d.time_backwards, d.gap, d.unpaired, d.magnitude), (3, 2, 1, 1, 1, 1), "{d:?}");
+            // After the gap, integration restarts at the next sample.
+            assert_eq!(t.update(&a(t0 + 1.0025, 0.0)), Ok(None));
+            assert!(t.update(&g(t0 + 1.0025, 0.0)).is_ok());
+            assert_eq!(t.foot_state().t_s, t0 + 1.0025);
+        }
+    }
+
+    #[test]
+    fn no_usable_samples_give_an_empty_result() {
+        let r = track_log(&crate::sample::Recording::default(), &FootSettings::default()).unwrap();
+        let m = summarize(&r);
+        assert_eq!((m.steps, m.closure_m, m.path_m), (0, 0.0, 0.0));
+        assert!(r.points.is_empty());
+    }
+}

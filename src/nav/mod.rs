@@ -1,0 +1,309 @@
+//! The navigation layer: one streaming contract, [`Navigate`], that every method implements,
+//! one settings enum, [`NavSettings`], that chooses and configures a method, and
+//! [`Navigator`], the method it builds.
+//!
+//! The contract:
+//! * **push a sample** ([`Navigate::push`]): `Ok(Some(event))` when it completed a step (or
+//!   another [`NavEvent`]), `Ok(None)` when it was used or ignored, `Err(`[`Rejection`]`)` when
+//!   it was refused; a refused sample is counted and leaves the state exactly as it was. Which
+//!   samples are valid is decided in one place, [`crate::hygiene`];
+//! * **read the state** ([`Navigate::state`]): position, steps, distance, heading, rejections;
+//! * **read the trajectory** ([`Navigate::trajectory`]): fixed capacity, one point per step;
+//! * **diagnostics** ([`Navigate::diagnostics`]): updates applied and rejections by reason.
+//!
+//! Per-sample work is constant time and allocation-free in every method. Settings are checked
+//! once, when the method is built ([`NavSettings::validate`]); the command line, the WebAssembly
+//! options and the Rust API all build methods this way.
+//!
+//! Methods: [`handheld`] (step detection, step length, heading, Rho-Theta) and [`foot`]
+//! (zero-velocity-aided integration of a shoe-mounted IMU). The learned and fused methods join
+//! [`NavSettings`] as further variants.
+//!
+//! ```
+//! use inertial_nav::nav::{NavSettings, Navigate, Navigator};
+//! use inertial_nav::synthetic;
+//! let walk = synthetic::default_walk();
+//! let mut nav = Navigator::new(&NavSettings::default()).unwrap();
+//! for s in &walk.recording.samples {
+//!     let _ = nav.push(s);
+//! }
+//! assert!(nav.state().steps > 0);
+//! ```
+
+pub mod foot;
+mod foot_log;
+pub mod handheld;
+mod replay;
+
+pub use foot::{FootSettings, FootTracker};
+pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
+pub use replay::{Replay, ReplaySummary};
+
+pub use crate::hygiene::{Rejection, RejectionCounts};
+use crate::position::Trajectory;
+use crate::sample::Sample;
+use crate::settings::SettingsError;
+use serde::Serialize;
+
+/// The streaming contract of every navigation method.
+pub trait Navigate {
+    /// Feeds one sample (any kind; kinds a method does not use are accepted and ignored).
+    /// A rejected sample is counted and changes nothing else.
+    fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection>;
+    /// The current state.
+    fn state(&self) -> NavState;
+    /// The trajectory: the start point and one point per step (fixed capacity).
+    fn trajectory(&self) -> &Trajectory;
+    /// Counters of what the method did with its input.
+    fn diagnostics(&self) -> NavDiagnostics;
+}
+
+/// Something a sample completed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum NavEvent {
+    /// A step: handheld, a detected step; foot-mounted, a new stance phase (its length the
+    /// stride since the previous stance, 0 for the first).
+    Step(StepEvent),
+    /// Foot-mounted: the foot started moving at `t_s` (the stance phase ended).
+    StanceEnd {
+        /// Time the motion began, s.
+        t_s: f64,
+    },
+}
+
+impl NavEvent {
+    /// The step, when the event is one.
+    pub fn step(&self) -> Option<&StepEvent> {
+        match self {
+            NavEvent::Step(s) => Some(s),
+            NavEvent::StanceEnd { .. } => None,
+        }
+    }
+}
+
+/// A step as a method reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepEvent {
+    /// Time of the step, s.
+    pub t_s: f64,
+    /// Step number, from 1.
+    pub index: u64,
+    /// Step length, m.
+    pub length_m: f64,
+    /// Step heading, rad, counter-clockwise from east.
+    pub heading_rad: f64,
+    /// Position after the step, east, m.
+    pub x_m: f64,
+    /// Position after the step, north, m.
+    pub y_m: f64,
+}
+
+/// How the device is carried.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MotionMode {
+    /// Phone in the hand, a pocket, a bag: step detection + step length + heading.
+    #[default]
+    Handheld,
+    /// IMU on the shoe: zero-velocity-aided strapdown integration.
+    FootMounted,
+}
+
+/// Snapshot of a method's state, the same for every method.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct NavState {
+    /// Time of the last accepted sample, s (NaN before any).
+    pub t_s: f64,
+    /// Steps detected (foot-mounted: stance phases, the first included).
+    pub steps: u64,
+    /// Distance walked, m.
+    pub distance_m: f64,
+    /// Position, east, m.
+    pub x_m: f64,
+    /// Position, north, m.
+    pub y_m: f64,
+    /// Heading, degrees counter-clockwise from east (handheld: the attitude's; foot-mounted: the
+    /// last stride's direction).
+    pub heading_deg: f64,
+    /// Samples rejected (by reason: [`Navigate::diagnostics`]).
+    pub rejected: u64,
+    /// Length of the last step, m (0 before the first step).
+    pub last_step_length_m: f64,
+    /// Motion mode of the method.
+    pub motion_mode: MotionMode,
+}
+
+/// What a method did with its input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct NavDiagnostics {
+    /// Method name (`handheld`, `foot`).
+    pub method: &'static str,
+    /// Integration updates applied (handheld: attitude filter updates; foot: IMU samples integrated).
+    pub updates: u64,
+    /// Rejected samples by reason.
+    pub rejections: RejectionCounts,
+}
+
+/// Which method, with its settings: the one thing a user chooses.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "mode", rename_all = "kebab-case")]
+pub enum NavSettings {
+    /// Phone carried by hand: [`handheld`].
+    Handheld(HandheldSettings),
+    /// IMU on the shoe: [`foot`].
+    Foot(FootSettings),
+}
+
+impl Default for NavSettings {
+    fn default() -> Self {
+        NavSettings::Handheld(HandheldSettings::default())
+    }
+}
+
+impl NavSettings {
+    /// Checks every rule of the method's settings; the first broken one is the error.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        match self {
+            NavSettings::Handheld(s) => s.validate(),
+            NavSettings::Foot(s) => s.validate(),
+        }
+    }
+
+    /// Motion mode of the method.
+    pub fn motion_mode(&self) -> MotionMode {
+        match self {
+            NavSettings::Handheld(_) => MotionMode::Handheld,
+            NavSettings::Foot(_) => MotionMode::FootMounted,
+        }
+    }
+}
+
+/// Largest trajectory capacity, points (bounds the memory a setting can ask for: 24 MB).
+pub const MAX_TRAJECTORY_CAPACITY: usize = 1_000_000;
+
+fn validate_capacity(n: usize) -> Result<(), SettingsError> {
+    if (1..=MAX_TRAJECTORY_CAPACITY).contains(&n) {
+        Ok(())
+    } else {
+        Err(SettingsError::new("trajectory_capacity", n, "must be 1 to 1000000 points"))
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Method {
+    Handheld(Box<HandheldPdr>),
+    Foot(Box<FootTracker>),
+}
+
+/// A navigation method built from [`NavSettings`]: the one type clients drive (the CLI, the
+/// WebAssembly `Navigator`, evaluation).
+#[derive(Debug, Clone)]
+pub struct Navigator {
+    settings: NavSettings,
+    method: Method,
+}
+
+impl Navigator {
+    /// Builds the method; settings outside their rules are refused with the rule they break.
+    pub fn new(settings: &NavSettings) -> Result<Self, SettingsError> {
+        let method = match settings {
+            NavSettings::Handheld(s) => Method::Handheld(Box::new(HandheldPdr::new(*s)?)),
+            NavSettings::Foot(s) => Method::Foot(Box::new(FootTracker::new(*s)?)),
+        };
+        Ok(Self { settings: *settings, method })
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &NavSettings {
+        &self.settings
+    }
+
+    /// The handheld method, when this is one (its stages, for diagnostics).
+    pub fn handheld(&self) -> Option<&HandheldPdr> {
+        match &self.method {
+            Method::Handheld(h) => Some(h),
+            Method::Foot(_) => None,
+        }
+    }
+
+    /// The foot-mounted method, when this is one.
+    pub fn foot(&self) -> Option<&FootTracker> {
+        match &self.method {
+            Method::Foot(f) => Some(f),
+            Method::Handheld(_) => None,
+        }
+    }
+
+    fn inner(&self) -> &dyn Navigate {
+        match &self.method {
+            Method::Handheld(h) => h.as_ref(),
+            Method::Foot(f) => f.as_ref(),
+        }
+    }
+}
+
+impl Navigate for Navigator {
+    fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
+        match &mut self.method {
+            Method::Handheld(h) => h.push(sample),
+            Method::Foot(f) => f.push(sample),
+        }
+    }
+
+    fn state(&self) -> NavState {
+        self.inner().state()
+    }
+
+    fn trajectory(&self) -> &Trajectory {
+        self.inner().trajectory()
+    }
+
+    fn diagnostics(&self) -> NavDiagnostics {
+        self.inner().diagnostics()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_method_is_driven_through_the_same_contract() {
+        let hand = crate::synthetic::default_walk();
+        let foot = crate::foot::synthetic::foot_walk(&Default::default());
+        for (settings, rec, steps) in [
+            (NavSettings::default(), &hand.recording, hand.true_steps),
+            (NavSettings::Foot(FootSettings::default()), &foot.recording, 13),
+        ] {
+            let mut nav = Navigator::new(&settings).unwrap();
+            let mut events = 0;
+            for s in &rec.samples {
+                if let Ok(Some(NavEvent::Step(_))) = nav.push(s) {
+                    events += 1;
+                }
+            }
+            let st = nav.state();
+            assert_eq!(st.motion_mode, settings.motion_mode());
+            assert!(st.steps.abs_diff(steps) <= 2, "{:?}: {} steps, expected {steps}", st.motion_mode, st.steps);
+            assert_eq!(events, st.steps);
+            assert_eq!(nav.trajectory().len() as u64, st.steps + u64::from(settings.motion_mode() == MotionMode::Handheld));
+            assert_eq!(nav.diagnostics().rejections.total(), st.rejected);
+        }
+    }
+
+    #[test]
+    fn invalid_settings_are_refused_with_the_rule() {
+        let mut h = HandheldSettings::default();
+        h.stride.step_length_m = -1.0;
+        let e = Navigator::new(&NavSettings::Handheld(h)).unwrap_err();
+        assert_eq!(e.name, "stride.step_length_m");
+        h.stride.step_length_m = f64::NAN;
+        assert!(Navigator::new(&NavSettings::Handheld(h)).is_err());
+        let mut f = FootSettings::default();
+        f.max_dt_s = 0.0;
+        assert_eq!(Navigator::new(&NavSettings::Foot(f)).unwrap_err().name, "max_dt_s");
+        let h = HandheldSettings { trajectory_capacity: 0, ..Default::default() };
+        assert!(NavSettings::Handheld(h).validate().is_err());
+    }
+}

@@ -1,0 +1,107 @@
+//! A whole recording through any method: every event kept, the summary that `inav replay`
+//! prints, and the state at any time (for animation).
+
+use super::{NavEvent, NavSettings, NavState, Navigate, Navigator, StepEvent};
+use crate::sample::{Recording, Sample};
+use crate::settings::SettingsError;
+use serde::Serialize;
+
+/// Result of running a whole recording.
+#[derive(Debug, Clone)]
+pub struct Replay {
+    /// Final navigator (state, trajectory, diagnostics).
+    pub navigator: Navigator,
+    /// Every step.
+    pub steps: Vec<StepEvent>,
+    /// First sample time, s.
+    pub start_t_s: f64,
+    /// Last sample time, s.
+    pub end_t_s: f64,
+}
+
+/// Summary numbers of a replay (what `inav replay --json` prints).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReplaySummary {
+    /// Recording duration, s.
+    pub duration_s: f64,
+    /// First sample time, s.
+    pub start_t_s: f64,
+    /// Last sample time, s.
+    pub end_t_s: f64,
+    /// Steps detected.
+    pub steps: u64,
+    /// Distance walked, m.
+    pub distance_m: f64,
+    /// Final east position, m.
+    pub final_x_m: f64,
+    /// Final north position, m.
+    pub final_y_m: f64,
+    /// Final heading, degrees counter-clockwise from east.
+    pub final_heading_deg: f64,
+    /// Samples rejected.
+    pub rejected: u64,
+}
+
+impl Replay {
+    /// Runs `recording` through a new method built from `settings`.
+    pub fn run(recording: &Recording, settings: &NavSettings) -> Result<Self, SettingsError> {
+        Self::run_with(recording, settings, |_, _| {})
+    }
+
+    /// Like [`Self::run`], calling `observe(navigator, sample)` after every sample (for
+    /// evaluations that compare the state with reference records as the log goes by).
+    pub fn run_with(
+        recording: &Recording,
+        settings: &NavSettings,
+        mut observe: impl FnMut(&Navigator, &Sample),
+    ) -> Result<Self, SettingsError> {
+        let mut navigator = Navigator::new(settings)?;
+        let mut steps = Vec::new();
+        for s in &recording.samples {
+            if let Ok(Some(NavEvent::Step(ev))) = navigator.push(s) {
+                steps.push(ev);
+            }
+            observe(&navigator, s);
+        }
+        let (start_t_s, end_t_s) = recording.time_span_s().unwrap_or((0.0, 0.0));
+        Ok(Self { navigator, steps, start_t_s, end_t_s })
+    }
+
+    /// Summary numbers.
+    pub fn summary(&self) -> ReplaySummary {
+        let s = self.navigator.state();
+        ReplaySummary {
+            duration_s: self.end_t_s - self.start_t_s,
+            start_t_s: self.start_t_s,
+            end_t_s: self.end_t_s,
+            steps: s.steps,
+            distance_m: s.distance_m,
+            final_x_m: s.x_m,
+            final_y_m: s.y_m,
+            final_heading_deg: s.heading_deg,
+            rejected: s.rejected,
+        }
+    }
+
+    /// State at time `t_s` (steps, distance and position after the last step at or before it).
+    pub fn state_at(&self, t_s: f64) -> NavState {
+        let n = self.steps.partition_point(|e| e.t_s <= t_s);
+        let (x_m, y_m, heading_rad) = match n {
+            0 => (0.0, 0.0, self.steps.first().map_or(0.0, |e| e.heading_rad)),
+            _ => (self.steps[n - 1].x_m, self.steps[n - 1].y_m, self.steps[n - 1].heading_rad),
+        };
+        let distance_m = self.steps[..n].iter().map(|e| e.length_m).sum();
+        NavState {
+            t_s,
+            steps: n as u64,
+            distance_m,
+            x_m,
+            y_m,
+            heading_deg: heading_rad.to_degrees(),
+            rejected: self.navigator.state().rejected,
+            last_step_length_m: if n > 0 { self.steps[n - 1].length_m } else { 0.0 },
+            motion_mode: self.navigator.settings().motion_mode(),
+        }
+    }
+}
+
