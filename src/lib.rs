@@ -15,6 +15,7 @@
 //! * [`synthetic`]: a generated walk with exact ground truth;
 //! * [`eval`]: landmark error protocols and statistics.
 //! * [`foot`]: foot-mounted IMU dead reckoning between zero-velocity (stance) phases.
+//! * [`w3c`]: W3C `devicemotion` / `deviceorientation` events → samples (the browser's units and axes, converted once).
 //!
 //! Frames and units are documented once, in [`sample`]: device frame of Android / W3C
 //! DeviceMotion (x right, y up the screen, z out of the screen), navigation frame
@@ -46,6 +47,7 @@ pub mod signal;
 pub mod steps;
 pub mod stride;
 pub mod synthetic;
+pub mod w3c;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod svg;
 #[cfg(target_arch = "wasm32")]
