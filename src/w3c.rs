@@ -357,13 +357,22 @@ mod tests {
     }
 
     #[test]
-    fn the_same_turn_about_x_or_y_does_not_turn_a_flat_phone() {
-        // The old reading (alpha as the z rate) turned the path for a tilt about x.
-        for r in [[Some(90.0), Some(0.0), Some(0.0)], [Some(0.0), Some(90.0), Some(0.0)]] {
-            let m = motion(0.0, [Some(0.0), Some(0.0), Some(9.81)], r);
+    fn an_alpha_rate_tilts_about_x_and_does_not_turn_the_heading() {
+        // The old reading (alpha as the z rate) turned the path by 90° here: pitching the phone
+        // up about its x axis, the forward direction (top, then back) stays north.
+        let mut p = Pipeline::new(PipelineSettings::default());
+        let mut first = None;
+        for i in 0..=100 {
+            let m = motion(10.0 * i as f64, [Some(0.0), Some(0.0), Some(9.81)], [Some(90.0), Some(0.0), Some(0.0)]);
             let g = m.to_samples().gyro.unwrap().gyro_rps;
-            assert_eq!(g.z, 0.0);
+            assert!(g.y == 0.0 && g.z == 0.0);
+            for s in m.to_samples().samples() {
+                p.push(&s).unwrap();
+            }
+            first = first.or(Some(p.state().heading_deg));
         }
+        let turn = (p.state().heading_deg - first.unwrap() + 540.0).rem_euclid(360.0) - 180.0;
+        assert!(turn.abs() < 2.0, "heading turned by {turn}°");
     }
 
     fn orientation(alpha: f64, beta: f64, gamma: f64) -> UnitQuaternion<f64> {

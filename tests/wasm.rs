@@ -17,12 +17,62 @@ fn malformed_log_is_an_error_with_a_line_in_wasm() {
     assert!(e.to_string().starts_with("line 2:"));
 }
 
+/// A number field of a plain JS object (`state()`).
+fn field(obj: &wasm_bindgen::JsValue, key: &str) -> f64 {
+    js_sys::Reflect::get(obj, &key.into()).unwrap().as_f64().unwrap_or_else(|| panic!("{key} is not a number"))
+}
+
 #[wasm_bindgen_test]
 fn navigator_rejects_missing_values_without_panicking() {
     let mut nav = inertial_nav::wasm::Navigator::new();
-    assert!(!nav.push_device_motion(None, None, None, None, None, None, None));
+    assert!(!nav.push_device_motion(None, None, None, None, None, None, None), "an empty event pushes nothing");
+    assert_eq!(field(&nav.state(), "rejected"), 0.0);
     assert!(nav.push_device_motion(Some(0.0), Some(0.0), Some(5.0), Some(8.0), Some(0.0), Some(0.0), Some(0.0)));
     assert!(!nav.push_device_motion(Some(10.0), Some(f64::NAN), Some(5.0), Some(8.0), Some(0.0), Some(0.0), Some(0.0)));
+    assert_eq!(field(&nav.state(), "rejected"), 1.0, "the NaN accelerometer sample");
+    // A missing component within a present part is rejected and counted, not dropped.
+    assert!(!nav.push_device_motion(Some(20.0), Some(0.0), None, Some(9.8), Some(0.0), Some(0.0), Some(0.0)));
+    assert_eq!(field(&nav.state(), "rejected"), 2.0);
+    // No gyroscope (rotationRate null): accelerometer-only navigation, accepted.
+    assert!(nav.push_device_motion(Some(30.0), Some(0.0), Some(5.0), Some(8.0), None, None, None));
+    assert_eq!(field(&nav.state(), "rejected"), 2.0);
+    assert!(!nav.push_device_motion(None, Some(0.0), Some(5.0), Some(8.0), None, None, None), "no time stamp");
+}
+
+#[wasm_bindgen_test]
+fn navigator_heading_turns_with_a_gamma_rate_about_z() {
+    // Phone flat, face up; rotationRate.gamma = 90 deg/s (about z, out of the screen) for 1 s at
+    // 100 Hz: counter-clockwise seen from above, so heading_deg (CCW from east) grows by ~90.
+    let mut nav = inertial_nav::wasm::Navigator::new();
+    let mut first = None;
+    for i in 0..=100 {
+        let t_ms = 1000.0 + 10.0 * i as f64;
+        assert!(nav.push_device_motion(Some(t_ms), Some(0.0), Some(0.0), Some(9.81), Some(0.0), Some(0.0), Some(90.0)));
+        first = first.or(Some(field(&nav.state(), "heading_deg")));
+    }
+    let turn = (field(&nav.state(), "heading_deg") - first.unwrap() + 540.0).rem_euclid(360.0) - 180.0;
+    assert!((turn - 90.0).abs() < 2.0, "heading turned by {turn}°");
+
+    // The same rate as alpha (about x) pitches the phone up and leaves the heading alone.
+    let mut nav = inertial_nav::wasm::Navigator::new();
+    let mut first = None;
+    for i in 0..=100 {
+        let t_ms = 1000.0 + 10.0 * i as f64;
+        assert!(nav.push_device_motion(Some(t_ms), Some(0.0), Some(0.0), Some(9.81), Some(90.0), Some(0.0), Some(0.0)));
+        first = first.or(Some(field(&nav.state(), "heading_deg")));
+    }
+    let turn = (field(&nav.state(), "heading_deg") - first.unwrap() + 540.0).rem_euclid(360.0) - 180.0;
+    assert!(turn.abs() < 2.0, "alpha turned the heading by {turn}°");
+}
+
+#[wasm_bindgen_test]
+fn navigator_takes_device_orientation_events() {
+    let mut nav = inertial_nav::wasm::Navigator::new();
+    assert!(!nav.push_device_orientation(Some(0.0), None, None, None, None, None), "no angles: nothing pushed");
+    assert!(nav.push_device_orientation(Some(10.0), Some(90.0), Some(45.0), Some(0.0), Some(true), None));
+    assert!(nav.push_device_orientation(Some(20.0), Some(10.0), Some(0.0), Some(0.0), Some(false), Some(30.0)));
+    assert!(!nav.push_device_orientation(None, Some(10.0), Some(0.0), Some(0.0), None, None), "no time stamp");
+    assert_eq!(field(&nav.state(), "rejected"), 1.0);
 }
 
 #[wasm_bindgen_test]

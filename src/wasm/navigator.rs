@@ -1,0 +1,198 @@
+//! [`Navigator`]: live navigation. Sensor samples and W3C events in (the events converted by
+//! [`crate::w3c`]), state, step events, trajectory and drawing out.
+
+use super::renderer::draw_scene;
+use super::to_js;
+use crate::pipeline::{Pipeline, PipelineSettings};
+use crate::sample::{AccelSample, GyroSample, MagSample, Sample};
+use crate::w3c::{Acceleration, DeviceMotion, DeviceOrientation, RotationRate};
+use nalgebra::Vector3;
+use wasm_bindgen::prelude::*;
+use web_sys::HtmlCanvasElement;
+
+/// Live navigation: push sensor samples as they arrive, read the state, draw the path.
+#[wasm_bindgen]
+pub struct Navigator {
+    pipeline: Pipeline,
+    on_step: Option<js_sys::Function>,
+}
+
+impl Default for Navigator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+#[wasm_bindgen]
+impl Navigator {
+    /// A navigator with default settings, at the origin.
+    #[wasm_bindgen(constructor)]
+    pub fn new() -> Navigator {
+        Navigator { pipeline: Pipeline::new(PipelineSettings::default()), on_step: None }
+    }
+
+    /// A navigator with options (all optional; unknown keys are an error):
+    /// `{ stepLengthM: 0.68, variant: "marg" | "imu", beta: 0.1, stepDetector: "thesis" | "windowed" }`.
+    /// Throws on invalid options; nothing is created then.
+    #[wasm_bindgen(js_name = withOptions)]
+    pub fn with_options(options: JsValue) -> Result<Navigator, JsError> {
+        #[derive(serde::Deserialize, Default)]
+        #[serde(rename_all = "camelCase", deny_unknown_fields)]
+        struct Options {
+            step_length_m: Option<f64>,
+            variant: Option<String>,
+            beta: Option<f64>,
+            step_detector: Option<String>,
+        }
+        let o: Options = if options.is_undefined() || options.is_null() {
+            Options::default()
+        } else {
+            // Through a JSON value: serde-wasm-bindgen alone reads only the known keys, and a
+            // misspelt option must not pass silently.
+            let v: serde_json::Value = serde_wasm_bindgen::from_value(options).map_err(|e| JsError::new(&format!("options: {e}")))?;
+            serde_json::from_value(v).map_err(|e| JsError::new(&format!("options: {e}")))?
+        };
+        let mut s = PipelineSettings::default();
+        if let Some(l) = o.step_length_m {
+            if !(l.is_finite() && l > 0.0 && l < 3.0) {
+                return Err(JsError::new(&format!("options: stepLengthM {l} is not a step length in metres (0-3)")));
+            }
+            s.stride.step_length_m = l;
+        }
+        if let Some(b) = o.beta {
+            if !(b.is_finite() && b >= 0.0) {
+                return Err(JsError::new(&format!("options: beta {b} must be a non-negative number")));
+            }
+            s.attitude.beta = b;
+        }
+        s.attitude.variant = match o.variant.as_deref() {
+            None => s.attitude.variant,
+            Some("marg") => crate::attitude::MadgwickVariant::Marg,
+            Some("imu") => crate::attitude::MadgwickVariant::Imu,
+            Some(v) => return Err(JsError::new(&format!("options: variant '{v}' is not 'marg' or 'imu'"))),
+        };
+        s.step_method = match o.step_detector.as_deref() {
+            None => s.step_method,
+            Some("thesis") => crate::steps::StepMethod::Thesis,
+            Some("windowed") => crate::steps::StepMethod::Windowed,
+            Some(v) => return Err(JsError::new(&format!("options: stepDetector '{v}' is not 'thesis' or 'windowed'"))),
+        };
+        Ok(Navigator { pipeline: Pipeline::new(s), on_step: None })
+    }
+
+    /// Calls `callback(step)` on every detected step, with
+    /// `{ t_s, index, length_m, heading_rad, x_m, y_m }`; `null` removes it. An exception thrown
+    /// by the callback is caught and does not reach the pipeline.
+    #[wasm_bindgen(js_name = onStep)]
+    pub fn on_step(&mut self, callback: Option<js_sys::Function>) {
+        self.on_step = callback;
+    }
+
+    fn push(&mut self, s: Sample) -> bool {
+        match self.pipeline.push(&s) {
+            Ok(Some(step)) => {
+                if let Some(f) = &self.on_step {
+                    let _ = f.call1(&JsValue::NULL, &to_js(&step));
+                }
+                true
+            }
+            Ok(None) => true,
+            Err(_) => false,
+        }
+    }
+
+    /// Accelerometer sample (device frame, m/s², including gravity) at `t_s` seconds.
+    /// Returns false when rejected (counted in `state().rejected`).
+    #[wasm_bindgen(js_name = pushAccel)]
+    pub fn push_accel(&mut self, t_s: f64, x: f64, y: f64, z: f64) -> bool {
+        self.push(Sample::Accel(AccelSample { t_s, accel_mps2: Vector3::new(x, y, z) }))
+    }
+
+    /// Gyroscope sample (device frame, rad/s) at `t_s` seconds.
+    #[wasm_bindgen(js_name = pushGyro)]
+    pub fn push_gyro(&mut self, t_s: f64, x: f64, y: f64, z: f64) -> bool {
+        self.push(Sample::Gyro(GyroSample { t_s, gyro_rps: Vector3::new(x, y, z) }))
+    }
+
+    /// Magnetometer sample (device frame, µT) at `t_s` seconds.
+    #[wasm_bindgen(js_name = pushMag)]
+    pub fn push_mag(&mut self, t_s: f64, x: f64, y: f64, z: f64) -> bool {
+        self.push(Sample::Mag(MagSample { t_s, mag_ut: Vector3::new(x, y, z) }))
+    }
+
+    /// One W3C `devicemotion` event, its fields passed flat (`null`/`undefined` for missing ones):
+    /// `event.timeStamp` (ms); `accelerationIncludingGravity` x, y, z (device frame, m/s²);
+    /// `rotationRate` alpha, beta, gamma: deg/s about the device's **x, y, z** axes (the rates
+    /// browsers deliver and the specification defines; see [`crate::w3c`]).
+    ///
+    /// A part whose three values are all missing gives no sample (a phone without a gyroscope
+    /// navigates on the accelerometer alone); a missing value within a part rejects that sample
+    /// (counted in `state().rejected`). Returns true when the event carried at least one part
+    /// and every sample it gave was accepted.
+    #[wasm_bindgen(js_name = pushDeviceMotion)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn push_device_motion(
+        &mut self,
+        t_ms: Option<f64>,
+        ax: Option<f64>,
+        ay: Option<f64>,
+        az: Option<f64>,
+        alpha_dps: Option<f64>,
+        beta_dps: Option<f64>,
+        gamma_dps: Option<f64>,
+    ) -> bool {
+        let event = DeviceMotion {
+            t_ms: t_ms.unwrap_or(f64::NAN),
+            accel_including_gravity_mps2: Acceleration::from_components(ax, ay, az),
+            rotation_rate_dps: RotationRate::from_components(alpha_dps, beta_dps, gamma_dps),
+            interval_ms: None,
+        };
+        let samples = event.to_samples();
+        // Every sample is pushed (and counted when rejected), whatever became of the other.
+        samples.samples().fold(!samples.parts().is_empty(), |ok, s| self.push(s) && ok)
+    }
+
+    /// One W3C `deviceorientation` / `deviceorientationabsolute` event: `event.timeStamp` (ms),
+    /// `alpha`, `beta`, `gamma` (degrees, intrinsic Z-X'-Y'' from east-north-up), `absolute`, and
+    /// optionally Safari's `webkitCompassHeading` (degrees clockwise from north), which then sets
+    /// the yaw. Feeds the pipeline an orientation sample, used for the heading when its heading
+    /// source is the device's. Returns false when the event has no angles (nothing pushed) or
+    /// the sample was rejected.
+    #[wasm_bindgen(js_name = pushDeviceOrientation)]
+    pub fn push_device_orientation(
+        &mut self,
+        t_ms: Option<f64>,
+        alpha_deg: Option<f64>,
+        beta_deg: Option<f64>,
+        gamma_deg: Option<f64>,
+        absolute: Option<bool>,
+        webkit_compass_heading_deg: Option<f64>,
+    ) -> bool {
+        let event = DeviceOrientation {
+            t_ms: t_ms.unwrap_or(f64::NAN),
+            alpha_deg,
+            beta_deg,
+            gamma_deg,
+            absolute: absolute.unwrap_or(false),
+            webkit_compass_heading_deg,
+        };
+        event.to_sample().is_some_and(|s| self.push(Sample::Orientation(s)))
+    }
+
+    /// `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected, last_step_length_m, motion_mode }`.
+    pub fn state(&self) -> JsValue {
+        to_js(&self.pipeline.state())
+    }
+
+    /// Trajectory as `[t, x, y, t, x, y, ...]` (s, east m, north m).
+    pub fn trajectory(&self) -> Vec<f64> {
+        self.pipeline.trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
+    }
+
+    /// Draws the trajectory so far on `canvas`, scaled to fit.
+    pub fn draw(&self, canvas: &HtmlCanvasElement) -> Result<(), JsError> {
+        let pts: Vec<(f64, f64)> = self.pipeline.trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
+        let s = self.pipeline.state();
+        draw_scene(canvas, &pts, pts.len(), &[], Some(s.heading_deg.to_radians()))
+    }
+}

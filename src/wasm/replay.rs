@@ -1,0 +1,77 @@
+//! [`Replay`]: a whole log (or the synthetic walk) run through the pipeline, for replay and
+//! animation.
+
+use super::renderer::draw_scene;
+use super::to_js;
+use crate::eval::evaluate_start_pose;
+use crate::io::{read_log, ReaderSettings};
+use crate::pipeline::{PipelineSettings, Replay as CoreReplay};
+use wasm_bindgen::prelude::*;
+use web_sys::HtmlCanvasElement;
+
+/// A whole log run through the pipeline, for replay and animation.
+#[wasm_bindgen]
+pub struct Replay {
+    replay: CoreReplay,
+    /// Drawn path (t, east, north): start-pose aligned onto the landmarks when the log has them.
+    path: Vec<(f64, f64, f64)>,
+    landmarks: Vec<(f64, f64)>,
+}
+
+impl Replay {
+    fn new(rec: &crate::sample::Recording) -> Replay {
+        let replay = CoreReplay::run(rec, PipelineSettings::default());
+        let lms = rec.landmarks();
+        let (path, landmarks) = match evaluate_start_pose(replay.pipeline.trajectory(), &lms) {
+            Ok(r) => (r.aligned_path, r.landmarks_en.iter().map(|p| (p.1, p.2)).collect()),
+            Err(_) => (replay.pipeline.trajectory().points().map(|p| (p.t_s, p.x_m, p.y_m)).collect(), Vec::new()),
+        };
+        Replay { replay, path, landmarks }
+    }
+}
+
+#[wasm_bindgen]
+impl Replay {
+    /// `{ duration_s, start_t_s, end_t_s, steps, distance_m, final_x_m, final_y_m, final_heading_deg, rejected, landmarks }`.
+    pub fn summary(&self) -> JsValue {
+        #[derive(serde::Serialize)]
+        struct Summary {
+            #[serde(flatten)]
+            s: crate::pipeline::ReplaySummary,
+            landmarks: usize,
+        }
+        to_js(&Summary { s: self.replay.summary(), landmarks: self.landmarks.len() })
+    }
+
+    /// State at time `t_s`: `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected }`.
+    #[wasm_bindgen(js_name = stateAt)]
+    pub fn state_at(&self, t_s: f64) -> JsValue {
+        to_js(&self.replay.state_at(t_s))
+    }
+
+    /// Trajectory as `[t, x, y, ...]` (pipeline frame, not aligned).
+    pub fn trajectory(&self) -> Vec<f64> {
+        self.replay.pipeline.trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
+    }
+
+    /// Draws the path up to `t_s` (whole extent kept fixed), with landmarks and a metre scale.
+    pub fn draw(&self, canvas: &HtmlCanvasElement, t_s: f64) -> Result<(), JsError> {
+        let pts: Vec<(f64, f64)> = self.path.iter().map(|p| (p.1, p.2)).collect();
+        let upto = self.path.partition_point(|p| p.0 <= t_s).max(1);
+        draw_scene(canvas, &pts, upto, &self.landmarks, None)
+    }
+}
+
+/// Replays the embedded synthetic walk.
+#[wasm_bindgen(js_name = replaySynthetic)]
+pub fn replay_synthetic() -> Replay {
+    Replay::new(&crate::synthetic::default_walk().recording)
+}
+
+/// Reads a log (GetSensorData text or gzip, x-io CSV) and replays it. Throws `Error("line N: …")`
+/// on malformed input.
+#[wasm_bindgen(js_name = replayLog)]
+pub fn replay_log(bytes: &[u8], _name: &str) -> Result<Replay, JsError> {
+    let rec = read_log(bytes, &ReaderSettings::default()).map_err(|e| JsError::new(&e.to_string()))?;
+    Ok(Replay::new(&rec))
+}
