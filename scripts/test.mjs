@@ -4,8 +4,9 @@
 //                                                   wasm-bindgen-test in headless Node
 //                                                   (runner set in .cargo/config.toml)
 //   3. node scripts/build.mjs                       pkg/ for the browser
-//   4. cargo build --release --bin inav             CLI used as the reference by the browser tests
-//   5. node --test tests/browser/                   Playwright + the Chromium/Chrome that
+//   4. cargo build --release --bin inav             CLI used as the reference by the node and browser tests
+//   5. node --test tests/node/                      the package in Node (initSync), against the CLI
+//   6. node --test tests/browser/                   Playwright + the Chromium/Chrome that
 //                                                   setup.mjs's findBrowser() finds
 import { run, isMain } from './util.mjs';
 import { build } from './build.mjs';
@@ -15,6 +16,7 @@ const steps = [
   ['wasm tests (node)', () => run('cargo', ['test', '--release', '--target', 'wasm32-unknown-unknown', '--test', 'wasm'])],
   ['build pkg/', () => build()],
   ['build CLI', () => run('cargo', ['build', '--release', '--bin', 'inav'])],
+  ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],
   ['browser tests', () => run(process.execPath, ['--test', 'tests/browser/'])],
 ];
 

@@ -5,6 +5,8 @@
 //!
 //! * [`sample`]: typed samples, frames and units; [`hygiene`]: what a valid sample is;
 //!   [`settings`]: the one settings error; [`geo`]: WGS-84 to local east-north;
+//! * [`w3c`]: W3C `devicemotion` / `deviceorientation` events → samples (the browser's units and
+//!   axes, converted once, natively tested);
 //! * [`io`]: log readers → one time-ordered stream of typed [`sample::Sample`]s;
 //! * [`signal`]: streaming filters;
 //! * [`attitude`]: Madgwick IMU/MARG orientation;
@@ -54,6 +56,7 @@ pub mod signal;
 pub mod steps;
 pub mod stride;
 pub mod synthetic;
+pub mod w3c;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod svg;
 #[cfg(target_arch = "wasm32")]

@@ -15,7 +15,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("hygiene", 1),
     ("io", 2),
     ("signal", 2),
-    ("w3c", 2),
+    ("w3c", 4),
     ("calibration", 3),
     ("attitude", 3),
     ("heading", 4),

@@ -243,6 +243,14 @@ impl Navigator {
     }
 }
 
+impl Default for Navigator {
+    /// The default method (handheld, default settings).
+    fn default() -> Self {
+        // The defaults satisfy every rule (`defaults_are_valid` below), so this cannot fail.
+        Self::new(&NavSettings::default()).expect("default settings are valid")
+    }
+}
+
 impl Navigate for Navigator {
     fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
         match &mut self.method {
@@ -290,6 +298,13 @@ mod tests {
             assert_eq!(nav.trajectory().len() as u64, st.steps + u64::from(settings.motion_mode() == MotionMode::Handheld));
             assert_eq!(nav.diagnostics().rejections.total(), st.rejected);
         }
+    }
+
+    #[test]
+    fn defaults_are_valid() {
+        assert_eq!(NavSettings::default().validate(), Ok(()));
+        assert_eq!(NavSettings::Foot(FootSettings::default()).validate(), Ok(()));
+        assert_eq!(Navigator::default().state().steps, 0);
     }
 
     #[test]

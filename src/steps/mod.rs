@@ -10,8 +10,6 @@
 //! (after the Oxford step counter); [`StepMethod`] selects one of the two in
 //! [`crate::nav::HandheldSettings`] (default: the thesis detector).
 
-#[cfg(not(target_arch = "wasm32"))]
-
 pub mod windowed;
 
 pub use windowed::{WindowedStepDetector, WindowedStepSettings};
