@@ -29,6 +29,18 @@ impl SettingsError {
     }
 }
 
+/// A name that is not one of a choice's values (`"stilts"` for a stride model).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {what} '{given}' (expected {expected})")]
+pub struct UnknownName {
+    /// What was being named, e.g. `stride model`.
+    pub what: &'static str,
+    /// The name given (trimmed, lower case).
+    pub given: String,
+    /// The valid names, e.g. `fixed, pendulum or weinberg`.
+    pub expected: &'static str,
+}
+
 /// `Ok` when `value` is finite and in `[lo, hi]`, else the error for `name`.
 pub fn check_range(name: &str, value: f64, lo: f64, hi: f64, rule: &'static str) -> Result<(), SettingsError> {
     if value.is_finite() && value >= lo && value <= hi {

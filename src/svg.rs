@@ -1,6 +1,17 @@
 //! SVG figures (native only): a trajectory over its landmarks, drawn with `plotters`.
 use plotters::prelude::*;
 
+/// The plotting backend failed to draw (its message).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("svg: {0}")]
+pub struct SvgError(pub String);
+
+impl SvgError {
+    fn new(e: impl std::fmt::Display) -> Self {
+        SvgError(e.to_string())
+    }
+}
+
 /// Layers of a trajectory figure, ENU metres.
 #[derive(Debug, Clone, Default)]
 pub struct TrajectoryFigure<'a> {
@@ -15,7 +26,7 @@ pub struct TrajectoryFigure<'a> {
 }
 
 /// Renders the figure to an SVG document (equal scale on both axes, metre grid).
-pub fn trajectory_svg(fig: &TrajectoryFigure<'_>) -> Result<String, String> {
+pub fn trajectory_svg(fig: &TrajectoryFigure<'_>) -> Result<String, SvgError> {
     let all = fig.estimate.iter().chain(fig.truth).chain(fig.landmarks).filter(|p| p.0.is_finite() && p.1.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for p in all {
@@ -33,56 +44,41 @@ pub fn trajectory_svg(fig: &TrajectoryFigure<'_>) -> Result<String, String> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (720, 760)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE).map_err(SvgError::new)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(fig.title, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(44)
             .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))
-            .map_err(|e| e.to_string())?;
-        chart.configure_mesh().x_desc("east (m)").y_desc("north (m)").light_line_style(WHITE.mix(0.0)).draw().map_err(|e| e.to_string())?;
+            .map_err(SvgError::new)?;
+        chart.configure_mesh().x_desc("east (m)").y_desc("north (m)").light_line_style(WHITE.mix(0.0)).draw().map_err(SvgError::new)?;
         if !fig.truth.is_empty() {
             chart
                 .draw_series(LineSeries::new(fig.truth.iter().copied(), RGBColor(120, 120, 120).stroke_width(2)))
-                .map_err(|e| e.to_string())?
+                .map_err(SvgError::new)?
                 .label("truth")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(120, 120, 120)));
         }
         chart
             .draw_series(LineSeries::new(fig.estimate.iter().copied(), RGBColor(20, 90, 200).stroke_width(2)))
-            .map_err(|e| e.to_string())?
+            .map_err(SvgError::new)?
             .label("estimate")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(20, 90, 200)));
         chart
             .draw_series(fig.landmarks.iter().enumerate().map(|(i, &p)| {
                 EmptyElement::at(p) + Circle::new((0, 0), 5, RGBColor(200, 40, 40).filled()) + Text::new(format!("{}", i + 1), (7, -14), ("sans-serif", 12))
             }))
-            .map_err(|e| e.to_string())?;
-        chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.85)).draw().map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())?;
+            .map_err(SvgError::new)?;
+        chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.85)).draw().map_err(SvgError::new)?;
+        root.present().map_err(SvgError::new)?;
     }
     Ok(out)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    #[test]
-    fn renders_an_svg() {
-        let svg = trajectory_svg(&TrajectoryFigure { title: "t", estimate: &[(0.0, 0.0), (3.0, 4.0)], truth: &[], landmarks: &[(0.0, 0.0)] }).unwrap();
-        assert!(svg.starts_with("<svg") && svg.contains("polyline"));
-        assert!(trajectory_svg(&TrajectoryFigure::default()).is_ok());
-    }
-    #[test]
-    fn renders_a_cdf() {
-        let svg = error_cdf_svg("cdf", &[("a".into(), vec![1.0, 2.0, f64::NAN]), ("b".into(), vec![])]).unwrap();
-        assert!(svg.contains("polyline"));
-    }
-}
 
 /// Renders empirical CDFs of errors (metres), one curve per named set, to an SVG document.
-pub fn error_cdf_svg(title: &str, curves: &[(String, Vec<f64>)]) -> Result<String, String> {
+pub fn error_cdf_svg(title: &str, curves: &[(String, Vec<f64>)]) -> Result<String, SvgError> {
     const COLORS: [RGBColor; 8] = [
         RGBColor(21, 101, 192),
         RGBColor(198, 40, 40),
@@ -111,22 +107,22 @@ pub fn error_cdf_svg(title: &str, curves: &[(String, Vec<f64>)]) -> Result<Strin
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (760, 520)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE).map_err(SvgError::new)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(44)
             .build_cartesian_2d(0.0..x_max, 0.0..1.0)
-            .map_err(|e| e.to_string())?;
-        chart.configure_mesh().x_desc("error (m)").y_desc("fraction of landmarks").draw().map_err(|e| e.to_string())?;
+            .map_err(SvgError::new)?;
+        chart.configure_mesh().x_desc("error (m)").y_desc("fraction of landmarks").draw().map_err(SvgError::new)?;
         for (i, (name, v)) in sorted.iter().enumerate() {
             let c = COLORS[i % COLORS.len()];
             let n = v.len().max(1) as f64;
             let pts = v.iter().enumerate().flat_map(|(k, &x)| [(x, k as f64 / n), (x, (k + 1) as f64 / n)]);
             chart
                 .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-                .map_err(|e| e.to_string())?
+                .map_err(SvgError::new)?
                 .label(*name)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
         }
@@ -136,8 +132,24 @@ pub fn error_cdf_svg(title: &str, curves: &[(String, Vec<f64>)]) -> Result<Strin
             .border_style(BLACK)
             .background_style(WHITE.mix(0.85))
             .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())?;
+            .map_err(SvgError::new)?;
+        root.present().map_err(SvgError::new)?;
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn renders_an_svg() {
+        let svg = trajectory_svg(&TrajectoryFigure { title: "t", estimate: &[(0.0, 0.0), (3.0, 4.0)], truth: &[], landmarks: &[(0.0, 0.0)] }).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("polyline"));
+        assert!(trajectory_svg(&TrajectoryFigure::default()).is_ok());
+    }
+    #[test]
+    fn renders_a_cdf() {
+        let svg = error_cdf_svg("cdf", &[("a".into(), vec![1.0, 2.0, f64::NAN]), ("b".into(), vec![])]).unwrap();
+        assert!(svg.contains("polyline"));
+    }
 }

@@ -149,7 +149,7 @@ fn short_walk_csv_ends_on_the_ahrs_reference() {
     let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/ahrs_madgwick_short_walk.csv.gz");
     let mut text = String::new();
     flate2::read::GzDecoder::new(std::fs::File::open(fixture).unwrap()).read_to_string(&mut text).unwrap();
-    let last = text.lines().filter(|l| l.starts_with("identity_b0.1,")).next_back().unwrap();
+    let last = text.lines().rfind(|l| l.starts_with("identity_b0.1,")).unwrap();
     let want: Vec<f64> = last.split(',').skip(3).map(|x| x.parse().unwrap()).collect();
     // The same bound as tests/ahrs_agreement.rs: the printed values are the filter's, in full precision.
     let e = q_diff(&rows.last().unwrap()[1..], &want);

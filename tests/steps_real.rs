@@ -12,6 +12,9 @@ use inertial_nav::sample::Sample;
 use nalgebra::Vector3;
 use std::process::Command;
 
+/// A trace: name, true step count, accelerometer samples (time s, m/s²).
+type Trace = (String, u64, Vec<(f64, Vector3<f64>)>);
+
 fn inav(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_inav")).args(args).output().unwrap();
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
@@ -118,7 +121,7 @@ fn tune_windowed_on_split_1() {
     let Some(d) = shared::shared_data() else { return };
     let d = d.join("oxford-steps");
     let truth = read_stats(&std::fs::read_to_string(d.join("stats.csv")).unwrap()).unwrap();
-    let traces: Vec<(String, u64, Vec<(f64, Vector3<f64>)>)> = truth
+    let traces: Vec<Trace> = truth
         .iter()
         .filter(|t| Split::of(&t.trace) == Split::Tuning)
         .map(|t| {

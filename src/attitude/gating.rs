@@ -69,7 +69,7 @@ impl GatingSettings {
     /// Checks the settings (tolerances positive, gravity 1-20 m/s², 1-1024 learning samples).
     pub fn validate(&self) -> Result<(), SettingsError> {
         // Infinity is allowed: it turns the accelerometer gate off (see `disabled`).
-        if !(self.accel_tolerance_mps2 > 0.0) {
+        if self.accel_tolerance_mps2.is_nan() || self.accel_tolerance_mps2 <= 0.0 {
             return Err(SettingsError::new("accel_tolerance_mps2", self.accel_tolerance_mps2, "must be positive, m/s² (inf: never gate)"));
         }
         check_range("gravity_mps2", self.gravity_mps2, 1.0, 20.0, "must be in [1, 20] m/s²")?;

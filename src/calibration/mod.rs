@@ -1,7 +1,7 @@
 //! Sensor calibration from the motion a recording starts with: accelerometer bias and scale
 //! ([`accel`]), gyroscope bias over a static interval ([`gyro`]), magnetometer hard- and soft-iron
 //! correction from an ellipsoid fit ([`mag`]), and the per-trial check of all of them on a log with
-//! landmarks ([`evaluate`]).
+//! landmarks ([`crate::eval::calibration`]).
 //!
 //! Every estimator is streaming with constant memory: `update(sample)` per sample (no allocation),
 //! `result()` to read the calibration out, and a calibration value whose `apply` corrects a sample.

@@ -9,7 +9,7 @@
 //! of the `start-pose` protocol ([`super::evaluate_start_pose`]) are reported alongside.
 //!
 //! Calibration pools the training walks: `K` makes the summed estimated distance of all training
-//! walks equal their summed true length ([`crate::stride::k_from_distances`]).
+//! walks equal their summed true length ([`crate::eval::stride::k_from_distances`]).
 //!
 //! # Results on IPIN 2023 (measured with this code)
 //!

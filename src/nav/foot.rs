@@ -161,7 +161,7 @@ pub struct FootDiagnostics {
 
 #[derive(Debug, Clone, PartialEq)]
 enum Engine {
-    Reset(ResetStrapdown),
+    Reset(Box<ResetStrapdown>),
     Eskf(Box<Eskf>),
 }
 
@@ -281,7 +281,7 @@ impl FootTracker {
                 .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
             // Re-initialise in place: no allocation once constructed.
             match &mut self.engine {
-                Engine::Reset(r) => *r = ResetStrapdown::new(self.settings.strapdown, q0),
+                Engine::Reset(r) => **r = ResetStrapdown::new(self.settings.strapdown, q0),
                 Engine::Eskf(f) => **f = Eskf::new(self.settings.eskf, q0),
             }
             self.started = true;
@@ -334,7 +334,7 @@ impl FootTracker {
 
     fn engine(settings: &FootSettings, q0: UnitQuaternion<f64>) -> Engine {
         match settings.method {
-            FootMethod::ZuptReset => Engine::Reset(ResetStrapdown::new(settings.strapdown, q0)),
+            FootMethod::ZuptReset => Engine::Reset(Box::new(ResetStrapdown::new(settings.strapdown, q0))),
             FootMethod::Eskf => Engine::Eskf(Box::new(Eskf::new(settings.eskf, q0))),
         }
     }

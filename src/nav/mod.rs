@@ -315,8 +315,7 @@ mod tests {
         assert_eq!(e.name, "stride.step_length_m");
         h.stride.step_length_m = f64::NAN;
         assert!(Navigator::new(&NavSettings::Handheld(h)).is_err());
-        let mut f = FootSettings::default();
-        f.max_dt_s = 0.0;
+        let f = FootSettings { max_dt_s: 0.0, ..Default::default() };
         assert_eq!(Navigator::new(&NavSettings::Foot(f)).unwrap_err().name, "max_dt_s");
         let h = HandheldSettings { trajectory_capacity: 0, ..Default::default() };
         assert!(NavSettings::Handheld(h).validate().is_err());

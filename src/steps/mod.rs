@@ -44,12 +44,12 @@ impl StepMethod {
 }
 
 impl std::str::FromStr for StepMethod {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::settings::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim().to_ascii_lowercase().as_str() {
             "thesis" => Ok(StepMethod::Thesis),
             "windowed" => Ok(StepMethod::Windowed),
-            other => Err(format!("unknown step detector '{other}' (expected thesis or windowed)")),
+            other => Err(crate::settings::UnknownName { what: "step detector", given: other.to_string(), expected: "thesis or windowed" }),
         }
     }
 }

@@ -102,13 +102,13 @@ impl StrideModel {
 }
 
 impl std::str::FromStr for StrideModel {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::settings::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim().to_ascii_lowercase().as_str() {
             "fixed" => Ok(StrideModel::Fixed),
             "pendulum" => Ok(StrideModel::Pendulum),
             "weinberg" => Ok(StrideModel::Weinberg),
-            other => Err(format!("unknown stride model '{other}' (expected fixed, pendulum or weinberg)")),
+            other => Err(crate::settings::UnknownName { what: "stride model", given: other.to_string(), expected: "fixed, pendulum or weinberg" }),
         }
     }
 }

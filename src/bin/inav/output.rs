@@ -19,12 +19,12 @@ pub fn write_text(path: &Path, text: &str) -> Result<(), String> {
 
 /// Draws a trajectory figure and writes it as SVG.
 pub fn write_trajectory_svg(path: &Path, fig: &TrajectoryFigure<'_>) -> Result<(), String> {
-    write_text(path, &trajectory_svg(fig)?)
+    write_text(path, &trajectory_svg(fig).map_err(|e| e.to_string())?)
 }
 
 /// Draws error CDF curves `(name, errors)` and writes them as SVG.
 pub fn write_cdf_svg(path: &Path, title: &str, curves: &[(String, Vec<f64>)]) -> Result<(), String> {
-    write_text(path, &error_cdf_svg(title, curves)?)
+    write_text(path, &error_cdf_svg(title, curves).map_err(|e| e.to_string())?)
 }
 
 
