@@ -64,6 +64,30 @@ pub struct OrientationSample {
     pub device_to_enu: UnitQuaternion<f64>,
 }
 
+/// Where a landmark is: on the globe (IPIN logs, the synthetic walk) or on a floor plan.
+///
+/// Serialised untagged and flattened into [`Landmark`], so that a WGS-84 landmark serialises as it
+/// always has (`lat_deg`, `lon_deg` beside `t_s`, `index`, `floor`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum LandmarkPosition {
+    /// WGS-84 latitude and longitude (true north known).
+    Wgs84 {
+        /// WGS-84 latitude, degrees.
+        lat_deg: f64,
+        /// WGS-84 longitude, degrees.
+        lon_deg: f64,
+    },
+    /// Metres in a floor plan's own right-handed x-y frame, whose rotation from north is unknown
+    /// (ms-indoor `TYPE_WAYPOINT`). Usable as a local east-north frame only up to a rotation.
+    PlanM {
+        /// Plan x, m.
+        x_m: f64,
+        /// Plan y, m.
+        y_m: f64,
+    },
+}
+
 /// A ground-truth landmark: the walker stood on a known point at `t_s`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Landmark {
@@ -71,12 +95,23 @@ pub struct Landmark {
     pub t_s: f64,
     /// Index in the log (1-based in IPIN files).
     pub index: u32,
-    /// WGS-84 latitude, degrees.
-    pub lat_deg: f64,
-    /// WGS-84 longitude, degrees.
-    pub lon_deg: f64,
+    /// The landmark's position and the frame it is given in.
+    #[serde(flatten)]
+    pub position: LandmarkPosition,
     /// Floor number as given by the log.
     pub floor: i32,
+}
+
+impl Landmark {
+    /// A WGS-84 landmark.
+    pub fn wgs84(t_s: f64, index: u32, lat_deg: f64, lon_deg: f64, floor: i32) -> Self {
+        Self { t_s, index, position: LandmarkPosition::Wgs84 { lat_deg, lon_deg }, floor }
+    }
+
+    /// A floor-plan landmark (metres in the plan's own frame).
+    pub fn plan(t_s: f64, index: u32, x_m: f64, y_m: f64, floor: i32) -> Self {
+        Self { t_s, index, position: LandmarkPosition::PlanM { x_m, y_m }, floor }
+    }
 }
 
 /// One sample of the merged, time-ordered stream a reader produces.

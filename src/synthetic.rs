@@ -240,7 +240,7 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
         let mag = r.inverse() * field_enu + noise3(&nm, &mut rng);
         while next_landmark < landmark_times.len() && landmark_times[next_landmark] <= t + 1e-9 {
             let (lat_deg, lon_deg) = tangent.to_geodetic(x, y);
-            samples.push(Sample::Landmark(Landmark { t_s: t, index: next_landmark as u32 + 1, lat_deg, lon_deg, floor: 0 }));
+            samples.push(Sample::Landmark(Landmark::wgs84(t, next_landmark as u32 + 1, lat_deg, lon_deg, 0)));
             next_landmark += 1;
         }
         samples.push(Sample::Accel(AccelSample { t_s: t, accel_mps2: accel }));
@@ -278,7 +278,8 @@ mod tests {
         let lms = w.recording.landmarks();
         assert_eq!(lms.len(), s.route.len() + 1);
         let t = LocalTangent::new(s.origin_lat_deg, s.origin_lon_deg);
-        let (e, n) = t.to_en(lms[1].lat_deg, lms[1].lon_deg);
+        let crate::sample::LandmarkPosition::Wgs84 { lat_deg, lon_deg } = lms[1].position else { panic!("{:?}", lms[1]) };
+        let (e, n) = t.to_en(lat_deg, lon_deg);
         // First leg: 14 m north.
         assert!(e.abs() < 0.05 && (n - 14.0).abs() < 0.05, "{e} {n}");
     }

@@ -47,8 +47,7 @@
 //! inav eval $D/*.txt.gz --json --stride fixed,pendulum,weinberg \
 //!           --calibrate-on $D/IPIN2023_T3_TrainingTrial{01,02,21,22,23}_*
 //! ```
-use super::geo::LocalTangent;
-use super::landmarks::evaluate_start_pose;
+use super::landmarks::{evaluate_start_pose, local_en};
 use super::stats::ErrorStats;
 use super::stride::k_from_distances;
 use super::EvalError;
@@ -58,14 +57,13 @@ use crate::stride::{StrideModel, StrideSettings};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// True path length along `landmarks` (sum of straight segments), m; `None` with fewer than two.
+/// True path length along `landmarks` (sum of straight segments), m; `None` with fewer than two
+/// (or landmarks in mixed frames).
 pub fn path_length_m(landmarks: &[Landmark]) -> Option<f64> {
-    let first = landmarks.first()?;
     if landmarks.len() < 2 {
         return None;
     }
-    let tangent = LocalTangent::new(first.lat_deg, first.lon_deg);
-    let en: Vec<(f64, f64)> = landmarks.iter().map(|l| tangent.to_en(l.lat_deg, l.lon_deg)).collect();
+    let en = local_en(landmarks).ok()?;
     Some(en.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum())
 }
 

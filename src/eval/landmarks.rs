@@ -1,6 +1,9 @@
-//! Landmark error protocols (IPIN logs and the synthetic walk).
+//! Landmark error protocols (IPIN logs, ms-indoor walks and the synthetic walk).
 //!
-//! Landmarks are converted to east/north metres around the first landmark, and the estimated
+//! Landmarks are converted to east/north metres around the first landmark ([`local_en`]: WGS-84
+//! landmarks through the local tangent plane; floor-plan landmarks (ms-indoor waypoints) take the
+//! plan's x, y as east, north, which is right up to the plan's unknown rotation from north, a
+//! rotation that `start-pose` alignment removes), and the estimated
 //! path is translated so that it is at landmark 1 at landmark 1's time. Then:
 //! * `start-pose`: the path is rotated about that point so that its displacement between the
 //!   times of landmarks 1 and 2 points along the true bearing from landmark 1 to landmark 2 (no
@@ -13,7 +16,7 @@
 
 use super::geo::LocalTangent;
 use crate::position::Trajectory;
-use crate::sample::Landmark;
+use crate::sample::{Landmark, LandmarkPosition};
 use serde::Serialize;
 
 /// The error at one landmark.
@@ -53,6 +56,39 @@ pub enum ProtocolError {
     /// The pipeline produced no trajectory.
     #[error("empty trajectory")]
     EmptyTrajectory,
+    /// `start-position` needs landmarks referenced to true north; floor-plan landmarks (ms-indoor
+    /// waypoints) are not, their plan's rotation from north being unknown.
+    #[error("the start-position protocol needs landmarks referenced to true north; these are floor-plan coordinates whose rotation from north is unknown (use start-pose)")]
+    NoTrueNorth,
+    /// Some landmarks are WGS-84 and others floor-plan coordinates: no common frame.
+    #[error("landmarks mix WGS-84 and floor-plan coordinates")]
+    MixedFrames,
+}
+
+/// East/north metres of every landmark around the first one: WGS-84 landmarks through the local
+/// tangent plane at the first; floor-plan landmarks as plan x, y (east, north up to the plan's
+/// unknown rotation) minus the first's. Empty for no landmarks.
+pub fn local_en(landmarks: &[Landmark]) -> Result<Vec<(f64, f64)>, ProtocolError> {
+    let Some(first) = landmarks.first() else { return Ok(Vec::new()) };
+    match first.position {
+        LandmarkPosition::Wgs84 { lat_deg, lon_deg } => {
+            let tangent = LocalTangent::new(lat_deg, lon_deg);
+            landmarks
+                .iter()
+                .map(|l| match l.position {
+                    LandmarkPosition::Wgs84 { lat_deg, lon_deg } => Ok(tangent.to_en(lat_deg, lon_deg)),
+                    LandmarkPosition::PlanM { .. } => Err(ProtocolError::MixedFrames),
+                })
+                .collect()
+        }
+        LandmarkPosition::PlanM { x_m: x0, y_m: y0 } => landmarks
+            .iter()
+            .map(|l| match l.position {
+                LandmarkPosition::PlanM { x_m, y_m } => Ok((x_m - x0, y_m - y0)),
+                LandmarkPosition::Wgs84 { .. } => Err(ProtocolError::MixedFrames),
+            })
+            .collect(),
+    }
 }
 
 /// A landmark protocol.
@@ -92,8 +128,10 @@ pub fn evaluate(trajectory: &Trajectory, landmarks: &[Landmark], protocol: Proto
         return Err(ProtocolError::TooFewLandmarks(landmarks.len()));
     }
     let l1 = landmarks[0];
-    let tangent = LocalTangent::new(l1.lat_deg, l1.lon_deg);
-    let en: Vec<(f64, f64)> = landmarks.iter().map(|l| tangent.to_en(l.lat_deg, l.lon_deg)).collect();
+    let en = local_en(landmarks)?;
+    if matches!(protocol, Protocol::StartPosition { .. }) && matches!(l1.position, LandmarkPosition::PlanM { .. }) {
+        return Err(ProtocolError::NoTrueNorth);
+    }
     let p1 = trajectory.position_at(l1.t_s).ok_or(ProtocolError::EmptyTrajectory)?;
     let (rotation_rad, skip) = match protocol {
         Protocol::StartPose => {
@@ -142,11 +180,11 @@ mod tests {
     fn start_position_turns_magnetic_to_true_north() {
         let tangent = LocalTangent::new(49.0, 11.0);
         let (lat_deg, lon_deg) = tangent.to_geodetic(0.0, 0.0);
-        let l1 = Landmark { t_s: 0.0, index: 1, lat_deg, lon_deg, floor: 0 };
+        let l1 = Landmark::wgs84(0.0, 1, lat_deg, lon_deg, 0);
         // Walking to true north with declination +4° (magnetic north 4° east of true north).
         let d = 4f64.to_radians();
         let (lat_deg, lon_deg) = tangent.to_geodetic(0.0, 10.0);
-        let l2 = Landmark { t_s: 10.0, index: 2, lat_deg, lon_deg, floor: 0 };
+        let l2 = Landmark::wgs84(10.0, 2, lat_deg, lon_deg, 0);
         let mut traj = Trajectory::with_capacity(4);
         // Magnetic azimuth of true north = −D: in ENU angles, 90° + D.
         let th = std::f64::consts::FRAC_PI_2 + d;
@@ -167,7 +205,7 @@ mod tests {
             .enumerate()
             .map(|(i, &(t, e, n))| {
                 let (lat_deg, lon_deg) = tangent.to_geodetic(e, n);
-                Landmark { t_s: t, index: i as u32 + 1, lat_deg, lon_deg, floor: 0 }
+                Landmark::wgs84(t, i as u32 + 1, lat_deg, lon_deg, 0)
             })
             .collect();
         let mut traj = Trajectory::with_capacity(10);
@@ -179,5 +217,52 @@ mod tests {
         assert_eq!(res.errors.len(), 1);
         assert!(res.errors[0].error_m < 1e-6, "{:?}", res.errors);
         assert!((res.rotation_rad + r).abs() < 1e-9);
+    }
+
+    /// Truth east 10 m then north 10 m as floor-plan waypoints in a plan rotated by an unknown
+    /// 25° from east-north (and offset), and the estimate: the walk in its own ENU frame.
+    fn plan_walk() -> (Vec<Landmark>, Trajectory) {
+        let truth = [(0.0, 0.0, 0.0), (10.0, 10.0, 0.0), (20.0, 10.0, 10.0)];
+        let r = 25f64.to_radians();
+        let lms = truth
+            .iter()
+            .enumerate()
+            .map(|(i, &(t, e, n))| Landmark::plan(t, i as u32 + 1, 80.0 + e * r.cos() - n * r.sin(), 90.0 + e * r.sin() + n * r.cos(), 1))
+            .collect();
+        let mut traj = Trajectory::with_capacity(10);
+        for &(t, e, n) in &truth {
+            traj.push(TrajectoryPoint { t_s: t, x_m: e, y_m: n });
+        }
+        (lms, traj)
+    }
+
+    #[test]
+    fn plan_landmarks_score_under_start_pose() {
+        let (lms, traj) = plan_walk();
+        let res = evaluate_start_pose(&traj, &lms).unwrap();
+        assert_eq!(res.errors.len(), 1);
+        assert!(res.errors[0].error_m < 1e-9, "{:?}", res.errors);
+        assert!((res.rotation_rad - 25f64.to_radians()).abs() < 1e-9);
+        // Plan x, y around landmark 1.
+        assert_eq!(res.landmarks_en[0], (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn start_position_refuses_plan_landmarks() {
+        let (lms, traj) = plan_walk();
+        let e = evaluate(&traj, &lms, Protocol::StartPosition { declination_rad: 0.0 }).unwrap_err();
+        assert_eq!(e, ProtocolError::NoTrueNorth);
+        let mut mixed = lms.clone();
+        mixed[1] = Landmark::wgs84(10.0, 2, 49.0, 11.0, 0);
+        assert_eq!(evaluate_start_pose(&traj, &mixed).unwrap_err(), ProtocolError::MixedFrames);
+    }
+
+    #[test]
+    fn wgs84_landmarks_serialise_as_before() {
+        let l = Landmark::wgs84(1.5, 2, 49.25, 11.5, -2);
+        let json = serde_json::to_string(&l).unwrap();
+        assert_eq!(json, r#"{"t_s":1.5,"index":2,"lat_deg":49.25,"lon_deg":11.5,"floor":-2}"#);
+        let p = serde_json::to_string(&Landmark::plan(1.5, 2, 3.0, 4.0, 1)).unwrap();
+        assert_eq!(p, r#"{"t_s":1.5,"index":2,"x_m":3.0,"y_m":4.0,"floor":1}"#);
     }
 }

@@ -94,13 +94,7 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
                 if !(-90.0..=90.0).contains(&lat_deg) || !(-180.0..=180.0).contains(&lon_deg) {
                     return Err(ParseError::new(n, format!("POSI position ({lat_deg}, {lon_deg}) is not a valid latitude/longitude")));
                 }
-                samples.push(Sample::Landmark(Landmark {
-                    t_s,
-                    index: index.max(0.0) as u32,
-                    lat_deg,
-                    lon_deg,
-                    floor: floor as i32,
-                }));
+                samples.push(Sample::Landmark(Landmark::wgs84(t_s, index.max(0.0) as u32, lat_deg, lon_deg, floor as i32)));
                 stream_of.push(None);
             }
             _ => {
