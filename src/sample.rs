@@ -167,6 +167,9 @@ pub enum LogKind {
     /// Headerless accelerometer CSV (`timestamp, ax, ay, az`, or the Oxford
     /// `timestamp, accuracy, ax, ay, az`), see [`crate::io::accel_csv`].
     AccelCsv,
+    /// Microsoft Indoor Location Competition 2.0 walk (`TYPE_...` records), see
+    /// [`crate::io::msindoor`].
+    MsIndoor,
 }
 
 impl Recording {

@@ -1,4 +1,5 @@
-//! Log readers: turn a file's bytes into one time-ordered [`Recording`].
+//! Log readers: turn a file's bytes into one time-ordered [`Recording`]: GetSensorData (IPIN),
+//! ms-indoor walks, x-io CSV, headerless accelerometer CSV.
 //!
 //! Readers work on bytes (not paths) so that the same code runs natively and in wasm, where the
 //! bytes come from a dropped file. Gzip input is recognised by its magic number and decompressed
@@ -6,6 +7,7 @@
 
 pub mod accel_csv;
 pub mod getsensordata;
+pub mod msindoor;
 pub mod xio;
 
 use crate::sample::Recording;
@@ -110,7 +112,9 @@ pub fn detect_kind(bytes: &[u8]) -> Result<crate::sample::LogKind, ParseError> {
         if l.is_empty() {
             return Ok(true);
         }
-        kind = Some(if l.starts_with('%') || l.contains(';') {
+        kind = Some(if msindoor::looks_like(l) {
+            LogKind::MsIndoor
+        } else if l.starts_with('%') || l.contains(';') {
             LogKind::GetSensorData
         } else if l.to_ascii_lowercase().contains("gyroscope") {
             LogKind::XioCsv
@@ -119,8 +123,8 @@ pub fn detect_kind(bytes: &[u8]) -> Result<crate::sample::LogKind, ParseError> {
         } else {
             return Err(ParseError::new(
                 n,
-                "unrecognised log format (expected a GetSensorData log, an x-io CSV or a headerless \
-                 timestamp,ax,ay,az CSV)",
+                "unrecognised log format (expected a GetSensorData log, an ms-indoor walk, an x-io CSV \
+                 or a headerless timestamp,ax,ay,az CSV)",
             ));
         });
         Ok(false)
@@ -133,7 +137,8 @@ pub fn read_log(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, Pa
     match detect_kind(bytes)? {
         crate::sample::LogKind::XioCsv => xio::read(bytes, settings),
         crate::sample::LogKind::AccelCsv => accel_csv::read(bytes),
-        _ => getsensordata::read(bytes),
+        crate::sample::LogKind::MsIndoor => msindoor::read(bytes),
+        crate::sample::LogKind::GetSensorData | crate::sample::LogKind::Synthetic => getsensordata::read(bytes),
     }
 }
 
