@@ -1,5 +1,6 @@
-//! `inav eval`: scores logs against their ground truth: IPIN logs by landmark errors (every
-//! method of the table), foot-mounted x-io CSVs by loop closure, Oxford folders by step counts.
+//! `inav eval`: scores logs against their ground truth: IPIN logs and ms-indoor walks by landmark
+//! errors (every method of the table), foot-mounted x-io CSVs by loop closure, Oxford folders by
+//! step counts.
 use crate::load::{load, log_kind};
 use crate::output::{create_dir, json, write_cdf_svg, write_trajectory_svg};
 use crate::stride::{eval_methods, EvalStrideArgs};
@@ -17,8 +18,8 @@ use std::path::{Path, PathBuf};
 /// Arguments of `inav eval`.
 #[derive(Args)]
 pub struct EvalArgs {
-    /// Log files: IPIN GetSensorData logs (landmark errors), foot-mounted x-io CSVs (loop
-    /// closure) and `oxford-steps` folders (step counts against `stats.csv`).
+    /// Log files: IPIN GetSensorData logs and ms-indoor walks (landmark errors), foot-mounted x-io
+    /// CSVs (loop closure) and `oxford-steps` folders (step counts against `stats.csv`).
     #[arg(required = true)]
     files: Vec<PathBuf>,
     /// Kind of every input, or `auto` to detect each one.
@@ -49,11 +50,13 @@ pub struct EvalArgs {
 // change the `--help` layout.
 
 /// `--kind`: `auto` (a folder is an Oxford folder, an x-io CSV a foot log, anything else an IPIN
-/// log), or `ipin`, `foot` or `oxford-steps` for every input.
+/// log or an ms-indoor walk, told apart by the reader), or `ipin`, `ms-indoor`, `foot` or
+/// `oxford-steps` for every input (`ipin` and `ms-indoor` both mean: score at the landmarks).
 #[derive(Clone, Copy, ValueEnum)]
 enum Kind {
     Auto,
     Ipin,
+    MsIndoor,
     Foot,
     OxfordSteps,
 }
@@ -68,7 +71,7 @@ enum ProtocolName {
 
 /// What `inav eval` does with an input.
 enum InputKind {
-    /// IPIN log: landmark errors of every method.
+    /// IPIN log or ms-indoor walk: landmark errors of every method.
     Landmarks,
     /// Foot-mounted log: loop closure of every foot method.
     Foot,
@@ -118,7 +121,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
 /// Resolves `--kind` for one input; `auto` reads the file to detect its kind.
 fn classify(path: &Path, kind: Kind) -> Result<InputKind, String> {
     Ok(match kind {
-        Kind::Ipin => InputKind::Landmarks,
+        Kind::Ipin | Kind::MsIndoor => InputKind::Landmarks,
         Kind::Foot => InputKind::Foot,
         Kind::OxfordSteps => InputKind::OxfordSteps,
         Kind::Auto if path.is_dir() => InputKind::OxfordSteps,

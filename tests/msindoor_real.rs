@@ -1,0 +1,124 @@
+//! ms-indoor walks (`../shared/data/ms-indoor`, never copied into the repository): the reader on
+//! real files, the rotation-vector convention against the gyroscope, and landmark scoring.
+#![cfg(not(target_arch = "wasm32"))]
+#[path = "common/shared.rs"]
+mod shared;
+
+use inertial_nav::attitude::madgwick::forward_heading_rad;
+use inertial_nav::eval::landmarks::{evaluate, Protocol, ProtocolError};
+use inertial_nav::eval::report::{default_methods, evaluate_recording};
+use inertial_nav::eval::EvalError;
+use inertial_nav::io::{read_log, ReaderSettings};
+use inertial_nav::nav::{NavSettings, Navigate, Replay};
+use inertial_nav::sample::{LandmarkPosition, LogKind, Recording, Sample};
+
+fn walk(d: &std::path::Path, name: &str) -> Recording {
+    let bytes = std::fs::read(d.join("ms-indoor/site1").join(name)).unwrap();
+    read_log(&bytes, &ReaderSettings::default()).unwrap()
+}
+
+/// (file, samples per used sensor record type, waypoints, floor): counted with
+/// `zcat FILE | cut -f2 | sort | uniq -c` (every sensor type has the same count in these files).
+const WALKS: [(&str, usize, usize, i32); 3] = [
+    ("F1/5dd9e7aac5b77e0006b1732b.txt.gz", 1579, 7, 1),
+    ("B1/5dda14979191710006b5720e.txt.gz", 883, 4, -1),
+    ("F4/5ddb6533c5b77e0006b17902.txt.gz", 4169, 16, 4),
+];
+
+#[test]
+fn walks_parse_with_every_sample_and_waypoint() {
+    let Some(d) = shared::shared_data() else { return };
+    for (name, n, waypoints, floor) in WALKS {
+        let rec = walk(&d, name);
+        assert_eq!(rec.kind, LogKind::MsIndoor, "{name}");
+        let count = |f: fn(&Sample) -> bool| rec.samples.iter().filter(|s| f(s)).count();
+        assert_eq!(count(|s| matches!(s, Sample::Accel(_))), n, "{name}");
+        assert_eq!(count(|s| matches!(s, Sample::Gyro(_))), n, "{name}");
+        assert_eq!(count(|s| matches!(s, Sample::Mag(_))), n, "{name}");
+        assert_eq!(count(|s| matches!(s, Sample::Orientation(_))), n, "{name}");
+        // TYPE_GYROSCOPE_UNCALIBRATED lines are skipped and counted.
+        assert_eq!(rec.skipped_lines, n, "{name}");
+        let lms = rec.landmarks();
+        assert_eq!(lms.len(), waypoints, "{name}");
+        assert!(lms.iter().all(|l| matches!(l.position, LandmarkPosition::PlanM { .. }) && l.floor == floor), "{name}");
+        // Time order (the files write the last waypoint late), seconds since startTime: the
+        // first record follows it within a second, and the walks last under ten minutes.
+        let ts: Vec<f64> = rec.samples.iter().map(|s| s.t_s()).collect();
+        assert!(ts.windows(2).all(|w| w[0] <= w[1]), "{name}");
+        let (t0, t1) = rec.time_span_s().unwrap();
+        assert!((0.0..1.0).contains(&t0) && t1 > t0 + 10.0 && t1 < 600.0, "{name}: {t0} {t1}");
+        assert!(lms.windows(2).all(|w| w[0].index < w[1].index && w[0].t_s < w[1].t_s), "{name}");
+    }
+}
+
+/// The rotation vector is device → ENU: its forward heading turns the way the gyroscope's z rate
+/// says (counter-clockwise positive for a phone held flat, as in these walks). Read the other way
+/// round (ENU → device) the heading would turn against the gyroscope.
+#[test]
+fn rotation_vector_turns_with_the_gyroscope() {
+    let Some(d) = shared::shared_data() else { return };
+    let rec = walk(&d, WALKS[2].0);
+    let (mut gyro_turn, mut rv_turn, mut last_t, mut last_h) = (Vec::new(), Vec::new(), None::<f64>, None::<f64>);
+    let (mut acc_gyro, mut acc_rv) = (0.0, 0.0);
+    for s in &rec.samples {
+        match s {
+            Sample::Gyro(g) => {
+                if let Some(t) = last_t {
+                    acc_gyro += g.gyro_rps.z * (g.t_s - t);
+                }
+                last_t = Some(g.t_s);
+            }
+            Sample::Orientation(o) => {
+                let h = forward_heading_rad(&o.device_to_enu);
+                if let Some(p) = last_h {
+                    let mut dh = h - p;
+                    dh = (dh + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+                    acc_rv += dh;
+                }
+                last_h = Some(h);
+                // One comparison per second of walk.
+                if o.t_s.floor() as usize > rv_turn.len() {
+                    gyro_turn.push(acc_gyro);
+                    rv_turn.push(acc_rv);
+                }
+            }
+            _ => {}
+        }
+    }
+    let n = gyro_turn.len();
+    assert!(n > 50, "{n}");
+    let dg: Vec<f64> = gyro_turn.windows(2).map(|w| w[1] - w[0]).collect();
+    let dr: Vec<f64> = rv_turn.windows(2).map(|w| w[1] - w[0]).collect();
+    let dot: f64 = dg.iter().zip(&dr).map(|(a, b)| a * b).sum();
+    let corr = dot / (dg.iter().map(|a| a * a).sum::<f64>() * dr.iter().map(|b| b * b).sum::<f64>()).sqrt();
+    // Measured 0.97 on this walk (total turn −4.76 rad by the gyroscope, −4.69 rad by the
+    // rotation vector); the inverse convention would give about −1.
+    assert!(corr > 0.9, "correlation of per-second turns {corr:.3}");
+    // And in total, within 10°: the gyroscope is bias-compensated, the rotation vector fuses it.
+    assert!((acc_gyro - acc_rv).abs() < 10f64.to_radians(), "gyro {acc_gyro:.3} rad, rotation vector {acc_rv:.3} rad");
+}
+
+#[test]
+fn walks_score_at_their_waypoints() {
+    let Some(d) = shared::shared_data() else { return };
+    for (name, _, waypoints, _) in WALKS {
+        let rec = walk(&d, name);
+        let res = evaluate_recording(&rec, &default_methods()).unwrap();
+        for m in &res {
+            let errs: Vec<f64> = m.landmarks.errors.iter().map(|e| e.error_m).collect();
+            // start-pose scores from the third waypoint on.
+            assert_eq!(errs.len(), waypoints - 2, "{name} {}", m.name);
+            // These walks span some tens of metres: a working pipeline stays within them.
+            assert!(errs.iter().all(|e| e.is_finite() && *e < 40.0), "{name} {}: {errs:?}", m.name);
+        }
+    }
+    // The floor plan has no north: start-position refuses to score it.
+    let rec = walk(&d, WALKS[0].0);
+    let replay = Replay::run(&rec, &NavSettings::default()).unwrap();
+    let e = evaluate(replay.navigator.trajectory(), &rec.landmarks(), Protocol::StartPosition { declination_rad: 0.0 });
+    assert_eq!(e.unwrap_err(), ProtocolError::NoTrueNorth);
+    // A walk with two waypoints is refused by start-pose with the count.
+    let rec = walk(&d, "F4/5ddb6f0c9191710006b575f5.txt.gz");
+    let e = evaluate_recording(&rec, &default_methods()).unwrap_err();
+    assert_eq!(e, EvalError::Protocol(ProtocolError::TooFewLandmarks(2)));
+}
