@@ -1,0 +1,111 @@
+//! The committed split file (`training/split.json`): which walks train, validate and test in each
+//! experiment. File names are relative to the shared data folder (`../shared/data`).
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The parts of one experiment.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Experiment {
+    /// What is held out, and why.
+    pub description: String,
+    /// Training walks (the standardisation statistics come from these only).
+    pub train: Vec<String>,
+    /// Validation walks (model selection, early stopping).
+    pub val: Vec<String>,
+    /// Test walks (reported once).
+    pub test: Vec<String>,
+}
+
+impl Experiment {
+    /// The parts in a fixed order: `("train", ..), ("val", ..), ("test", ..)`.
+    pub fn parts(&self) -> [(&'static str, &[String]); 3] {
+        [("train", &self.train), ("val", &self.val), ("test", &self.test)]
+    }
+}
+
+/// The whole split file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SplitFile {
+    /// Format version (1).
+    pub version: u32,
+    /// Where the file names are rooted, relative to the repository root (`../shared/data`).
+    pub root: String,
+    /// Experiments by name (`a`, `b1` ... `b5`, `c`).
+    pub experiments: BTreeMap<String, Experiment>,
+}
+
+/// Why a split file could not be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SplitError {
+    /// Not valid JSON of the expected shape.
+    #[error("split file: {0}")]
+    Parse(String),
+    /// No experiment of that name.
+    #[error("no experiment '{0}' in the split file")]
+    UnknownExperiment(String),
+    /// A walk in two parts of one experiment (a leak).
+    #[error("experiment {experiment}: {file} is in more than one part")]
+    Overlap {
+        /// Experiment name.
+        experiment: String,
+        /// The walk.
+        file: String,
+    },
+}
+
+impl SplitFile {
+    /// Parses and checks the split (no walk in two parts of an experiment).
+    pub fn parse(text: &str) -> Result<Self, SplitError> {
+        let s: SplitFile = serde_json::from_str(text).map_err(|e| SplitError::Parse(e.to_string()))?;
+        for (name, e) in &s.experiments {
+            let mut seen = std::collections::BTreeSet::new();
+            for (_, files) in e.parts() {
+                for f in files {
+                    if !seen.insert(f.as_str()) {
+                        return Err(SplitError::Overlap { experiment: name.clone(), file: f.clone() });
+                    }
+                }
+            }
+        }
+        Ok(s)
+    }
+
+    /// The experiment called `name`.
+    pub fn experiment(&self, name: &str) -> Result<&Experiment, SplitError> {
+        self.experiments.get(name).ok_or_else(|| SplitError::UnknownExperiment(name.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_refuses_leaks() {
+        let ok = r#"{"version":1,"root":"../shared/data","experiments":{"a":{"description":"","train":["x"],"val":["y"],"test":["z"]}}}"#;
+        let s = SplitFile::parse(ok).unwrap();
+        assert_eq!(s.experiment("a").unwrap().parts()[2].1, ["z".to_string()]);
+        assert!(matches!(s.experiment("q"), Err(SplitError::UnknownExperiment(_))));
+        let leak = ok.replace(r#""z""#, r#""x""#);
+        assert!(matches!(SplitFile::parse(&leak), Err(SplitError::Overlap { .. })));
+    }
+
+    /// The committed split: every experiment is leak-free; the IPIN experiments use all 40 walks.
+    #[test]
+    fn committed_split_is_consistent() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("training/split.json");
+        let s = SplitFile::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
+        for name in ["a", "b1", "b2", "b3", "b4", "b5"] {
+            let e = s.experiment(name).unwrap();
+            assert_eq!(e.train.len() + e.val.len() + e.test.len(), 40, "{name}");
+        }
+        let c = s.experiment("c").unwrap();
+        assert_eq!(c.train.len(), 40);
+        // Test routes of the five folds cover the ten routes once.
+        let mut routes: Vec<String> = (1..=5).flat_map(|i| s.experiment(&format!("b{i}")).unwrap().test.clone()).collect();
+        routes.sort();
+        routes.dedup();
+        assert_eq!(routes.len(), 40);
+    }
+}
