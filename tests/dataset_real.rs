@@ -40,3 +40,43 @@ fn two_ipin_walks_give_windows_after_the_calibration_phase() {
     let stats = fit_stats(&all).unwrap();
     assert!(stats.std.iter().all(|s| *s > 1e-4), "{:?}", stats.std);
 }
+
+/// `inav dataset` on a two-walk split: files written, standardisation from train only, and
+/// byte-identical output on a second run.
+#[test]
+fn cli_writes_the_same_files_twice() {
+    let Some(d) = shared::shared_data() else { return };
+    let tmp = std::env::temp_dir().join(format!("inav-dataset-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let split = tmp.join("split.json");
+    std::fs::write(
+        &split,
+        r#"{"version":1,"root":"unused","experiments":{"b1":{"description":"two walks",
+        "train":["ipin2023/IPIN2023_T3_TrainingTrial01_repetition01.txt.gz"],"val":[],
+        "test":["ipin2023/IPIN2023_T3_TrainingTrial21_repetition03.txt.gz"]}}}"#,
+    )
+    .unwrap();
+    let run = |out: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_inav"))
+            .args(["dataset", "--split"])
+            .arg(&split)
+            .args(["--experiment", "b1", "--target", "velocity", "--channels", "6", "--data"])
+            .arg(&d)
+            .arg("--out")
+            .arg(tmp.join(out))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let text = run("one");
+    assert!(text.contains("train: ") && text.contains("val: 0 windows"), "{text}");
+    run("two");
+    for f in ["train_x.npy", "train_y.npy", "val_x.npy", "test_x.npy", "test_y.npy", "manifest.json"] {
+        assert_eq!(std::fs::read(tmp.join("one").join(f)).unwrap(), std::fs::read(tmp.join("two").join(f)).unwrap(), "{f}");
+    }
+    let manifest: serde_json::Value = serde_json::from_slice(&std::fs::read(tmp.join("one/manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["standardization"]["mean"].as_array().unwrap().len(), 6);
+    assert_eq!(manifest["target_names"][0], "v_forward_mps");
+    let _ = std::fs::remove_dir_all(&tmp);
+}

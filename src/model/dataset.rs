@@ -688,7 +688,7 @@ mod tests {
         let header = std::str::from_utf8(&bytes[10..10 + hl]).unwrap();
         assert!(header.contains(&format!("'shape': ({}, 200, 9)", a.len())) && header.ends_with('\n'));
         assert_eq!(bytes.len(), 10 + hl + 4 * a.inputs.len());
-        assert_eq!(npy_bytes(&[3], &[1.0, 2.0, 3.0])[10..].starts_with(b"{'descr': '<f4', 'fortran_order': False, 'shape': (3,), }"), true);
+        assert!(npy_bytes(&[3], &[1.0, 2.0, 3.0])[10..].starts_with(b"{'descr': '<f4', 'fortran_order': False, 'shape': (3,), }"));
 
         let stats = ZScoreStats { mean: vec![1.0; 9], std: vec![2.0; 9], count: 1 };
         let mut z = a.clone();

@@ -26,3 +26,9 @@ pub fn load_oxford_trace(dir: &Path) -> Result<Recording, FileError> {
 pub fn log_kind(path: &Path) -> Result<Option<LogKind>, FileError> {
     Ok(detect_kind(&read_file(path)?).ok())
 }
+
+/// Reads and checks the split file (training/split.json); errors start with the path.
+pub fn load_split(path: &Path) -> Result<inertial_nav::model::split::SplitFile, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    inertial_nav::model::split::SplitFile::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+}

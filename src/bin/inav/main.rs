@@ -6,6 +6,8 @@ mod attitude;
 #[cfg(not(target_arch = "wasm32"))]
 mod calibrate;
 #[cfg(not(target_arch = "wasm32"))]
+mod dataset;
+#[cfg(not(target_arch = "wasm32"))]
 mod eval;
 #[cfg(not(target_arch = "wasm32"))]
 mod foot;
@@ -51,6 +53,9 @@ enum Command {
     /// Fit the calibrations on each log's calibration phase (before the first landmark) and
     /// report how much they help.
     Calibrate(calibrate::CalibrateArgs),
+    /// Build a learning data set for one experiment of the split file: windows with labels
+    /// (train/val/test .npy) and a manifest, standardised with statistics from train only.
+    Dataset(dataset::DatasetArgs),
 }
 
 /// Runs the subcommand; an error is printed as `inav: error: ...` with exit code 1 (clap's own
@@ -66,6 +71,7 @@ fn main() {
         Command::Steps(args) => steps::run(args),
         Command::Attitude(args) => attitude::run(args),
         Command::Calibrate(args) => calibrate::run(args),
+        Command::Dataset(args) => dataset::run(args),
     };
     if let Err(e) = result {
         eprintln!("inav: error: {e}");

@@ -1,0 +1,99 @@
+//! `inav dataset`: windows with labels for one experiment of the split file, written as
+//! `train`/`val`/`test` `.npy` files and `manifest.json` (standardisation from train only).
+use crate::load::{load, load_split};
+use crate::output::create_dir;
+use clap::{Args, ValueEnum};
+use inertial_nav::model::dataset::{build_windows, write_dataset, Channels, DatasetSettings, Target, WindowSet};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `inav dataset`.
+#[derive(Args)]
+pub struct DatasetArgs {
+    /// The split file (training/split.json).
+    #[arg(long, value_name = "FILE")]
+    split: PathBuf,
+    /// Experiment of the split file.
+    #[arg(long, value_enum)]
+    experiment: Experiment,
+    /// Target: the walking heading (cos, sin), or the velocity in the attitude's yaw frame.
+    #[arg(long, value_enum, default_value_t = TargetArg::Heading)]
+    target: TargetArg,
+    /// Input channels: 9 (accelerometer, gyroscope, magnetometer) or 6 (no magnetometer).
+    #[arg(long, value_enum, default_value_t = ChannelsArg::Nine)]
+    channels: ChannelsArg,
+    /// Folder the split's file names are relative to (default: the split file's `root`).
+    #[arg(long, value_name = "DIR")]
+    data: Option<PathBuf>,
+    /// Output folder (created).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+// The value enums' variants have no doc comments: clap would print them as per-value help.
+
+/// `--experiment`: `a`, `b1` ... `b5`, `c` (see training/README.md).
+#[derive(Clone, Copy, ValueEnum)]
+enum Experiment {
+    A,
+    B1,
+    B2,
+    B3,
+    B4,
+    B5,
+    C,
+}
+
+/// `--target`: `heading` or `velocity`.
+#[derive(Clone, Copy, ValueEnum)]
+enum TargetArg {
+    Heading,
+    Velocity,
+}
+
+/// `--channels`: `9` or `6`.
+#[derive(Clone, Copy, ValueEnum)]
+enum ChannelsArg {
+    #[value(name = "9")]
+    Nine,
+    #[value(name = "6")]
+    Six,
+}
+
+/// Runs the command.
+pub fn run(args: DatasetArgs) -> Result<(), String> {
+    let started = Instant::now();
+    let split = load_split(&args.split)?;
+    let name = args.experiment.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+    let experiment = split.experiment(&name).map_err(|e| e.to_string())?;
+    let settings = DatasetSettings {
+        target: match args.target {
+            TargetArg::Heading => Target::Heading,
+            TargetArg::Velocity => Target::VelocityAttitudeFrame,
+        },
+        channels: match args.channels {
+            ChannelsArg::Nine => Channels::Thesis9,
+            ChannelsArg::Six => Channels::Browser6,
+        },
+        ..DatasetSettings::default()
+    };
+    settings.validate().map_err(|e| e.to_string())?;
+    let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
+    let mut parts = Vec::new();
+    for (part, files) in experiment.parts() {
+        let mut set = WindowSet::empty(settings.window, settings.channels.count(), settings.target.count());
+        for f in files {
+            let rec = load(&root.join(f), None).map_err(|e| e.to_string())?;
+            let w = build_windows(&rec, f, &settings).map_err(|e| format!("{f}: {e}"))?;
+            set.extend(&w).map_err(|e| e.to_string())?;
+        }
+        parts.push((part.to_string(), set));
+    }
+    create_dir(&args.out)?;
+    let manifest = write_dataset(&args.out, &name, &settings, &mut parts).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    for p in &manifest.parts {
+        println!("{}: {} windows from {} walks", p.name, p.windows, p.sources.len());
+    }
+    println!("data hash {}, {:.1} s", manifest.data_hash, started.elapsed().as_secs_f64());
+    Ok(())
+}
