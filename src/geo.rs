@@ -3,6 +3,8 @@
 //! Within a building (< 1 km) the error of this approximation is far below a millimetre per
 //! metre. Uses the ellipsoid's meridian and prime-vertical radii of curvature at the reference.
 
+use crate::sample::{Landmark, LandmarkPosition};
+
 /// WGS-84 semi-major axis, m.
 pub const WGS84_A_M: f64 = 6_378_137.0;
 /// WGS-84 first eccentricity squared.
@@ -35,6 +37,37 @@ impl LocalTangent {
     /// `(lat, lon)` in degrees of a local point.
     pub fn to_geodetic(&self, east_m: f64, north_m: f64) -> (f64, f64) {
         (self.lat0_deg + north_m / self.m_per_deg_lat, self.lon0_deg + east_m / self.m_per_deg_lon)
+    }
+}
+
+/// Landmarks in two position frames (WGS-84 and a floor plan) cannot share one local frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("landmarks mix WGS-84 and floor-plan positions")]
+pub struct MixedFrames;
+
+/// East/north metres of every landmark around the first one: WGS-84 landmarks through the local
+/// tangent plane at the first; floor-plan landmarks as plan x, y (east, north up to the plan's
+/// unknown rotation) minus the first's. Empty for no landmarks.
+pub fn landmarks_en(landmarks: &[Landmark]) -> Result<Vec<(f64, f64)>, MixedFrames> {
+    let Some(first) = landmarks.first() else { return Ok(Vec::new()) };
+    match first.position {
+        LandmarkPosition::Wgs84 { lat_deg, lon_deg } => {
+            let tangent = LocalTangent::new(lat_deg, lon_deg);
+            landmarks
+                .iter()
+                .map(|l| match l.position {
+                    LandmarkPosition::Wgs84 { lat_deg, lon_deg } => Ok(tangent.to_en(lat_deg, lon_deg)),
+                    LandmarkPosition::PlanM { .. } => Err(MixedFrames),
+                })
+                .collect()
+        }
+        LandmarkPosition::PlanM { x_m: x0, y_m: y0 } => landmarks
+            .iter()
+            .map(|l| match l.position {
+                LandmarkPosition::PlanM { x_m, y_m } => Ok((x_m - x0, y_m - y0)),
+                LandmarkPosition::Wgs84 { .. } => Err(MixedFrames),
+            })
+            .collect(),
     }
 }
 

@@ -11,7 +11,7 @@ use std::path::Path;
 const LAYERS: &[(&str, u32)] = &[
     ("sample", 0),
     ("settings", 0),
-    ("geo", 0),
+    ("geo", 1),
     ("hygiene", 1),
     ("io", 2),
     ("signal", 2),

@@ -14,7 +14,6 @@
 //!
 //! The error is the Euclidean distance at the landmark's time stamp.
 
-use super::geo::LocalTangent;
 use crate::position::Trajectory;
 use crate::sample::{Landmark, LandmarkPosition};
 use serde::Serialize;
@@ -65,30 +64,10 @@ pub enum ProtocolError {
     MixedFrames,
 }
 
-/// East/north metres of every landmark around the first one: WGS-84 landmarks through the local
-/// tangent plane at the first; floor-plan landmarks as plan x, y (east, north up to the plan's
-/// unknown rotation) minus the first's. Empty for no landmarks.
+/// East/north metres of every landmark around the first one ([`crate::geo::landmarks_en`]);
+/// landmarks in two frames are refused.
 pub fn local_en(landmarks: &[Landmark]) -> Result<Vec<(f64, f64)>, ProtocolError> {
-    let Some(first) = landmarks.first() else { return Ok(Vec::new()) };
-    match first.position {
-        LandmarkPosition::Wgs84 { lat_deg, lon_deg } => {
-            let tangent = LocalTangent::new(lat_deg, lon_deg);
-            landmarks
-                .iter()
-                .map(|l| match l.position {
-                    LandmarkPosition::Wgs84 { lat_deg, lon_deg } => Ok(tangent.to_en(lat_deg, lon_deg)),
-                    LandmarkPosition::PlanM { .. } => Err(ProtocolError::MixedFrames),
-                })
-                .collect()
-        }
-        LandmarkPosition::PlanM { x_m: x0, y_m: y0 } => landmarks
-            .iter()
-            .map(|l| match l.position {
-                LandmarkPosition::PlanM { x_m, y_m } => Ok((x_m - x0, y_m - y0)),
-                LandmarkPosition::Wgs84 { .. } => Err(ProtocolError::MixedFrames),
-            })
-            .collect(),
-    }
+    crate::geo::landmarks_en(landmarks).map_err(|_| ProtocolError::MixedFrames)
 }
 
 /// A landmark protocol.
@@ -174,6 +153,7 @@ pub fn evaluate(trajectory: &Trajectory, landmarks: &[Landmark], protocol: Proto
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geo::LocalTangent;
     use crate::position::TrajectoryPoint;
 
     #[test]

@@ -8,7 +8,7 @@
 //! 2. **Median filter** per channel, centred (`median_window` samples, odd; 1 = off), so that it
 //!    removes spikes without delaying the signal.
 //! 3. **Ground truth**: landmarks in local east/north metres around the first landmark
-//!    ([`LocalTangent`]); the position is interpolated linearly in time between consecutive
+//!    ([`crate::geo::LocalTangent`]); the position is interpolated linearly in time between consecutive
 //!    landmarks (IPIN: the walker went straight at a steady pace between two landmarks).
 //! 4. **Calibration phase excluded**: only windows lying wholly between the first and the last
 //!    landmark are kept (IPIN trials start with 20-80 s of calibration before the first landmark).
@@ -26,7 +26,6 @@
 
 use crate::attitude::madgwick::{forward_heading_rad, Madgwick, MadgwickSettings, MadgwickVariant};
 use crate::attitude::AttitudeStepper;
-use crate::geo::LocalTangent;
 use crate::sample::Recording;
 use crate::settings::{check_open_closed, SettingsError};
 use crate::signal::median::MedianFilter;
@@ -162,6 +161,9 @@ pub enum DatasetError {
     /// Fewer than two landmarks at distinct times: no ground truth to interpolate.
     #[error("need at least 2 landmarks at distinct times, found {0}")]
     TooFewLandmarks(usize),
+    /// The landmarks mix WGS-84 and floor-plan positions.
+    #[error(transparent)]
+    MixedFrames(#[from] crate::geo::MixedFrames),
     /// A stream the channels need is missing (no resampled frame).
     #[error("no resampled frames: a needed sensor stream is missing")]
     NoFrames,
@@ -268,17 +270,16 @@ impl Truth {
     /// landmark at the same time as the previous one is dropped.
     pub fn from_recording(recording: &Recording) -> Result<Self, DatasetError> {
         let lms = recording.landmarks();
-        let Some(first) = lms.first() else { return Err(DatasetError::TooFewLandmarks(0)) };
-        let tangent = LocalTangent::new(first.lat_deg, first.lon_deg);
+        // WGS-84 (IPIN) or floor-plan metres (ms-indoor); one frame per walk.
+        let en = crate::geo::landmarks_en(&lms)?;
         let mut points: Vec<(f64, f64, f64)> = Vec::with_capacity(lms.len());
-        for l in &lms {
-            if !(l.t_s.is_finite() && l.lat_deg.is_finite() && l.lon_deg.is_finite()) {
+        for (l, &(e, n)) in lms.iter().zip(&en) {
+            if !(l.t_s.is_finite() && e.is_finite() && n.is_finite()) {
                 continue;
             }
             if points.last().is_some_and(|p| l.t_s <= p.0) {
                 continue;
             }
-            let (e, n) = tangent.to_en(l.lat_deg, l.lon_deg);
             points.push((l.t_s, e, n));
         }
         if points.len() < 2 {
@@ -606,7 +607,8 @@ pub fn write_dataset(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sample::{AccelSample, GyroSample, Landmark, LogKind, MagSample, Sample};
+    use crate::geo::LocalTangent;
+    use crate::sample::{AccelSample, GyroSample, Landmark, LandmarkPosition, LogKind, MagSample, Sample};
     use nalgebra::Vector3;
 
     /// A walk due north-east at 1.2 m/s between landmarks at 30 s (after a calibration phase)
@@ -624,7 +626,7 @@ mod tests {
             let t = i as f64 * 0.01;
             if i == 3000 || i == 9000 {
                 let (lat_deg, lon_deg) = pos(t);
-                samples.push(Sample::Landmark(Landmark { t_s: t, index: i / 3000, lat_deg, lon_deg, floor: 0 }));
+                samples.push(Sample::Landmark(Landmark { t_s: t, index: i / 3000, position: LandmarkPosition::Wgs84 { lat_deg, lon_deg }, floor: 0 }));
             }
             // 100 m/s² before the first landmark: must never reach a window.
             let a = if t < 30.0 { 100.0 } else { 9.81 + (t * 11.0).sin() };
