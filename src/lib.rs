@@ -48,6 +48,8 @@ pub mod geo;
 pub mod heading;
 pub mod hygiene;
 pub mod io;
+/// The thesis's CNN-LSTM network (architecture, weight file, tract-core forward pass).
+pub mod model;
 pub mod nav;
 pub mod position;
 pub mod sample;

@@ -24,6 +24,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("position", 4),
     ("foot", 4),
     ("synthetic", 5),
+    ("model", 5),
     ("nav", 6),
     ("eval", 7),
     ("svg", 8),

@@ -1,0 +1,134 @@
+//! The thesis's network, described: the layers, the shape of every tensor of its weight file, and
+//! the parameter count.
+//!
+//! Input `[batch, 200 timesteps, 9 channels]` (accelerometer, gyroscope, magnetometer;
+//! median-filtered and z-score standardised upstream); four 1-D convolutions of kernel 2, channels
+//! 9 → 9 → 18 → 36 → 72, ELU after each, the length kept at 200 by one zero step padded on the
+//! **left** of each (causal: output step `t` sees input steps `t - 1` and `t`, so the network runs
+//! on a stream without looking ahead); dropout 0.25 (the identity at inference); one LSTM of 100
+//! units; a dense layer from the LSTM's last hidden state.
+//!
+//! The LSTM's two bias vectors (PyTorch's `bias_ih` and `bias_hh`) are folded into one, as the
+//! thesis counts them: with 2 outputs, 76,503 parameters (75,966 weights + 537 biases); PyTorch
+//! counts 76,903 (400 more). `training/thesis_model.py` is the same network in PyTorch.
+
+/// Timesteps per window.
+pub const WINDOW: usize = 200;
+/// Input channels: accelerometer x, y, z; gyroscope x, y, z; magnetometer x, y, z.
+pub const CHANNELS: usize = 9;
+/// Channels in and out of the four convolutions.
+pub const CONV_CHANNELS: [usize; 5] = [9, 9, 18, 36, 72];
+/// Kernel length of every convolution.
+pub const KERNEL: usize = 2;
+/// Dropout rate during training (the identity at inference).
+pub const DROPOUT: f32 = 0.25;
+/// LSTM units.
+pub const HIDDEN: usize = 100;
+/// Gates of an LSTM (input, forget, cell, output: PyTorch's order, `ifgo`).
+pub const GATES: usize = 4;
+
+/// One tensor of the weight file: its name and shape (PyTorch's layout).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TensorSpec {
+    /// Name in the weight file, e.g. `conv1.weight`.
+    pub name: &'static str,
+    /// Shape, row-major.
+    pub shape: Vec<usize>,
+    /// Whether the tensor is a bias vector (counted as a bias, not a weight).
+    pub bias: bool,
+}
+
+impl TensorSpec {
+    /// Number of values.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+
+    /// Whether the tensor holds no value (never, for the thesis network).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The thesis architecture with `n_out` outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Architecture {
+    /// Outputs of the dense layer (2 in the thesis's configuration).
+    pub n_out: usize,
+}
+
+/// Names of the convolutions' kernels and biases, in order.
+const CONV_NAMES: [(&str, &str); 4] = [
+    ("conv1.weight", "conv1.bias"),
+    ("conv2.weight", "conv2.bias"),
+    ("conv3.weight", "conv3.bias"),
+    ("conv4.weight", "conv4.bias"),
+];
+
+impl Architecture {
+    /// The thesis's configuration with `n_out` outputs.
+    pub const fn thesis(n_out: usize) -> Self {
+        Architecture { n_out }
+    }
+
+    /// Every tensor of the weight file, in the file's order: `conv{1..4}.weight [out, in, 2]`,
+    /// `conv{1..4}.bias [out]`, `lstm.weight_ih [400, 72]`, `lstm.weight_hh [400, 100]`,
+    /// `lstm.bias [400]` (folded), `dense.weight [n_out, 100]`, `dense.bias [n_out]`.
+    pub fn tensors(&self) -> Vec<TensorSpec> {
+        let mut t = Vec::with_capacity(13);
+        for (i, (w, b)) in CONV_NAMES.iter().enumerate() {
+            let (c_in, c_out) = (CONV_CHANNELS[i], CONV_CHANNELS[i + 1]);
+            t.push(TensorSpec { name: w, shape: vec![c_out, c_in, KERNEL], bias: false });
+            t.push(TensorSpec { name: b, shape: vec![c_out], bias: true });
+        }
+        let lstm_in = CONV_CHANNELS[4];
+        t.push(TensorSpec { name: "lstm.weight_ih", shape: vec![GATES * HIDDEN, lstm_in], bias: false });
+        t.push(TensorSpec { name: "lstm.weight_hh", shape: vec![GATES * HIDDEN, HIDDEN], bias: false });
+        t.push(TensorSpec { name: "lstm.bias", shape: vec![GATES * HIDDEN], bias: true });
+        t.push(TensorSpec { name: "dense.weight", shape: vec![self.n_out, HIDDEN], bias: false });
+        t.push(TensorSpec { name: "dense.bias", shape: vec![self.n_out], bias: true });
+        t
+    }
+
+    /// Parameters, the LSTM's biases folded: 76,503 with 2 outputs.
+    pub fn parameter_count(&self) -> usize {
+        self.tensors().iter().map(TensorSpec::len).sum()
+    }
+
+    /// Weights (kernels and matrices): 75,966 with 2 outputs.
+    pub fn weight_count(&self) -> usize {
+        self.tensors().iter().filter(|t| !t.bias).map(TensorSpec::len).sum()
+    }
+
+    /// Biases, the LSTM's folded: 537 with 2 outputs.
+    pub fn bias_count(&self) -> usize {
+        self.tensors().iter().filter(|t| t.bias).map(TensorSpec::len).sum()
+    }
+
+    /// Parameters as PyTorch counts them (two LSTM bias vectors): 76,903 with 2 outputs.
+    pub fn pytorch_parameter_count(&self) -> usize {
+        self.parameter_count() + GATES * HIDDEN
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_configuration_has_76503_parameters() {
+        let a = Architecture::thesis(2);
+        assert_eq!(a.parameter_count(), 76_503);
+        assert_eq!(a.weight_count(), 75_966);
+        assert_eq!(a.bias_count(), 537);
+        assert_eq!(a.pytorch_parameter_count(), 76_903);
+    }
+
+    #[test]
+    fn shapes_chain() {
+        let t = Architecture::thesis(3).tensors();
+        assert_eq!(t.len(), 13);
+        assert_eq!(t[6].shape, vec![72, 36, 2]);
+        assert_eq!(t[11].shape, vec![3, 100]);
+    }
+}

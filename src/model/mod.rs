@@ -1,0 +1,5 @@
+pub mod arch;
+pub mod error;
+pub mod metadata;
+pub mod network;
+pub mod weights;

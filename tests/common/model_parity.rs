@@ -1,0 +1,105 @@
+// Model parity and bad-input checks, shared by the native and the wasm test suites.
+// (Included with `include!` so that both compile the same assertions.)
+use inertial_nav::model::error::ModelError;
+use inertial_nav::model::network::Network;
+use inertial_nav::model::weights::Weights;
+
+/// The shipped weight file (an UNTRAINED PARITY FIXTURE), its metadata, and onnxruntime's outputs.
+const WEIGHTS: &[u8] = include_bytes!("../../models/thesis-untrained.safetensors");
+const METADATA: &str = include_str!("../../models/thesis-untrained.json");
+const FIXTURE: &str = include_str!("../fixtures/model_parity.json");
+
+/// One case of the fixture: its name, the input window (time-major), onnxruntime's outputs.
+fn parity_cases() -> Vec<(String, Vec<f32>, Vec<f32>)> {
+    let v: serde_json::Value = serde_json::from_str(FIXTURE).unwrap();
+    v["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let input = c["input"].as_array().unwrap().iter().flat_map(|row| {
+                row.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect::<Vec<_>>()
+            });
+            let output = c["output"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32);
+            (c["name"].as_str().unwrap().to_string(), input.collect(), output.collect())
+        })
+        .collect()
+}
+
+/// tract's outputs on the shipped weight file equal onnxruntime's on the ONNX file to 1e-4;
+/// returns the largest difference.
+pub fn model_parity() -> f32 {
+    let net = Network::load(WEIGHTS, Some(METADATA)).unwrap();
+    assert_eq!(net.n_out(), 2);
+    let cases = parity_cases();
+    assert_eq!(cases.len(), 3);
+    let mut worst = 0f32;
+    for (name, input, expected) in cases {
+        let got = net.run(&input).unwrap();
+        for (g, e) in got.iter().zip(&expected) {
+            let d = (g - e).abs();
+            assert!(d <= 1e-4, "{name}: tract {got:?}, onnxruntime {expected:?}");
+            worst = worst.max(d);
+        }
+    }
+    worst
+}
+
+/// A truncated, corrupted or mismatched model is a clear error at load time, never a panic.
+pub fn model_bad_inputs() {
+    // Truncated anywhere: an error (cutting inside the data section is caught by the CRC or the
+    // extent of a tensor).
+    for cut in [0, 4, 8, 100, 1000, WEIGHTS.len() / 2, WEIGHTS.len() - 1] {
+        let e = Weights::from_bytes(&WEIGHTS[..cut]).unwrap_err();
+        assert!(matches!(e, ModelError::Truncated { .. } | ModelError::Corrupted { .. } | ModelError::Header(_)), "{cut}: {e}");
+    }
+    assert!(matches!(Weights::from_bytes(&WEIGHTS[..8]).unwrap_err(), ModelError::Truncated { .. }));
+    // One flipped bit in the data: the CRC.
+    let mut bad = WEIGHTS.to_vec();
+    let last = bad.len() - 3;
+    bad[last] ^= 0x10;
+    let e = Weights::from_bytes(&bad).unwrap_err();
+    assert!(matches!(e, ModelError::Corrupted { .. }), "{e}");
+    assert!(e.to_string().contains("corrupted"));
+    // Not a weight file at all.
+    assert!(matches!(Weights::from_bytes(b"\x89PNG\r\n\x1a\n0000000000").unwrap_err(), ModelError::Header(_)));
+    assert!(Weights::from_bytes(&[0xff; 64]).is_err());
+    // A wrong shape in the header (the data left as is).
+    let n = u64::from_le_bytes(WEIGHTS[..8].try_into().unwrap()) as usize;
+    let header = std::str::from_utf8(&WEIGHTS[8..8 + n]).unwrap();
+    let swapped = header.replace("\"shape\":[72,36,2]", "\"shape\":[36,72,2]");
+    assert_ne!(swapped, header);
+    let mut file = WEIGHTS[..8].to_vec();
+    file.extend_from_slice(swapped.as_bytes());
+    file.extend_from_slice(&WEIGHTS[8 + n..]);
+    let e = Weights::from_bytes(&file).unwrap_err();
+    assert!(matches!(e, ModelError::Shape { name: "conv4.weight", .. }), "{e}");
+    // Metadata that is not this model's: another output count, another file size or CRC.
+    let meta: serde_json::Value = serde_json::from_str(METADATA).unwrap();
+    let with = |path: &[&str], v: serde_json::Value| {
+        let mut m = meta.clone();
+        let mut p = &mut m;
+        for k in &path[..path.len() - 1] {
+            p = &mut p[*k];
+        }
+        p[path[path.len() - 1]] = v;
+        m.to_string()
+    };
+    for (path, v) in [
+        (&["architecture", "n_out"][..], serde_json::json!(3)),
+        (&["weights", "crc32"][..], serde_json::json!("00000000")),
+        (&["weights", "bytes"][..], serde_json::json!(1234)),
+        (&["window"][..], serde_json::json!(100)),
+        (&["channels"][..], serde_json::json!(["acc_x"])),
+    ] {
+        let e = Network::load(WEIGHTS, Some(&with(path, v))).unwrap_err();
+        assert!(matches!(e, ModelError::Metadata(_)), "{path:?}: {e}");
+    }
+    assert!(matches!(Network::load(WEIGHTS, Some("{")).unwrap_err(), ModelError::Metadata(_)));
+    // Bad windows are errors too.
+    let net = Network::load(WEIGHTS, None).unwrap();
+    assert!(matches!(net.run(&[0.0; 10]).unwrap_err(), ModelError::Input(_)));
+    let mut w = vec![0.0f32; 200 * 9];
+    w[17] = f32::NAN;
+    assert!(matches!(net.run(&w).unwrap_err(), ModelError::Input(_)));
+}
