@@ -5,12 +5,15 @@
 //!
 //! * [`Navigator`] (`navigator.rs`): live navigation from sensor samples and W3C events;
 //! * [`Replay`], [`replay_synthetic`], [`replay_log`] (`replay.rs`): whole logs;
+//! * [`Model`] (`model.rs`): the thesis network, loaded from a weight file and run on a window;
 //! * `renderer.rs`: trajectory drawing on a `<canvas>` through web-sys.
 
+mod model;
 mod navigator;
 mod renderer;
 mod replay;
 
+pub use model::Model;
 pub use navigator::Navigator;
 pub use replay::{replay_log, replay_synthetic, Replay};
 
