@@ -109,3 +109,24 @@ fn navigator_foot_mode_goes_through_the_same_contract() {
         assert!(Navigator::with_options(opts(bad)).is_err(), "{bad}");
     }
 }
+
+include!("common/model_parity.rs");
+
+#[wasm_bindgen_test]
+fn model_equals_onnxruntime_in_wasm() {
+    let worst = model_parity();
+    assert!(worst <= 1e-4);
+}
+
+#[wasm_bindgen_test]
+fn bad_model_files_are_errors_in_wasm() {
+    model_bad_inputs();
+}
+
+#[wasm_bindgen_test]
+fn model_glue_throws_on_a_truncated_file() {
+    assert!(inertial_nav::wasm::Model::new(&WEIGHTS[..1000], None).is_err());
+    let m = inertial_nav::wasm::Model::new(WEIGHTS, Some(METADATA.to_string())).ok().expect("the shipped model loads");
+    assert_eq!(m.n_out(), 2);
+    assert_eq!(m.run(&[0.0; 200 * 9]).ok().expect("a zero window runs").len(), 2);
+}
