@@ -186,7 +186,7 @@ impl Resampler {
                 return None;
             }
             for &i in self.streams() {
-                if self.tracks[i].back().map_or(true, |b| b.0 < t) {
+                if self.tracks[i].back().is_none_or(|b| b.0 < t) {
                     return None; // wait for this stream
                 }
             }
