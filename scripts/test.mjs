@@ -1,6 +1,6 @@
 // Full test suite, in order, stopping at the first failure:
 //   1. cargo test --release                         native unit + integration tests
-//   2. cargo test --release --target wasm32-unknown-unknown --test wasm
+//   2. cargo test --profile dist --target wasm32-unknown-unknown --test wasm   (the package profile: one tract build)
 //                                                   wasm-bindgen-test in headless Node
 //                                                   (runner set in .cargo/config.toml)
 //   3. node scripts/build.mjs                       pkg/ for the browser
@@ -13,7 +13,7 @@ import { build } from './build.mjs';
 
 const steps = [
   ['native tests', () => run('cargo', ['test', '--release'])],
-  ['wasm tests (node)', () => run('cargo', ['test', '--release', '--target', 'wasm32-unknown-unknown', '--test', 'wasm'])],
+  ['wasm tests (node)', () => run('cargo', ['test', '--profile', 'dist', '--target', 'wasm32-unknown-unknown', '--test', 'wasm'])],
   ['build pkg/', () => build()],
   ['build CLI', () => run('cargo', ['build', '--release', '--bin', 'inav'])],
   ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],
