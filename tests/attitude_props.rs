@@ -83,7 +83,7 @@ proptest! {
             let r = f.update(gyro, accel, mag.as_ref(), *dt);
             let d1 = *f.diagnostics();
             let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
-            let all_finite = finite(gyro) && finite(accel) && mag.as_ref().map_or(true, finite) && dt.is_finite();
+            let all_finite = finite(gyro) && finite(accel) && mag.as_ref().is_none_or(finite) && dt.is_finite();
             // The reason is the one the inputs call for, in this order of precedence.
             match r {
                 Err(UpdateRejected::NonFinite) => prop_assert!(!all_finite),

@@ -340,7 +340,7 @@ mod tests {
             let still = t >= still_from && t < still_to;
             let wobble = if still { 0.0 } else { 3.0 * (7.0 * t).sin() };
             d.update_gyro(t, &(bias + Vector3::new(wobble, -wobble, 0.5 * wobble)));
-            if i % 2 == 0 {
+            if i.is_multiple_of(2) {
                 let a = Vector3::new(0.0, 9.81, 0.0) + Vector3::new(0.0, 2.0 * wobble, wobble);
                 d.update_accel(t, &a);
             }

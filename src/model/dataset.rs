@@ -144,7 +144,7 @@ impl DatasetSettings {
         if !(1..=100_000).contains(&self.stride) {
             return Err(SettingsError::new("stride", self.stride, "must be 1 to 100000 samples"));
         }
-        if !(1..=101).contains(&self.median_window) || self.median_window % 2 == 0 {
+        if !(1..=101).contains(&self.median_window) || self.median_window.is_multiple_of(2) {
             return Err(SettingsError::new("median_window", self.median_window, "must be odd, 1 to 101 samples"));
         }
         check_open_closed("max_gap_s", self.max_gap_s, 0.0, 5.0, "must be in (0, 5] s")?;
