@@ -26,7 +26,7 @@ fn main() {
             truth += path_length_m(&l).unwrap();
         }
         s.stride.step_length_m *= truth / est;
-        let m = [Method { name: "x", settings: NavSettings::Handheld(s) }];
+        let m = [Method { name: "x", settings: NavSettings::Handheld(s), model: None }];
         let proto = Protocol::StartPosition { declination_rad: 4f64.to_radians() };
         let trials = recs.iter().filter(|r| !r.0).map(|(_, f, r)| (f.clone(), evaluate_recording_with(r, &m, proto))).collect();
         let rep = build_report(proto.name(), trials, Vec::new(), Vec::new());

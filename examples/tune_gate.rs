@@ -12,7 +12,7 @@ fn main() {
         s.gating.mag_norm_tolerance = nt;
         s.gating.mag_dip_tolerance_rad = f64::to_radians(dt);
         s.gating.accel_tolerance_mps2 = at;
-        let m = [Method { name: "x", settings: NavSettings::Handheld(s) }];
+        let m = [Method { name: "x", settings: NavSettings::Handheld(s), model: None }];
         for proto in [Protocol::StartPose, Protocol::StartPosition { declination_rad: 4f64.to_radians() }] {
         let trials = recs.iter().zip(&files).map(|(r, f)| (f.clone(), evaluate_recording_with(r, &m, proto))).collect();
         let rep = build_report(proto.name(), trials, Vec::new(), Vec::new());

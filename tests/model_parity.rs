@@ -15,3 +15,8 @@ fn tract_equals_onnxruntime_to_1e_4() {
 fn bad_model_files_are_errors_at_load_time() {
     model_bad_inputs();
 }
+
+#[test]
+fn shipped_models_load_and_refuse_mismatched_metadata() {
+    shipped_models_load();
+}

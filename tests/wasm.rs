@@ -124,6 +124,25 @@ fn bad_model_files_are_errors_in_wasm() {
 }
 
 #[wasm_bindgen_test]
+fn shipped_models_load_in_wasm() {
+    shipped_models_load();
+}
+
+/// The shipped generalising model navigates the synthetic walk in wasm through the JS glue, and
+/// a bad model is a thrown error that leaves PDR working.
+#[wasm_bindgen_test]
+fn dl_velocity_runs_in_wasm() {
+    use inertial_nav::wasm::{replay_synthetic, Navigator};
+    let (w, m) = (MODELS[1].1, MODELS[1].2);
+    let r = replay_synthetic(wasm_bindgen::JsValue::UNDEFINED, Some(w.to_vec()), Some(m.to_string())).ok().expect("dl-velocity replays");
+    let s = r.summary();
+    assert!(field(&s, "distance_m") > 10.0, "it moves");
+    assert!(Navigator::with_model(wasm_bindgen::JsValue::UNDEFINED, &w[..w.len() / 2], m).is_err());
+    assert!(Navigator::with_model(wasm_bindgen::JsValue::UNDEFINED, w, "{}").is_err());
+    assert!(replay_synthetic(wasm_bindgen::JsValue::UNDEFINED, None, None).is_ok(), "PDR unaffected");
+}
+
+#[wasm_bindgen_test]
 fn model_glue_throws_on_a_truncated_file() {
     assert!(inertial_nav::wasm::Model::new(&WEIGHTS[..1000], None).is_err());
     let m = inertial_nav::wasm::Model::new(WEIGHTS, Some(METADATA.to_string())).ok().expect("the shipped model loads");

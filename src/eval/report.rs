@@ -7,7 +7,9 @@ use crate::attitude::madgwick::forward_heading_rad;
 use crate::attitude::MadgwickVariant;
 use super::steps::OxfordReport;
 use super::EvalError;
-use crate::nav::{HandheldSettings, HeadingSource, NavSettings, Navigate, Replay};
+use crate::model::learned::LearnedModel;
+use crate::nav::{HandheldSettings, HeadingSource, NavSettings, Navigate, Navigator, Replay};
+use std::sync::Arc;
 use crate::sample::{Recording, Sample};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -25,6 +27,64 @@ pub struct MethodReport {
     /// one constant offset per trial removed, from landmark 1 on.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub phone_heading_rms_deg: Option<f64>,
+    /// Distance walked from the first to the last landmark against the true path length (the
+    /// landmark polyline), one ratio per trial.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distance: Option<DistanceStats>,
+}
+
+/// Estimated over true path length, over trials.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DistanceStats {
+    /// Trials.
+    pub n: usize,
+    /// Median of estimated / true.
+    pub p50_ratio: f64,
+    /// Mean of |estimated / true − 1|, percent.
+    pub mean_abs_error_pct: f64,
+    /// 90th percentile of |estimated / true − 1|, percent.
+    pub p90_abs_error_pct: f64,
+}
+
+impl DistanceStats {
+    /// Statistics of per-trial ratios (non-finite ones ignored); `None` when there are none.
+    pub fn from_ratios(ratios: &[f64]) -> Option<Self> {
+        let mut r: Vec<f64> = ratios.iter().copied().filter(|r| r.is_finite()).collect();
+        if r.is_empty() {
+            return None;
+        }
+        r.sort_by(f64::total_cmp);
+        let mut e: Vec<f64> = r.iter().map(|x| 100.0 * (x - 1.0).abs()).collect();
+        e.sort_by(f64::total_cmp);
+        Some(DistanceStats {
+            n: r.len(),
+            p50_ratio: super::stats::percentile_sorted(&r, 50.0),
+            mean_abs_error_pct: e.iter().sum::<f64>() / e.len() as f64,
+            p90_abs_error_pct: super::stats::percentile_sorted(&e, 90.0),
+        })
+    }
+}
+
+/// Length of `trajectory` between `t0_s` and `t1_s` (its points between them, and the
+/// interpolated positions at both ends), m.
+pub fn path_length_between(trajectory: &crate::position::Trajectory, t0_s: f64, t1_s: f64) -> Option<f64> {
+    let mut prev = trajectory.position_at(t0_s)?;
+    let mut len = 0.0;
+    for p in trajectory.points().filter(|p| p.t_s > t0_s && p.t_s < t1_s) {
+        len += (p.x_m - prev.0).hypot(p.y_m - prev.1);
+        prev = (p.x_m, p.y_m);
+    }
+    let end = trajectory.position_at(t1_s)?;
+    Some(len + (end.0 - prev.0).hypot(end.1 - prev.1))
+}
+
+/// Estimated / true path length from the first to the last landmark (`None` without a true
+/// length).
+fn distance_ratio(trajectory: &crate::position::Trajectory, landmarks_en: &[(f64, f64, f64)]) -> Option<f64> {
+    let (first, last) = (landmarks_en.first()?, landmarks_en.last()?);
+    let truth: f64 = landmarks_en.windows(2).map(|w| (w[1].1 - w[0].1).hypot(w[1].2 - w[0].2)).sum();
+    (truth > 1.0).then_some(())?;
+    Some(path_length_between(trajectory, first.0, last.0)? / truth)
 }
 
 /// Per-trial result.
@@ -80,12 +140,14 @@ impl EvalReport {
 }
 
 /// A method: a named way to turn a recording into a trajectory.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Method {
     /// Name in the report.
     pub name: &'static str,
     /// Navigation settings (the method and its configuration).
     pub settings: NavSettings,
+    /// The model of a learned method.
+    pub model: Option<Arc<LearnedModel>>,
 }
 
 /// The methods evaluated today: the default pipeline (`pdr`), its attitude variants, and the
@@ -102,7 +164,7 @@ pub fn default_methods() -> Vec<Method> {
     marg_dr.gating.mag_gating = true;
     let mut phone = base;
     phone.heading_source = HeadingSource::Device;
-    let m = |name, s| Method { name, settings: NavSettings::Handheld(s) };
+    let m = |name, s| Method { name, settings: NavSettings::Handheld(s), model: None };
     vec![m("pdr", base), m("pdr-phone-ahrs", phone), m("pdr-imu", imu), m("pdr-marg", marg), m("pdr-marg-dr", marg_dr)]
 }
 
@@ -117,6 +179,8 @@ pub struct MethodOutcome {
     pub heading_errors_deg: Vec<f64>,
     /// Offset-free attitude heading differences to the phone's AHRS, degrees (empty without AHRS).
     pub phone_residuals_deg: Vec<f64>,
+    /// Estimated / true path length from the first to the last landmark.
+    pub distance_ratio: Option<f64>,
 }
 
 /// Scores one recording with every method (protocol `start-pose`).
@@ -132,18 +196,20 @@ pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Pr
         .iter()
         .map(|m| {
             let mut phone = OffsetFreeDifference::new();
-            let replay = Replay::run_with(rec, &m.settings, |nav, s| {
+            let navigator = Navigator::with_model(&m.settings, m.model.clone())?;
+            let replay = Replay::run_navigator(rec, navigator, |nav, s| {
                 // The attitude's agreement with the phone's own (handheld methods only).
                 if let (Sample::Orientation(o), Some(h)) = (s, nav.handheld()) {
                     if o.t_s >= t_first && h.attitude().is_initialised() {
                         phone.push(h.attitude().heading_rad(), forward_heading_rad(&o.device_to_enu));
                     }
                 }
-            })?;
+            });
             let lm = evaluate(replay.navigator.trajectory(), &landmarks, protocol)?;
             let heading_errors_deg =
                 segment_heading_errors_deg(&replay.steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
-            Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg() })
+            let distance_ratio = distance_ratio(replay.navigator.trajectory(), &lm.landmarks_en);
+            Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio })
         })
         .collect()
 }
@@ -153,6 +219,7 @@ struct Pool {
     landmark_m: Vec<f64>,
     heading_deg: Vec<f64>,
     phone_deg: Vec<f64>,
+    distance_ratio: Vec<f64>,
 }
 
 impl Pool {
@@ -161,6 +228,7 @@ impl Pool {
             landmarks: ErrorStats::from_errors(&self.landmark_m)?,
             heading_error_deg: HeadingStats::from_errors_deg(&self.heading_deg),
             phone_heading_rms_deg: (!self.phone_deg.is_empty()).then(|| rms(&self.phone_deg)),
+            distance: DistanceStats::from_ratios(&self.distance_ratio),
         })
     }
 }
@@ -184,11 +252,13 @@ pub fn build_report(
                         landmark_m: r.landmarks.errors.iter().map(|e| e.error_m).collect(),
                         heading_deg: r.heading_errors_deg,
                         phone_deg: r.phone_residuals_deg,
+                        distance_ratio: r.distance_ratio.into_iter().collect(),
                     };
                     let all = pooled.entry(r.name.to_string()).or_default();
                     all.landmark_m.extend(&trial.landmark_m);
                     all.heading_deg.extend(&trial.heading_deg);
                     all.phone_deg.extend(&trial.phone_deg);
+                    all.distance_ratio.extend(&trial.distance_ratio);
                     if let Some(s) = trial.report() {
                         methods.insert(r.name.to_string(), s);
                     }

@@ -11,6 +11,11 @@
 //! The LSTM's two bias vectors (PyTorch's `bias_ih` and `bias_hh`) are folded into one, as the
 //! thesis counts them: with 2 outputs, 76,503 parameters (75,966 weights + 537 biases); PyTorch
 //! counts 76,903 (400 more). `training/thesis_model.py` is the same network in PyTorch.
+//!
+//! The same family with other inputs ([`Architecture::cnn_lstm`]): `in_channels` inputs (6 for
+//! the browser's accelerometer and gyroscope) and an average pooling of `pool` steps after the
+//! convolutions, so that the LSTM sees `window / pool` steps (the generalising model: pool 4, 50
+//! LSTM steps; the thesis's network has no pooling).
 
 /// Timesteps per window.
 pub const WINDOW: usize = 200;
@@ -50,9 +55,22 @@ impl TensorSpec {
     }
 }
 
-/// The thesis architecture with `n_out` outputs.
+/// Largest window accepted, timesteps (bounds the memory a model file can ask for).
+pub const MAX_WINDOW: usize = 4096;
+/// Largest input channel count accepted.
+pub const MAX_CHANNELS: usize = 64;
+/// Largest output count accepted.
+pub const MAX_OUTPUTS: usize = 1024;
+
+/// A CNN-LSTM of the thesis's family.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Architecture {
+    /// Timesteps per window (200 in the thesis).
+    pub window: usize,
+    /// Input channels (9 in the thesis: accelerometer, gyroscope, magnetometer).
+    pub in_channels: usize,
+    /// Steps averaged after the convolutions (1: none, the thesis).
+    pub pool: usize,
     /// Outputs of the dense layer (2 in the thesis's configuration).
     pub n_out: usize,
 }
@@ -68,7 +86,36 @@ const CONV_NAMES: [(&str, &str); 4] = [
 impl Architecture {
     /// The thesis's configuration with `n_out` outputs.
     pub const fn thesis(n_out: usize) -> Self {
-        Architecture { n_out }
+        Architecture { window: WINDOW, in_channels: CHANNELS, pool: 1, n_out }
+    }
+
+    /// The family's member with `in_channels` inputs, `pool` steps averaged before the LSTM, over
+    /// `window` steps; `None` when the combination is not usable (a zero, a value above its
+    /// `MAX_*`, or a window that `pool` does not divide).
+    pub fn cnn_lstm(window: usize, in_channels: usize, pool: usize, n_out: usize) -> Option<Self> {
+        let ok = (1..=MAX_WINDOW).contains(&window)
+            && (1..=MAX_CHANNELS).contains(&in_channels)
+            && (1..=window).contains(&pool)
+            && window.is_multiple_of(pool)
+            && (1..=MAX_OUTPUTS).contains(&n_out);
+        ok.then_some(Architecture { window, in_channels, pool, n_out })
+    }
+
+    /// Whether this is the thesis's network (9 channels, 200 steps, no pooling).
+    pub fn is_thesis(&self) -> bool {
+        self.window == WINDOW && self.in_channels == CHANNELS && self.pool == 1
+    }
+
+    /// Channels in and out of the four convolutions: `in_channels`, then the thesis's 9, 18, 36, 72.
+    pub fn conv_channels(&self) -> [usize; 5] {
+        let mut c = CONV_CHANNELS;
+        c[0] = self.in_channels;
+        c
+    }
+
+    /// Steps the LSTM runs over: `window / pool`.
+    pub fn lstm_steps(&self) -> usize {
+        self.window / self.pool.max(1)
     }
 
     /// Every tensor of the weight file, in the file's order: `conv{1..4}.weight [out, in, 2]`,
@@ -76,8 +123,9 @@ impl Architecture {
     /// `lstm.bias [400]` (folded), `dense.weight [n_out, 100]`, `dense.bias [n_out]`.
     pub fn tensors(&self) -> Vec<TensorSpec> {
         let mut t = Vec::with_capacity(13);
+        let conv = self.conv_channels();
         for (i, (w, b)) in CONV_NAMES.iter().enumerate() {
-            let (c_in, c_out) = (CONV_CHANNELS[i], CONV_CHANNELS[i + 1]);
+            let (c_in, c_out) = (conv[i], conv[i + 1]);
             t.push(TensorSpec { name: w, shape: vec![c_out, c_in, KERNEL], bias: false });
             t.push(TensorSpec { name: b, shape: vec![c_out], bias: true });
         }
@@ -122,6 +170,19 @@ mod tests {
         assert_eq!(a.weight_count(), 75_966);
         assert_eq!(a.bias_count(), 537);
         assert_eq!(a.pytorch_parameter_count(), 76_903);
+    }
+
+    #[test]
+    fn generalising_model_counts() {
+        // 6 channels: conv1 loses 3 × 9 × 2 = 54 weights; pooling has no parameters.
+        let a = Architecture::cnn_lstm(200, 6, 4, 2).unwrap();
+        assert_eq!(a.parameter_count(), 76_503 - 54);
+        assert_eq!(a.lstm_steps(), 50);
+        assert!(!a.is_thesis() && Architecture::thesis(2).is_thesis());
+        assert_eq!(Architecture::cnn_lstm(200, 6, 3, 2), None);
+        assert_eq!(Architecture::cnn_lstm(0, 6, 1, 2), None);
+        assert_eq!(Architecture::cnn_lstm(200, 0, 1, 2), None);
+        assert_eq!(Architecture::cnn_lstm(200, 6, 1, 0), None);
     }
 
     #[test]

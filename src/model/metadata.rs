@@ -4,7 +4,6 @@
 
 use serde::Deserialize;
 
-use super::arch::{CHANNELS, WINDOW};
 use super::error::ModelError;
 use super::weights::Weights;
 
@@ -27,8 +26,38 @@ pub struct Metadata {
     pub units: Vec<String>,
     /// Median filter and standardisation applied before the network.
     pub preprocessing: Preprocessing,
+    /// What the outputs mean.
+    #[serde(default)]
+    pub output: OutputInfo,
     /// The weight file it belongs to.
     pub weights: WeightsInfo,
+}
+
+/// What a model's outputs mean, and so how a navigation method uses them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutputSemantics {
+    /// `(cos θ, sin θ)` of the walking heading over the window, counter-clockwise from east in the
+    /// training data's truth frame (the thesis's handheld task; method `dl-heading`).
+    HeadingCosSin,
+    /// Mean horizontal walking velocity over the window, m/s, in the gravity-aligned frame whose
+    /// yaw is the device's own forward heading (x forward, y left; method `dl-velocity`).
+    VelocityYawFrame,
+    /// No navigation meaning (the untrained parity fixture).
+    #[default]
+    #[serde(other)]
+    None,
+}
+
+/// `output` of the metadata.
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct OutputInfo {
+    /// Output names, in order.
+    #[serde(default)]
+    pub names: Vec<String>,
+    /// What they mean.
+    #[serde(default)]
+    pub semantics: OutputSemantics,
 }
 
 /// `architecture` of the metadata.
@@ -45,8 +74,24 @@ pub struct ArchitectureInfo {
 /// `preprocessing` of the metadata.
 #[derive(Debug, Clone, Deserialize)]
 pub struct Preprocessing {
+    /// Centred running median per channel before standardisation.
+    #[serde(default)]
+    pub median_filter: MedianInfo,
     /// z-score standardisation of each channel.
     pub standardisation: Standardisation,
+}
+
+/// `preprocessing.median_filter` of the metadata.
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct MedianInfo {
+    /// Samples in the median (odd; 1 = off).
+    pub kernel: usize,
+}
+
+impl Default for MedianInfo {
+    fn default() -> Self {
+        MedianInfo { kernel: 1 }
+    }
 }
 
 /// Per-channel standardisation statistics: `(x - mean) / std`.
@@ -82,28 +127,44 @@ impl Metadata {
     /// Checks the metadata on its own (window, channels, statistics) and against the weight file
     /// (`weights` checked, `bytes` its raw bytes): architecture, output count, size, CRC-32.
     pub fn check(&self, weights: &Weights, bytes: &[u8]) -> Result<(), ModelError> {
-        if self.window != WINDOW {
-            return Err(mismatch("window", self.window, WINDOW));
+        let arch = weights.arch;
+        if self.window != arch.window {
+            return Err(mismatch("window", self.window, arch.window));
         }
-        if self.channels.len() != CHANNELS || self.units.len() != CHANNELS {
+        let c = arch.in_channels;
+        if self.channels.len() != c || self.units.len() != c {
             return Err(ModelError::Metadata(format!(
-                "{} channels and {} units, the network takes {CHANNELS}",
+                "{} channels and {} units, the network takes {c}",
                 self.channels.len(),
                 self.units.len()
             )));
         }
         let s = &self.preprocessing.standardisation;
-        if s.mean.len() != CHANNELS || s.std.len() != CHANNELS {
-            return Err(ModelError::Metadata(format!("standardisation has {} means and {} deviations, expected {CHANNELS}", s.mean.len(), s.std.len())));
+        if s.mean.len() != c || s.std.len() != c {
+            return Err(ModelError::Metadata(format!("standardisation has {} means and {} deviations, expected {c}", s.mean.len(), s.std.len())));
         }
         if s.mean.iter().any(|m| !m.is_finite()) || s.std.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
             return Err(ModelError::Metadata("standardisation: a mean is not finite or a deviation not positive".into()));
         }
-        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0) || self.stride == 0 {
-            return Err(ModelError::Metadata(format!("rate {} Hz, stride {}: not usable", self.rate_hz, self.stride)));
+        if !(self.rate_hz.is_finite() && (1.0..=1000.0).contains(&self.rate_hz)) || !(1..=self.window).contains(&self.stride) {
+            return Err(ModelError::Metadata(format!("rate {} Hz, stride {}: not usable (1-1000 Hz, stride 1 to the window)", self.rate_hz, self.stride)));
         }
-        if self.architecture.name != "thesis-cnn-lstm" {
-            return Err(mismatch("architecture", &self.architecture.name, "thesis-cnn-lstm"));
+        let k = self.preprocessing.median_filter.kernel;
+        if k == 0 || k % 2 == 0 || k > 63 {
+            return Err(ModelError::Metadata(format!("median filter of {k} samples: must be odd, 1 to 63")));
+        }
+        let expected = if arch.is_thesis() { "thesis-cnn-lstm" } else { "cnn-lstm" };
+        if self.architecture.name != expected {
+            return Err(mismatch("architecture", &self.architecture.name, expected));
+        }
+        let known = ["acc_x", "acc_y", "acc_z", "gyro_x", "gyro_y", "gyro_z", "mag_x", "mag_y", "mag_z"];
+        // `gyr_x` or `gyro_x`: the sensor's first three letters and the axis.
+        let same = |a: &str, b: &str| a.len() >= 5 && a.get(..3) == b.get(..3) && a.get(a.len() - 2..) == b.get(b.len() - 2..);
+        if !self.channels.iter().zip(known).all(|(a, b)| same(a, b)) {
+            return Err(ModelError::Metadata(format!("channels {:?}: expected them in the order {:?}", self.channels, &known[..c.min(9)])));
+        }
+        if self.output.semantics != OutputSemantics::None && arch.n_out != 2 {
+            return Err(ModelError::Metadata(format!("output {:?} has 2 values, the network gives {}", self.output.semantics, arch.n_out)));
         }
         if self.architecture.n_out != weights.arch.n_out {
             return Err(mismatch("n_out", self.architecture.n_out, weights.arch.n_out));

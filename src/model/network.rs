@@ -17,13 +17,13 @@
 
 use tract_core::internal::*;
 use tract_core::ops::array::Slice;
-use tract_core::ops::cnn::{Conv, KernelFormat, PaddingSpec, PoolSpec};
+use tract_core::ops::cnn::{Conv, KernelFormat, PaddingSpec, PoolSpec, SumPool};
 use tract_core::ops::einsum::EinSum;
 use tract_core::ops::math;
 use tract_core::ops::nn::{sigmoid, DataFormat};
 use tract_core::ops::scan::{InputMapping, OutputMapping, Scan, ScanInfo};
 
-use super::arch::{CHANNELS, CONV_CHANNELS, HIDDEN, KERNEL, WINDOW};
+use super::arch::{Architecture, HIDDEN, KERNEL};
 use super::error::ModelError;
 use super::metadata::Metadata;
 use super::weights::Weights;
@@ -32,7 +32,7 @@ use super::weights::Weights;
 #[derive(Debug, Clone)]
 pub struct Network {
     plan: Arc<TypedRunnableModel>,
-    n_out: usize,
+    arch: Architecture,
 }
 
 fn graph_err(e: impl std::fmt::Display) -> ModelError {
@@ -96,9 +96,11 @@ fn lstm_body(w_hh: &[f32]) -> TractResult<TypedModel> {
 fn build(w: &Weights) -> TractResult<TypedModel> {
     let get = |n: &str| w.get(n).ok_or_else(|| format_err!("tensor {n} missing"));
     let mut m = TypedModel::default();
-    let mut x = m.add_source("imu", f32::fact([1, WINDOW, CHANNELS]))?;
+    let arch = w.arch;
+    let conv_channels = arch.conv_channels();
+    let mut x = m.add_source("imu", f32::fact([1, arch.window, arch.in_channels]))?;
     for layer in 0..4 {
-        let (c_in, c_out) = (CONV_CHANNELS[layer], CONV_CHANNELS[layer + 1]);
+        let (c_in, c_out) = (conv_channels[layer], conv_channels[layer + 1]);
         let name = format!("conv{}", layer + 1);
         let k = constant(&mut m, &format!("{name}.weight"), &[c_out, c_in, KERNEL], get(&format!("{name}.weight"))?)?;
         let bias = constant(&mut m, &format!("{name}.bias"), &[c_out], get(&format!("{name}.bias"))?)?;
@@ -119,9 +121,27 @@ fn build(w: &Weights) -> TractResult<TypedModel> {
         let y = m.wire_node(&name, conv, &[x, k, bias])?[0];
         x = elu(&mut m, &format!("{name}.elu"), y)?;
     }
+    if arch.pool > 1 {
+        // Average of `pool` consecutive steps (PyTorch's AvgPool1d: kernel = stride = pool).
+        let c = conv_channels[4];
+        let pool = SumPool {
+            pool_spec: PoolSpec {
+                data_format: DataFormat::NHWC,
+                kernel_shape: tvec!(arch.pool),
+                padding: PaddingSpec::Valid,
+                dilations: None,
+                strides: Some(tvec!(arch.pool)),
+                input_channels: c,
+                output_channels: c,
+            },
+            count_include_pad: false,
+            normalize: true,
+        };
+        x = m.wire_node("pool", pool, &[x])?[0];
+    }
     // Dropout: the identity at inference.
     let h4 = 4 * HIDDEN;
-    let w_ih = constant(&mut m, "lstm.weight_ih", &[h4, CONV_CHANNELS[4]], get("lstm.weight_ih")?)?;
+    let w_ih = constant(&mut m, "lstm.weight_ih", &[h4, conv_channels[4]], get("lstm.weight_ih")?)?;
     let xw = einsum(&mut m, "lstm.xw", "btc,gc->btg", x, w_ih)?;
     let b = constant(&mut m, "lstm.bias", &[1, 1, h4], get("lstm.bias")?)?;
     let xw = m.wire_node("lstm.xw_b", math::add(), &[xw, b])?[0];
@@ -154,7 +174,7 @@ impl Network {
     pub fn new(weights: &Weights) -> Result<Self, ModelError> {
         let model = build(weights).map_err(graph_err)?;
         let plan = SimplePlan::new(model).map_err(graph_err)?;
-        Ok(Network { plan, n_out: weights.arch.n_out })
+        Ok(Network { plan, arch: weights.arch })
     }
 
     /// Reads a weight file and, where given, its metadata JSON, checks both and that they agree,
@@ -169,23 +189,29 @@ impl Network {
 
     /// Outputs of the dense layer.
     pub fn n_out(&self) -> usize {
-        self.n_out
+        self.arch.n_out
     }
 
-    /// Runs the network on one window: `WINDOW × CHANNELS` values, time-major
-    /// (`window[t * CHANNELS + c]`), already median-filtered and standardised. Writes `n_out`
+    /// The architecture it was built for.
+    pub fn architecture(&self) -> &Architecture {
+        &self.arch
+    }
+
+    /// Runs the network on one window: `window × in_channels` values, time-major
+    /// (`window[t * in_channels + c]`), already median-filtered and standardised. Writes `n_out`
     /// values into `out`.
     pub fn run_into(&self, window: &[f32], out: &mut [f32]) -> Result<(), ModelError> {
-        if window.len() != WINDOW * CHANNELS {
-            return Err(ModelError::Input(format!("{} values, expected {WINDOW} × {CHANNELS}", window.len())));
+        let (w, c) = (self.arch.window, self.arch.in_channels);
+        if window.len() != w * c {
+            return Err(ModelError::Input(format!("{} values, expected {w} × {c}", window.len())));
         }
-        if out.len() != self.n_out {
-            return Err(ModelError::Input(format!("output of {} values, the network has {}", out.len(), self.n_out)));
+        if out.len() != self.arch.n_out {
+            return Err(ModelError::Input(format!("output of {} values, the network has {}", out.len(), self.arch.n_out)));
         }
         if let Some(i) = window.iter().position(|v| !v.is_finite()) {
-            return Err(ModelError::Input(format!("value {i} (step {}, channel {}) is not finite", i / CHANNELS, i % CHANNELS)));
+            return Err(ModelError::Input(format!("value {i} (step {}, channel {}) is not finite", i / c, i % c)));
         }
-        let input = Tensor::from_shape(&[1, WINDOW, CHANNELS], window).map_err(graph_err)?;
+        let input = Tensor::from_shape(&[1, w, c], window).map_err(graph_err)?;
         let result = self.plan.run(tvec!(input.into_tvalue())).map_err(graph_err)?;
         let y = result.first().ok_or_else(|| ModelError::Graph("no output".into()))?;
         let y = y.to_plain_array_view::<f32>().map_err(graph_err)?;
@@ -200,7 +226,7 @@ impl Network {
 
     /// [`Self::run_into`], returning the outputs.
     pub fn run(&self, window: &[f32]) -> Result<Vec<f32>, ModelError> {
-        let mut out = vec![0.0; self.n_out];
+        let mut out = vec![0.0; self.arch.n_out];
         self.run_into(window, &mut out)?;
         Ok(out)
     }

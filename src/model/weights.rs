@@ -3,15 +3,16 @@
 //!
 //! Layout: 8 bytes, the header's length `N` (little-endian u64); `N` bytes of JSON: for each
 //! tensor `{"dtype": "F32", "shape": [...], "data_offsets": [begin, end]}`, and `__metadata__`
-//! (`format` = `inertial-nav-weights`, `format_version` = `1`, `architecture`, `n_out`, `window`,
-//! `channels`, `lstm_gates` = `ifgo`, `padding` = `causal-left`, `crc32` of the data section);
+//! (`format` = `inertial-nav-weights`, `format_version` = `1`, `architecture` (`thesis-cnn-lstm`
+//! or `cnn-lstm`), `n_out`, `window`,
+//! `channels`, `pool` (1 when absent), `lstm_gates` = `ifgo`, `padding` = `causal-left`, `crc32` of the data section);
 //! then the data. Every way a file can be wrong is a [`ModelError`], never a panic.
 
 use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::arch::{Architecture, TensorSpec, CHANNELS, WINDOW};
+use super::arch::{Architecture, TensorSpec, CHANNELS};
 use super::error::ModelError;
 
 /// The `format` a weight file names.
@@ -69,7 +70,7 @@ impl Weights {
         if field("format_version") != Some(FORMAT_VERSION) {
             return Err(ModelError::Header(format!("format_version {:?}, expected {FORMAT_VERSION:?}", field("format_version"))));
         }
-        for (k, v) in [("architecture", "thesis-cnn-lstm"), ("lstm_gates", "ifgo"), ("padding", "causal-left")] {
+        for (k, v) in [("lstm_gates", "ifgo"), ("padding", "causal-left")] {
             if field(k) != Some(v) {
                 return Err(ModelError::Header(format!("{k} {:?}, expected {v:?}", field(k))));
             }
@@ -78,13 +79,18 @@ impl Weights {
             field(k).and_then(|v| v.parse().ok()).ok_or_else(|| ModelError::Header(format!("{k} missing or not a number")))
         };
         let (window, channels, n_out) = (number("window")?, number("channels")?, number("n_out")?);
-        if window != WINDOW || channels != CHANNELS {
-            return Err(ModelError::Header(format!(
-                "window {window} × channels {channels}, the thesis network takes {WINDOW} × {CHANNELS}"
-            )));
-        }
-        if n_out == 0 || n_out > 1024 {
-            return Err(ModelError::Header(format!("n_out {n_out} is not plausible")));
+        // `pool` is absent from the thesis network's files (written before pooling existed).
+        let pool = if field("pool").is_some() { number("pool")? } else { 1 };
+        let arch = Architecture::cnn_lstm(window, channels, pool, n_out).ok_or_else(|| {
+            ModelError::Header(format!("window {window}, channels {channels}, pool {pool}, n_out {n_out}: not a usable network"))
+        })?;
+        match field("architecture") {
+            Some("thesis-cnn-lstm") if arch.is_thesis() => {}
+            Some("thesis-cnn-lstm") => {
+                return Err(ModelError::Header(format!("thesis-cnn-lstm with window {window}, channels {channels}, pool {pool}: the thesis network is 200 × {CHANNELS}, no pooling")))
+            }
+            Some("cnn-lstm") => {}
+            other => return Err(ModelError::Header(format!("architecture {other:?}, expected \"thesis-cnn-lstm\" or \"cnn-lstm\""))),
         }
         let data = &bytes[8 + n..];
         let crc = field("crc32").ok_or_else(|| ModelError::Header("crc32 missing".into()))?;
@@ -94,7 +100,6 @@ impl Weights {
         if found != crc {
             return Err(ModelError::Corrupted { expected: crc.to_string(), found });
         }
-        let arch = Architecture::thesis(n_out);
         let specs = arch.tensors();
         let mut tensors = Vec::with_capacity(specs.len());
         for spec in specs {

@@ -15,9 +15,10 @@
 //! once, when the method is built ([`NavSettings::validate`]); the command line, the WebAssembly
 //! options and the Rust API all build methods this way.
 //!
-//! Methods: [`handheld`] (step detection, step length, heading, Rho-Theta) and [`foot`]
-//! (zero-velocity-aided integration of a shoe-mounted IMU). The learned and fused methods join
-//! [`NavSettings`] as further variants.
+//! Methods: [`handheld`] (step detection, step length, heading, Rho-Theta), [`foot`]
+//! (zero-velocity-aided integration of a shoe-mounted IMU) and [`learned`] (a trained model
+//! run per window: `dl-heading`, `dl-velocity`; built with [`Navigator::with_model`]). The fused
+//! method joins [`NavSettings`] as a further variant.
 //!
 //! ```
 //! use inertial_nav::nav::{NavSettings, Navigate, Navigator};
@@ -33,15 +34,19 @@
 pub mod foot;
 mod foot_log;
 pub mod handheld;
+pub mod learned;
 mod replay;
 
 pub use foot::{FootSettings, FootTracker};
 pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
+pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
 pub use replay::{Replay, ReplaySummary};
 
 pub use crate::hygiene::{Rejection, RejectionCounts};
+use crate::model::learned::LearnedModel;
 use crate::position::Trajectory;
 use crate::sample::Sample;
+use std::sync::Arc;
 use crate::settings::SettingsError;
 use serde::Serialize;
 
@@ -153,6 +158,9 @@ pub enum NavSettings {
     Handheld(HandheldSettings),
     /// IMU on the shoe: [`foot`].
     Foot(FootSettings),
+    /// Phone carried by hand, a trained model per window: [`learned`] (needs the model:
+    /// [`Navigator::with_model`]).
+    Learned(LearnedSettings),
 }
 
 impl Default for NavSettings {
@@ -167,13 +175,14 @@ impl NavSettings {
         match self {
             NavSettings::Handheld(s) => s.validate(),
             NavSettings::Foot(s) => s.validate(),
+            NavSettings::Learned(s) => s.validate(),
         }
     }
 
     /// Motion mode of the method.
     pub fn motion_mode(&self) -> MotionMode {
         match self {
-            NavSettings::Handheld(_) => MotionMode::Handheld,
+            NavSettings::Handheld(_) | NavSettings::Learned(_) => MotionMode::Handheld,
             NavSettings::Foot(_) => MotionMode::FootMounted,
         }
     }
@@ -194,6 +203,7 @@ fn validate_capacity(n: usize) -> Result<(), SettingsError> {
 enum Method {
     Handheld(Box<HandheldPdr>),
     Foot(Box<FootTracker>),
+    Learned(Box<LearnedNav>),
 }
 
 /// A navigation method built from [`NavSettings`]: the one type clients drive (the CLI, the
@@ -205,13 +215,35 @@ pub struct Navigator {
 }
 
 impl Navigator {
-    /// Builds the method; settings outside their rules are refused with the rule they break.
+    /// Builds the method; settings outside their rules are refused with the rule they break. A
+    /// learned method needs its model: [`Self::with_model`].
     pub fn new(settings: &NavSettings) -> Result<Self, SettingsError> {
         let method = match settings {
             NavSettings::Handheld(s) => Method::Handheld(Box::new(HandheldPdr::new(*s)?)),
             NavSettings::Foot(s) => Method::Foot(Box::new(FootTracker::new(*s)?)),
+            NavSettings::Learned(s) => {
+                s.validate()?;
+                return Err(SettingsError::new("model", "none", "a learned method needs a model (Navigator::with_model)"));
+            }
         };
         Ok(Self { settings: *settings, method })
+    }
+
+    /// Builds the method, with `model` for a learned one (ignored by the others); refused when a
+    /// setting breaks its rule or the model's output is not the method's.
+    pub fn with_model(settings: &NavSettings, model: Option<Arc<LearnedModel>>) -> Result<Self, SettingsError> {
+        match (settings, model) {
+            (NavSettings::Learned(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Learned(Box::new(LearnedNav::new(*s, m)?)) }),
+            _ => Self::new(settings),
+        }
+    }
+
+    /// The learned method, when this is one.
+    pub fn learned(&self) -> Option<&LearnedNav> {
+        match &self.method {
+            Method::Learned(l) => Some(l),
+            _ => None,
+        }
     }
 
     /// Settings in use.
@@ -219,10 +251,12 @@ impl Navigator {
         &self.settings
     }
 
-    /// The handheld method, when this is one (its stages, for diagnostics).
+    /// The handheld pipeline, when this is one or a learned method runs on one (its stages,
+    /// for diagnostics).
     pub fn handheld(&self) -> Option<&HandheldPdr> {
         match &self.method {
             Method::Handheld(h) => Some(h),
+            Method::Learned(l) => Some(l.handheld()),
             Method::Foot(_) => None,
         }
     }
@@ -231,7 +265,7 @@ impl Navigator {
     pub fn foot(&self) -> Option<&FootTracker> {
         match &self.method {
             Method::Foot(f) => Some(f),
-            Method::Handheld(_) => None,
+            _ => None,
         }
     }
 
@@ -239,6 +273,7 @@ impl Navigator {
         match &self.method {
             Method::Handheld(h) => h.as_ref(),
             Method::Foot(f) => f.as_ref(),
+            Method::Learned(l) => l.as_ref(),
         }
     }
 }
@@ -256,6 +291,7 @@ impl Navigate for Navigator {
         match &mut self.method {
             Method::Handheld(h) => h.push(sample),
             Method::Foot(f) => f.push(sample),
+            Method::Learned(l) => l.push(sample),
         }
     }
 

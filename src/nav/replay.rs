@@ -53,9 +53,14 @@ impl Replay {
     pub fn run_with(
         recording: &Recording,
         settings: &NavSettings,
-        mut observe: impl FnMut(&Navigator, &Sample),
+        observe: impl FnMut(&Navigator, &Sample),
     ) -> Result<Self, SettingsError> {
-        let mut navigator = Navigator::new(settings)?;
+        Ok(Self::run_navigator(recording, Navigator::new(settings)?, observe))
+    }
+
+    /// Runs `recording` through `navigator` (built by the caller, e.g. with a model:
+    /// [`Navigator::with_model`]), calling `observe` after every sample.
+    pub fn run_navigator(recording: &Recording, mut navigator: Navigator, mut observe: impl FnMut(&Navigator, &Sample)) -> Self {
         let mut steps = Vec::new();
         for s in &recording.samples {
             if let Ok(Some(NavEvent::Step(ev))) = navigator.push(s) {
@@ -64,7 +69,7 @@ impl Replay {
             observe(&navigator, s);
         }
         let (start_t_s, end_t_s) = recording.time_span_s().unwrap_or((0.0, 0.0));
-        Ok(Self { navigator, steps, start_t_s, end_t_s })
+        Self { navigator, steps, start_t_s, end_t_s }
     }
 
     /// Summary numbers.

@@ -56,6 +56,13 @@ impl MedianFilter {
         self.median()
     }
 
+    /// Forgets every input (after a dropout); keeps the buffers, allocates nothing.
+    pub fn clear(&mut self) {
+        self.ring.clear();
+        self.sorted.clear();
+        self.next = 0;
+    }
+
     /// Median of the current window, `None` before the first input.
     pub fn median(&self) -> Option<f64> {
         let n = self.sorted.len();

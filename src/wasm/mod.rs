@@ -18,7 +18,7 @@ pub use navigator::Navigator;
 pub use replay::{replay_log, replay_synthetic, Replay};
 
 use crate::attitude::MadgwickVariant;
-use crate::nav::{FootSettings, HandheldSettings, NavSettings};
+use crate::nav::{FootSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
 use crate::steps::StepMethod;
 use wasm_bindgen::prelude::*;
 
@@ -38,10 +38,21 @@ enum Mode {
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 struct Options {
     mode: Option<Mode>,
+    method: Option<MethodName>,
     step_length_m: Option<f64>,
     variant: Option<Variant>,
     beta: Option<f64>,
     step_detector: Option<Detector>,
+}
+
+/// Handheld method (option `method`): `pdr`, or a learned one (which needs its model:
+/// `Navigator.withModel`).
+#[derive(serde::Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum MethodName {
+    Pdr,
+    DlHeading,
+    DlVelocity,
 }
 
 #[derive(serde::Deserialize, Clone, Copy)]
@@ -70,7 +81,7 @@ fn nav_settings(options: JsValue) -> Result<NavSettings, JsError> {
     };
     let settings = match o.mode.unwrap_or_default() {
         Mode::Foot => {
-            let handheld_only = [("stepLengthM", o.step_length_m.is_some()), ("variant", o.variant.is_some()), ("beta", o.beta.is_some()), ("stepDetector", o.step_detector.is_some())];
+            let handheld_only = [("method", o.method.is_some()), ("stepLengthM", o.step_length_m.is_some()), ("variant", o.variant.is_some()), ("beta", o.beta.is_some()), ("stepDetector", o.step_detector.is_some())];
             if let Some((name, _)) = handheld_only.iter().find(|(_, given)| *given) {
                 return Err(JsError::new(&format!("options: {name} applies to mode 'handheld', not 'foot'")));
             }
@@ -96,7 +107,11 @@ fn nav_settings(options: JsValue) -> Result<NavSettings, JsError> {
                     Detector::Windowed => StepMethod::Windowed,
                 };
             }
-            NavSettings::Handheld(s)
+            match o.method {
+                None | Some(MethodName::Pdr) => NavSettings::Handheld(s),
+                Some(MethodName::DlHeading) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlHeading) }),
+                Some(MethodName::DlVelocity) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlVelocity) }),
+            }
         }
     };
     settings.validate().map_err(|e| JsError::new(&format!("options: {e}")))?;
@@ -106,4 +121,39 @@ fn nav_settings(options: JsValue) -> Result<NavSettings, JsError> {
 /// Serialises to a plain JS object (maps as objects, not `Map`s).
 fn to_js<T: serde::Serialize>(v: &T) -> JsValue {
     v.serialize(&serde_wasm_bindgen::Serializer::json_compatible()).unwrap_or(JsValue::NULL)
+}
+
+/// A core navigator running the learned method of the model `weights` + `metadata`, with
+/// `options` (`method` defaults to the model's and must agree with it).
+fn learned_navigator(options: JsValue, weights: &[u8], metadata: &str) -> Result<crate::nav::Navigator, JsError> {
+    use crate::model::learned::LearnedModel;
+    use crate::model::metadata::OutputSemantics;
+    let model = LearnedModel::load(weights, metadata).map_err(|e| JsError::new(&e.to_string()))?;
+    let method = match model.semantics() {
+        OutputSemantics::HeadingCosSin => LearnedMethod::DlHeading,
+        OutputSemantics::VelocityYawFrame => LearnedMethod::DlVelocity,
+        OutputSemantics::None => return Err(JsError::new("model: its output has no navigation meaning (output.semantics)")),
+    };
+    let settings = match nav_settings(options)? {
+        NavSettings::Handheld(h) => LearnedSettings { handheld: h, ..LearnedSettings::new(method) },
+        NavSettings::Learned(l) if l.method == method => l,
+        NavSettings::Learned(l) => return Err(JsError::new(&format!("options: method {} but the model is for {}", l.method.name(), method.name()))),
+        NavSettings::Foot(_) => return Err(JsError::new("options: a learned method is handheld, not mode 'foot'")),
+    };
+    crate::nav::Navigator::with_model(&NavSettings::Learned(settings), Some(std::sync::Arc::new(model))).map_err(|e| JsError::new(&format!("options: {e}")))
+}
+
+/// The navigator for `options`, or for a learned model when `weights` and `metadata` are given.
+fn navigator_for(options: JsValue, weights: Option<Vec<u8>>, metadata: Option<String>) -> Result<crate::nav::Navigator, JsError> {
+    match (weights, metadata) {
+        (Some(w), Some(m)) => learned_navigator(options, &w, &m),
+        (None, None) => {
+            let settings = nav_settings(options)?;
+            if matches!(settings, NavSettings::Learned(_)) {
+                return Err(JsError::new("options: a learned method needs its model (weights and metadata)"));
+            }
+            crate::nav::Navigator::new(&settings).map_err(|e| JsError::new(&format!("options: {e}")))
+        }
+        _ => Err(JsError::new("model: give both the weights and the metadata")),
+    }
 }

@@ -3,6 +3,7 @@
 
 use super::renderer::draw_scene;
 use super::{nav_settings, to_js};
+use super::learned_navigator;
 use crate::nav::{NavEvent, NavSettings, Navigate, Navigator as CoreNavigator};
 use crate::sample::{AccelSample, GyroSample, MagSample, Sample};
 use crate::w3c::{Acceleration, DeviceMotion, DeviceOrientation, RotationRate};
@@ -12,6 +13,9 @@ use web_sys::HtmlCanvasElement;
 
 impl Navigator {
     fn from_settings(settings: NavSettings) -> Result<Navigator, JsError> {
+        if matches!(settings, NavSettings::Learned(_)) {
+            return Err(JsError::new("options: a learned method needs its model: Navigator.withModel(options, weights, metadata)"));
+        }
         let nav = CoreNavigator::new(&settings).map_err(|e| JsError::new(&format!("options: {e}")))?;
         Ok(Navigator { nav, on_step: None })
     }
@@ -39,12 +43,24 @@ impl Navigator {
     }
 
     /// A navigator with options (all optional; unknown keys are an error):
-    /// `{ mode: "handheld" | "foot", stepLengthM: 0.68, variant: "marg" | "imu", beta: 0.1,
-    /// stepDetector: "thesis" | "windowed" }` (the last four for `handheld` only). Values are
+    /// `{ mode: "handheld" | "foot", method: "pdr" | "dl-velocity" | "dl-heading", stepLengthM:
+    /// 0.68, variant: "marg" | "imu", beta: 0.1, stepDetector: "thesis" | "windowed" }` (all but
+    /// `mode` for `handheld` only; a learned `method` needs its model: [`Self::with_model`]). Values are
     /// checked by the core's settings rules; throws on invalid options, and nothing is created then.
     #[wasm_bindgen(js_name = withOptions)]
     pub fn with_options(options: JsValue) -> Result<Navigator, JsError> {
         Self::from_settings(nav_settings(options)?)
+    }
+
+    /// A navigator running a learned method on a model: `weights` (the `.safetensors` file's
+    /// bytes) and `metadata` (its JSON text), both shipped in the package's `models/`
+    /// (`dl-velocity`: accelerometer and gyroscope, what `devicemotion` gives). `options` as in
+    /// [`Self::with_options`]; `method` defaults to the model's (`dl-velocity` or
+    /// `dl-heading`) and must agree with it. Throws on a truncated, corrupted or mismatched model
+    /// (the message names the fault); nothing is created then, and the PDR methods are unaffected.
+    #[wasm_bindgen(js_name = withModel)]
+    pub fn with_model(options: JsValue, weights: &[u8], metadata: &str) -> Result<Navigator, JsError> {
+        Ok(Navigator { nav: learned_navigator(options, weights, metadata)?, on_step: None })
     }
 
     /// Calls `callback(step)` on every detected step, with

@@ -2,10 +2,10 @@
 //! and animation.
 
 use super::renderer::draw_scene;
-use super::{nav_settings, to_js};
+use super::{navigator_for, to_js};
 use crate::eval::evaluate_start_pose;
 use crate::io::{read_log, ReaderSettings};
-use crate::nav::{NavSettings, Navigate, Replay as CoreReplay, ReplaySummary};
+use crate::nav::{Navigate, Replay as CoreReplay, ReplaySummary};
 use wasm_bindgen::prelude::*;
 use web_sys::HtmlCanvasElement;
 
@@ -19,8 +19,8 @@ pub struct Replay {
 }
 
 impl Replay {
-    fn new(rec: &crate::sample::Recording, settings: &NavSettings) -> Result<Replay, JsError> {
-        let replay = CoreReplay::run(rec, settings).map_err(|e| JsError::new(&format!("options: {e}")))?;
+    fn new(rec: &crate::sample::Recording, navigator: crate::nav::Navigator) -> Result<Replay, JsError> {
+        let replay = CoreReplay::run_navigator(rec, navigator, |_, _| {});
         let lms = rec.landmarks();
         let trajectory = replay.navigator.trajectory();
         let (path, landmarks) = match evaluate_start_pose(trajectory, &lms) {
@@ -63,18 +63,22 @@ impl Replay {
     }
 }
 
-/// Replays the embedded synthetic walk.
+/// Replays the embedded synthetic walk with `options` (as `Navigator.withOptions`; omitted: the
+/// defaults), or with a learned model when `weights` and `metadata` are given (as
+/// `Navigator.withModel`).
 #[wasm_bindgen(js_name = replaySynthetic)]
-pub fn replay_synthetic() -> Result<Replay, JsError> {
-    Replay::new(&crate::synthetic::default_walk().recording, &NavSettings::default())
+pub fn replay_synthetic(options: JsValue, weights: Option<Vec<u8>>, metadata: Option<String>) -> Result<Replay, JsError> {
+    let nav = navigator_for(options, weights, metadata)?;
+    Replay::new(&crate::synthetic::default_walk().recording, nav)
 }
 
 /// Reads a log (GetSensorData text or gzip, x-io CSV) and replays it with `options` (as
-/// `Navigator.withOptions`; omitted: the defaults). Throws `Error("line N: …")` on malformed
-/// input and `Error("options: …")` on invalid options.
+/// `Navigator.withOptions`; omitted: the defaults), or with a learned model when `weights` and
+/// `metadata` are given. Throws `Error("line N: …")` on malformed input, `Error("options: …")`
+/// on invalid options and `Error("weights …")`/`Error("model metadata: …")` on a bad model.
 #[wasm_bindgen(js_name = replayLog)]
-pub fn replay_log(bytes: &[u8], _name: &str, options: JsValue) -> Result<Replay, JsError> {
-    let settings = nav_settings(options)?;
+pub fn replay_log(bytes: &[u8], _name: &str, options: JsValue, weights: Option<Vec<u8>>, metadata: Option<String>) -> Result<Replay, JsError> {
+    let nav = navigator_for(options, weights, metadata)?;
     let rec = read_log(bytes, &ReaderSettings::default()).map_err(|e| JsError::new(&e.to_string()))?;
-    Replay::new(&rec, &settings)
+    Replay::new(&rec, nav)
 }

@@ -4,14 +4,31 @@ use inertial_nav::model::error::ModelError;
 use inertial_nav::model::network::Network;
 use inertial_nav::model::weights::Weights;
 
-/// The shipped weight file (an UNTRAINED PARITY FIXTURE), its metadata, and onnxruntime's outputs.
+/// The untrained parity fixture's weight file, its metadata, and onnxruntime's outputs.
 const WEIGHTS: &[u8] = include_bytes!("../../models/thesis-untrained.safetensors");
 const METADATA: &str = include_str!("../../models/thesis-untrained.json");
 const FIXTURE: &str = include_str!("../fixtures/model_parity.json");
 
-/// One case of the fixture: its name, the input window (time-major), onnxruntime's outputs.
-fn parity_cases() -> Vec<(String, Vec<f32>, Vec<f32>)> {
-    let v: serde_json::Value = serde_json::from_str(FIXTURE).unwrap();
+/// Every model in `models/` with its fixture: (name, weights, metadata, onnxruntime's outputs).
+const MODELS: [(&str, &[u8], &str, &str); 3] = [
+    ("thesis-untrained", WEIGHTS, METADATA, FIXTURE),
+    (
+        "dl-velocity",
+        include_bytes!("../../models/dl-velocity.safetensors"),
+        include_str!("../../models/dl-velocity.json"),
+        include_str!("../fixtures/dl-velocity_parity.json"),
+    ),
+    (
+        "dl-heading",
+        include_bytes!("../../models/dl-heading.safetensors"),
+        include_str!("../../models/dl-heading.json"),
+        include_str!("../fixtures/dl-heading_parity.json"),
+    ),
+];
+
+/// One case of a fixture: its name, the input window (time-major), onnxruntime's outputs.
+fn parity_cases(fixture: &str) -> Vec<(String, Vec<f32>, Vec<f32>)> {
+    let v: serde_json::Value = serde_json::from_str(fixture).unwrap();
     v["cases"]
         .as_array()
         .unwrap()
@@ -26,23 +43,53 @@ fn parity_cases() -> Vec<(String, Vec<f32>, Vec<f32>)> {
         .collect()
 }
 
-/// tract's outputs on the shipped weight file equal onnxruntime's on the ONNX file to 1e-4;
-/// returns the largest difference.
+/// tract's outputs on every shipped weight file equal onnxruntime's on the ONNX file it was
+/// converted from to 1e-4; returns the largest difference.
 pub fn model_parity() -> f32 {
-    let net = Network::load(WEIGHTS, Some(METADATA)).unwrap();
-    assert_eq!(net.n_out(), 2);
-    let cases = parity_cases();
-    assert_eq!(cases.len(), 3);
     let mut worst = 0f32;
-    for (name, input, expected) in cases {
-        let got = net.run(&input).unwrap();
-        for (g, e) in got.iter().zip(&expected) {
-            let d = (g - e).abs();
-            assert!(d <= 1e-4, "{name}: tract {got:?}, onnxruntime {expected:?}");
-            worst = worst.max(d);
+    for (model, weights, metadata, fixture) in MODELS {
+        let net = Network::load(weights, Some(metadata)).unwrap();
+        assert_eq!(net.n_out(), 2);
+        let cases = parity_cases(fixture);
+        assert_eq!(cases.len(), 3);
+        for (name, input, expected) in cases {
+            let got = net.run(&input).unwrap();
+            for (g, e) in got.iter().zip(&expected) {
+                let d = (g - e).abs();
+                assert!(d <= 1e-4, "{model} {name}: tract {got:?}, onnxruntime {expected:?}");
+                worst = worst.max(d);
+            }
         }
     }
     worst
+}
+
+/// The trained models load as navigation methods; their metadata must match them.
+pub fn shipped_models_load() {
+    use inertial_nav::model::learned::LearnedModel;
+    use inertial_nav::model::metadata::OutputSemantics;
+    let velocity = LearnedModel::load(MODELS[1].1, MODELS[1].2).unwrap();
+    assert_eq!(velocity.semantics(), OutputSemantics::VelocityYawFrame);
+    assert!(!velocity.needs_magnetometer(), "the shipped default needs only what a browser has");
+    let heading = LearnedModel::load(MODELS[2].1, MODELS[2].2).unwrap();
+    assert_eq!(heading.semantics(), OutputSemantics::HeadingCosSin);
+    // Metadata of one model with the weights of the other: refused at load time.
+    assert!(LearnedModel::load(MODELS[1].1, MODELS[2].2).is_err());
+    assert!(LearnedModel::load(MODELS[2].1, MODELS[1].2).is_err());
+    // Window, channels, rate or median that the network cannot take: refused.
+    let meta: serde_json::Value = serde_json::from_str(MODELS[1].2).unwrap();
+    for (key, v) in [("window", serde_json::json!(100)), ("rate_hz", serde_json::json!(0.0)), ("stride", serde_json::json!(0))] {
+        let mut m = meta.clone();
+        m[key] = v;
+        let e = LearnedModel::load(MODELS[1].1, &m.to_string()).unwrap_err();
+        assert!(matches!(e, ModelError::Metadata(_)), "{key}: {e}");
+    }
+    let mut m = meta.clone();
+    m["channels"] = serde_json::json!(["acc_x", "acc_y", "acc_z", "gyro_x", "gyro_y", "mag_z"]);
+    assert!(LearnedModel::load(MODELS[1].1, &m.to_string()).is_err(), "channel order");
+    let mut m = meta.clone();
+    m["preprocessing"]["median_filter"]["kernel"] = serde_json::json!(4);
+    assert!(LearnedModel::load(MODELS[1].1, &m.to_string()).is_err(), "even median");
 }
 
 /// A truncated, corrupted or mismatched model is a clear error at load time, never a panic.

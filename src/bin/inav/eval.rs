@@ -10,7 +10,8 @@ use inertial_nav::eval::foot::foot_trial;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, EvalReport, Method, MethodOutcome, StepCounts};
 use inertial_nav::eval::steps::eval_oxford;
 use inertial_nav::eval::EvalError;
-use inertial_nav::nav::HandheldSettings;
+use crate::models;
+use inertial_nav::nav::{HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
 use inertial_nav::sample::LogKind;
 use inertial_nav::svg::TrajectoryFigure;
 use std::path::{Path, PathBuf};
@@ -41,9 +42,27 @@ pub struct EvalArgs {
     /// Sample rate for logs with no time column, Hz.
     #[arg(long, value_name = "HZ")]
     rate: Option<f64>,
+    /// Add a learned method with its shipped model: `dl-heading` (the thesis's model, trained
+    /// on all 40 IPIN walks), `dl-velocity` (the generalising model). Repeatable.
+    #[arg(long, value_enum, value_name = "METHOD")]
+    method: Vec<LearnedArg>,
+    /// Add the learned method of this model file (metadata JSON, its weight file beside it; its
+    /// output decides the method, e.g. a cross-validation fold's model). Repeatable.
+    #[arg(long, value_name = "FILE.json")]
+    model: Vec<PathBuf>,
+    /// Score only these methods (comma-separated names, e.g. `pdr,dl-velocity`).
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    only: Vec<String>,
     /// `--stride`, `--calibrate-on`, `--body-height`.
     #[command(flatten)]
     stride: EvalStrideArgs,
+}
+
+/// `--method`: a learned method.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum LearnedArg {
+    DlHeading,
+    DlVelocity,
 }
 
 // The value enums' variants have no doc comments: clap would print them as per-value help and
@@ -98,6 +117,30 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     };
     let mut methods = default_methods();
     methods.extend(eval_methods(&args.stride, args.rate)?);
+    let mut learned = Vec::new();
+    for m in &args.method {
+        let method = match m {
+            LearnedArg::DlHeading => LearnedMethod::DlHeading,
+            LearnedArg::DlVelocity => LearnedMethod::DlVelocity,
+        };
+        learned.push((method, models::shipped(method)?));
+    }
+    for path in &args.model {
+        learned.push(models::load(path)?);
+    }
+    for (method, model) in learned {
+        if methods.iter().any(|m| m.name == method.name()) {
+            return Err(format!("{} given twice (one model per learned method and run)", method.name()));
+        }
+        methods.push(Method { name: method.name(), settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model) });
+    }
+    if !args.only.is_empty() {
+        if let Some(n) = args.only.iter().find(|n| !methods.iter().any(|m| m.name == n.as_str())) {
+            let names: Vec<&str> = methods.iter().map(|m| m.name).collect();
+            return Err(format!("--only {n}: no such method (methods: {})", names.join(", ")));
+        }
+        methods.retain(|m| args.only.iter().any(|n| n == m.name));
+    }
     let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), args.rate)?;
     let foot = foot_files
         .iter()
@@ -206,6 +249,9 @@ fn print_text(report: &EvalReport) -> Result<(), String> {
         }
         if let Some(p) = r.phone_heading_rms_deg {
             print!(" | vs phone RMS {p:.1}°");
+        }
+        if let Some(d) = r.distance {
+            print!(" | distance ratio p50 {:.3}, mean |error| {:.1} %", d.p50_ratio, d.mean_abs_error_pct);
         }
         println!();
     }

@@ -14,6 +14,10 @@ mod foot;
 #[cfg(not(target_arch = "wasm32"))]
 mod load;
 #[cfg(not(target_arch = "wasm32"))]
+mod experiment;
+#[cfg(not(target_arch = "wasm32"))]
+mod models;
+#[cfg(not(target_arch = "wasm32"))]
 mod output;
 #[cfg(not(target_arch = "wasm32"))]
 mod replay;
@@ -56,6 +60,9 @@ enum Command {
     /// Build a learning data set for one experiment of the split file: windows with labels
     /// (train/val/test .npy) and a manifest, standardised with statistics from train only.
     Dataset(dataset::DatasetArgs),
+    /// Score the learned methods' experiments: each test walk with its own fold's models,
+    /// pooled beside `pdr`.
+    Experiment(experiment::ExperimentArgs),
 }
 
 /// Runs the subcommand; an error is printed as `inav: error: ...` with exit code 1 (clap's own
@@ -72,6 +79,7 @@ fn main() {
         Command::Attitude(args) => attitude::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Dataset(args) => dataset::run(args),
+        Command::Experiment(args) => experiment::run(args),
     };
     if let Err(e) = result {
         eprintln!("inav: error: {e}");

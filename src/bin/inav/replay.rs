@@ -5,7 +5,8 @@ use crate::output::{json, write_trajectory_svg};
 use crate::stride::{apply_replay, ReplayStrideArgs};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::evaluate_start_pose;
-use inertial_nav::nav::{FootSettings, HandheldSettings, NavSettings, Navigate, Replay};
+use crate::models;
+use inertial_nav::nav::{FootSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator, Replay};
 use inertial_nav::svg::TrajectoryFigure;
 use inertial_nav::synthetic;
 use std::path::PathBuf;
@@ -34,9 +35,26 @@ pub struct ReplayArgs {
     /// the shoe, zero-velocity updates; the step-length options do not apply).
     #[arg(long, value_enum, default_value_t = Mode::Handheld)]
     mode: Mode,
+    /// Handheld method: `pdr` (steps, step length, heading), `dl-heading` (the thesis's model:
+    /// the heading per window, PDR step lengths; needs the magnetometer) or `dl-velocity` (the
+    /// generalising model: the walking velocity per window).
+    #[arg(long, value_enum, default_value_t = MethodArg::Pdr)]
+    method: MethodArg,
+    /// Model file (metadata JSON, its weight file beside it) for the learned method, instead of
+    /// the shipped one; its output decides the method.
+    #[arg(long, value_name = "FILE.json")]
+    model: Option<PathBuf>,
     /// `--stride`, `--stride-k`, `--body-height`, `--calibrate-distance`.
     #[command(flatten)]
     stride: ReplayStrideArgs,
+}
+
+/// `--method`.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum MethodArg {
+    Pdr,
+    DlHeading,
+    DlVelocity,
 }
 
 /// `--mode`.
@@ -73,7 +91,22 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             NavSettings::Handheld(settings)
         }
     };
-    let replay = Replay::run(&rec, &settings).map_err(|e| e.to_string())?;
+    let learned = match (args.mode, args.method, &args.model) {
+        (Mode::Foot, MethodArg::Pdr, None) => None,
+        (Mode::Foot, _, _) => return Err("--method and --model are handheld methods (not with --mode foot)".into()),
+        (_, _, Some(path)) => Some(models::load(path)?),
+        (_, MethodArg::Pdr, None) => None,
+        (_, MethodArg::DlHeading, None) => Some((LearnedMethod::DlHeading, models::shipped(LearnedMethod::DlHeading)?)),
+        (_, MethodArg::DlVelocity, None) => Some((LearnedMethod::DlVelocity, models::shipped(LearnedMethod::DlVelocity)?)),
+    };
+    let (settings, model) = match (settings, learned) {
+        (NavSettings::Handheld(h), Some((method, model))) => {
+            (NavSettings::Learned(LearnedSettings { handheld: h, ..LearnedSettings::new(method) }), Some(model))
+        }
+        (s, _) => (s, None),
+    };
+    let navigator = Navigator::with_model(&settings, model).map_err(|e| e.to_string())?;
+    let replay = Replay::run_navigator(&rec, navigator, |_, _| {});
     let s = replay.summary();
     if args.json {
         println!("{}", json(&s)?);

@@ -79,5 +79,5 @@ pub fn eval_methods(args: &EvalStrideArgs, rate: Option<f64>) -> Result<Vec<Meth
     for m in &methods {
         eprintln!("{}: K = {:.4}", m.name, m.settings.stride.k());
     }
-    Ok(methods.into_iter().map(|m| Method { name: m.name, settings: NavSettings::Handheld(m.settings) }).collect())
+    Ok(methods.into_iter().map(|m| Method { name: m.name, settings: NavSettings::Handheld(m.settings), model: None }).collect())
 }

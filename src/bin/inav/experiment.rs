@@ -1,0 +1,110 @@
+//! `inav experiment`: the learned methods' experiments of the split file, each test walk scored
+//! with the models of its own fold (a model never sees the walks it is scored on), pooled into
+//! one report beside `pdr`, with the pooled landmark-error CDF.
+use crate::load::{load, load_split};
+use crate::models;
+use crate::output::write_cdf_svg;
+use clap::{Args, ValueEnum};
+use inertial_nav::eval::landmarks::Protocol;
+use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, Method};
+use inertial_nav::eval::EvalError;
+use inertial_nav::nav::{LearnedSettings, NavSettings};
+use std::path::PathBuf;
+
+/// Arguments of `inav experiment`.
+#[derive(Args)]
+pub struct ExperimentArgs {
+    /// The split file (training/split.json).
+    #[arg(long, value_name = "FILE")]
+    split: PathBuf,
+    /// Experiments (folds) to pool, comma-separated: e.g. `b1,b2,b3,b4,b5` (held-out routes),
+    /// `a`, `c`.
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', required = true)]
+    folds: Vec<String>,
+    /// Folder of the trained models: `<fold>-velocity.json` and `<fold>-heading.json`
+    /// (training/folds.sh writes them).
+    #[arg(long, value_name = "DIR")]
+    models: PathBuf,
+    /// Folder the split's file names are relative to (default: the split file's `root`).
+    #[arg(long, value_name = "DIR")]
+    data: Option<PathBuf>,
+    /// Landmark protocol.
+    #[arg(long, value_enum, default_value_t = ProtocolName::StartPose)]
+    protocol: ProtocolName,
+    /// Magnetic declination at the site, degrees east (IPIN 2023: +4.0), for `start-position`.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_negative_numbers = true)]
+    declination: f64,
+    /// Write the pooled landmark-error CDF as SVG to this file.
+    #[arg(long, value_name = "OUT.svg")]
+    svg: Option<PathBuf>,
+    /// Print one JSON object (the `inav eval --json` schema).
+    #[arg(long)]
+    json: bool,
+}
+
+/// `--protocol`.
+#[derive(Clone, Copy, ValueEnum)]
+enum ProtocolName {
+    StartPose,
+    StartPosition,
+}
+
+/// Runs `inav experiment`.
+pub fn run(args: ExperimentArgs) -> Result<(), String> {
+    let split = load_split(&args.split)?;
+    let root = match &args.data {
+        Some(d) => d.clone(),
+        None => args.split.parent().unwrap_or(std::path::Path::new(".")).join(&split.root),
+    };
+    let proto = match args.protocol {
+        ProtocolName::StartPose => Protocol::StartPose,
+        ProtocolName::StartPosition => Protocol::StartPosition { declination_rad: args.declination.to_radians() },
+    };
+    let base: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "pdr-imu").collect();
+    let mut trials = Vec::new();
+    for fold in &args.folds {
+        let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;
+        let mut methods = base.clone();
+        for target in ["heading", "velocity"] {
+            let (method, model) = models::load(&args.models.join(format!("{fold}-{target}.json")))?;
+            methods.push(Method { name: method.name(), settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model) });
+        }
+        for f in &exp.test {
+            let path = root.join(f);
+            let res = load(&path, None).map_err(EvalError::from).and_then(|rec| evaluate_recording_with(&rec, &methods, proto));
+            eprintln!("{fold}: {f}{}", if res.is_ok() { "" } else { " (not scored)" });
+            trials.push((f.clone(), res));
+        }
+    }
+    let mut cdf: Vec<(String, Vec<f64>)> = Vec::new();
+    for (_, res) in &trials {
+        for o in res.iter().flatten() {
+            let e = o.landmarks.errors.iter().map(|e| e.error_m);
+            match cdf.iter_mut().find(|(n, _)| n == o.name) {
+                Some((_, v)) => v.extend(e),
+                None => cdf.push((o.name.to_string(), e.collect())),
+            }
+        }
+    }
+    let report = build_report(proto.name(), trials, Vec::new(), Vec::new());
+    if let Some(out) = &args.svg {
+        let title = format!("landmark error CDF, experiment {}, protocol {}", args.folds.join("+"), proto.name());
+        write_cdf_svg(out, &title, &cdf)?;
+    }
+    if args.json {
+        println!("{}", report.to_json_pretty());
+        return Ok(());
+    }
+    println!("| method | landmarks | p50 m | p75 m | p90 m | heading p50° | p75° | p90° | distance ratio p50 | mean abs distance error |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for (m, r) in &report.methods {
+        let s = &r.landmarks;
+        let h = r.heading_error_deg.map_or("-".to_string(), |h| format!("{:.1} | {:.1} | {:.1}", h.p50, h.p75, h.p90));
+        let h = if h == "-" { "- | - | -".to_string() } else { h };
+        let d = r.distance.map_or("- | -".to_string(), |d| format!("{:.3} | {:.1} %", d.p50_ratio, d.mean_abs_error_pct));
+        println!("| {m} | {} | {:.2} | {:.2} | {:.2} | {h} | {d} |", s.n, s.p50_m, s.p75_m, s.p90_m);
+    }
+    let failed = report.trials.iter().filter(|t| t.error.is_some()).count();
+    println!("\n{} walks scored, {failed} not scored", report.trials.len() - failed);
+    Ok(())
+}

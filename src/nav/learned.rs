@@ -1,0 +1,329 @@
+//! The learned methods: a trained CNN-LSTM ([`crate::model`]) run once per window over the live
+//! stream, beside the handheld pipeline that supplies the attitude and the steps.
+//!
+//! * **`dl-heading`** (the thesis's handheld task): the model gives the walking heading of each
+//!   window, `(cos θ, sin θ)` in its training data's frame (9 channels: it needs the
+//!   magnetometer); each step of the handheld step detector moves the position by the step
+//!   length along the latest predicted heading (Rho-Theta). Before the first window, the
+//!   attitude's heading.
+//! * **`dl-velocity`** (the generalising model): the model gives the mean walking velocity of
+//!   each window in the gravity-aligned frame whose yaw is the device's forward heading (6
+//!   channels: what a browser has). The velocity is turned into the navigation frame by the
+//!   attitude's forward heading averaged over the same window, and integrated: the displacement of
+//!   one stride of windows (1 s) is assigned to the stride centred on the window's centre, so the
+//!   trajectory's time stamps are right and the live position lags by half a window. The route's
+//!   direction is never an input or a target, so the model does not learn the route.
+//!
+//! Per sample: the handheld pipeline, the resampler and the window ring, all allocation-free;
+//! per window: one forward pass through tract.
+
+use std::sync::Arc;
+
+use super::handheld::{HandheldPdr, HandheldSettings, HeadingSource};
+use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
+use crate::hygiene::Rejection;
+use crate::model::learned::LearnedModel;
+use crate::model::metadata::OutputSemantics;
+use crate::model::stream::{WindowDiagnostics, WindowStream};
+use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
+use crate::sample::Sample;
+use crate::settings::SettingsError;
+use crate::signal::resample::{Resampler, ResamplerSettings};
+use serde::Serialize;
+
+/// Which learned method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LearnedMethod {
+    /// The thesis's model: heading per window, PDR step lengths.
+    DlHeading,
+    /// The generalising model: velocity per window in the attitude's yaw frame.
+    DlVelocity,
+}
+
+impl LearnedMethod {
+    /// The method's name (`dl-heading`, `dl-velocity`).
+    pub fn name(self) -> &'static str {
+        match self {
+            LearnedMethod::DlHeading => "dl-heading",
+            LearnedMethod::DlVelocity => "dl-velocity",
+        }
+    }
+
+    /// The output a model must have to run this method.
+    pub fn semantics(self) -> OutputSemantics {
+        match self {
+            LearnedMethod::DlHeading => OutputSemantics::HeadingCosSin,
+            LearnedMethod::DlVelocity => OutputSemantics::VelocityYawFrame,
+        }
+    }
+}
+
+/// Settings of a learned method.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LearnedSettings {
+    /// Which method; the model given must have its output ([`LearnedMethod::semantics`]).
+    pub method: LearnedMethod,
+    /// The handheld pipeline underneath: attitude (the velocity's frame), steps and step length
+    /// (`dl-heading`'s Rho-Theta), trajectory capacity. Default [`HandheldSettings::default`].
+    pub handheld: HandheldSettings,
+    /// Largest time a window's displacement is spread over, s: bounds what one window can add
+    /// after a restart. Default 2 s (one window).
+    pub max_window_dt_s: f64,
+    /// `dl-velocity`: a window in which the step detector found no step is a window of standing
+    /// still (velocity 0), whatever the model says. Default true: the model, trained on walks
+    /// whose standing phases are few, does not recognise standing in another building
+    /// (`docs/learned.md`); the step detector does.
+    pub step_gate: bool,
+}
+
+impl LearnedSettings {
+    /// Default settings of `method`.
+    pub fn new(method: LearnedMethod) -> Self {
+        LearnedSettings { method, handheld: HandheldSettings::default(), max_window_dt_s: 2.0, step_gate: true }
+    }
+
+    /// Checks every rule (the handheld settings', and `max_window_dt_s` in (0, 10] s).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        self.handheld.validate()?;
+        crate::settings::check_open_closed("max_window_dt_s", self.max_window_dt_s, 0.0, 10.0, "must be a time in (0, 10] s")
+    }
+}
+
+/// Counters of a learned method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct LearnedDiagnostics {
+    /// The window stream's counters (frames, windows, restarts).
+    pub windows: WindowDiagnostics,
+    /// Forward passes that failed (the window is skipped).
+    pub model_errors: u64,
+    /// Windows without an attitude yet (`dl-velocity`: skipped).
+    pub no_attitude: u64,
+    /// Windows without a step, taken as standing still (`dl-velocity` with `step_gate`).
+    pub gated: u64,
+}
+
+/// A learned method, streaming.
+#[derive(Debug, Clone)]
+pub struct LearnedNav {
+    settings: LearnedSettings,
+    model: Arc<LearnedModel>,
+    pdr: HandheldPdr,
+    resampler: Resampler,
+    stream: WindowStream,
+    input: Vec<f32>,
+    out: [f32; 2],
+    position: RhoTheta,
+    trajectory: Trajectory,
+    heading_rad: Option<f64>,
+    device_yaw_rad: Option<f64>,
+    last_point_s: Option<f64>,
+    last_length_m: f64,
+    last_step_s: f64,
+    steps: u64,
+    diagnostics: LearnedDiagnostics,
+}
+
+/// Why a learned method could not be built.
+pub fn model_mismatch(method: LearnedMethod, found: OutputSemantics) -> SettingsError {
+    let rule = match method {
+        LearnedMethod::DlHeading => "dl-heading needs a model whose output is heading-cos-sin",
+        LearnedMethod::DlVelocity => "dl-velocity needs a model whose output is velocity-yaw-frame",
+    };
+    SettingsError::new("model.output", format!("{found:?}"), rule)
+}
+
+impl LearnedNav {
+    /// A learned method at the origin running `model`; refused when the settings break a rule or
+    /// the model's output is not the method's.
+    pub fn new(settings: LearnedSettings, model: Arc<LearnedModel>) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        if model.semantics() != settings.method.semantics() {
+            return Err(model_mismatch(settings.method, model.semantics()));
+        }
+        let arch = *model.network().architecture();
+        let resampler = Resampler::new(ResamplerSettings {
+            rate_hz: model.metadata().rate_hz,
+            with_mag: model.needs_magnetometer(),
+            ..ResamplerSettings::default()
+        })
+        .map_err(|_| SettingsError::new("model.rate_hz", model.metadata().rate_hz, "the resampler refused the model's rate"))?;
+        Ok(LearnedNav {
+            settings,
+            pdr: HandheldPdr::new(settings.handheld)?,
+            resampler,
+            stream: model.window_stream(),
+            input: vec![0.0; arch.window * arch.in_channels],
+            out: [0.0; 2],
+            position: RhoTheta::new(0.0, 0.0),
+            trajectory: Trajectory::with_capacity(settings.handheld.trajectory_capacity),
+            heading_rad: None,
+            device_yaw_rad: None,
+            last_point_s: None,
+            last_length_m: 0.0,
+            last_step_s: f64::NEG_INFINITY,
+            steps: 0,
+            diagnostics: LearnedDiagnostics::default(),
+            model,
+        })
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &LearnedSettings {
+        &self.settings
+    }
+
+    /// The handheld pipeline underneath (attitude, steps).
+    pub fn handheld(&self) -> &HandheldPdr {
+        &self.pdr
+    }
+
+    /// The model.
+    pub fn model(&self) -> &LearnedModel {
+        &self.model
+    }
+
+    /// Counters of the windows and the model.
+    pub fn learned_diagnostics(&self) -> LearnedDiagnostics {
+        LearnedDiagnostics { windows: *self.stream.diagnostics(), ..self.diagnostics }
+    }
+
+    /// The device's forward heading now: the phone's orientation or the attitude filter's.
+    fn yaw_now(&self) -> Option<f64> {
+        match self.pdr.settings().heading_source {
+            HeadingSource::Device => self.device_yaw_rad,
+            HeadingSource::Filter => self.pdr.attitude().is_initialised().then(|| self.pdr.attitude().heading_rad()),
+        }
+    }
+
+    fn point(&mut self, t_s: f64) {
+        let (x_m, y_m) = self.position.position_m();
+        self.trajectory.push(TrajectoryPoint { t_s, x_m, y_m });
+        self.last_point_s = Some(t_s);
+    }
+
+    /// Feeds the resampler's frames through the window; runs the model on every window ready.
+    fn frames(&mut self) {
+        let mut values = [0.0f64; 9];
+        while let Some(f) = self.resampler.pop_frame() {
+            values[..3].copy_from_slice(f.accel_mps2.as_slice());
+            values[3..6].copy_from_slice(f.gyro_rps.as_slice());
+            if let Some(m) = f.mag_ut {
+                values[6..].copy_from_slice(m.as_slice());
+            }
+            let yaw = self.yaw_now().unwrap_or(f64::NAN);
+            if let Some(span) = self.stream.push_frame(f.t_s, &values, yaw) {
+                self.stream.copy_window(&mut self.input);
+                if self.model.network().run_into(&self.input, &mut self.out).is_err() {
+                    self.diagnostics.model_errors += 1;
+                    continue;
+                }
+                let (a, b) = (f64::from(self.out[0]), f64::from(self.out[1]));
+                match self.settings.method {
+                    LearnedMethod::DlHeading => {
+                        if a.hypot(b) > 1e-6 {
+                            self.heading_rad = Some(b.atan2(a));
+                        }
+                    }
+                    LearnedMethod::DlVelocity => self.integrate(span.start_s, span.end_s, a, b),
+                }
+            }
+        }
+    }
+
+    /// `dl-velocity`: the window's velocity `(forward, left)` into the navigation frame and onto
+    /// the trajectory.
+    fn integrate(&mut self, start_s: f64, end_s: f64, v_fwd: f64, v_left: f64) {
+        let Some(psi) = self.stream.aux_mean_rad() else {
+            self.diagnostics.no_attitude += 1;
+            return;
+        };
+        let period = 1.0 / self.model.metadata().rate_hz;
+        let window_s = end_s - start_s + period;
+        let stride_s = self.model.metadata().stride as f64 * period;
+        // The stride of time centred on the window's centre ends here.
+        let t_new = start_s + 0.5 * (window_s + stride_s);
+        let t_prev = self.last_point_s.unwrap_or(start_s).max(start_s);
+        let dt = (t_new - t_prev).clamp(0.0, self.settings.max_window_dt_s);
+        let (c, s) = (psi.cos(), psi.sin());
+        let (mut ve, mut vn) = (c * v_fwd - s * v_left, s * v_fwd + c * v_left);
+        if self.settings.step_gate && self.last_step_s < start_s {
+            self.diagnostics.gated += 1;
+            (ve, vn) = (0.0, 0.0);
+        }
+        if self.trajectory.is_empty() {
+            self.point(t_prev);
+        }
+        let speed = ve.hypot(vn);
+        self.position.step(speed * dt, vn.atan2(ve));
+        if speed > 1e-3 {
+            self.heading_rad = Some(vn.atan2(ve));
+        }
+        if t_new > self.last_point_s.unwrap_or(f64::NEG_INFINITY) {
+            self.point(t_new);
+        }
+    }
+}
+
+impl Navigate for LearnedNav {
+    fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
+        // The handheld pipeline checks every sample ([`crate::hygiene`]): a rejected one changes
+        // nothing here either.
+        let event = self.pdr.push(sample)?;
+        if let Some(step) = event.as_ref().and_then(NavEvent::step) {
+            self.last_step_s = step.t_s;
+        }
+        match sample {
+            Sample::Accel(_) | Sample::Gyro(_) | Sample::Mag(_) => {
+                if self.resampler.push(sample) {
+                    self.frames();
+                }
+            }
+            Sample::Orientation(o) => self.device_yaw_rad = Some(crate::attitude::madgwick::forward_heading_rad(&o.device_to_enu)),
+            Sample::Landmark(_) => {}
+        }
+        let Some(step) = event.as_ref().and_then(NavEvent::step) else { return Ok(None) };
+        let heading_rad = self.heading_rad.unwrap_or(step.heading_rad);
+        let length_m = match self.settings.method {
+            LearnedMethod::DlHeading => {
+                if self.trajectory.is_empty() {
+                    self.point(step.t_s);
+                }
+                self.position.step(step.length_m, heading_rad);
+                self.point(step.t_s);
+                step.length_m
+            }
+            // The step's length: the distance integrated since the previous step.
+            LearnedMethod::DlVelocity => {
+                let d = self.position.distance_m();
+                let l = (d - self.last_length_m).max(0.0);
+                self.last_length_m = d;
+                l
+            }
+        };
+        self.steps += 1;
+        let (x_m, y_m) = self.position.position_m();
+        Ok(Some(NavEvent::Step(StepEvent { t_s: step.t_s, index: self.steps, length_m, heading_rad, x_m, y_m })))
+    }
+
+    fn state(&self) -> NavState {
+        let p = self.pdr.state();
+        let (x_m, y_m) = self.position.position_m();
+        NavState {
+            x_m,
+            y_m,
+            distance_m: self.position.distance_m(),
+            heading_deg: self.heading_rad.map_or(p.heading_deg, f64::to_degrees),
+            motion_mode: MotionMode::Handheld,
+            ..p
+        }
+    }
+
+    fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    fn diagnostics(&self) -> NavDiagnostics {
+        NavDiagnostics { method: self.settings.method.name(), ..self.pdr.diagnostics() }
+    }
+}
