@@ -22,6 +22,6 @@ for target in velocity heading; do
       $INAV dataset --split training/split.json --experiment $e --target $target --channels $ch --out out/ds/$e-$target
     echo "training $stem ($model, $epochs epochs)"
     $PY training/train.py --data out/ds/$e-$target --model $model --epochs $epochs --out $stem > $stem.log 2>&1
-    grep -E "^epoch [0-9]+:" $stem.log | tail -1
+    tr "\r" "\n" < $stem.log | grep -E "^epoch [0-9]+:" | tail -1 || true
   done
 done

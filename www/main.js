@@ -1,12 +1,18 @@
 // Demo page for inertial-nav: replays the embedded synthetic walk on load,
 // replays dropped/selected sensor logs, and runs live navigation from the
-// phone's devicemotion events. All navigation and drawing happens in Rust
-// (pkg/inertial_nav.js, built by scripts/build.mjs).
+// phone's devicemotion events, with the navigation method picked in #method:
+// PDR, or a learned model whose two files (weights .safetensors, metadata
+// .json) are fetched once from /models/ (the package's own models/). All
+// navigation and drawing happens in Rust (pkg/inertial_nav.js, built by
+// scripts/build.mjs).
 //
 // Test hooks: window.inavReady, window.inavDone, window.inavFinal (the
 // Replay summary at the end of an animation), window.inavSource (what is
 // being replayed), window.inavError (last error message), window.inavLive
-// (the live Navigator), window.inavWasm (the module, for tests).
+// (the live Navigator), window.inavWasm (the module, for tests),
+// window.inavMethod (the method selected in #method: 'pdr', 'dl-velocity' or
+// 'dl-heading'; changing it resets inavDone and, unless live navigation runs,
+// replays the demo walk with that method).
 // URL parameter ?anim_s=N sets the replay animation length (0 = no animation).
 import init, * as inav from '/pkg/inertial_nav.js';
 
@@ -23,7 +29,11 @@ const ui = {
   replayDemo: $('replay-demo'),
   fileInput: $('log-file'),
   dropZone: $('drop-zone'),
+  method: $('method'),
 };
+
+/** The methods of #method, as the page names them in its status line. */
+const METHOD_LABELS = { pdr: 'PDR', 'dl-velocity': 'learned velocity', 'dl-heading': 'thesis heading model' };
 
 const params = new URLSearchParams(location.search);
 const ANIM_S = params.has('anim_s') ? Math.max(0, Math.min(120, Number(params.get('anim_s')) || 0)) : 4;
@@ -34,12 +44,14 @@ window.inavFinal = null;
 window.inavSource = null;
 window.inavError = null;
 window.inavLive = null;
+window.inavMethod = selectedMethod();
 
 let generation = 0; // bumped to cancel whatever animation loop is running
 let replay = null; // current Replay (freed when replaced)
 let live = null; // { nav, events, started } while live navigation runs
 let lastNav = null; // last Navigator (kept after stop so its track stays visible)
 let redraw = null; // redraws the current view (after a resize)
+const models = new Map(); // method -> Promise<{ weights: Uint8Array, metadata: string }>
 
 // ---------------------------------------------------------------- helpers
 
@@ -100,6 +112,45 @@ function clearError() {
   ui.error.hidden = true;
 }
 
+// ---------------------------------------------------------------- models
+
+function selectedMethod() {
+  const m = ui.method ? ui.method.value : 'pdr';
+  return Object.hasOwn(METHOD_LABELS, m) ? m : 'pdr';
+}
+
+async function fetchOk(url) {
+  let res;
+  try {
+    res = await fetch(url);
+  } catch (err) {
+    throw new Error(`Could not fetch ${url}: ${errorMessage(err)}`);
+  }
+  if (!res.ok) throw new Error(`Could not fetch ${url}: HTTP ${res.status}`);
+  return res;
+}
+
+/** The learned model of `method`, fetched from /models/ once (a failed fetch
+ * is retried next time); null for PDR, which needs none. */
+function loadModel(method) {
+  if (method === 'pdr') return Promise.resolve(null);
+  let p = models.get(method);
+  if (!p) {
+    p = (async () => {
+      const [w, m] = await Promise.all([
+        fetchOk(`/models/${method}.safetensors`),
+        fetchOk(`/models/${method}.json`),
+      ]);
+      return { weights: new Uint8Array(await w.arrayBuffer()), metadata: await m.text() };
+    })();
+    models.set(method, p);
+    p.catch(() => {
+      if (models.get(method) === p) models.delete(method);
+    });
+  }
+  return p;
+}
+
 // ---------------------------------------------------------------- replay
 
 function stopLive() {
@@ -111,10 +162,25 @@ function stopLive() {
   ui.startLive.classList.add('primary');
 }
 
-/** Animate a Replay from its start to its end time over ANIM_S seconds. */
-function playReplay(r, source) {
+/** Start a replay: stops live navigation and any running animation at once
+ * (before the log or the model has loaded). Returns the generation that the
+ * replay owns; it is abandoned if another action starts meanwhile. */
+function beginReplay() {
+  clearError();
   stopLive();
   const gen = ++generation;
+  window.inavDone = false;
+  window.inavFinal = null;
+  return gen;
+}
+
+/** Animate a Replay from its start to its end time over ANIM_S seconds. */
+function playReplay(r, source, gen, method) {
+  if (gen !== generation) {
+    r.free();
+    return;
+  }
+  const label = METHOD_LABELS[method];
   if (replay && replay !== r) replay.free();
   replay = r;
   window.inavDone = false;
@@ -129,7 +195,7 @@ function playReplay(r, source) {
     fitCanvas();
     r.draw(canvas, t);
   };
-  setStatus(`Replaying ${source}: ${fmt(summary.duration_s, 0, ' s')} of walking`);
+  setStatus(`Replaying ${source} (${label}): ${fmt(summary.duration_s, 0, ' s')} of walking`);
   const wallStart = performance.now();
 
   const frame = (now) => {
@@ -147,7 +213,7 @@ function playReplay(r, source) {
       window.inavFinal = final;
       window.inavDone = true;
       setStatus(
-        `${source}: ${final.steps} steps, ${fmt(final.distance_m, 1, ' m')} in ${fmt(final.duration_s, 0, ' s')}` +
+        `${source} (${label}): ${final.steps} steps, ${fmt(final.distance_m, 1, ' m')} in ${fmt(final.duration_s, 0, ' s')}` +
         (final.landmarks ? `, ${final.landmarks} landmarks` : ''),
       );
     } catch (err) {
@@ -157,24 +223,41 @@ function playReplay(r, source) {
   requestAnimationFrame(frame);
 }
 
-function replayDemo() {
-  clearError();
+async function replayDemo() {
+  const method = selectedMethod();
+  const gen = beginReplay();
   try {
-    playReplay(inav.replaySynthetic(), 'synthetic');
+    if (method !== 'pdr') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
+    const model = await loadModel(method);
+    if (gen !== generation) return;
+    const r = model
+      ? inav.replaySynthetic(undefined, model.weights, model.metadata)
+      : inav.replaySynthetic();
+    playReplay(r, 'synthetic', gen, method);
   } catch (err) {
+    if (gen !== generation) return;
     showError(err);
+    setStatus(`Could not replay the demo walk (${METHOD_LABELS[method]})`);
   }
 }
 
 async function loadFile(file) {
   if (!file) return;
-  clearError();
+  const method = selectedMethod();
+  const gen = beginReplay();
   setStatus(`Reading ${file.name}…`);
   try {
-    const bytes = new Uint8Array(await file.arrayBuffer());
-    const r = inav.replayLog(bytes, file.name);
-    playReplay(r, file.name);
+    const [bytes, model] = await Promise.all([
+      file.arrayBuffer().then((b) => new Uint8Array(b)),
+      loadModel(method),
+    ]);
+    if (gen !== generation) return;
+    const r = model
+      ? inav.replayLog(bytes, file.name, undefined, model.weights, model.metadata)
+      : inav.replayLog(bytes, file.name);
+    playReplay(r, file.name, gen, method);
   } catch (err) {
+    if (gen !== generation) return;
     showError(err);
     setStatus(`Could not replay ${file.name}`);
   }
@@ -226,13 +309,27 @@ async function startLive() {
     return;
   }
 
+  const method = selectedMethod();
   const gen = ++generation; // stops a running replay animation
+  let nav;
+  try {
+    if (method !== 'pdr') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
+    const model = await loadModel(method);
+    if (gen !== generation) return; // another action started meanwhile
+    nav = model
+      ? inav.Navigator.withModel(undefined, model.weights, model.metadata)
+      : new inav.Navigator();
+  } catch (err) {
+    if (gen !== generation) return;
+    showError(err);
+    setStatus(`Could not start live navigation (${METHOD_LABELS[method]})`);
+    return;
+  }
   if (replay) {
     replay.free();
     replay = null;
   }
   if (lastNav) lastNav.free();
-  const nav = new inav.Navigator();
   lastNav = nav;
   window.inavLive = nav;
   window.inavSource = 'live';
@@ -241,7 +338,7 @@ async function startLive() {
   ui.startLive.textContent = 'Stop live navigation';
   ui.startLive.classList.remove('primary');
   ui.startLive.classList.add('live');
-  setStatus(window.isSecureContext ? 'Live: walk with the phone held in front of you'
+  setStatus(window.isSecureContext ? `Live (${METHOD_LABELS[method]}): walk with the phone held in front of you`
     : 'Live: this page is not a secure context (https), the browser may send no motion events');
 
   redraw = () => {
@@ -258,7 +355,7 @@ async function startLive() {
         if (live.events === 0 && performance.now() - live.started > 3000) {
           setStatus('Live: no motion events yet (no motion sensor, or permission blocked)');
         } else if (live.events > 0) {
-          setStatus(`Live: ${live.events} motion events${s.rejected ? `, ${s.rejected} rejected samples` : ''}`);
+          setStatus(`Live (${METHOD_LABELS[method]}): ${live.events} motion events${s.rejected ? `, ${s.rejected} rejected samples` : ''}`);
         }
       }
     } catch (err) {
@@ -274,7 +371,18 @@ async function startLive() {
 
 function wire() {
   ui.startLive.addEventListener('click', () => startLive().catch(showError));
-  ui.replayDemo.addEventListener('click', replayDemo);
+  ui.replayDemo.addEventListener('click', () => replayDemo());
+  ui.method.addEventListener('change', () => {
+    const method = selectedMethod();
+    window.inavMethod = method;
+    window.inavDone = false;
+    window.inavFinal = null;
+    if (live) {
+      setStatus(`Live navigation goes on with its method; ${METHOD_LABELS[method]} applies from the next start`);
+      return;
+    }
+    replayDemo();
+  });
   ui.fileInput.addEventListener('change', () => {
     const file = ui.fileInput.files && ui.fileInput.files[0];
     loadFile(file).finally(() => {
@@ -334,6 +442,8 @@ async function main() {
   window.inavReady = true;
   ui.startLive.disabled = false;
   ui.replayDemo.disabled = false;
+  ui.method.disabled = false;
+  window.inavMethod = selectedMethod();
   replayDemo();
 }
 

@@ -95,7 +95,21 @@ impl Replay {
             0 => (0.0, 0.0, self.steps.first().map_or(0.0, |e| e.heading_rad)),
             _ => (self.steps[n - 1].x_m, self.steps[n - 1].y_m, self.steps[n - 1].heading_rad),
         };
-        let distance_m = self.steps[..n].iter().map(|e| e.length_m).sum();
+        let mut distance_m = self.steps[..n].iter().map(|e| e.length_m).sum();
+        let (mut x_m, mut y_m) = (x_m, y_m);
+        if self.navigator.learned().is_some() {
+            // A learned method moves between steps too: the trajectory's last point at or before
+            // `t_s`, and its length so far.
+            let mut prev: Option<(f64, f64)> = None;
+            distance_m = 0.0;
+            for p in self.navigator.trajectory().points().take_while(|p| p.t_s <= t_s) {
+                if let Some((px, py)) = prev {
+                    distance_m += (p.x_m - px).hypot(p.y_m - py);
+                }
+                prev = Some((p.x_m, p.y_m));
+            }
+            (x_m, y_m) = prev.unwrap_or((0.0, 0.0));
+        }
         NavState {
             t_s,
             steps: n as u64,

@@ -164,6 +164,12 @@ describe('demo page', { timeout: 180_000 }, () => {
     assert.equal((await fetch(`${baseUrl}/nope.html`)).status, 404);
     assert.equal((await fetch(`${baseUrl}/pkg/%2e%2e/Cargo.toml`)).status, 404);
     assert.equal((await fetch(`${baseUrl}/%2e%2e/package.json`)).status, 404);
+    const weights = await fetch(`${baseUrl}/models/dl-velocity.safetensors`);
+    assert.equal(weights.status, 200);
+    assert.equal(weights.headers.get('content-type'), 'application/octet-stream');
+    assert.match((await fetch(`${baseUrl}/models/dl-velocity.json`)).headers.get('content-type'), /^application\/json/);
+    assert.equal((await fetch(`${baseUrl}/models/nope.safetensors`)).status, 404);
+    assert.equal((await fetch(`${baseUrl}/models/%2e%2e/Cargo.toml`)).status, 404);
   });
 
   it('replays the synthetic walk like the native CLI', async () => {
@@ -201,6 +207,36 @@ describe('demo page', { timeout: 180_000 }, () => {
       assert.match(await page.textContent('#heading'), /\d/);
       const status = await page.textContent('#status');
       assert.doesNotMatch(status, /undefined|NaN/, `#status: ${status}`);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('replays the synthetic walk with the learned velocity model selected in #method like the native CLI', async () => {
+    const ref = cli('replay', '--synthetic', '--method', 'dl-velocity', '--json');
+    const { page, errors, close } = await openPage();
+    try {
+      await waitDone(page, 'synthetic');
+      assert.equal(await page.evaluate(() => window.inavMethod), 'pdr');
+      await page.selectOption('#method', 'dl-velocity');
+      await page.waitForFunction(
+        () => (window.inavDone === true && window.inavSource === 'synthetic' && window.inavMethod === 'dl-velocity') || window.inavError,
+        null,
+        { timeout: WAIT_MS },
+      );
+      const { error, final } = await page.evaluate(() => ({ error: window.inavError, final: window.inavFinal }));
+      assert.equal(error, null, `learned replay failed: ${error}`);
+      assert.ok(final && typeof final === 'object', 'window.inavFinal is not set');
+      // wasm and native tract kernels may differ in the last bits of a float.
+      assert.ok(Math.abs(final.distance_m - ref.distance_m) <= MM,
+        `distance_m browser ${final.distance_m} vs CLI ${ref.distance_m} (> 1 mm)`);
+      assertSamePosition(final, ref, 'synthetic, dl-velocity');
+      assert.ok(final.distance_m > 10, `the learned model walked only ${final.distance_m} m`);
+      const status = await page.textContent('#status');
+      assert.doesNotMatch(status, /undefined|NaN/, `#status: ${status}`);
+      assert.ok(status.includes(`${final.distance_m.toFixed(1)} m`), `#status does not show the final distance: ${status}`);
+      assert.equal(await page.evaluate(() => window.inavError), null);
       assert.deepEqual(errors, []);
     } finally {
       await close();

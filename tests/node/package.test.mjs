@@ -9,6 +9,7 @@ import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
 import { existsSync, readFileSync } from 'node:fs';
 import path from 'node:path';
+import { fileURLToPath } from 'node:url';
 import { repoRoot } from '../../scripts/util.mjs';
 
 const INAV = process.env.INAV_BIN || path.join(repoRoot, 'target', 'release', 'inav');
@@ -75,5 +76,85 @@ describe('Navigator in Node', () => {
     assert.match(msg({ mode: 'foot', stepLengthM: 0.7 }), /applies to mode 'handheld'/);
     assert.match(msg({ mode: 'skates' }), /unknown variant/);
     assert.equal(msg({ mode: 'handheld', stepLengthM: 0.65 }), null);
+  });
+});
+
+/** The model files as a user of the package gets them: through its `./models/*` export
+ * (self-reference by the package name), never from anywhere but the package itself. */
+function packagedModel(name) {
+  const file = (ext) => fileURLToPath(import.meta.resolve(`inertial-nav/models/${name}.${ext}`));
+  return { weights: new Uint8Array(readFileSync(file('safetensors'))), metadata: readFileSync(file('json'), 'utf8') };
+}
+
+/** The message `f` throws, or null. */
+function thrown(f) {
+  try {
+    const v = f();
+    if (v && typeof v.free === 'function') v.free();
+    return null;
+  } catch (e) {
+    return e instanceof Error ? e.message : String(e);
+  }
+}
+
+describe('learned models in the package', () => {
+  it('npm pack ships the model files', () => {
+    const out = execFileSync('npm', ['pack', '--dry-run', '--json'], {
+      cwd: repoRoot, encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'], shell: process.platform === 'win32',
+    });
+    const files = JSON.parse(out)[0].files.map((f) => f.path.replaceAll('\\', '/'));
+    for (const f of ['models/dl-velocity.safetensors', 'models/dl-velocity.json', 'models/dl-heading.safetensors', 'models/dl-heading.json', 'models/README.md']) {
+      assert.ok(files.includes(f), `${f} is not in the package: ${files.join(', ')}`);
+    }
+    for (const f of ['pkg/inertial_nav.js', 'pkg/inertial_nav_bg.wasm']) assert.ok(files.includes(f), `${f} is not in the package`);
+  });
+
+  it('replaySynthetic with the packaged dl-velocity model matches inav replay --method dl-velocity', () => {
+    const ref = JSON.parse(execFileSync(INAV, ['replay', '--synthetic', '--method', 'dl-velocity', '--json'], { encoding: 'utf8' }));
+    const { weights, metadata } = packagedModel('dl-velocity');
+    const r = pkg.replaySynthetic(undefined, weights, metadata);
+    let s;
+    try {
+      s = r.summary();
+    } finally {
+      r.free();
+    }
+    // wasm and native tract kernels may differ in the last bits of a float: 1 mm, not 1e-6.
+    assert.equal(s.steps, ref.steps);
+    for (const k of ['distance_m', 'final_x_m', 'final_y_m']) {
+      assert.ok(Math.abs(s[k] - ref[k]) <= 1e-3, `${k} ${s[k]} in wasm vs ${ref[k]} native`);
+    }
+    assert.ok(s.distance_m > 10, `the learned model walked only ${s.distance_m} m`);
+    // The learned method, not PDR: PDR on the same walk goes elsewhere.
+    const pdr = pkg.replaySynthetic();
+    try {
+      const p = pdr.summary();
+      assert.ok(Math.hypot(p.final_x_m - s.final_x_m, p.final_y_m - s.final_y_m) > 0.1, 'same end point as PDR');
+    } finally {
+      pdr.free();
+    }
+    const nav = Navigator.withModel(undefined, weights, metadata);
+    try {
+      assert.equal(typeof nav.state().steps, 'number');
+    } finally {
+      nav.free();
+    }
+  });
+
+  it('refuses a truncated or mismatched model and keeps working', () => {
+    const { weights, metadata } = packagedModel('dl-velocity');
+    const truncated = weights.slice(0, Math.floor(weights.length / 2));
+    const m1 = thrown(() => Navigator.withModel(undefined, truncated, metadata));
+    assert.ok(m1 !== null, 'a truncated weights file was accepted');
+    assert.match(m1, /weights|metadata/i, m1);
+    const wrongWindow = JSON.stringify({ ...JSON.parse(metadata), window: 100 });
+    const m2 = thrown(() => Navigator.withModel(undefined, weights, wrongWindow));
+    assert.ok(m2 !== null, 'metadata with window 100 was accepted');
+    assert.match(m2, /metadata|window/i, m2);
+    assert.match(thrown(() => pkg.replaySynthetic(undefined, truncated, metadata)) ?? '', /weights|metadata/i);
+    // Nothing broke: PDR and the intact model still load.
+    assert.equal(thrown(() => Navigator.withOptions({})), null);
+    assert.equal(thrown(() => Navigator.withModel(undefined, weights, metadata)), null);
+    assert.match(thrown(() => Navigator.withOptions({ method: 'dl-velocity' })) ?? '', /needs its model/);
   });
 });

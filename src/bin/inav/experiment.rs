@@ -1,6 +1,7 @@
 //! `inav experiment`: the learned methods' experiments of the split file, each test walk scored
 //! with the models of its own fold (a model never sees the walks it is scored on), pooled into
-//! one report beside `pdr`, with the pooled landmark-error CDF.
+//! one report beside `pdr` and `pdr-imu`, with the pooled landmark-error CDF. `dl-velocity-imu` is
+//! `dl-velocity` on the IMU attitude (no magnetometer), as in a browser.
 use crate::load::{load, load_split};
 use crate::models;
 use crate::output::write_cdf_svg;
@@ -8,7 +9,8 @@ use clap::{Args, ValueEnum};
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, Method};
 use inertial_nav::eval::EvalError;
-use inertial_nav::nav::{LearnedSettings, NavSettings};
+use inertial_nav::attitude::MadgwickVariant;
+use inertial_nav::nav::{LearnedMethod, LearnedSettings, NavSettings};
 use std::path::PathBuf;
 
 /// Arguments of `inav experiment`.
@@ -52,10 +54,7 @@ enum ProtocolName {
 /// Runs `inav experiment`.
 pub fn run(args: ExperimentArgs) -> Result<(), String> {
     let split = load_split(&args.split)?;
-    let root = match &args.data {
-        Some(d) => d.clone(),
-        None => args.split.parent().unwrap_or(std::path::Path::new(".")).join(&split.root),
-    };
+    let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
     let proto = match args.protocol {
         ProtocolName::StartPose => Protocol::StartPose,
         ProtocolName::StartPosition => Protocol::StartPosition { declination_rad: args.declination.to_radians() },
@@ -67,7 +66,13 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
         let mut methods = base.clone();
         for target in ["heading", "velocity"] {
             let (method, model) = models::load(&args.models.join(format!("{fold}-{target}.json")))?;
-            methods.push(Method { name: method.name(), settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model) });
+            methods.push(Method { name: method.name(), settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model.clone()) });
+            if method == LearnedMethod::DlVelocity {
+                // What a browser runs: no magnetometer, so the attitude is the IMU variant.
+                let mut s = LearnedSettings::new(method);
+                s.handheld.attitude.variant = MadgwickVariant::Imu;
+                methods.push(Method { name: "dl-velocity-imu", settings: NavSettings::Learned(s), model: Some(model) });
+            }
         }
         for f in &exp.test {
             let path = root.join(f);
@@ -87,6 +92,9 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
         }
     }
     let report = build_report(proto.name(), trials, Vec::new(), Vec::new());
+    if !report.scored_anything() {
+        return Err(format!("no walk could be scored (the first: {})", report.trials.first().and_then(|t| t.error.as_deref()).unwrap_or("no test walks")));
+    }
     if let Some(out) = &args.svg {
         let title = format!("landmark error CDF, experiment {}, protocol {}", args.folds.join("+"), proto.name());
         write_cdf_svg(out, &title, &cdf)?;

@@ -117,6 +117,13 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         println!("final      east {:.3} m, north {:.3} m", s.final_x_m, s.final_y_m);
         println!("heading    {:.1}° (counter-clockwise from east)", s.final_heading_deg);
         println!("rejected   {} samples", s.rejected);
+        if let Some(l) = replay.navigator.learned() {
+            let d = l.learned_diagnostics();
+            println!(
+                "windows    {} ({} restarts after gaps, {} standing still by the step gate, {} model errors)",
+                d.windows.windows, d.windows.restarts, d.gated, d.model_errors
+            );
+        }
     }
     if let Some(out) = &args.svg {
         let est: Vec<(f64, f64)> = replay.navigator.trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
