@@ -1,7 +1,19 @@
 //! Any input, no panic: the readers and the streaming pipeline on arbitrary data.
 #![cfg(not(target_arch = "wasm32"))]
 use inertial_nav::io::{read_log, ReaderSettings};
-use inertial_nav::nav::{FootSettings, HandheldPdr, HandheldSettings, NavSettings, Navigate, Navigator};
+use inertial_nav::nav::{FootSettings, HandheldPdr, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator};
+
+/// The shipped learned model, loaded once for every case.
+fn dl_velocity() -> std::sync::Arc<inertial_nav::model::learned::LearnedModel> {
+    static MODEL: std::sync::OnceLock<std::sync::Arc<inertial_nav::model::learned::LearnedModel>> = std::sync::OnceLock::new();
+    MODEL
+        .get_or_init(|| {
+            let w = include_bytes!("../models/dl-velocity.safetensors");
+            let m = include_str!("../models/dl-velocity.json");
+            std::sync::Arc::new(inertial_nav::model::learned::LearnedModel::load(w, m).unwrap())
+        })
+        .clone()
+}
 use inertial_nav::sample::{AccelSample, GyroSample, MagSample, Sample};
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -75,9 +87,12 @@ proptest! {
     }
 
     #[test]
-    fn every_method_rejects_without_changing_its_state(foot in any::<bool>(), samples in prop::collection::vec((0u8..4, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
-        let settings = if foot { NavSettings::Foot(FootSettings::default()) } else { NavSettings::default() };
-        let mut nav = Navigator::new(&settings).unwrap();
+    fn every_method_rejects_without_changing_its_state(method in 0u8..3, samples in prop::collection::vec((0u8..4, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
+        let mut nav = match method {
+            0 => Navigator::new(&NavSettings::default()).unwrap(),
+            1 => Navigator::new(&NavSettings::Foot(FootSettings::default())).unwrap(),
+            _ => Navigator::with_model(&NavSettings::Learned(LearnedSettings::new(LearnedMethod::DlVelocity)), Some(dl_velocity())).unwrap(),
+        };
         let mut t = 0.0;
         for (kind, wild, v, dt) in samples {
             t += dt;

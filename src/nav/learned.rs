@@ -327,3 +327,73 @@ impl Navigate for LearnedNav {
         NavDiagnostics { method: self.settings.method.name(), ..self.pdr.diagnostics() }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sample::AccelSample;
+
+    fn model(name: &str) -> Arc<LearnedModel> {
+        let (w, m): (&[u8], &str) = match name {
+            "dl-velocity" => (include_bytes!("../../models/dl-velocity.safetensors"), include_str!("../../models/dl-velocity.json")),
+            _ => (include_bytes!("../../models/dl-heading.safetensors"), include_str!("../../models/dl-heading.json")),
+        };
+        Arc::new(LearnedModel::load(w, m).unwrap())
+    }
+
+    #[test]
+    fn dl_velocity_runs_a_window_per_second_and_moves() {
+        let walk = crate::synthetic::default_walk();
+        let mut nav = LearnedNav::new(LearnedSettings::new(LearnedMethod::DlVelocity), model("dl-velocity")).unwrap();
+        let mut steps = 0;
+        for (i, s) in walk.recording.samples.iter().enumerate() {
+            if i == 5000 {
+                // A rejected sample changes nothing.
+                let before = (nav.state(), nav.trajectory().len(), nav.learned_diagnostics());
+                let bad = Sample::Accel(AccelSample { t_s: f64::NAN, accel_mps2: nalgebra::Vector3::zeros() });
+                assert!(nav.push(&bad).is_err());
+                assert_eq!((nav.state().x_m, nav.trajectory().len(), nav.learned_diagnostics()), (before.0.x_m, before.1, before.2));
+            }
+            if let Ok(Some(NavEvent::Step(_))) = nav.push(s) {
+                steps += 1;
+            }
+        }
+        let d = nav.learned_diagnostics();
+        let (t0, t1) = walk.recording.time_span_s().unwrap();
+        // One window per second once the first 2 s are in.
+        assert!((d.windows.windows as f64 - (t1 - t0 - 2.0)).abs() <= 2.0, "{d:?} over {} s", t1 - t0);
+        assert_eq!(d.model_errors, 0);
+        let s = nav.state();
+        assert_eq!(s.steps, steps);
+        assert!(s.distance_m > 10.0, "{s:?}");
+        assert_eq!(nav.diagnostics().method, "dl-velocity");
+        assert_eq!(nav.trajectory().len() as u64, d.windows.windows - d.no_attitude + 1);
+    }
+
+    #[test]
+    fn a_model_of_another_method_is_refused() {
+        let e = LearnedNav::new(LearnedSettings::new(LearnedMethod::DlVelocity), model("dl-heading")).unwrap_err();
+        assert_eq!(e.name, "model.output");
+        let e = LearnedNav::new(LearnedSettings::new(LearnedMethod::DlHeading), model("dl-velocity")).unwrap_err();
+        assert_eq!(e.name, "model.output");
+        let bad = LearnedSettings { max_window_dt_s: 0.0, ..LearnedSettings::new(LearnedMethod::DlVelocity) };
+        assert!(LearnedNav::new(bad, model("dl-velocity")).is_err());
+        // Without a model, the navigator says what it needs.
+        assert_eq!(crate::nav::Navigator::new(&crate::nav::NavSettings::Learned(LearnedSettings::new(LearnedMethod::DlVelocity))).unwrap_err().name, "model");
+    }
+
+    #[test]
+    fn dl_heading_steers_pdr_steps() {
+        let walk = crate::synthetic::default_walk();
+        let mut nav = LearnedNav::new(LearnedSettings::new(LearnedMethod::DlHeading), model("dl-heading")).unwrap();
+        let mut pdr = HandheldPdr::new(HandheldSettings::default()).unwrap();
+        for s in &walk.recording.samples {
+            let _ = nav.push(s);
+            let _ = pdr.push(s);
+        }
+        // Same steps and step lengths as the handheld pipeline, another heading.
+        assert_eq!(nav.state().steps, pdr.state().steps);
+        assert!((nav.state().distance_m - pdr.state().distance_m).abs() < 1e-9);
+        assert!(nav.learned_diagnostics().windows.windows > 10);
+    }
+}
