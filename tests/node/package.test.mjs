@@ -158,3 +158,13 @@ describe('learned models in the package', () => {
     assert.match(thrown(() => Navigator.withOptions({ method: 'dl-velocity' })) ?? '', /needs its model/);
   });
 });
+
+describe('package size', () => {
+  it('the whole wasm is at most 1.5 MB gzipped (issue 9: tract inside, the models beside it)', async () => {
+    const { gzipSync } = await import('node:zlib');
+    const wasm = readFileSync(path.join(repoRoot, 'pkg', 'inertial_nav_bg.wasm'));
+    const gz = gzipSync(wasm, { level: 9 }).length;
+    console.log(`pkg/inertial_nav_bg.wasm: ${wasm.length} bytes, ${gz} gzipped`);
+    assert.ok(gz <= 1_500_000, `${gz} bytes gzipped`);
+  });
+});
