@@ -50,6 +50,10 @@ pub struct EvalArgs {
     /// output decides the method, e.g. a cross-validation fold's model). Repeatable.
     #[arg(long, value_name = "FILE.json")]
     model: Vec<PathBuf>,
+    /// Learned methods: integrate the model's velocity in windows without a detected step too
+    /// (by default such a window is standing still).
+    #[arg(long)]
+    no_step_gate: bool,
     /// Score only these methods (comma-separated names, e.g. `pdr,dl-velocity`).
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     only: Vec<String>,
@@ -132,7 +136,8 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         if methods.iter().any(|m| m.name == method.name()) {
             return Err(format!("{} given twice (one model per learned method and run)", method.name()));
         }
-        methods.push(Method { name: method.name(), settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model) });
+        let settings = LearnedSettings { step_gate: !args.no_step_gate, ..LearnedSettings::new(method) };
+        methods.push(Method { name: method.name(), settings: NavSettings::Learned(settings), model: Some(model) });
     }
     if !args.only.is_empty() {
         if let Some(n) = args.only.iter().find(|n| !methods.iter().any(|m| m.name == n.as_str())) {

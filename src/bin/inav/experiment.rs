@@ -1,7 +1,8 @@
 //! `inav experiment`: the learned methods' experiments of the split file, each test walk scored
 //! with the models of its own fold (a model never sees the walks it is scored on), pooled into
 //! one report beside `pdr` and `pdr-imu`, with the pooled landmark-error CDF. `dl-velocity-imu` is
-//! `dl-velocity` on the IMU attitude (no magnetometer), as in a browser.
+//! `dl-velocity` on the IMU attitude (no magnetometer), as in a browser; `dl-velocity-ungated`
+//! without the step gate.
 use crate::load::{load, load_split};
 use crate::models;
 use crate::output::write_cdf_svg;
@@ -71,7 +72,10 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 // What a browser runs: no magnetometer, so the attitude is the IMU variant.
                 let mut s = LearnedSettings::new(method);
                 s.handheld.attitude.variant = MadgwickVariant::Imu;
-                methods.push(Method { name: "dl-velocity-imu", settings: NavSettings::Learned(s), model: Some(model) });
+                methods.push(Method { name: "dl-velocity-imu", settings: NavSettings::Learned(s), model: Some(model.clone()) });
+                // Without the step gate: every window's velocity integrated.
+                let s = LearnedSettings { step_gate: false, ..LearnedSettings::new(method) };
+                methods.push(Method { name: "dl-velocity-ungated", settings: NavSettings::Learned(s), model: Some(model) });
             }
         }
         for f in &exp.test {
