@@ -74,13 +74,8 @@ pub enum Target {
     #[default]
     Heading,
     /// A target that does not encode the route's absolute direction: the mean 2-D walking velocity
-    /// of the truth over the window's **central stride** (the `stride` samples centred on the
-    /// window's centre; m/s), rotated into the gravity-aligned frame whose yaw is the device's own
-    /// forward heading averaged over the window (x forward, y left), see
-    /// [`DatasetSettings::attitude`]. K = 2. The central strides of successive windows tile the
-    /// walk, so integrating the velocities over them rebuilds the truth's path without cutting its
-    /// corners (data version 2; version 1 took the displacement over the whole window, whose
-    /// chords shorten every turn: −7 % distance on held-out routes, `docs/learned.md`).
+    /// of the truth over the window (m/s), rotated into the gravity-aligned frame whose yaw is the
+    /// device's own forward heading (x forward, y left), see [`DatasetSettings::attitude`]. K = 2.
     VelocityAttitudeFrame,
 }
 
@@ -438,6 +433,7 @@ pub fn build_windows(recording: &Recording, source: &str, settings: &DatasetSett
         let (e0, n0) = truth.position(ts);
         let (e1, n1) = truth.position(te);
         let (de, dn) = (e1 - e0, n1 - n0);
+        let dt = (te - ts).max(1.0 / settings.rate_hz);
         let label = match settings.target {
             Target::Heading => {
                 if de.hypot(dn) < 1e-6 {
@@ -451,16 +447,9 @@ pub fn build_windows(recording: &Recording, source: &str, settings: &DatasetSett
                 let lo = attitude.partition_point(|a| a.0 < ts);
                 let hi = attitude.partition_point(|a| a.0 <= te);
                 let (sc, ss) = attitude[lo..hi].iter().fold((0.0, 0.0), |(c, s), a| (c + a.1.cos(), s + a.1.sin()));
-                // The central stride: `stride` periods centred on the window's centre.
-                let period = 1.0 / settings.rate_hz;
-                let centre = 0.5 * (ts + te + period);
-                let half = 0.5 * settings.stride.min(win) as f64 * period;
-                let (a0, a1) = (truth.position(centre - half), truth.position(centre + half));
-                let (ce, cn) = (a1.0 - a0.0, a1.1 - a0.1);
-                let cdt = 2.0 * half;
                 circular_mean(sc, ss).map(|yaw| {
                     let psi = yaw + offset;
-                    let (vx, vy) = (ce / cdt, cn / cdt);
+                    let (vx, vy) = (de / dt, dn / dt);
                     ([psi.cos() * vx + psi.sin() * vy, -psi.sin() * vx + psi.cos() * vy], psi)
                 })
             }
@@ -510,7 +499,7 @@ pub fn fnv1a64_hex(bytes: &[u8]) -> String {
 }
 
 /// Format version of the written data set (bump when the layout or the preprocessing changes).
-pub const DATA_VERSION: u32 = 2;
+pub const DATA_VERSION: u32 = 1;
 
 /// One written part (`train`, `val` or `test`) in the manifest.
 #[derive(Debug, Clone, PartialEq, Serialize)]
