@@ -25,6 +25,11 @@ pub struct DatasetArgs {
     /// Folder the split's file names are relative to (default: the split file's `root`).
     #[arg(long, value_name = "DIR")]
     data: Option<PathBuf>,
+    /// Steps between training windows (the `train` part only; validation and test windows, and
+    /// the manifest's `stride`, the model's run-time cadence, stay at 100 = 1 s). Smaller:
+    /// more, overlapping training windows.
+    #[arg(long, value_name = "SAMPLES")]
+    train_stride: Option<usize>,
     /// Output folder (created).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -80,11 +85,14 @@ pub fn run(args: DatasetArgs) -> Result<(), String> {
     settings.validate().map_err(|e| e.to_string())?;
     let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
     let mut parts = Vec::new();
+    let train_settings = DatasetSettings { stride: args.train_stride.unwrap_or(settings.stride), ..settings };
+    train_settings.validate().map_err(|e| e.to_string())?;
     for (part, files) in experiment.parts() {
         let mut set = WindowSet::empty(settings.window, settings.channels.count(), settings.target.count());
+        let s = if part == "train" { &train_settings } else { &settings };
         for f in files {
             let rec = load(&root.join(f), None).map_err(|e| e.to_string())?;
-            let w = build_windows(&rec, f, &settings).map_err(|e| format!("{f}: {e}"))?;
+            let w = build_windows(&rec, f, s).map_err(|e| format!("{f}: {e}"))?;
             set.extend(&w).map_err(|e| e.to_string())?;
         }
         parts.push((part.to_string(), set));
