@@ -146,11 +146,11 @@ impl Metadata {
         if s.mean.iter().any(|m| !m.is_finite()) || s.std.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
             return Err(ModelError::Metadata("standardisation: a mean is not finite or a deviation not positive".into()));
         }
-        if !(self.rate_hz.is_finite() && (1.0..=1000.0).contains(&self.rate_hz)) || !(1..=self.window).contains(&self.stride) {
+        if !(self.rate_hz.is_finite() && (1.0..=1000.0).contains(&self.rate_hz) && (1..=self.window).contains(&self.stride)) {
             return Err(ModelError::Metadata(format!("rate {} Hz, stride {}: not usable (1-1000 Hz, stride 1 to the window)", self.rate_hz, self.stride)));
         }
         let k = self.preprocessing.median_filter.kernel;
-        if k == 0 || k % 2 == 0 || k > 63 {
+        if k == 0 || k.is_multiple_of(2) || k > 63 {
             return Err(ModelError::Metadata(format!("median filter of {k} samples: must be odd, 1 to 63")));
         }
         let expected = if arch.is_thesis() { "thesis-cnn-lstm" } else { "cnn-lstm" };
