@@ -50,6 +50,15 @@ impl LearnedMethod {
         }
     }
 
+    /// The method a model's output is for (`None`: an output with no navigation meaning).
+    pub fn for_output(semantics: OutputSemantics) -> Option<Self> {
+        match semantics {
+            OutputSemantics::HeadingCosSin => Some(LearnedMethod::DlHeading),
+            OutputSemantics::VelocityYawFrame => Some(LearnedMethod::DlVelocity),
+            OutputSemantics::None => None,
+        }
+    }
+
     /// The output a model must have to run this method.
     pub fn semantics(self) -> OutputSemantics {
         match self {

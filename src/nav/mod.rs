@@ -223,7 +223,7 @@ impl Navigator {
             NavSettings::Foot(s) => Method::Foot(Box::new(FootTracker::new(*s)?)),
             NavSettings::Learned(s) => {
                 s.validate()?;
-                return Err(SettingsError::new("model", "none", "a learned method needs a model (Navigator::with_model)"));
+                return Err(SettingsError::new("model", "none", "a learned method needs its model (Navigator::with_model)"));
             }
         };
         Ok(Self { settings: *settings, method })

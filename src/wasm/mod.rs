@@ -127,13 +127,9 @@ fn to_js<T: serde::Serialize>(v: &T) -> JsValue {
 /// `options` (`method` defaults to the model's and must agree with it).
 fn learned_navigator(options: JsValue, weights: &[u8], metadata: &str) -> Result<crate::nav::Navigator, JsError> {
     use crate::model::learned::LearnedModel;
-    use crate::model::metadata::OutputSemantics;
     let model = LearnedModel::load(weights, metadata).map_err(|e| JsError::new(&e.to_string()))?;
-    let method = match model.semantics() {
-        OutputSemantics::HeadingCosSin => LearnedMethod::DlHeading,
-        OutputSemantics::VelocityYawFrame => LearnedMethod::DlVelocity,
-        OutputSemantics::None => return Err(JsError::new("model: its output has no navigation meaning (output.semantics)")),
-    };
+    let method = LearnedMethod::for_output(model.semantics())
+        .ok_or_else(|| JsError::new("model: its output has no navigation meaning (output.semantics)"))?;
     let settings = match nav_settings(options)? {
         NavSettings::Handheld(h) => LearnedSettings { handheld: h, ..LearnedSettings::new(method) },
         NavSettings::Learned(l) if l.method == method => l,
@@ -147,13 +143,7 @@ fn learned_navigator(options: JsValue, weights: &[u8], metadata: &str) -> Result
 fn navigator_for(options: JsValue, weights: Option<Vec<u8>>, metadata: Option<String>) -> Result<crate::nav::Navigator, JsError> {
     match (weights, metadata) {
         (Some(w), Some(m)) => learned_navigator(options, &w, &m),
-        (None, None) => {
-            let settings = nav_settings(options)?;
-            if matches!(settings, NavSettings::Learned(_)) {
-                return Err(JsError::new("options: a learned method needs its model (weights and metadata)"));
-            }
-            crate::nav::Navigator::new(&settings).map_err(|e| JsError::new(&format!("options: {e}")))
-        }
+        (None, None) => crate::nav::Navigator::new(&nav_settings(options)?).map_err(|e| JsError::new(&format!("options: {e}"))),
         _ => Err(JsError::new("model: give both the weights and the metadata")),
     }
 }

@@ -13,9 +13,6 @@ use web_sys::HtmlCanvasElement;
 
 impl Navigator {
     fn from_settings(settings: NavSettings) -> Result<Navigator, JsError> {
-        if matches!(settings, NavSettings::Learned(_)) {
-            return Err(JsError::new("options: a learned method needs its model: Navigator.withModel(options, weights, metadata)"));
-        }
         let nav = CoreNavigator::new(&settings).map_err(|e| JsError::new(&format!("options: {e}")))?;
         Ok(Navigator { nav, on_step: None })
     }

@@ -87,9 +87,30 @@ enum Kind {
 /// `--protocol`: the landmark protocol, `start-pose` or `start-position` (see
 /// `inertial_nav::eval::landmarks::Protocol`).
 #[derive(Clone, Copy, ValueEnum)]
-enum ProtocolName {
+pub enum ProtocolName {
     StartPose,
     StartPosition,
+}
+
+impl ProtocolName {
+    /// The protocol, with the site's magnetic declination (degrees east) for `start-position`.
+    pub fn protocol(self, declination_deg: f64) -> Protocol {
+        match self {
+            ProtocolName::StartPose => Protocol::StartPose,
+            ProtocolName::StartPosition => Protocol::StartPosition { declination_rad: declination_deg.to_radians() },
+        }
+    }
+}
+
+/// Adds every method's landmark errors of one trial to the pooled CDF curves (one per method).
+pub fn pool_errors(cdf: &mut Vec<(String, Vec<f64>)>, outcomes: &[MethodOutcome]) {
+    for o in outcomes {
+        let e = o.landmarks.errors.iter().map(|e| e.error_m);
+        match cdf.iter_mut().find(|(n, _)| n == o.name) {
+            Some((_, v)) => v.extend(e),
+            None => cdf.push((o.name.to_string(), e.collect())),
+        }
+    }
 }
 
 /// What `inav eval` does with an input.
@@ -115,10 +136,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             InputKind::OxfordSteps => oxford_dirs.push(f),
         }
     }
-    let proto = match args.protocol {
-        ProtocolName::StartPose => Protocol::StartPose,
-        ProtocolName::StartPosition => Protocol::StartPosition { declination_rad: args.declination.to_radians() },
-    };
+    let proto = args.protocol.protocol(args.declination);
     let mut methods = default_methods();
     methods.extend(eval_methods(&args.stride, args.rate)?);
     let mut learned = Vec::new();
@@ -205,13 +223,7 @@ fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: 
             }
         }
         if let Ok(results) = &res {
-            for o in results {
-                let e = o.landmarks.errors.iter().map(|e| e.error_m);
-                match cdf.iter_mut().find(|(n, _)| n == o.name) {
-                    Some((_, v)) => v.extend(e),
-                    None => cdf.push((o.name.to_string(), e.collect())),
-                }
-            }
+            pool_errors(&mut cdf, results);
         }
         trials.push((f.display().to_string(), res));
     }

@@ -6,8 +6,8 @@
 use crate::load::{load, load_split};
 use crate::models;
 use crate::output::write_cdf_svg;
-use clap::{Args, ValueEnum};
-use inertial_nav::eval::landmarks::Protocol;
+use crate::eval::{pool_errors, ProtocolName};
+use clap::Args;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, Method};
 use inertial_nav::eval::EvalError;
 use inertial_nav::attitude::MadgwickVariant;
@@ -45,21 +45,11 @@ pub struct ExperimentArgs {
     json: bool,
 }
 
-/// `--protocol`.
-#[derive(Clone, Copy, ValueEnum)]
-enum ProtocolName {
-    StartPose,
-    StartPosition,
-}
-
 /// Runs `inav experiment`.
 pub fn run(args: ExperimentArgs) -> Result<(), String> {
     let split = load_split(&args.split)?;
     let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
-    let proto = match args.protocol {
-        ProtocolName::StartPose => Protocol::StartPose,
-        ProtocolName::StartPosition => Protocol::StartPosition { declination_rad: args.declination.to_radians() },
-    };
+    let proto = args.protocol.protocol(args.declination);
     let base: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "pdr-imu").collect();
     let mut trials = Vec::new();
     for fold in &args.folds {
@@ -87,12 +77,8 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     }
     let mut cdf: Vec<(String, Vec<f64>)> = Vec::new();
     for (_, res) in &trials {
-        for o in res.iter().flatten() {
-            let e = o.landmarks.errors.iter().map(|e| e.error_m);
-            match cdf.iter_mut().find(|(n, _)| n == o.name) {
-                Some((_, v)) => v.extend(e),
-                None => cdf.push((o.name.to_string(), e.collect())),
-            }
+        if let Ok(outcomes) = res {
+            pool_errors(&mut cdf, outcomes);
         }
     }
     let report = build_report(proto.name(), trials, Vec::new(), Vec::new());

@@ -1,7 +1,7 @@
 //! The learned methods' models: the shipped ones (embedded in the binary from `models/`) and
 //! model files given with `--model FILE.json` (the metadata; its weight file beside it).
 use inertial_nav::model::learned::LearnedModel;
-use inertial_nav::model::metadata::{Metadata, OutputSemantics};
+use inertial_nav::model::metadata::Metadata;
 use inertial_nav::nav::LearnedMethod;
 use std::path::Path;
 use std::sync::Arc;
@@ -27,10 +27,7 @@ pub fn load(path: &Path) -> Result<(LearnedMethod, Arc<LearnedModel>), String> {
     let w_path = path.parent().unwrap_or(Path::new(".")).join(&meta.weights.file);
     let weights = std::fs::read(&w_path).map_err(|e| format!("{}: {e}", w_path.display()))?;
     let model = LearnedModel::load(&weights, &json).map_err(|e| err(&e))?;
-    let method = match model.semantics() {
-        OutputSemantics::HeadingCosSin => LearnedMethod::DlHeading,
-        OutputSemantics::VelocityYawFrame => LearnedMethod::DlVelocity,
-        OutputSemantics::None => return Err(err(&"the model's output has no navigation meaning (output.semantics)")),
-    };
+    let method = LearnedMethod::for_output(model.semantics())
+        .ok_or_else(|| err(&"the model's output has no navigation meaning (output.semantics)"))?;
     Ok((method, Arc::new(model)))
 }
