@@ -1,8 +1,7 @@
 //! ms-indoor walks (`../shared/data/ms-indoor`, never copied into the repository): the reader on
 //! real files, the rotation-vector convention against the gyroscope, and landmark scoring.
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use inertial_nav::attitude::madgwick::forward_heading_rad;
 use inertial_nav::eval::landmarks::{evaluate, Protocol, ProtocolError};

@@ -1,8 +1,7 @@
 //! Step counting on the Oxford step-counter traces in `../shared/data/oxford-steps` (never copied
 //! into the repository), and the `inav steps` command.
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use inertial_nav::io::accel_csv::{read_with_info, AccelCsvLayout, TimeUnit};
 use inertial_nav::nav::HandheldSettings;
@@ -114,7 +113,7 @@ fn cli_counts_a_trace_and_a_headerless_csv() {
 }
 
 /// The grid search that chose [`WindowedStepSettings::default`], on the `_1` traces only (the
-/// tuning split). Run with `cargo test --release --test steps_real -- --ignored --nocapture tune`.
+/// tuning split). Run with `cargo test --release --test native steps_real:: -- --ignored --nocapture tune`.
 #[test]
 #[ignore]
 fn tune_windowed_on_split_1() {

@@ -3,7 +3,7 @@
 //! wasm (`wasm.rs`).
 #![cfg(not(target_arch = "wasm32"))]
 
-include!("common/model_parity.rs");
+include!("../common/model_parity.rs");
 
 #[test]
 fn tract_equals_onnxruntime_to_1e_4() {

@@ -11,8 +11,7 @@
 //! for the filter and nothing here claims the published figures for it. The bounds are the
 //! measured values with a margin for numeric changes (regression bounds), each with the reason.
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use inertial_nav::eval::foot::{summarize, FootSummary};
 use inertial_nav::nav::foot::{track_log, FootMethod, FootRun, FootSettings};

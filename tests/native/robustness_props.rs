@@ -8,8 +8,8 @@ fn dl_velocity() -> std::sync::Arc<inertial_nav::model::learned::LearnedModel> {
     static MODEL: std::sync::OnceLock<std::sync::Arc<inertial_nav::model::learned::LearnedModel>> = std::sync::OnceLock::new();
     MODEL
         .get_or_init(|| {
-            let w = include_bytes!("../models/dl-velocity.safetensors");
-            let m = include_str!("../models/dl-velocity.json");
+            let w = include_bytes!("../../models/dl-velocity.safetensors");
+            let m = include_str!("../../models/dl-velocity.json");
             std::sync::Arc::new(inertial_nav::model::learned::LearnedModel::load(w, m).unwrap())
         })
         .clone()

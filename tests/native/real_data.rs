@@ -1,7 +1,6 @@
 //! Integration tests on the real recordings in `../shared/data` (never copied into the repository).
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording};
 use inertial_nav::eval::EvalError;

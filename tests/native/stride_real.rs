@@ -5,8 +5,7 @@
 //! the comments were measured once with the code as committed (`inav stride-eval`, see
 //! `src/eval/distance.rs`); nothing in the models was tuned on the held-out routes.
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use inertial_nav::eval::distance::{stride_methods, stride_report};
 use inertial_nav::io::{read_log_file, ReaderSettings};

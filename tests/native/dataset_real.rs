@@ -1,7 +1,6 @@
 //! The data set builder on two real IPIN walks (read from `../shared/data`, never copied).
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use inertial_nav::io::{read_log_file, ReaderSettings};
 use inertial_nav::model::dataset::{build_windows, fit_stats, Channels, DatasetSettings, Target, Truth, WindowSet};

@@ -1,6 +1,6 @@
 //! Native known-answer test on the synthetic walk.
 #![cfg(not(target_arch = "wasm32"))]
-include!("common/known_answer.rs");
+include!("../common/known_answer.rs");
 
 #[test]
 fn synthetic_walk_known_answer() {

@@ -1,8 +1,7 @@
 //! `inav attitude`: CSV quaternions per update, the summary with rejections by reason, `--rate`,
 //! argument errors, and (with ../shared/data) the `ahrs` reference end to end.
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use std::f64::consts::FRAC_1_SQRT_2;
 use std::io::Read;

@@ -2,8 +2,7 @@
 //! trial's calibration phase (before the first landmark) is used for fitting, the walking part for
 //! the held-out magnetometer check. Same computation as `inav calibrate`.
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use inertial_nav::eval::calibration::{evaluate_trial, summarise, EvaluateSettings};
 use inertial_nav::io::{read_log, ReaderSettings};

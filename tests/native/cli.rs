@@ -1,7 +1,6 @@
 //! The `inav` binary: summaries, JSON, SVG, and clear errors with line numbers on malformed logs.
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use std::process::Command;
 

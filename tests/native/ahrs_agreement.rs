@@ -2,8 +2,7 @@
 //! recording. The fixture holds ahrs's quaternions only (made by `scripts/ahrs_reference.py`);
 //! the recording itself is read from `../shared/data`.
 #![cfg(not(target_arch = "wasm32"))]
-#[path = "common/shared.rs"]
-mod shared;
+use crate::shared;
 
 use inertial_nav::attitude::madgwick::{InitialAttitude, Madgwick, MadgwickSettings, MadgwickVariant};
 use inertial_nav::attitude::AttitudeStepper;
