@@ -8,7 +8,7 @@ use crate::attitude::MadgwickVariant;
 use super::steps::OxfordReport;
 use super::EvalError;
 use crate::model::learned::LearnedModel;
-use crate::nav::{HandheldSettings, HeadingSource, NavSettings, Navigate, Navigator, Replay};
+use crate::nav::{FusedSettings, HandheldSettings, HeadingSource, NavSettings, Navigate, Navigator, Replay};
 use std::sync::Arc;
 use crate::sample::{Recording, Sample};
 use serde::Serialize;
@@ -31,6 +31,65 @@ pub struct MethodReport {
     /// landmark polyline), one ratio per trial.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub distance: Option<DistanceStats>,
+    /// How well the method's own position covariance describes its errors at the landmarks (only
+    /// methods that have one: `fused`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub consistency: Option<ConsistencyStats>,
+}
+
+/// Calibration of a position covariance against the landmark errors: for a consistent 2-D
+/// estimate, 39.3 % of the truths fall inside the 1σ ellipse (NEES ≤ 1), 86.5 % inside the 2σ
+/// ellipse (NEES ≤ 4), and the normalised estimation error squared averages 2.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ConsistencyStats {
+    /// Landmarks.
+    pub n: usize,
+    /// Share inside the 1σ ellipse, percent.
+    pub inside_1sigma_pct: f64,
+    /// Share inside the 2σ ellipse, percent.
+    pub inside_2sigma_pct: f64,
+    /// Mean NEES.
+    pub mean_nees: f64,
+    /// Median NEES (robust to a few far-off landmarks; 1.39 when consistent).
+    pub p50_nees: f64,
+}
+
+impl ConsistencyStats {
+    /// Statistics of NEES values (non-finite ones ignored); `None` when there are none.
+    pub fn from_nees(nees: &[f64]) -> Option<Self> {
+        let mut v: Vec<f64> = nees.iter().copied().filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let n = v.len() as f64;
+        let share = |k: f64| 100.0 * v.iter().filter(|&&x| x <= k).count() as f64 / n;
+        Some(ConsistencyStats {
+            n: v.len(),
+            inside_1sigma_pct: share(1.0),
+            inside_2sigma_pct: share(4.0),
+            mean_nees: v.iter().sum::<f64>() / n,
+            p50_nees: super::stats::percentile_sorted(&v, 50.0),
+        })
+    }
+}
+
+/// NEES of each scored landmark of `lm` under the method's position covariance, rotated like the
+/// estimate by the protocol's alignment (empty when the method has no covariance).
+fn landmark_nees(nav: &Navigator, lm: &LandmarkResult) -> Vec<f64> {
+    let Some(f) = nav.fused() else { return Vec::new() };
+    let (c, s) = (lm.rotation_rad.cos(), lm.rotation_rad.sin());
+    lm.errors
+        .iter()
+        .filter_map(|e| {
+            let p = f.covariance_at(e.t_s)?;
+            let r = nalgebra::Matrix2::new(c, -s, s, c);
+            let cov = r * nalgebra::Matrix2::new(p.ee_m2, p.en_m2, p.en_m2, p.nn_m2) * r.transpose();
+            let d = nalgebra::Vector2::new(e.est_en_m.0 - e.true_en_m.0, e.est_en_m.1 - e.true_en_m.1);
+            let inv = cov.try_inverse()?;
+            Some((d.transpose() * inv * d)[(0, 0)])
+        })
+        .collect()
 }
 
 /// Estimated over true path length, over trials.
@@ -165,7 +224,19 @@ pub fn default_methods() -> Vec<Method> {
     let mut phone = base;
     phone.heading_source = HeadingSource::Device;
     let m = |name, s| Method { name, settings: NavSettings::Handheld(s), model: None };
-    vec![m("pdr", base), m("pdr-phone-ahrs", phone), m("pdr-imu", imu), m("pdr-marg", marg), m("pdr-marg-dr", marg_dr)]
+    let fused = Method { name: "fused", settings: NavSettings::Fused(FusedSettings::default()), model: None };
+    vec![m("pdr", base), m("pdr-phone-ahrs", phone), m("pdr-imu", imu), m("pdr-marg", marg), m("pdr-marg-dr", marg_dr), fused]
+}
+
+/// `fused` with each aid removed in turn: `fused-no-mag`, `fused-no-zaru`, `fused-no-hde`.
+pub fn ablation_methods() -> Vec<Method> {
+    let base = FusedSettings::default();
+    let m = |name, settings| Method { name, settings: NavSettings::Fused(settings), model: None };
+    vec![
+        m("fused-no-mag", FusedSettings { magnetometer: false, ..base }),
+        m("fused-no-zaru", FusedSettings { zaru: false, ..base }),
+        m("fused-no-hde", FusedSettings { hde: false, ..base }),
+    ]
 }
 
 /// What one method gave on one recording.
@@ -181,6 +252,8 @@ pub struct MethodOutcome {
     pub phone_residuals_deg: Vec<f64>,
     /// Estimated / true path length from the first to the last landmark.
     pub distance_ratio: Option<f64>,
+    /// NEES per scored landmark (methods with a position covariance only).
+    pub nees: Vec<f64>,
 }
 
 /// Scores one recording with every method (protocol `start-pose`).
@@ -209,7 +282,8 @@ pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Pr
             let heading_errors_deg =
                 segment_heading_errors_deg(&replay.steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
             let distance_ratio = distance_ratio(replay.navigator.trajectory(), &lm.landmarks_en);
-            Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio })
+            let nees = landmark_nees(&replay.navigator, &lm);
+            Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees })
         })
         .collect()
 }
@@ -220,6 +294,7 @@ struct Pool {
     heading_deg: Vec<f64>,
     phone_deg: Vec<f64>,
     distance_ratio: Vec<f64>,
+    nees: Vec<f64>,
 }
 
 impl Pool {
@@ -229,6 +304,7 @@ impl Pool {
             heading_error_deg: HeadingStats::from_errors_deg(&self.heading_deg),
             phone_heading_rms_deg: (!self.phone_deg.is_empty()).then(|| rms(&self.phone_deg)),
             distance: DistanceStats::from_ratios(&self.distance_ratio),
+            consistency: ConsistencyStats::from_nees(&self.nees),
         })
     }
 }
@@ -253,12 +329,14 @@ pub fn build_report(
                         heading_deg: r.heading_errors_deg,
                         phone_deg: r.phone_residuals_deg,
                         distance_ratio: r.distance_ratio.into_iter().collect(),
+                        nees: r.nees,
                     };
                     let all = pooled.entry(r.name.to_string()).or_default();
                     all.landmark_m.extend(&trial.landmark_m);
                     all.heading_deg.extend(&trial.heading_deg);
                     all.phone_deg.extend(&trial.phone_deg);
                     all.distance_ratio.extend(&trial.distance_ratio);
+                    all.nees.extend(&trial.nees);
                     if let Some(s) = trial.report() {
                         methods.insert(r.name.to_string(), s);
                     }

@@ -17,8 +17,9 @@
 //!
 //! Methods: [`handheld`] (step detection, step length, heading, Rho-Theta), [`foot`]
 //! (zero-velocity-aided integration of a shoe-mounted IMU) and [`learned`] (a trained model
-//! run per window: `dl-heading`, `dl-velocity`; built with [`Navigator::with_model`]). The fused
-//! method joins [`NavSettings`] as a further variant.
+//! run per window: `dl-heading`, `dl-velocity`; built with [`Navigator::with_model`]) and
+//! [`fused`] (the handheld steps and every map-free heading aid in one Kalman filter, with a
+//! position covariance).
 //!
 //! ```
 //! use inertial_nav::nav::{NavSettings, Navigate, Navigator};
@@ -33,11 +34,13 @@
 
 pub mod foot;
 mod foot_log;
+pub mod fused;
 pub mod handheld;
 pub mod learned;
 mod replay;
 
 pub use foot::{FootSettings, FootTracker};
+pub use fused::{FusedNav, FusedSettings};
 pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
 pub use replay::{Replay, ReplaySummary};
@@ -161,6 +164,8 @@ pub enum NavSettings {
     /// Phone carried by hand, a trained model per window: [`learned`] (needs the model:
     /// [`Navigator::with_model`]).
     Learned(LearnedSettings),
+    /// Phone carried by hand, steps and every map-free heading aid in one filter: [`fused`].
+    Fused(FusedSettings),
 }
 
 impl Default for NavSettings {
@@ -176,13 +181,14 @@ impl NavSettings {
             NavSettings::Handheld(s) => s.validate(),
             NavSettings::Foot(s) => s.validate(),
             NavSettings::Learned(s) => s.validate(),
+            NavSettings::Fused(s) => s.validate(),
         }
     }
 
     /// Motion mode of the method.
     pub fn motion_mode(&self) -> MotionMode {
         match self {
-            NavSettings::Handheld(_) | NavSettings::Learned(_) => MotionMode::Handheld,
+            NavSettings::Handheld(_) | NavSettings::Learned(_) | NavSettings::Fused(_) => MotionMode::Handheld,
             NavSettings::Foot(_) => MotionMode::FootMounted,
         }
     }
@@ -204,6 +210,7 @@ enum Method {
     Handheld(Box<HandheldPdr>),
     Foot(Box<FootTracker>),
     Learned(Box<LearnedNav>),
+    Fused(Box<FusedNav>),
 }
 
 /// A navigation method built from [`NavSettings`]: the one type clients drive (the CLI, the
@@ -221,6 +228,7 @@ impl Navigator {
         let method = match settings {
             NavSettings::Handheld(s) => Method::Handheld(Box::new(HandheldPdr::new(*s)?)),
             NavSettings::Foot(s) => Method::Foot(Box::new(FootTracker::new(*s)?)),
+            NavSettings::Fused(s) => Method::Fused(Box::new(FusedNav::new(*s)?)),
             NavSettings::Learned(s) => {
                 s.validate()?;
                 return Err(SettingsError::new("model", "none", "a learned method needs its model (Navigator::with_model)"));
@@ -246,6 +254,14 @@ impl Navigator {
         }
     }
 
+    /// The fused method, when this is one.
+    pub fn fused(&self) -> Option<&FusedNav> {
+        match &self.method {
+            Method::Fused(f) => Some(f),
+            _ => None,
+        }
+    }
+
     /// Settings in use.
     pub fn settings(&self) -> &NavSettings {
         &self.settings
@@ -257,6 +273,7 @@ impl Navigator {
         match &self.method {
             Method::Handheld(h) => Some(h),
             Method::Learned(l) => Some(l.handheld()),
+            Method::Fused(f) => Some(f.handheld()),
             Method::Foot(_) => None,
         }
     }
@@ -274,6 +291,7 @@ impl Navigator {
             Method::Handheld(h) => h.as_ref(),
             Method::Foot(f) => f.as_ref(),
             Method::Learned(l) => l.as_ref(),
+            Method::Fused(f) => f.as_ref(),
         }
     }
 }
@@ -292,6 +310,7 @@ impl Navigate for Navigator {
             Method::Handheld(h) => h.push(sample),
             Method::Foot(f) => f.push(sample),
             Method::Learned(l) => l.push(sample),
+            Method::Fused(f) => f.push(sample),
         }
     }
 

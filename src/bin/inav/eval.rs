@@ -7,7 +7,7 @@ use crate::stride::{eval_methods, EvalStrideArgs};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::foot::foot_trial;
-use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, EvalReport, Method, MethodOutcome, StepCounts};
+use inertial_nav::eval::report::{ablation_methods, build_report, default_methods, evaluate_recording_with, EvalReport, Method, MethodOutcome, StepCounts};
 use inertial_nav::eval::steps::eval_oxford;
 use inertial_nav::eval::EvalError;
 use crate::models;
@@ -57,6 +57,10 @@ pub struct EvalArgs {
     /// Score only these methods (comma-separated names, e.g. `pdr,dl-velocity`).
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     only: Vec<String>,
+    /// Also score `fused` with each aid removed in turn (`fused-no-mag`, `fused-no-zaru`,
+    /// `fused-no-hde`), to measure each one's contribution.
+    #[arg(long)]
+    ablation: bool,
     /// `--stride`, `--calibrate-on`, `--body-height`.
     #[command(flatten)]
     stride: EvalStrideArgs,
@@ -139,6 +143,9 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     let proto = args.protocol.protocol(args.declination);
     let mut methods = default_methods();
     methods.extend(eval_methods(&args.stride, args.rate)?);
+    if args.ablation {
+        methods.extend(ablation_methods());
+    }
     let mut learned = Vec::new();
     for m in &args.method {
         let method = match m {

@@ -6,7 +6,7 @@ use crate::stride::{apply_replay, ReplayStrideArgs};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::evaluate_start_pose;
 use crate::models;
-use inertial_nav::nav::{FootSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator, Replay};
+use inertial_nav::nav::{FootSettings, FusedSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator, Replay};
 use inertial_nav::svg::TrajectoryFigure;
 use inertial_nav::synthetic;
 use std::path::PathBuf;
@@ -37,7 +37,8 @@ pub struct ReplayArgs {
     mode: Mode,
     /// Handheld method: `pdr` (steps, step length, heading), `dl-heading` (the thesis's model:
     /// the heading per window, PDR step lengths; needs the magnetometer) or `dl-velocity` (the
-    /// generalising model: the walking velocity per window).
+    /// generalising model: the walking velocity per window) or `fused` (the steps and every
+    /// map-free heading aid in one Kalman filter).
     #[arg(long, value_enum, default_value_t = MethodArg::Pdr)]
     method: MethodArg,
     /// Model file (metadata JSON, its weight file beside it) for the learned method, instead of
@@ -55,6 +56,7 @@ enum MethodArg {
     Pdr,
     DlHeading,
     DlVelocity,
+    Fused,
 }
 
 /// `--mode`.
@@ -95,13 +97,16 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         (Mode::Foot, MethodArg::Pdr, None) => None,
         (Mode::Foot, _, _) => return Err("--method and --model are handheld methods (not with --mode foot)".into()),
         (_, _, Some(path)) => Some(models::load(path)?),
-        (_, MethodArg::Pdr, None) => None,
+        (_, MethodArg::Pdr | MethodArg::Fused, None) => None,
         (_, MethodArg::DlHeading, None) => Some((LearnedMethod::DlHeading, models::shipped(LearnedMethod::DlHeading)?)),
         (_, MethodArg::DlVelocity, None) => Some((LearnedMethod::DlVelocity, models::shipped(LearnedMethod::DlVelocity)?)),
     };
     let (settings, model) = match (settings, learned) {
         (NavSettings::Handheld(h), Some((method, model))) => {
             (NavSettings::Learned(LearnedSettings { handheld: h, ..LearnedSettings::new(method) }), Some(model))
+        }
+        (NavSettings::Handheld(h), None) if args.method == MethodArg::Fused => {
+            (NavSettings::Fused(FusedSettings { handheld: h, ..FusedSettings::default() }), None)
         }
         (s, _) => (s, None),
     };
@@ -122,6 +127,16 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             println!(
                 "windows    {} ({} restarts after gaps, {} standing still by the step gate, {} model errors)",
                 d.windows.windows, d.windows.restarts, d.gated, d.model_errors
+            );
+        }
+        if let Some(f) = replay.navigator.fused() {
+            let d = f.fused_diagnostics();
+            let c = f.position_covariance();
+            println!(
+                "fused      {} magnetometer updates ({} blocks disturbed, {} gated), {} zero-rate, {} drift-elimination ({} straight steps, dominant {}), bias {:.3}°/s, scale {:.3}, heading ±{:.1}°, position ±{:.2} m",
+                d.mag_updates, d.mag_disturbed_blocks, d.mag_gated, d.zaru_updates, d.hde_updates, d.straight_steps,
+                d.dominant_deg.map_or("none".to_string(), |x| format!("{x:.1}°")), d.bias_dps, d.scale, d.heading_sd_deg,
+                (c.ee_m2 + c.nn_m2).max(0.0).sqrt()
             );
         }
     }

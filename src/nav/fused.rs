@@ -1,0 +1,754 @@
+//! The fused method: the handheld pipeline's steps and attitude, and every heading aid that needs
+//! no map, weighed by their uncertainty in one extended Kalman filter.
+//!
+//! State (5): east and north position (m), `δ`, the angle from the attitude's step heading to the
+//! walking heading (rad), `b`, the gyroscope's bias about the vertical (rad/s), and `k`, the
+//! step-length scale (1 = the stride model's length).
+//!
+//! * **Attitude**: the IMU Madgwick filter (tilt from the accelerometer, yaw integrated from the
+//!   gyroscope), so that its yaw error is the integral of the vertical bias: `δ̇ = −b`.
+//! * **Steps** (prediction): `p += k·L·(cos ψ, sin ψ)` with `ψ` the attitude's mean heading over
+//!   the step plus `δ`; the step's length and heading scatter are process noise.
+//! * **Quasi-static magnetometer** (Afzal et al.): per block of `mag_block_s`, the field's norm and
+//!   dip must be steady and the heading it gives in the attitude's frame constant, i.e. the field's
+//!   change in the device frame is what the gyroscope's rotation explains. Then one measurement of
+//!   `δ`; otherwise none: a disturbed stretch is never fused. A chi-square gate on the innovation
+//!   is the second line of defence.
+//! * **Zero angular rate** while standing still (no step, low gyroscope and accelerometer spread
+//!   over a block): the vertical rate measured is the bias.
+//! * **Heuristic drift elimination** (Borenstein et al.): the building's dominant directions are
+//!   learnt from the walk's own straight stretches (the 4θ circular mean); a straight stretch near
+//!   one of them is pulled to it. Straight stretches far from them (diagonals) and curved walking
+//!   are left alone, and nothing is pulled until the learnt directions are concentrated.
+//!
+//! The steps and the heading aids come from different sensors (accelerometer; gyroscope and
+//! magnetometer), so their errors are independent enough to fuse as such. The learned model's
+//! velocity comes from the same accelerometer as the steps and is not fused here yet.
+//!
+//! Per sample: constant-time work on fixed-size matrices; nothing is allocated after
+//! construction (the trajectory and its covariances have fixed capacities).
+
+use std::collections::VecDeque;
+
+use super::handheld::{HandheldPdr, HandheldSettings};
+use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
+use crate::attitude::madgwick::MadgwickVariant;
+use crate::heading::wrap_pi;
+use crate::hygiene::Rejection;
+use crate::position::{Trajectory, TrajectoryPoint};
+use crate::sample::Sample;
+use crate::settings::{check_open_closed, check_range, SettingsError};
+use nalgebra::{SMatrix, SVector, Vector3};
+use serde::Serialize;
+
+type Mat5 = SMatrix<f64, 5, 5>;
+type Vec5 = SVector<f64, 5>;
+const E: usize = 0;
+const N: usize = 1;
+const D: usize = 2;
+const B: usize = 3;
+const K: usize = 4;
+
+/// Settings of the fused method. Angles in degrees where a person sets them (converted once).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FusedSettings {
+    /// The handheld pipeline underneath (steps, step length, declination as
+    /// `heading.offset_rad`); its attitude is forced to the IMU variant (the magnetometer enters
+    /// through the filter here, only while quasi-static).
+    pub handheld: HandheldSettings,
+    /// Use the magnetometer while quasi-static. Default true.
+    pub magnetometer: bool,
+    /// Zero-angular-rate updates while standing still. Default true.
+    pub zaru: bool,
+    /// Heuristic drift elimination. Default true.
+    pub hde: bool,
+    /// Initial heading uncertainty (1σ), degrees. Default 180 (unknown until the magnetometer).
+    pub initial_heading_sd_deg: f64,
+    /// Initial vertical gyro bias uncertainty (1σ), deg/s. Default 0.5.
+    pub initial_bias_sd_dps: f64,
+    /// Initial step-length scale uncertainty (1σ). Default 0.15 (people's step lengths differ by
+    /// ±15 % around the stride model's).
+    pub initial_scale_sd: f64,
+    /// Heading random walk, deg/√s (gyroscope noise, tilt errors leaking into yaw). Default 1
+    /// (0.2 and 0.5 were worse on the tuning routes; docs/fused.md).
+    pub heading_rw_dps_sqrt_s: f64,
+    /// Bias random walk, deg/s/√s. Default 0.005.
+    pub bias_rw_dps_sqrt_s: f64,
+    /// Step-length scatter per step, relative (1σ). Default 0.08.
+    pub step_length_sd: f64,
+    /// Step-heading scatter per step (sway), degrees (1σ). Default 4.
+    pub step_heading_sd_deg: f64,
+    /// Magnetometer block length, s. Default 1.
+    pub mag_block_s: f64,
+    /// Largest relative spread (1σ) of the field norm within a quasi-static block. Default 0.02.
+    pub mag_norm_sd: f64,
+    /// Largest spread (1σ) of the dip within a quasi-static block, degrees. Default 1.5.
+    pub mag_dip_sd_deg: f64,
+    /// Largest spread (1σ) of the magnetometer's heading in the attitude's frame within a block,
+    /// degrees. Default 3.
+    pub mag_heading_sd_deg: f64,
+    /// Quasi-static blocks that must agree (within `mag_agree_deg`) to set the heading. Default 3.
+    pub mag_agree_blocks: usize,
+    /// Largest deviation of agreeing blocks from their mean, degrees. Default 10.
+    pub mag_agree_deg: f64,
+    /// Least time between two magnetometer updates, s: indoor field errors persist over metres,
+    /// so blocks close in time are not independent. Default 2.
+    pub mag_min_interval_s: f64,
+    /// Noise of a quasi-static magnetometer heading (1σ), degrees. Default 6 (indoor fields are
+    /// off by several degrees even where steady).
+    pub mag_noise_deg: f64,
+    /// Still-detection block length, s. Default 1.
+    pub still_block_s: f64,
+    /// Largest RMS gyroscope norm over a still block, deg/s. Default 8 (a phone held by a
+    /// standing person trembles at 3-6 deg/s RMS; turning on the spot is refused by the gate).
+    pub still_gyro_dps: f64,
+    /// Largest accelerometer-norm spread (1σ) while still, m/s². Default 0.25.
+    pub still_accel_sd_mps2: f64,
+    /// Noise of a zero-rate measurement of the bias (1σ), deg/s. Default 0.5 (the hand's tremor
+    /// averaged over a block).
+    pub zaru_noise_dps: f64,
+    /// Steps whose headings must agree for a straight stretch. Default 5.
+    pub straight_steps: usize,
+    /// Largest deviation of a straight stretch's step headings from their mean, degrees. Default 6.
+    pub straight_sd_deg: f64,
+    /// Straight steps before the dominant directions are used. Default 20.
+    pub hde_min_steps: usize,
+    /// Least concentration of the straight headings about the dominant directions (mean resultant
+    /// length of 4θ, 0-1). Default 0.6.
+    pub hde_min_concentration: f64,
+    /// Largest angle from a dominant direction at which a straight stretch is pulled, degrees.
+    /// Default 12.
+    pub hde_capture_deg: f64,
+    /// Noise of a drift-elimination measurement (1σ), degrees. Default 4.
+    pub hde_noise_deg: f64,
+    /// Innovation gate, in standard deviations. Default 3.
+    pub gate_sigma: f64,
+}
+
+impl Default for FusedSettings {
+    fn default() -> Self {
+        Self {
+            handheld: HandheldSettings::default(),
+            magnetometer: true,
+            zaru: true,
+            hde: true,
+            initial_heading_sd_deg: 180.0,
+            initial_bias_sd_dps: 0.5,
+            initial_scale_sd: 0.15,
+            heading_rw_dps_sqrt_s: 1.0,
+            bias_rw_dps_sqrt_s: 0.005,
+            step_length_sd: 0.08,
+            step_heading_sd_deg: 4.0,
+            mag_block_s: 1.0,
+            mag_norm_sd: 0.02,
+            mag_dip_sd_deg: 1.5,
+            mag_heading_sd_deg: 3.0,
+            mag_agree_blocks: 3,
+            mag_agree_deg: 10.0,
+            mag_min_interval_s: 2.0,
+            mag_noise_deg: 6.0,
+            still_block_s: 1.0,
+            still_gyro_dps: 8.0,
+            still_accel_sd_mps2: 0.25,
+            zaru_noise_dps: 0.5,
+            straight_steps: 5,
+            straight_sd_deg: 6.0,
+            hde_min_steps: 20,
+            hde_min_concentration: 0.6,
+            hde_capture_deg: 12.0,
+            hde_noise_deg: 4.0,
+            gate_sigma: 3.0,
+        }
+    }
+}
+
+/// Most magnetometer blocks that can be asked to agree.
+pub const MAX_AGREE_BLOCKS: usize = 16;
+
+/// Most steps a straight stretch can span (the ring of recent step headings).
+pub const MAX_STRAIGHT_STEPS: usize = 32;
+
+impl FusedSettings {
+    /// Checks every rule.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        self.handheld.validate().map_err(|e| e.within("handheld"))?;
+        check_open_closed("initial_heading_sd_deg", self.initial_heading_sd_deg, 0.0, 360.0, "must be in (0, 360] degrees")?;
+        check_open_closed("initial_bias_sd_dps", self.initial_bias_sd_dps, 0.0, 100.0, "must be in (0, 100] deg/s")?;
+        check_open_closed("initial_scale_sd", self.initial_scale_sd, 0.0, 1.0, "must be in (0, 1]")?;
+        check_open_closed("heading_rw_dps_sqrt_s", self.heading_rw_dps_sqrt_s, 0.0, 100.0, "must be in (0, 100] deg/√s")?;
+        check_open_closed("bias_rw_dps_sqrt_s", self.bias_rw_dps_sqrt_s, 0.0, 10.0, "must be in (0, 10] deg/s/√s")?;
+        check_open_closed("step_length_sd", self.step_length_sd, 0.0, 1.0, "must be in (0, 1]")?;
+        check_open_closed("step_heading_sd_deg", self.step_heading_sd_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
+        check_open_closed("mag_block_s", self.mag_block_s, 0.0, 60.0, "must be in (0, 60] s")?;
+        check_open_closed("mag_norm_sd", self.mag_norm_sd, 0.0, 1.0, "must be in (0, 1]")?;
+        check_open_closed("mag_dip_sd_deg", self.mag_dip_sd_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
+        check_open_closed("mag_heading_sd_deg", self.mag_heading_sd_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
+        if !(1..=MAX_AGREE_BLOCKS).contains(&self.mag_agree_blocks) {
+            return Err(SettingsError::new("mag_agree_blocks", self.mag_agree_blocks, "must be 1 to 16 blocks"));
+        }
+        check_open_closed("mag_agree_deg", self.mag_agree_deg, 0.0, 180.0, "must be in (0, 180] degrees")?;
+        check_range("mag_min_interval_s", self.mag_min_interval_s, 0.0, 3600.0, "must be in [0, 3600] s")?;
+        check_open_closed("mag_noise_deg", self.mag_noise_deg, 0.0, 180.0, "must be in (0, 180] degrees")?;
+        check_open_closed("still_block_s", self.still_block_s, 0.0, 60.0, "must be in (0, 60] s")?;
+        check_open_closed("still_gyro_dps", self.still_gyro_dps, 0.0, 1000.0, "must be in (0, 1000] deg/s")?;
+        check_open_closed("still_accel_sd_mps2", self.still_accel_sd_mps2, 0.0, 100.0, "must be in (0, 100] m/s²")?;
+        check_open_closed("zaru_noise_dps", self.zaru_noise_dps, 0.0, 100.0, "must be in (0, 100] deg/s")?;
+        if !(2..=MAX_STRAIGHT_STEPS).contains(&self.straight_steps) {
+            return Err(SettingsError::new("straight_steps", self.straight_steps, "must be 2 to 32 steps"));
+        }
+        check_open_closed("straight_sd_deg", self.straight_sd_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
+        if self.hde_min_steps > 1_000_000 {
+            return Err(SettingsError::new("hde_min_steps", self.hde_min_steps, "must be at most 1000000 steps"));
+        }
+        check_range("hde_min_concentration", self.hde_min_concentration, 0.0, 1.0, "must be in [0, 1]")?;
+        check_open_closed("hde_capture_deg", self.hde_capture_deg, 0.0, 45.0, "must be in (0, 45] degrees")?;
+        check_open_closed("hde_noise_deg", self.hde_noise_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
+        check_open_closed("gate_sigma", self.gate_sigma, 0.0, 1e6, "must be positive (standard deviations)")
+    }
+}
+
+/// What the filter did, for inspection.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct FusedDiagnostics {
+    /// Magnetometer blocks found quasi-static and fused.
+    pub mag_updates: u64,
+    /// Magnetometer blocks refused as not quasi-static.
+    pub mag_disturbed_blocks: u64,
+    /// Quasi-static blocks refused by the innovation gate.
+    pub mag_gated: u64,
+    /// Zero-angular-rate updates (still blocks).
+    pub zaru_updates: u64,
+    /// Drift-elimination updates.
+    pub hde_updates: u64,
+    /// Straight-stretch steps seen by drift elimination.
+    pub straight_steps: u64,
+    /// Learnt dominant direction (modulo 90°), degrees, once concentrated.
+    pub dominant_deg: Option<f64>,
+    /// Bias estimate, deg/s.
+    pub bias_dps: f64,
+    /// Step-length scale estimate.
+    pub scale: f64,
+    /// Walking-heading uncertainty (1σ), degrees.
+    pub heading_sd_deg: f64,
+}
+
+/// A point's position covariance, m²: (east-east, east-north, north-north).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PositionCovariance {
+    /// Time, s.
+    pub t_s: f64,
+    /// Variance east, m².
+    pub ee_m2: f64,
+    /// Covariance east-north, m².
+    pub en_m2: f64,
+    /// Variance north, m².
+    pub nn_m2: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct MagBlock {
+    t0: f64,
+    n: u32,
+    sc: f64,
+    ss: f64,
+    norm: f64,
+    norm2: f64,
+    dip: f64,
+    dip2: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct StillBlock {
+    t0: f64,
+    n_gyro: u32,
+    gyro2: f64,
+    sum_up: f64,
+    n_acc: u32,
+    acc: f64,
+    acc2: f64,
+    stepped: bool,
+}
+
+/// The fused method, streaming.
+#[derive(Debug, Clone)]
+pub struct FusedNav {
+    settings: FusedSettings,
+    pdr: HandheldPdr,
+    x: Vec5,
+    p: Mat5,
+    t_prop: f64,
+    mag: MagBlock,
+    still: StillBlock,
+    recent: [f64; MAX_STRAIGHT_STEPS],
+    recent_n: usize,
+    recent_i: usize,
+    c4: f64,
+    s4: f64,
+    n4: u64,
+    heading_known: bool,
+    candidates: [f64; MAX_AGREE_BLOCKS],
+    candidates_n: usize,
+    last_mag_s: f64,
+    trajectory: Trajectory,
+    covariances: VecDeque<PositionCovariance>,
+    capacity: usize,
+    distance_m: f64,
+    steps: u64,
+    last_step: Option<StepEvent>,
+    diag: FusedDiagnostics,
+}
+
+impl FusedNav {
+    /// A fused navigator at the origin; settings outside their rules are refused.
+    pub fn new(settings: FusedSettings) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        let mut handheld = settings.handheld;
+        handheld.attitude.variant = MadgwickVariant::Imu;
+        let pdr = HandheldPdr::new(handheld)?;
+        let mut p = Mat5::zeros();
+        p[(D, D)] = settings.initial_heading_sd_deg.to_radians().powi(2);
+        p[(B, B)] = settings.initial_bias_sd_dps.to_radians().powi(2);
+        p[(K, K)] = settings.initial_scale_sd.powi(2);
+        let cap = handheld.trajectory_capacity;
+        Ok(Self {
+            settings,
+            pdr,
+            x: Vec5::new(0.0, 0.0, 0.0, 0.0, 1.0),
+            p,
+            t_prop: f64::NAN,
+            mag: MagBlock { t0: f64::NAN, ..Default::default() },
+            still: StillBlock { t0: f64::NAN, ..Default::default() },
+            recent: [0.0; MAX_STRAIGHT_STEPS],
+            recent_n: 0,
+            recent_i: 0,
+            c4: 0.0,
+            s4: 0.0,
+            n4: 0,
+            heading_known: false,
+            candidates: [0.0; MAX_AGREE_BLOCKS],
+            candidates_n: 0,
+            last_mag_s: f64::NEG_INFINITY,
+            trajectory: Trajectory::with_capacity(cap),
+            covariances: VecDeque::with_capacity(cap.max(2)),
+            capacity: cap.max(2),
+            distance_m: 0.0,
+            steps: 0,
+            last_step: None,
+            diag: FusedDiagnostics { scale: 1.0, ..Default::default() },
+        })
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &FusedSettings {
+        &self.settings
+    }
+
+    /// The handheld pipeline underneath.
+    pub fn handheld(&self) -> &HandheldPdr {
+        &self.pdr
+    }
+
+    /// What the filter did, and its estimates of the bias, the scale and the heading's uncertainty.
+    pub fn fused_diagnostics(&self) -> FusedDiagnostics {
+        FusedDiagnostics {
+            bias_dps: self.x[B].to_degrees(),
+            scale: self.x[K],
+            heading_sd_deg: self.p[(D, D)].max(0.0).sqrt().to_degrees(),
+            dominant_deg: self.dominant_rad().map(f64::to_degrees),
+            ..self.diag
+        }
+    }
+
+    /// The current position covariance.
+    pub fn position_covariance(&self) -> PositionCovariance {
+        PositionCovariance { t_s: self.t_prop, ee_m2: self.p[(E, E)], en_m2: self.p[(E, N)], nn_m2: self.p[(N, N)] }
+    }
+
+    /// The position covariance at each trajectory point (same order and capacity).
+    pub fn covariances(&self) -> impl ExactSizeIterator<Item = &PositionCovariance> + '_ {
+        self.covariances.iter()
+    }
+
+    /// The position covariance at `t_s`, linearly interpolated between trajectory points.
+    pub fn covariance_at(&self, t_s: f64) -> Option<PositionCovariance> {
+        let first = *self.covariances.front()?;
+        if t_s <= first.t_s || !t_s.is_finite() {
+            return Some(first);
+        }
+        let i = self.covariances.partition_point(|c| c.t_s <= t_s);
+        if i >= self.covariances.len() {
+            return self.covariances.back().copied();
+        }
+        let (a, b) = (self.covariances[i - 1], self.covariances[i]);
+        let u = if b.t_s > a.t_s { (t_s - a.t_s) / (b.t_s - a.t_s) } else { 1.0 };
+        let l = |x: f64, y: f64| x + u * (y - x);
+        Some(PositionCovariance { t_s, ee_m2: l(a.ee_m2, b.ee_m2), en_m2: l(a.en_m2, b.en_m2), nn_m2: l(a.nn_m2, b.nn_m2) })
+    }
+
+    fn record_point(&mut self, t_s: f64) {
+        self.trajectory.push(TrajectoryPoint { t_s, x_m: self.x[E], y_m: self.x[N] });
+        if self.covariances.len() >= self.capacity {
+            self.covariances.pop_front();
+        }
+        self.covariances.push_back(PositionCovariance { t_s, ee_m2: self.p[(E, E)], en_m2: self.p[(E, N)], nn_m2: self.p[(N, N)] });
+    }
+
+    /// Propagates the heading and bias to `t_s` (`δ̇ = −b`, random walks).
+    fn propagate(&mut self, t_s: f64) {
+        if !self.t_prop.is_finite() {
+            self.t_prop = t_s;
+            return;
+        }
+        let dt = t_s - self.t_prop;
+        if !(dt > 0.0) {
+            return;
+        }
+        // A gap (a backgrounded tab) is not integrated across beyond a minute's worth of drift.
+        let dt = dt.min(60.0);
+        self.t_prop = t_s;
+        let mut f = Mat5::identity();
+        f[(D, B)] = -dt;
+        self.x[D] = wrap_pi(self.x[D] - self.x[B] * dt);
+        let mut q = Mat5::zeros();
+        q[(D, D)] = self.settings.heading_rw_dps_sqrt_s.to_radians().powi(2) * dt;
+        q[(B, B)] = self.settings.bias_rw_dps_sqrt_s.to_radians().powi(2) * dt;
+        self.p = f * self.p * f.transpose() + q;
+        self.symmetrise();
+    }
+
+    fn symmetrise(&mut self) {
+        self.p = (self.p + self.p.transpose()) * 0.5;
+    }
+
+    /// A scalar measurement `z = h·x + v` (innovation `y` given, angles already wrapped); gated
+    /// at `gate_sigma` unless `force`. Returns whether it was applied.
+    fn update_scalar(&mut self, h: &SMatrix<f64, 1, 5>, y: f64, r: f64, force: bool) -> bool {
+        let s = (h * self.p * h.transpose())[(0, 0)] + r;
+        if !(s > 0.0) || !y.is_finite() {
+            return false;
+        }
+        if !force && y * y > self.settings.gate_sigma.powi(2) * s {
+            return false;
+        }
+        let k: Vec5 = self.p * h.transpose() / s;
+        self.x += k * y;
+        self.x[D] = wrap_pi(self.x[D]);
+        // Joseph form: stays symmetric positive semi-definite.
+        let ikh = Mat5::identity() - k * h;
+        self.p = ikh * self.p * ikh.transpose() + k * k.transpose() * r;
+        self.symmetrise();
+        true
+    }
+
+    fn heading_update(&mut self, delta_measured: f64, sd_rad: f64, force: bool) -> bool {
+        let mut h = SMatrix::<f64, 1, 5>::zeros();
+        h[(0, D)] = 1.0;
+        self.update_scalar(&h, wrap_pi(delta_measured - self.x[D]), sd_rad * sd_rad, force)
+    }
+
+    fn on_gyro(&mut self, t_s: f64, gyro_rps: &Vector3<f64>) {
+        if !self.settings.zaru || !self.pdr.attitude().is_initialised() {
+            return;
+        }
+        let up = (self.pdr.attitude().device_to_enu() * gyro_rps).z;
+        let b = &mut self.still;
+        if !b.t0.is_finite() {
+            *b = StillBlock { t0: t_s, ..Default::default() };
+        }
+        b.n_gyro += 1;
+        b.gyro2 += gyro_rps.norm_squared();
+        b.sum_up += up;
+        if t_s - b.t0 >= self.settings.still_block_s {
+            let blk = *b;
+            *b = StillBlock { t0: t_s, ..Default::default() };
+            let acc_sd = if blk.n_acc > 1 {
+                let m = blk.acc / blk.n_acc as f64;
+                (blk.acc2 / blk.n_acc as f64 - m * m).max(0.0).sqrt()
+            } else {
+                f64::INFINITY
+            };
+            let still = !blk.stepped
+                && blk.n_gyro >= 5
+                && (blk.gyro2 / blk.n_gyro as f64).sqrt() < self.settings.still_gyro_dps.to_radians()
+                && acc_sd < self.settings.still_accel_sd_mps2;
+            if still {
+                self.propagate(t_s);
+                let mut h = SMatrix::<f64, 1, 5>::zeros();
+                h[(0, B)] = 1.0;
+                let z = blk.sum_up / blk.n_gyro as f64;
+                if self.update_scalar(&h, z - self.x[B], self.settings.zaru_noise_dps.to_radians().powi(2), false) {
+                    self.diag.zaru_updates += 1;
+                }
+            }
+        }
+    }
+
+    fn on_accel(&mut self, accel_mps2: &Vector3<f64>) {
+        let b = &mut self.still;
+        if b.t0.is_finite() {
+            let a = accel_mps2.norm();
+            b.n_acc += 1;
+            b.acc += a;
+            b.acc2 += a * a;
+        }
+    }
+
+    fn on_mag(&mut self, t_s: f64, mag_ut: &Vector3<f64>) {
+        if !self.settings.magnetometer || !self.pdr.attitude().is_initialised() {
+            return;
+        }
+        let w = self.pdr.attitude().device_to_enu() * mag_ut;
+        let horiz = w.x.hypot(w.y);
+        let norm = w.norm();
+        if !(horiz > 1e-6) || !norm.is_finite() {
+            return;
+        }
+        // Magnetic north lies along +y of ENU: the attitude frame is off by π/2 − (field azimuth).
+        let offset = std::f64::consts::FRAC_PI_2 - w.y.atan2(w.x) + self.pdr.settings().heading.offset_rad;
+        let dip = (-w.z).atan2(horiz);
+        let m = &mut self.mag;
+        if !m.t0.is_finite() {
+            *m = MagBlock { t0: t_s, ..Default::default() };
+        }
+        m.n += 1;
+        m.sc += offset.cos();
+        m.ss += offset.sin();
+        m.norm += norm;
+        m.norm2 += norm * norm;
+        m.dip += dip;
+        m.dip2 += dip * dip;
+        if t_s - m.t0 >= self.settings.mag_block_s {
+            let blk = *m;
+            *m = MagBlock { t0: t_s, ..Default::default() };
+            if blk.n < 5 {
+                return;
+            }
+            let n = blk.n as f64;
+            let sd = |s: f64, s2: f64| (s2 / n - (s / n).powi(2)).max(0.0).sqrt();
+            let norm_rel = sd(blk.norm, blk.norm2) / (blk.norm / n);
+            let dip_sd = sd(blk.dip, blk.dip2);
+            let r = (blk.sc.hypot(blk.ss) / n).min(1.0);
+            // Circular standard deviation √(−2 ln R).
+            let heading_sd = (-2.0 * r.max(1e-12).ln()).sqrt();
+            let quasi_static = norm_rel < self.settings.mag_norm_sd
+                && dip_sd < self.settings.mag_dip_sd_deg.to_radians()
+                && heading_sd < self.settings.mag_heading_sd_deg.to_radians();
+            if !quasi_static {
+                self.diag.mag_disturbed_blocks += 1;
+                return;
+            }
+            self.propagate(t_s);
+            let z = blk.ss.atan2(blk.sc);
+            self.mag_measurement(z);
+        }
+    }
+
+    /// One quasi-static block's heading offset `z`. The heading is first set by
+    /// `mag_agree_blocks` blocks that agree (one block in a steady but bent field must not set
+    /// it); afterwards each block is gated.
+    fn mag_measurement(&mut self, z: f64) {
+        let t = self.t_prop;
+        if self.heading_known && t - self.last_mag_s < self.settings.mag_min_interval_s {
+            return;
+        }
+        self.last_mag_s = t;
+        let sd_rad = self.settings.mag_noise_deg.to_radians();
+        if self.heading_known && self.heading_update(z, sd_rad, false) {
+            self.diag.mag_updates += 1;
+            self.candidates_n = 0;
+            return;
+        }
+        if self.heading_known {
+            // Gated. Re-acquiring the heading from gated blocks that agree with each other was
+            // tried and was worse on the tuning routes under both protocols (docs/fused.md).
+            self.diag.mag_gated += 1;
+            return;
+        }
+        let n = self.settings.mag_agree_blocks;
+        self.candidates.copy_within(1..MAX_AGREE_BLOCKS, 0);
+        self.candidates[MAX_AGREE_BLOCKS - 1] = z;
+        self.candidates_n = (self.candidates_n + 1).min(MAX_AGREE_BLOCKS);
+        if self.candidates_n < n {
+            return;
+        }
+        let last = &self.candidates[MAX_AGREE_BLOCKS - n..];
+        let (sc, ss) = last.iter().fold((0.0, 0.0), |(c, s), v| (c + v.cos(), s + v.sin()));
+        let mean = ss.atan2(sc);
+        if last.iter().all(|v| wrap_pi(v - mean).abs() < self.settings.mag_agree_deg.to_radians()) {
+            // Forced: nothing to gate the first heading against.
+            if self.heading_update(mean, sd_rad / (n as f64).sqrt(), true) {
+                self.heading_known = true;
+                self.diag.mag_updates += 1;
+                self.candidates_n = 0;
+            }
+        }
+    }
+
+    fn on_step(&mut self, ev: StepEvent) -> StepEvent {
+        self.still.stepped = true;
+        self.propagate(ev.t_s);
+        let (l, psi_att) = (ev.length_m, ev.heading_rad);
+        let k = self.x[K];
+        let psi = wrap_pi(psi_att + self.x[D]);
+        let (c, s) = (psi.cos(), psi.sin());
+        self.x[E] += k * l * c;
+        self.x[N] += k * l * s;
+        let mut f = Mat5::identity();
+        f[(E, D)] = -k * l * s;
+        f[(E, K)] = l * c;
+        f[(N, D)] = k * l * c;
+        f[(N, K)] = l * s;
+        // Per-step scatter of length and heading, mapped into the position.
+        let (sl, sh) = (self.settings.step_length_sd * k * l, self.settings.step_heading_sd_deg.to_radians());
+        let g = SMatrix::<f64, 2, 2>::new(c, -k * l * s, s, k * l * c);
+        let qs = g * SMatrix::<f64, 2, 2>::new(sl * sl, 0.0, 0.0, sh * sh) * g.transpose();
+        let mut q = Mat5::zeros();
+        q.fixed_view_mut::<2, 2>(E, E).copy_from(&qs);
+        self.p = f * self.p * f.transpose() + q;
+        self.symmetrise();
+        self.distance_m += k * l;
+        self.hde(psi);
+        self.steps += 1;
+        let out = StepEvent { t_s: ev.t_s, index: self.steps, length_m: k * l, heading_rad: psi, x_m: self.x[E], y_m: self.x[N] };
+        self.record_point(ev.t_s);
+        self.last_step = Some(out);
+        out
+    }
+
+    fn dominant_rad(&self) -> Option<f64> {
+        let s = &self.settings;
+        if self.n4 < s.hde_min_steps as u64 || self.n4 == 0 {
+            return None;
+        }
+        let r = self.c4.hypot(self.s4) / self.n4 as f64;
+        (r >= s.hde_min_concentration).then(|| self.s4.atan2(self.c4) / 4.0)
+    }
+
+    /// Heuristic drift elimination on the step just taken (heading `psi`).
+    fn hde(&mut self, psi: f64) {
+        let s = self.settings;
+        self.recent[self.recent_i] = psi;
+        self.recent_i = (self.recent_i + 1) % s.straight_steps;
+        self.recent_n = (self.recent_n + 1).min(s.straight_steps);
+        if !s.hde || self.recent_n < s.straight_steps {
+            return;
+        }
+        let (sc, ss) = self.recent[..s.straight_steps].iter().fold((0.0, 0.0), |(c, si), h| (c + h.cos(), si + h.sin()));
+        let mean = ss.atan2(sc);
+        let max_dev = self.recent[..s.straight_steps].iter().map(|h| wrap_pi(h - mean).abs()).fold(0.0, f64::max);
+        if max_dev > s.straight_sd_deg.to_radians() {
+            return;
+        }
+        self.diag.straight_steps += 1;
+        self.c4 += (4.0 * mean).cos();
+        self.s4 += (4.0 * mean).sin();
+        self.n4 += 1;
+        let Some(beta) = self.dominant_rad() else { return };
+        let q = std::f64::consts::FRAC_PI_2;
+        let nearest = beta + (wrap_pi(mean - beta) / q).round() * q;
+        let off = wrap_pi(mean - nearest);
+        if off.abs() > s.hde_capture_deg.to_radians() {
+            return; // a diagonal: stand back
+        }
+        // The stretch's mean heading should be `nearest`: a measurement of δ.
+        let delta_meas = self.x[D] - off;
+        if self.heading_update(delta_meas, s.hde_noise_deg.to_radians(), false) {
+            self.diag.hde_updates += 1;
+        }
+    }
+}
+
+impl Navigate for FusedNav {
+    fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
+        let ev = self.pdr.push(sample)?;
+        let t = sample.t_s();
+        if self.trajectory.is_empty() && !self.pdr.trajectory().is_empty() {
+            self.propagate(t);
+            self.record_point(t);
+        }
+        match sample {
+            Sample::Gyro(g) => self.on_gyro(t, &g.gyro_rps),
+            Sample::Accel(a) => self.on_accel(&a.accel_mps2),
+            Sample::Mag(m) => self.on_mag(t, &m.mag_ut),
+            _ => {}
+        }
+        Ok(match ev {
+            Some(NavEvent::Step(step)) => Some(NavEvent::Step(self.on_step(step))),
+            other => other,
+        })
+    }
+
+    fn state(&self) -> NavState {
+        let pdr = self.pdr.state();
+        let att = self.pdr.attitude();
+        let heading = if att.is_initialised() { wrap_pi(att.heading_rad() + self.x[D]).to_degrees() } else { f64::NAN };
+        NavState {
+            t_s: pdr.t_s,
+            steps: self.steps,
+            distance_m: self.distance_m,
+            x_m: self.x[E],
+            y_m: self.x[N],
+            heading_deg: heading,
+            rejected: pdr.rejected,
+            last_step_length_m: self.last_step.map_or(0.0, |s| s.length_m),
+            motion_mode: MotionMode::Handheld,
+        }
+    }
+
+    fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    fn diagnostics(&self) -> NavDiagnostics {
+        NavDiagnostics { method: "fused", ..self.pdr.diagnostics() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nav::{NavSettings, Navigator, Replay};
+
+    #[test]
+    fn defaults_are_valid_and_bad_settings_are_refused() {
+        assert!(FusedSettings::default().validate().is_ok());
+        let s = FusedSettings { straight_steps: 1, ..Default::default() };
+        assert_eq!(s.validate().unwrap_err().name, "straight_steps");
+        let s = FusedSettings { mag_noise_deg: f64::NAN, ..Default::default() };
+        assert!(FusedNav::new(s).is_err());
+    }
+
+    #[test]
+    fn walks_the_synthetic_walk_like_pdr_with_a_covariance_that_grows() {
+        let walk = crate::synthetic::default_walk();
+        let fused = Replay::run(&walk.recording, &NavSettings::Fused(FusedSettings::default())).unwrap();
+        let pdr = Replay::run(&walk.recording, &NavSettings::default()).unwrap();
+        let (f, p) = (fused.summary(), pdr.summary());
+        assert_eq!(f.steps, p.steps);
+        // Same steps, same lengths (scale 1 until something measures it).
+        assert!((f.distance_m - p.distance_m).abs() < 1e-6 * p.distance_m.max(1.0));
+        let nav = fused.navigator.fused().unwrap();
+        let covs: Vec<_> = nav.covariances().copied().collect();
+        assert_eq!(covs.len(), nav.trajectory().len());
+        let tr = |c: &PositionCovariance| c.ee_m2 + c.nn_m2;
+        assert_eq!(tr(&covs[0]), 0.0);
+        assert!(tr(covs.last().unwrap()) > tr(&covs[covs.len() / 2]));
+    }
+
+    #[test]
+    fn rejected_samples_leave_the_state_unchanged() {
+        let walk = crate::synthetic::default_walk();
+        let mut nav = Navigator::new(&NavSettings::Fused(FusedSettings::default())).unwrap();
+        for s in walk.recording.samples.iter().take(3000) {
+            let _ = nav.push(s);
+        }
+        let before = (nav.state(), nav.fused().unwrap().fused_diagnostics(), nav.fused().unwrap().position_covariance());
+        let bad = Sample::Gyro(crate::sample::GyroSample { t_s: f64::NAN, gyro_rps: Vector3::new(0.0, 0.0, 0.0) });
+        assert!(nav.push(&bad).is_err());
+        let after = (nav.state(), nav.fused().unwrap().fused_diagnostics(), nav.fused().unwrap().position_covariance());
+        assert_eq!(before.0.x_m, after.0.x_m);
+        assert_eq!(before.0.rejected + 1, after.0.rejected);
+        assert_eq!(before.1, after.1);
+        assert_eq!(before.2, after.2);
+    }
+}
