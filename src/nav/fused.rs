@@ -29,12 +29,17 @@
 //! construction (the trajectory and its covariances have fixed capacities).
 
 use std::collections::VecDeque;
+use std::sync::Arc;
 
 use super::handheld::{HandheldPdr, HandheldSettings};
 use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
 use crate::attitude::madgwick::MadgwickVariant;
 use crate::heading::wrap_pi;
 use crate::hygiene::Rejection;
+use crate::model::learned::LearnedModel;
+use crate::model::metadata::OutputSemantics;
+use crate::model::stream::WindowStream;
+use crate::signal::resample::{Resampler, ResamplerSettings};
 use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::{check_open_closed, check_range, SettingsError};
@@ -62,6 +67,13 @@ pub struct FusedSettings {
     pub zaru: bool,
     /// Heuristic drift elimination. Default true.
     pub hde: bool,
+    /// Noise of the learned model's speed as a measurement of the step-length scale, relative
+    /// (1σ per window). Default 0.25: per window the model is off by about a fifth; its bias per
+    /// walker (5-10 %, `docs/learned.md`) is what remains after a minute.
+    pub speed_noise: f64,
+    /// Least distance the steps covered in a window for its speed to measure the scale, m.
+    /// Default 1.
+    pub speed_min_distance_m: f64,
     /// Initial heading uncertainty (1σ), degrees. Default 180 (unknown until the magnetometer).
     pub initial_heading_sd_deg: f64,
     /// Initial vertical gyro bias uncertainty (1σ), deg/s. Default 0.5.
@@ -69,8 +81,8 @@ pub struct FusedSettings {
     /// Initial step-length scale uncertainty (1σ). Default 0.15 (people's step lengths differ by
     /// ±15 % around the stride model's).
     pub initial_scale_sd: f64,
-    /// Heading random walk, deg/√s (gyroscope noise, tilt errors leaking into yaw). Default 1
-    /// (0.2 and 0.5 were worse on the tuning routes; docs/fused.md).
+    /// Heading random walk, deg/√s (gyroscope noise, tilt errors leaking into yaw). Default 0.5
+    /// (chosen on the tuning routes from 0.2, 0.5 and 1; docs/fused.md).
     pub heading_rw_dps_sqrt_s: f64,
     /// Bias random walk, deg/s/√s. Default 0.005.
     pub bias_rw_dps_sqrt_s: f64,
@@ -80,6 +92,9 @@ pub struct FusedSettings {
     pub step_heading_sd_deg: f64,
     /// Magnetometer block length, s. Default 1.
     pub mag_block_s: f64,
+    /// Least steps within a quasi-static block. Default 0 (blocks while standing count too: 1
+    /// helped `start-position` and hurt `start-pose` on the tuning routes; docs/fused.md).
+    pub mag_min_steps: u32,
     /// Largest relative spread (1σ) of the field norm within a quasi-static block. Default 0.02.
     pub mag_norm_sd: f64,
     /// Largest spread (1σ) of the dip within a quasi-static block, degrees. Default 1.5.
@@ -132,14 +147,18 @@ impl Default for FusedSettings {
             magnetometer: true,
             zaru: true,
             hde: true,
+
+            speed_noise: 0.25,
+            speed_min_distance_m: 1.0,
             initial_heading_sd_deg: 180.0,
             initial_bias_sd_dps: 0.5,
             initial_scale_sd: 0.15,
-            heading_rw_dps_sqrt_s: 1.0,
+            heading_rw_dps_sqrt_s: 0.5,
             bias_rw_dps_sqrt_s: 0.005,
             step_length_sd: 0.08,
             step_heading_sd_deg: 4.0,
             mag_block_s: 1.0,
+            mag_min_steps: 0,
             mag_norm_sd: 0.02,
             mag_dip_sd_deg: 1.5,
             mag_heading_sd_deg: 3.0,
@@ -172,6 +191,8 @@ impl FusedSettings {
     /// Checks every rule.
     pub fn validate(&self) -> Result<(), SettingsError> {
         self.handheld.validate().map_err(|e| e.within("handheld"))?;
+        check_open_closed("speed_noise", self.speed_noise, 0.0, 10.0, "must be in (0, 10] (relative)")?;
+        check_range("speed_min_distance_m", self.speed_min_distance_m, 0.0, 100.0, "must be in [0, 100] m")?;
         check_open_closed("initial_heading_sd_deg", self.initial_heading_sd_deg, 0.0, 360.0, "must be in (0, 360] degrees")?;
         check_open_closed("initial_bias_sd_dps", self.initial_bias_sd_dps, 0.0, 100.0, "must be in (0, 100] deg/s")?;
         check_open_closed("initial_scale_sd", self.initial_scale_sd, 0.0, 1.0, "must be in (0, 1]")?;
@@ -216,6 +237,10 @@ pub struct FusedDiagnostics {
     pub mag_disturbed_blocks: u64,
     /// Quasi-static blocks refused by the innovation gate.
     pub mag_gated: u64,
+    /// Learned-speed updates of the scale (windows with a model).
+    pub speed_updates: u64,
+    /// Windows whose speed was refused by the gate or skipped (too little walking, model error).
+    pub speed_skipped: u64,
     /// Zero-angular-rate updates (still blocks).
     pub zaru_updates: u64,
     /// Drift-elimination updates.
@@ -249,6 +274,7 @@ pub struct PositionCovariance {
 struct MagBlock {
     t0: f64,
     n: u32,
+    steps: u32,
     sc: f64,
     ss: f64,
     norm: f64,
@@ -269,11 +295,27 @@ struct StillBlock {
     stepped: bool,
 }
 
+/// The learned model as a source of walking speed: the same windows as `dl-velocity`.
+#[derive(Debug, Clone)]
+struct SpeedSource {
+    model: Arc<LearnedModel>,
+    resampler: Resampler,
+    stream: WindowStream,
+    input: Vec<f32>,
+    out: [f32; 2],
+}
+
+/// Steps kept for the speed measurement (the last window's worth and more).
+const STEP_RING: usize = 64;
+
 /// The fused method, streaming.
 #[derive(Debug, Clone)]
 pub struct FusedNav {
     settings: FusedSettings,
     pdr: HandheldPdr,
+    speed: Option<SpeedSource>,
+    step_ring: [(f64, f64); STEP_RING],
+    step_ring_i: usize,
     x: Vec5,
     p: Mat5,
     t_prop: f64,
@@ -305,6 +347,7 @@ impl FusedNav {
         let mut handheld = settings.handheld;
         handheld.attitude.variant = MadgwickVariant::Imu;
         let pdr = HandheldPdr::new(handheld)?;
+
         let mut p = Mat5::zeros();
         p[(D, D)] = settings.initial_heading_sd_deg.to_radians().powi(2);
         p[(B, B)] = settings.initial_bias_sd_dps.to_radians().powi(2);
@@ -313,6 +356,9 @@ impl FusedNav {
         Ok(Self {
             settings,
             pdr,
+            speed: None,
+            step_ring: [(f64::NEG_INFINITY, 0.0); STEP_RING],
+            step_ring_i: 0,
             x: Vec5::new(0.0, 0.0, 0.0, 0.0, 1.0),
             p,
             t_prop: f64::NAN,
@@ -336,6 +382,33 @@ impl FusedNav {
             last_step: None,
             diag: FusedDiagnostics { scale: 1.0, ..Default::default() },
         })
+    }
+
+    /// A fused navigator that also runs `model` (a `dl-velocity` model: velocity per window) and
+    /// fuses its speed as a measurement of the step-length scale. The steps and the model read
+    /// the same accelerometer; the model informs only the scale (the steps carry no information
+    /// on it, only a count), so nothing is counted twice; its errors per walker are correlated
+    /// over windows, which the per-window noise does not model (`docs/fused.md`).
+    pub fn with_model(settings: FusedSettings, model: Arc<LearnedModel>) -> Result<Self, SettingsError> {
+        let mut nav = Self::new(settings)?;
+        if model.semantics() != OutputSemantics::VelocityYawFrame {
+            return Err(super::learned::model_mismatch(super::LearnedMethod::DlVelocity, model.semantics()));
+        }
+        let arch = *model.network().architecture();
+        let resampler = Resampler::new(ResamplerSettings {
+            rate_hz: model.metadata().rate_hz,
+            with_mag: model.needs_magnetometer(),
+            ..ResamplerSettings::default()
+        })
+        .map_err(|_| SettingsError::new("model.rate_hz", model.metadata().rate_hz, "the resampler refused the model's rate"))?;
+        nav.speed = Some(SpeedSource {
+            stream: model.window_stream(),
+            input: vec![0.0; arch.window * arch.in_channels],
+            out: [0.0; 2],
+            resampler,
+            model,
+        });
+        Ok(nav)
     }
 
     /// Settings in use.
@@ -400,7 +473,7 @@ impl FusedNav {
             return;
         }
         let dt = t_s - self.t_prop;
-        if !(dt > 0.0) {
+        if dt.is_nan() || dt <= 0.0 {
             return;
         }
         // A gap (a backgrounded tab) is not integrated across beyond a minute's worth of drift.
@@ -424,7 +497,7 @@ impl FusedNav {
     /// at `gate_sigma` unless `force`. Returns whether it was applied.
     fn update_scalar(&mut self, h: &SMatrix<f64, 1, 5>, y: f64, r: f64, force: bool) -> bool {
         let s = (h * self.p * h.transpose())[(0, 0)] + r;
-        if !(s > 0.0) || !y.is_finite() {
+        if s.is_nan() || s <= 0.0 || !y.is_finite() {
             return false;
         }
         if !force && y * y > self.settings.gate_sigma.powi(2) * s {
@@ -444,6 +517,38 @@ impl FusedNav {
         let mut h = SMatrix::<f64, 1, 5>::zeros();
         h[(0, D)] = 1.0;
         self.update_scalar(&h, wrap_pi(delta_measured - self.x[D]), sd_rad * sd_rad, force)
+    }
+
+    /// The first absolute heading: a change of frame, not a measurement. `δ` is set and
+    /// decorrelated from the rest of the state (through a Kalman update, a large first correction
+    /// would also move the bias by its correlation with the heading); the position, the
+    /// trajectory so far and what drift elimination learnt turn with the frame (once per session).
+    fn reset_heading(&mut self, delta: f64, sd_rad: f64) {
+        let shift = wrap_pi(delta - self.x[D]);
+        self.x[D] = wrap_pi(delta);
+        for i in 0..5 {
+            self.p[(D, i)] = 0.0;
+            self.p[(i, D)] = 0.0;
+        }
+        self.p[(D, D)] = sd_rad * sd_rad;
+        // The walk so far was dead-reckoned in the old frame: it turns with it.
+        let (c, s) = (shift.cos(), shift.sin());
+        let r = SMatrix::<f64, 2, 2>::new(c, -s, s, c);
+        let pos = r * nalgebra::Vector2::new(self.x[E], self.x[N]);
+        (self.x[E], self.x[N]) = (pos.x, pos.y);
+        let mut t = Mat5::identity();
+        t.fixed_view_mut::<2, 2>(E, E).copy_from(&r);
+        self.p = t * self.p * t.transpose();
+        self.trajectory.rotate(shift);
+        for cov in self.covariances.iter_mut() {
+            let m = r * SMatrix::<f64, 2, 2>::new(cov.ee_m2, cov.en_m2, cov.en_m2, cov.nn_m2) * r.transpose();
+            (cov.ee_m2, cov.en_m2, cov.nn_m2) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
+        }
+        let (c, s) = ((4.0 * shift).cos(), (4.0 * shift).sin());
+        (self.c4, self.s4) = (c * self.c4 - s * self.s4, s * self.c4 + c * self.s4);
+        for h in &mut self.recent {
+            *h = wrap_pi(*h + shift);
+        }
     }
 
     fn on_gyro(&mut self, t_s: f64, gyro_rps: &Vector3<f64>) {
@@ -483,6 +588,55 @@ impl FusedNav {
         }
     }
 
+    /// Feeds the model's resampler; for every window ready, the model's speed against the
+    /// distance the (unscaled) steps covered in the same window: `speed·T = k·Σ L`.
+    fn on_speed_sample(&mut self, sample: &Sample) {
+        // Taken out for the loop (a move, no allocation) so that the filter can be updated inside.
+        let Some(mut src) = self.speed.take() else { return };
+        if src.resampler.push(sample) {
+            self.speed_windows(&mut src);
+        }
+        self.speed = Some(src);
+    }
+
+    fn speed_windows(&mut self, src: &mut SpeedSource) {
+        let mut values = [0.0f64; 9];
+        while let Some(f) = src.resampler.pop_frame() {
+            values[..3].copy_from_slice(f.accel_mps2.as_slice());
+            values[3..6].copy_from_slice(f.gyro_rps.as_slice());
+            if let Some(m) = f.mag_ut {
+                values[6..].copy_from_slice(m.as_slice());
+            }
+            let Some(span) = src.stream.push_frame(f.t_s, &values, f64::NAN) else { continue };
+            src.stream.copy_window(&mut src.input);
+            if src.model.network().run_into(&src.input, &mut src.out).is_err() {
+                self.diag.speed_skipped += 1;
+                continue;
+            }
+            let speed = f64::from(src.out[0]).hypot(f64::from(src.out[1]));
+            let period = 1.0 / src.model.metadata().rate_hz;
+            let window_s = span.end_s - span.start_s + period;
+            let steps_m: f64 = self.step_ring.iter().filter(|(t, _)| *t > span.start_s && *t <= span.end_s).map(|(_, l)| l).sum();
+            if steps_m < self.settings.speed_min_distance_m.max(1e-3) || !speed.is_finite() {
+                self.diag.speed_skipped += 1;
+                continue;
+            }
+            let z = speed * window_s;
+            let mut h = SMatrix::<f64, 1, 5>::zeros();
+            h[(0, K)] = steps_m;
+            // The noise must not depend on `z` or `k`: weights that grow as the speed falls bias
+            // the scale low.
+            let r = (self.settings.speed_noise * steps_m).powi(2);
+            let before = self.t_prop;
+            self.propagate(span.end_s.max(before));
+            if self.update_scalar(&h, z - steps_m * self.x[K], r, false) {
+                self.diag.speed_updates += 1;
+            } else {
+                self.diag.speed_skipped += 1;
+            }
+        }
+    }
+
     fn on_accel(&mut self, accel_mps2: &Vector3<f64>) {
         let b = &mut self.still;
         if b.t0.is_finite() {
@@ -500,7 +654,7 @@ impl FusedNav {
         let w = self.pdr.attitude().device_to_enu() * mag_ut;
         let horiz = w.x.hypot(w.y);
         let norm = w.norm();
-        if !(horiz > 1e-6) || !norm.is_finite() {
+        if horiz.is_nan() || horiz <= 1e-6 || !norm.is_finite() {
             return;
         }
         // Magnetic north lies along +y of ENU: the attitude frame is off by π/2 − (field azimuth).
@@ -530,7 +684,10 @@ impl FusedNav {
             let r = (blk.sc.hypot(blk.ss) / n).min(1.0);
             // Circular standard deviation √(−2 ln R).
             let heading_sd = (-2.0 * r.max(1e-12).ln()).sqrt();
-            let quasi_static = norm_rel < self.settings.mag_norm_sd
+            // Steady while walking through it: a field that stays put over metres is the
+            // earth's; one that is steady while standing may be a steady distortion.
+            let quasi_static = blk.steps >= self.settings.mag_min_steps
+                && norm_rel < self.settings.mag_norm_sd
                 && dip_sd < self.settings.mag_dip_sd_deg.to_radians()
                 && heading_sd < self.settings.mag_heading_sd_deg.to_radians();
             if !quasi_static {
@@ -539,20 +696,19 @@ impl FusedNav {
             }
             self.propagate(t_s);
             let z = blk.ss.atan2(blk.sc);
-            self.mag_measurement(z);
+            self.mag_measurement(z, self.settings.mag_noise_deg.to_radians());
         }
     }
 
     /// One quasi-static block's heading offset `z`. The heading is first set by
     /// `mag_agree_blocks` blocks that agree (one block in a steady but bent field must not set
     /// it); afterwards each block is gated.
-    fn mag_measurement(&mut self, z: f64) {
+    fn mag_measurement(&mut self, z: f64, sd_rad: f64) {
         let t = self.t_prop;
         if self.heading_known && t - self.last_mag_s < self.settings.mag_min_interval_s {
             return;
         }
         self.last_mag_s = t;
-        let sd_rad = self.settings.mag_noise_deg.to_radians();
         if self.heading_known && self.heading_update(z, sd_rad, false) {
             self.diag.mag_updates += 1;
             self.candidates_n = 0;
@@ -575,17 +731,18 @@ impl FusedNav {
         let (sc, ss) = last.iter().fold((0.0, 0.0), |(c, s), v| (c + v.cos(), s + v.sin()));
         let mean = ss.atan2(sc);
         if last.iter().all(|v| wrap_pi(v - mean).abs() < self.settings.mag_agree_deg.to_radians()) {
-            // Forced: nothing to gate the first heading against.
-            if self.heading_update(mean, sd_rad / (n as f64).sqrt(), true) {
-                self.heading_known = true;
-                self.diag.mag_updates += 1;
-                self.candidates_n = 0;
-            }
+            self.reset_heading(mean, sd_rad / (n as f64).sqrt());
+            self.heading_known = true;
+            self.diag.mag_updates += 1;
+            self.candidates_n = 0;
         }
     }
 
     fn on_step(&mut self, ev: StepEvent) -> StepEvent {
         self.still.stepped = true;
+        self.mag.steps += 1;
+        self.step_ring[self.step_ring_i] = (ev.t_s, ev.length_m);
+        self.step_ring_i = (self.step_ring_i + 1) % STEP_RING;
         self.propagate(ev.t_s);
         let (l, psi_att) = (ev.length_m, ev.heading_rad);
         let k = self.x[K];
@@ -662,9 +819,13 @@ impl Navigate for FusedNav {
     fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
         let ev = self.pdr.push(sample)?;
         let t = sample.t_s();
+
         if self.trajectory.is_empty() && !self.pdr.trajectory().is_empty() {
             self.propagate(t);
             self.record_point(t);
+        }
+        if matches!(sample, Sample::Accel(_) | Sample::Gyro(_) | Sample::Mag(_)) {
+            self.on_speed_sample(sample);
         }
         match sample {
             Sample::Gyro(g) => self.on_gyro(t, &g.gyro_rps),
@@ -750,5 +911,89 @@ mod tests {
         assert_eq!(before.0.rejected + 1, after.0.rejected);
         assert_eq!(before.1, after.1);
         assert_eq!(before.2, after.2);
+    }
+}
+
+#[cfg(test)]
+mod synthetic_tests {
+    use super::*;
+    use crate::nav::{NavSettings, Navigator, Replay};
+    use crate::sample::Recording;
+    use crate::synthetic::{generate, Leg, SyntheticSettings};
+    use nalgebra::{Rotation3, Vector3};
+
+    /// A walk with long straight legs, a stop to stand still in, and a gyroscope bias about the
+    /// device's z axis only (its vertical part: bias · cos(pitch)).
+    fn walk() -> (SyntheticSettings, crate::synthetic::SyntheticWalk) {
+        let s = SyntheticSettings {
+            still_before_s: 20.0,
+            route: vec![
+                Leg { length_m: 30.0, turn_deg: -90.0 },
+                Leg { length_m: 20.0, turn_deg: -90.0 },
+                Leg { length_m: 30.0, turn_deg: -90.0 },
+                Leg { length_m: 20.0, turn_deg: 0.0 },
+            ],
+            gyro_bias_rps: [0.0, 0.0, 0.5f64.to_radians()],
+            ..SyntheticSettings::default()
+        };
+        let w = generate(&s);
+        (s, w)
+    }
+
+    /// The magnetometer rotated about the device's z axis by up to 40°, varying every second,
+    /// between `t0_s` and `t1_s`: what walking past steel does to the field's direction.
+    fn disturbed(rec: &Recording, t0_s: f64, t1_s: f64) -> Recording {
+        let mut out = rec.clone();
+        for s in out.samples.iter_mut() {
+            if let Sample::Mag(m) = s {
+                if m.t_s >= t0_s && m.t_s <= t1_s {
+                    let a = 40f64.to_radians() * (std::f64::consts::TAU * m.t_s / 2.0).sin();
+                    m.mag_ut = Rotation3::from_axis_angle(&Vector3::z_axis(), a) * m.mag_ut;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn recovers_the_gyro_bias_and_ignores_a_disturbed_stretch() {
+        let (s, w) = walk();
+        let fused = NavSettings::Fused(FusedSettings::default());
+        let clean = Replay::run(&w.recording, &fused).unwrap();
+        let f = clean.navigator.fused().unwrap();
+        let d = f.fused_diagnostics();
+        let true_bias_dps = 0.5 * s.pitch_deg.to_radians().cos();
+        let sd_b = f.p[(B, B)].sqrt().to_degrees();
+        // The filter's own uncertainty is small, and the truth lies within 3σ of the estimate:
+        // the bias is observable from the 20 s stand-still (zero-rate updates) and from the
+        // magnetometer's heading against the integrated gyroscope.
+        assert!(d.zaru_updates >= 10, "{d:?}");
+        assert!(sd_b < 0.1, "bias σ {sd_b}°/s");
+        assert!((d.bias_dps - true_bias_dps).abs() < 3.0 * sd_b, "bias {:.3} vs {true_bias_dps:.3} ± {sd_b:.3}°/s", d.bias_dps);
+
+        // Disturb the field for 20 s of walking (the first leg's second half and the turn).
+        let t_walk = s.still_before_s;
+        let dist = disturbed(&w.recording, t_walk + 12.0, t_walk + 32.0);
+        let run = Replay::run(&dist, &fused).unwrap();
+        let g = run.navigator.fused().unwrap().fused_diagnostics();
+        // At least half of the 20 disturbed 1 s blocks are refused (measured: 12 more than the
+        // clean walk's 5, the turns and the start); those that pass, pass as consistent.
+        assert!(g.mag_disturbed_blocks >= d.mag_disturbed_blocks + 10, "{g:?} vs {d:?}");
+        let (x0, y0) = (clean.summary().final_x_m, clean.summary().final_y_m);
+        let (x1, y1) = (run.summary().final_x_m, run.summary().final_y_m);
+        let fused_shift = (x1 - x0).hypot(y1 - y0);
+        // The MARG attitude of `pdr` follows the disturbed field: the disturbance is real.
+        let pdr = NavSettings::default();
+        let (p0, p1) = (Replay::run(&w.recording, &pdr).unwrap().summary(), Replay::run(&dist, &pdr).unwrap().summary());
+        let pdr_shift = (p1.final_x_m - p0.final_x_m).hypot(p1.final_y_m - p0.final_y_m);
+        println!("fused shift {fused_shift:.3} m, pdr shift {pdr_shift:.3} m, bias {:.3} vs {true_bias_dps:.3} ± {sd_b:.3}, blocks {} vs {}", d.bias_dps, g.mag_disturbed_blocks, d.mag_disturbed_blocks);
+        // Measured: fused 0.001 m, pdr 1.9 m.
+        assert!(fused_shift < 0.5, "fused moved by {fused_shift:.2} m (pdr by {pdr_shift:.2} m)");
+        assert!(pdr_shift > 4.0 * fused_shift.max(0.1), "pdr moved by {pdr_shift:.2} m, fused by {fused_shift:.2} m");
+        // And the walk is right: within 3 % of the distance of the true end.
+        let (tx, ty) = w.final_position_m();
+        let err = (x1 - tx).hypot(y1 - ty);
+        assert!(err < 0.03 * w.true_distance_m, "end error {err:.2} m over {:.0} m", w.true_distance_m);
+        let _ = Navigator::new(&fused).unwrap();
     }
 }

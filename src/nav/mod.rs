@@ -154,6 +154,9 @@ pub struct NavDiagnostics {
 }
 
 /// Which method, with its settings: the one thing a user chooses.
+// The variants differ in size (the fused settings are the largest); settings are built once per
+// session, so boxing buys nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(tag = "mode", rename_all = "kebab-case")]
 pub enum NavSettings {
@@ -237,11 +240,13 @@ impl Navigator {
         Ok(Self { settings: *settings, method })
     }
 
-    /// Builds the method, with `model` for a learned one (ignored by the others); refused when a
-    /// setting breaks its rule or the model's output is not the method's.
+    /// Builds the method, with `model` for a learned one or for `fused` (its speed then measures
+    /// the step-length scale; ignored by the others); refused when a setting breaks its rule or
+    /// the model's output is not the method's.
     pub fn with_model(settings: &NavSettings, model: Option<Arc<LearnedModel>>) -> Result<Self, SettingsError> {
         match (settings, model) {
             (NavSettings::Learned(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Learned(Box::new(LearnedNav::new(*s, m)?)) }),
+            (NavSettings::Fused(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Fused(Box::new(FusedNav::with_model(*s, m)?)) }),
             _ => Self::new(settings),
         }
     }

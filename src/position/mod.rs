@@ -87,6 +87,15 @@ impl Trajectory {
     pub fn dropped(&self) -> u64 {
         self.dropped
     }
+    /// Turns every point by `angle_rad` (counter-clockwise) about the origin: a change of frame
+    /// (e.g. when an absolute heading first becomes known). O(points), no allocation.
+    pub fn rotate(&mut self, angle_rad: f64) {
+        let (c, s) = (angle_rad.cos(), angle_rad.sin());
+        for p in self.points.iter_mut() {
+            (p.x_m, p.y_m) = (c * p.x_m - s * p.y_m, s * p.x_m + c * p.y_m);
+        }
+    }
+
     /// Position at `t_s`, linearly interpolated between points; clamped to the ends.
     pub fn position_at(&self, t_s: f64) -> Option<(f64, f64)> {
         let first = self.points.front()?;

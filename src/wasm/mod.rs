@@ -18,7 +18,7 @@ pub use navigator::Navigator;
 pub use replay::{replay_log, replay_synthetic, Replay};
 
 use crate::attitude::MadgwickVariant;
-use crate::nav::{FootSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
+use crate::nav::{FootSettings, FusedSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
 use crate::steps::StepMethod;
 use wasm_bindgen::prelude::*;
 
@@ -45,14 +45,15 @@ struct Options {
     step_detector: Option<Detector>,
 }
 
-/// Handheld method (option `method`): `pdr`, or a learned one (which needs its model:
-/// `Navigator.withModel`).
+/// Handheld method (option `method`): `pdr`, `fused` (with or without a `dl-velocity` model),
+/// or a learned one (which needs its model: `Navigator.withModel`).
 #[derive(serde::Deserialize, Clone, Copy, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 enum MethodName {
     Pdr,
     DlHeading,
     DlVelocity,
+    Fused,
 }
 
 #[derive(serde::Deserialize, Clone, Copy)]
@@ -111,6 +112,7 @@ fn nav_settings(options: JsValue) -> Result<NavSettings, JsError> {
                 None | Some(MethodName::Pdr) => NavSettings::Handheld(s),
                 Some(MethodName::DlHeading) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlHeading) }),
                 Some(MethodName::DlVelocity) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlVelocity) }),
+                Some(MethodName::Fused) => NavSettings::Fused(FusedSettings { handheld: s, ..FusedSettings::default() }),
             }
         }
     };
@@ -131,6 +133,10 @@ fn learned_navigator(options: JsValue, weights: &[u8], metadata: &str) -> Result
     let method = LearnedMethod::for_output(model.semantics())
         .ok_or_else(|| JsError::new("model: its output has no navigation meaning (output.semantics)"))?;
     let settings = match nav_settings(options)? {
+        // `fused` with a dl-velocity model: its speed measures the step-length scale.
+        f @ NavSettings::Fused(_) => {
+            return crate::nav::Navigator::with_model(&f, Some(std::sync::Arc::new(model))).map_err(|e| JsError::new(&format!("options: {e}")));
+        }
         NavSettings::Handheld(h) => LearnedSettings { handheld: h, ..LearnedSettings::new(method) },
         NavSettings::Learned(l) if l.method == method => l,
         NavSettings::Learned(l) => return Err(JsError::new(&format!("options: method {} but the model is for {}", l.method.name(), method.name()))),

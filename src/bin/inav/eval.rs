@@ -11,7 +11,7 @@ use inertial_nav::eval::report::{ablation_methods, build_report, default_methods
 use inertial_nav::eval::steps::eval_oxford;
 use inertial_nav::eval::EvalError;
 use crate::models;
-use inertial_nav::nav::{HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
+use inertial_nav::nav::{FusedSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
 use inertial_nav::sample::LogKind;
 use inertial_nav::svg::TrajectoryFigure;
 use std::path::{Path, PathBuf};
@@ -43,7 +43,8 @@ pub struct EvalArgs {
     #[arg(long, value_name = "HZ")]
     rate: Option<f64>,
     /// Add a learned method with its shipped model: `dl-heading` (the thesis's model, trained
-    /// on all 40 IPIN walks), `dl-velocity` (the generalising model). Repeatable.
+    /// on all 40 IPIN walks), `dl-velocity` (the generalising model), `fused-dl` (`fused` with
+    /// the shipped `dl-velocity` model's speed measuring the step-length scale). Repeatable.
     #[arg(long, value_enum, value_name = "METHOD")]
     method: Vec<LearnedArg>,
     /// Add the learned method of this model file (metadata JSON, its weight file beside it; its
@@ -71,6 +72,7 @@ pub struct EvalArgs {
 enum LearnedArg {
     DlHeading,
     DlVelocity,
+    FusedDl,
 }
 
 // The value enums' variants have no doc comments: clap would print them as per-value help and
@@ -151,6 +153,11 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         let method = match m {
             LearnedArg::DlHeading => LearnedMethod::DlHeading,
             LearnedArg::DlVelocity => LearnedMethod::DlVelocity,
+            LearnedArg::FusedDl => {
+                let model = models::shipped(LearnedMethod::DlVelocity)?;
+                methods.push(Method { name: "fused-dl", settings: NavSettings::Fused(FusedSettings::default()), model: Some(model) });
+                continue;
+            }
         };
         learned.push((method, models::shipped(method)?));
     }

@@ -2,7 +2,8 @@
 //! with the models of its own fold (a model never sees the walks it is scored on), pooled into
 //! one report beside `pdr` and `pdr-imu`, with the pooled landmark-error CDF. `dl-velocity-imu` is
 //! `dl-velocity` on the IMU attitude (no magnetometer), as in a browser; `dl-velocity-ungated`
-//! without the step gate.
+//! without the step gate; `fused` and `fused-dl` (the fold's `dl-velocity` model measuring the
+//! step-length scale).
 use crate::load::{load, load_split};
 use crate::models;
 use crate::output::write_cdf_svg;
@@ -11,7 +12,7 @@ use clap::Args;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, Method};
 use inertial_nav::eval::EvalError;
 use inertial_nav::attitude::MadgwickVariant;
-use inertial_nav::nav::{LearnedMethod, LearnedSettings, NavSettings};
+use inertial_nav::nav::{FusedSettings, LearnedMethod, LearnedSettings, NavSettings};
 use std::path::PathBuf;
 
 /// Arguments of `inav experiment`.
@@ -43,6 +44,10 @@ pub struct ExperimentArgs {
     /// Print one JSON object (the `inav eval --json` schema).
     #[arg(long)]
     json: bool,
+    /// Score only the test walks whose file name contains one of these (comma-separated), e.g.
+    /// `Trial03,Trial04` for two routes.
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    walks: Vec<String>,
 }
 
 /// Runs `inav experiment`.
@@ -50,7 +55,8 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     let split = load_split(&args.split)?;
     let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
     let proto = args.protocol.protocol(args.declination);
-    let base: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "pdr-imu").collect();
+    let base: Vec<Method> =
+        default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "pdr-imu" || m.name == "fused").collect();
     let mut trials = Vec::new();
     for fold in &args.folds {
         let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;
@@ -65,10 +71,12 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 methods.push(Method { name: "dl-velocity-imu", settings: NavSettings::Learned(s), model: Some(model.clone()) });
                 // Without the step gate: every window's velocity integrated.
                 let s = LearnedSettings { step_gate: false, ..LearnedSettings::new(method) };
-                methods.push(Method { name: "dl-velocity-ungated", settings: NavSettings::Learned(s), model: Some(model) });
+                methods.push(Method { name: "dl-velocity-ungated", settings: NavSettings::Learned(s), model: Some(model.clone()) });
+                // The fused filter with this fold's model measuring the step-length scale.
+                methods.push(Method { name: "fused-dl", settings: NavSettings::Fused(FusedSettings::default()), model: Some(model) });
             }
         }
-        for f in &exp.test {
+        for f in exp.test.iter().filter(|f| args.walks.is_empty() || args.walks.iter().any(|w| f.contains(w.as_str()))) {
             let path = root.join(f);
             let res = load(&path, None).map_err(EvalError::from).and_then(|rec| evaluate_recording_with(&rec, &methods, proto));
             eprintln!("{fold}: {f}{}", if res.is_ok() { "" } else { " (not scored)" });

@@ -37,8 +37,9 @@ pub struct ReplayArgs {
     mode: Mode,
     /// Handheld method: `pdr` (steps, step length, heading), `dl-heading` (the thesis's model:
     /// the heading per window, PDR step lengths; needs the magnetometer) or `dl-velocity` (the
-    /// generalising model: the walking velocity per window) or `fused` (the steps and every
-    /// map-free heading aid in one Kalman filter).
+    /// generalising model: the walking velocity per window), `fused` (the steps and every
+    /// map-free heading aid in one Kalman filter) or `fused-dl` (`fused` with the `dl-velocity`
+    /// model's speed measuring the step-length scale; `--model` for another one).
     #[arg(long, value_enum, default_value_t = MethodArg::Pdr)]
     method: MethodArg,
     /// Model file (metadata JSON, its weight file beside it) for the learned method, instead of
@@ -57,6 +58,7 @@ enum MethodArg {
     DlHeading,
     DlVelocity,
     Fused,
+    FusedDl,
 }
 
 /// `--mode`.
@@ -99,14 +101,17 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         (_, _, Some(path)) => Some(models::load(path)?),
         (_, MethodArg::Pdr | MethodArg::Fused, None) => None,
         (_, MethodArg::DlHeading, None) => Some((LearnedMethod::DlHeading, models::shipped(LearnedMethod::DlHeading)?)),
-        (_, MethodArg::DlVelocity, None) => Some((LearnedMethod::DlVelocity, models::shipped(LearnedMethod::DlVelocity)?)),
+        (_, MethodArg::DlVelocity | MethodArg::FusedDl, None) => {
+            Some((LearnedMethod::DlVelocity, models::shipped(LearnedMethod::DlVelocity)?))
+        }
     };
+    let fused = matches!(args.method, MethodArg::Fused | MethodArg::FusedDl);
     let (settings, model) = match (settings, learned) {
+        (NavSettings::Handheld(h), learned) if fused => {
+            (NavSettings::Fused(FusedSettings { handheld: h, ..FusedSettings::default() }), learned.map(|l| l.1))
+        }
         (NavSettings::Handheld(h), Some((method, model))) => {
             (NavSettings::Learned(LearnedSettings { handheld: h, ..LearnedSettings::new(method) }), Some(model))
-        }
-        (NavSettings::Handheld(h), None) if args.method == MethodArg::Fused => {
-            (NavSettings::Fused(FusedSettings { handheld: h, ..FusedSettings::default() }), None)
         }
         (s, _) => (s, None),
     };
