@@ -5,7 +5,7 @@ Reads an x-io CSV (Time (s), Gyroscope X/Y/Z (deg/s), Accelerometer X/Y/Z (g)), 
 `ahrs.filters.Madgwick(...).updateIMU` (and, for one run with a constant magnetometer
 reading, `updateMARG`) sample by sample, and writes the quaternions (Madgwick's
 own north-west-up earth frame, order w x y z) of every N-th row to a gzip CSV fixture that
-`tests/ahrs_agreement.rs` compares against `inertial_nav::attitude::Madgwick`.
+`tests/native/ahrs_agreement.rs` compares against `inertial_nav::attitude::Madgwick`.
 
 The fixture holds only row indices and filter outputs, no sensor values or time stamps: the
 Rust test reads the recording itself from ../shared/data.
@@ -32,7 +32,7 @@ from ahrs.filters import Madgwick
 
 # Standard gravity, m/s^2 per g: the same conversion as the Rust x-io reader.
 STANDARD_GRAVITY_MPS2 = 9.80665
-# Constant magnetometer reading (device frame, uT) of the MARG run; tests/ahrs_agreement.rs uses the same.
+# Constant magnetometer reading (device frame, uT) of the MARG run; tests/native/ahrs_agreement.rs uses the same.
 MARG_FIELD_UT = np.array([20.0, -10.0, -40.0])
 
 

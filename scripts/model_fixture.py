@@ -7,7 +7,7 @@ Reads ``MODEL.onnx`` and ``MODEL.safetensors`` (written together by ``training/e
 onnxruntime on a few seeded inputs ``[1, 200, 9]`` (rounded to 6 decimals, the values stored), checks
 that a NumPy forward pass over the weight file agrees (so the file holds what the ONNX graph
 computes), and writes ``tests/fixtures/model_parity.json``: ``{model, onnx_sha256, cases: [{name,
-input: [200][9], output: [n_out]}]}``. The Rust test (``tests/model_parity.rs``) and the wasm test
+input: [200][9], output: [n_out]}]}``. The Rust test (``tests/native/model_parity.rs``) and the wasm test
 compare tract's outputs with these to 1e-4; CI needs no Python.
 """
 from __future__ import annotations

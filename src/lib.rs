@@ -22,7 +22,7 @@
 //!   contract, [`nav::Navigate`], built from one settings enum, [`nav::NavSettings`];
 //! * [`eval`]: all evaluation (landmarks, loop closure, step counts, calibration checks).
 //!
-//! Modules import only from the modules listed before them (checked by `tests/layers.rs`).
+//! Modules import only from the modules listed before them (checked by `tests/native/layers.rs`).
 //!
 //! Frames and units are documented once, in [`sample`]: device frame of Android / W3C
 //! DeviceMotion (x right, y up the screen, z out of the screen), navigation frame

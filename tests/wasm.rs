@@ -149,3 +149,17 @@ fn model_glue_throws_on_a_truncated_file() {
     assert_eq!(m.n_out(), 2);
     assert_eq!(m.run(&[0.0; 200 * 9]).ok().expect("a zero window runs").len(), 2);
 }
+
+/// The fused filter runs in wasm through the JS options, alone and with the shipped model.
+#[wasm_bindgen_test]
+fn fused_runs_in_wasm() {
+    use inertial_nav::wasm::replay_synthetic;
+    let opts = || js_sys::JSON::parse(r#"{"method": "fused"}"#).unwrap();
+    let plain = replay_synthetic(opts(), None, None).ok().expect("fused replays");
+    let pdr = replay_synthetic(wasm_bindgen::JsValue::UNDEFINED, None, None).ok().expect("pdr replays");
+    // Same steps and step lengths until a model measures the scale.
+    assert!((field(&plain.summary(), "distance_m") - field(&pdr.summary(), "distance_m")).abs() < 1e-6);
+    let (w, m) = (MODELS[1].1, MODELS[1].2);
+    let with_model = replay_synthetic(opts(), Some(w.to_vec()), Some(m.to_string())).ok().expect("fused with dl-velocity replays");
+    assert!(field(&with_model.summary(), "distance_m") > 10.0);
+}

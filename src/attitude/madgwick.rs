@@ -14,7 +14,7 @@
 //! # Agreement with `ahrs`
 //! On the same inputs the state equals `ahrs.filters.Madgwick.updateIMU` / `updateMARG`
 //! (ahrs 0.4.0) to rounding (max component difference ~1e-14 over the 41 s x-io short walk, see
-//! `tests/ahrs_agreement.rs` and `scripts/ahrs_reference.py`). Deliberate differences, none of
+//! `tests/native/ahrs_agreement.rs` and `scripts/ahrs_reference.py`). Deliberate differences, none of
 //! which occurs in that recording: an all-zero gyroscope still gets the accelerometer/magnetometer
 //! correction here (ahrs returns `q` unchanged); dt ≤ 0 or above `max_dt_s` and non-finite inputs
 //! are rejected and counted (ahrs integrates or propagates NaN); a sensor-initialised filter

@@ -239,6 +239,18 @@ pub fn ablation_methods() -> Vec<Method> {
     ]
 }
 
+/// One step per pair of consecutive trajectory points (its heading and length from the path).
+fn steps_from_path(trajectory: &crate::position::Trajectory) -> Vec<crate::nav::StepEvent> {
+    let pts: Vec<_> = trajectory.points().copied().collect();
+    pts.windows(2)
+        .enumerate()
+        .map(|(i, w)| {
+            let (dx, dy) = (w[1].x_m - w[0].x_m, w[1].y_m - w[0].y_m);
+            crate::nav::StepEvent { t_s: w[1].t_s, index: i as u64 + 1, length_m: dx.hypot(dy), heading_rad: dy.atan2(dx), x_m: w[1].x_m, y_m: w[1].y_m }
+        })
+        .collect()
+}
+
 /// What one method gave on one recording.
 #[derive(Debug, Clone)]
 pub struct MethodOutcome {
@@ -279,8 +291,10 @@ pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Pr
                 }
             });
             let lm = evaluate(replay.navigator.trajectory(), &landmarks, protocol)?;
-            let heading_errors_deg =
-                segment_heading_errors_deg(&replay.steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
+            // `fused` turns its whole path once, when its first absolute heading arrives; the step
+            // events already emitted keep the old frame, so its steps are read off the path.
+            let steps = if replay.navigator.fused().is_some() { steps_from_path(replay.navigator.trajectory()) } else { replay.steps.clone() };
+            let heading_errors_deg = segment_heading_errors_deg(&steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
             let distance_ratio = distance_ratio(replay.navigator.trajectory(), &lm.landmarks_en);
             let nees = landmark_nees(&replay.navigator, &lm);
             Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees })

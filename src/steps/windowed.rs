@@ -30,7 +30,7 @@
 //! `min_interval_s` were chosen by a grid search (576 combinations, lowest mean relative count
 //! error) on the Oxford step-counter traces whose names end in `_1` only: 22 of the 48 traces,
 //! every person, phone and position. The search is the ignored test `tune_windowed_on_split_1` in
-//! `tests/steps_real.rs`. The 26 traces ending in `_2`, `_3`, `_4` were not used to choose anything
+//! `tests/native/steps_real.rs`. The 26 traces ending in `_2`, `_3`, `_4` were not used to choose anything
 //! and are reported separately as the held-out split. The grid's upper end of `min_interval_s`
 //! and lower end of `lowpass_hz` are physical limits (running cadences must still pass), not
 //! artefacts of the search. Before the search, one run of hand-picked first settings (3 Hz,

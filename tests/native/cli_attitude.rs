@@ -150,7 +150,7 @@ fn short_walk_csv_ends_on_the_ahrs_reference() {
     flate2::read::GzDecoder::new(std::fs::File::open(fixture).unwrap()).read_to_string(&mut text).unwrap();
     let last = text.lines().rfind(|l| l.starts_with("identity_b0.1,")).unwrap();
     let want: Vec<f64> = last.split(',').skip(3).map(|x| x.parse().unwrap()).collect();
-    // The same bound as tests/ahrs_agreement.rs: the printed values are the filter's, in full precision.
+    // The same bound as tests/native/ahrs_agreement.rs: the printed values are the filter's, in full precision.
     let e = q_diff(&rows.last().unwrap()[1..], &want);
     assert!(e <= 1e-6, "{e:e}");
 }

@@ -1,7 +1,7 @@
 //! Any input, no panic: the readers and the streaming pipeline on arbitrary data.
 #![cfg(not(target_arch = "wasm32"))]
 use inertial_nav::io::{read_log, ReaderSettings};
-use inertial_nav::nav::{FootSettings, HandheldPdr, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator};
+use inertial_nav::nav::{FootSettings, FusedSettings, HandheldPdr, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator};
 
 /// The shipped learned model, loaded once for every case.
 fn dl_velocity() -> std::sync::Arc<inertial_nav::model::learned::LearnedModel> {
@@ -87,11 +87,13 @@ proptest! {
     }
 
     #[test]
-    fn every_method_rejects_without_changing_its_state(method in 0u8..3, samples in prop::collection::vec((0u8..4, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
+    fn every_method_rejects_without_changing_its_state(method in 0u8..5, samples in prop::collection::vec((0u8..4, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
         let mut nav = match method {
             0 => Navigator::new(&NavSettings::default()).unwrap(),
             1 => Navigator::new(&NavSettings::Foot(FootSettings::default())).unwrap(),
-            _ => Navigator::with_model(&NavSettings::Learned(LearnedSettings::new(LearnedMethod::DlVelocity)), Some(dl_velocity())).unwrap(),
+            2 => Navigator::with_model(&NavSettings::Learned(LearnedSettings::new(LearnedMethod::DlVelocity)), Some(dl_velocity())).unwrap(),
+            3 => Navigator::new(&NavSettings::Fused(FusedSettings::default())).unwrap(),
+            _ => Navigator::with_model(&NavSettings::Fused(FusedSettings::default()), Some(dl_velocity())).unwrap(),
         };
         let mut t = 0.0;
         for (kind, wild, v, dt) in samples {
@@ -104,8 +106,11 @@ proptest! {
                 _ => Sample::Mag(MagSample { t_s, mag_ut: v }),
             };
             let (before, tr) = (nav.state(), nav.trajectory().len());
+            // Debug text: compares NaN fields (no time yet) as equal.
+            let cov = nav.fused().map(|f| format!("{:?}", (f.position_covariance(), f.fused_diagnostics())));
             if nav.push(&s).is_err() {
                 let after = nav.state();
+                prop_assert_eq!(nav.fused().map(|f| format!("{:?}", (f.position_covariance(), f.fused_diagnostics()))), cov);
                 prop_assert_eq!((after.x_m.to_bits(), after.y_m.to_bits(), after.steps, after.t_s.to_bits()), (before.x_m.to_bits(), before.y_m.to_bits(), before.steps, before.t_s.to_bits()));
                 prop_assert_eq!(after.rejected, before.rejected + 1);
                 prop_assert_eq!(nav.trajectory().len(), tr);
@@ -113,6 +118,12 @@ proptest! {
             let st = nav.state();
             prop_assert_eq!(nav.diagnostics().rejections.total(), st.rejected);
             prop_assert!(st.x_m.is_finite() && st.y_m.is_finite() && st.distance_m.is_finite());
+            if let Some(f) = nav.fused() {
+                let c = f.position_covariance();
+                // A covariance: finite, non-negative variances, |correlation| ≤ 1 (with rounding).
+                prop_assert!(c.ee_m2.is_finite() && c.nn_m2.is_finite() && c.ee_m2 >= 0.0 && c.nn_m2 >= 0.0);
+                prop_assert!(c.en_m2 * c.en_m2 <= c.ee_m2 * c.nn_m2 * (1.0 + 1e-9) + 1e-12);
+            }
         }
     }
 }

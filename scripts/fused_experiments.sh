@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The fused estimator's figures of docs/fused.md (issue 10): the held-out routes 03, 04, 24, 25, 26
+# (settings tuned on 01, 02, 21, 22, 23), both protocols, `pdr`, `pdr-imu`, `dl-velocity`, `fused`
+# and `fused-dl` (each walk with the dl-velocity model of the fold that tests its route), then the
+# ablation (`inav eval --ablation`), then ms-indoor (start-pose; never tuned on).
+# Writes out/fused/*.json (the inav eval schema) and prints the tables' numbers.
+#   scripts/fused_experiments.sh [tune]      tune: the tuning routes instead of the held-out ones
+# Needs: cargo build --release --bin inav; the fold models in out/models (training/folds.sh).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+INAV=target/release/inav
+D=${DATA:-../shared/data}
+mkdir -p out/fused
+if [ "${1:-}" = tune ]; then W=Trial01,Trial02,Trial21,Trial22,Trial23; R='0[12]|2[123]'; name=tune; else W=Trial03,Trial04,Trial24,Trial25,Trial26; R='0[34]|2[456]'; name=held; fi
+FILES=$(ls $D/ipin2023/*.txt.gz | grep -E "Trial($R)_")
+summary() { # file.json
+  python3 - "$1" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+for k, v in sorted(d["methods"].items()):
+    c = v.get("consistency")
+    cs = f" inside 1σ {c['inside_1sigma_pct']:.0f} % 2σ {c['inside_2sigma_pct']:.0f} % mean NEES {c['mean_nees']:.1f}" if c else ""
+    h = v["heading_error_deg"]["p75"]
+    dist = v["distance"]
+    print(f"  {k:22s} n {v['n']:4d} p50 {v['p50_m']:.2f} p75 {v['p75_m']:.2f} p90 {v['p90_m']:.2f} heading p75 {h:.1f}° distance {dist['p50_ratio']:.3f} ({dist['mean_abs_error_pct']:.1f} %){cs}")
+PY
+}
+for proto in start-pose start-position; do
+  extra=(); [ $proto = start-position ] && extra=(--declination 4)
+  echo "== $name routes, $proto: experiment (fold models)"
+  $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
+    --walks $W --json 2>/dev/null > out/fused/$name-$proto-experiment.json
+  summary out/fused/$name-$proto-experiment.json
+  echo "== $name routes, $proto: ablation"
+  $INAV eval $FILES --protocol $proto "${extra[@]}" --only pdr,fused,fused-no-mag,fused-no-zaru,fused-no-hde --ablation --json > out/fused/$name-$proto-ablation.json
+  summary out/fused/$name-$proto-ablation.json
+done
+if [ "$name" = held ]; then
+  echo "== ms-indoor, start-pose (all 571 walks)"
+  $INAV eval $(find $D/ms-indoor -name '*.txt.gz' | sort) --only pdr,pdr-imu,fused,fused-no-mag --ablation --json > out/fused/ms-indoor-start-pose.json
+  summary out/fused/ms-indoor-start-pose.json
+fi
