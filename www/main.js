@@ -10,7 +10,7 @@
 // Replay summary at the end of an animation), window.inavSource (what is
 // being replayed), window.inavError (last error message), window.inavLive
 // (the live Navigator), window.inavWasm (the module, for tests),
-// window.inavMethod (the method selected in #method: 'pdr', 'dl-velocity' or
+// window.inavMethod (the method selected in #method: 'pdr', 'fused', 'dl-velocity' or
 // 'dl-heading'; changing it resets inavDone and, unless live navigation runs,
 // replays the demo walk with that method).
 // URL parameter ?anim_s=N sets the replay animation length (0 = no animation).
@@ -33,7 +33,7 @@ const ui = {
 };
 
 /** The methods of #method, as the page names them in its status line. */
-const METHOD_LABELS = { pdr: 'PDR', 'dl-velocity': 'learned velocity', 'dl-heading': 'thesis heading model' };
+const METHOD_LABELS = { pdr: 'PDR', fused: 'fused filter', 'dl-velocity': 'learned velocity', 'dl-heading': 'thesis heading model' };
 
 const params = new URLSearchParams(location.search);
 const ANIM_S = params.has('anim_s') ? Math.max(0, Math.min(120, Number(params.get('anim_s')) || 0)) : 4;
@@ -114,6 +114,11 @@ function clearError() {
 
 // ---------------------------------------------------------------- models
 
+/** Options for the methods that need no model (`undefined`: the default, pdr). */
+function methodOptions(method) {
+  return method === 'fused' ? { method: 'fused' } : undefined;
+}
+
 function selectedMethod() {
   const m = ui.method ? ui.method.value : 'pdr';
   return Object.hasOwn(METHOD_LABELS, m) ? m : 'pdr';
@@ -133,7 +138,7 @@ async function fetchOk(url) {
 /** The learned model of `method`, fetched from /models/ once (a failed fetch
  * is retried next time); null for PDR, which needs none. */
 function loadModel(method) {
-  if (method === 'pdr') return Promise.resolve(null);
+  if (method === 'pdr' || method === 'fused') return Promise.resolve(null);
   let p = models.get(method);
   if (!p) {
     p = (async () => {
@@ -227,12 +232,12 @@ async function replayDemo() {
   const method = selectedMethod();
   const gen = beginReplay();
   try {
-    if (method !== 'pdr') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
+    if (method !== 'pdr' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
     const model = await loadModel(method);
     if (gen !== generation) return;
     const r = model
       ? inav.replaySynthetic(undefined, model.weights, model.metadata)
-      : inav.replaySynthetic();
+      : inav.replaySynthetic(methodOptions(method));
     playReplay(r, 'synthetic', gen, method);
   } catch (err) {
     if (gen !== generation) return;
@@ -254,7 +259,7 @@ async function loadFile(file) {
     if (gen !== generation) return;
     const r = model
       ? inav.replayLog(bytes, file.name, undefined, model.weights, model.metadata)
-      : inav.replayLog(bytes, file.name);
+      : inav.replayLog(bytes, file.name, methodOptions(method));
     playReplay(r, file.name, gen, method);
   } catch (err) {
     if (gen !== generation) return;
@@ -313,12 +318,12 @@ async function startLive() {
   const gen = ++generation; // stops a running replay animation
   let nav;
   try {
-    if (method !== 'pdr') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
+    if (method !== 'pdr' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
     const model = await loadModel(method);
     if (gen !== generation) return; // another action started meanwhile
     nav = model
       ? inav.Navigator.withModel(undefined, model.weights, model.metadata)
-      : new inav.Navigator();
+      : methodOptions(method) ? inav.Navigator.withOptions(methodOptions(method)) : new inav.Navigator();
   } catch (err) {
     if (gen !== generation) return;
     showError(err);

@@ -243,6 +243,27 @@ describe('demo page', { timeout: 180_000 }, () => {
     }
   });
 
+  it('replays the synthetic walk with the fused filter selected in #method like the native CLI', async () => {
+    const ref = cli('replay', '--synthetic', '--method', 'fused', '--json');
+    const { page, errors, close } = await openPage();
+    try {
+      await waitDone(page, 'synthetic');
+      await page.selectOption('#method', 'fused');
+      await page.waitForFunction(
+        () => (window.inavDone === true && window.inavSource === 'synthetic' && window.inavMethod === 'fused') || window.inavError,
+        null,
+        { timeout: WAIT_MS },
+      );
+      const { error, final } = await page.evaluate(() => ({ error: window.inavError, final: window.inavFinal }));
+      assert.equal(error, null, `fused replay failed: ${error}`);
+      assertSamePosition(final, ref, 'synthetic, fused');
+      assert.ok(Math.abs(final.distance_m - ref.distance_m) <= MM, `distance_m browser ${final.distance_m} vs CLI ${ref.distance_m}`);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
   it('replays a real IPIN log selected in the file input like the native CLI', {
     skip: !HAVE_SHARED && !CI && `${IPIN_LOG} not found (fails instead when CI=true)`,
   }, async () => {
