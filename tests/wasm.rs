@@ -162,4 +162,9 @@ fn fused_runs_in_wasm() {
     let (w, m) = (MODELS[1].1, MODELS[1].2);
     let with_model = replay_synthetic(opts(), Some(w.to_vec()), Some(m.to_string())).ok().expect("fused with dl-velocity replays");
     assert!(field(&with_model.summary(), "distance_m") > 10.0);
+    // The live navigator reports its covariance (null for a method without one).
+    let nav = inertial_nav::wasm::Navigator::with_options(opts()).ok().expect("fused navigator");
+    assert!(!nav.covariance().is_null());
+    assert_eq!(field(&nav.covariance(), "ee_m2"), 0.0);
+    assert!(inertial_nav::wasm::Navigator::new().covariance().is_null());
 }

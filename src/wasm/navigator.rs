@@ -174,10 +174,21 @@ impl Navigator {
         self.nav.trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
     }
 
-    /// Draws the trajectory so far on `canvas`, scaled to fit.
+    /// The position covariance `{ t_s, ee_m2, en_m2, nn_m2 }` (method `fused`), or `null` for a
+    /// method without one.
+    pub fn covariance(&self) -> JsValue {
+        self.nav.fused().map_or(JsValue::NULL, |f| to_js(&f.position_covariance()))
+    }
+
+    /// Draws the trajectory so far on `canvas`, scaled to fit (method `fused`: with the current
+    /// 1σ position ellipse).
     pub fn draw(&self, canvas: &HtmlCanvasElement) -> Result<(), JsError> {
         let pts: Vec<(f64, f64)> = self.nav.trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
         let s = self.nav.state();
-        draw_scene(canvas, &pts, pts.len(), &[], Some(s.heading_deg.to_radians()))
+        let cov = self.nav.fused().map(|f| {
+            let c = f.position_covariance();
+            (c.ee_m2, c.en_m2, c.nn_m2)
+        });
+        draw_scene(canvas, &pts, pts.len(), &[], Some(s.heading_deg.to_radians()), cov)
     }
 }

@@ -4,13 +4,15 @@
 use wasm_bindgen::prelude::*;
 use web_sys::{CanvasRenderingContext2d, HtmlCanvasElement};
 
-/// Draws `pts[..upto]` (bounds from all of `pts` and `landmarks`) with a metre scale bar.
+/// Draws `pts[..upto]` (bounds from all of `pts` and `landmarks`) with a metre scale bar, and the
+/// 1σ ellipse of `covariance` (east-east, east-north, north-north, m²) at the current position.
 pub(crate) fn draw_scene(
     canvas: &HtmlCanvasElement,
     pts: &[(f64, f64)],
     upto: usize,
     landmarks: &[(f64, f64)],
     heading_rad: Option<f64>,
+    covariance: Option<(f64, f64, f64)>,
 ) -> Result<(), JsError> {
     let ctx: CanvasRenderingContext2d = canvas
         .get_context("2d")
@@ -56,6 +58,24 @@ pub(crate) fn draw_scene(
         }
         ctx.stroke();
         let (px, py) = to_px(pts[upto - 1]);
+        if let Some((a, b, c)) = covariance.filter(|c| c.0.is_finite() && c.1.is_finite() && c.2.is_finite()) {
+            // Principal axes of [[a, b], [b, c]]: the 1σ ellipse (39 % of a calibrated 2-D error).
+            let (m, d) = (0.5 * (a + c), (0.25 * (a - c) * (a - c) + b * b).sqrt());
+            let (l1, l2) = ((m + d).max(0.0).sqrt(), (m - d).max(0.0).sqrt());
+            let angle = 0.5 * (2.0 * b).atan2(a - c);
+            if l1 * scale > 0.5 {
+                ctx.set_fill_style_str("rgba(21, 101, 192, 0.12)");
+                ctx.set_stroke_style_str("rgba(21, 101, 192, 0.6)");
+                ctx.set_line_width(1.0);
+                ctx.begin_path();
+                // The canvas's y axis points down: the angle turns the other way.
+                let _ = ctx.ellipse(px, py, l1 * scale, (l2 * scale).max(0.5), -angle, 0.0, std::f64::consts::TAU);
+                ctx.fill();
+                ctx.stroke();
+                ctx.set_stroke_style_str("#1565c0");
+                ctx.set_line_width(2.5);
+            }
+        }
         ctx.set_fill_style_str("#0d47a1");
         ctx.begin_path();
         let _ = ctx.arc(px, py, 6.0, 0.0, std::f64::consts::TAU);

@@ -59,7 +59,7 @@ impl Replay {
     pub fn draw(&self, canvas: &HtmlCanvasElement, t_s: f64) -> Result<(), JsError> {
         let pts: Vec<(f64, f64)> = self.path.iter().map(|p| (p.1, p.2)).collect();
         let upto = self.path.partition_point(|p| p.0 <= t_s).max(1);
-        draw_scene(canvas, &pts, upto, &self.landmarks, None)
+        draw_scene(canvas, &pts, upto, &self.landmarks, None, None)
     }
 }
 
