@@ -86,3 +86,15 @@ fn eval_start_position_scores_from_landmark_two() {
     assert_eq!(v["methods"]["pdr-marg"]["n"], 13);
     assert!(v["methods"]["pdr-marg"]["heading_error_deg"]["p50"].is_number());
 }
+
+#[test]
+fn eval_fails_when_nothing_is_scored() {
+    // A log with two landmarks: start-pose needs three. The report still prints, with the reason.
+    let log = "ACCE;0.00;0;0.0;0.0;9.81;3\nGYRO;0.00;0;0.0;0.0;0.0;3\nPOSI;0.5;1;49.46;11.11;0;100\nACCE;1.00;0;0.0;0.0;9.81;3\nPOSI;1.0;2;49.4601;11.11;0;100\n";
+    let f = temp("two-landmarks.txt", log.as_bytes());
+    let (code, out, err) = inav(&["eval", f.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 1, "{out}\n{err}");
+    assert!(err.contains("nothing was scored"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["trials"][0]["error"].as_str().unwrap().contains("3 landmarks"), "{v}");
+}

@@ -192,10 +192,16 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     let report = build_report(proto.name(), trials, foot, steps);
     if args.json {
         println!("{}", report.to_json_pretty());
-        Ok(())
     } else {
-        print_text(&report)
+        print_text(&report)?;
     }
+    // The report is printed either way (it says why each input was not scored), but a run that
+    // scored nothing is a failure for scripts.
+    if !report.scored_anything() {
+        let why = report.trials.iter().find_map(|t| t.error.as_deref()).unwrap_or("no input could be scored");
+        return Err(format!("nothing was scored (the first reason: {why})"));
+    }
+    Ok(())
 }
 
 /// Resolves `--kind` for one input; `auto` reads the file to detect its kind.
