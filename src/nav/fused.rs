@@ -78,8 +78,10 @@ pub struct FusedSettings {
     pub initial_heading_sd_deg: f64,
     /// Initial vertical gyro bias uncertainty (1σ), deg/s. Default 0.5.
     pub initial_bias_sd_dps: f64,
-    /// Initial step-length scale uncertainty (1σ). Default 0.15 (people's step lengths differ by
-    /// ±15 % around the stride model's).
+    /// Initial step-length scale uncertainty (1σ). Default 0.1: it sets how fast the position
+    /// covariance grows with the distance walked (without a speed source nothing observes the
+    /// scale); 0.15 and 0.05 gave 86 % and 54 % of the tuning routes' landmarks inside 1σ
+    /// (start-pose), 0.1 gave 79 % (docs/fused.md).
     pub initial_scale_sd: f64,
     /// Heading random walk, deg/√s (gyroscope noise, tilt errors leaking into yaw). Default 0.5
     /// (chosen on the tuning routes from 0.2, 0.5 and 1; docs/fused.md).
@@ -152,7 +154,7 @@ impl Default for FusedSettings {
             speed_min_distance_m: 1.0,
             initial_heading_sd_deg: 180.0,
             initial_bias_sd_dps: 0.5,
-            initial_scale_sd: 0.15,
+            initial_scale_sd: 0.1,
             heading_rw_dps_sqrt_s: 0.5,
             bias_rw_dps_sqrt_s: 0.005,
             step_length_sd: 0.08,
