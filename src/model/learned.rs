@@ -53,3 +53,66 @@ impl LearnedModel {
         WindowStream::new(a.window, a.in_channels, m.stride, m.rate_hz, m.preprocessing.median_filter.kernel, &s.mean, &s.std)
     }
 }
+
+/// A model run over a live sample stream: the resampler at the model's rate, the causal window
+/// (median, standardisation) and one forward pass per window. Every buffer is allocated here,
+/// once; per sample nothing is. The one runner of every navigator that runs a model.
+#[derive(Debug, Clone)]
+pub struct ModelWindows {
+    model: std::sync::Arc<LearnedModel>,
+    resampler: crate::signal::resample::Resampler,
+    stream: WindowStream,
+    input: Vec<f32>,
+    out: [f32; 2],
+}
+
+impl ModelWindows {
+    /// A runner for `model` (two outputs); refused when the resampler refuses the model's rate.
+    pub fn new(model: std::sync::Arc<LearnedModel>) -> Result<Self, crate::settings::SettingsError> {
+        use crate::signal::resample::{Resampler, ResamplerSettings};
+        let arch = *model.network().architecture();
+        let resampler = Resampler::new(ResamplerSettings {
+            rate_hz: model.metadata().rate_hz,
+            with_mag: model.needs_magnetometer(),
+            ..ResamplerSettings::default()
+        })
+        .map_err(|_| crate::settings::SettingsError::new("model.rate_hz", model.metadata().rate_hz, "the resampler refused the model's rate"))?;
+        Ok(ModelWindows { stream: model.window_stream(), input: vec![0.0; arch.window * arch.in_channels], out: [0.0; 2], resampler, model })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &LearnedModel {
+        &self.model
+    }
+
+    /// The window stream (its counters, the auxiliary angle's mean over the last window).
+    pub fn stream(&self) -> &WindowStream {
+        &self.stream
+    }
+
+    /// Feeds one accelerometer, gyroscope or magnetometer sample (others are ignored); true when
+    /// frames are ready for [`Self::next_window`].
+    pub fn push(&mut self, sample: &crate::sample::Sample) -> bool {
+        use crate::sample::Sample;
+        matches!(sample, Sample::Accel(_) | Sample::Gyro(_) | Sample::Mag(_)) && self.resampler.push(sample)
+    }
+
+    /// The next window completed by the frames ready, and the model's outputs on it; `aux_rad`
+    /// is attached to those frames (the stream averages it per window). `Some(Err)` when the
+    /// forward pass failed (that window is skipped); `None` when no frame is left.
+    pub fn next_window(&mut self, aux_rad: f64) -> Option<Result<(super::stream::WindowSpan, [f32; 2]), ModelError>> {
+        let mut values = [0.0f64; 9];
+        while let Some(f) = self.resampler.pop_frame() {
+            values[..3].copy_from_slice(f.accel_mps2.as_slice());
+            values[3..6].copy_from_slice(f.gyro_rps.as_slice());
+            if let Some(m) = f.mag_ut {
+                values[6..].copy_from_slice(m.as_slice());
+            }
+            if let Some(span) = self.stream.push_frame(f.t_s, &values, aux_rad) {
+                self.stream.copy_window(&mut self.input);
+                return Some(self.model.network().run_into(&self.input, &mut self.out).map(|()| (span, self.out)));
+            }
+        }
+        None
+    }
+}

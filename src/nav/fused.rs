@@ -36,10 +36,8 @@ use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent}
 use crate::attitude::madgwick::MadgwickVariant;
 use crate::heading::wrap_pi;
 use crate::hygiene::Rejection;
-use crate::model::learned::LearnedModel;
+use crate::model::learned::{LearnedModel, ModelWindows};
 use crate::model::metadata::OutputSemantics;
-use crate::model::stream::WindowStream;
-use crate::signal::resample::{Resampler, ResamplerSettings};
 use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::{check_open_closed, check_range, SettingsError};
@@ -297,16 +295,6 @@ struct StillBlock {
     stepped: bool,
 }
 
-/// The learned model as a source of walking speed: the same windows as `dl-velocity`.
-#[derive(Debug, Clone)]
-struct SpeedSource {
-    model: Arc<LearnedModel>,
-    resampler: Resampler,
-    stream: WindowStream,
-    input: Vec<f32>,
-    out: [f32; 2],
-}
-
 /// Steps kept for the speed measurement (the last window's worth and more).
 const STEP_RING: usize = 64;
 
@@ -315,7 +303,7 @@ const STEP_RING: usize = 64;
 pub struct FusedNav {
     settings: FusedSettings,
     pdr: HandheldPdr,
-    speed: Option<SpeedSource>,
+    speed: Option<ModelWindows>,
     step_ring: [(f64, f64); STEP_RING],
     step_ring_i: usize,
     x: Vec5,
@@ -396,20 +384,7 @@ impl FusedNav {
         if model.semantics() != OutputSemantics::VelocityYawFrame {
             return Err(super::learned::model_mismatch(super::LearnedMethod::DlVelocity, model.semantics()));
         }
-        let arch = *model.network().architecture();
-        let resampler = Resampler::new(ResamplerSettings {
-            rate_hz: model.metadata().rate_hz,
-            with_mag: model.needs_magnetometer(),
-            ..ResamplerSettings::default()
-        })
-        .map_err(|_| SettingsError::new("model.rate_hz", model.metadata().rate_hz, "the resampler refused the model's rate"))?;
-        nav.speed = Some(SpeedSource {
-            stream: model.window_stream(),
-            input: vec![0.0; arch.window * arch.in_channels],
-            out: [0.0; 2],
-            resampler,
-            model,
-        });
+        nav.speed = Some(ModelWindows::new(model)?);
         Ok(nav)
     }
 
@@ -590,34 +565,19 @@ impl FusedNav {
         }
     }
 
-    /// Feeds the model's resampler; for every window ready, the model's speed against the
-    /// distance the (unscaled) steps covered in the same window: `speed·T = k·Σ L`.
+    /// Feeds the model; for every window ready, the model's speed against the distance the
+    /// (unscaled) steps covered in the same window: `speed·T = k·Σ L`.
     fn on_speed_sample(&mut self, sample: &Sample) {
-        // Taken out for the loop (a move, no allocation) so that the filter can be updated inside.
-        let Some(mut src) = self.speed.take() else { return };
-        if src.resampler.push(sample) {
-            self.speed_windows(&mut src);
+        if !self.speed.as_mut().is_some_and(|m| m.push(sample)) {
+            return;
         }
-        self.speed = Some(src);
-    }
-
-    fn speed_windows(&mut self, src: &mut SpeedSource) {
-        let mut values = [0.0f64; 9];
-        while let Some(f) = src.resampler.pop_frame() {
-            values[..3].copy_from_slice(f.accel_mps2.as_slice());
-            values[3..6].copy_from_slice(f.gyro_rps.as_slice());
-            if let Some(m) = f.mag_ut {
-                values[6..].copy_from_slice(m.as_slice());
-            }
-            let Some(span) = src.stream.push_frame(f.t_s, &values, f64::NAN) else { continue };
-            src.stream.copy_window(&mut src.input);
-            if src.model.network().run_into(&src.input, &mut src.out).is_err() {
+        while let Some((w, rate_hz)) = self.speed.as_mut().and_then(|m| Some((m.next_window(f64::NAN)?, m.model().metadata().rate_hz))) {
+            let Ok((span, out)) = w else {
                 self.diag.speed_skipped += 1;
                 continue;
-            }
-            let speed = f64::from(src.out[0]).hypot(f64::from(src.out[1]));
-            let period = 1.0 / src.model.metadata().rate_hz;
-            let window_s = span.end_s - span.start_s + period;
+            };
+            let speed = f64::from(out[0]).hypot(f64::from(out[1]));
+            let window_s = span.end_s - span.start_s + 1.0 / rate_hz;
             let steps_m: f64 = self.step_ring.iter().filter(|(t, _)| *t > span.start_s && *t <= span.end_s).map(|(_, l)| l).sum();
             if steps_m < self.settings.speed_min_distance_m.max(1e-3) || !speed.is_finite() {
                 self.diag.speed_skipped += 1;
@@ -629,8 +589,7 @@ impl FusedNav {
             // The noise must not depend on `z` or `k`: weights that grow as the speed falls bias
             // the scale low.
             let r = (self.settings.speed_noise * steps_m).powi(2);
-            let before = self.t_prop;
-            self.propagate(span.end_s.max(before));
+            self.propagate(span.end_s.max(self.t_prop));
             if self.update_scalar(&h, z - steps_m * self.x[K], r, false) {
                 self.diag.speed_updates += 1;
             } else {
@@ -826,9 +785,7 @@ impl Navigate for FusedNav {
             self.propagate(t);
             self.record_point(t);
         }
-        if matches!(sample, Sample::Accel(_) | Sample::Gyro(_) | Sample::Mag(_)) {
-            self.on_speed_sample(sample);
-        }
+        self.on_speed_sample(sample);
         match sample {
             Sample::Gyro(g) => self.on_gyro(t, &g.gyro_rps),
             Sample::Accel(a) => self.on_accel(&a.accel_mps2),

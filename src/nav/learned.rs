@@ -22,13 +22,12 @@ use std::sync::Arc;
 use super::handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
 use crate::hygiene::Rejection;
-use crate::model::learned::LearnedModel;
+use crate::model::learned::{LearnedModel, ModelWindows};
 use crate::model::metadata::OutputSemantics;
-use crate::model::stream::{WindowDiagnostics, WindowStream};
+use crate::model::stream::WindowDiagnostics;
 use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::SettingsError;
-use crate::signal::resample::{Resampler, ResamplerSettings};
 use serde::Serialize;
 
 /// Which learned method.
@@ -116,12 +115,8 @@ pub struct LearnedDiagnostics {
 #[derive(Debug, Clone)]
 pub struct LearnedNav {
     settings: LearnedSettings,
-    model: Arc<LearnedModel>,
     pdr: HandheldPdr,
-    resampler: Resampler,
-    stream: WindowStream,
-    input: Vec<f32>,
-    out: [f32; 2],
+    windows: ModelWindows,
     position: RhoTheta,
     trajectory: Trajectory,
     heading_rad: Option<f64>,
@@ -150,20 +145,10 @@ impl LearnedNav {
         if model.semantics() != settings.method.semantics() {
             return Err(model_mismatch(settings.method, model.semantics()));
         }
-        let arch = *model.network().architecture();
-        let resampler = Resampler::new(ResamplerSettings {
-            rate_hz: model.metadata().rate_hz,
-            with_mag: model.needs_magnetometer(),
-            ..ResamplerSettings::default()
-        })
-        .map_err(|_| SettingsError::new("model.rate_hz", model.metadata().rate_hz, "the resampler refused the model's rate"))?;
         Ok(LearnedNav {
             settings,
             pdr: HandheldPdr::new(settings.handheld)?,
-            resampler,
-            stream: model.window_stream(),
-            input: vec![0.0; arch.window * arch.in_channels],
-            out: [0.0; 2],
+            windows: ModelWindows::new(model)?,
             position: RhoTheta::new(0.0, 0.0),
             trajectory: Trajectory::with_capacity(settings.handheld.trajectory_capacity),
             heading_rad: None,
@@ -173,7 +158,6 @@ impl LearnedNav {
             last_step_s: f64::NEG_INFINITY,
             steps: 0,
             diagnostics: LearnedDiagnostics::default(),
-            model,
         })
     }
 
@@ -189,12 +173,12 @@ impl LearnedNav {
 
     /// The model.
     pub fn model(&self) -> &LearnedModel {
-        &self.model
+        self.windows.model()
     }
 
     /// Counters of the windows and the model.
     pub fn learned_diagnostics(&self) -> LearnedDiagnostics {
-        LearnedDiagnostics { windows: *self.stream.diagnostics(), ..self.diagnostics }
+        LearnedDiagnostics { windows: *self.windows.stream().diagnostics(), ..self.diagnostics }
     }
 
     /// The device's forward heading now: the phone's orientation or the attitude filter's.
@@ -211,31 +195,23 @@ impl LearnedNav {
         self.last_point_s = Some(t_s);
     }
 
-    /// Feeds the resampler's frames through the window; runs the model on every window ready.
+    /// Runs the model on every window the frames ready complete.
     fn frames(&mut self) {
-        let mut values = [0.0f64; 9];
-        while let Some(f) = self.resampler.pop_frame() {
-            values[..3].copy_from_slice(f.accel_mps2.as_slice());
-            values[3..6].copy_from_slice(f.gyro_rps.as_slice());
-            if let Some(m) = f.mag_ut {
-                values[6..].copy_from_slice(m.as_slice());
-            }
-            let yaw = self.yaw_now().unwrap_or(f64::NAN);
-            if let Some(span) = self.stream.push_frame(f.t_s, &values, yaw) {
-                self.stream.copy_window(&mut self.input);
-                if self.model.network().run_into(&self.input, &mut self.out).is_err() {
-                    self.diagnostics.model_errors += 1;
-                    continue;
-                }
-                let (a, b) = (f64::from(self.out[0]), f64::from(self.out[1]));
-                match self.settings.method {
-                    LearnedMethod::DlHeading => {
-                        if a.hypot(b) > 1e-6 {
-                            self.heading_rad = Some(b.atan2(a));
-                        }
+        // The attitude does not change while the frames of one sample are drained.
+        let yaw = self.yaw_now().unwrap_or(f64::NAN);
+        while let Some(w) = self.windows.next_window(yaw) {
+            let Ok((span, out)) = w else {
+                self.diagnostics.model_errors += 1;
+                continue;
+            };
+            let (a, b) = (f64::from(out[0]), f64::from(out[1]));
+            match self.settings.method {
+                LearnedMethod::DlHeading => {
+                    if a.hypot(b) > 1e-6 {
+                        self.heading_rad = Some(b.atan2(a));
                     }
-                    LearnedMethod::DlVelocity => self.integrate(span.start_s, span.end_s, a, b),
                 }
+                LearnedMethod::DlVelocity => self.integrate(span.start_s, span.end_s, a, b),
             }
         }
     }
@@ -243,13 +219,13 @@ impl LearnedNav {
     /// `dl-velocity`: the window's velocity `(forward, left)` into the navigation frame and onto
     /// the trajectory.
     fn integrate(&mut self, start_s: f64, end_s: f64, v_fwd: f64, v_left: f64) {
-        let Some(psi) = self.stream.aux_mean_rad() else {
+        let Some(psi) = self.windows.stream().aux_mean_rad() else {
             self.diagnostics.no_attitude += 1;
             return;
         };
-        let period = 1.0 / self.model.metadata().rate_hz;
+        let period = 1.0 / self.windows.model().metadata().rate_hz;
         let window_s = end_s - start_s + period;
-        let stride_s = self.model.metadata().stride as f64 * period;
+        let stride_s = self.windows.model().metadata().stride as f64 * period;
         // The stride of time centred on the window's centre ends here.
         let t_new = start_s + 0.5 * (window_s + stride_s);
         let t_prev = self.last_point_s.unwrap_or(start_s).max(start_s);
@@ -282,14 +258,11 @@ impl Navigate for LearnedNav {
         if let Some(step) = event.as_ref().and_then(NavEvent::step) {
             self.last_step_s = step.t_s;
         }
-        match sample {
-            Sample::Accel(_) | Sample::Gyro(_) | Sample::Mag(_) => {
-                if self.resampler.push(sample) {
-                    self.frames();
-                }
-            }
-            Sample::Orientation(o) => self.device_yaw_rad = Some(crate::attitude::madgwick::forward_heading_rad(&o.device_to_enu)),
-            Sample::Landmark(_) => {}
+        if self.windows.push(sample) {
+            self.frames();
+        }
+        if let Sample::Orientation(o) = sample {
+            self.device_yaw_rad = Some(crate::attitude::madgwick::forward_heading_rad(&o.device_to_enu));
         }
         let Some(step) = event.as_ref().and_then(NavEvent::step) else { return Ok(None) };
         let heading_rad = self.heading_rad.unwrap_or(step.heading_rad);
