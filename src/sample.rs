@@ -170,6 +170,11 @@ pub enum LogKind {
     /// Microsoft Indoor Location Competition 2.0 walk (`TYPE_...` records), see
     /// [`crate::io::msindoor`].
     MsIndoor,
+    /// PyShoe motion-capture trial (foot-mounted, m/s² and rad/s, Vicon truth), see
+    /// [`crate::io::pyshoe`].
+    PyShoeCsv,
+    /// LORD MicroStrain SensorConnect CSV (foot-mounted, g, rad/s, gauss), see [`crate::io::lord`].
+    LordCsv,
 }
 
 impl Recording {

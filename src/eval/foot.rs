@@ -1,11 +1,16 @@
 //! Foot-mounted evaluation: loop closure (the distance between where a closed walk starts and
-//! ends) and path length of a [`FootRun`], and the table of every foot method on one log.
+//! ends) and path length of a [`FootRun`], the errors against ground truth where a log has one
+//! ([`super::foot_truth`]), and the table of every foot method on one log.
 
+use super::foot_truth::{score, FootProtocol, FootScore, FootTruth};
+use crate::io::footprints::{self, Footprint};
+use crate::io::{pyshoe, read_file, read_log, FileError, ReaderSettings};
 use crate::nav::foot::{track_log, FootMethod, FootRun, FootSettings};
-use crate::sample::Recording;
+use crate::sample::{LogKind, Recording};
 use crate::settings::SettingsError;
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::path::Path;
 
 /// Summary numbers of a run (what `inav foot --json` prints).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -56,8 +61,56 @@ pub fn summarize(run: &FootRun) -> FootSummary {
 pub struct FootTrial {
     /// File name as given.
     pub file: String,
+    /// What the truth is: `footprints` (surveyed, per stride), `mocap` (motion capture at every
+    /// sample) or absent (no truth: loop closure only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub truth: Option<&'static str>,
     /// Summary per method.
     pub methods: BTreeMap<String, FootSummary>,
+    /// Errors against the truth per method (absent without truth).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub scores: BTreeMap<String, FootScore>,
+    /// Why the truth could not be used, when it could not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub score_error: Option<String>,
+}
+
+/// The name of a truth kind in reports.
+pub fn truth_name(truth: &FootTruth) -> &'static str {
+    match truth {
+        FootTruth::Footprints(_) => "footprints",
+        FootTruth::Mocap { .. } => "mocap",
+    }
+}
+
+/// The protocol a truth kind is scored under.
+pub fn protocol_for(truth: &FootTruth) -> FootProtocol {
+    match truth {
+        FootTruth::Footprints(_) => FootProtocol::FOOTPRINTS,
+        FootTruth::Mocap { .. } => FootProtocol::MOCAP,
+    }
+}
+
+/// Reads a foot-mounted log and its truth: a PyShoe trial carries its motion capture (and a
+/// `_strides.csv` beside it lists its strides); any log with a footprint file beside it
+/// (`walkNN_gcp.csv`) is scored at those footprints. Errors name the file.
+pub fn read_foot_log(path: &Path, settings: &ReaderSettings) -> Result<(Recording, Option<FootTruth>), FileError> {
+    let name = path.display().to_string();
+    let err = |path: &str, e: crate::io::ParseError| FileError { path: path.to_string(), line: e.line, message: e.to_string() };
+    let bytes = read_file(path)?;
+    let companion = footprints::companion_path(path);
+    let listed = |p: &Path| -> Result<Vec<Footprint>, FileError> {
+        footprints::read(&read_file(p)?).map_err(|e| err(&p.display().to_string(), e))
+    };
+    if crate::io::detect_kind(&bytes).ok() == Some(LogKind::PyShoeCsv) {
+        let (rec, truth) = pyshoe::read_with_truth(&bytes).map_err(|e| err(&name, e))?;
+        let strides = companion.as_deref().map(listed).transpose()?;
+        let truth = (!truth.t_s.is_empty()).then_some(FootTruth::Mocap { truth, strides });
+        return Ok((rec, truth));
+    }
+    let rec = read_log(&bytes, settings).map_err(|e| err(&name, e))?;
+    let truth = companion.as_deref().map(listed).transpose()?.map(FootTruth::Footprints);
+    Ok((rec, truth))
 }
 
 /// The foot methods `inav eval` compares: the thesis's reset, the Kalman filter (default), its
@@ -78,11 +131,28 @@ pub fn foot_methods() -> Vec<(&'static str, FootSettings)> {
     .collect()
 }
 
-/// Scores `recording` (named `file`) with every method of [`foot_methods`].
-pub fn foot_trial(file: &str, recording: &Recording) -> Result<FootTrial, SettingsError> {
-    let mut methods = BTreeMap::new();
-    for (name, settings) in foot_methods() {
-        methods.insert(name.to_string(), summarize(&track_log(recording, &settings)?));
+/// Scores `recording` (named `file`) with every method of `methods` (e.g. [`foot_methods`]),
+/// against `truth` when there is one.
+pub fn foot_trial(
+    file: &str,
+    recording: &Recording,
+    truth: Option<&FootTruth>,
+    methods: &[(&'static str, FootSettings)],
+) -> Result<FootTrial, SettingsError> {
+    let mut summaries = BTreeMap::new();
+    let mut scores = BTreeMap::new();
+    let mut score_error = None;
+    for (name, settings) in methods {
+        let run = track_log(recording, settings)?;
+        summaries.insert(name.to_string(), summarize(&run));
+        if let Some(t) = truth {
+            match score(&run, t, protocol_for(t)) {
+                Ok(s) => {
+                    scores.insert(name.to_string(), s);
+                }
+                Err(e) => score_error = Some(format!("{name}: {e}")),
+            }
+        }
     }
-    Ok(FootTrial { file: file.to_string(), methods })
+    Ok(FootTrial { file: file.to_string(), truth: truth.map(truth_name), methods: summaries, scores, score_error })
 }

@@ -6,6 +6,7 @@
 pub mod calibration;
 pub mod distance;
 pub mod foot;
+pub mod foot_truth;
 pub mod heading;
 pub mod landmarks;
 pub mod report;

@@ -1,5 +1,6 @@
 //! The evaluation report printed by `inav eval --json` (a stable interface: extend, don't break).
 use super::foot::FootTrial;
+use super::foot_truth::FootScoreStats;
 use super::heading::{rms, segment_heading_errors_deg, HeadingStats, OffsetFreeDifference, SegmentSettings};
 use super::landmarks::{evaluate, LandmarkResult, Protocol};
 use super::stats::ErrorStats;
@@ -170,6 +171,10 @@ pub struct EvalReport {
     /// One entry per foot-mounted log (absent when none).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub foot: Vec<FootTrial>,
+    /// The foot logs' errors against their truth, pooled per truth kind (`footprints`, `mocap`)
+    /// and method (absent when no foot log had truth).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub foot_scores: BTreeMap<String, BTreeMap<String, FootScoreStats>>,
     /// Step counts: one report for one folder, a list for several (absent when none).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub step_counts: Option<StepCounts>,
@@ -366,5 +371,14 @@ pub fn build_report(
         1 => step_counts.pop().map(|r| StepCounts::One(Box::new(r))),
         _ => Some(StepCounts::Many(step_counts)),
     };
-    EvalReport { protocol: protocol.to_string(), methods, trials: out, foot, step_counts }
+    let mut foot_scores: BTreeMap<String, BTreeMap<String, FootScoreStats>> = BTreeMap::new();
+    for kind in ["footprints", "mocap"] {
+        let of_kind: Vec<&FootTrial> = foot.iter().filter(|t| t.truth == Some(kind)).collect();
+        let names: std::collections::BTreeSet<&String> = of_kind.iter().flat_map(|t| t.scores.keys()).collect();
+        for name in names {
+            let pooled = FootScoreStats::pool(of_kind.iter().filter_map(|t| t.scores.get(name)));
+            foot_scores.entry(kind.to_string()).or_default().insert(name.clone(), pooled);
+        }
+    }
+    EvalReport { protocol: protocol.to_string(), methods, trials: out, foot, foot_scores, step_counts }
 }

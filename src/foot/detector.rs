@@ -15,6 +15,15 @@
 //!   lag: a lagging low-pass meets the swing's ‖a‖ ≈ g crossings and flags stance mid-swing.
 //!
 //! The window is a ring buffer allocated once at construction: no allocation per sample.
+//!
+//! **Adaptive threshold** (SHOE, [`ZuptSettings::adaptive`]): one fixed γ does not fit every
+//! gait and IMU. A stance while running is shorter and shakier than a walking one (its T an
+//! order of magnitude higher), a foot on a stair steadier, and a noisier IMU raises the stance
+//! floor. So γ follows the gait: over the last `adaptive_horizon_s` the detector keeps the
+//! smallest and largest `log10 T` (the stance floor and the swing peak, kept per eighth of the
+//! horizon in a fixed ring) and places γ at `adaptive_fraction` of the way between them in log
+//! space, within `[adaptive_min_threshold, adaptive_max_threshold]`. When the horizon holds too
+//! little contrast (standing still, or moving without stance) γ keeps its last value.
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -54,19 +63,40 @@ pub struct ZuptSettings {
     pub gyro_max_rps: f64,
     /// Gravity magnitude g, m/s². Default 9.80665 (standard gravity).
     pub gravity_mps2: f64,
+    /// SHOE: let γ follow the gait (see the module documentation); `shoe_threshold` is then
+    /// the starting value. Default true.
+    pub adaptive: bool,
+    /// Adaptive γ: position between the stance floor (0) and the swing peak (1) of `log10 T`,
+    /// dimensionless, 0-1. Default 0.35.
+    pub adaptive_fraction: f64,
+    /// Adaptive γ: the horizon over which floor and peak are taken, s (0.5-30). Default 2.5
+    /// (two walking strides; more than one running stride).
+    pub adaptive_horizon_s: f64,
+    /// Adaptive γ: least peak-to-floor contrast, decades of T, for γ to move. Default 2.
+    pub adaptive_min_contrast: f64,
+    /// Adaptive γ: lowest value. Default 10³.
+    pub adaptive_min_threshold: f64,
+    /// Adaptive γ: highest value. Default 10⁷.
+    pub adaptive_max_threshold: f64,
 }
 
 impl Default for ZuptSettings {
     fn default() -> Self {
         Self {
             kind: DetectorKind::Shoe,
-            window: 5,
+            window: 8,
             sigma_accel_mps2: 0.01,
             sigma_gyro_rps: 0.1_f64.to_radians(),
             shoe_threshold: 3.0e4,
             accel_band_mps2: 0.5,
             gyro_max_rps: 0.5,
             gravity_mps2: 9.806_65,
+            adaptive: true,
+            adaptive_fraction: 0.3,
+            adaptive_horizon_s: 0.75,
+            adaptive_min_contrast: 2.0,
+            adaptive_min_threshold: 1e3,
+            adaptive_max_threshold: 1e7,
         }
     }
 }
@@ -82,7 +112,52 @@ impl ZuptSettings {
         check_open_closed("shoe_threshold", self.shoe_threshold, 0.0, 1e12, "must be in (0, 1e12]")?;
         check_open_closed("accel_band_mps2", self.accel_band_mps2, 0.0, 100.0, "must be in (0, 100] m/s²")?;
         check_open_closed("gyro_max_rps", self.gyro_max_rps, 0.0, 50.0, "must be in (0, 50] rad/s")?;
-        check_range("gravity_mps2", self.gravity_mps2, 1.0, 20.0, "must be in [1, 20] m/s²")
+        check_range("gravity_mps2", self.gravity_mps2, 1.0, 20.0, "must be in [1, 20] m/s²")?;
+        check_range("adaptive_fraction", self.adaptive_fraction, 0.0, 1.0, "must be in [0, 1]")?;
+        check_range("adaptive_horizon_s", self.adaptive_horizon_s, 0.5, 30.0, "must be in [0.5, 30] s")?;
+        check_range("adaptive_min_contrast", self.adaptive_min_contrast, 0.0, 12.0, "must be in [0, 12] decades")?;
+        check_open_closed("adaptive_min_threshold", self.adaptive_min_threshold, 0.0, 1e12, "must be in (0, 1e12]")?;
+        check_open_closed("adaptive_max_threshold", self.adaptive_max_threshold, 0.0, 1e12, "must be in (0, 1e12]")?;
+        if self.adaptive_min_threshold > self.adaptive_max_threshold {
+            return Err(SettingsError::new("adaptive_min_threshold", self.adaptive_min_threshold, "must not exceed adaptive_max_threshold"));
+        }
+        Ok(())
+    }
+}
+
+/// Blocks of the adaptive threshold's horizon.
+const BLOCKS: usize = 8;
+
+/// Floor and peak of `log10 T` over the recent horizon, in [`BLOCKS`] blocks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Envelope {
+    blocks: [(f64, f64); BLOCKS],
+    next: usize,
+    filled: usize,
+    current: (f64, f64),
+    current_s: f64,
+}
+
+impl Envelope {
+    fn new() -> Self {
+        Self { blocks: [(f64::INFINITY, f64::NEG_INFINITY); BLOCKS], next: 0, filled: 0, current: (f64::INFINITY, f64::NEG_INFINITY), current_s: 0.0 }
+    }
+
+    /// Adds one value; returns the horizon's (floor, peak) when a block has just completed.
+    fn push(&mut self, log_t: f64, dt_s: f64, block_s: f64) -> Option<(f64, f64)> {
+        self.current = (self.current.0.min(log_t), self.current.1.max(log_t));
+        self.current_s += dt_s;
+        if self.current_s < block_s {
+            return None;
+        }
+        self.blocks[self.next] = self.current;
+        self.next = (self.next + 1) % BLOCKS;
+        self.filled = (self.filled + 1).min(BLOCKS);
+        self.current = (f64::INFINITY, f64::NEG_INFINITY);
+        self.current_s = 0.0;
+        (self.filled == BLOCKS).then(|| {
+            self.blocks.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), b| (lo.min(b.0), hi.max(b.1)))
+        })
     }
 }
 
@@ -99,6 +174,8 @@ pub struct ZuptDetector {
     next: usize,
     filled: usize,
     statistic: f64,
+    threshold: f64,
+    envelope: Envelope,
 }
 
 impl ZuptDetector {
@@ -112,6 +189,8 @@ impl ZuptDetector {
             next: 0,
             filled: 0,
             statistic: f64::NAN,
+            threshold: settings.shoe_threshold,
+            envelope: Envelope::new(),
         }
     }
 
@@ -120,10 +199,11 @@ impl ZuptDetector {
         &self.settings
     }
 
-    /// Adds one IMU sample (specific force m/s², angular rate rad/s) and returns
-    /// true when the window says the foot is at rest. Before the window is full it returns false.
-    /// Inputs are assumed finite (the tracker checks them).
-    pub fn update(&mut self, accel_mps2: &Vector3<f64>, gyro_rps: &Vector3<f64>) -> bool {
+    /// Adds one IMU sample (specific force m/s², angular rate rad/s, `dt_s` since the previous
+    /// sample: it paces the adaptive threshold's horizon) and returns true when the window says
+    /// the foot is at rest. Before the window is full it returns false. Inputs are assumed
+    /// finite (the tracker checks them).
+    pub fn update(&mut self, accel_mps2: &Vector3<f64>, gyro_rps: &Vector3<f64>, dt_s: f64) -> bool {
         let w = self.accel.len();
         self.accel[self.next] = *accel_mps2;
         self.gyro[self.next] = *gyro_rps;
@@ -146,7 +226,16 @@ impl ZuptDetector {
                     .map(|(a, g)| (a - s.gravity_mps2 * up).norm_squared() / sa2 + g.norm_squared() / sg2)
                     .sum();
                 self.statistic = t / w as f64;
-                self.statistic < s.shoe_threshold
+                if s.adaptive && self.statistic > 0.0 && dt_s.is_finite() && dt_s > 0.0 {
+                    let block_s = s.adaptive_horizon_s / BLOCKS as f64;
+                    if let Some((lo, hi)) = self.envelope.push(self.statistic.log10(), dt_s, block_s) {
+                        if hi - lo >= s.adaptive_min_contrast {
+                            let g = 10f64.powf(lo + s.adaptive_fraction * (hi - lo));
+                            self.threshold = g.clamp(s.adaptive_min_threshold, s.adaptive_max_threshold);
+                        }
+                    }
+                }
+                self.statistic < self.threshold
             }
             DetectorKind::Magnitude => {
                 let dev = self.accel.iter().map(|a| (a.norm() - s.gravity_mps2).abs()).fold(0.0, f64::max);
@@ -160,6 +249,11 @@ impl ZuptDetector {
     /// direction when at rest, used to initialise the attitude.
     pub fn mean_accel_mps2(&self) -> Option<Vector3<f64>> {
         (self.filled == self.accel.len()).then(|| self.accel.iter().sum::<Vector3<f64>>() / self.accel.len() as f64)
+    }
+
+    /// The SHOE threshold γ in use (`shoe_threshold`, or where the adaptive rule has moved it).
+    pub fn threshold(&self) -> f64 {
+        self.threshold
     }
 
     /// Last value of the statistic: SHOE's T, or the window's largest ‖ω‖ (rad/s) for
@@ -178,16 +272,16 @@ mod tests {
         for kind in [DetectorKind::Shoe, DetectorKind::Magnitude] {
             let mut d = ZuptDetector::new(ZuptSettings { kind, ..Default::default() });
             let g = Vector3::new(0.0, 0.0, 9.806_65);
-            assert!(!d.update(&g, &Vector3::zeros()), "window not yet full");
+            assert!(!d.update(&g, &Vector3::zeros(), 0.005), "window not yet full");
             let mut still = false;
             for _ in 0..100 {
-                still = d.update(&g, &Vector3::new(0.0, 0.001, 0.0));
+                still = d.update(&g, &Vector3::new(0.0, 0.001, 0.0), 0.005);
             }
             assert!(still, "{kind:?}");
             // A swinging foot: 5 rad/s and 15 m/s² of specific force.
             let mut moving = true;
             for _ in 0..100 {
-                moving = !d.update(&Vector3::new(10.0, 0.0, 11.0), &Vector3::new(0.0, 5.0, 0.0));
+                moving = !d.update(&Vector3::new(10.0, 0.0, 11.0), &Vector3::new(0.0, 5.0, 0.0), 0.005);
             }
             assert!(moving, "{kind:?}");
         }

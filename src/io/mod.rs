@@ -1,13 +1,17 @@
 //! Log readers: turn a file's bytes into one time-ordered [`Recording`]: GetSensorData (IPIN),
-//! ms-indoor walks, x-io CSV, headerless accelerometer CSV.
+//! ms-indoor walks, x-io CSV, headerless accelerometer CSV, and the foot-mounted PyShoe
+//! motion-capture CSV and LORD SensorConnect CSV (with their per-stride truth in [`footprints`]).
 //!
 //! Readers work on bytes (not paths) so that the same code runs natively and in wasm, where the
 //! bytes come from a dropped file. Gzip input is recognised by its magic number and decompressed
 //! on the fly. Every failure is a [`ParseError`] naming the line; no reader panics.
 
 pub mod accel_csv;
+pub mod footprints;
 pub mod getsensordata;
+pub mod lord;
 pub mod msindoor;
+pub mod pyshoe;
 pub mod xio;
 
 use crate::sample::Recording;
@@ -114,6 +118,10 @@ pub fn detect_kind(bytes: &[u8]) -> Result<crate::sample::LogKind, ParseError> {
         }
         kind = Some(if msindoor::looks_like(l) {
             LogKind::MsIndoor
+        } else if pyshoe::looks_like(l) {
+            LogKind::PyShoeCsv
+        } else if lord::looks_like(l) {
+            LogKind::LordCsv
         } else if l.starts_with('%') || l.contains(';') {
             LogKind::GetSensorData
         } else if l.to_ascii_lowercase().contains("gyroscope") {
@@ -123,8 +131,8 @@ pub fn detect_kind(bytes: &[u8]) -> Result<crate::sample::LogKind, ParseError> {
         } else {
             return Err(ParseError::new(
                 n,
-                "unrecognised log format (expected a GetSensorData log, an ms-indoor walk, an x-io CSV \
-                 or a headerless timestamp,ax,ay,az CSV)",
+                "unrecognised log format (expected a GetSensorData log, an ms-indoor walk, an x-io CSV, \
+                 a PyShoe or SensorConnect foot CSV, or a headerless timestamp,ax,ay,az CSV)",
             ));
         });
         Ok(false)
@@ -138,6 +146,8 @@ pub fn read_log(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, Pa
         crate::sample::LogKind::XioCsv => xio::read(bytes, settings),
         crate::sample::LogKind::AccelCsv => accel_csv::read(bytes),
         crate::sample::LogKind::MsIndoor => msindoor::read(bytes),
+        crate::sample::LogKind::PyShoeCsv => pyshoe::read(bytes),
+        crate::sample::LogKind::LordCsv => lord::read(bytes),
         crate::sample::LogKind::GetSensorData | crate::sample::LogKind::Synthetic => getsensordata::read(bytes),
     }
 }

@@ -79,7 +79,7 @@ impl Default for FootSettings {
             smooth: false,
             max_dt_s: 0.05,
             max_pair_dt_s: 0.005,
-            min_swing_s: 0.25,
+            min_swing_s: 0.35,
             trajectory_capacity: 100_000,
         }
     }
@@ -270,7 +270,7 @@ impl FootTracker {
     }
 
     fn imu_step(&mut self, t: f64, accel: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64) -> Option<FootEvent> {
-        let stance = self.detector.update(accel, gyro);
+        let stance = self.detector.update(accel, gyro, dt);
         if !self.started {
             if !stance {
                 self.diagnostics.before_first_stance += 1;

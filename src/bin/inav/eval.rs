@@ -6,7 +6,7 @@ use crate::output::{create_dir, json, write_cdf_svg, write_trajectory_svg};
 use crate::stride::{eval_methods, EvalStrideArgs};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::landmarks::Protocol;
-use inertial_nav::eval::foot::foot_trial;
+use inertial_nav::eval::foot::{foot_methods, foot_trial, read_foot_log};
 use inertial_nav::eval::report::{ablation_methods, build_report, default_methods, evaluate_recording_with, EvalReport, Method, MethodOutcome, StepCounts};
 use inertial_nav::eval::steps::eval_oxford;
 use inertial_nav::eval::EvalError;
@@ -19,8 +19,10 @@ use std::path::{Path, PathBuf};
 /// Arguments of `inav eval`.
 #[derive(Args)]
 pub struct EvalArgs {
-    /// Log files: IPIN GetSensorData logs and ms-indoor walks (landmark errors), foot-mounted x-io
-    /// CSVs (loop closure) and `oxford-steps` folders (step counts against `stats.csv`).
+    /// Log files: IPIN GetSensorData logs and ms-indoor walks (landmark errors), foot-mounted
+    /// logs (x-io CSVs: loop closure; PyShoe trials: motion capture; any foot log with a
+    /// `_gcp.csv` footprint file beside it: footprints) and `oxford-steps` folders (step counts
+    /// against `stats.csv`).
     #[arg(required = true)]
     files: Vec<PathBuf>,
     /// Kind of every input, or `auto` to detect each one.
@@ -181,9 +183,15 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), args.rate)?;
     let foot = foot_files
         .iter()
-        .map(|f| foot_trial(&f.display().to_string(), &load(f, args.rate)?).map_err(EvalError::from))
+        .map(|f| {
+            let (rec, truth) = read_foot_log(f, &inertial_nav::io::ReaderSettings { rate_hz: args.rate })?;
+            foot_trial(&f.display().to_string(), &rec, truth.as_ref(), &foot_methods()).map_err(EvalError::from)
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
+    if let Some(dir) = args.svg.as_deref() {
+        write_foot_cdfs(dir, &foot)?;
+    }
     let steps = oxford_dirs
         .iter()
         .map(|d| eval_oxford(d, &HandheldSettings::default()))
@@ -212,7 +220,7 @@ fn classify(path: &Path, kind: Kind) -> Result<InputKind, String> {
         Kind::OxfordSteps => InputKind::OxfordSteps,
         Kind::Auto if path.is_dir() => InputKind::OxfordSteps,
         Kind::Auto => match log_kind(path).map_err(|e| e.to_string())? {
-            Some(LogKind::XioCsv) => InputKind::Foot,
+            Some(LogKind::XioCsv | LogKind::PyShoeCsv | LogKind::LordCsv) => InputKind::Foot,
             _ => InputKind::Landmarks,
         },
     })
@@ -247,11 +255,39 @@ fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: 
         }
         trials.push((f.display().to_string(), res));
     }
-    if let Some(dir) = svg {
+    if let (Some(dir), false) = (svg, files.is_empty()) {
         let title = format!("landmark error CDF, {} trials, protocol {}", files.len(), proto.name());
         write_cdf_svg(&dir.join(format!("cdf_{}.svg", proto.name())), &title, &cdf)?;
     }
     Ok(trials)
+}
+
+/// The foot logs' error CDFs per truth kind and method (the scored stances): metres and % of the
+/// distance walked, `cdf_foot_<kind>_m.svg` and `cdf_foot_<kind>_pct.svg` in `dir`.
+fn write_foot_cdfs(dir: &Path, foot: &[inertial_nav::eval::foot::FootTrial]) -> Result<(), String> {
+    for kind in ["footprints", "mocap"] {
+        let trials: Vec<_> = foot.iter().filter(|t| t.truth == Some(kind)).collect();
+        if trials.is_empty() {
+            continue;
+        }
+        create_dir(dir)?;
+        for (unit, pct) in [("m", false), ("pct", true)] {
+            let mut curves: Vec<(String, Vec<f64>)> = Vec::new();
+            for t in &trials {
+                for (name, sc) in &t.scores {
+                    let v = sc.scored().map(|e| if pct { e.error_pct } else { e.error_m });
+                    match curves.iter_mut().find(|(n, _)| n == name) {
+                        Some((_, c)) => c.extend(v),
+                        None => curves.push((name.clone(), v.collect())),
+                    }
+                }
+            }
+            let what = if pct { "% of the distance walked" } else { "m" };
+            let title = format!("foot error CDF ({what}), {} logs, truth: {kind}", trials.len());
+            write_cdf_svg(&dir.join(format!("cdf_foot_{kind}_{unit}.svg")), &title, &curves)?;
+        }
+    }
+    Ok(())
 }
 
 /// One line per foot log and method, per Oxford folder, per landmark trial, then the landmark
@@ -259,7 +295,27 @@ fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: 
 fn print_text(report: &EvalReport) -> Result<(), String> {
     for t in &report.foot {
         for (m, s) in &t.methods {
-            println!("{} ({m}): closure {:.3} m, path {:.2} m, {} steps", t.file, s.closure_m, s.path_m, s.steps);
+            print!("{} ({m}): closure {:.3} m, path {:.2} m, {} steps", t.file, s.closure_m, s.path_m, s.steps);
+            if let Some(sc) = t.scores.get(m) {
+                print!(" | {} strides", sc.strides);
+                if let Some(n) = sc.true_strides {
+                    print!(" of {n} (missed {}, extra {})", sc.missed, sc.extra);
+                }
+                print!(", final error {:.2} m after {:.1} m", sc.final_error_m, sc.walked_m);
+            }
+            println!();
+        }
+        if let Some(e) = &t.score_error {
+            println!("{}: not scored against its truth: {e}", t.file);
+        }
+    }
+    for (kind, methods) in &report.foot_scores {
+        for (m, s) in methods {
+            print!("{kind} {m}: {} runs", s.runs);
+            if let (Some(e), Some(p)) = (s.error_m, s.error_pct) {
+                print!(", error p50 {:.2} p75 {:.2} p90 {:.2} m, p50 {:.2} p75 {:.2} p90 {:.2} % of distance", e.p50_m, e.p75_m, e.p90_m, p.p50_m, p.p75_m, p.p90_m);
+            }
+            println!(", strides missed {} extra {} of {}", s.missed, s.extra, s.true_strides);
         }
     }
     match &report.step_counts {
