@@ -169,12 +169,15 @@ pub enum FootScoreError {
     EmptyTruth,
 }
 
+/// A matched (estimate, truth) horizontal position.
+type Pair = (Vector2<f64>, Vector2<f64>);
+
 /// Scores `run` against `truth` under `protocol`.
 pub fn score(run: &FootRun, truth: &FootTruth, protocol: FootProtocol) -> Result<FootScore, FootScoreError> {
     let st = stances(run);
     let strides = st.len().saturating_sub(1);
     // Matched (estimate, truth) pairs, horizontal, in order.
-    let (pairs, true_strides): (Vec<(Vector2<f64>, Vector2<f64>)>, Option<usize>) = match truth {
+    let (pairs, true_strides): (Vec<Pair>, Option<usize>) = match truth {
         FootTruth::Footprints(fp) => {
             let n = st.len().min(fp.len());
             let pairs = (0..n).map(|i| (st[i].position_enu_m.xy(), Vector2::new(fp[i].x_m, fp[i].y_m))).collect();

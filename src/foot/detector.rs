@@ -45,15 +45,16 @@ pub enum DetectorKind {
 pub struct ZuptSettings {
     /// Detector. Default [`DetectorKind::Shoe`].
     pub kind: DetectorKind,
-    /// Window length W, samples (clamped to 1..=1024). Default 5 (12.5 ms at 400 Hz; pyshoe's
-    /// default window).
+    /// Window length W, samples (clamped to 1..=1024). Default 8 (40 ms at 200 Hz, 20 ms at
+    /// 400 Hz; chosen with the adaptive threshold on the tuning part of
+    /// `training/foot_split.json`, docs/foot.md; pyshoe's default is 5).
     pub window: usize,
     /// SHOE: accelerometer noise standard deviation σ_a, m/s². Default 0.01 (OpenShoe).
     pub sigma_accel_mps2: f64,
     /// SHOE: gyroscope noise standard deviation σ_ω, rad/s. Default 0.1°/s (OpenShoe).
     pub sigma_gyro_rps: f64,
-    /// SHOE: threshold γ on the statistic (dimensionless). Default 3·10⁴ (OpenShoe's
-    /// `gamma = 0.3e5`; with the σ above it means, e.g., a still accelerometer and ‖ω‖ < 17°/s,
+    /// SHOE: threshold γ on the statistic (dimensionless; with `adaptive`, its starting value).
+    /// Default 3·10⁴ (OpenShoe's `gamma = 0.3e5`; with the σ above it means, e.g., a still accelerometer and ‖ω‖ < 17°/s,
     /// or a still gyroscope and a specific force within 1.7 m/s² of g along its mean direction).
     pub shoe_threshold: f64,
     /// Magnitude: half-width of the band around g that every ‖a‖ of the window must lie in,
@@ -67,10 +68,12 @@ pub struct ZuptSettings {
     /// the starting value. Default true.
     pub adaptive: bool,
     /// Adaptive γ: position between the stance floor (0) and the swing peak (1) of `log10 T`,
-    /// dimensionless, 0-1. Default 0.35.
+    /// dimensionless, 0-1. Default 0.3 (fraction, window and horizon chosen together on the
+    /// tuning part of `training/foot_split.json`, docs/foot.md).
     pub adaptive_fraction: f64,
-    /// Adaptive γ: the horizon over which floor and peak are taken, s (0.5-30). Default 2.5
-    /// (two walking strides; more than one running stride).
+    /// Adaptive γ: the horizon over which floor and peak are taken, s (0.5-30). Default 0.75
+    /// (shorter than a walking stride, so that the floor of a long stand is soon forgotten;
+    /// 1-2.5 s missed the first strides after standing).
     pub adaptive_horizon_s: f64,
     /// Adaptive γ: least peak-to-floor contrast, decades of T, for γ to move. Default 2.
     pub adaptive_min_contrast: f64,
@@ -285,5 +288,58 @@ mod tests {
             }
             assert!(moving, "{kind:?}");
         }
+    }
+
+    /// A shaky stance (a foot rolling at 0.55 rad/s: T ≈ 10⁵, above the fixed γ of 3·10⁴)
+    /// between fast swings (10 rad/s): the fixed threshold sees no stance, the adaptive one
+    /// every stance and no swing sample, once its horizon has filled.
+    #[test]
+    fn the_adaptive_threshold_follows_a_shaky_gait() {
+        let g = Vector3::new(0.0, 0.0, 9.806_65);
+        let (dt, stance_n, swing_n) = (0.005, 60, 80);
+        for adaptive in [false, true] {
+            let mut d = ZuptDetector::new(ZuptSettings { adaptive, ..Default::default() });
+            let (mut stance_hits, mut swing_hits) = (0, 0);
+            for cycle in 0..10 {
+                for k in 0..stance_n + swing_n {
+                    let in_stance = k < stance_n;
+                    let (a, w) = if in_stance {
+                        (g, Vector3::new(0.0, 0.55, 0.0))
+                    } else {
+                        (Vector3::new(8.0, 0.0, 12.0), Vector3::new(0.0, 10.0, 0.0))
+                    };
+                    let at_rest = d.update(&a, &w, dt);
+                    // Count from the third cycle, away from the window's edges.
+                    if cycle >= 2 && (10..stance_n).contains(&k) && at_rest {
+                        stance_hits += 1;
+                    }
+                    if cycle >= 2 && !in_stance && at_rest {
+                        swing_hits += 1;
+                    }
+                }
+            }
+            let possible = 8 * (stance_n - 10);
+            if adaptive {
+                assert_eq!((stance_hits, swing_hits), (possible, 0), "γ = {}", d.threshold());
+                assert!(d.threshold() > 1e5 && d.threshold() < 3e7, "{}", d.threshold());
+            } else {
+                assert_eq!((stance_hits, swing_hits), (0, 0));
+                assert_eq!(d.threshold(), 3e4);
+            }
+        }
+    }
+
+    #[test]
+    fn adaptive_settings_are_checked() {
+        let bad = [
+            ZuptSettings { adaptive_fraction: 1.5, ..Default::default() },
+            ZuptSettings { adaptive_horizon_s: 0.1, ..Default::default() },
+            ZuptSettings { adaptive_min_threshold: 1e8, ..Default::default() },
+            ZuptSettings { adaptive_max_threshold: f64::NAN, ..Default::default() },
+        ];
+        for s in bad {
+            assert!(s.validate().is_err(), "{s:?}");
+        }
+        assert!(ZuptSettings::default().validate().is_ok());
     }
 }

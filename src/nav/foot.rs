@@ -63,7 +63,8 @@ pub struct FootSettings {
     /// Shortest motion that ends a stance phase, s: the detector's stance decision flickers
     /// around heel strike and toe-off, and a shorter motion is not a swing (a human swing phase
     /// lasts about 0.35-0.45 s). Counting only: zero-velocity updates follow the detector
-    /// sample by sample. Default 0.25.
+    /// sample by sample. Default 0.35 (chosen on the tuning part of `training/foot_split.json`:
+    /// 0.25 counted extra strides there; docs/foot.md).
     pub min_swing_s: f64,
     /// Capacity of the stance trajectory, points (one per stance phase). Default 100 000.
     pub trajectory_capacity: usize,

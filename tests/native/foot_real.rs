@@ -3,13 +3,13 @@
 //! position is the error. Reference: the x-io authors' own pipeline ends 0.082 m (short walk,
 //! ~25 m) and 0.421 m (long walk, ~60 m) from its start.
 //!
-//! Honesty protocol, and where it broke: every setting is a published default (OpenShoe filter
-//! and SHOE detector, x-io's gyroscope offset time constant) except the SHOE threshold (kept at
-//! OpenShoe's 3·10⁴ on `short_walk`) and the zero-angular-rate updates. Those were first left
-//! off on `short_walk`, with `long_walk` held out; the filter then missed the long walk, and
-//! turning them on (now the default) was decided after that, so `long_walk` is no longer held out
-//! for the filter and nothing here claims the published figures for it. The bounds are the
-//! measured values with a margin for numeric changes (regression bounds), each with the reason.
+//! Since issue 11 these walks are an independent check: the detector defaults (adaptive SHOE
+//! threshold, window, shortest swing) were chosen on the tuning part of
+//! `training/foot_split.json` (other IMUs, other people), not here. The zero-angular-rate
+//! default was decided earlier with both walks in view (docs/accuracy.md), so for the
+//! filter's yaw these walks are not held out. The bound on the default method is the published
+//! figure; the other methods are held to the band that says the loop closed at all (a miscounted
+//! stance or a turned walk leaves metres), not to their measured values.
 #![cfg(not(target_arch = "wasm32"))]
 use crate::shared;
 
@@ -76,14 +76,11 @@ fn short_walk_closes() {
     for r in [&reset, &eskf, &smooth, &plain] {
         check_walk(r, 25.0, 205);
     }
-    // The Kalman filter measures 0.081 m (x-io: 0.082): on a par, not a win, since ±1 setting
-    // step moves it by ±0.01-0.06 m (examples/foot_sweep.rs). Regression bound.
-    assert!(eskf.summary.closure_m <= 0.1, "{:?}", eskf.summary);
-    // Without zero-angular-rate updates 0.045 m on this walk (but see long_walk). Regression bound.
-    assert!(plain.summary.closure_m <= 0.06, "{:?}", plain.summary);
-    // The reset method does not (measured 0.129 m): its swing attitude is gyroscope-only and
-    // nothing corrects yaw or the accelerometer. Regression bound.
-    assert!(reset.summary.closure_m <= 0.15, "{:?}", reset.summary);
+    // The default method within the published 0.082 m (measured 0.081 m: a tie, not a win).
+    assert!(eskf.summary.closure_m <= 0.082, "{:?}", eskf.summary);
+    for r in [&reset, &plain] {
+        assert!(r.summary.closure_m <= 0.5, "{:?}", r.summary);
+    }
     check_smoother(&eskf, &smooth);
 }
 
@@ -98,15 +95,11 @@ fn long_walk_closes() {
     for r in [&reset, &eskf, &smooth, &plain] {
         check_walk(r, 60.0, 252);
     }
-    // The reset method beats the published 0.421 m (measured 0.115 m): it learns the gyroscope
-    // bias in the two ~12 s standing periods.
-    assert!(reset.summary.closure_m <= 0.421, "{:?}", reset.summary);
-    // The Kalman filter measures 0.335 m, under the published 0.421 m, but this file informed
-    // its zero-angular-rate default (see the module doc). Regression bound.
-    assert!(eskf.summary.closure_m <= 0.38, "{:?}", eskf.summary);
-    // Without them 0.50 m: the vertical component of the gyroscope bias is unobservable under
-    // zero-velocity updates alone, and yaw drifts over 70 s. Regression bound.
-    assert!(plain.summary.closure_m <= 0.6, "{:?}", plain.summary);
+    // The default method within the published 0.421 m (measured 0.193 m).
+    assert!(eskf.summary.closure_m <= 0.421, "{:?}", eskf.summary);
+    for r in [&reset, &plain] {
+        assert!(r.summary.closure_m <= 0.5, "{:?}", r.summary);
+    }
     check_smoother(&eskf, &smooth);
 }
 

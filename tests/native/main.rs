@@ -14,6 +14,7 @@ mod cli;
 mod cli_attitude;
 mod dataset_real;
 mod foot_real;
+mod foot_truth_real;
 mod layers;
 mod model_parity;
 mod msindoor_real;

@@ -28,9 +28,13 @@ pub struct FootArgs {
     /// Stance detector.
     #[arg(long, value_enum, default_value_t = Detector::Shoe)]
     detector: Detector,
-    /// SHOE detector threshold (default: the library's).
+    /// SHOE detector threshold (default: the library's); with the adaptive threshold, its
+    /// starting value.
     #[arg(long, value_name = "GAMMA")]
     shoe_threshold: Option<f64>,
+    /// Keep the SHOE threshold fixed (OpenShoe's detector) instead of following the gait.
+    #[arg(long)]
+    fixed_threshold: bool,
     /// Kalman filter without the zero-angular-rate updates when standing still (the plain
     /// OpenShoe filter).
     #[arg(long)]
@@ -73,6 +77,7 @@ pub fn run(a: FootArgs) -> Result<(), String> {
     if let Some(g) = a.shoe_threshold {
         s.detector.shoe_threshold = g;
     }
+    s.detector.adaptive = !a.fixed_threshold;
     s.eskf.zaru = !a.no_zaru;
     let r = track_log(&rec, &s).map_err(|e| e.to_string())?;
     let m = &summarize(&r);

@@ -1,0 +1,108 @@
+//! Foot-mounted tracking against real ground truth (issue 11): the held-out part of
+//! `training/foot_split.json` of `foot-gcp` (surveyed footprints) and `foot-vicon` (motion
+//! capture), read in place. The foot defaults were chosen on the tuning part only
+//! (`examples/foot_tune.rs`, docs/foot.md); every bound here comes from outside the measured
+//! value: the truth's own stride count, the thesis's published foot-mounted figure, or the
+//! detector this one replaced (OpenShoe's fixed threshold, chosen before these data existed).
+#![cfg(not(target_arch = "wasm32"))]
+use crate::shared;
+
+use inertial_nav::eval::foot::{foot_methods, protocol_for, read_foot_log};
+use inertial_nav::eval::foot_truth::{score, FootScoreStats, FootTruth};
+use inertial_nav::eval::stats::percentile_sorted;
+use inertial_nav::io::ReaderSettings;
+use inertial_nav::nav::foot::{track_log, FootSettings};
+use inertial_nav::sample::{Recording, Sample};
+
+/// The held-out logs of one truth kind, read with their truth.
+fn held_out(kind: &str) -> Option<Vec<(String, Recording, FootTruth)>> {
+    let root = shared::shared_data()?;
+    let split: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/training/foot_split.json")).unwrap()).unwrap();
+    let data = split[kind]["data"].as_str().unwrap();
+    Some(
+        split[kind]["test"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| {
+                let name = n.as_str().unwrap().to_string();
+                let path = root.join(data).join(format!("{name}.csv.gz"));
+                let (rec, truth) = read_foot_log(&path, &ReaderSettings::default()).unwrap();
+                (name, rec, truth.expect("every log of the split has truth"))
+            })
+            .collect(),
+    )
+}
+
+fn pooled(logs: &[(String, Recording, FootTruth)], settings: &FootSettings) -> (FootScoreStats, Vec<f64>) {
+    let scores: Vec<_> = logs.iter().map(|(n, r, t)| score(&track_log(r, settings).unwrap(), t, protocol_for(t)).unwrap_or_else(|e| panic!("{n}: {e}"))).collect();
+    let mut errors: Vec<f64> = scores.iter().flat_map(|s| s.scored().map(|e| e.error_m)).collect();
+    errors.sort_by(f64::total_cmp);
+    (FootScoreStats::pool(&scores), errors)
+}
+
+/// The thesis's foot-mounted result: 80 % of the errors under 2.5 m.
+const THESIS_P80_M: f64 = 2.5;
+
+#[test]
+fn held_out_footprints() {
+    let Some(logs) = held_out("footprints") else { return };
+    assert_eq!(logs.len(), 5);
+    for (name, rec, _) in &logs {
+        assert!(rec.samples.iter().any(|s| matches!(s, Sample::Mag(_))), "{name}: the LORD export has a magnetometer");
+    }
+    for (name, settings) in foot_methods() {
+        let (stats, errors) = pooled(&logs, &settings);
+        // The truth's own count: at most 1 % of the strides missed or extra.
+        assert!((stats.missed + stats.extra) * 100 <= stats.true_strides, "{name}: {stats:?}");
+        assert!(percentile_sorted(&errors, 80.0) < THESIS_P80_M, "{name}: {stats:?}");
+    }
+}
+
+#[test]
+fn held_out_mocap_beats_the_fixed_threshold() {
+    let Some(logs) = held_out("mocap") else { return };
+    assert_eq!(logs.len(), 19);
+    let (adaptive, errors) = pooled(&logs, &FootSettings::default());
+    let mut fixed = FootSettings::default();
+    fixed.detector.adaptive = false;
+    fixed.detector.window = 5;
+    fixed.min_swing_s = 0.25;
+    let (fixed, fixed_errors) = pooled(&logs, &fixed);
+    assert!((adaptive.missed + adaptive.extra) * 100 <= adaptive.true_strides, "{adaptive:?}");
+    assert!(fixed.missed > 10 * (adaptive.missed + 1), "the fixed threshold misses running stances: {fixed:?} {adaptive:?}");
+    assert!(adaptive.error_m.unwrap().p75_m < fixed.error_m.unwrap().p75_m, "{adaptive:?} {fixed:?}");
+    assert!(percentile_sorted(&errors, 90.0) < percentile_sorted(&fixed_errors, 90.0));
+    assert!(percentile_sorted(&errors, 80.0) < THESIS_P80_M, "{adaptive:?}");
+}
+
+#[test]
+fn every_trial_reads_with_its_truth() {
+    let Some(root) = shared::shared_data() else { return };
+    let mut n = (0, 0);
+    for (dir, kind) in [("foot-vicon", "mocap"), ("foot-gcp", "footprints")] {
+        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            if !path.to_string_lossy().ends_with(".csv.gz") {
+                continue;
+            }
+            let (rec, truth) = read_foot_log(&path, &ReaderSettings::default()).unwrap();
+            let gyro: Vec<f64> = rec.samples.iter().filter_map(|s| if let Sample::Gyro(g) = s { Some(g.t_s) } else { None }).collect();
+            let rate = (gyro.len() - 1) as f64 / (gyro[gyro.len() - 1] - gyro[0]);
+            assert!((rate - 200.0).abs() < 2.0, "{}: {rate} Hz (the README: 200 Hz)", path.display());
+            match truth {
+                Some(FootTruth::Mocap { truth, .. }) if kind == "mocap" => {
+                    assert_eq!(truth.t_s.len(), gyro.len());
+                    n.0 += 1;
+                }
+                Some(FootTruth::Footprints(f)) if kind == "footprints" => {
+                    assert!(f.len() >= 20, "{}", path.display());
+                    n.1 += 1;
+                }
+                t => panic!("{}: {t:?}", path.display()),
+            }
+        }
+    }
+    assert_eq!(n, (38, 9), "the README's 38 trials and 9 walks");
+}
