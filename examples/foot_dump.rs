@@ -8,7 +8,28 @@ use inertial_nav::nav::foot::{track_log, FootSettings};
 fn main() {
     let path = std::env::args().nth(1).expect("FILE");
     let (rec, truth) = read_foot_log(std::path::Path::new(&path), &ReaderSettings::default()).expect("read");
-    let run = track_log(&rec, &FootSettings::default()).expect("settings");
+    // Overrides for experiments: FRACTION, WINDOW, SIGMA_ACCEL, SIGMA_ZUPT, NO_ZARU.
+    let mut settings = FootSettings::default();
+    let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect("number"));
+    if let Some(v) = env("FRACTION") {
+        settings.detector.adaptive_fraction = v;
+    }
+    if let Some(v) = env("ZUPT_FRACTION") {
+        settings.detector.adaptive_zupt_fraction = v;
+    }
+    if let Some(v) = env("WINDOW") {
+        settings.detector.window = v as usize;
+    }
+    if let Some(v) = env("SIGMA_ACCEL") {
+        settings.eskf.sigma_accel_mps2 = v;
+    }
+    if let Some(v) = env("SIGMA_ZUPT") {
+        settings.eskf.sigma_zupt_mps = v;
+    }
+    if std::env::var("NO_ZARU").is_ok() {
+        settings.eskf.zaru = false;
+    }
+    let run = track_log(&rec, &settings).expect("settings");
     if let Ok(span) = std::env::var("TRACE") {
         let v: Vec<f64> = span.split(',').map(|x| x.parse().expect("number")).collect();
         let mut tr = inertial_nav::nav::foot::FootTracker::new(FootSettings::default()).expect("settings");

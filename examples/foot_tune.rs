@@ -68,6 +68,9 @@ fn main() {
         }
         s.detector.window = window;
         s.detector.adaptive_horizon_s = horizon;
+        if let Ok(v) = std::env::var("ZUPT_FRACTION") {
+            s.detector.adaptive_zupt_fraction = v.parse::<f64>().expect("number");
+        }
         if let Ok(v) = std::env::var("MIN_SWING") {
             s.min_swing_s = v.parse().expect("number");
         }

@@ -6,7 +6,7 @@
 //! its stance samples. The estimate is moved so that its first stance lies on the truth's
 //! first position, and turned about that point by the rotation that best fits (least squares)
 //! the stances within the first [`FootProtocol::align_m`] walked (always at least the first
-//! stride): a foot tracker knows neither where it starts nor which way the truth's frame points.
+//! stride, and at least [`FootProtocol::min_base_m`]): a foot tracker knows neither where it starts nor which way the truth's frame points.
 //! Errors are horizontal, in metres and as a share of the distance walked so far along the
 //! truth; the summary keeps those beyond [`FootProtocol::score_from_m`].
 //!
@@ -44,6 +44,10 @@ pub struct FootProtocol {
     /// The heading is fitted on the stances within this distance walked (true), m; the first
     /// stride always counts. 0: the first stride alone.
     pub align_m: f64,
+    /// Stances are added to the heading fit until at least this distance has been walked, m,
+    /// whatever `align_m` says: a first "stride" of a few millimetres (a foot shuffling before
+    /// the walk) gives no direction.
+    pub min_base_m: f64,
     /// The summary keeps errors at stances beyond this distance walked, m.
     pub score_from_m: f64,
 }
@@ -52,10 +56,10 @@ impl FootProtocol {
     /// Surveyed footprints: heading fitted on the first 5 m, scored beyond 5 m (the goal
     /// is stated beyond the first 5 m walked: the first stride alone is 0.6 m, and its few
     /// centimetres of error would turn the whole walk by degrees).
-    pub const FOOTPRINTS: FootProtocol = FootProtocol { align_m: 5.0, score_from_m: 5.0 };
-    /// Motion capture: heading and position aligned on the first stride, every later stance
-    /// scored.
-    pub const MOCAP: FootProtocol = FootProtocol { align_m: 0.0, score_from_m: 0.0 };
+    pub const FOOTPRINTS: FootProtocol = FootProtocol { align_m: 5.0, min_base_m: 0.5, score_from_m: 5.0 };
+    /// Motion capture: heading and position aligned on the first stride (the first 0.5 m),
+    /// every later stance scored.
+    pub const MOCAP: FootProtocol = FootProtocol { align_m: 0.0, min_base_m: 0.5, score_from_m: 0.0 };
 }
 
 /// One stance phase of a run.
@@ -210,7 +214,7 @@ pub fn score(run: &FootRun, truth: &FootTruth, protocol: FootProtocol) -> Result
     // Least-squares rotation about the start: maximises Σ (R e)·t, i.e. atan2(Σ e×t, Σ e·t).
     let (mut sx, mut sc) = (0.0, 0.0);
     for (i, (e, t)) in pairs.iter().enumerate().skip(1) {
-        if i > 1 && walked[i] > protocol.align_m {
+        if i > 1 && walked[i] > protocol.align_m && walked[i - 1] >= protocol.min_base_m {
             break;
         }
         let (e, t) = (e - e0, t - t0);
@@ -336,7 +340,7 @@ mod tests {
         let st = stances(&run);
         // Stretch the truth by 10 %: the error is a tenth of the estimate's distance from its start.
         let pts: Vec<(f64, f64)> = st.iter().map(|p| (1.1 * p.position_enu_m.x, 1.1 * p.position_enu_m.y)).collect();
-        let sc = score(&run, &FootTruth::Footprints(footprints(&pts)), FootProtocol { align_m: 0.0, score_from_m: 0.0 }).unwrap();
+        let sc = score(&run, &FootTruth::Footprints(footprints(&pts)), FootProtocol { align_m: 0.0, min_base_m: 0.0, score_from_m: 0.0 }).unwrap();
         assert!(sc.rotation_deg.abs() < 1e-6);
         for e in &sc.errors {
             let chord = (st[e.stance].position_enu_m - st[0].position_enu_m).xy().norm();

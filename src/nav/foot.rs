@@ -289,11 +289,13 @@ impl FootTracker {
         }
         self.stance_s = if stance { self.stance_s + dt } else { 0.0 };
         let standing = self.stance_s >= self.settings.eskf.zaru_min_stance_s;
+        // Counted as stance below the detector's γ; velocity zeroed below its stricter one.
+        let zupt = stance && self.detector.zupt();
         match &mut self.engine {
-            Engine::Reset(r) => r.step(accel, gyro, dt, stance),
+            Engine::Reset(r) => r.step(accel, gyro, dt, zupt),
             Engine::Eskf(f) => {
                 f.propagate(accel, gyro, dt);
-                if stance {
+                if zupt {
                     f.zero_velocity_update(gyro, standing);
                 }
             }
