@@ -151,6 +151,24 @@ pub struct Recording {
     pub kind: LogKind,
     /// Lines of record types the reader does not use (skipped, counted).
     pub skipped_lines: usize,
+    /// Where the file stopped early, when it did: [`crate::io::read_log`] replays what came
+    /// before a truncated gzip stream or a cut-off last line, and says so here.
+    pub truncated: Option<Truncation>,
+}
+
+/// A recording that ends badly (an app killed mid-write, a download cut short): what was read.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Truncation {
+    /// The first line not read (1-based, in the decompressed text): everything before it was.
+    pub line: usize,
+    /// What was wrong there, e.g. `truncated gzip stream` or `incomplete last line`.
+    pub reason: String,
+}
+
+impl std::fmt::Display for Truncation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the file stops at line {} ({}); the {} lines before it were read", self.line, self.reason, self.line.saturating_sub(1))
+    }
 }
 
 /// Kind of log a recording came from.

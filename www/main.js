@@ -217,9 +217,11 @@ function playReplay(r, source, gen, method) {
       const final = plain(r.summary());
       window.inavFinal = final;
       window.inavDone = true;
+      window.inavWarning = final.truncated ?? null;
       setStatus(
         `${source} (${label}): ${final.steps} steps, ${fmt(final.distance_m, 1, ' m')} in ${fmt(final.duration_s, 0, ' s')}` +
-        (final.landmarks ? `, ${final.landmarks} landmarks` : ''),
+        (final.landmarks ? `, ${final.landmarks} landmarks` : '') +
+        (final.truncated ? ` (warning: ${final.truncated})` : ''),
       );
     } catch (err) {
       showError(err);

@@ -121,7 +121,7 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
         }
     }
     sort_by_time(&mut samples);
-    Ok(Recording { samples, kind: LogKind::GetSensorData, skipped_lines: skipped })
+    Ok(Recording { samples, kind: LogKind::GetSensorData, skipped_lines: skipped, truncated: None })
 }
 
 #[cfg(test)]

@@ -141,7 +141,64 @@ pub fn detect_kind(bytes: &[u8]) -> Result<crate::sample::LogKind, ParseError> {
 }
 
 /// Reads a log of any supported kind (auto-detected), gzip or plain.
+///
+/// A recording that ends badly still replays: when the error lies where the file stops (a
+/// truncated gzip stream, or a last line with no newline that does not parse), the complete
+/// lines before it are read and [`Recording::truncated`] says where the file stopped. An error
+/// on a line in the middle stays an error with its line number.
 pub fn read_log(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, ParseError> {
+    match read_log_strict(bytes, settings) {
+        Ok(r) => Ok(r),
+        Err(e) => match complete_lines(bytes) {
+            Some((text, kept, reason)) if e.line == 0 || e.line > kept => {
+                if kept == 0 {
+                    return Err(e);
+                }
+                let mut r = read_log_strict(&text, settings)?;
+                r.truncated = Some(crate::sample::Truncation { line: kept + 1, reason });
+                Ok(r)
+            }
+            _ => Err(e),
+        },
+    }
+}
+
+/// The complete lines of a file that stops early: its text up to the last newline (gzip
+/// decompressed as far as it goes), how many lines that is, and why the rest was cut; `None`
+/// when the file ends cleanly (an intact stream ending in a newline).
+fn complete_lines(bytes: &[u8]) -> Option<(Vec<u8>, usize, String)> {
+    let mut text = Vec::new();
+    let mut reason = None;
+    if is_gzip(bytes) {
+        let mut dec = flate2::read::MultiGzDecoder::new(bytes);
+        let mut buf = [0u8; 1 << 14];
+        loop {
+            match dec.read(&mut buf) {
+                Ok(0) => break,
+                Ok(n) => text.extend_from_slice(&buf[..n]),
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => {
+                    reason = Some(format!("truncated or corrupt gzip stream: {e}"));
+                    break;
+                }
+            }
+        }
+    } else {
+        text.extend_from_slice(bytes);
+    }
+    if reason.is_none() {
+        if text.last().is_none_or(|&b| b == b'\n') {
+            return None;
+        }
+        reason = Some("incomplete last line (no newline)".to_string());
+    }
+    let cut = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    text.truncate(cut);
+    let kept = text.iter().filter(|&&b| b == b'\n').count();
+    Some((text, kept, reason.unwrap_or_default()))
+}
+
+fn read_log_strict(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, ParseError> {
     match detect_kind(bytes)? {
         crate::sample::LogKind::XioCsv => xio::read(bytes, settings),
         crate::sample::LogKind::AccelCsv => accel_csv::read(bytes),
@@ -166,4 +223,63 @@ pub(crate) fn parse_f64(line: usize, field: &str, what: &str) -> Result<f64, Par
 /// Stable sort of samples by time; NaN-free by construction of the readers.
 pub(crate) fn sort_by_time(samples: &mut [crate::sample::Sample]) {
     samples.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flate2::{write::GzEncoder, Compression};
+    use std::io::Write;
+
+    fn log(n: usize) -> String {
+        (0..n).map(|i| format!("ACCE;{i}.0;{i}.0;0.1;0.2;9.8;3\n")).collect()
+    }
+
+    fn gzip(text: &str) -> Vec<u8> {
+        let mut enc = GzEncoder::new(Vec::new(), Compression::default());
+        enc.write_all(text.as_bytes()).unwrap();
+        enc.finish().unwrap()
+    }
+
+    #[test]
+    fn a_truncated_gzip_stream_replays_what_came_before() {
+        let gz = gzip(&log(5000));
+        let full = read_log(&gz, &ReaderSettings::default()).unwrap();
+        assert_eq!((full.samples.len(), full.truncated.clone()), (5000, None));
+        let rec = read_log(&gz[..gz.len() / 2], &ReaderSettings::default()).unwrap();
+        let t = rec.truncated.clone().expect("a truncation is reported");
+        assert!(t.reason.contains("gzip"), "{t:?}");
+        // Every complete line before the cut is a sample; the partial one is not.
+        assert_eq!(rec.samples.len(), t.line - 1);
+        assert!(rec.samples.len() > 100 && rec.samples.len() < 5000, "{}", rec.samples.len());
+        assert!(t.to_string().contains(&format!("line {}", t.line)));
+    }
+
+    #[test]
+    fn a_cut_off_last_line_is_dropped_with_a_warning_and_a_whole_one_kept() {
+        let mut text = log(10);
+        text.push_str("ACCE;10.0;10.0;0.1;0.");
+        let rec = read_log(text.as_bytes(), &ReaderSettings::default()).unwrap();
+        assert_eq!(rec.samples.len(), 10);
+        assert_eq!(rec.truncated.as_ref().map(|t| t.line), Some(11));
+        // A last line without a newline that parses is simply the last sample.
+        let whole = format!("{}ACCE;10.0;10.0;0.1;0.2;9.8;3", log(10));
+        let rec = read_log(whole.as_bytes(), &ReaderSettings::default()).unwrap();
+        assert_eq!((rec.samples.len(), rec.truncated), (11, None));
+    }
+
+    #[test]
+    fn a_corrupt_line_in_the_middle_stays_an_error_with_its_line() {
+        let mut text = log(10);
+        text.push_str("ACCE;x;10.0;0.1;0.2;9.8;3\n");
+        text.push_str(&log(10));
+        let e = read_log(text.as_bytes(), &ReaderSettings::default()).unwrap_err();
+        assert_eq!(e.line, 11, "{e}");
+        // The same corrupt line before a truncated end: still the error.
+        let gz = gzip(&format!("{text}{}", log(5000)));
+        let e = read_log(&gz[..gz.len() / 2], &ReaderSettings::default()).unwrap_err();
+        assert_eq!(e.line, 11, "{e}");
+        // A file that is nothing but a partial line is an error, not an empty recording.
+        assert!(read_log(b"ACCE;1.0;1", &ReaderSettings::default()).is_err());
+    }
 }

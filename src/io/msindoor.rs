@@ -160,7 +160,7 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
         }
     }
     sort_by_time(&mut samples);
-    Ok(Recording { samples, kind: LogKind::MsIndoor, skipped_lines: skipped })
+    Ok(Recording { samples, kind: LogKind::MsIndoor, skipped_lines: skipped, truncated: None })
 }
 
 /// `sample` with its time set to `t_s`.

@@ -75,7 +75,7 @@ pub fn read(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, ParseE
         return Err(ParseError::new(2, "x-io CSV has no data rows"));
     }
     sort_by_time(&mut samples);
-    Ok(Recording { samples, kind: LogKind::XioCsv, skipped_lines: 0 })
+    Ok(Recording { samples, kind: LogKind::XioCsv, skipped_lines: 0, truncated: None })
 }
 
 fn all(c: [Option<usize>; 3]) -> Option<[usize; 3]> {

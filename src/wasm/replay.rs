@@ -16,6 +16,8 @@ pub struct Replay {
     /// Drawn path (t, east, north): start-pose aligned onto the landmarks when the log has them.
     path: Vec<(f64, f64, f64)>,
     landmarks: Vec<(f64, f64)>,
+    /// Where the log stopped early, when it did (the replay covers what came before).
+    truncated: Option<String>,
 }
 
 impl Replay {
@@ -27,21 +29,24 @@ impl Replay {
             Ok(r) => (r.aligned_path, r.landmarks_en.iter().map(|p| (p.1, p.2)).collect()),
             Err(_) => (trajectory.points().map(|p| (p.t_s, p.x_m, p.y_m)).collect(), Vec::new()),
         };
-        Ok(Replay { replay, path, landmarks })
+        Ok(Replay { replay, path, landmarks, truncated: rec.truncated.as_ref().map(|t| t.to_string()) })
     }
 }
 
 #[wasm_bindgen]
 impl Replay {
-    /// `{ duration_s, start_t_s, end_t_s, steps, distance_m, final_x_m, final_y_m, final_heading_deg, rejected, landmarks }`.
+    /// `{ duration_s, start_t_s, end_t_s, steps, distance_m, final_x_m, final_y_m, final_heading_deg, rejected, landmarks, truncated }`
+    /// (`truncated`: null, or where a log that ends badly stopped, e.g. "the file stops at line 9306
+    /// (truncated or corrupt gzip stream …); the 9305 lines before it were read").
     pub fn summary(&self) -> JsValue {
         #[derive(serde::Serialize)]
         struct Summary {
             #[serde(flatten)]
             s: ReplaySummary,
             landmarks: usize,
+            truncated: Option<String>,
         }
-        to_js(&Summary { s: self.replay.summary(), landmarks: self.landmarks.len() })
+        to_js(&Summary { s: self.replay.summary(), landmarks: self.landmarks.len(), truncated: self.truncated.clone() })
     }
 
     /// State at time `t_s`: `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected }`.

@@ -322,6 +322,31 @@ describe('demo page', { timeout: 180_000 }, () => {
     }
   });
 
+  it('replays a log that ends badly, with a warning that says where it stopped (as the CLI does)', async () => {
+    const lines = ['% GetSensorData log cut off mid-write'];
+    for (let i = 0; i < 400; i++) {
+      const t = (0.02 * i).toFixed(4);
+      const ts = (100 + 0.02 * i).toFixed(4);
+      lines.push(i % 2 ? `GYRO;${t};${ts};0.01000;-0.02000;0.00300;3` : `ACCE;${t};${ts};0.10000;5.62000;8.04000;3`);
+    }
+    const cut = path.join(tmp, 'cut_log.txt');
+    writeFileSync(cut, lines.join('\n') + '\nACCE;8.0000;108.0');
+    const { page, errors, close } = await openPage();
+    try {
+      await waitDone(page, 'synthetic');
+      await page.evaluate(() => { window.inavDone = false; });
+      await page.setInputFiles('#log-file', cut);
+      await page.waitForFunction(() => window.inavDone && window.inavSource === 'cut_log.txt', null, { timeout: WAIT_MS });
+      const warning = await page.evaluate(() => window.inavWarning);
+      assert.match(warning ?? '', /stops at line 402 \(incomplete last line/, `warning: ${warning}`);
+      assert.match(await page.textContent('#status'), /warning: the file stops at line 402/);
+      assert.equal(await page.evaluate(() => window.inavError ?? null), null);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
   it('navigates live from dispatched devicemotion events', async () => {
     const { page, errors, close } = await openPage();
     try {

@@ -35,7 +35,6 @@ fn malformed_logs_give_line_numbered_errors() {
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("number.txt", b"% h\nACCE;0.1;1.0;0.2;abc;9.8;3\n".to_vec(), "line 2: ACCE y (field 5): 'abc' is not a number"),
         ("fields.txt", b"% h\n% h\nGYRO;0.1;1.0\n".to_vec(), "line 3: GYRO record has 3 fields, expected at least 6"),
-        ("truncated.txt.gz", truncated_gzip(), "truncated or corrupt gzip stream"),
     ];
     for (name, bytes, want) in cases {
         let p = temp(name, &bytes);
@@ -45,6 +44,32 @@ fn malformed_logs_give_line_numbered_errors() {
         assert!(err.contains("line "), "{name}: {err}");
         assert!(!err.contains("panicked"), "{name}: {err}");
     }
+}
+
+/// A recording that ends badly replays what came before, exits 0 and warns where it stopped;
+/// the same cut after a corrupt line is still that line's error.
+#[test]
+fn logs_that_end_badly_replay_with_a_warning() {
+    let p = temp("truncated.txt.gz", &truncated_gzip());
+    let (code, out, err) = inav(&["replay", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("warning") && err.contains("the file stops at line") && err.contains("gzip"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["duration_s"].as_f64().unwrap() > 1000.0, "{v}");
+    let p = temp("cut.txt", b"% h
+ACCE;0.1;1.0;0.2;0.1;9.8;3
+ACCE;0.2;1.1;0.2;0.1;9.8;3
+ACCE;0.3;1.");
+    let (code, _, err) = inav(&["replay", p.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("line 4 (incomplete last line"), "{err}");
+    let p = temp("mid.txt", b"% h
+ACCE;0.1;1.0;0.2;x;9.8;3
+ACCE;0.2;1.1;0.2;0.1;9.8;3
+ACCE;0.3;1.");
+    let (code, _, err) = inav(&["replay", p.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("line 2:"), "{err}");
 }
 
 fn truncated_gzip() -> Vec<u8> {

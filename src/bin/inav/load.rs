@@ -6,8 +6,14 @@ use std::path::Path;
 
 /// Reads and parses the log at `path` (any supported kind, gzip or plain); `rate` is the sample
 /// rate for logs with no time column. Errors start with the path.
+/// A log that ends badly (truncated gzip, cut-off last line) is read up to where it stops, with
+/// a warning on stderr that says where.
 pub fn load(path: &Path, rate: Option<f64>) -> Result<Recording, FileError> {
-    read_log_file(path, &ReaderSettings { rate_hz: rate })
+    let rec = read_log_file(path, &ReaderSettings { rate_hz: rate })?;
+    if let Some(t) = &rec.truncated {
+        eprintln!("inav: warning: {}: {t}", path.display());
+    }
+    Ok(rec)
 }
 
 /// [`load`] without the path in the error, for reports that give the file beside the error
