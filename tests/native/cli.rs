@@ -123,3 +123,18 @@ fn eval_fails_when_nothing_is_scored() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(v["trials"][0]["error"].as_str().unwrap().contains("3 landmarks"), "{v}");
 }
+
+/// `inav calibrate` with nothing it could check (a missing file) exits 1, in text and JSON, and
+/// still names the reason.
+#[test]
+fn calibrate_exits_1_when_nothing_could_be_checked() {
+    for json in [false, true] {
+        let mut args = vec!["calibrate", "/nonexistent/inav.txt"];
+        if json {
+            args.push("--json");
+        }
+        let (code, out, err) = inav(&args);
+        assert_eq!(code, 1, "{out} {err}");
+        assert!(err.contains("nothing could be checked") && err.contains("No such file"), "{err}");
+    }
+}

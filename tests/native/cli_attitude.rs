@@ -154,3 +154,24 @@ fn short_walk_csv_ends_on_the_ahrs_reference() {
     let e = q_diff(&rows.last().unwrap()[1..], &want);
     assert!(e <= 1e-6, "{e:e}");
 }
+
+/// `--json` means what it means in `replay`, `foot` and `steps`: the summary as one object; here
+/// the flat device turned 90° about z with β = 0 (IMU, identity start = NWU) ends at yaw 90° in
+/// NWU, 180° in ENU (as the CSV test's quaternions).
+#[test]
+fn json_prints_the_summary_as_one_object() {
+    let f = temp("turn_json.csv", &turning_csv(true));
+    let (code, out, err) = inav(&["attitude", f.as_str(), "--json", "--variant", "imu", "--init", "identity", "--beta", "0"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert!((v["yaw_deg"].as_f64().unwrap().abs() - 180.0).abs() < 1e-3, "{v}");
+    assert_eq!(v["rejections"]["duplicate_time"].as_u64(), Some(2), "{v}");
+    assert_eq!(v["frame"], "enu");
+    let (code, out, err) = inav(&["attitude", f.as_str(), "--json", "--variant", "imu", "--init", "identity", "--beta", "0", "--frame", "nwu"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!((v["yaw_deg"].as_f64().unwrap() - 90.0).abs() < 1e-3, "{v}");
+    assert_eq!(v["frame"], "nwu");
+    let (code, _, err) = inav(&["attitude", f.as_str(), "--json", "--csv"]);
+    assert_eq!(code, 2, "clap's usage error: {err}");
+}

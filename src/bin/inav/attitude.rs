@@ -30,6 +30,9 @@ pub struct AttitudeArgs {
     /// Print `t,qw,qx,qy,qz` for every filter update instead of a summary.
     #[arg(long)]
     csv: bool,
+    /// Print the summary as one JSON object (as `replay`, `foot`, `steps` do).
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
 }
 
 // The value enums' variants have no doc comments: clap would print them as per-value help and
@@ -110,6 +113,39 @@ pub fn run(args: AttitudeArgs) -> Result<(), String> {
         Frame::Enu => "ENU",
         Frame::Nwu => "NWU",
     };
+    if args.json {
+        #[derive(serde::Serialize)]
+        struct Summary<'a> {
+            duration_s: f64,
+            updates: u64,
+            rejected: u64,
+            rejections: inertial_nav::hygiene::RejectionCounts,
+            gyro_only: u64,
+            mag_unusable: Option<u64>,
+            frame: &'a str,
+            quaternion: [f64; 4],
+            roll_deg: f64,
+            pitch_deg: f64,
+            yaw_deg: f64,
+            heading_deg: f64,
+        }
+        let s = Summary {
+            duration_s: t1 - t0,
+            updates: stepper.updates() as u64,
+            rejected: c.total() as u64,
+            rejections: *c,
+            gyro_only: d.gyro_only as u64,
+            mag_unusable: (settings.variant == MadgwickVariant::Marg).then_some(d.mag_unusable as u64),
+            frame: if frame == "ENU" { "enu" } else { "nwu" },
+            quaternion: [q.w, q.i, q.j, q.k],
+            roll_deg: roll.to_degrees(),
+            pitch_deg: pitch.to_degrees(),
+            yaw_deg: yaw.to_degrees(),
+            heading_deg: forward_heading_rad(&f.device_to_enu()).to_degrees(),
+        };
+        println!("{}", crate::output::json(&s)?);
+        return Ok(());
+    }
     println!("duration   {:.3} s", t1 - t0);
     println!("updates    {}", stepper.updates());
     // Magnitude rejections are listed only when there are some (the line's format is older).

@@ -17,6 +17,9 @@ pub struct CalibrateArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// Sample rate for logs with no time column, Hz (as in every subcommand).
+    #[arg(long, value_name = "HZ")]
+    rate: Option<f64>,
 }
 
 /// One log's result: the check, or why there is none.
@@ -54,7 +57,7 @@ pub fn run(args: CalibrateArgs) -> Result<(), String> {
         .iter()
         .map(|f| {
             // The report gives the file beside the error, so the error does not repeat it.
-            let res = load_unprefixed(f, None).and_then(|rec| evaluate_trial(&rec, &settings).map_err(|e| e.to_string()));
+            let res = load_unprefixed(f, args.rate).and_then(|rec| evaluate_trial(&rec, &settings).map_err(|e| e.to_string()));
             let file = f.display().to_string();
             match res {
                 Ok(c) => Trial { file, error: None, check: Some(c) },
@@ -65,9 +68,16 @@ pub fn run(args: CalibrateArgs) -> Result<(), String> {
     let checks: Vec<&TrialCheck> = trials.iter().filter_map(|t| t.check.as_ref()).collect();
     let summary = summarise(checks.iter().copied());
     let report = Report { settings, trials, summary };
+    // The report is printed either way (it gives each file's reason), but a run that checked
+    // nothing is a failure for scripts.
+    let nothing = report.trials.iter().all(|t| t.check.is_none());
+    let failure = || {
+        let why = report.trials.iter().find_map(|t| t.error.as_deref()).unwrap_or("no input");
+        Err(format!("nothing could be checked (the first reason: {why})"))
+    };
     if args.json {
         println!("{}", json_pretty(&report)?);
-        return Ok(());
+        return if nothing { failure() } else { Ok(()) };
     }
     println!("file: mag CV calib before→after | walk before→after | static interval | drift raw→corrected (deg)");
     for t in &report.trials {
@@ -103,5 +113,8 @@ pub fn run(args: CalibrateArgs) -> Result<(), String> {
     p("|heading error vs phone AHRS| over static 2nd half, deg", &s.gyro_abs_error_vs_ahrs_deg);
     println!("accelerometer calibrations accepted {}", s.accel_calibrated);
     p("| |mean accel| - g | over static interval, m/s²", &s.accel_static_gravity_error_mps2);
+    if nothing {
+        return failure();
+    }
     Ok(())
 }
