@@ -131,11 +131,11 @@ pub fn run(args: AttitudeArgs) -> Result<(), String> {
         }
         let s = Summary {
             duration_s: t1 - t0,
-            updates: stepper.updates() as u64,
-            rejected: c.total() as u64,
+            updates: stepper.updates(),
+            rejected: c.total(),
             rejections: *c,
-            gyro_only: d.gyro_only as u64,
-            mag_unusable: (settings.variant == MadgwickVariant::Marg).then_some(d.mag_unusable as u64),
+            gyro_only: d.gyro_only,
+            mag_unusable: (settings.variant == MadgwickVariant::Marg).then_some(d.mag_unusable),
             frame: if frame == "ENU" { "enu" } else { "nwu" },
             quaternion: [q.w, q.i, q.j, q.k],
             roll_deg: roll.to_degrees(),
