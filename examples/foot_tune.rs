@@ -71,6 +71,15 @@ fn main() {
         if let Ok(v) = std::env::var("ZUPT_FRACTION") {
             s.detector.adaptive_zupt_fraction = v.parse::<f64>().expect("number");
         }
+        if let Ok(v) = std::env::var("HDE") {
+            // HDE=straight_strides,tolerance_deg,capture_deg,sigma_deg
+            let p: Vec<f64> = v.split(',').map(|x| x.parse().expect("number")).collect();
+            s.hde.enabled = true;
+            s.hde.straight_strides = p[0] as usize;
+            s.hde.straight_tolerance_rad = p[1].to_radians();
+            s.hde.capture_rad = p[2].to_radians();
+            s.hde.sigma_rad = p[3].to_radians();
+        }
         if let Ok(v) = std::env::var("MIN_SWING") {
             s.min_swing_s = v.parse().expect("number");
         }

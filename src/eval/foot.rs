@@ -114,18 +114,21 @@ pub fn read_foot_log(path: &Path, settings: &ReaderSettings) -> Result<(Recordin
 }
 
 /// The foot methods `inav eval` compares: the thesis's reset, the Kalman filter (default), its
-/// smoothed run and the filter without zero-angular-rate updates.
+/// smoothed run, and the filter without zero-angular-rate updates and without heuristic drift
+/// elimination (one aid removed each).
 pub fn foot_methods() -> Vec<(&'static str, FootSettings)> {
     [
-        ("zupt-reset", FootMethod::ZuptReset, false, false),
-        ("eskf", FootMethod::Eskf, false, true),
-        ("eskf-smooth", FootMethod::Eskf, true, true),
-        ("eskf-no-zaru", FootMethod::Eskf, false, false),
+        ("zupt-reset", FootMethod::ZuptReset, false, true, true),
+        ("eskf", FootMethod::Eskf, false, true, true),
+        ("eskf-smooth", FootMethod::Eskf, true, true, true),
+        ("eskf-no-zaru", FootMethod::Eskf, false, false, true),
+        ("eskf-no-hde", FootMethod::Eskf, false, true, false),
     ]
     .into_iter()
-    .map(|(name, method, smooth, zaru)| {
+    .map(|(name, method, smooth, zaru, hde)| {
         let mut s = FootSettings { method, smooth, ..FootSettings::default() };
         s.eskf.zaru = zaru;
+        s.hde.enabled = hde;
         (name, s)
     })
     .collect()

@@ -308,6 +308,21 @@ impl Eskf {
         dx
     }
 
+    /// Yaw measurement: the navigation-frame yaw error `ε_z` observed as `residual_rad` (true
+    /// minus estimated heading) with standard deviation `sigma_rad` (heuristic drift
+    /// elimination). Through the covariance it also corrects the vertical gyroscope bias.
+    /// Returns the injected correction (zero for a non-finite input).
+    pub fn heading_update(&mut self, residual_rad: f64, sigma_rad: f64) -> ErrorState {
+        if !(residual_rad.is_finite() && sigma_rad.is_finite() && sigma_rad > 0.0) {
+            return ErrorState::zeros();
+        }
+        let mut h = SMatrix::<f64, 1, N>::zeros();
+        h[(0, 8)] = 1.0;
+        let dx = self.correct(&h, &SVector::<f64, 1>::new(residual_rad), &SMatrix::<f64, 1, 1>::new(sigma_rad * sigma_rad));
+        self.last_correction += dx;
+        dx
+    }
+
     /// Kalman update with a linear measurement of the error state (Joseph form), injection and
     /// reset. A singular innovation covariance skips the update.
     fn correct<const M: usize>(

@@ -5,6 +5,8 @@
 //!   (optionally with the x-io linear velocity drift removal);
 //! * [`eskf`]: a zero-velocity-aided 15-state error-state Kalman filter (OpenShoe design) that
 //!   also corrects attitude and sensor biases, with RTS smoothing for whole logs;
+//! * [`hde`]: heuristic drift elimination: straight strides pulled toward the walk's dominant
+//!   directions (a yaw measurement for the filter);
 //! * [`synthetic`]: a generated stride walk with exact truth.
 //!
 //! The stages are wired into a navigation method by [`crate::nav::foot::FootTracker`].
@@ -15,9 +17,11 @@
 
 pub mod detector;
 pub mod eskf;
+pub mod hde;
 pub mod strapdown;
 pub mod synthetic;
 
 pub use detector::{DetectorKind, ZuptDetector, ZuptSettings};
 pub use eskf::{Eskf, EskfSettings};
+pub use hde::{FootHde, FootHdeSettings};
 pub use strapdown::{ResetStrapdown, StrapdownSettings};

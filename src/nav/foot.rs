@@ -18,7 +18,7 @@
 //! ```
 
 use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
-use crate::foot::{Eskf, EskfSettings, ResetStrapdown, StrapdownSettings, ZuptDetector, ZuptSettings};
+use crate::foot::{Eskf, EskfSettings, FootHde, FootHdeSettings, ResetStrapdown, StrapdownSettings, ZuptDetector, ZuptSettings};
 use crate::hygiene::{Rejection, RejectionCounts, SampleGate};
 use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
@@ -66,6 +66,9 @@ pub struct FootSettings {
     /// sample by sample. Default 0.35 (chosen on the tuning part of `training/foot_split.json`:
     /// 0.25 counted extra strides there; docs/foot.md).
     pub min_swing_s: f64,
+    /// Heuristic drift elimination ([`FootMethod::Eskf`] only): straight strides pulled toward
+    /// the walk's dominant directions. Default on ([`FootHdeSettings`]).
+    pub hde: FootHdeSettings,
     /// Capacity of the stance trajectory, points (one per stance phase). Default 100 000.
     pub trajectory_capacity: usize,
 }
@@ -81,6 +84,7 @@ impl Default for FootSettings {
             max_dt_s: 0.05,
             max_pair_dt_s: 0.005,
             min_swing_s: 0.35,
+            hde: FootHdeSettings::default(),
             trajectory_capacity: 100_000,
         }
     }
@@ -95,6 +99,7 @@ impl FootSettings {
         check_open_closed("max_dt_s", self.max_dt_s, 0.0, 10.0, "must be in (0, 10] s")?;
         check_open_closed("max_pair_dt_s", self.max_pair_dt_s, 0.0, 1.0, "must be in (0, 1] s")?;
         crate::settings::check_range("min_swing_s", self.min_swing_s, 0.0, 10.0, "must be in [0, 10] s")?;
+        self.hde.validate()?;
         super::validate_capacity(self.trajectory_capacity)
     }
 }
@@ -190,6 +195,7 @@ pub struct FootTracker {
     stance_position_m: Vector3<f64>,
     last_stride_heading_rad: f64,
     last_stride_m: f64,
+    hde: FootHde,
     trajectory: Trajectory,
     diagnostics: FootDiagnostics,
 }
@@ -218,6 +224,7 @@ impl FootTracker {
             stance_position_m: Vector3::zeros(),
             last_stride_heading_rad: 0.0,
             last_stride_m: 0.0,
+            hde: FootHde::new(settings.hde),
             trajectory: Trajectory::with_capacity(settings.trajectory_capacity),
             diagnostics: FootDiagnostics::default(),
         })
@@ -314,6 +321,9 @@ impl FootTracker {
                 let stride_m = if self.steps > 1 { d.xy().norm() } else { 0.0 };
                 if stride_m > 0.0 {
                     self.last_stride_heading_rad = d.y.atan2(d.x);
+                    if let (Some(r), Engine::Eskf(f)) = (self.hde.stride(self.last_stride_heading_rad, stride_m), &mut self.engine) {
+                        f.heading_update(r, self.settings.hde.sigma_rad);
+                    }
                 }
                 self.last_stride_m = stride_m;
                 self.distance_m += stride_m;

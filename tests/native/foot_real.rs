@@ -95,7 +95,7 @@ fn long_walk_closes() {
     for r in [&reset, &eskf, &smooth, &plain] {
         check_walk(r, 60.0, 252);
     }
-    // The default method within the published 0.421 m (measured 0.193 m).
+    // The default method within the published 0.421 m (measured 0.130 m).
     assert!(eskf.summary.closure_m <= 0.421, "{:?}", eskf.summary);
     for r in [&reset, &plain] {
         assert!(r.summary.closure_m <= 0.5, "{:?}", r.summary);

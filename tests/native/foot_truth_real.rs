@@ -52,6 +52,12 @@ fn held_out_footprints() {
     for (name, rec, _) in &logs {
         assert!(rec.samples.iter().any(|s| matches!(s, Sample::Mag(_))), "{name}: the LORD export has a magnetometer");
     }
+    let p75_pct = |name: &str| {
+        let settings = foot_methods().into_iter().find(|m| m.0 == name).unwrap().1;
+        pooled(&logs, &settings).0.error_pct.unwrap().p75_m
+    };
+    // Heuristic drift elimination was adopted on the tuning walks; held out it must help too.
+    assert!(p75_pct("eskf") < p75_pct("eskf-no-hde"), "{} {}", p75_pct("eskf"), p75_pct("eskf-no-hde"));
     for (name, settings) in foot_methods() {
         let (stats, errors) = pooled(&logs, &settings);
         // The truth's own count: at most 1 % of the strides missed or extra.

@@ -39,6 +39,10 @@ pub struct FootArgs {
     /// OpenShoe filter).
     #[arg(long)]
     no_zaru: bool,
+    /// Kalman filter without heuristic drift elimination (straight strides pulled toward the
+    /// walk's dominant directions).
+    #[arg(long)]
+    no_hde: bool,
 }
 
 // The value enums' variants have no doc comments: clap would print them as per-value help and
@@ -79,6 +83,7 @@ pub fn run(a: FootArgs) -> Result<(), String> {
     }
     s.detector.adaptive = !a.fixed_threshold;
     s.eskf.zaru = !a.no_zaru;
+    s.hde.enabled = !a.no_hde;
     let r = track_log(&rec, &s).map_err(|e| e.to_string())?;
     let m = &summarize(&r);
     if a.json {
