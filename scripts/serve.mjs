@@ -54,6 +54,10 @@ export function resolvePath(urlPath) {
   return null;
 }
 
+/** The demo's Content-Security-Policy: scripts and everything else from this origin only, and
+ * WebAssembly compilation (no eval, no inline script or style, no data: URLs). */
+export const CSP = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'";
+
 function send(res, status, body, headers = {}) {
   res.writeHead(status, { 'Content-Type': 'text/plain; charset=utf-8', 'Content-Length': Buffer.byteLength(body), ...headers });
   res.end(body);
@@ -91,6 +95,7 @@ function handler(req, res) {
     'Content-Length': st.size,
     'Cache-Control': 'no-cache',
     'X-Content-Type-Options': 'nosniff',
+    'Content-Security-Policy': CSP,
   });
   if (req.method === 'HEAD') return res.end();
   const stream = createReadStream(file);

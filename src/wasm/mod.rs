@@ -22,6 +22,17 @@ use crate::nav::{FootSettings, FusedSettings, HandheldSettings, LearnedMethod, L
 use crate::steps::StepMethod;
 use wasm_bindgen::prelude::*;
 
+/// Runs when the module is instantiated: installs a panic hook that reports to the console. No
+/// public function should panic (every input gets a typed error or a counted rejection), but if
+/// one ever does, the message (file, line, reason) reaches `console.error` instead of a bare
+/// `unreachable` trap.
+#[wasm_bindgen(start)]
+pub fn start() {
+    std::panic::set_hook(Box::new(|info| {
+        web_sys::console::error_1(&format!("inertial-nav panicked (please report): {info}").into());
+    }));
+}
+
 /// How the device is carried (option `mode`).
 #[derive(serde::Deserialize, Clone, Copy, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]

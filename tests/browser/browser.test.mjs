@@ -347,6 +347,38 @@ describe('demo page', { timeout: 180_000 }, () => {
     }
   });
 
+  it('runs under the strict Content-Security-Policy with no securitypolicyviolation', async () => {
+    const res = await fetch(`${baseUrl}/`);
+    assert.equal(res.headers.get('content-security-policy'), "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'");
+    const context = await browser.newContext({ viewport: { width: 900, height: 900 } });
+    try {
+      const page = await context.newPage();
+      const errors = [];
+      page.on('pageerror', (err) => errors.push(`pageerror: ${err.message}`));
+      page.on('console', (msg) => {
+        if (msg.type() === 'error') errors.push(`console.error: ${msg.text()}`);
+      });
+      await page.addInitScript(() => {
+        window.inavCsp = [];
+        document.addEventListener('securitypolicyviolation', (e) => window.inavCsp.push(`${e.violatedDirective} ${e.blockedURI}`));
+      });
+      await page.goto(`${baseUrl}/?anim_s=0`);
+      await waitDone(page, 'synthetic');
+      // A learned method too: the model is fetched from the package's own origin.
+      await page.selectOption('#method', 'dl-velocity');
+      await page.waitForFunction(
+        () => (window.inavDone === true && window.inavMethod === 'dl-velocity') || window.inavError,
+        null,
+        { timeout: WAIT_MS },
+      );
+      assert.equal(await page.evaluate(() => window.inavError ?? null), null);
+      assert.deepEqual(await page.evaluate(() => window.inavCsp), []);
+      assert.deepEqual(errors, []);
+    } finally {
+      await context.close();
+    }
+  });
+
   it('navigates live from dispatched devicemotion events', async () => {
     const { page, errors, close } = await openPage();
     try {
