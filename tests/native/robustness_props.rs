@@ -31,6 +31,11 @@ fn log_line() -> impl Strategy<Value = String> {
     let kind = prop_oneof![
         Just("ACCE"), Just("GYRO"), Just("MAGN"), Just("AHRS"), Just("POSI"), Just("WIFI"), Just("%"),
         Just("Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g)"),
+        Just("# PyShoe"),
+        Just("t_s,ax_mps2,ay_mps2,az_mps2,gx_rps,gy_rps,gz_rps,vicon_x_m,vicon_y_m,vicon_z_m,zv_shoe"),
+        Just("Time,d:scaledAccelX,d:scaledAccelY,d:scaledAccelZ,d:scaledGyroX,d:scaledGyroY,d:scaledGyroZ,d:scaledMagX,d:scaledMagY,d:scaledMagZ"),
+        Just("stride,x_m,y_m"),
+        Just("0.01"),
     ];
     (kind, prop::collection::vec(field, 0..11), prop_oneof![Just(";"), Just(",")])
         .prop_map(|(k, f, sep)| format!("{k}{sep}{}", f.join(sep)))
@@ -48,6 +53,8 @@ proptest! {
         }
         let _ = read_log(&b, &ReaderSettings::default());
         let _ = read_log(&b, &ReaderSettings { rate_hz: Some(f64::NAN) });
+        let _ = inertial_nav::io::pyshoe::read_with_truth(&b);
+        let _ = inertial_nav::io::footprints::read(&b);
     }
 
     #[test]
@@ -56,6 +63,10 @@ proptest! {
         match read_log(text.as_bytes(), &ReaderSettings { rate_hz: rate }) {
             Ok(rec) => prop_assert!(rec.samples.windows(2).all(|w| w[0].t_s() <= w[1].t_s())),
             Err(e) => prop_assert!(e.line <= lines.len() + 1, "{e}"),
+        }
+        let _ = inertial_nav::io::footprints::read(text.as_bytes());
+        if let Ok((_, truth)) = inertial_nav::io::pyshoe::read_with_truth(text.as_bytes()) {
+            prop_assert!(truth.t_s.windows(2).all(|w| w[0] < w[1]));
         }
     }
 
