@@ -80,6 +80,9 @@ fn main() {
             s.hde.capture_rad = p[2].to_radians();
             s.hde.sigma_rad = p[3].to_radians();
         }
+        if let Ok(v) = std::env::var("EROSION") {
+            s.zupt_erosion_samples = v.parse().expect("number");
+        }
         if let Ok(v) = std::env::var("MIN_SWING") {
             s.min_swing_s = v.parse().expect("number");
         }

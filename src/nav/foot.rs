@@ -69,8 +69,29 @@ pub struct FootSettings {
     /// Heuristic drift elimination ([`FootMethod::Eskf`] only): straight strides pulled toward
     /// the walk's dominant directions. Default on ([`FootHdeSettings`]).
     pub hde: FootHdeSettings,
+    /// Stance samples withheld from the zero-velocity update at the end of each stance, samples
+    /// (0-16): the filter runs this many samples behind the detector, and a sample is taken for
+    /// rest only if the detector still says stance that many samples later, so that the start
+    /// of toe-off is not zeroed. Counting is unchanged; events and positions come this many
+    /// samples late. Default 0: 8 (40 ms at 200 Hz) helped on the tuning part of
+    /// `training/foot_split.json` and on the held-out motion capture, but not on the held-out
+    /// corridor walks (docs/foot.md).
+    pub zupt_erosion_samples: usize,
     /// Capacity of the stance trajectory, points (one per stance phase). Default 100 000.
     pub trajectory_capacity: usize,
+}
+
+/// Largest [`FootSettings::zupt_erosion_samples`].
+pub const MAX_EROSION: usize = 16;
+
+/// An IMU sample waiting in the erosion delay line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pending {
+    t: f64,
+    accel: Vector3<f64>,
+    gyro: Vector3<f64>,
+    dt: f64,
+    stance: bool,
 }
 
 impl Default for FootSettings {
@@ -85,6 +106,7 @@ impl Default for FootSettings {
             max_pair_dt_s: 0.005,
             min_swing_s: 0.35,
             hde: FootHdeSettings::default(),
+            zupt_erosion_samples: 0,
             trajectory_capacity: 100_000,
         }
     }
@@ -100,6 +122,9 @@ impl FootSettings {
         check_open_closed("max_pair_dt_s", self.max_pair_dt_s, 0.0, 1.0, "must be in (0, 1] s")?;
         crate::settings::check_range("min_swing_s", self.min_swing_s, 0.0, 10.0, "must be in [0, 10] s")?;
         self.hde.validate()?;
+        if self.zupt_erosion_samples > MAX_EROSION {
+            return Err(SettingsError::new("zupt_erosion_samples", self.zupt_erosion_samples, "must be 0 to 16 samples"));
+        }
         super::validate_capacity(self.trajectory_capacity)
     }
 }
@@ -196,6 +221,10 @@ pub struct FootTracker {
     last_stride_heading_rad: f64,
     last_stride_m: f64,
     hde: FootHde,
+    delay: [Pending; MAX_EROSION + 1],
+    delay_len: usize,
+    delay_head: usize,
+    stance_run: usize,
     trajectory: Trajectory,
     diagnostics: FootDiagnostics,
 }
@@ -225,6 +254,10 @@ impl FootTracker {
             last_stride_heading_rad: 0.0,
             last_stride_m: 0.0,
             hde: FootHde::new(settings.hde),
+            delay: [Pending { t: 0.0, accel: Vector3::zeros(), gyro: Vector3::zeros(), dt: 0.0, stance: false }; MAX_EROSION + 1],
+            delay_len: 0,
+            delay_head: 0,
+            stance_run: 0,
             trajectory: Trajectory::with_capacity(settings.trajectory_capacity),
             diagnostics: FootDiagnostics::default(),
         })
@@ -279,6 +312,32 @@ impl FootTracker {
 
     fn imu_step(&mut self, t: f64, accel: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64) -> Option<FootEvent> {
         let stance = self.detector.update(accel, gyro, dt);
+        self.stance_run = if stance { self.stance_run + 1 } else { 0 };
+        let d = self.settings.zupt_erosion_samples;
+        if d == 0 {
+            return self.process(t, accel, gyro, dt, stance, true);
+        }
+        // Delay line: the oldest of d + 1 samples is processed, at rest for the update only if
+        // all d + 1 decisions since are stance.
+        let n = d + 1;
+        let slot = (self.delay_head + self.delay_len) % n;
+        self.delay[slot] = Pending { t, accel: *accel, gyro: *gyro, dt, stance };
+        if self.delay_len < n {
+            self.delay_len += 1;
+            if self.delay_len < n {
+                return None;
+            }
+        }
+        let p = self.delay[self.delay_head];
+        self.delay_head = (self.delay_head + 1) % n;
+        self.delay_len -= 1;
+        let still = self.stance_run >= n;
+        self.process(p.t, &p.accel, &p.gyro, p.dt, p.stance, still)
+    }
+
+    /// One IMU sample through the engine and the stance bookkeeping: `stance` counts,
+    /// `zupt_ok` (with `stance`) lets the zero-velocity update apply.
+    fn process(&mut self, t: f64, accel: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64, stance: bool, zupt_ok: bool) -> Option<FootEvent> {
         if !self.started {
             if !stance {
                 self.diagnostics.before_first_stance += 1;
@@ -297,7 +356,7 @@ impl FootTracker {
         self.stance_s = if stance { self.stance_s + dt } else { 0.0 };
         let standing = self.stance_s >= self.settings.eskf.zaru_min_stance_s;
         // Counted as stance below the detector's γ; velocity zeroed below its stricter one.
-        let zupt = stance && self.detector.zupt();
+        let zupt = stance && zupt_ok && self.detector.zupt();
         match &mut self.engine {
             Engine::Reset(r) => r.step(accel, gyro, dt, zupt),
             Engine::Eskf(f) => {
@@ -540,6 +599,19 @@ mod tests {
             assert!(t.update(&g(t0 + 1.0025, 0.0)).is_ok());
             assert_eq!(t.foot_state().t_s, t0 + 1.0025);
         }
+    }
+
+    #[test]
+    fn erosion_delays_the_filter_but_counts_the_same_stances() {
+        let walk = crate::foot::synthetic::foot_walk(&crate::foot::synthetic::FootWalkSettings::default());
+        let plain = track_log(&walk.recording, &FootSettings::default()).unwrap();
+        let eroded = track_log(&walk.recording, &FootSettings { zupt_erosion_samples: 8, ..Default::default() }).unwrap();
+        assert_eq!(eroded.state.steps, plain.state.steps);
+        // Eight samples are still in the delay line at the end.
+        assert_eq!(plain.points.len() - eroded.points.len(), 8);
+        let (a, b) = (plain.points.last().unwrap().position_enu_m, eroded.points.last().unwrap().position_enu_m);
+        assert!((a - b).norm() < 0.05 * plain.state.distance_m, "{a} {b}");
+        assert!(FootSettings { zupt_erosion_samples: 17, ..Default::default() }.validate().is_err());
     }
 
     #[test]
