@@ -18,7 +18,7 @@ const HAVE_SHARED = existsSync(path.join(XIO, 'short_walk.csv'));
 const CI = process.env.CI === 'true';
 
 const pkg = await import(path.join(repoRoot, 'pkg', 'inertial_nav.js'));
-pkg.initSync({ module: readFileSync(path.join(repoRoot, 'pkg', 'inertial_nav_bg.wasm')) });
+const wasm = pkg.initSync({ module: readFileSync(path.join(repoRoot, 'pkg', 'inertial_nav_bg.wasm')) });
 const { Navigator } = pkg;
 
 /** The rows of an x-io CSV (time s, gyroscope deg/s, accelerometer g), parsed by hand as a user would. */
@@ -166,5 +166,49 @@ describe('package size', () => {
     const gz = gzipSync(wasm, { level: 9 }).length;
     console.log(`pkg/inertial_nav_bg.wasm: ${wasm.length} bytes, ${gz} gzipped`);
     assert.ok(gz <= 1_500_000, `${gz} bytes gzipped`);
+  });
+});
+
+describe('long sessions', () => {
+  // Issue 13: memory bounded whatever the duration. A phone carried flat for 8 hours of
+  // simulated time at 200 Hz (5.76 million accelerometer and gyroscope samples each), its
+  // vertical acceleration bouncing at 1.8 steps per second along a constant heading. The truth:
+  // 1.8 × 28 800 = 51 840 steps, walked in a straight line. WebAssembly memory is measured after
+  // the first simulated minute and at the end; the trajectory keeps at most its capacity.
+  it('an 8-hour session at 200 Hz stays within a fixed memory budget and keeps its precision', () => {
+    const memory = wasm.memory;
+    const nav = new Navigator();
+    const RATE = 200;
+    const HOURS = 8;
+    const STEP_HZ = 1.8;
+    const n = HOURS * 3600 * RATE;
+    let before = null;
+    let start = null;
+    const t0 = performance.now();
+    for (let k = 0; k < n; k++) {
+      const t = k / RATE;
+      nav.pushAccel(t, 0, 0, 9.80665 + 2.5 * Math.sin(2 * Math.PI * STEP_HZ * t));
+      nav.pushGyro(t, 0, 0, 0);
+      if (k === 60 * RATE) {
+        before = memory.buffer.byteLength;
+        start = nav.state();
+      }
+    }
+    const seconds = (performance.now() - t0) / 1000;
+    const after = memory.buffer.byteLength;
+    const s = nav.state();
+    const points = nav.trajectory().length / 3;
+    const trueSteps = STEP_HZ * HOURS * 3600;
+    const dist = Math.hypot(s.x_m, s.y_m);
+    console.log(`8 h at 200 Hz in ${seconds.toFixed(1)} s: memory ${before} → ${after} bytes, ` +
+      `${points} trajectory points, ${s.steps} steps of ${trueSteps}, ${dist.toFixed(1)} m from the start ` +
+      `(${(s.distance_m).toFixed(1)} m walked)`);
+    assert.equal(after, before, 'WebAssembly memory grew during the session');
+    assert.ok(points <= 100_000, `${points} trajectory points kept`);
+    // Every step counted (the bounce is an ideal gait), and the straight line stays straight:
+    // 36 km from the origin, the position still adds up to the distance walked.
+    assert.ok(Math.abs(s.steps - trueSteps) <= 2, `${s.steps} steps, truth ${trueSteps}`);
+    assert.ok(Math.abs(dist - s.distance_m) < 1e-6 * s.distance_m, `${dist} m from the start after ${s.distance_m} m walked`);
+    assert.ok(start.steps > 0 && s.steps > start.steps);
   });
 });
