@@ -154,6 +154,11 @@ pub struct Recording {
     /// Where the file stopped early, when it did: [`crate::io::read_log`] replays what came
     /// before a truncated gzip stream or a cut-off last line, and says so here.
     pub truncated: Option<Truncation>,
+    /// Malformed lines skipped and counted (only with
+    /// [`crate::io::ReaderSettings::skip_bad_lines`]; otherwise the first is an error).
+    pub bad_lines: usize,
+    /// The first skipped line's error (`line N: …`), when any was skipped.
+    pub first_bad_line: Option<String>,
 }
 
 /// A recording that ends badly (an app killed mid-write, a download cut short): what was read.

@@ -257,7 +257,7 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
     }
     let true_steps = (route.walk_end_s * s.step_frequency_hz).round() as u64;
     let true_distance_m = speed * route.walk_end_s;
-    SyntheticWalk { recording: Recording { samples, kind: LogKind::Synthetic, skipped_lines: 0, truncated: None }, truth, true_steps, true_distance_m }
+    SyntheticWalk { recording: Recording { samples, kind: LogKind::Synthetic, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None }, truth, true_steps, true_distance_m }
 }
 
 /// The default synthetic walk.

@@ -123,5 +123,5 @@ pub fn foot_walk(s: &FootWalkSettings) -> FootWalk {
         push(k as f64 * dt, (heading, 0.0), (0.0, 0.0), Vector3::zeros());
         k += 1;
     }
-    FootWalk { recording: Recording { samples, kind: LogKind::Synthetic, skipped_lines: 0, truncated: None }, stance_positions_m, path_m }
+    FootWalk { recording: Recording { samples, kind: LogKind::Synthetic, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None }, stance_positions_m, path_m }
 }

@@ -190,7 +190,7 @@ pub fn read_with_info(bytes: &[u8]) -> Result<(Recording, AccelCsvInfo), ParseEr
         .collect();
     sort_by_time(&mut samples);
     let info = AccelCsvInfo { layout, time_unit, median_interval_s: median / time_unit.ticks_per_s() as f64 };
-    Ok((Recording { samples, kind: LogKind::AccelCsv, skipped_lines: 0, truncated: None }, info))
+    Ok((Recording { samples, kind: LogKind::AccelCsv, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None }, info))
 }
 
 #[cfg(test)]

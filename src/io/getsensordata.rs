@@ -11,7 +11,7 @@
 //! stream, i.e. the least-delayed delivery. This keeps true sampling intervals and the common clock
 //! that `POSI` landmarks use.
 
-use super::{for_each_line, parse_f64, sort_by_time, ParseError};
+use super::{for_each_line_skipping, parse_f64, sort_by_time, ParseError};
 use crate::sample::{
     AccelSample, GyroSample, Landmark, LogKind, MagSample, OrientationSample, Recording, Sample,
 };
@@ -28,6 +28,13 @@ enum Stream {
 
 /// Reads a GetSensorData log (gzip or plain text).
 pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
+    read_with(bytes, false)
+}
+
+/// [`read`], skipping and counting malformed lines when `skip_bad_lines` is set
+/// ([`Recording::bad_lines`]).
+pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseError> {
+    let mut bad = (0usize, None);
     let mut samples: Vec<Sample> = Vec::new();
     // Sensor time stamps are kept in `t_s` until the offsets are known.
     let mut stream_of: Vec<Option<Stream>> = Vec::new();
@@ -35,7 +42,7 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
     let mut skipped = 0usize;
     let mut data_lines = 0usize;
 
-    for_each_line(bytes, |n, raw| {
+    for_each_line_skipping(bytes, skip_bad_lines, &mut bad, |n, raw| {
         let line = raw.trim();
         if line.is_empty() || line.starts_with('%') {
             return Ok(true);
@@ -121,7 +128,7 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
         }
     }
     sort_by_time(&mut samples);
-    Ok(Recording { samples, kind: LogKind::GetSensorData, skipped_lines: skipped, truncated: None })
+    Ok(Recording { samples, kind: LogKind::GetSensorData, skipped_lines: skipped, truncated: None, bad_lines: bad.0, first_bad_line: bad.1 })
 }
 
 #[cfg(test)]

@@ -66,7 +66,7 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
     if rows == 0 {
         return Err(ParseError::new(2, "SensorConnect CSV has no data rows"));
     }
-    Ok(Recording { samples, kind: LogKind::LordCsv, skipped_lines: 0, truncated: None })
+    Ok(Recording { samples, kind: LogKind::LordCsv, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None })
 }
 
 #[cfg(test)]

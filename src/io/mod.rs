@@ -65,6 +65,10 @@ pub struct ReaderSettings {
     /// Sample rate in Hz for logs without a time column (x-io CSV without `Time (s)`); `None`
     /// makes such files an error.
     pub rate_hz: Option<f64>,
+    /// Skip and count malformed lines instead of stopping at the first
+    /// ([`Recording::bad_lines`]): GetSensorData and ms-indoor logs. Default false: a corrupt
+    /// line is an error with its number.
+    pub skip_bad_lines: bool,
 }
 
 /// True when `bytes` start with the gzip magic number.
@@ -105,6 +109,24 @@ pub fn for_each_line(
             return Ok(line_no);
         }
     }
+}
+
+/// [`for_each_line`] that, with `skip`, turns an error of `f` on a line into a skipped line:
+/// counted in `bad.0`, the first kept in `bad.1`. Decompression errors still stop the read.
+pub(crate) fn for_each_line_skipping(
+    bytes: &[u8],
+    skip: bool,
+    bad: &mut (usize, Option<String>),
+    mut f: impl FnMut(usize, &str) -> Result<bool, ParseError>,
+) -> Result<usize, ParseError> {
+    for_each_line(bytes, |n, line| match f(n, line) {
+        Err(e) if skip && e.line == n => {
+            bad.0 += 1;
+            bad.1.get_or_insert_with(|| e.to_string());
+            Ok(true)
+        }
+        r => r,
+    })
 }
 
 /// What kind of log a file holds, guessed from its first meaningful line.
@@ -202,10 +224,10 @@ fn read_log_strict(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording,
     match detect_kind(bytes)? {
         crate::sample::LogKind::XioCsv => xio::read(bytes, settings),
         crate::sample::LogKind::AccelCsv => accel_csv::read(bytes),
-        crate::sample::LogKind::MsIndoor => msindoor::read(bytes),
+        crate::sample::LogKind::MsIndoor => msindoor::read_with(bytes, settings.skip_bad_lines),
         crate::sample::LogKind::PyShoeCsv => pyshoe::read(bytes),
         crate::sample::LogKind::LordCsv => lord::read(bytes),
-        crate::sample::LogKind::GetSensorData | crate::sample::LogKind::Synthetic => getsensordata::read(bytes),
+        crate::sample::LogKind::GetSensorData | crate::sample::LogKind::Synthetic => getsensordata::read_with(bytes, settings.skip_bad_lines),
     }
 }
 
@@ -281,5 +303,19 @@ mod tests {
         assert_eq!(e.line, 11, "{e}");
         // A file that is nothing but a partial line is an error, not an empty recording.
         assert!(read_log(b"ACCE;1.0;1", &ReaderSettings::default()).is_err());
+    }
+
+    #[test]
+    fn malformed_lines_are_skipped_and_counted_only_when_asked() {
+        let mut text = log(10);
+        text.push_str("ACCE;x;10.0;0.1;0.2;9.8;3\nGYRO;1.0;2\n");
+        text.push_str(&log(3));
+        assert_eq!(read_log(text.as_bytes(), &ReaderSettings::default()).unwrap_err().line, 11);
+        let rec = read_log(text.as_bytes(), &ReaderSettings { skip_bad_lines: true, ..Default::default() }).unwrap();
+        assert_eq!((rec.samples.len(), rec.bad_lines), (13, 2));
+        assert!(rec.first_bad_line.as_deref().unwrap().starts_with("line 11:"), "{:?}", rec.first_bad_line);
+        // A clean log reports none.
+        let rec = read_log(log(5).as_bytes(), &ReaderSettings { skip_bad_lines: true, ..Default::default() }).unwrap();
+        assert_eq!((rec.bad_lines, rec.first_bad_line), (0, None));
     }
 }

@@ -25,7 +25,7 @@
 //! in time order with the sensor lines in the files (the last one is often written late); the
 //! recording is sorted by time (stable).
 
-use super::{for_each_line, parse_f64, sort_by_time, ParseError};
+use super::{for_each_line_skipping, parse_f64, sort_by_time, ParseError};
 use crate::sample::{
     AccelSample, GyroSample, Landmark, LogKind, MagSample, OrientationSample, Recording, Sample,
 };
@@ -64,6 +64,13 @@ fn floor_number(name: &str) -> Option<i32> {
 
 /// Reads an ms-indoor walk (gzip or plain text).
 pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
+    read_with(bytes, false)
+}
+
+/// [`read`], skipping and counting malformed lines when `skip_bad_lines` is set
+/// ([`Recording::bad_lines`]).
+pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseError> {
+    let mut bad = (0usize, None);
     // Times are kept in whole unix milliseconds (exact in f64) until the origin is known.
     let mut samples: Vec<Sample> = Vec::new();
     let mut start_ms: Option<i64> = None;
@@ -73,7 +80,7 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
     let mut skipped = 0usize;
     let mut waypoints = 0u32;
 
-    for_each_line(bytes, |n, raw| {
+    for_each_line_skipping(bytes, skip_bad_lines, &mut bad, |n, raw| {
         let line = raw.trim();
         if line.is_empty() {
             return Ok(true);
@@ -160,7 +167,7 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
         }
     }
     sort_by_time(&mut samples);
-    Ok(Recording { samples, kind: LogKind::MsIndoor, skipped_lines: skipped, truncated: None })
+    Ok(Recording { samples, kind: LogKind::MsIndoor, skipped_lines: skipped, truncated: None, bad_lines: bad.0, first_bad_line: bad.1 })
 }
 
 /// `sample` with its time set to `t_s`.

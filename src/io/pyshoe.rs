@@ -121,7 +121,7 @@ pub fn read_with_truth(bytes: &[u8]) -> Result<(Recording, MocapTruth), ParseErr
     if samples.is_empty() {
         return Err(ParseError::new(2, "PyShoe CSV has no data rows"));
     }
-    Ok((Recording { samples, kind: LogKind::PyShoeCsv, skipped_lines: 0, truncated: None }, truth))
+    Ok((Recording { samples, kind: LogKind::PyShoeCsv, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None }, truth))
 }
 
 #[cfg(test)]

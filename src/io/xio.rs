@@ -75,7 +75,7 @@ pub fn read(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, ParseE
         return Err(ParseError::new(2, "x-io CSV has no data rows"));
     }
     sort_by_time(&mut samples);
-    Ok(Recording { samples, kind: LogKind::XioCsv, skipped_lines: 0, truncated: None })
+    Ok(Recording { samples, kind: LogKind::XioCsv, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None })
 }
 
 fn all(c: [Option<usize>; 3]) -> Option<[usize; 3]> {
@@ -116,7 +116,7 @@ mod tests {
     fn rate_replaces_a_missing_time_column() {
         let csv = "Gyroscope X,Gyroscope Y,Gyroscope Z,Accelerometer X,Accelerometer Y,Accelerometer Z\n0,0,0,0,0,1\n0,0,0,0,0,1\n";
         assert!(read(csv.as_bytes(), &ReaderSettings::default()).is_err());
-        let rec = read(csv.as_bytes(), &ReaderSettings { rate_hz: Some(100.0) }).unwrap();
+        let rec = read(csv.as_bytes(), &ReaderSettings { rate_hz: Some(100.0), ..Default::default() }).unwrap();
         assert!((rec.samples[3].t_s() - 0.01).abs() < 1e-12);
     }
 }

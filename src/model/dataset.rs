@@ -634,7 +634,7 @@ mod tests {
             samples.push(Sample::Gyro(GyroSample { t_s: t + 0.003, gyro_rps: Vector3::new(0.01, 0.0, 0.02 * (t * 3.0).cos()) }));
             samples.push(Sample::Mag(MagSample { t_s: t + 0.006, mag_ut: Vector3::new(20.0, 0.0, -40.0) }));
         }
-        Recording { samples, kind: LogKind::Synthetic, skipped_lines: 0, truncated: None }
+        Recording { samples, kind: LogKind::Synthetic, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None }
     }
 
     #[test]

@@ -52,7 +52,7 @@ proptest! {
             b[1] = 0x8b;
         }
         let _ = read_log(&b, &ReaderSettings::default());
-        let _ = read_log(&b, &ReaderSettings { rate_hz: Some(f64::NAN) });
+        let _ = read_log(&b, &ReaderSettings { rate_hz: Some(f64::NAN), ..Default::default() });
         let _ = inertial_nav::io::pyshoe::read_with_truth(&b);
         let _ = inertial_nav::io::footprints::read(&b);
     }
@@ -60,7 +60,7 @@ proptest! {
     #[test]
     fn readers_never_panic_on_record_like_text(lines in prop::collection::vec(log_line(), 0..40), rate in prop_oneof![Just(None), any::<f64>().prop_map(Some)]) {
         let text = lines.join("\n");
-        match read_log(text.as_bytes(), &ReaderSettings { rate_hz: rate }) {
+        match read_log(text.as_bytes(), &ReaderSettings { rate_hz: rate, ..Default::default() }) {
             Ok(rec) => prop_assert!(rec.samples.windows(2).all(|w| w[0].t_s() <= w[1].t_s())),
             Err(e) => prop_assert!(e.line <= lines.len() + 1, "{e}"),
         }

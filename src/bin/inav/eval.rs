@@ -1,7 +1,7 @@
 //! `inav eval`: scores logs against their ground truth: IPIN logs and ms-indoor walks by landmark
 //! errors (every method of the table), foot-mounted x-io CSVs by loop closure, Oxford folders by
 //! step counts.
-use crate::load::{load, log_kind};
+use crate::load::{load_with, log_kind};
 use crate::output::{create_dir, json, write_cdf_svg, write_trajectory_svg};
 use crate::stride::{eval_methods, EvalStrideArgs};
 use clap::{Args, ValueEnum};
@@ -44,6 +44,10 @@ pub struct EvalArgs {
     /// Sample rate for logs with no time column, Hz.
     #[arg(long, value_name = "HZ")]
     rate: Option<f64>,
+    /// Skip and count malformed lines (GetSensorData, ms-indoor) instead of stopping at the
+    /// first with its line number.
+    #[arg(long)]
+    skip_bad_lines: bool,
     /// Add a learned method with its shipped model: `dl-heading` (the thesis's model, trained
     /// on all 40 IPIN walks), `dl-velocity` (the generalising model), `fused-dl` (`fused` with
     /// the shipped `dl-velocity` model's speed measuring the step-length scale). Repeatable.
@@ -180,11 +184,12 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         }
         methods.retain(|m| args.only.iter().any(|n| n == m.name));
     }
-    let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), args.rate)?;
+    let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines };
+    let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), &reader)?;
     let foot = foot_files
         .iter()
         .map(|f| {
-            let (rec, truth) = read_foot_log(f, &inertial_nav::io::ReaderSettings { rate_hz: args.rate })?;
+            let (rec, truth) = read_foot_log(f, &inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines })?;
             foot_trial(&f.display().to_string(), &rec, truth.as_ref(), &foot_methods()).map_err(EvalError::from)
         })
         .collect::<Result<Vec<_>, _>>()
@@ -232,14 +237,14 @@ type Trial = (String, Result<Vec<MethodOutcome>, EvalError>);
 /// Scores every landmark log with every method; with `svg`, draws each (log, method) and the
 /// pooled error CDF into that folder. A log that fails to load or score is a failed trial in the
 /// report, not an error.
-fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: Option<&Path>, rate: Option<f64>) -> Result<Vec<Trial>, String> {
+fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: Option<&Path>, reader: &inertial_nav::io::ReaderSettings) -> Result<Vec<Trial>, String> {
     if let Some(dir) = svg {
         create_dir(dir)?;
     }
     let mut trials = Vec::new();
     let mut cdf: Vec<(String, Vec<f64>)> = Vec::new();
     for f in files {
-        let res = load(f, rate).map_err(EvalError::from).and_then(|rec| evaluate_recording_with(&rec, methods, proto));
+        let res = load_with(f, reader).map_err(EvalError::from).and_then(|rec| evaluate_recording_with(&rec, methods, proto));
         if let (Some(dir), Ok(results)) = (svg, &res) {
             for o in results {
                 let (name, r) = (o.name, &o.landmarks);

@@ -9,9 +9,19 @@ use std::path::Path;
 /// A log that ends badly (truncated gzip, cut-off last line) is read up to where it stops, with
 /// a warning on stderr that says where.
 pub fn load(path: &Path, rate: Option<f64>) -> Result<Recording, FileError> {
-    let rec = read_log_file(path, &ReaderSettings { rate_hz: rate })?;
+    load_with(path, &ReaderSettings { rate_hz: rate, ..Default::default() })
+}
+
+/// [`load`] with every reader setting (`--skip-bad-lines`): skipped lines are counted in a
+/// warning that names the first.
+pub fn load_with(path: &Path, settings: &ReaderSettings) -> Result<Recording, FileError> {
+    let rec = read_log_file(path, settings)?;
     if let Some(t) = &rec.truncated {
         eprintln!("inav: warning: {}: {t}", path.display());
+    }
+    if rec.bad_lines > 0 {
+        let first = rec.first_bad_line.as_deref().unwrap_or("");
+        eprintln!("inav: warning: {}: {} malformed lines skipped (the first: {first})", path.display(), rec.bad_lines);
     }
     Ok(rec)
 }

@@ -1,6 +1,6 @@
 //! `inav replay`: a navigation method over one log (or the synthetic walk), as a summary or
 //! JSON, optionally drawn as SVG.
-use crate::load::load;
+use crate::load::load_with;
 use crate::output::{json, write_trajectory_svg};
 use crate::stride::{apply_replay, ReplayStrideArgs};
 use clap::{Args, ValueEnum};
@@ -28,6 +28,10 @@ pub struct ReplayArgs {
     /// Sample rate for logs with no time column, Hz.
     #[arg(long, value_name = "HZ")]
     rate: Option<f64>,
+    /// Skip and count malformed lines (GetSensorData, ms-indoor) instead of stopping at the
+    /// first with its line number.
+    #[arg(long)]
+    skip_bad_lines: bool,
     /// Step length, m.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     step_length: Option<f64>,
@@ -77,7 +81,10 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             let truth: Vec<(f64, f64)> = w.truth.iter().map(|p| (p.x_m, p.y_m)).collect();
             (w.recording, truth)
         }
-        (Some(f), false) => (load(f, args.rate).map_err(|e| e.to_string())?, Vec::new()),
+        (Some(f), false) => {
+            let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines };
+            (load_with(f, &reader).map_err(|e| e.to_string())?, Vec::new())
+        }
         _ => return Err("give either a FILE or --synthetic".into()),
     };
     let settings = match args.mode {
