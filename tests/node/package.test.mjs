@@ -212,3 +212,22 @@ describe('long sessions', () => {
     assert.ok(start.steps > 0 && s.steps > start.steps);
   });
 });
+
+describe('package entry in Node', () => {
+  // Issue 12: `import { Navigator } from 'inertial-nav'` works in Node with no wasm path and no
+  // initSync (package.json "exports" → "node" → pkg/node.js). Run in a fresh process, so that
+  // the initSync at the top of this file does not help.
+  it('imports by the package name and navigates with no manual initialisation', () => {
+    const code = [
+      "import { Navigator, replaySynthetic } from 'inertial-nav';",
+      'const nav = new Navigator();',
+      'for (let k = 0; k < 400; k++) { nav.pushAccel(k / 100, 0, 0, 9.8 + 2 * Math.sin(k / 100 * 11)); nav.pushGyro(k / 100, 0, 0, 0); }',
+      'const r = replaySynthetic();',
+      'console.log(JSON.stringify({ steps: nav.state().steps, replay: r.summary().steps }));',
+    ].join('\n');
+    const out = execFileSync(process.execPath, ['--input-type=module', '-e', code], { cwd: repoRoot, encoding: 'utf8' });
+    const v = JSON.parse(out);
+    assert.ok(v.steps > 0, out);
+    assert.equal(v.replay, pkg.replaySynthetic().summary().steps, out);
+  });
+});
