@@ -15,6 +15,7 @@ mod cli_attitude;
 mod dataset_real;
 mod foot_real;
 mod foot_truth_real;
+mod fuzz_corpus;
 mod layers;
 mod model_parity;
 mod msindoor_real;
