@@ -14,9 +14,6 @@ fn main() {
     if let Some(v) = env("FRACTION") {
         settings.detector.adaptive_fraction = v;
     }
-    if let Some(v) = env("ZUPT_FRACTION") {
-        settings.detector.adaptive_zupt_fraction = v;
-    }
     if let Some(v) = env("WINDOW") {
         settings.detector.window = v as usize;
     }

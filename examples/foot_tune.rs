@@ -68,9 +68,6 @@ fn main() {
         }
         s.detector.window = window;
         s.detector.adaptive_horizon_s = horizon;
-        if let Ok(v) = std::env::var("ZUPT_FRACTION") {
-            s.detector.adaptive_zupt_fraction = v.parse::<f64>().expect("number");
-        }
         if let Ok(v) = std::env::var("HDE") {
             // HDE=straight_strides,tolerance_deg,capture_deg,sigma_deg
             let p: Vec<f64> = v.split(',').map(|x| x.parse().expect("number")).collect();

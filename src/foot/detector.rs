@@ -71,13 +71,6 @@ pub struct ZuptSettings {
     /// dimensionless, 0-1. Default 0.3 (fraction, window and horizon chosen together on the
     /// tuning part of `training/foot_split.json`, docs/foot.md).
     pub adaptive_fraction: f64,
-    /// Adaptive γ for the zero-velocity updates themselves, as a fraction like
-    /// `adaptive_fraction` (0-1; above `adaptive_fraction` it acts as that): a stance is counted below the
-    /// looser γ, its velocity is zeroed only below this stricter one, so that the first
-    /// centimetres of toe-off are not taken for rest. Default 0.3 (the same: 0.15 lengthened
-    /// the walks of the tuning part by 1-7 % and helped there, but doubled the held-out
-    /// footprint error, docs/foot.md).
-    pub adaptive_zupt_fraction: f64,
     /// Adaptive γ: the horizon over which floor and peak are taken, s (0.5-30). Default 0.75
     /// (shorter than a walking stride, so that the floor of a long stand is soon forgotten;
     /// 1-2.5 s missed the first strides after standing).
@@ -103,7 +96,6 @@ impl Default for ZuptSettings {
             gravity_mps2: 9.806_65,
             adaptive: true,
             adaptive_fraction: 0.3,
-            adaptive_zupt_fraction: 0.3,
             adaptive_horizon_s: 0.75,
             adaptive_min_contrast: 2.0,
             adaptive_min_threshold: 1e3,
@@ -125,7 +117,6 @@ impl ZuptSettings {
         check_open_closed("gyro_max_rps", self.gyro_max_rps, 0.0, 50.0, "must be in (0, 50] rad/s")?;
         check_range("gravity_mps2", self.gravity_mps2, 1.0, 20.0, "must be in [1, 20] m/s²")?;
         check_range("adaptive_fraction", self.adaptive_fraction, 0.0, 1.0, "must be in [0, 1]")?;
-        check_range("adaptive_zupt_fraction", self.adaptive_zupt_fraction, 0.0, 1.0, "must be in [0, 1]")?;
         check_range("adaptive_horizon_s", self.adaptive_horizon_s, 0.5, 30.0, "must be in [0.5, 30] s")?;
         check_range("adaptive_min_contrast", self.adaptive_min_contrast, 0.0, 12.0, "must be in [0, 12] decades")?;
         check_open_closed("adaptive_min_threshold", self.adaptive_min_threshold, 0.0, 1e12, "must be in (0, 1e12]")?;
@@ -187,7 +178,6 @@ pub struct ZuptDetector {
     filled: usize,
     statistic: f64,
     threshold: f64,
-    zupt_threshold: f64,
     envelope: Envelope,
 }
 
@@ -203,7 +193,6 @@ impl ZuptDetector {
             filled: 0,
             statistic: f64::NAN,
             threshold: settings.shoe_threshold,
-            zupt_threshold: settings.shoe_threshold,
             envelope: Envelope::new(),
         }
     }
@@ -244,9 +233,8 @@ impl ZuptDetector {
                     let block_s = s.adaptive_horizon_s / BLOCKS as f64;
                     if let Some((lo, hi)) = self.envelope.push(self.statistic.log10(), dt_s, block_s) {
                         if hi - lo >= s.adaptive_min_contrast {
-                            let at = |f: f64| 10f64.powf(lo + f * (hi - lo)).clamp(s.adaptive_min_threshold, s.adaptive_max_threshold);
-                            self.threshold = at(s.adaptive_fraction);
-                            self.zupt_threshold = at(s.adaptive_zupt_fraction.min(s.adaptive_fraction));
+                            let g = 10f64.powf(lo + s.adaptive_fraction * (hi - lo));
+                            self.threshold = g.clamp(s.adaptive_min_threshold, s.adaptive_max_threshold);
                         }
                     }
                 }
@@ -264,15 +252,6 @@ impl ZuptDetector {
     /// direction when at rest, used to initialise the attitude.
     pub fn mean_accel_mps2(&self) -> Option<Vector3<f64>> {
         (self.filled == self.accel.len()).then(|| self.accel.iter().sum::<Vector3<f64>>() / self.accel.len() as f64)
-    }
-
-    /// Whether the last sample is still enough for a zero-velocity update: below the stricter
-    /// γ of `adaptive_zupt_fraction` (SHOE; the stance decision otherwise).
-    pub fn zupt(&self) -> bool {
-        match self.settings.kind {
-            DetectorKind::Shoe => self.statistic < self.zupt_threshold.min(self.threshold),
-            DetectorKind::Magnitude => true,
-        }
     }
 
     /// The SHOE threshold γ in use (`shoe_threshold`, or where the adaptive rule has moved it).

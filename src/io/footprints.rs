@@ -5,9 +5,9 @@
 //! the position is relative to the first listed stride). Both become [`Footprint`]s numbered
 //! from 0 in file order.
 
-use super::{is_gzip, parse_f64, ParseError};
+use super::csv_rows::{self, Row};
+use super::ParseError;
 use serde::Serialize;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// Where the instrumented foot stood after a stride.
@@ -25,19 +25,8 @@ pub struct Footprint {
 
 /// Reads a footprint file of either layout (gzip or plain).
 pub fn read(bytes: &[u8]) -> Result<Vec<Footprint>, ParseError> {
-    let input: Box<dyn Read + '_> =
-        if is_gzip(bytes) { Box::new(flate2::read::MultiGzDecoder::new(bytes)) } else { Box::new(bytes) };
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(input);
-    let csv_err = |e: csv::Error| {
-        let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-        ParseError::new(line, format!("CSV: {e}"))
-    };
-    let headers = rdr.headers().map_err(csv_err)?.clone();
+    let mut rdr = csv_rows::reader(bytes, true);
+    let headers = rdr.headers().map_err(csv_rows::error)?.clone();
     let col = |name: &str| headers.iter().position(|h| h == name);
     let (x, y, t) = match (col("x_m"), col("y_m"), col("gcpX"), col("gcpY")) {
         (Some(x), Some(y), _, _) => (x, y, None),
@@ -46,19 +35,14 @@ pub fn read(bytes: &[u8]) -> Result<Vec<Footprint>, ParseError> {
     };
     let mut out = Vec::new();
     let mut record = csv::StringRecord::new();
-    while rdr.read_record(&mut record).map_err(csv_err)? {
-        let line = record.position().map(|p| p.line() as usize).unwrap_or(0);
-        let get = |i: usize, what: &str| match record.get(i) {
-            Some(s) => parse_f64(line, s, what),
-            None => Err(ParseError::new(line, format!("{what}: missing (row has {} fields)", record.len()))),
-        };
-        let t_s = t.map(|i| get(i, "timestamp")).transpose()?;
-        if let (Some(t), Some(prev)) = (t_s, out.last().and_then(|f: &Footprint| f.t_s)) {
-            if t <= prev {
-                return Err(ParseError::new(line, format!("timestamp {t} does not increase (previous {prev})")));
-            }
+    let mut last_t = f64::NEG_INFINITY;
+    while rdr.read_record(&mut record).map_err(csv_rows::error)? {
+        let row = Row::new(&record, 0);
+        let t_s = t.map(|i| row.f64(i, "timestamp")).transpose()?;
+        if let Some(t) = t_s {
+            row.increasing("timestamp", t, &mut last_t)?;
         }
-        out.push(Footprint { stride: out.len(), t_s, x_m: get(x, "x")?, y_m: get(y, "y")? });
+        out.push(Footprint { stride: out.len(), t_s, x_m: row.f64(x, "x")?, y_m: row.f64(y, "y")? });
     }
     if out.len() < 2 {
         return Err(ParseError::new(0, format!("footprint CSV has {} rows (at least 2 needed)", out.len())));

@@ -7,10 +7,9 @@
 //! roll/pitch/yaw columns are not read.
 
 use super::xio::STANDARD_GRAVITY_MPS2;
-use super::{is_gzip, parse_f64, ParseError};
+use super::csv_rows::{self, Row};
+use super::ParseError;
 use crate::sample::{AccelSample, GyroSample, LogKind, MagSample, Recording, Sample};
-use nalgebra::Vector3;
-use std::io::Read;
 
 /// Microtesla per gauss.
 pub const UT_PER_GAUSS: f64 = 100.0;
@@ -22,14 +21,8 @@ pub fn looks_like(line: &str) -> bool {
 
 /// Reads a SensorConnect CSV (gzip or plain).
 pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
-    let input: Box<dyn Read + '_> =
-        if is_gzip(bytes) { Box::new(flate2::read::MultiGzDecoder::new(bytes)) } else { Box::new(bytes) };
-    let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).trim(csv::Trim::All).from_reader(input);
-    let csv_err = |e: csv::Error| {
-        let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-        ParseError::new(line, format!("CSV: {e}"))
-    };
-    let headers = rdr.headers().map_err(csv_err)?.clone();
+    let mut rdr = csv_rows::reader(bytes, false);
+    let headers = rdr.headers().map_err(csv_rows::error)?.clone();
     let col = |name: &str| {
         headers.iter().position(|h| h.rsplit(':').next().is_some_and(|c| c.eq_ignore_ascii_case(name)))
     };
@@ -42,24 +35,14 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
     let mut record = csv::StringRecord::new();
     let mut last_t = f64::NEG_INFINITY;
     let mut rows = 0usize;
-    while rdr.read_record(&mut record).map_err(csv_err)? {
-        let line = record.position().map(|p| p.line() as usize).unwrap_or(0);
-        let get = |i: usize, what: &str| match record.get(i) {
-            Some(s) => parse_f64(line, s, what),
-            None => Err(ParseError::new(line, format!("{what}: missing (row has {} fields)", record.len()))),
-        };
-        let v = |c: [usize; 3], what: &str| -> Result<Vector3<f64>, ParseError> {
-            Ok(Vector3::new(get(c[0], what)?, get(c[1], what)?, get(c[2], what)?))
-        };
-        let t_s = get(t, "Time")?;
-        if t_s <= last_t {
-            return Err(ParseError::new(line, format!("Time {t_s} does not increase (previous {last_t})")));
-        }
-        last_t = t_s;
-        samples.push(Sample::Accel(AccelSample { t_s, accel_mps2: v(a, "acceleration")? * STANDARD_GRAVITY_MPS2 }));
-        samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps: v(g, "angular rate")? }));
+    while rdr.read_record(&mut record).map_err(csv_rows::error)? {
+        let row = Row::new(&record, 0);
+        let t_s = row.f64(t, "Time")?;
+        row.increasing("Time", t_s, &mut last_t)?;
+        samples.push(Sample::Accel(AccelSample { t_s, accel_mps2: row.vec3(a, "acceleration")? * STANDARD_GRAVITY_MPS2 }));
+        samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps: row.vec3(g, "angular rate")? }));
         if let Some(c) = m {
-            samples.push(Sample::Mag(MagSample { t_s, mag_ut: v(c, "magnetic field")? * UT_PER_GAUSS }));
+            samples.push(Sample::Mag(MagSample { t_s, mag_ut: row.vec3(c, "magnetic field")? * UT_PER_GAUSS }));
         }
         rows += 1;
     }

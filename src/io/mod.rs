@@ -7,6 +7,7 @@
 //! on the fly. Every failure is a [`ParseError`] naming the line; no reader panics.
 
 pub mod accel_csv;
+mod csv_rows;
 pub mod footprints;
 pub mod getsensordata;
 pub mod lord;

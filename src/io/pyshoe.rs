@@ -13,11 +13,11 @@
 //! 0.06-0.75 m) and not by any rotation (0.4-2.1 m). The reader therefore negates `vicon_y_m`:
 //! [`MocapTruth::position_m`] is right-handed, and a rotation aligns it with an estimate.
 
-use super::{is_gzip, parse_f64, ParseError};
+use super::csv_rows::{self, Row};
+use super::ParseError;
 use crate::sample::{AccelSample, GyroSample, LogKind, Recording, Sample};
 use nalgebra::Vector3;
 use serde::Serialize;
-use std::io::Read;
 
 /// The motion-capture truth of a trial: one row per IMU sample.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -65,19 +65,8 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
 /// Reads a trial's IMU samples and its motion-capture truth (gzip or plain). The Vicon and
 /// zero-velocity columns are optional: without them the truth is empty.
 pub fn read_with_truth(bytes: &[u8]) -> Result<(Recording, MocapTruth), ParseError> {
-    let input: Box<dyn Read + '_> =
-        if is_gzip(bytes) { Box::new(flate2::read::MultiGzDecoder::new(bytes)) } else { Box::new(bytes) };
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(input);
-    let csv_err = |e: csv::Error| {
-        let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-        ParseError::new(line, format!("CSV: {e}"))
-    };
-    let headers = rdr.headers().map_err(csv_err)?.clone();
+    let mut rdr = csv_rows::reader(bytes, true);
+    let headers = rdr.headers().map_err(csv_rows::error)?.clone();
     let col = |name: &str| headers.iter().position(|h| h == name);
     let cols = |names: [&str; 3]| Some([col(names[0])?, col(names[1])?, col(names[2])?]);
     let (Some(t), Some(a), Some(g)) =
@@ -91,30 +80,20 @@ pub fn read_with_truth(bytes: &[u8]) -> Result<(Recording, MocapTruth), ParseErr
     let mut truth = MocapTruth::default();
     let mut record = csv::StringRecord::new();
     let mut last_t = f64::NEG_INFINITY;
-    while rdr.read_record(&mut record).map_err(csv_err)? {
-        let line = record.position().map(|p| p.line() as usize).unwrap_or(0);
-        let get = |i: usize, what: &str| match record.get(i) {
-            Some(s) => parse_f64(line, s, what),
-            None => Err(ParseError::new(line, format!("{what}: missing (row has {} fields)", record.len()))),
-        };
-        let v = |c: [usize; 3], what: &str| -> Result<Vector3<f64>, ParseError> {
-            Ok(Vector3::new(get(c[0], what)?, get(c[1], what)?, get(c[2], what)?))
-        };
-        let t_s = get(t, "t_s")?;
-        if t_s <= last_t {
-            return Err(ParseError::new(line, format!("t_s {t_s} does not increase (previous {last_t})")));
-        }
-        last_t = t_s;
-        let accel_mps2 = v(a, "accelerometer")?;
-        let gyro_rps = v(g, "gyroscope")?;
+    while rdr.read_record(&mut record).map_err(csv_rows::error)? {
+        let row = Row::new(&record, 0);
+        let t_s = row.f64(t, "t_s")?;
+        row.increasing("t_s", t_s, &mut last_t)?;
+        let accel_mps2 = row.vec3(a, "accelerometer")?;
+        let gyro_rps = row.vec3(g, "gyroscope")?;
         samples.push(Sample::Accel(AccelSample { t_s, accel_mps2 }));
         samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps }));
         if let Some(c) = vicon {
             truth.t_s.push(t_s);
-            let p = v(c, "vicon position")?;
+            let p = row.vec3(c, "vicon position")?;
             truth.position_m.push(Vector3::new(p.x, -p.y, p.z));
             if let Some(i) = zv {
-                truth.zero_velocity.push(get(i, "zv_shoe")? > 0.5);
+                truth.zero_velocity.push(row.f64(i, "zv_shoe")? > 0.5);
             }
         }
     }

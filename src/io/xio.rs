@@ -3,24 +3,17 @@
 //! an optional `Magnetometer X/Y/Z (uT)` is read too). Units are converted to rad/s and m/s² with
 //! standard gravity. Without a time column, [`ReaderSettings::rate_hz`] gives the time base.
 
-use super::{is_gzip, parse_f64, sort_by_time, ParseError, ReaderSettings};
+use super::csv_rows::{self, Row};
+use super::{sort_by_time, ParseError, ReaderSettings};
 use crate::sample::{AccelSample, GyroSample, LogKind, MagSample, Recording, Sample};
-use nalgebra::Vector3;
-use std::io::Read;
 
 /// Standard gravity, m/s² per g (the unit of x-io accelerometer columns).
 pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
 
 /// Reads an x-io CSV (gzip or plain).
 pub fn read(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, ParseError> {
-    let input: Box<dyn Read + '_> =
-        if is_gzip(bytes) { Box::new(flate2::read::MultiGzDecoder::new(bytes)) } else { Box::new(bytes) };
-    let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).trim(csv::Trim::All).from_reader(input);
-    let csv_err = |e: csv::Error| {
-        let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-        ParseError::new(line, format!("CSV: {e}"))
-    };
-    let headers = rdr.headers().map_err(csv_err)?.clone();
+    let mut rdr = csv_rows::reader(bytes, false);
+    let headers = rdr.headers().map_err(csv_rows::error)?.clone();
     let find = |words: &[&str]| {
         headers.iter().position(|h| {
             let h = h.to_ascii_lowercase();
@@ -46,28 +39,21 @@ pub fn read(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, ParseE
     let mut samples = Vec::new();
     let mut record = csv::StringRecord::new();
     let mut k = 0usize;
-    while rdr.read_record(&mut record).map_err(csv_err)? {
-        let line = record.position().map(|p| p.line() as usize).unwrap_or(k + 2);
-        let get = |i: usize, what: &str| match record.get(i) {
-            Some(s) => parse_f64(line, s, what),
-            None => Err(ParseError::new(line, format!("{what}: missing (row has {} fields)", record.len()))),
-        };
+    while rdr.read_record(&mut record).map_err(csv_rows::error)? {
+        let row = Row::new(&record, k + 2);
         let t_s = match (time, dt) {
-            (Some(i), _) => get(i, "time")?,
+            (Some(i), _) => row.f64(i, "time")?,
             (None, Some(dt)) => k as f64 * dt,
             _ => unreachable!("checked above"),
         };
-        let v = |c: [usize; 3], what: &str| -> Result<Vector3<f64>, ParseError> {
-            Ok(Vector3::new(get(c[0], what)?, get(c[1], what)?, get(c[2], what)?))
-        };
-        let gyro_rps = v(g, "gyroscope")? * deg;
-        let accel_mps2 = v(a, "accelerometer")? * STANDARD_GRAVITY_MPS2;
+        let gyro_rps = row.vec3(g, "gyroscope")? * deg;
+        let accel_mps2 = row.vec3(a, "accelerometer")? * STANDARD_GRAVITY_MPS2;
         // Accelerometer first: the attitude filter, stepped by the gyroscope, then uses the
         // accelerometer sample of the same instant.
         samples.push(Sample::Accel(AccelSample { t_s, accel_mps2 }));
         samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps }));
         if let Some(mc) = m {
-            samples.push(Sample::Mag(MagSample { t_s, mag_ut: v(mc, "magnetometer")? }));
+            samples.push(Sample::Mag(MagSample { t_s, mag_ut: row.vec3(mc, "magnetometer")? }));
         }
         k += 1;
     }

@@ -355,8 +355,7 @@ impl FootTracker {
         }
         self.stance_s = if stance { self.stance_s + dt } else { 0.0 };
         let standing = self.stance_s >= self.settings.eskf.zaru_min_stance_s;
-        // Counted as stance below the detector's γ; velocity zeroed below its stricter one.
-        let zupt = stance && zupt_ok && self.detector.zupt();
+        let zupt = stance && zupt_ok;
         match &mut self.engine {
             Engine::Reset(r) => r.step(accel, gyro, dt, zupt),
             Engine::Eskf(f) => {

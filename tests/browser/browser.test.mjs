@@ -79,7 +79,8 @@ after(async () => {
 });
 
 /** New page on the demo; collects uncaught page errors and console errors. */
-async function openPage(query = '?anim_s=1') {
+/** Opens the demo page; `init`, when given, runs in the page before any of its scripts. */
+async function openPage(query = '?anim_s=1', { init } = {}) {
   const context = await browser.newContext({ viewport: { width: 900, height: 900 } });
   const page = await context.newPage();
   const errors = [];
@@ -87,6 +88,7 @@ async function openPage(query = '?anim_s=1') {
   page.on('console', (msg) => {
     if (msg.type() === 'error') errors.push(`console.error: ${msg.text()}`);
   });
+  if (init) await page.addInitScript(init);
   await page.goto(`${baseUrl}/${query}`);
   await page.waitForFunction(() => window.inavReady === true || window.inavError, null, { timeout: WAIT_MS });
   const initError = await page.evaluate(() => window.inavError);
@@ -350,19 +352,13 @@ describe('demo page', { timeout: 180_000 }, () => {
   it('runs under the strict Content-Security-Policy with no securitypolicyviolation', async () => {
     const res = await fetch(`${baseUrl}/`);
     assert.equal(res.headers.get('content-security-policy'), "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'");
-    const context = await browser.newContext({ viewport: { width: 900, height: 900 } });
-    try {
-      const page = await context.newPage();
-      const errors = [];
-      page.on('pageerror', (err) => errors.push(`pageerror: ${err.message}`));
-      page.on('console', (msg) => {
-        if (msg.type() === 'error') errors.push(`console.error: ${msg.text()}`);
-      });
-      await page.addInitScript(() => {
+    const { page, errors, close } = await openPage('?anim_s=0', {
+      init: () => {
         window.inavCsp = [];
         document.addEventListener('securitypolicyviolation', (e) => window.inavCsp.push(`${e.violatedDirective} ${e.blockedURI}`));
-      });
-      await page.goto(`${baseUrl}/?anim_s=0`);
+      },
+    });
+    try {
       await waitDone(page, 'synthetic');
       // A learned method too: the model is fetched from the package's own origin.
       await page.selectOption('#method', 'dl-velocity');
@@ -375,7 +371,7 @@ describe('demo page', { timeout: 180_000 }, () => {
       assert.deepEqual(await page.evaluate(() => window.inavCsp), []);
       assert.deepEqual(errors, []);
     } finally {
-      await context.close();
+      await close();
     }
   });
 

@@ -21,9 +21,12 @@ fn inputs(target: &str) -> Vec<(String, Vec<u8>)> {
     out
 }
 
+/// A target's name and body.
+type Target = (&'static str, fn(&[u8]));
+
 #[test]
 fn every_committed_fuzz_input_replays_without_a_panic() {
-    let targets: [(&str, fn(&[u8])); 3] = [("readers", targets::readers), ("model", targets::model), ("stream", targets::stream)];
+    let targets: [Target; 3] = [("readers", targets::readers), ("model", targets::model), ("stream", targets::stream)];
     for (name, f) in targets {
         let inputs = inputs(name);
         assert!(!inputs.is_empty(), "no seeds for {name}");
