@@ -49,6 +49,7 @@ pub mod geo;
 pub mod heading;
 pub mod hygiene;
 pub mod io;
+pub mod live;
 pub mod model;
 pub mod nav;
 pub mod position;

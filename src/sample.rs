@@ -145,7 +145,8 @@ impl Sample {
 /// A whole recording: time-ordered samples plus what the reader learnt about the file.
 #[derive(Debug, Clone, Default)]
 pub struct Recording {
-    /// Samples sorted by time (stable: equal times keep file order).
+    /// Samples sorted by time (stable: equal times keep file order); a session recording
+    /// ([`LogKind::Session`]) keeps the order in which the live navigator received them.
     pub samples: Vec<Sample>,
     /// Which reader produced it (for reports).
     pub kind: LogKind,
@@ -198,6 +199,8 @@ pub enum LogKind {
     PyShoeCsv,
     /// LORD MicroStrain SensorConnect CSV (foot-mounted, g, rad/s, gauss), see [`crate::io::lord`].
     LordCsv,
+    /// The project's own recording of a live browser session, see [`crate::io::session`].
+    Session,
 }
 
 impl Recording {

@@ -146,6 +146,53 @@ impl MotionSamples {
     }
 }
 
+/// The sign of `accelerationIncludingGravity` on the platform that delivered the event.
+///
+/// The specification, Chromium and Gecko give the reaction to gravity: ≈ (0, 0, +9.81) m/s² for
+/// a phone lying face up. WebKit (iOS and iPadOS Safari, and every iOS browser, which must use
+/// WebKit) gives the opposite sign, ≈ (0, 0, −9.81) face up, for `accelerationIncludingGravity`
+/// (its `rotationRate` follows the specification). The page, which knows the platform, says which;
+/// [`AccelSign::detect`] guesses it from a reading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AccelSign {
+    /// As the specification defines it (Chromium, Gecko).
+    #[default]
+    Spec,
+    /// Negated (WebKit): the conversion flips it back.
+    Inverted,
+}
+
+impl AccelSign {
+    /// The sign a reading at rest suggests for a phone that someone looks at (screen up or
+    /// facing them, top up): the reaction to gravity then points into the screen's upper half
+    /// (`y + z > 0` under the specification). `None` when the reading is not near 1 g or lies
+    /// on the boundary (a phone on its side). A guess: a page that knows its platform should say.
+    pub fn detect(accel_including_gravity_mps2: &Vector3<f64>) -> Option<AccelSign> {
+        let a = accel_including_gravity_mps2;
+        let n = a.norm();
+        if !(n > 7.0 && n < 12.5) {
+            return None;
+        }
+        let s = (a.y + a.z) / n;
+        if s > 0.5 {
+            Some(AccelSign::Spec)
+        } else if s < -0.5 {
+            Some(AccelSign::Inverted)
+        } else {
+            None
+        }
+    }
+
+    /// `+1` or `−1`.
+    pub fn factor(self) -> f64 {
+        match self {
+            AccelSign::Spec => 1.0,
+            AccelSign::Inverted => -1.0,
+        }
+    }
+}
+
 impl DeviceMotion {
     /// Time of the event, seconds (`t_ms / 1000`).
     pub fn t_s(&self) -> f64 {
@@ -161,10 +208,67 @@ impl DeviceMotion {
     /// same device frame, m/s²) and a [`GyroSample`] with `gyro_rps = (alpha, beta, gamma)` in
     /// rad/s about device (x, y, z). A missing part gives no sample; a missing component is NaN.
     pub fn to_samples(&self) -> MotionSamples {
+        self.to_samples_with(AccelSign::Spec)
+    }
+
+    /// [`Self::to_samples`] for a platform whose acceleration has the sign `sign`.
+    pub fn to_samples_with(&self, sign: AccelSign) -> MotionSamples {
         let t_s = self.t_s();
         MotionSamples {
-            accel: self.accel_including_gravity_mps2.map(|a| AccelSample { t_s, accel_mps2: a.to_vector() }),
+            accel: self.accel_including_gravity_mps2.map(|a| AccelSample { t_s, accel_mps2: a.to_vector() * sign.factor() }),
             gyro: self.rotation_rate_dps.map(|r| GyroSample { t_s, gyro_rps: r.to_rps() }),
+        }
+    }
+}
+
+/// A reading of the Generic Sensor API (`Accelerometer`, `Gyroscope`: `x`, `y`, `z`;
+/// `AbsoluteOrientationSensor`: `quaternion` as `[x, y, z, w]`), with the sensor's `timestamp`
+/// (ms, the page's time origin, as `event.timeStamp`). Chrome and Edge only.
+///
+/// Frames and units (the Generic Sensor specifications): the device frame of `devicemotion`;
+/// `Accelerometer` in m/s² including gravity (the specification's sign on every platform),
+/// `Gyroscope` in **rad/s** about device (x, y, z), and the orientation quaternion rotating
+/// device coordinates into the earth frame (x east, y north, z up): device → ENU.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum GenericReading {
+    /// `Accelerometer` (m/s², including gravity).
+    Accelerometer {
+        /// `sensor.timestamp`, ms.
+        t_ms: f64,
+        /// `[x, y, z]`, m/s².
+        xyz: [f64; 3],
+    },
+    /// `Gyroscope` (rad/s).
+    Gyroscope {
+        /// `sensor.timestamp`, ms.
+        t_ms: f64,
+        /// `[x, y, z]`, rad/s.
+        xyz: [f64; 3],
+    },
+    /// `AbsoluteOrientationSensor` (unit quaternion device → ENU, `[x, y, z, w]`).
+    AbsoluteOrientation {
+        /// `sensor.timestamp`, ms.
+        t_ms: f64,
+        /// `sensor.quaternion`: `[x, y, z, w]`.
+        xyzw: [f64; 4],
+    },
+}
+
+impl GenericReading {
+    /// The library's sample. A quaternion far from unit length (or non-finite) becomes NaN, so
+    /// that the navigator rejects and counts it.
+    pub fn to_sample(&self) -> Sample {
+        match *self {
+            GenericReading::Accelerometer { t_ms, xyz } => {
+                Sample::Accel(AccelSample { t_s: t_ms / 1000.0, accel_mps2: Vector3::from(xyz) })
+            }
+            GenericReading::Gyroscope { t_ms, xyz } => Sample::Gyro(GyroSample { t_s: t_ms / 1000.0, gyro_rps: Vector3::from(xyz) }),
+            GenericReading::AbsoluteOrientation { t_ms, xyzw: [x, y, z, w] } => {
+                let q = nalgebra::Quaternion::new(w, x, y, z);
+                let n = q.norm();
+                let q = if (n - 1.0).abs() < 1e-3 { q } else { nalgebra::Quaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN) };
+                Sample::Orientation(OrientationSample { t_s: t_ms / 1000.0, device_to_enu: UnitQuaternion::new_unchecked(q / n) })
+            }
         }
     }
 }

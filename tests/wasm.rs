@@ -25,18 +25,18 @@ fn field(obj: &wasm_bindgen::JsValue, key: &str) -> f64 {
 #[wasm_bindgen_test]
 fn navigator_rejects_missing_values_without_panicking() {
     let mut nav = inertial_nav::wasm::Navigator::new();
-    assert!(!nav.push_device_motion(None, None, None, None, None, None, None), "an empty event pushes nothing");
+    assert!(!nav.push_device_motion(None, None, None, None, None, None, None, None), "an empty event pushes nothing");
     assert_eq!(field(&nav.state(), "rejected"), 0.0);
-    assert!(nav.push_device_motion(Some(0.0), Some(0.0), Some(5.0), Some(8.0), Some(0.0), Some(0.0), Some(0.0)));
-    assert!(!nav.push_device_motion(Some(10.0), Some(f64::NAN), Some(5.0), Some(8.0), Some(0.0), Some(0.0), Some(0.0)));
+    assert!(nav.push_device_motion(Some(0.0), Some(0.0), Some(5.0), Some(8.0), Some(0.0), Some(0.0), Some(0.0), None));
+    assert!(!nav.push_device_motion(Some(10.0), Some(f64::NAN), Some(5.0), Some(8.0), Some(0.0), Some(0.0), Some(0.0), None));
     assert_eq!(field(&nav.state(), "rejected"), 1.0, "the NaN accelerometer sample");
     // A missing component within a present part is rejected and counted, not dropped.
-    assert!(!nav.push_device_motion(Some(20.0), Some(0.0), None, Some(9.8), Some(0.0), Some(0.0), Some(0.0)));
+    assert!(!nav.push_device_motion(Some(20.0), Some(0.0), None, Some(9.8), Some(0.0), Some(0.0), Some(0.0), None));
     assert_eq!(field(&nav.state(), "rejected"), 2.0);
     // No gyroscope (rotationRate null): accelerometer-only navigation, accepted.
-    assert!(nav.push_device_motion(Some(30.0), Some(0.0), Some(5.0), Some(8.0), None, None, None));
+    assert!(nav.push_device_motion(Some(30.0), Some(0.0), Some(5.0), Some(8.0), None, None, None, None));
     assert_eq!(field(&nav.state(), "rejected"), 2.0);
-    assert!(!nav.push_device_motion(None, Some(0.0), Some(5.0), Some(8.0), None, None, None), "no time stamp");
+    assert!(!nav.push_device_motion(None, Some(0.0), Some(5.0), Some(8.0), None, None, None, None), "no time stamp");
 }
 
 #[wasm_bindgen_test]
@@ -47,7 +47,7 @@ fn navigator_heading_turns_with_a_gamma_rate_about_z() {
     let mut first = None;
     for i in 0..=100 {
         let t_ms = 1000.0 + 10.0 * i as f64;
-        assert!(nav.push_device_motion(Some(t_ms), Some(0.0), Some(0.0), Some(9.81), Some(0.0), Some(0.0), Some(90.0)));
+        assert!(nav.push_device_motion(Some(t_ms), Some(0.0), Some(0.0), Some(9.81), Some(0.0), Some(0.0), Some(90.0), None));
         first = first.or(Some(field(&nav.state(), "heading_deg")));
     }
     let turn = (field(&nav.state(), "heading_deg") - first.unwrap() + 540.0).rem_euclid(360.0) - 180.0;
@@ -58,7 +58,7 @@ fn navigator_heading_turns_with_a_gamma_rate_about_z() {
     let mut first = None;
     for i in 0..=100 {
         let t_ms = 1000.0 + 10.0 * i as f64;
-        assert!(nav.push_device_motion(Some(t_ms), Some(0.0), Some(0.0), Some(9.81), Some(90.0), Some(0.0), Some(0.0)));
+        assert!(nav.push_device_motion(Some(t_ms), Some(0.0), Some(0.0), Some(9.81), Some(90.0), Some(0.0), Some(0.0), None));
         first = first.or(Some(field(&nav.state(), "heading_deg")));
     }
     let turn = (field(&nav.state(), "heading_deg") - first.unwrap() + 540.0).rem_euclid(360.0) - 180.0;

@@ -44,8 +44,22 @@ pub struct AttitudeStepper {
     gate: SampleGate,
     accel: Option<Vector3<f64>>,
     mag: Option<Vector3<f64>>,
+    orientation_reference: bool,
+    real_mag_seen: bool,
     updates: u64,
     counts: RejectionCounts,
+}
+
+/// Field strength given to the north reference made from an orientation sample, µT: a typical
+/// horizontal field (the filter normalises it; the value only keeps diagnostics plausible).
+pub const ORIENTATION_REFERENCE_UT: f64 = 50.0;
+
+/// The magnetometer reading, device frame, that an undisturbed horizontal field pointing to north
+/// would give a device at `device_to_enu`: how an absolute orientation (the browser's
+/// `deviceorientationabsolute`, Android's rotation vector) becomes a heading reference for a
+/// filter built for a magnetometer.
+pub fn north_reference_ut(device_to_enu: &UnitQuaternion<f64>) -> Vector3<f64> {
+    device_to_enu.inverse_transform_vector(&Vector3::new(0.0, ORIENTATION_REFERENCE_UT, 0.0))
 }
 
 impl AttitudeStepper {
@@ -63,9 +77,27 @@ impl AttitudeStepper {
             gating: Gating::new(gating),
             accel: None,
             mag: None,
+            orientation_reference: false,
+            real_mag_seen: false,
             updates: 0,
             counts: RejectionCounts::default(),
         }
+    }
+
+    /// With `on`, orientation samples stand in for the magnetometer while the stream has had
+    /// none: each one sets the magnetometer reference to [`north_reference_ut`] of its attitude,
+    /// so that the filter's yaw follows the device's absolute orientation with the filter's own
+    /// gain (the browser gives orientation events but no raw magnetometer). The first real
+    /// magnetometer sample ends it for good. Off by default.
+    pub fn with_orientation_reference(mut self, on: bool) -> Self {
+        self.orientation_reference = on;
+        self
+    }
+
+    /// True while orientation samples are the heading reference (see
+    /// [`Self::with_orientation_reference`]): enabled and no magnetometer sample seen yet.
+    pub fn orientation_is_reference(&self) -> bool {
+        self.orientation_reference && !self.real_mag_seen
     }
 
     /// The filter.
@@ -126,6 +158,7 @@ impl AttitudeStepper {
             }
             Sample::Mag(m) => {
                 self.mag = Some(m.mag_ut);
+                self.real_mag_seen = true;
                 None
             }
             Sample::Gyro(g) => {
@@ -154,7 +187,13 @@ impl AttitudeStepper {
                     _ => None,
                 }
             }
-            Sample::Orientation(_) | Sample::Landmark(_) => None,
+            Sample::Orientation(o) => {
+                if self.orientation_is_reference() {
+                    self.mag = Some(north_reference_ut(&o.device_to_enu));
+                }
+                None
+            }
+            Sample::Landmark(_) => None,
         };
         self.gate.commit(sample);
         Ok(update)

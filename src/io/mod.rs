@@ -13,6 +13,7 @@ pub mod getsensordata;
 pub mod lord;
 pub mod msindoor;
 pub mod pyshoe;
+pub mod session;
 pub mod xio;
 
 use crate::sample::Recording;
@@ -139,7 +140,9 @@ pub fn detect_kind(bytes: &[u8]) -> Result<crate::sample::LogKind, ParseError> {
         if l.is_empty() {
             return Ok(true);
         }
-        kind = Some(if msindoor::looks_like(l) {
+        kind = Some(if session::looks_like(l) {
+            LogKind::Session
+        } else if msindoor::looks_like(l) {
             LogKind::MsIndoor
         } else if pyshoe::looks_like(l) {
             LogKind::PyShoeCsv
@@ -155,7 +158,7 @@ pub fn detect_kind(bytes: &[u8]) -> Result<crate::sample::LogKind, ParseError> {
             return Err(ParseError::new(
                 n,
                 "unrecognised log format (expected a GetSensorData log, an ms-indoor walk, an x-io CSV, \
-                 a PyShoe or SensorConnect foot CSV, or a headerless timestamp,ax,ay,az CSV)",
+                 an inertial-nav session recording, a PyShoe or SensorConnect foot CSV, or a headerless timestamp,ax,ay,az CSV)",
             ));
         });
         Ok(false)
@@ -228,6 +231,7 @@ fn read_log_strict(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording,
         crate::sample::LogKind::MsIndoor => msindoor::read_with(bytes, settings.skip_bad_lines),
         crate::sample::LogKind::PyShoeCsv => pyshoe::read(bytes),
         crate::sample::LogKind::LordCsv => lord::read(bytes),
+        crate::sample::LogKind::Session => session::read(bytes),
         crate::sample::LogKind::GetSensorData | crate::sample::LogKind::Synthetic => getsensordata::read_with(bytes, settings.skip_bad_lines),
     }
 }

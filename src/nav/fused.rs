@@ -790,6 +790,11 @@ impl Navigate for FusedNav {
             Sample::Gyro(g) => self.on_gyro(t, &g.gyro_rps),
             Sample::Accel(a) => self.on_accel(&a.accel_mps2),
             Sample::Mag(m) => self.on_mag(t, &m.mag_ut),
+            // No magnetometer in the stream (a browser): the device's absolute orientation is the
+            // field's stand-in, through the same quasi-static checks.
+            Sample::Orientation(o) if self.pdr.attitude_stepper().orientation_is_reference() => {
+                self.on_mag(t, &crate::attitude::replay::north_reference_ut(&o.device_to_enu));
+            }
             _ => {}
         }
         Ok(match ev {

@@ -51,6 +51,12 @@ pub struct HandheldSettings {
     pub heading: HeadingSettings,
     /// Source of the heading. Default [`HeadingSource::Filter`].
     pub heading_source: HeadingSource,
+    /// Orientation samples (W3C `deviceorientationabsolute`, a log's `AHRS` records) are the
+    /// attitude filter's heading reference while the stream has no magnetometer (see
+    /// [`crate::attitude::replay::AttitudeStepper::with_orientation_reference`]): the browser's
+    /// way to an absolute heading. Default true; a stream with a magnetometer is unaffected
+    /// from its first magnetometer sample on.
+    pub orientation_reference: bool,
     /// Trajectory capacity, points (one per step plus the start). Default 100 000 (≈ 14 h of walking).
     pub trajectory_capacity: usize,
 }
@@ -66,6 +72,7 @@ impl Default for HandheldSettings {
             stride: StrideSettings::default(),
             heading: HeadingSettings::default(),
             heading_source: HeadingSource::Filter,
+            orientation_reference: true,
             trajectory_capacity: 100_000,
         }
     }
@@ -106,7 +113,8 @@ impl HandheldPdr {
         settings.validate()?;
         Ok(Self {
             settings,
-            attitude: AttitudeStepper::with_gating(Madgwick::new(settings.attitude), settings.gating),
+            attitude: AttitudeStepper::with_gating(Madgwick::new(settings.attitude), settings.gating)
+                .with_orientation_reference(settings.orientation_reference),
             detector: StepDetector::new(settings.steps),
             windowed: match settings.step_method {
                 StepMethod::Windowed => Some(WindowedStepDetector::new(settings.windowed_steps)),

@@ -283,6 +283,12 @@ impl Navigator {
         }
     }
 
+    /// The device's attitude, rotation device → ENU, when the method has one (the handheld
+    /// methods' attitude filter, once initialised).
+    pub fn attitude(&self) -> Option<nalgebra::UnitQuaternion<f64>> {
+        self.handheld().map(HandheldPdr::attitude).filter(|f| f.is_initialised()).map(|f| f.device_to_enu())
+    }
+
     /// The foot-mounted method, when this is one.
     pub fn foot(&self) -> Option<&FootTracker> {
         match &self.method {

@@ -54,6 +54,9 @@ struct Options {
     variant: Option<Variant>,
     beta: Option<f64>,
     step_detector: Option<Detector>,
+    /// Live sessions only: the sign of `accelerationIncludingGravity` ("spec" or "inverted";
+    /// WebKit's is inverted).
+    accel_sign: Option<crate::w3c::AccelSign>,
 }
 
 /// Handheld method (option `method`): `pdr`, `fused` (with or without a `dl-velocity` model),
@@ -81,16 +84,25 @@ enum Detector {
     Windowed,
 }
 
+/// JavaScript options as JSON (`null` for `undefined`/`null`).
+fn options_json(options: &JsValue) -> Result<serde_json::Value, JsError> {
+    if options.is_undefined() || options.is_null() {
+        return Ok(serde_json::Value::Null);
+    }
+    serde_wasm_bindgen::from_value(options.clone()).map_err(|e| JsError::new(&format!("options: {e}")))
+}
+
 /// Converts JavaScript options (`undefined`/`null` for the defaults) into checked settings.
 fn nav_settings(options: JsValue) -> Result<NavSettings, JsError> {
-    let o: Options = if options.is_undefined() || options.is_null() {
-        Options::default()
-    } else {
-        // Through a JSON value: serde-wasm-bindgen alone reads only the known keys, and a
-        // misspelt option must not pass silently.
-        let v: serde_json::Value = serde_wasm_bindgen::from_value(options).map_err(|e| JsError::new(&format!("options: {e}")))?;
-        serde_json::from_value(v).map_err(|e| JsError::new(&format!("options: {e}")))?
-    };
+    Ok(settings_of(&options_json(&options)?)?.0)
+}
+
+/// The navigation settings and the live settings of JSON options.
+fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveSettings), JsError> {
+    // Through a JSON value: serde-wasm-bindgen alone reads only the known keys, and a
+    // misspelt option must not pass silently.
+    let o: Options = if v.is_null() { Options::default() } else { serde_json::from_value(v.clone()).map_err(|e| JsError::new(&format!("options: {e}")))? };
+    let live = crate::live::LiveSettings { accel_sign: o.accel_sign.unwrap_or_default(), ..Default::default() };
     let settings = match o.mode.unwrap_or_default() {
         Mode::Foot => {
             let handheld_only = [("method", o.method.is_some()), ("stepLengthM", o.step_length_m.is_some()), ("variant", o.variant.is_some()), ("beta", o.beta.is_some()), ("stepDetector", o.step_detector.is_some())];
@@ -128,7 +140,7 @@ fn nav_settings(options: JsValue) -> Result<NavSettings, JsError> {
         }
     };
     settings.validate().map_err(|e| JsError::new(&format!("options: {e}")))?;
-    Ok(settings)
+    Ok((settings, live))
 }
 
 /// Serialises to a plain JS object (maps as objects, not `Map`s).

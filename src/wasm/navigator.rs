@@ -2,27 +2,34 @@
 //! [`crate::w3c`]), state, step events, trajectory and drawing out.
 
 use super::renderer::draw_scene;
-use super::{nav_settings, to_js};
+use super::{options_json, settings_of, to_js};
 use super::learned_navigator;
-use crate::nav::{NavEvent, NavSettings, Navigate, Navigator as CoreNavigator};
+use crate::io::session::{SessionEvent, SessionHeader};
+use crate::live::{LiveNavigator, LiveSettings};
+use crate::nav::{Navigate, Navigator as CoreNavigator};
 use crate::sample::{AccelSample, GyroSample, MagSample, Sample};
-use crate::w3c::{Acceleration, DeviceMotion, DeviceOrientation, RotationRate};
+use crate::w3c::{Acceleration, DeviceMotion, DeviceOrientation, GenericReading, RotationRate};
 use nalgebra::Vector3;
 use wasm_bindgen::prelude::*;
 use web_sys::HtmlCanvasElement;
 
+/// Bytes a recording buffers between two `takeRecording()` calls (about 2,000 events, 30 s of
+/// `devicemotion` at 60 Hz: a page drains it every animation frame).
+const RECORD_BUFFER_BYTES: usize = 256 * 1024;
+
 impl Navigator {
-    fn from_settings(settings: NavSettings) -> Result<Navigator, JsError> {
-        let nav = CoreNavigator::new(&settings).map_err(|e| JsError::new(&format!("options: {e}")))?;
-        Ok(Navigator { nav, on_step: None })
+    fn wrap(nav: CoreNavigator, live: LiveSettings, options: serde_json::Value) -> Result<Navigator, JsError> {
+        let live = LiveNavigator::new(nav, live).map_err(|e| JsError::new(&format!("options: {e}")))?;
+        Ok(Navigator { live, on_step: None, options })
     }
 }
 
 /// Live navigation: push sensor samples as they arrive, read the state, draw the path.
 #[wasm_bindgen]
 pub struct Navigator {
-    nav: CoreNavigator,
+    live: LiveNavigator,
     on_step: Option<js_sys::Function>,
+    options: serde_json::Value,
 }
 
 impl Default for Navigator {
@@ -36,17 +43,23 @@ impl Navigator {
     /// A navigator with default settings (handheld), at the origin.
     #[wasm_bindgen(constructor)]
     pub fn new() -> Navigator {
-        Navigator { nav: CoreNavigator::default(), on_step: None }
+        let live = LiveNavigator::new(CoreNavigator::default(), LiveSettings::default()).expect("default live settings are valid");
+        Navigator { live, on_step: None, options: serde_json::Value::Null }
     }
 
     /// A navigator with options (all optional; unknown keys are an error):
-    /// `{ mode: "handheld" | "foot", method: "pdr" | "dl-velocity" | "dl-heading", stepLengthM:
-    /// 0.68, variant: "marg" | "imu", beta: 0.1, stepDetector: "thesis" | "windowed" }` (all but
-    /// `mode` for `handheld` only; a learned `method` needs its model: [`Self::with_model`]). Values are
-    /// checked by the core's settings rules; throws on invalid options, and nothing is created then.
+    /// `{ mode: "handheld" | "foot", method: "pdr" | "fused" | "dl-velocity" | "dl-heading",
+    /// stepLengthM: 0.68, variant: "marg" | "imu", beta: 0.1, stepDetector: "thesis" | "windowed",
+    /// accelSign: "spec" | "inverted" }` (`method` to `stepDetector` for `handheld` only; a learned
+    /// `method` needs its model: [`Self::with_model`]; `accelSign` is the platform's sign of
+    /// `accelerationIncludingGravity`, "inverted" on WebKit). Values are checked by the core's
+    /// settings rules; throws on invalid options, and nothing is created then.
     #[wasm_bindgen(js_name = withOptions)]
     pub fn with_options(options: JsValue) -> Result<Navigator, JsError> {
-        Self::from_settings(nav_settings(options)?)
+        let json = options_json(&options)?;
+        let (settings, live) = settings_of(&json)?;
+        let nav = CoreNavigator::new(&settings).map_err(|e| JsError::new(&format!("options: {e}")))?;
+        Self::wrap(nav, live, json)
     }
 
     /// A navigator running a learned method on a model: `weights` (the `.safetensors` file's
@@ -57,7 +70,9 @@ impl Navigator {
     /// (the message names the fault); nothing is created then, and the PDR methods are unaffected.
     #[wasm_bindgen(js_name = withModel)]
     pub fn with_model(options: JsValue, weights: &[u8], metadata: &str) -> Result<Navigator, JsError> {
-        Ok(Navigator { nav: learned_navigator(options, weights, metadata)?, on_step: None })
+        let json = options_json(&options)?;
+        let (_, live) = settings_of(&json)?;
+        Self::wrap(learned_navigator(options, weights, metadata)?, live, json)
     }
 
     /// Calls `callback(step)` on every detected step, with
@@ -68,17 +83,23 @@ impl Navigator {
         self.on_step = callback;
     }
 
-    fn push(&mut self, s: Sample) -> bool {
-        match self.nav.push(&s) {
-            Ok(Some(NavEvent::Step(step))) => {
-                if let Some(f) = &self.on_step {
-                    let _ = f.call1(&JsValue::NULL, &to_js(&step));
-                }
-                true
-            }
-            Ok(_) => true,
-            Err(_) => false,
+    fn notify(&self, step: Option<crate::nav::StepEvent>) {
+        if let (Some(step), Some(f)) = (step, &self.on_step) {
+            let _ = f.call1(&JsValue::NULL, &to_js(&step));
         }
+    }
+
+    fn push(&mut self, s: Sample) -> bool {
+        // Raw samples bypass the W3C conversion and are not recorded.
+        let out = self.live.push_sample(&s);
+        self.notify(out.step);
+        out.accepted
+    }
+
+    fn event(&mut self, e: SessionEvent) -> bool {
+        let out = self.live.event(&e);
+        self.notify(out.step);
+        out.accepted
     }
 
     /// Accelerometer sample (device frame, m/s², including gravity) at `t_s` seconds.
@@ -101,14 +122,15 @@ impl Navigator {
     }
 
     /// One W3C `devicemotion` event, its fields passed flat (`null`/`undefined` for missing ones):
-    /// `event.timeStamp` (ms); `accelerationIncludingGravity` x, y, z (device frame, m/s²);
-    /// `rotationRate` alpha, beta, gamma: deg/s about the device's **x, y, z** axes (the rates
-    /// browsers deliver and the specification defines; see [`crate::w3c`]).
+    /// `event.timeStamp` (ms); `accelerationIncludingGravity` x, y, z (device frame, m/s², the
+    /// platform's sign: see the `accelSign` option); `rotationRate` alpha, beta, gamma: deg/s
+    /// about the device's **x, y, z** axes (the rates browsers deliver and the specification
+    /// defines; see [`crate::w3c`]); `event.interval` (ms, recorded, informative).
     ///
     /// A part whose three values are all missing gives no sample (a phone without a gyroscope
-    /// navigates on the accelerometer alone); a missing value within a part rejects that sample
-    /// (counted in `state().rejected`). Returns true when the event carried at least one part
-    /// and every sample it gave was accepted.
+    /// navigates on the accelerometer alone, reported by `capabilities()`); a missing value
+    /// within a part rejects that sample (counted in `state().rejected`). Returns true when the
+    /// event carried at least one part and every sample it gave was accepted.
     #[wasm_bindgen(js_name = pushDeviceMotion)]
     #[allow(clippy::too_many_arguments)]
     pub fn push_device_motion(
@@ -120,24 +142,22 @@ impl Navigator {
         alpha_dps: Option<f64>,
         beta_dps: Option<f64>,
         gamma_dps: Option<f64>,
+        interval_ms: Option<f64>,
     ) -> bool {
-        let event = DeviceMotion {
+        self.event(SessionEvent::Motion(DeviceMotion {
             t_ms: t_ms.unwrap_or(f64::NAN),
             accel_including_gravity_mps2: Acceleration::from_components(ax, ay, az),
             rotation_rate_dps: RotationRate::from_components(alpha_dps, beta_dps, gamma_dps),
-            interval_ms: None,
-        };
-        let samples = event.to_samples();
-        // Every sample is pushed (and counted when rejected), whatever became of the other.
-        samples.samples().fold(!samples.parts().is_empty(), |ok, s| self.push(s) && ok)
+            interval_ms,
+        }))
     }
 
     /// One W3C `deviceorientation` / `deviceorientationabsolute` event: `event.timeStamp` (ms),
     /// `alpha`, `beta`, `gamma` (degrees, intrinsic Z-X'-Y'' from east-north-up), `absolute`, and
     /// optionally Safari's `webkitCompassHeading` (degrees clockwise from north), which then sets
-    /// the yaw. Feeds the method an orientation sample, used for the heading when its heading
-    /// source is the device's. Returns false when the event has no angles (nothing pushed) or
-    /// the sample was rejected.
+    /// the yaw. Feeds the method an orientation sample: without a magnetometer (a browser) it is
+    /// the attitude's heading reference. Returns false when the event has no angles (nothing
+    /// pushed) or the sample was rejected.
     #[wasm_bindgen(js_name = pushDeviceOrientation)]
     pub fn push_device_orientation(
         &mut self,
@@ -148,44 +168,116 @@ impl Navigator {
         absolute: Option<bool>,
         webkit_compass_heading_deg: Option<f64>,
     ) -> bool {
-        let event = DeviceOrientation {
+        self.event(SessionEvent::Orientation(DeviceOrientation {
             t_ms: t_ms.unwrap_or(f64::NAN),
             alpha_deg,
             beta_deg,
             gamma_deg,
             absolute: absolute.unwrap_or(false),
             webkit_compass_heading_deg,
-        };
-        event.to_sample().is_some_and(|s| self.push(Sample::Orientation(s)))
+        }))
+    }
+
+    /// A Generic Sensor API `Accelerometer` reading: `sensor.timestamp` (ms), x, y, z (m/s²,
+    /// including gravity, device frame).
+    #[wasm_bindgen(js_name = pushAccelerometer)]
+    pub fn push_accelerometer(&mut self, t_ms: f64, x: f64, y: f64, z: f64) -> bool {
+        self.event(SessionEvent::Generic(GenericReading::Accelerometer { t_ms, xyz: [x, y, z] }))
+    }
+
+    /// A Generic Sensor API `Gyroscope` reading: `sensor.timestamp` (ms), x, y, z (**rad/s**).
+    #[wasm_bindgen(js_name = pushGyroscope)]
+    pub fn push_gyroscope(&mut self, t_ms: f64, x: f64, y: f64, z: f64) -> bool {
+        self.event(SessionEvent::Generic(GenericReading::Gyroscope { t_ms, xyz: [x, y, z] }))
+    }
+
+    /// A Generic Sensor API `AbsoluteOrientationSensor` reading: `sensor.timestamp` (ms) and
+    /// `sensor.quaternion` x, y, z, w (device → east-north-up).
+    #[wasm_bindgen(js_name = pushAbsoluteOrientation)]
+    pub fn push_absolute_orientation(&mut self, t_ms: f64, x: f64, y: f64, z: f64, w: f64) -> bool {
+        self.event(SessionEvent::Generic(GenericReading::AbsoluteOrientation { t_ms, xyzw: [x, y, z, w] }))
+    }
+
+    /// A `visibilitychange`: `event.timeStamp` (ms) and `document.hidden`. Recorded; the
+    /// navigation needs nothing (no events come while hidden, and the pause is not integrated).
+    #[wasm_bindgen(js_name = pushVisibility)]
+    pub fn push_visibility(&mut self, t_ms: f64, hidden: bool) {
+        self.live.event(&SessionEvent::Visibility { t_ms, hidden });
+    }
+
+    /// What the browser delivers, as measured so far: `{ accelerometer, gyroscope, orientation:
+    /// "none" | "relative" | "absolute", accel_hz, gyro_hz, orientation_hz, events, gaps,
+    /// accel_sign, accel_sign_suggested, recorded, record_dropped }` (rates `null` until measured).
+    pub fn capabilities(&self) -> JsValue {
+        to_js(&self.live.capabilities())
+    }
+
+    /// The attitude, rotation device → east-north-up, as `{ w, x, y, z }`; `null` before the
+    /// filter has started (or for the foot-mounted method).
+    pub fn attitude(&self) -> JsValue {
+        #[derive(serde::Serialize)]
+        struct Q {
+            w: f64,
+            x: f64,
+            y: f64,
+            z: f64,
+        }
+        self.live.navigator().attitude().map_or(JsValue::NULL, |q| to_js(&Q { w: q.w, x: q.i, y: q.j, z: q.k }))
+    }
+
+    /// Starts recording every W3C event pushed from now on (the session format of
+    /// `inav`'s `io::session`, which `inav replay` and `replayLog` read back). `device` is a free
+    /// object stored in the header (user agent, screen, …; at most 64 KiB as JSON). Throws when
+    /// it does not serialise.
+    #[wasm_bindgen(js_name = startRecording)]
+    pub fn start_recording(&mut self, device: JsValue) -> Result<(), JsError> {
+        let device = options_json(&device)?;
+        let header = SessionHeader { device, options: self.options.clone(), ..Default::default() };
+        self.live.start_recording(header, RECORD_BUFFER_BYTES).map_err(|e| JsError::new(&e))
+    }
+
+    /// The recording's bytes since the last call (the first chunk starts with the header), or
+    /// `undefined` when not recording. Call it often (every animation frame): the buffer holds
+    /// about 30 s of events, and events beyond it are dropped and counted
+    /// (`capabilities().record_dropped`). The chunks concatenated are the file.
+    #[wasm_bindgen(js_name = takeRecording)]
+    pub fn take_recording(&mut self) -> Option<Vec<u8>> {
+        self.live.take_recording()
+    }
+
+    /// Stops recording; returns the last chunk (`undefined` when not recording).
+    #[wasm_bindgen(js_name = stopRecording)]
+    pub fn stop_recording(&mut self) -> Option<Vec<u8>> {
+        self.live.stop_recording()
     }
 
     /// `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected, last_step_length_m, motion_mode }`.
     pub fn state(&self) -> JsValue {
-        to_js(&self.nav.state())
+        to_js(&self.live.navigator().state())
     }
 
     /// Rejected samples by reason: `{ non_finite, time_backwards, duplicate_time, gap, magnitude, unpaired, overflow }`.
     pub fn rejections(&self) -> JsValue {
-        to_js(&self.nav.diagnostics().rejections)
+        to_js(&self.live.navigator().diagnostics().rejections)
     }
 
     /// Trajectory as `[t, x, y, t, x, y, ...]` (s, east m, north m).
     pub fn trajectory(&self) -> Vec<f64> {
-        self.nav.trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
+        self.live.navigator().trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
     }
 
     /// The position covariance `{ t_s, ee_m2, en_m2, nn_m2 }` (method `fused`), or `null` for a
     /// method without one.
     pub fn covariance(&self) -> JsValue {
-        self.nav.fused().map_or(JsValue::NULL, |f| to_js(&f.position_covariance()))
+        self.live.navigator().fused().map_or(JsValue::NULL, |f| to_js(&f.position_covariance()))
     }
 
     /// Draws the trajectory so far on `canvas`, scaled to fit (method `fused`: with the current
     /// 1σ position ellipse).
     pub fn draw(&self, canvas: &HtmlCanvasElement) -> Result<(), JsError> {
-        let pts: Vec<(f64, f64)> = self.nav.trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
-        let s = self.nav.state();
-        let cov = self.nav.fused().map(|f| {
+        let pts: Vec<(f64, f64)> = self.live.navigator().trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
+        let s = self.live.navigator().state();
+        let cov = self.live.navigator().fused().map(|f| {
             let c = f.position_covariance();
             (c.ee_m2, c.en_m2, c.nn_m2)
         });

@@ -50,6 +50,20 @@ pub struct ReplayArgs {
     /// the shipped one; its output decides the method.
     #[arg(long, value_name = "FILE.json")]
     model: Option<PathBuf>,
+    /// Replay only the samples from this log time on, s.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    from: Option<f64>,
+    /// Replay only the samples up to this log time, s.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    to: Option<f64>,
+    /// Which of the log's sensors to use: `all`, or `browser`: what a web page gets
+    /// (accelerometer, gyroscope and the device's orientation, e.g. a log's `AHRS` records, as
+    /// the heading reference; no magnetometer).
+    #[arg(long, value_enum, default_value_t = Sensors::All)]
+    sensors: Sensors,
+    /// With --json: add the trajectory as `"trajectory": [[t_s, x_m, y_m], …]`.
+    #[arg(long)]
+    trajectory: bool,
     /// `--stride`, `--stride-k`, `--body-height`, `--calibrate-distance`.
     #[command(flatten)]
     stride: ReplayStrideArgs,
@@ -63,6 +77,13 @@ enum MethodArg {
     DlVelocity,
     Fused,
     FusedDl,
+}
+
+/// `--sensors`.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Sensors {
+    All,
+    Browser,
 }
 
 /// `--mode`.
@@ -87,6 +108,26 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         }
         _ => return Err("give either a FILE or --synthetic".into()),
     };
+    if args.trajectory && !args.json {
+        return Err("--trajectory adds the trajectory to the JSON output: give --json too".into());
+    }
+    let mut rec = rec;
+    if let (Some(a), Some(b)) = (args.from, args.to) {
+        if !(a < b) {
+            return Err(format!("--from {a} must be before --to {b}"));
+        }
+    }
+    for (name, v) in [("--from", args.from), ("--to", args.to)] {
+        if v.is_some_and(|v| !v.is_finite()) {
+            return Err(format!("{name} must be a finite time in seconds"));
+        }
+    }
+    rec.samples.retain(|s| {
+        let t = s.t_s();
+        args.from.is_none_or(|a| t >= a)
+            && args.to.is_none_or(|b| t <= b)
+            && !(args.sensors == Sensors::Browser && matches!(s, inertial_nav::sample::Sample::Mag(_)))
+    });
     let settings = match args.mode {
         Mode::Foot => NavSettings::Foot(FootSettings::default()),
         Mode::Handheld => {
@@ -125,7 +166,12 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     let navigator = Navigator::with_model(&settings, model).map_err(|e| e.to_string())?;
     let replay = Replay::run_navigator(&rec, navigator, |_, _| {});
     let s = replay.summary();
-    if args.json {
+    if args.json && args.trajectory {
+        let mut v = serde_json::to_value(&s).map_err(|e| e.to_string())?;
+        let pts: Vec<[f64; 3]> = replay.navigator.trajectory().points().map(|p| [p.t_s, p.x_m, p.y_m]).collect();
+        v["trajectory"] = serde_json::to_value(pts).map_err(|e| e.to_string())?;
+        println!("{}", json(&v)?);
+    } else if args.json {
         println!("{}", json(&s)?);
     } else {
         println!("duration   {:.1} s", s.duration_s);
