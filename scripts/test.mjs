@@ -6,7 +6,7 @@
 //   3. node scripts/build.mjs                       pkg/ for the browser
 //   4. cargo build --release --bin inav             CLI used as the reference by the node and browser tests
 //   5. node --test tests/node/                      the package in Node (initSync), against the CLI
-//   6. node --test tests/browser/                   Playwright + the Chromium/Chrome that
+//   6. node --test tests/browser/                   Playwright (harness.mjs) + the Chromium/Chrome that
 //                                                   setup.mjs's findBrowser() finds
 import { run, isMain } from './util.mjs';
 import { build } from './build.mjs';
@@ -17,7 +17,9 @@ const steps = [
   ['build pkg/', () => build()],
   ['build CLI', () => run('cargo', ['build', '--release', '--bin', 'inav'])],
   ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],
-  ['browser tests', () => run(process.execPath, ['--test', 'tests/browser/'])],
+  // Two files at once: live.test.mjs mostly waits for real time (sensor emulation at the
+  // browser's pace) while browser.test.mjs computes.
+  ['browser tests', () => run(process.execPath, ['--test', '--test-concurrency=2', 'tests/browser/'])],
 ];
 
 export async function test() {

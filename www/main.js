@@ -1,6 +1,7 @@
 // Demo page for inertial-nav: replays the embedded synthetic walk on load,
-// replays dropped/selected sensor logs, and runs live navigation from the
-// phone's devicemotion events, with the navigation method picked in #method:
+// replays dropped/selected sensor logs and recorded sessions, and runs live
+// navigation from the phone's devicemotion and orientation events (or the
+// Generic Sensor API), recording them on request, with the navigation method picked in #method:
 // PDR, or a learned model whose two files (weights .safetensors, metadata
 // .json) are fetched once from /models/ (the package's own models/). All
 // navigation and drawing happens in Rust (pkg/inertial_nav.js, built by
@@ -13,7 +14,11 @@
 // window.inavMethod (the method selected in #method: 'pdr', 'fused', 'dl-velocity' or
 // 'dl-heading'; changing it resets inavDone and, unless live navigation runs,
 // replays the demo walk with that method).
-// URL parameter ?anim_s=N sets the replay animation length (0 = no animation).
+// window.inavCapabilities (what the live browser delivers: sensors, rates),
+// window.inavRecording (the Blob of the last recorded session).
+// URL parameters: ?anim_s=N sets the replay animation length (0 = no
+// animation); ?record starts recording with live navigation;
+// ?accel_sign=spec|inverted overrides the platform's acceleration sign guess.
 import init, * as inav from '/pkg/inertial_nav.js';
 
 const $ = (id) => document.getElementById(id);
@@ -30,6 +35,9 @@ const ui = {
   fileInput: $('log-file'),
   dropZone: $('drop-zone'),
   method: $('method'),
+  source: $('source'),
+  record: $('record'),
+  download: $('download'),
 };
 
 /** The methods of #method, as the page names them in its status line. */
@@ -158,14 +166,6 @@ function loadModel(method) {
 
 // ---------------------------------------------------------------- replay
 
-function stopLive() {
-  if (!live) return;
-  window.removeEventListener('devicemotion', onDeviceMotion);
-  live = null;
-  ui.startLive.textContent = 'Start live navigation';
-  ui.startLive.classList.remove('live');
-  ui.startLive.classList.add('primary');
-}
 
 /** Start a replay: stops live navigation and any running animation at once
  * (before the log or the model has loaded). Returns the generation that the
@@ -278,8 +278,34 @@ function num(v) {
   return v == null ? undefined : v;
 }
 
+/** WebKit (every browser on iOS and iPadOS) delivers accelerationIncludingGravity
+ * with the opposite sign to the specification and Chromium; the library flips it
+ * back when told (option accelSign). ?accel_sign=spec|inverted overrides the guess. */
+function platformAccelSign() {
+  const forced = params.get('accel_sign');
+  if (forced === 'spec' || forced === 'inverted') return forced;
+  const ua = navigator.userAgent || '';
+  const ios = /iPad|iPhone|iPod/.test(ua) || (/Macintosh/.test(ua) && navigator.maxTouchPoints > 1);
+  return ios ? 'inverted' : 'spec';
+}
+
+/** What the page records about the device in a session's header. */
+function deviceInfo() {
+  return {
+    user_agent: navigator.userAgent,
+    platform: navigator.userAgentData?.platform ?? navigator.platform ?? null,
+    language: navigator.language,
+    screen: { width: screen.width, height: screen.height, device_pixel_ratio: window.devicePixelRatio || 1,
+      orientation: screen.orientation?.type ?? null },
+    started: new Date().toISOString(),
+    time_origin_ms: performance.timeOrigin,
+  };
+}
+
 function onDeviceMotion(event) {
-  if (!live) return;
+  // A hidden page is not navigated: some browsers still deliver (stale or
+  // throttled) events in the background; the pause is a gap instead.
+  if (!live || document.hidden) return;
   const a = event.accelerationIncludingGravity;
   const r = event.rotationRate;
   live.events += 1;
@@ -287,7 +313,137 @@ function onDeviceMotion(event) {
     event.timeStamp,
     num(a?.x), num(a?.y), num(a?.z),
     num(r?.alpha), num(r?.beta), num(r?.gamma),
+    num(event.interval),
   );
+}
+
+function onDeviceOrientation(event) {
+  if (!live || document.hidden) return;
+  // With deviceorientationabsolute available, the plain event is relative in Chromium: skip it.
+  if (event.type === 'deviceorientation' && live.absoluteEvents) return;
+  live.events += 1;
+  live.nav.pushDeviceOrientation(
+    event.timeStamp, num(event.alpha), num(event.beta), num(event.gamma),
+    event.type === 'deviceorientationabsolute' ? true : Boolean(event.absolute),
+    num(event.webkitCompassHeading),
+  );
+}
+
+function onVisibility(event) {
+  if (live) live.nav.pushVisibility(event.timeStamp, document.hidden);
+}
+
+/** The Generic Sensor API sources (Chrome, Edge), started at `hz`; [] when the
+ * browser has none or refuses them. */
+function startGenericSensors(hz) {
+  const sensors = [];
+  const add = (Ctor, onReading) => {
+    if (typeof Ctor !== 'function') return;
+    try {
+      const s = new Ctor({ frequency: hz, referenceFrame: 'device' });
+      s.addEventListener('reading', () => {
+        if (live) {
+          live.events += 1;
+          onReading(s);
+        }
+      });
+      s.addEventListener('error', (e) => showError(`${Ctor.name}: ${e.error?.name ?? 'error'} ${e.error?.message ?? ''}`));
+      s.start();
+      sensors.push(s);
+    } catch (err) {
+      showError(`${Ctor.name}: ${errorMessage(err)}`);
+    }
+  };
+  add(window.Accelerometer, (s) => live.nav.pushAccelerometer(s.timestamp, s.x, s.y, s.z));
+  add(window.Gyroscope, (s) => live.nav.pushGyroscope(s.timestamp, s.x, s.y, s.z));
+  add(window.AbsoluteOrientationSensor, (s) => {
+    const q = s.quaternion;
+    if (q) live.nav.pushAbsoluteOrientation(s.timestamp, q[0], q[1], q[2], q[3]);
+  });
+  return sensors;
+}
+
+/** iOS 13+ asks for motion and orientation permission, both from the same click:
+ * both requests start before the first await. */
+async function requestSensorPermission() {
+  const asks = [window.DeviceMotionEvent, window.DeviceOrientationEvent]
+    .filter((E) => E && typeof E.requestPermission === 'function')
+    .map((E) => E.requestPermission());
+  const answers = await Promise.all(asks);
+  const refused = answers.find((a) => a !== 'granted');
+  if (refused) throw new Error(`Motion sensor permission: ${refused}`);
+}
+
+function stopLive() {
+  if (!live) return;
+  window.removeEventListener('devicemotion', onDeviceMotion);
+  window.removeEventListener('deviceorientation', onDeviceOrientation);
+  window.removeEventListener('deviceorientationabsolute', onDeviceOrientation);
+  document.removeEventListener('visibilitychange', onVisibility);
+  for (const s of live.generic) s.stop();
+  if (live.recording) stopRecording();
+  live = null;
+  ui.startLive.textContent = 'Start live navigation';
+  ui.startLive.classList.remove('live');
+  ui.startLive.classList.add('primary');
+  ui.record.disabled = true;
+}
+
+// ------------------------------------------------------------ recording
+
+/** Moves what the navigator recorded into the file being built: small chunks are
+ * gathered and folded into a Blob every MiB, so the page holds at most about a
+ * MiB of it in JavaScript however long the session. */
+function drainRecording(final = false) {
+  const rec = live?.recording;
+  if (!rec) return;
+  const chunk = final ? live.nav.stopRecording() : live.nav.takeRecording();
+  if (chunk && chunk.length) {
+    rec.pending.push(chunk);
+    rec.pendingBytes += chunk.length;
+    rec.bytes += chunk.length;
+  }
+  if (rec.pendingBytes >= (1 << 20) || final) {
+    rec.blobs.push(new Blob(rec.pending));
+    rec.pending = [];
+    rec.pendingBytes = 0;
+  }
+}
+
+function startRecording() {
+  if (!live || live.recording) return;
+  live.nav.startRecording(deviceInfo());
+  live.recording = { blobs: [], pending: [], pendingBytes: 0, bytes: 0, started: new Date() };
+  window.inavRecording = null;
+  ui.record.textContent = 'Stop recording';
+  ui.record.classList.add('live');
+  ui.download.hidden = true;
+}
+
+function stopRecording() {
+  const rec = live?.recording;
+  if (!rec) return;
+  drainRecording(true);
+  live.recording = null;
+  const blob = new Blob(rec.blobs, { type: 'text/plain' });
+  window.inavRecording = blob;
+  const stamp = rec.started.toISOString().replace(/[:]/g, '-').replace(/\..*$/, '');
+  if (ui.download.href) URL.revokeObjectURL(ui.download.href);
+  ui.download.href = URL.createObjectURL(blob);
+  ui.download.download = `inertial-nav-session-${stamp}.txt`;
+  ui.download.textContent = `Download the recording (${(blob.size / 1024).toFixed(0)} KiB)`;
+  ui.download.hidden = false;
+  ui.record.textContent = 'Record';
+  ui.record.classList.remove('live');
+}
+
+function ratesText(c) {
+  const hz = (v) => (v == null ? '–' : `${v.toFixed(0)} Hz`);
+  const parts = [`accelerometer ${c.accelerometer ? hz(c.accel_hz) : 'none'}`, `gyroscope ${c.gyroscope ? hz(c.gyro_hz) : 'none'}`,
+    `orientation ${c.orientation === 'none' ? 'none' : `${hz(c.orientation_hz)} (${c.orientation})`}`];
+  if (c.gaps) parts.push(`${c.gaps} pause${c.gaps > 1 ? 's' : ''}`);
+  if (c.accel_sign_suggested && c.accel_sign_suggested !== c.accel_sign) parts.push('acceleration sign looks inverted');
+  return parts.join(', ');
 }
 
 async function startLive() {
@@ -297,35 +453,37 @@ async function startLive() {
     return;
   }
   clearError();
-  // iOS 13+: motion events need an explicit permission, asked from a click.
-  const DME = window.DeviceMotionEvent;
-  if (DME && typeof DME.requestPermission === 'function') {
-    try {
-      const answer = await DME.requestPermission();
-      if (answer !== 'granted') {
-        showError(`Motion sensor permission: ${answer}`);
-        return;
-      }
-    } catch (err) {
-      showError(err);
-      return;
-    }
+  if (!window.isSecureContext) {
+    // Browsers hide the motion sensor interfaces from insecure pages.
+    showError('Motion sensors need a secure page: open it over https (or on localhost)');
+    setStatus('Live navigation needs a secure context');
+    return;
   }
-  if (!DME) {
-    showError('This browser has no DeviceMotionEvent: live navigation needs a phone');
+  if (!window.DeviceMotionEvent && !window.Accelerometer) {
+    showError('This browser has no motion sensor events: live navigation needs a phone');
+    return;
+  }
+  try {
+    await requestSensorPermission();
+  } catch (err) {
+    showError(err);
+    setStatus('Live navigation needs the motion sensors');
     return;
   }
 
   const method = selectedMethod();
+  const source = ui.source.value === 'generic' && window.Accelerometer ? 'generic' : 'events';
+  const accelSign = platformAccelSign();
   const gen = ++generation; // stops a running replay animation
   let nav;
   try {
     if (method !== 'pdr' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
     const model = await loadModel(method);
     if (gen !== generation) return; // another action started meanwhile
+    const options = { ...(methodOptions(method) ?? {}), accelSign };
     nav = model
-      ? inav.Navigator.withModel(undefined, model.weights, model.metadata)
-      : methodOptions(method) ? inav.Navigator.withOptions(methodOptions(method)) : new inav.Navigator();
+      ? inav.Navigator.withModel({ accelSign }, model.weights, model.metadata)
+      : inav.Navigator.withOptions(options);
   } catch (err) {
     if (gen !== generation) return;
     showError(err);
@@ -340,11 +498,20 @@ async function startLive() {
   lastNav = nav;
   window.inavLive = nav;
   window.inavSource = 'live';
-  live = { nav, events: 0, started: performance.now() };
-  window.addEventListener('devicemotion', onDeviceMotion);
+  live = { nav, events: 0, started: performance.now(), generic: [], recording: null,
+    absoluteEvents: 'ondeviceorientationabsolute' in window };
+  if (source === 'generic') {
+    live.generic = startGenericSensors(60);
+  } else {
+    window.addEventListener('devicemotion', onDeviceMotion);
+    window.addEventListener(live.absoluteEvents ? 'deviceorientationabsolute' : 'deviceorientation', onDeviceOrientation);
+  }
+  document.addEventListener('visibilitychange', onVisibility);
   ui.startLive.textContent = 'Stop live navigation';
   ui.startLive.classList.remove('primary');
   ui.startLive.classList.add('live');
+  ui.record.disabled = false;
+  if (params.has('record')) startRecording();
   setStatus(window.isSecureContext ? `Live (${METHOD_LABELS[method]}): walk with the phone held in front of you`
     : 'Live: this page is not a secure context (https), the browser may send no motion events');
 
@@ -355,14 +522,18 @@ async function startLive() {
   const frame = () => {
     if (gen !== generation) return;
     try {
+      drainRecording();
       redraw();
       const s = plain(nav.state());
       showState(s);
       if (live && live.nav === nav) {
+        const c = plain(nav.capabilities());
+        window.inavCapabilities = c;
         if (live.events === 0 && performance.now() - live.started > 3000) {
-          setStatus('Live: no motion events yet (no motion sensor, or permission blocked)');
+          setStatus(window.isSecureContext ? 'Live: no motion events yet (no motion sensor, or permission blocked)'
+            : 'Live: no motion events: this page is not a secure context (https)');
         } else if (live.events > 0) {
-          setStatus(`Live (${METHOD_LABELS[method]}): ${live.events} motion events${s.rejected ? `, ${s.rejected} rejected samples` : ''}`);
+          setStatus(`Live (${METHOD_LABELS[method]}${live.recording ? ', recording' : ''}): ${ratesText(c)}${s.rejected ? `, ${s.rejected} rejected samples` : ''}`);
         }
       }
     } catch (err) {
@@ -379,6 +550,7 @@ async function startLive() {
 function wire() {
   ui.startLive.addEventListener('click', () => startLive().catch(showError));
   ui.replayDemo.addEventListener('click', () => replayDemo());
+  ui.record.addEventListener('click', () => (live?.recording ? stopRecording() : startRecording()));
   ui.method.addEventListener('change', () => {
     const method = selectedMethod();
     window.inavMethod = method;
@@ -450,6 +622,9 @@ async function main() {
   ui.startLive.disabled = false;
   ui.replayDemo.disabled = false;
   ui.method.disabled = false;
+  const genericOffered = typeof window.Accelerometer === 'function';
+  ui.source.querySelector('option[value=generic]').disabled = !genericOffered;
+  if (!genericOffered) ui.source.value = 'events';
   window.inavMethod = selectedMethod();
   replayDemo();
 }

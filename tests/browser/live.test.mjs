@@ -1,0 +1,406 @@
+// The live path of the demo page as a phone drives it: the browser's own sensors, overridden
+// through the DevTools Protocol's sensor emulation (Emulation.setSensorOverrideEnabled /
+// setSensorOverrideReadings), so that Chromium itself fires devicemotion and
+// deviceorientationabsolute (and feeds the Generic Sensor API) from the readings.
+//
+// Chromium fires devicemotion only once accelerometer, linear acceleration and gyroscope all have
+// readings, at its own rate (every 16 ms), and rounds the values it hands to the page
+// (acceleration to 0.1 m/s², rotation rate to 0.1 °/s); the overrides must be on before the page
+// starts listening. The tests run concurrently (each in its own browser context): they are
+// mostly waiting for real time to pass.
+import { describe, it } from 'node:test';
+import assert from 'node:assert/strict';
+import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
+import path from 'node:path';
+import { gunzipSync } from 'node:zlib';
+import { repoRoot } from '../../scripts/util.mjs';
+import { useBrowser, env, cli, openPage, WALK_FN, IPIN_LOG, HAVE_SHARED, CI, MM, WAIT_MS } from './harness.mjs';
+
+useBrowser();
+
+const G = 9.81;
+const SENSORS = ['accelerometer', 'linear-acceleration', 'gyroscope', 'absolute-orientation'];
+
+/** Rotates vector v by unit quaternion q = [w, x, y, z]. */
+function rotate([w, x, y, z], [vx, vy, vz]) {
+  // t = 2 q_v × v; v' = v + w t + q_v × t
+  const tx = 2 * (y * vz - z * vy), ty = 2 * (z * vx - x * vz), tz = 2 * (x * vy - y * vx);
+  return [vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx)];
+}
+const conj = ([w, x, y, z]) => [w, -x, -y, -z];
+const mul = ([aw, ax, ay, az], [bw, bx, by, bz]) => [
+  aw * bw - ax * bx - ay * by - az * bz,
+  aw * bx + ax * bw + ay * bz - az * by,
+  aw * by - ax * bz + ay * bw + az * bx,
+  aw * bz + ax * by - ay * bx + az * bw,
+];
+
+/** Turns on the sensor overrides of `types` for `page` (before the page listens). */
+async function emulate(page, types = SENSORS) {
+  const cdp = await page.context().newCDPSession(page);
+  for (const type of types) await cdp.send('Emulation.setSensorOverrideEnabled', { enabled: true, type });
+  const set = (type, reading) => cdp.send('Emulation.setSensorOverrideReadings', { type, reading });
+  /** Sets the readings: accel (m/s², with gravity) and gyro (rad/s) as [x, y, z], q as [w, x, y, z]
+   * device → ENU; the linear acceleration is accel minus gravity in the device frame. */
+  const reading = async ({ accel, gyro, q }) => {
+    const sends = [];
+    if (accel) {
+      const xyz = { x: accel[0], y: accel[1], z: accel[2] };
+      sends.push(set('accelerometer', { xyz }));
+      const up = q ? rotate(conj(q), [0, 0, G]) : [0, 0, G];
+      sends.push(set('linear-acceleration', { xyz: { x: accel[0] - up[0], y: accel[1] - up[1], z: accel[2] - up[2] } }));
+    }
+    if (gyro) sends.push(set('gyroscope', { xyz: { x: gyro[0], y: gyro[1], z: gyro[2] } }));
+    if (q && types.includes('absolute-orientation')) sends.push(set('absolute-orientation', { quaternion: { w: q[0], x: q[1], y: q[2], z: q[3] } }));
+    await Promise.all(sends);
+  };
+  return { cdp, reading };
+}
+
+/** Starts live navigation in the page (with ?record, the session is recorded from the start). */
+async function startLive(page) {
+  await page.click('#start-live');
+  await page.waitForFunction(() => window.inavLive && window.inavSource === 'live', null, { timeout: WAIT_MS });
+}
+
+/** Stops live navigation (and so its recording: no event reaches the navigator after it) and
+ * returns the recording's text. */
+async function stopLive(page) {
+  await page.click('#start-live');
+  await page.waitForFunction(() => window.inavRecording instanceof Blob, null, { timeout: WAIT_MS });
+  return page.evaluate(() => window.inavRecording.text());
+}
+
+/** The live trajectory as [[t, x, y], …]. */
+async function liveTrajectory(page) {
+  const flat = await page.evaluate(() => Array.from(window.inavLive.trajectory()));
+  const pts = [];
+  for (let i = 0; i + 2 < flat.length; i += 3) pts.push([flat[i], flat[i + 1], flat[i + 2]]);
+  return pts;
+}
+
+/** Writes `text` to a temporary file and replays it with the CLI (JSON with the trajectory). */
+function replayText(text, name, ...args) {
+  const file = path.join(env.tmp, name);
+  writeFileSync(file, text);
+  return cli('replay', file, '--json', '--trajectory', ...args);
+}
+
+function assertSameTrajectory(live, ref, what) {
+  assert.equal(live.length, ref.length, `${what}: ${live.length} live points vs ${ref.length} replayed`);
+  let worst = 0;
+  for (let i = 0; i < live.length; i++) {
+    assert.ok(Math.abs(live[i][0] - ref[i][0]) < 1e-9, `${what}: point ${i} at t ${live[i][0]} vs ${ref[i][0]}`);
+    worst = Math.max(worst, Math.hypot(live[i][1] - ref[i][1], live[i][2] - ref[i][2]));
+  }
+  assert.ok(worst <= MM, `${what}: trajectories differ by ${worst} m (> 1 mm)`);
+  return worst;
+}
+
+/** ACCE, GYRO and AHRS records of a GetSensorData log between t0 and t1 (app time, s), in time order. */
+function ipinSegment(file, t0, t1) {
+  const out = [];
+  for (const line of gunzipSync(readFileSync(file)).toString('utf8').split('\n')) {
+    const f = line.split(';');
+    if (f[0] !== 'ACCE' && f[0] !== 'GYRO' && f[0] !== 'AHRS') continue;
+    const t = Number(f[1]);
+    if (!(t >= t0 && t <= t1)) continue;
+    if (f[0] === 'AHRS') {
+      const [x, y, z] = [Number(f[6]), Number(f[7]), Number(f[8])];
+      out.push({ t, kind: 'q', v: [Math.sqrt(Math.max(0, 1 - x * x - y * y - z * z)), x, y, z] });
+    } else {
+      out.push({ t, kind: f[0] === 'ACCE' ? 'accel' : 'gyro', v: [Number(f[3]), Number(f[4]), Number(f[5])] });
+    }
+  }
+  return out.sort((a, b) => a.t - b.t);
+}
+
+describe('live start-up', { concurrency: true, timeout: 120_000 }, () => {
+  it('a devicemotion event with a null rotationRate: steps on the accelerometer alone, the gyroscope reported missing', async () => {
+    const { page, errors, close } = await openPage('?anim_s=0');
+    try {
+      await startLive(page);
+      await page.evaluate(async (walkSrc) => {
+        const walk = eval(walkSrc); // eslint-disable-line no-eval
+        const t0 = performance.now();
+        while (performance.now() - t0 < 6000) {
+          const s = walk(performance.now() / 1000);
+          window.dispatchEvent(new DeviceMotionEvent('devicemotion', { accelerationIncludingGravity: { x: s.x, y: s.y, z: s.z }, rotationRate: null, interval: 10 }));
+          await new Promise((r) => setTimeout(r, 10));
+        }
+      }, WALK_FN);
+      const caps = await page.evaluate(() => window.inavLive.capabilities());
+      const state = await page.evaluate(() => window.inavLive.state());
+      assert.ok(caps.accelerometer && !caps.gyroscope, JSON.stringify(caps));
+      assert.ok(state.steps >= 6, `${state.steps} steps in 6 s at 1.8 steps/s`);
+      assert.equal(state.rejected, 0);
+      await page.waitForFunction(() => /gyroscope none/.test(document.getElementById('status').textContent), null, { timeout: 5000 });
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('permission denied (iOS): a clear message, nothing started', async () => {
+    const init = () => {
+      const deny = async () => 'denied';
+      window.DeviceMotionEvent.requestPermission = deny;
+      window.DeviceOrientationEvent.requestPermission = async () => 'granted';
+    };
+    const { page, errors, close } = await openPage('?anim_s=0', { init });
+    try {
+      await page.click('#start-live');
+      await page.waitForFunction(() => window.inavError, null, { timeout: WAIT_MS });
+      assert.match(await page.evaluate(() => window.inavError), /permission: denied/);
+      assert.equal(await page.evaluate(() => window.inavSource), 'synthetic');
+      assert.equal(await page.textContent('#start-live'), 'Start live navigation');
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('an insecure context (http on a host name): the page says why and starts nothing', async () => {
+    const { page, errors, close } = await openPage('?anim_s=0', { base: env.insecureUrl });
+    try {
+      assert.equal(await page.evaluate(() => window.isSecureContext), false);
+      await page.click('#start-live');
+      await page.waitForFunction(() => window.inavError, null, { timeout: WAIT_MS });
+      assert.match(await page.evaluate(() => window.inavError), /secure page/);
+      assert.equal(await page.evaluate(() => window.inavLive), null);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+});
+
+// One at a time, before the long tests: a turn is timed by the driver against the browser's clock.
+describe('rotations through the DevTools sensor emulation', { timeout: 120_000 }, () => {
+  for (const [axis, k] of [['x', 0], ['y', 1], ['z', 2]]) {
+    it(`a 90° turn about the device's ${axis} axis, fed as the gyroscope, turns the attitude 90° about ${axis}`, async () => {
+      // No orientation override here: the heading reference would otherwise explain the turn.
+      const { page, errors, close } = await openPage('?anim_s=0&record');
+      try {
+        const { reading } = await emulate(page, ['accelerometer', 'linear-acceleration', 'gyroscope']);
+        // Flat, face up; gravity's reaction in the device frame as the device turns by θ.
+        const up = (th) => [[0, Math.sin(th), Math.cos(th)], [-Math.sin(th), 0, Math.cos(th)], [0, 0, 1]][k].map((c) => c * G);
+        const rate = Math.PI / 2; // rad/s, for 1 s
+        await reading({ accel: up(0), gyro: [0, 0, 0] });
+        await startLive(page);
+        await page.waitForTimeout(1500);
+        const q0 = await page.evaluate(() => window.inavLive.attitude());
+        assert.ok(q0, 'no attitude after 1.5 s of events');
+        const gyro = [0, 0, 0];
+        gyro[k] = rate;
+        const w0 = performance.now();
+        for (let el = 0; el < 1; el = (performance.now() - w0) / 1000) {
+          await reading({ accel: up(rate * el), gyro });
+          await new Promise((r) => setTimeout(r, 4));
+        }
+        await reading({ accel: up(Math.PI / 2), gyro: [0, 0, 0] });
+        await page.waitForTimeout(600);
+        const text = await stopLive(page);
+        const q1 = await page.evaluate(() => window.inavLive.attitude());
+        // The turn as the page received it: Σ rate · dt over its devicemotion events (deg/s).
+        let expected = 0;
+        let prev = null;
+        for (const line of text.split('\n')) {
+          const f = line.split(',');
+          if (f[0] !== 'm') continue;
+          const t = Number(f[1]);
+          if (prev) expected += prev.r * (t - prev.t) / 1000;
+          prev = { t, r: Number(f[5 + k]) };
+        }
+        // Relative rotation in the device frame: Δ = q0⁻¹ · q1.
+        const d = mul(conj([q0.w, q0.x, q0.y, q0.z]), [q1.w, q1.x, q1.y, q1.z]);
+        const s = Math.hypot(d[1], d[2], d[3]);
+        const angle = (2 * Math.atan2(s, Math.abs(d[0])) * 180) / Math.PI;
+        const ax = [d[1], d[2], d[3]].map((c) => (c / s) * Math.sign(d[0] || 1));
+        const offAxis = (Math.acos(Math.min(1, Math.abs(ax[k]))) * 180) / Math.PI;
+        // Bounds: the received turn is 90° give or take the driver's timing (two event intervals
+        // at 90°/s: 3°); the attitude turns by what it received, within the quantisation and the
+        // filter's pull toward the (consistent) accelerometer: 2°, about the same axis within 3°.
+        // Swapped axes give an off-axis angle of 90°, a missing deg→rad factor 57 times the turn.
+        assert.ok(Math.abs(expected - 90) < 8, `the page received a ${expected.toFixed(1)}° turn`);
+        assert.ok(Math.abs(angle - expected) < 2, `attitude turned ${angle.toFixed(2)}° for ${expected.toFixed(2)}° received`);
+        assert.ok(ax[k] > 0 && offAxis < 3, `turn axis ${ax.map((c) => c.toFixed(3))} is ${offAxis.toFixed(1)}° off device ${axis}`);
+        assert.deepEqual(errors, []);
+      } finally {
+        await close();
+      }
+    });
+  }
+
+});
+
+describe('live sensors through the DevTools sensor emulation', { concurrency: true, timeout: 240_000 }, () => {
+  const T0 = 55; // s into the log: the walk has begun (first landmark at 61 s)
+  const T1 = 115;
+
+  it(`a recorded IPIN walk (${T1 - T0} s) fed as the browser's own sensors: the recording replays to the live path, which follows inav replay of the log`, {
+    skip: !HAVE_SHARED && !CI && `${IPIN_LOG} not found (fails instead when CI=true)`,
+  }, async () => {
+    assert.ok(HAVE_SHARED, `${IPIN_LOG} is missing`);
+    const seg = ipinSegment(IPIN_LOG, T0, T1);
+    assert.ok(seg.length > 1000, `${seg.length} records between ${T0} and ${T1} s`);
+    const { page, errors, close } = await openPage('?anim_s=0&record');
+    try {
+      const { reading } = await emulate(page);
+      const state = { accel: seg.find((r) => r.kind === 'accel').v, gyro: seg.find((r) => r.kind === 'gyro').v, q: seg.find((r) => r.kind === 'q').v };
+      await reading(state);
+      await startLive(page);
+      // Replay the log in real time: every ~10 ms the readings become the latest record of each
+      // sensor at the log time reached; Chromium samples them at its own pace (16 ms).
+      const wall0 = performance.now();
+      let i = 0;
+      while (i < seg.length) {
+        const tLog = T0 + (performance.now() - wall0) / 1000;
+        let changed = false;
+        while (i < seg.length && seg[i].t <= tLog) {
+          state[seg[i].kind] = seg[i].v;
+          i += 1;
+          changed = true;
+        }
+        if (changed) await reading(state);
+        await new Promise((r) => setTimeout(r, 10));
+      }
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      const text = await stopLive(page);
+      const caps = await page.evaluate(() => window.inavLive.capabilities());
+      const live = await liveTrajectory(page);
+      mkdirSync(path.join(repoRoot, 'out', 'browser'), { recursive: true });
+      await page.locator('#track').screenshot({ path: path.join(repoRoot, 'out', 'browser', 'live-ipin.png') });
+
+      // What the browser delivered: all three streams, at Chromium's ~60 Hz, absolute orientation.
+      assert.ok(caps.accelerometer && caps.gyroscope && caps.orientation === 'absolute', JSON.stringify(caps));
+      assert.ok(caps.accel_hz > 50 && caps.accel_hz < 70, `accelerometer at ${caps.accel_hz} Hz`);
+      assert.equal(caps.record_dropped, 0);
+      assert.match(text, /^inertial-nav-session 1\n\{/);
+
+      // 1. The recording, replayed by the CLI, is the live path (the same conversion, in order).
+      const rec = replayText(text, 'live-ipin-session.txt');
+      assertSameTrajectory(live, rec.trajectory, 'recording vs live');
+
+      // 2. The live path against the CLI on the original log, as a browser sees it (no
+      // magnetometer; the AHRS records are the heading reference). The page saw the walk
+      // resampled to its own 60 Hz clock and rounded, so its step times shift by up to one
+      // event interval and a step near the threshold may be counted or not. Bounds: steps within
+      // 5 % (+1), distance within 5 %, and the end within 5 % of the distance walked; from one
+      // shifted step time (a heading sampled ≤ 17 ms away) the path cannot drift further.
+      const ref = cli('replay', IPIN_LOG, '--from', String(T0), '--to', String(T1), '--sensors', 'browser', '--json');
+      const last = live[live.length - 1];
+      const liveSteps = live.length - 1;
+      assert.ok(ref.steps > 40, `reference: ${ref.steps} steps`);
+      assert.ok(Math.abs(liveSteps - ref.steps) <= 0.05 * ref.steps + 1, `steps: live ${liveSteps} vs log ${ref.steps}`);
+      const liveDist = live.slice(1).reduce((d, p, k) => d + Math.hypot(p[1] - live[k][1], p[2] - live[k][2]), 0);
+      assert.ok(Math.abs(liveDist - ref.distance_m) <= 0.05 * ref.distance_m, `distance: live ${liveDist} vs log ${ref.distance_m}`);
+      const endErr = Math.hypot(last[1] - ref.final_x_m, last[2] - ref.final_y_m);
+      assert.ok(endErr <= 0.05 * ref.distance_m, `end: live (${last[1]}, ${last[2]}) vs log (${ref.final_x_m}, ${ref.final_y_m}): ${endErr} m`);
+      console.log(`# live IPIN segment: ${liveSteps} steps (log ${ref.steps}), ${liveDist.toFixed(2)} m (log ${ref.distance_m.toFixed(2)}), end ${endErr.toFixed(2)} m from the log's; rates ${caps.accel_hz.toFixed(1)}/${caps.gyro_hz.toFixed(1)}/${caps.orientation_hz?.toFixed(1)} Hz`);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('a page hidden for 30 s: no events used, no jump in the path, the pause counted as a gap', async () => {
+    // Headless Chromium keeps every page visible (Page.setWebLifecycleState, a minimised window
+    // and a second tab in front all leave visibilityState "visible"), so the test hides the
+    // page the way the browser reports it: document.hidden and visibilityState turn, and a
+    // visibilitychange event fires. The sensors go on as they would on a phone in a pocket.
+    const { page, errors, close } = await openPage('?anim_s=0&record');
+    try {
+      const { reading } = await emulate(page, ['accelerometer', 'linear-acceleration', 'gyroscope']);
+      const walk = eval(WALK_FN); // eslint-disable-line no-eval
+      const feed = async (ms) => {
+        const w0 = performance.now();
+        while (performance.now() - w0 < ms) {
+          const s = walk(performance.now() / 1000);
+          await reading({ accel: [s.x, s.y, s.z], gyro: [s.alpha, s.beta, s.gamma].map((d) => (d * Math.PI) / 180) });
+          await new Promise((r) => setTimeout(r, 10));
+        }
+      };
+      await reading({ accel: [0, 5.6, 8.0], gyro: [0, 0, 0] });
+      await startLive(page);
+      await feed(6000);
+      const setHidden = (hidden) => page.evaluate((h) => {
+        Object.defineProperty(document, 'hidden', { configurable: true, get: () => h });
+        Object.defineProperty(document, 'visibilityState', { configurable: true, get: () => (h ? 'hidden' : 'visible') });
+        document.dispatchEvent(new Event('visibilitychange'));
+      }, hidden);
+      await setHidden(true);
+      const before = await page.evaluate(() => window.inavLive.state());
+      await feed(30_000);
+      const during = await page.evaluate(() => window.inavLive.state());
+      await setHidden(false);
+      await feed(6000);
+      const text = await stopLive(page);
+      const after = await page.evaluate(() => window.inavLive.state());
+      const caps = await page.evaluate(() => window.inavLive.capabilities());
+      const live = await liveTrajectory(page);
+
+      assert.ok(before.steps >= 5, `only ${before.steps} steps before hiding`);
+      assert.equal(during.steps, before.steps, 'steps were counted while hidden');
+      assert.ok(after.steps >= before.steps + 5, `walking did not resume: ${before.steps} → ${after.steps}`);
+      assert.equal(caps.gaps, 1, JSON.stringify(caps));
+      // No jump: every segment of the path is one step (≤ 1 m at the default 0.7 m step), and
+      // the step that spans the pause starts where the path stopped.
+      let longest = 0;
+      for (let i = 1; i < live.length; i++) longest = Math.max(longest, Math.hypot(live[i][1] - live[i - 1][1], live[i][2] - live[i - 1][2]));
+      assert.ok(longest <= 1.0, `a path segment of ${longest} m`);
+      assert.ok(!live.some(([t]) => t > before.t_s + 1 && t < before.t_s + 29), 'trajectory points inside the pause');
+      // The recording marks the pause and replays to the same path.
+      assert.match(text, /\nv,[0-9.]+,1\n/);
+      assert.match(text, /\nv,[0-9.]+,0\n/);
+      assertSameTrajectory(live, replayText(text, 'hidden-session.txt').trajectory, 'recording vs live (hidden)');
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('WebKit: the inverted accelerationIncludingGravity of iOS navigates as the specification sign does', async () => {
+    const IPHONE = 'Mozilla/5.0 (iPhone; CPU iPhone OS 17_5 like Mac OS X) AppleWebKit/605.1.15 (KHTML, like Gecko) Version/17.5 Mobile/15E148 Safari/604.1';
+    const run = async (userAgent, sign) => {
+      const { page, errors, close } = await openPage('?anim_s=0&record', { userAgent });
+      try {
+        const { reading } = await emulate(page, ['accelerometer', 'linear-acceleration', 'gyroscope']);
+        const walk = eval(WALK_FN); // eslint-disable-line no-eval
+        await reading({ accel: [0, 5.6 * sign, 8.0 * sign], gyro: [0, 0, 0] });
+        await startLive(page);
+        const w0 = performance.now();
+        while (performance.now() - w0 < 8000) {
+          const s = walk(performance.now() / 1000);
+          await reading({ accel: [s.x * sign, s.y * sign, s.z * sign], gyro: [s.alpha, s.beta, s.gamma].map((d) => (d * Math.PI) / 180) });
+          await new Promise((r) => setTimeout(r, 10));
+        }
+        const text = await stopLive(page);
+        const caps = await page.evaluate(() => window.inavLive.capabilities());
+        const state = await page.evaluate(() => window.inavLive.state());
+        const q = await page.evaluate(() => window.inavLive.attitude());
+        assert.deepEqual(errors, []);
+        return { caps, state, q, text };
+      } finally {
+        await close();
+      }
+    };
+    // WebKit as iOS delivers it: negated; the page recognises the platform from its user agent.
+    const ios = await run(IPHONE, -1);
+    assert.equal(ios.caps.accel_sign, 'inverted');
+    assert.equal(ios.caps.accel_sign_suggested, 'inverted');
+    assert.match(ios.text, /"accel_sign":"inverted"/);
+    // The phone is pitched up 35° with its screen up: the attitude's up axis in the device
+    // frame (the third row of device → ENU) has a positive z and y, as under the specification.
+    const { w, x, y, z } = ios.q;
+    const upInDevice = [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)];
+    assert.ok(upInDevice[2] > 0.6 && upInDevice[1] > 0.3, `device up ${upInDevice.map((c) => c.toFixed(2))}: the sign was not flipped`);
+    assert.ok(ios.state.steps >= 8, `${ios.state.steps} steps in 8 s`);
+    const chrome = await run(undefined, 1);
+    assert.equal(chrome.caps.accel_sign, 'spec');
+    assert.ok(Math.abs(chrome.state.steps - ios.state.steps) <= 2, `steps: iOS ${ios.state.steps}, Chromium ${chrome.state.steps}`);
+    // The recording keeps the sign: replayed, it is the live path.
+    assert.ok(replayText(ios.text, 'ios-session.txt').steps === ios.state.steps);
+  });
+});
+
