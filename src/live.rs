@@ -12,6 +12,8 @@
 //!   without a gyroscope navigates on its accelerometer alone; the step heading then stays put).
 //! * Recording ([`SessionWriter`]): the events as received, in bounded chunks that the page
 //!   drains into a file.
+//! * [`browser_view`]: a log as a browser would have delivered it (60 Hz, rounded, no
+//!   magnetometer), to replay logs as the live page runs.
 //! * Gaps: a page in the background gets no events; the first event after a pause longer than
 //!   [`LiveSettings::gap_s`] is counted as a gap ([`Capabilities::gaps`]). The methods themselves
 //!   do not integrate across it ([`crate::hygiene`]'s gyroscope gap rule; no step is detected
@@ -19,7 +21,7 @@
 
 use crate::io::session::{SessionEvent, SessionHeader, SessionWriter};
 use crate::nav::{NavEvent, Navigate, Navigator};
-use crate::sample::Sample;
+use crate::sample::{Recording, Sample};
 use crate::w3c::{AccelSign, GenericReading};
 use serde::Serialize;
 
@@ -227,7 +229,9 @@ impl LiveNavigator {
             }
         }
         let t = e.t_ms();
-        if t.is_finite() {
+        let samples = e.samples(self.settings.accel_sign);
+        // Only events that carry measurements time the stream (a visibility change does not).
+        if t.is_finite() && !samples.is_empty() {
             if let Some(t0) = self.last_event_ms {
                 if t - t0 > self.settings.gap_s * 1000.0 {
                     self.gaps += 1;
@@ -239,7 +243,6 @@ impl LiveNavigator {
         }
         self.events += 1;
         let gap_ms = self.settings.gap_s * 1000.0;
-        let samples = e.samples(self.settings.accel_sign);
         let mut out = EventOutcome { accepted: !samples.is_empty(), step: None };
         for s in samples.iter() {
             match &s {
@@ -300,6 +303,88 @@ impl LiveNavigator {
             record_dropped: self.record_dropped,
         }
     }
+}
+
+/// How a browser delivers motion, for replaying a log as a web page would have seen it.
+///
+/// Chromium samples its sensors' latest readings on its own clock (a `devicemotion` event every
+/// 16 ms) and rounds what it hands to the page: acceleration to 0.1 m/s², rotation rate to
+/// 0.1 °/s (measured through the DevTools sensor emulation; the W3C's privacy mitigation).
+/// There is no raw magnetometer; the device's orientation arrives as orientation events, when
+/// it changes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BrowserView {
+    /// Event rate, Hz. Default 60 (Chromium every 16 ms; iOS 60 Hz). Range (0, 1000].
+    pub rate_hz: f64,
+    /// Time of the first event after the log's first sample, s. Default 0. Range [0, 1/rate).
+    pub phase_s: f64,
+    /// Rounding of the acceleration, m/s² (0: none). Default 0.1.
+    pub accel_step_mps2: f64,
+    /// Rounding of the rotation rate, °/s (0: none). Default 0.1.
+    pub gyro_step_dps: f64,
+}
+
+impl Default for BrowserView {
+    fn default() -> Self {
+        Self { rate_hz: 60.0, phase_s: 0.0, accel_step_mps2: 0.1, gyro_step_dps: 0.1 }
+    }
+}
+
+fn round_to(v: f64, step: f64) -> f64 {
+    if step > 0.0 {
+        (v / step).round() * step
+    } else {
+        v
+    }
+}
+
+/// The recording as a browser would deliver it ([`BrowserView`]): accelerometer and gyroscope
+/// samples of the latest readings at every event time, rounded; the orientation (a log's `AHRS`
+/// records) at the event times when it changed; no magnetometer; landmarks as they are.
+/// Settings out of range give an empty recording of the same kind.
+pub fn browser_view(rec: &Recording, view: &BrowserView) -> Recording {
+    let mut out = Recording { samples: Vec::new(), kind: rec.kind, skipped_lines: rec.skipped_lines, truncated: rec.truncated.clone(), bad_lines: rec.bad_lines, first_bad_line: rec.first_bad_line.clone() };
+    let ok = view.rate_hz > 0.0 && view.rate_hz <= 1000.0 && view.phase_s >= 0.0 && view.phase_s * view.rate_hz < 1.0
+        && view.accel_step_mps2 >= 0.0 && view.gyro_step_dps >= 0.0;
+    let Some((t0, t1)) = rec.time_span_s() else { return out };
+    if !ok || !(t0.is_finite() && t1.is_finite()) {
+        return out;
+    }
+    let dt = 1.0 / view.rate_hz;
+    let (mut accel, mut gyro, mut orientation) = (None, None, None);
+    let mut orientation_new = false;
+    let mut i = 0;
+    let samples = &rec.samples;
+    for k in 0.. {
+        let t = t0 + view.phase_s + k as f64 * dt;
+        if t > t1 {
+            break;
+        }
+        while i < samples.len() && samples[i].t_s() <= t {
+            match &samples[i] {
+                Sample::Accel(a) => accel = Some(a.accel_mps2),
+                Sample::Gyro(g) => gyro = Some(g.gyro_rps),
+                Sample::Orientation(o) => {
+                    orientation = Some(o.device_to_enu);
+                    orientation_new = true;
+                }
+                Sample::Landmark(l) => out.samples.push(Sample::Landmark(*l)),
+                Sample::Mag(_) => {}
+            }
+            i += 1;
+        }
+        if let (Some(a), Some(g)) = (accel, gyro) {
+            let a = a.map(|v| round_to(v, view.accel_step_mps2));
+            let g = g.map(|v| round_to(v.to_degrees(), view.gyro_step_dps).to_radians());
+            out.samples.push(Sample::Accel(crate::sample::AccelSample { t_s: t, accel_mps2: a }));
+            out.samples.push(Sample::Gyro(crate::sample::GyroSample { t_s: t, gyro_rps: g }));
+        }
+        if let (Some(q), true) = (orientation, orientation_new) {
+            out.samples.push(Sample::Orientation(crate::sample::OrientationSample { t_s: t, device_to_enu: q }));
+            orientation_new = false;
+        }
+    }
+    out
 }
 
 /// A Generic Sensor API reading as an event (for callers that build them one by one).
@@ -402,6 +487,9 @@ mod tests {
             nav.event(e);
         }
         let before = nav.navigator().state();
+        let t_hide = events[half - 1].t_ms() + 5.0;
+        nav.event(&SessionEvent::Visibility { t_ms: t_hide, hidden: true });
+        nav.event(&SessionEvent::Visibility { t_ms: t_hide + 30_000.0, hidden: false });
         // 30 s without events (a hidden page), then the walk goes on, shifted in time.
         for e in &events[half..] {
             let mut e = *e;
@@ -418,6 +506,26 @@ mod tests {
         // Across the pause at most the step in progress completes: no jump.
         let moved = (after.x_m - before.x_m).hypot(after.y_m - before.y_m);
         assert!(after.steps <= before.steps + 1 && moved <= 1.0, "{} steps, {moved} m", after.steps - before.steps);
+    }
+
+    #[test]
+    fn the_browser_view_resamples_rounds_and_drops_the_magnetometer() {
+        let walk = crate::synthetic::default_walk();
+        let v = browser_view(&walk.recording, &BrowserView::default());
+        let (t0, t1) = walk.recording.time_span_s().unwrap();
+        let accel: Vec<_> = v.samples.iter().filter_map(|s| if let Sample::Accel(a) = s { Some(*a) } else { None }).collect();
+        let n = ((t1 - t0) * 60.0) as usize;
+        assert!(accel.len() + 1 >= n && accel.len() <= n + 1, "{} events for {n}", accel.len());
+        assert!(accel.windows(2).all(|w| (w[1].t_s - w[0].t_s - 1.0 / 60.0).abs() < 1e-9));
+        assert!(accel.iter().all(|a| a.accel_mps2.iter().all(|x| ((x * 10.0).round() - x * 10.0).abs() < 1e-9)));
+        assert!(!v.samples.iter().any(|s| matches!(s, Sample::Mag(_))));
+        assert_eq!(v.landmarks().len(), walk.recording.landmarks().len());
+        // The walk still navigates: steps within 5 % of the full-rate replay's.
+        let a = Replay::run(&walk.recording, &NavSettings::default()).unwrap().summary().steps as f64;
+        let b = Replay::run(&v, &NavSettings::default()).unwrap().summary().steps as f64;
+        assert!((a - b).abs() <= 0.05 * a, "{a} vs {b}");
+        let bad = BrowserView { rate_hz: 0.0, ..Default::default() };
+        assert!(browser_view(&walk.recording, &bad).samples.is_empty());
     }
 
     #[test]

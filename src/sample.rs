@@ -220,3 +220,14 @@ impl Recording {
         Some((self.samples.first()?.t_s(), self.samples.last()?.t_s()))
     }
 }
+
+/// Heading of the device's forward direction in ENU, rad, counter-clockwise from east.
+///
+/// The forward direction is the horizontal part of `y − z` (device frame): for a phone held flat
+/// or in the texting pose, that is where the top of the screen points; for a phone held upright
+/// facing the user, it is where the back of the phone points. Both are the walking direction,
+/// and their sum stays well defined in every pose in between.
+pub fn forward_heading_rad(device_to_enu: &UnitQuaternion<f64>) -> f64 {
+    let f = device_to_enu * nalgebra::Vector3::new(0.0, 1.0, -1.0);
+    f.y.atan2(f.x)
+}

@@ -30,7 +30,7 @@
 //! component is passed on with NaN in its place, so that the navigation layer rejects and counts
 //! the sample instead of it vanishing silently.
 
-use crate::attitude::madgwick::forward_heading_rad;
+use crate::sample::forward_heading_rad;
 use crate::sample::{AccelSample, GyroSample, OrientationSample, Sample};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;

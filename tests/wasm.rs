@@ -78,12 +78,13 @@ fn navigator_takes_device_orientation_events() {
 #[wasm_bindgen_test]
 fn navigator_options_are_checked() {
     use inertial_nav::wasm::Navigator;
-    use wasm_bindgen::JsValue;
     let opts = |json: &str| js_sys::JSON::parse(json).unwrap();
-    assert!(Navigator::with_options(JsValue::UNDEFINED).is_ok());
-    assert!(Navigator::with_options(opts(r#"{"stepLengthM": 0.65, "variant": "imu", "stepDetector": "windowed"}"#)).is_ok());
-    for bad in [r#"{"stepLengthM": -1}"#, r#"{"variant": "x"}"#, r#"{"typo": 1}"#, r#"{"beta": "fast"}"#, "42"] {
-        assert!(Navigator::with_options(opts(bad)).is_err(), "{bad}");
+    assert!(Navigator::with_options(None).is_ok());
+    assert!(Navigator::with_options(Some(opts(r#"{"step_length_m": 0.65, "variant": "imu", "step_detector": "windowed", "accel_sign": "inverted"}"#))).is_ok());
+    // The camelCase names of earlier versions stay accepted.
+    assert!(Navigator::with_options(Some(opts(r#"{"stepLengthM": 0.65, "stepDetector": "windowed", "accelSign": "spec"}"#))).is_ok());
+    for bad in [r#"{"step_length_m": -1}"#, r#"{"accel_sign": "upside-down"}"#, r#"{"variant": "x"}"#, r#"{"typo": 1}"#, r#"{"beta": "fast"}"#, "42"] {
+        assert!(Navigator::with_options(Some(opts(bad))).is_err(), "{bad}");
     }
 }
 
@@ -91,7 +92,7 @@ fn navigator_options_are_checked() {
 fn navigator_foot_mode_goes_through_the_same_contract() {
     use inertial_nav::wasm::Navigator;
     let opts = |json: &str| js_sys::JSON::parse(json).unwrap();
-    let mut nav = Navigator::with_options(opts(r#"{"mode": "foot"}"#)).unwrap();
+    let mut nav = Navigator::with_options(Some(opts(r#"{"mode": "foot"}"#))).unwrap();
     let walk = inertial_nav::foot::synthetic::foot_walk(&Default::default());
     for s in &walk.recording.samples {
         match s {
@@ -105,8 +106,8 @@ fn navigator_foot_mode_goes_through_the_same_contract() {
         }
     }
     assert_eq!(field(&nav.state(), "steps"), 13.0, "12 strides and the initial stance");
-    for bad in [r#"{"mode": "foot", "stepLengthM": 0.7}"#, r#"{"mode": "bicycle"}"#] {
-        assert!(Navigator::with_options(opts(bad)).is_err(), "{bad}");
+    for bad in [r#"{"mode": "foot", "step_length_m": 0.7}"#, r#"{"mode": "bicycle"}"#] {
+        assert!(Navigator::with_options(Some(opts(bad))).is_err(), "{bad}");
     }
 }
 
@@ -134,12 +135,12 @@ fn shipped_models_load_in_wasm() {
 fn dl_velocity_runs_in_wasm() {
     use inertial_nav::wasm::{replay_synthetic, Navigator};
     let (w, m) = (MODELS[1].1, MODELS[1].2);
-    let r = replay_synthetic(wasm_bindgen::JsValue::UNDEFINED, Some(w.to_vec()), Some(m.to_string())).ok().expect("dl-velocity replays");
+    let r = replay_synthetic(None, Some(w.to_vec()), Some(m.to_string())).ok().expect("dl-velocity replays");
     let s = r.summary();
     assert!(field(&s, "distance_m") > 10.0, "it moves");
     assert!(Navigator::with_model(wasm_bindgen::JsValue::UNDEFINED, &w[..w.len() / 2], m).is_err());
     assert!(Navigator::with_model(wasm_bindgen::JsValue::UNDEFINED, w, "{}").is_err());
-    assert!(replay_synthetic(wasm_bindgen::JsValue::UNDEFINED, None, None).is_ok(), "PDR unaffected");
+    assert!(replay_synthetic(None, None, None).is_ok(), "PDR unaffected");
 }
 
 #[wasm_bindgen_test]
@@ -155,15 +156,15 @@ fn model_glue_throws_on_a_truncated_file() {
 fn fused_runs_in_wasm() {
     use inertial_nav::wasm::replay_synthetic;
     let opts = || js_sys::JSON::parse(r#"{"method": "fused"}"#).unwrap();
-    let plain = replay_synthetic(opts(), None, None).ok().expect("fused replays");
-    let pdr = replay_synthetic(wasm_bindgen::JsValue::UNDEFINED, None, None).ok().expect("pdr replays");
+    let plain = replay_synthetic(Some(opts()), None, None).ok().expect("fused replays");
+    let pdr = replay_synthetic(None, None, None).ok().expect("pdr replays");
     // Same steps and step lengths until a model measures the scale.
     assert!((field(&plain.summary(), "distance_m") - field(&pdr.summary(), "distance_m")).abs() < 1e-6);
     let (w, m) = (MODELS[1].1, MODELS[1].2);
-    let with_model = replay_synthetic(opts(), Some(w.to_vec()), Some(m.to_string())).ok().expect("fused with dl-velocity replays");
+    let with_model = replay_synthetic(Some(opts()), Some(w.to_vec()), Some(m.to_string())).ok().expect("fused with dl-velocity replays");
     assert!(field(&with_model.summary(), "distance_m") > 10.0);
     // The live navigator reports its covariance (null for a method without one).
-    let nav = inertial_nav::wasm::Navigator::with_options(opts()).ok().expect("fused navigator");
+    let nav = inertial_nav::wasm::Navigator::with_options(Some(opts())).ok().expect("fused navigator");
     assert!(!nav.covariance().is_null());
     assert_eq!(field(&nav.covariance(), "ee_m2"), 0.0);
     assert!(inertial_nav::wasm::Navigator::new().covariance().is_null());

@@ -280,7 +280,7 @@ function num(v) {
 
 /** WebKit (every browser on iOS and iPadOS) delivers accelerationIncludingGravity
  * with the opposite sign to the specification and Chromium; the library flips it
- * back when told (option accelSign). ?accel_sign=spec|inverted overrides the guess. */
+ * back when told (option accel_sign). ?accel_sign=spec|inverted overrides the guess. */
 function platformAccelSign() {
   const forced = params.get('accel_sign');
   if (forced === 'spec' || forced === 'inverted') return forced;
@@ -480,9 +480,9 @@ async function startLive() {
     if (method !== 'pdr' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
     const model = await loadModel(method);
     if (gen !== generation) return; // another action started meanwhile
-    const options = { ...(methodOptions(method) ?? {}), accelSign };
+    const options = { ...(methodOptions(method) ?? {}), accel_sign: accelSign };
     nav = model
-      ? inav.Navigator.withModel({ accelSign }, model.weights, model.metadata)
+      ? inav.Navigator.withModel({ accel_sign: accelSign }, model.weights, model.metadata)
       : inav.Navigator.withOptions(options);
   } catch (err) {
     if (gen !== generation) return;

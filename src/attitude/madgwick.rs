@@ -297,16 +297,7 @@ fn unit_quaternion(q: &Quaternion<f64>) -> Option<Quaternion<f64>> {
     Some(q / q.norm())
 }
 
-/// Heading of the device's forward direction in ENU, rad, counter-clockwise from east.
-///
-/// The forward direction is the horizontal part of `y − z` (device frame): for a phone held flat
-/// or in the texting pose, that is where the top of the screen points; for a phone held upright
-/// facing the user, it is where the back of the phone points. Both are the walking direction,
-/// and their sum stays well defined in every pose in between.
-pub fn forward_heading_rad(device_to_enu: &UnitQuaternion<f64>) -> f64 {
-    let f = device_to_enu * Vector3::new(0.0, 1.0, -1.0);
-    f.y.atan2(f.x)
-}
+pub use crate::sample::forward_heading_rad;
 
 /// Attitude (device → NWU) from one accelerometer and optional magnetometer sample.
 pub fn attitude_from_sensors(accel_mps2: &Vector3<f64>, mag_ut: Option<&Vector3<f64>>) -> Option<UnitQuaternion<f64>> {

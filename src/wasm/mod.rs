@@ -12,6 +12,7 @@ mod model;
 mod navigator;
 mod renderer;
 mod replay;
+mod types;
 
 pub use model::Model;
 pub use navigator::Navigator;
@@ -42,20 +43,24 @@ enum Mode {
     Foot,
 }
 
-/// The JavaScript options object: camelCase names for the core's settings. Unknown keys are an
+/// The JavaScript options object: the core's settings under snake_case names, as every data
+/// field of the API (the camelCase names of earlier versions are accepted as aliases). Unknown keys are an
 /// error; ranges are the core's ([`NavSettings::validate`]), so a value is accepted or refused
 /// here exactly as on the command line.
 #[derive(serde::Deserialize, Default)]
-#[serde(rename_all = "camelCase", deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
 struct Options {
     mode: Option<Mode>,
     method: Option<MethodName>,
+    #[serde(alias = "stepLengthM")]
     step_length_m: Option<f64>,
     variant: Option<Variant>,
     beta: Option<f64>,
+    #[serde(alias = "stepDetector")]
     step_detector: Option<Detector>,
     /// Live sessions only: the sign of `accelerationIncludingGravity` ("spec" or "inverted";
     /// WebKit's is inverted).
+    #[serde(alias = "accelSign")]
     accel_sign: Option<crate::w3c::AccelSign>,
 }
 
@@ -105,7 +110,7 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
     let live = crate::live::LiveSettings { accel_sign: o.accel_sign.unwrap_or_default(), ..Default::default() };
     let settings = match o.mode.unwrap_or_default() {
         Mode::Foot => {
-            let handheld_only = [("method", o.method.is_some()), ("stepLengthM", o.step_length_m.is_some()), ("variant", o.variant.is_some()), ("beta", o.beta.is_some()), ("stepDetector", o.step_detector.is_some())];
+            let handheld_only = [("method", o.method.is_some()), ("step_length_m", o.step_length_m.is_some()), ("variant", o.variant.is_some()), ("beta", o.beta.is_some()), ("step_detector", o.step_detector.is_some())];
             if let Some((name, _)) = handheld_only.iter().find(|(_, given)| *given) {
                 return Err(JsError::new(&format!("options: {name} applies to mode 'handheld', not 'foot'")));
             }

@@ -47,16 +47,16 @@ impl Navigator {
         Navigator { live, on_step: None, options: serde_json::Value::Null }
     }
 
-    /// A navigator with options (all optional; unknown keys are an error):
+    /// A navigator with options (`NavOptions`, all optional; unknown keys are an error):
     /// `{ mode: "handheld" | "foot", method: "pdr" | "fused" | "dl-velocity" | "dl-heading",
-    /// stepLengthM: 0.68, variant: "marg" | "imu", beta: 0.1, stepDetector: "thesis" | "windowed",
-    /// accelSign: "spec" | "inverted" }` (`method` to `stepDetector` for `handheld` only; a learned
-    /// `method` needs its model: [`Self::with_model`]; `accelSign` is the platform's sign of
-    /// `accelerationIncludingGravity`, "inverted" on WebKit). Values are checked by the core's
+    /// step_length_m: 0.68, variant: "marg" | "imu", beta: 0.1, step_detector: "thesis" |
+    /// "windowed", accel_sign: "spec" | "inverted" }` (`method` to `step_detector` for `handheld`
+    /// only; a learned `method` needs its model: [`Self::with_model`]; `accel_sign` is the
+    /// platform's sign of `accelerationIncludingGravity`, "inverted" on WebKit). Values are checked by the core's
     /// settings rules; throws on invalid options, and nothing is created then.
     #[wasm_bindgen(js_name = withOptions)]
-    pub fn with_options(options: JsValue) -> Result<Navigator, JsError> {
-        let json = options_json(&options)?;
+    pub fn with_options(#[wasm_bindgen(unchecked_optional_param_type = "NavOptions")] options: Option<JsValue>) -> Result<Navigator, JsError> {
+        let json = options_json(&options.unwrap_or(JsValue::UNDEFINED))?;
         let (settings, live) = settings_of(&json)?;
         let nav = CoreNavigator::new(&settings).map_err(|e| JsError::new(&format!("options: {e}")))?;
         Self::wrap(nav, live, json)
@@ -69,7 +69,7 @@ impl Navigator {
     /// `dl-heading`) and must agree with it. Throws on a truncated, corrupted or mismatched model
     /// (the message names the fault); nothing is created then, and the PDR methods are unaffected.
     #[wasm_bindgen(js_name = withModel)]
-    pub fn with_model(options: JsValue, weights: &[u8], metadata: &str) -> Result<Navigator, JsError> {
+    pub fn with_model(#[wasm_bindgen(unchecked_param_type = "NavOptions | undefined")] options: JsValue, weights: &[u8], metadata: &str) -> Result<Navigator, JsError> {
         let json = options_json(&options)?;
         let (_, live) = settings_of(&json)?;
         Self::wrap(learned_navigator(options, weights, metadata)?, live, json)
@@ -79,7 +79,7 @@ impl Navigator {
     /// `{ t_s, index, length_m, heading_rad, x_m, y_m }`; `null` removes it. An exception thrown
     /// by the callback is caught and does not reach the pipeline.
     #[wasm_bindgen(js_name = onStep)]
-    pub fn on_step(&mut self, callback: Option<js_sys::Function>) {
+    pub fn on_step(&mut self, #[wasm_bindgen(unchecked_param_type = "((step: StepEvent) => void) | null | undefined")] callback: Option<js_sys::Function>) {
         self.on_step = callback;
     }
 
@@ -208,12 +208,14 @@ impl Navigator {
     /// What the browser delivers, as measured so far: `{ accelerometer, gyroscope, orientation:
     /// "none" | "relative" | "absolute", accel_hz, gyro_hz, orientation_hz, events, gaps,
     /// accel_sign, accel_sign_suggested, recorded, record_dropped }` (rates `null` until measured).
+    #[wasm_bindgen(unchecked_return_type = "Capabilities")]
     pub fn capabilities(&self) -> JsValue {
         to_js(&self.live.capabilities())
     }
 
     /// The attitude, rotation device → east-north-up, as `{ w, x, y, z }`; `null` before the
     /// filter has started (or for the foot-mounted method).
+    #[wasm_bindgen(unchecked_return_type = "Attitude | null")]
     pub fn attitude(&self) -> JsValue {
         #[derive(serde::Serialize)]
         struct Q {
@@ -230,8 +232,8 @@ impl Navigator {
     /// object stored in the header (user agent, screen, …; at most 64 KiB as JSON). Throws when
     /// it does not serialise.
     #[wasm_bindgen(js_name = startRecording)]
-    pub fn start_recording(&mut self, device: JsValue) -> Result<(), JsError> {
-        let device = options_json(&device)?;
+    pub fn start_recording(&mut self, #[wasm_bindgen(unchecked_optional_param_type = "DeviceInfo")] device: Option<JsValue>) -> Result<(), JsError> {
+        let device = options_json(&device.unwrap_or(JsValue::UNDEFINED))?;
         let header = SessionHeader { device, options: self.options.clone(), ..Default::default() };
         self.live.start_recording(header, RECORD_BUFFER_BYTES).map_err(|e| JsError::new(&e))
     }
@@ -252,11 +254,13 @@ impl Navigator {
     }
 
     /// `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected, last_step_length_m, motion_mode }`.
+    #[wasm_bindgen(unchecked_return_type = "NavState")]
     pub fn state(&self) -> JsValue {
         to_js(&self.live.navigator().state())
     }
 
     /// Rejected samples by reason: `{ non_finite, time_backwards, duplicate_time, gap, magnitude, unpaired, overflow }`.
+    #[wasm_bindgen(unchecked_return_type = "Rejections")]
     pub fn rejections(&self) -> JsValue {
         to_js(&self.live.navigator().diagnostics().rejections)
     }
@@ -268,6 +272,7 @@ impl Navigator {
 
     /// The position covariance `{ t_s, ee_m2, en_m2, nn_m2 }` (method `fused`), or `null` for a
     /// method without one.
+    #[wasm_bindgen(unchecked_return_type = "PositionCovariance | null")]
     pub fn covariance(&self) -> JsValue {
         self.live.navigator().fused().map_or(JsValue::NULL, |f| to_js(&f.position_covariance()))
     }

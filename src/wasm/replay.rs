@@ -38,6 +38,7 @@ impl Replay {
     /// `{ duration_s, start_t_s, end_t_s, steps, distance_m, final_x_m, final_y_m, final_heading_deg, rejected, landmarks, truncated }`
     /// (`truncated`: null, or where a log that ends badly stopped, e.g. "the file stops at line 9306
     /// (truncated or corrupt gzip stream …); the 9305 lines before it were read").
+    #[wasm_bindgen(unchecked_return_type = "ReplaySummary")]
     pub fn summary(&self) -> JsValue {
         #[derive(serde::Serialize)]
         struct Summary {
@@ -51,6 +52,7 @@ impl Replay {
 
     /// State at time `t_s`: `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected }`.
     #[wasm_bindgen(js_name = stateAt)]
+    #[wasm_bindgen(unchecked_return_type = "NavState")]
     pub fn state_at(&self, t_s: f64) -> JsValue {
         to_js(&self.replay.state_at(t_s))
     }
@@ -72,18 +74,23 @@ impl Replay {
 /// defaults), or with a learned model when `weights` and `metadata` are given (as
 /// `Navigator.withModel`).
 #[wasm_bindgen(js_name = replaySynthetic)]
-pub fn replay_synthetic(options: JsValue, weights: Option<Vec<u8>>, metadata: Option<String>) -> Result<Replay, JsError> {
-    let nav = navigator_for(options, weights, metadata)?;
+pub fn replay_synthetic(#[wasm_bindgen(unchecked_optional_param_type = "NavOptions")] options: Option<JsValue>, #[wasm_bindgen(unchecked_optional_param_type = "Uint8Array")] weights: Option<Vec<u8>>, #[wasm_bindgen(unchecked_optional_param_type = "string")] metadata: Option<String>) -> Result<Replay, JsError> {
+    let nav = navigator_for(options.unwrap_or(JsValue::UNDEFINED), weights, metadata)?;
     Replay::new(&crate::synthetic::default_walk().recording, nav)
 }
 
-/// Reads a log (GetSensorData text or gzip, x-io CSV) and replays it with `options` (as
+/// Reads a log (any kind `inav` reads, gzip or plain: GetSensorData, x-io CSV, a recorded
+/// session, …; `name`, the file's name, is informative: the kind comes from the contents) and
+/// replays it with `options` (as
 /// `Navigator.withOptions`; omitted: the defaults), or with a learned model when `weights` and
 /// `metadata` are given. Throws `Error("line N: …")` on malformed input, `Error("options: …")`
 /// on invalid options and `Error("weights …")`/`Error("model metadata: …")` on a bad model.
 #[wasm_bindgen(js_name = replayLog)]
-pub fn replay_log(bytes: &[u8], _name: &str, options: JsValue, weights: Option<Vec<u8>>, metadata: Option<String>) -> Result<Replay, JsError> {
-    let nav = navigator_for(options, weights, metadata)?;
+pub fn replay_log(
+    bytes: &[u8],
+    name: &str, #[wasm_bindgen(unchecked_optional_param_type = "NavOptions")] options: Option<JsValue>, #[wasm_bindgen(unchecked_optional_param_type = "Uint8Array")] weights: Option<Vec<u8>>, #[wasm_bindgen(unchecked_optional_param_type = "string")] metadata: Option<String>) -> Result<Replay, JsError> {
+    let _ = name;
+    let nav = navigator_for(options.unwrap_or(JsValue::UNDEFINED), weights, metadata)?;
     let rec = read_log(bytes, &ReaderSettings::default()).map_err(|e| JsError::new(&e.to_string()))?;
     Replay::new(&rec, nav)
 }

@@ -282,12 +282,13 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       const rec = replayText(text, 'live-ipin-session.txt');
       assertSameTrajectory(live, rec.trajectory, 'recording vs live');
 
-      // 2. The live path against the CLI on the original log, as a browser sees it (no
-      // magnetometer; the AHRS records are the heading reference). The page saw the walk
-      // resampled to its own 60 Hz clock and rounded, so its step times shift by up to one
-      // event interval and a step near the threshold may be counted or not. Bounds: steps within
-      // 5 % (+1), distance within 5 %, and the end within 5 % of the distance walked; from one
-      // shifted step time (a heading sampled ≤ 17 ms away) the path cannot drift further.
+      // 2. The live path against the CLI on the original log as a browser delivers it
+      // (--sensors browser: 60 Hz, rounded, no magnetometer, the AHRS records as the heading
+      // reference). The page saw the same walk on its own event clock, whose phase and jitter
+      // the CLI cannot know. How much the phase alone moves a path was measured on all 40 IPIN
+      // walks' 55-115 s (cargo run --release --example browser_view, docs/browser.md): steps
+      // and distance p95 3.6 %, end p95 3.9 % of the distance; this walk's worst phase 3.0 %
+      // and 2.5 %. Bounds: steps within 5 % (+1), distance within 5 %, end within 5 %.
       const ref = cli('replay', IPIN_LOG, '--from', String(T0), '--to', String(T1), '--sensors', 'browser', '--json');
       const last = live[live.length - 1];
       const liveSteps = live.length - 1;

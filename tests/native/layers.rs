@@ -13,9 +13,9 @@ const LAYERS: &[(&str, u32)] = &[
     ("settings", 0),
     ("geo", 1),
     ("hygiene", 1),
+    ("w3c", 1),
     ("io", 2),
     ("signal", 2),
-    ("w3c", 4),
     ("calibration", 3),
     ("attitude", 3),
     ("heading", 4),
@@ -27,6 +27,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("model", 5),
     ("nav", 6),
     ("eval", 7),
+    ("live", 7),
     ("svg", 8),
     ("wasm", 9),
 ];

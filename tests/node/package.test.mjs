@@ -7,7 +7,8 @@
 import { describe, it } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
-import { existsSync, readFileSync } from 'node:fs';
+import { existsSync, mkdtempSync, readFileSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { repoRoot } from '../../scripts/util.mjs';
@@ -72,10 +73,10 @@ describe('Navigator in Node', () => {
     })();
     const rule = 'setting stride.step_length_m = -1: must be a step length in (0, 3] m';
     assert.ok(cliErr.includes(rule), cliErr);
-    assert.equal(msg({ stepLengthM: -1 }), `options: ${rule}`);
-    assert.match(msg({ mode: 'foot', stepLengthM: 0.7 }), /applies to mode 'handheld'/);
+    assert.equal(msg({ step_length_m: -1 }), `options: ${rule}`);
+    assert.match(msg({ mode: 'foot', step_length_m: 0.7 }), /applies to mode 'handheld'/);
     assert.match(msg({ mode: 'skates' }), /unknown variant/);
-    assert.equal(msg({ mode: 'handheld', stepLengthM: 0.65 }), null);
+    assert.equal(msg({ mode: 'handheld', step_length_m: 0.65 }), null);
   });
 });
 
@@ -229,5 +230,64 @@ describe('package entry in Node', () => {
     const v = JSON.parse(out);
     assert.ok(v.steps > 0, out);
     assert.equal(v.replay, pkg.replaySynthetic().summary().steps, out);
+  });
+});
+
+describe('TypeScript types', () => {
+  const dts = readFileSync(path.join(repoRoot, 'pkg', 'inertial_nav.d.ts'), 'utf8');
+  const tsc = path.join(repoRoot, 'node_modules', 'typescript', 'bin', 'tsc');
+
+  /** Type-checks `code` (JavaScript, checkJs) against the package as a user's project resolves
+   * it (node_modules/inertial-nav → this repository); returns tsc's output, '' when clean. */
+  function typecheck(code) {
+    const dir = mkdtempSync(path.join(tmpdir(), 'inav-ts-'));
+    try {
+      mkdirp(path.join(dir, 'node_modules'));
+      symlinkSync(repoRoot, path.join(dir, 'node_modules', 'inertial-nav'), 'dir');
+      writeFileSync(path.join(dir, 'example.mjs'), code);
+      writeFileSync(path.join(dir, 'tsconfig.json'), JSON.stringify({
+        compilerOptions: {
+          allowJs: true, checkJs: true, noEmit: true, module: 'esnext', moduleResolution: 'bundler',
+          target: 'es2022', lib: ['esnext', 'dom'], types: [], skipLibCheck: false,
+        },
+        files: ['example.mjs'],
+      }));
+      try {
+        execFileSync(process.execPath, [tsc, '-p', dir], { encoding: 'utf8', stdio: 'pipe' });
+        return '';
+      } catch (e) {
+        return `${e.stdout}${e.stderr}`;
+      }
+    } finally {
+      rmSync(dir, { recursive: true, force: true });
+    }
+  }
+  function mkdirp(d) {
+    if (!existsSync(d)) execFileSync('mkdir', ['-p', d]);
+  }
+
+  it('the API names every type: no any and no bare Function outside wasm-bindgen\'s raw export table', () => {
+    const api = dts.split('export type InitInput')[0];
+    const bad = api.split('\n').filter((l) => /:\s*any\b|\bany\[\]|\bFunction\b/.test(l) && !l.trim().startsWith('*'));
+    assert.deepEqual(bad, []);
+    for (const t of ['NavOptions', 'NavState', 'StepEvent', 'Capabilities', 'ReplaySummary', 'Rejections', 'Attitude', 'PositionCovariance']) {
+      assert.match(api, new RegExp(`export (interface|type) ${t}\\b`), t);
+    }
+  });
+
+  it("the README's JavaScript example type-checks (tsc --noEmit), and a misspelt field does not", () => {
+    const readme = readFileSync(path.join(repoRoot, 'README.md'), 'utf8');
+    const example = readme.split('## Using it from JavaScript')[1].match(/```js\n([\s\S]*?)```/)[1];
+    assert.equal(typecheck(example), '');
+    // The check has teeth: a field the state does not have, an option that does not exist, a
+    // callback that takes the wrong type.
+    const wrong = typecheck([
+      "import { Navigator } from 'inertial-nav';",
+      'const nav = new Navigator();',
+      'const d = nav.state().distanceM;',
+      "Navigator.withOptions({ step_lenght_m: 0.7 });",
+      'nav.onStep((s) => s.lengthM.toFixed(1));',
+    ].join('\n'));
+    for (const what of ["'distanceM'", "'step_lenght_m'", "'lengthM'"]) assert.ok(wrong.includes(what), `${what} not reported:\n${wrong}`);
   });
 });

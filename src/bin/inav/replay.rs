@@ -56,9 +56,9 @@ pub struct ReplayArgs {
     /// Replay only the samples up to this log time, s.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     to: Option<f64>,
-    /// Which of the log's sensors to use: `all`, or `browser`: what a web page gets
-    /// (accelerometer, gyroscope and the device's orientation, e.g. a log's `AHRS` records, as
-    /// the heading reference; no magnetometer).
+    /// Which of the log's sensors to use: `all`, or `browser`: what a web page would have got
+    /// (accelerometer and gyroscope at 60 Hz, rounded to 0.1 m/s² and 0.1 °/s; the device's
+    /// orientation, e.g. a log's `AHRS` records, as the heading reference; no magnetometer).
     #[arg(long, value_enum, default_value_t = Sensors::All)]
     sensors: Sensors,
     /// With --json: add the trajectory as `"trajectory": [[t_s, x_m, y_m], …]`.
@@ -124,10 +124,11 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     }
     rec.samples.retain(|s| {
         let t = s.t_s();
-        args.from.is_none_or(|a| t >= a)
-            && args.to.is_none_or(|b| t <= b)
-            && !(args.sensors == Sensors::Browser && matches!(s, inertial_nav::sample::Sample::Mag(_)))
+        args.from.is_none_or(|a| t >= a) && args.to.is_none_or(|b| t <= b)
     });
+    if args.sensors == Sensors::Browser {
+        rec = inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default());
+    }
     let settings = match args.mode {
         Mode::Foot => NavSettings::Foot(FootSettings::default()),
         Mode::Handheld => {

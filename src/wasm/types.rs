@@ -1,0 +1,133 @@
+//! The TypeScript types of everything the JavaScript API takes and returns, named field by field
+//! (the functions carry them through `unchecked_param_type` / `unchecked_return_type`). Data
+//! fields are snake_case everywhere, as in the CLI's JSON; functions are camelCase, as in
+//! JavaScript. Keep in step with the Rust structs they describe (the wasm tests read each one).
+
+use wasm_bindgen::prelude::*;
+
+#[wasm_bindgen(typescript_custom_section)]
+const TYPES: &'static str = r#"
+/** Options of `Navigator.withOptions`, `withModel`, `replayLog` and `replaySynthetic`; all optional, unknown keys throw. */
+export interface NavOptions {
+  /** How the device is carried. Default "handheld". */
+  mode?: "handheld" | "foot";
+  /** Handheld method. Default "pdr"; the learned ones need their model (`withModel`). */
+  method?: "pdr" | "fused" | "dl-velocity" | "dl-heading";
+  /** Fixed step length, m, in (0, 3]. Default 0.7. (Alias: stepLengthM.) */
+  step_length_m?: number;
+  /** Madgwick variant. Default "marg". */
+  variant?: "marg" | "imu";
+  /** Madgwick gain, rad/s, in [0, 10]. Default 0.1. */
+  beta?: number;
+  /** Step detector. Default "thesis". (Alias: stepDetector.) */
+  step_detector?: "thesis" | "windowed";
+  /** Sign of `accelerationIncludingGravity`: "inverted" on WebKit (iOS). Default "spec". (Alias: accelSign.) */
+  accel_sign?: "spec" | "inverted";
+}
+
+/** A method's state (`Navigator.state()`, `Replay.stateAt()`). */
+export interface NavState {
+  /** Time of the last accepted sample, s (NaN before any). */
+  t_s: number;
+  /** Steps detected (foot-mounted: stance phases). */
+  steps: number;
+  /** Distance walked, m. */
+  distance_m: number;
+  /** Position east, m. */
+  x_m: number;
+  /** Position north, m. */
+  y_m: number;
+  /** Heading, degrees counter-clockwise from east. */
+  heading_deg: number;
+  /** Samples rejected (by reason: `Navigator.rejections()`). */
+  rejected: number;
+  /** Length of the last step, m (0 before the first). */
+  last_step_length_m: number;
+  /** The method's motion mode. */
+  motion_mode: "handheld" | "foot-mounted";
+}
+
+/** One detected step (`Navigator.onStep`). */
+export interface StepEvent {
+  /** Time, s. */
+  t_s: number;
+  /** Step number, from 1. */
+  index: number;
+  /** Step length, m. */
+  length_m: number;
+  /** Step heading, rad counter-clockwise from east. */
+  heading_rad: number;
+  /** Position east after the step, m. */
+  x_m: number;
+  /** Position north after the step, m. */
+  y_m: number;
+}
+
+/** Rejected samples by reason (`Navigator.rejections()`). */
+export interface Rejections {
+  non_finite: number;
+  time_backwards: number;
+  duplicate_time: number;
+  gap: number;
+  magnitude: number;
+  unpaired: number;
+  overflow: number;
+}
+
+/** What the browser delivers, as measured (`Navigator.capabilities()`); rates null until measured. */
+export interface Capabilities {
+  accelerometer: boolean;
+  gyroscope: boolean;
+  orientation: "none" | "relative" | "absolute";
+  accel_hz: number | null;
+  gyro_hz: number | null;
+  orientation_hz: number | null;
+  /** Events received. */
+  events: number;
+  /** Pauses longer than 1 s between events. */
+  gaps: number;
+  accel_sign: "spec" | "inverted";
+  /** The sign the readings at rest suggest, when they suggest one. */
+  accel_sign_suggested: "spec" | "inverted" | null;
+  /** Events recorded, while recording. */
+  recorded: number | null;
+  /** Events dropped from the recording (not drained in time). */
+  record_dropped: number;
+}
+
+/** Rotation device → east-north-up (`Navigator.attitude()`). */
+export interface Attitude {
+  w: number;
+  x: number;
+  y: number;
+  z: number;
+}
+
+/** Position covariance of the fused filter, m² (`Navigator.covariance()`). */
+export interface PositionCovariance {
+  t_s: number;
+  ee_m2: number;
+  en_m2: number;
+  nn_m2: number;
+}
+
+/** A whole replay (`Replay.summary()`). */
+export interface ReplaySummary {
+  duration_s: number;
+  start_t_s: number;
+  end_t_s: number;
+  steps: number;
+  distance_m: number;
+  final_x_m: number;
+  final_y_m: number;
+  final_heading_deg: number;
+  rejected: number;
+  /** Landmarks in the log. */
+  landmarks: number;
+  /** Where a log that ends badly stopped, or null. */
+  truncated: string | null;
+}
+
+/** Free device information stored in a recording's header (`Navigator.startRecording`). */
+export type DeviceInfo = Record<string, unknown>;
+"#;
