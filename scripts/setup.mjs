@@ -2,7 +2,8 @@
 //  - rustup target wasm32-unknown-unknown
 //  - wasm-bindgen-cli at exactly the version of the wasm-bindgen crate
 //    (read from Cargo.lock, else the `=X` pin in Cargo.toml)
-//  - npm dependencies (playwright-core; it never downloads a browser)
+//  - npm dependencies (playwright-core, which never downloads a browser; typescript and
+//    vite for the package tests)
 //  - with --browser (npm test): a Chromium or Chrome for the browser tests,
 //    found by findBrowser() (the tests use the same lookup); where none is
 //    found, Debian's chromium is installed when we are root on Debian, else
@@ -193,9 +194,11 @@ export async function setup({ browser = false } = {}) {
     await run('cargo', ['install', 'wasm-bindgen-cli', '--version', want, '--force']);
   }
 
-  // 3. npm dependencies
-  if (existsSync(path.join(repoRoot, 'node_modules', 'playwright-core', 'package.json'))) {
-    console.log('setup: node_modules/playwright-core already installed');
+  // 3. npm dependencies (every devDependency: playwright-core, typescript, vite)
+  const devDeps = Object.keys(JSON.parse(readFileSync(path.join(repoRoot, 'package.json'), 'utf8')).devDependencies ?? {});
+  const missing = devDeps.filter((d) => !existsSync(path.join(repoRoot, 'node_modules', d, 'package.json')));
+  if (missing.length === 0) {
+    console.log(`setup: node_modules has ${devDeps.join(', ')}`);
   } else {
     const npm = process.platform === 'win32' ? 'npm.cmd' : 'npm';
     const env = toolEnv({ PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD: '1' });

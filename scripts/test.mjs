@@ -17,9 +17,9 @@ const steps = [
   ['build pkg/', () => build()],
   ['build CLI', () => run('cargo', ['build', '--release', '--bin', 'inav'])],
   ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],
-  // Two files at once: live.test.mjs mostly waits for real time (sensor emulation at the
-  // browser's pace) while browser.test.mjs computes.
-  ['browser tests', () => run(process.execPath, ['--test', '--test-concurrency=2', 'tests/browser/'])],
+  // One file at a time: live.test.mjs feeds sensors in real time, and a busy machine would
+  // resample them unevenly (measured: 57 steps instead of 66 beside browser.test.mjs on 2 cores).
+  ['browser tests', () => run(process.execPath, ['--test', '--test-concurrency=1', 'tests/browser/'])],
 ];
 
 export async function test() {
