@@ -59,6 +59,7 @@ pub mod signal;
 pub mod steps;
 pub mod stride;
 pub mod synthetic;
+pub mod view;
 pub mod w3c;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod svg;

@@ -347,7 +347,7 @@ pub fn browser_view(rec: &Recording, view: &BrowserView) -> Recording {
     let ok = view.rate_hz > 0.0 && view.rate_hz <= 1000.0 && view.phase_s >= 0.0 && view.phase_s * view.rate_hz < 1.0
         && view.accel_step_mps2 >= 0.0 && view.gyro_step_dps >= 0.0;
     let Some((t0, t1)) = rec.time_span_s() else { return out };
-    if !ok || !(t0.is_finite() && t1.is_finite()) {
+    if !(ok && t0.is_finite() && t1.is_finite()) {
         return out;
     }
     let dt = 1.0 / view.rate_hz;

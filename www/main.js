@@ -15,7 +15,8 @@
 // 'dl-heading'; changing it resets inavDone and, unless live navigation runs,
 // replays the demo walk with that method).
 // window.inavCapabilities (what the live browser delivers: sensors, rates),
-// window.inavRecording (the Blob of the last recorded session).
+// window.inavRecording (the Blob of the last recorded session), window.inavRenderer
+// (the Renderer on #track), window.inavCdf (landmark errors per method after a replay).
 // URL parameters: ?anim_s=N sets the replay animation length (0 = no
 // animation); ?record starts recording with live navigation;
 // ?accel_sign=spec|inverted overrides the platform's acceleration sign guess.
@@ -36,6 +37,12 @@ const ui = {
   dropZone: $('drop-zone'),
   method: $('method'),
   source: $('source'),
+  mode: $('mode'),
+  speed: $('speed'),
+  compare: $('compare'),
+  follow: $('follow'),
+  progress: $('progress'),
+  cdf: $('cdf'),
   record: $('record'),
   download: $('download'),
 };
@@ -56,23 +63,14 @@ window.inavMethod = selectedMethod();
 
 let generation = 0; // bumped to cancel whatever animation loop is running
 let replay = null; // current Replay (freed when replaced)
+let replayExtras = []; // [{ label, r }]: the compared methods' Replays of the same input
 let live = null; // { nav, events, started } while live navigation runs
 let lastNav = null; // last Navigator (kept after stop so its track stays visible)
 let redraw = null; // redraws the current view (after a resize)
+let renderer = null; // the Renderer on #track (drag, pinch, wheel; double-click fits)
 const models = new Map(); // method -> Promise<{ weights: Uint8Array, metadata: string }>
 
 // ---------------------------------------------------------------- helpers
-
-function fitCanvas() {
-  const dpr = Math.min(window.devicePixelRatio || 1, 2);
-  const rect = canvas.getBoundingClientRect();
-  const w = Math.max(1, Math.round(rect.width * dpr));
-  const h = Math.max(1, Math.round(rect.height * dpr));
-  if (canvas.width !== w || canvas.height !== h) {
-    canvas.width = w;
-    canvas.height = h;
-  }
-}
 
 function fmt(v, digits, unit = '') {
   return Number.isFinite(v) ? `${v.toFixed(digits)}${unit}` : '–';
@@ -122,9 +120,21 @@ function clearError() {
 
 // ---------------------------------------------------------------- models
 
+/** 'handheld' or 'foot' (#mode). */
+function selectedMode() {
+  return ui.mode && ui.mode.value === 'foot' ? 'foot' : 'handheld';
+}
+
 /** Options for the methods that need no model (`undefined`: the default, pdr). */
 function methodOptions(method) {
+  if (selectedMode() === 'foot') return { mode: 'foot' };
   return method === 'fused' ? { method: 'fused' } : undefined;
+}
+
+/** The model-free methods replayed beside the selected one when #compare is on. */
+function comparedMethods(method) {
+  if (!ui.compare?.checked || selectedMode() === 'foot') return [];
+  return ['pdr', 'fused'].filter((m) => m !== method);
 }
 
 function selectedMethod() {
@@ -146,7 +156,7 @@ async function fetchOk(url) {
 /** The learned model of `method`, fetched from /models/ once (a failed fetch
  * is retried next time); null for PDR, which needs none. */
 function loadModel(method) {
-  if (method === 'pdr' || method === 'fused') return Promise.resolve(null);
+  if (method === 'pdr' || method === 'fused' || selectedMode() === 'foot') return Promise.resolve(null);
   let p = models.get(method);
   if (!p) {
     p = (async () => {
@@ -179,15 +189,39 @@ function beginReplay() {
   return gen;
 }
 
-/** Animate a Replay from its start to its end time over ANIM_S seconds. */
-function playReplay(r, source, gen, method) {
+/** Seconds of animation for a replay of `duration_s` (#speed: fit into ANIM_S, or ×1, ×10, ×60). */
+function animationSeconds(duration_s) {
+  const v = ui.speed ? ui.speed.value : 'fit';
+  if (v === 'fit' || ANIM_S === 0) return ANIM_S;
+  const k = Number(v);
+  return Number.isFinite(k) && k > 0 && Number.isFinite(duration_s) ? duration_s / k : ANIM_S;
+}
+
+/** Draws the landmark error CDFs of the replays that have them (#cdf), or hides it. */
+function showCdf(replays) {
+  const scored = replays.filter(({ r }) => r.landmarkErrors().length > 0);
+  ui.cdf.hidden = scored.length === 0;
+  window.inavCdf = null;
+  if (scored.length === 0) return;
+  const errs = scored.map(({ r }) => Array.from(r.landmarkErrors()));
+  inav.drawCdf(ui.cdf, new Float64Array(errs.flat()), new Uint32Array(errs.map((e) => e.length)),
+    scored.map(({ label }) => `${label} (start-pose)`).join('\n'));
+  window.inavCdf = Object.fromEntries(scored.map(({ label }, i) => [label, errs[i]]));
+}
+
+/** Animate a Replay (with `extras`, other methods on the same input, overlaid) from its start
+ * to its end time at the speed of #speed, with a progress bar. */
+function playReplay(r, source, gen, method, extras = []) {
   if (gen !== generation) {
     r.free();
+    for (const e of extras) e.r.free();
     return;
   }
   const label = METHOD_LABELS[method];
   if (replay && replay !== r) replay.free();
+  for (const e of replayExtras) e.r.free();
   replay = r;
+  replayExtras = extras;
   window.inavDone = false;
   window.inavFinal = null;
   window.inavSource = source;
@@ -196,18 +230,27 @@ function playReplay(r, source, gen, method) {
   const t0 = summary.start_t_s;
   const t1 = summary.end_t_s;
   let t = t0;
+  renderer.clearTracks();
+  renderer.setFollow(false);
+  renderer.fit();
+  renderer.setTrack(selectedMode() === 'foot' ? 'foot-mounted' : label, r.path());
+  for (const e of extras) renderer.setTrack(e.label, e.r.path());
+  renderer.setLandmarks(r.landmarks());
+  ui.cdf.hidden = true;
   redraw = () => {
-    fitCanvas();
-    r.draw(canvas, t);
+    renderer.setTime(t);
+    renderer.draw();
   };
+  const anim = animationSeconds(summary.duration_s);
   setStatus(`Replaying ${source} (${label}): ${fmt(summary.duration_s, 0, ' s')} of walking`);
   const wallStart = performance.now();
 
   const frame = (now) => {
     if (gen !== generation) return; // superseded; r may already be freed
     try {
-      const f = ANIM_S > 0 ? Math.min(1, Math.max(0, (now - wallStart) / (ANIM_S * 1000))) : 1;
+      const f = anim > 0 ? Math.min(1, Math.max(0, (now - wallStart) / (anim * 1000))) : 1;
       t = f >= 1 ? t1 : t0 + (t1 - t0) * f;
+      ui.progress.value = f;
       redraw();
       showState(plain(r.stateAt(t)));
       if (f < 1) {
@@ -215,6 +258,7 @@ function playReplay(r, source, gen, method) {
         return;
       }
       const final = plain(r.summary());
+      showCdf([{ r, label }, ...extras]);
       window.inavFinal = final;
       window.inavDone = true;
       window.inavWarning = final.truncated ?? null;
@@ -240,7 +284,8 @@ async function replayDemo() {
     const r = model
       ? inav.replaySynthetic(undefined, model.weights, model.metadata)
       : inav.replaySynthetic(methodOptions(method));
-    playReplay(r, 'synthetic', gen, method);
+    const extras = comparedMethods(method).map((m) => ({ label: METHOD_LABELS[m], r: inav.replaySynthetic(methodOptions(m)) }));
+    playReplay(r, 'synthetic', gen, method, extras);
   } catch (err) {
     if (gen !== generation) return;
     showError(err);
@@ -262,7 +307,8 @@ async function loadFile(file) {
     const r = model
       ? inav.replayLog(bytes, file.name, undefined, model.weights, model.metadata)
       : inav.replayLog(bytes, file.name, methodOptions(method));
-    playReplay(r, file.name, gen, method);
+    const extras = comparedMethods(method).map((m) => ({ label: METHOD_LABELS[m], r: inav.replayLog(bytes, file.name, methodOptions(m)) }));
+    playReplay(r, file.name, gen, method, extras);
   } catch (err) {
     if (gen !== generation) return;
     showError(err);
@@ -472,6 +518,11 @@ async function startLive() {
   }
 
   const method = selectedMethod();
+  if (method === 'dl-heading' && selectedMode() === 'handheld') {
+    // A browser gives no raw magnetometer: this model replays logs only.
+    showError('The thesis heading model needs a magnetometer, which browsers do not give: it replays logs only. Pick another method for live navigation.');
+    return;
+  }
   const source = ui.source.value === 'generic' && window.Accelerometer ? 'generic' : 'events';
   const accelSign = platformAccelSign();
   const gen = ++generation; // stops a running replay animation
@@ -494,6 +545,8 @@ async function startLive() {
     replay.free();
     replay = null;
   }
+  for (const e of replayExtras) e.r.free();
+  replayExtras = [];
   if (lastNav) lastNav.free();
   lastNav = nav;
   window.inavLive = nav;
@@ -515,9 +568,19 @@ async function startLive() {
   setStatus(window.isSecureContext ? `Live (${METHOD_LABELS[method]}): walk with the phone held in front of you`
     : 'Live: this page is not a secure context (https), the browser may send no motion events');
 
+  renderer.clearTracks();
+  renderer.fit();
+  renderer.setTime(NaN);
+  renderer.setFollow(Boolean(ui.follow?.checked));
+  ui.cdf.hidden = true;
+  ui.progress.value = 0;
+  const trackName = selectedMode() === 'foot' ? 'foot-mounted (live)' : `${METHOD_LABELS[method]} (live)`;
   redraw = () => {
-    fitCanvas();
-    nav.draw(canvas);
+    renderer.setTrack(trackName, nav.trajectory());
+    const st = plain(nav.state());
+    const cov = plain(nav.covariance());
+    renderer.setPose(st.x_m, st.y_m, (st.heading_deg * Math.PI) / 180, cov?.ee_m2, cov?.en_m2, cov?.nn_m2);
+    renderer.draw();
   };
   const frame = () => {
     if (gen !== generation) return;
@@ -551,6 +614,16 @@ function wire() {
   ui.startLive.addEventListener('click', () => startLive().catch(showError));
   ui.replayDemo.addEventListener('click', () => replayDemo());
   ui.record.addEventListener('click', () => (live?.recording ? stopRecording() : startRecording()));
+  ui.follow.addEventListener('change', () => {
+    if (renderer) renderer.setFollow(ui.follow.checked);
+    if (redraw) redraw();
+  });
+  for (const el of [ui.mode, ui.compare]) {
+    el.addEventListener('change', () => {
+      ui.method.disabled = selectedMode() === 'foot';
+      if (!live) replayDemo();
+    });
+  }
   ui.method.addEventListener('change', () => {
     const method = selectedMethod();
     window.inavMethod = method;
@@ -618,6 +691,15 @@ async function main() {
     return;
   }
   window.inavWasm = inav;
+  try {
+    renderer = new inav.Renderer(canvas);
+    renderer.attach();
+  } catch (err) {
+    showError(err);
+    return;
+  }
+  window.inavRenderer = renderer;
+  canvas.addEventListener('dblclick', () => { if (redraw) redraw(); });
   window.inavReady = true;
   ui.startLive.disabled = false;
   ui.replayDemo.disabled = false;

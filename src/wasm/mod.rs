@@ -16,6 +16,7 @@ mod types;
 
 pub use model::Model;
 pub use navigator::Navigator;
+pub use renderer::{draw_cdf, Renderer};
 pub use replay::{replay_log, replay_synthetic, Replay};
 
 use crate::attitude::MadgwickVariant;

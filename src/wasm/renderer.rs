@@ -1,11 +1,498 @@
-//! Trajectory drawing on a `<canvas>` through web-sys: path, current position and heading,
-//! landmarks, metre scale.
+//! [`Renderer`]: trajectories on a `<canvas>` through web-sys, usable on its own. Several tracks
+//! in distinct colours with a legend, landmarks, the current position with its heading arrow and
+//! uncertainty ellipse, a metre grid and a scale bar; auto-fit, follow, drag and pinch to pan and
+//! zoom, wheel zoom, double-click to fit again; sharp on HiDPI screens (the backing store follows
+//! the CSS size × `devicePixelRatio`). The geometry is the core's [`crate::view`].
 
+use crate::view::{Bounds, View, ViewMode, ViewSettings};
+use std::cell::RefCell;
+use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 use web_sys::{CanvasRenderingContext2d, HtmlCanvasElement};
 
-/// Draws `pts[..upto]` (bounds from all of `pts` and `landmarks`) with a metre scale bar, and the
-/// 1σ ellipse of `covariance` (east-east, east-north, north-north, m²) at the current position.
+/// Track colours, in order (distinct for the common colour-vision deficiencies first).
+const PALETTE: [&str; 6] = ["#1565c0", "#e65100", "#2e7d32", "#6a1b9a", "#c2185b", "#00838f"];
+
+struct Track {
+    name: String,
+    colour: String,
+    /// (t, x, y): s, m east, m north.
+    pts: Vec<(f64, f64, f64)>,
+}
+
+#[derive(Clone, Copy)]
+struct Pose {
+    x_m: f64,
+    y_m: f64,
+    heading_rad: f64,
+    covariance: Option<(f64, f64, f64)>,
+}
+
+/// What the gestures and the drawing share.
+struct Scene {
+    view: View,
+    follow: bool,
+    tracks: Vec<Track>,
+    landmarks: Vec<(f64, f64)>,
+    pose: Option<Pose>,
+    t_s: f64,
+    /// Active pointers (id, x, y in CSS px), at most two (a pinch).
+    pointers: [Option<(i32, f64, f64)>; 2],
+}
+
+impl Scene {
+    fn new(width: f64, height: f64, dpr: f64) -> Self {
+        Scene { view: View::new(ViewSettings::default(), width, height, dpr), follow: false, tracks: Vec::new(), landmarks: Vec::new(), pose: None, t_s: f64::NAN, pointers: [None; 2] }
+    }
+
+    fn visible(&self, t: &Track) -> usize {
+        if self.t_s.is_nan() { t.pts.len() } else { t.pts.partition_point(|p| p.0 <= self.t_s).max(1).min(t.pts.len()) }
+    }
+
+    fn bounds(&self) -> Option<Bounds> {
+        let tracks = self.tracks.iter().flat_map(|t| t.pts.iter().map(|p| (p.1, p.2)));
+        Bounds::of(tracks.chain(self.landmarks.iter().copied()).chain(self.pose.map(|p| (p.x_m, p.y_m))))
+    }
+
+    /// The newest position: the pose, else the end of the first track drawn.
+    fn head(&self) -> Option<(f64, f64)> {
+        self.pose.map(|p| (p.x_m, p.y_m)).or_else(|| {
+            let t = self.tracks.first()?;
+            let n = self.visible(t);
+            (n > 0).then(|| (t.pts[n - 1].1, t.pts[n - 1].2))
+        })
+    }
+
+    fn pointer_down(&mut self, id: i32, x: f64, y: f64) {
+        if let Some(slot) = self.pointers.iter_mut().find(|p| p.is_none()) {
+            *slot = Some((id, x, y));
+        }
+    }
+
+    fn pointer_up(&mut self, id: i32) {
+        for p in self.pointers.iter_mut() {
+            if p.is_some_and(|p| p.0 == id) {
+                *p = None;
+            }
+        }
+    }
+
+    /// A pointer moved: one pointer pans, two pinch (zoom about their midpoint, pan with it).
+    fn pointer_move(&mut self, id: i32, x: f64, y: f64) -> bool {
+        let Some(i) = self.pointers.iter().position(|p| p.is_some_and(|p| p.0 == id)) else { return false };
+        let (_, ox, oy) = self.pointers[i].expect("found");
+        match self.pointers[1 - i] {
+            None => self.view.pan_css(x - ox, y - oy),
+            Some((_, qx, qy)) => {
+                let (d0, d1) = ((ox - qx).hypot(oy - qy), (x - qx).hypot(y - qy));
+                let (m0, m1) = (((ox + qx) / 2.0, (oy + qy) / 2.0), ((x + qx) / 2.0, (y + qy) / 2.0));
+                if d0 > 1.0 && d1 > 1.0 {
+                    self.view.zoom_at_css(d1 / d0, m0.0, m0.1);
+                }
+                self.view.pan_css(m1.0 - m0.0, m1.1 - m0.1);
+            }
+        }
+        self.pointers[i] = Some((id, x, y));
+        true
+    }
+
+    fn draw(&mut self, ctx: &CanvasRenderingContext2d) {
+        let v = &mut self.view;
+        match v.mode {
+            ViewMode::Fit => {
+                if let Some(b) = Bounds::of(
+                    self.tracks.iter().flat_map(|t| t.pts.iter().map(|p| (p.1, p.2))).chain(self.landmarks.iter().copied()).chain(self.pose.map(|p| (p.x_m, p.y_m))),
+                ) {
+                    v.fit(b);
+                }
+            }
+            ViewMode::Follow | ViewMode::Manual => {}
+        }
+        if self.follow {
+            if let Some((x, y)) = self.head() {
+                self.view.follow(x, y);
+            }
+        }
+        let v = self.view;
+        let dpr = v.device_pixel_ratio;
+        let (w, h) = (v.width_px, v.height_px);
+        ctx.set_fill_style_str("#fbfbf8");
+        ctx.fill_rect(0.0, 0.0, w, h);
+
+        // Metre grid.
+        let step = v.grid_step_m();
+        let (xa, ya) = v.to_m(0.0, h);
+        let (xb, yb) = v.to_m(w, 0.0);
+        ctx.set_line_width(dpr);
+        ctx.set_stroke_style_str("#e6e8ec");
+        ctx.begin_path();
+        let mut x = (xa / step).floor() * step;
+        while x <= xb {
+            let (px, _) = v.to_px(x, 0.0);
+            ctx.move_to(px.round() + 0.5, 0.0);
+            ctx.line_to(px.round() + 0.5, h);
+            x += step;
+        }
+        let mut y = (ya / step).floor() * step;
+        while y <= yb {
+            let (_, py) = v.to_px(0.0, y);
+            ctx.move_to(0.0, py.round() + 0.5);
+            ctx.line_to(w, py.round() + 0.5);
+            y += step;
+        }
+        ctx.stroke();
+
+        // Landmarks.
+        ctx.set_font(&format!("{}px sans-serif", (12.0 * dpr).round()));
+        for (i, &(lx, ly)) in self.landmarks.iter().enumerate() {
+            let (px, py) = v.to_px(lx, ly);
+            ctx.set_fill_style_str("#c62828");
+            ctx.begin_path();
+            let _ = ctx.arc(px, py, 4.0 * dpr, 0.0, std::f64::consts::TAU);
+            ctx.fill();
+            let _ = ctx.fill_text(&format!("{}", i + 1), px + 6.0 * dpr, py - 6.0 * dpr);
+        }
+
+        // Tracks, the first on top.
+        ctx.set_line_join("round");
+        ctx.set_line_cap("round");
+        for t in self.tracks.iter().rev() {
+            let n = self.visible(t);
+            if n == 0 {
+                continue;
+            }
+            ctx.set_stroke_style_str(&t.colour);
+            ctx.set_line_width(2.5 * dpr);
+            ctx.begin_path();
+            for (i, p) in t.pts[..n].iter().enumerate() {
+                let (px, py) = v.to_px(p.1, p.2);
+                if i == 0 { ctx.move_to(px, py) } else { ctx.line_to(px, py) }
+            }
+            ctx.stroke();
+        }
+
+        // The current position: the pose, or the end of the first track.
+        let colour = self.tracks.first().map_or(PALETTE[0], |t| t.colour.as_str()).to_string();
+        if let Some((hx, hy)) = self.head() {
+            let (px, py) = v.to_px(hx, hy);
+            if let Some((a, b, c)) = self.pose.and_then(|p| p.covariance).filter(|c| c.0.is_finite() && c.1.is_finite() && c.2.is_finite()) {
+                // Principal axes of [[a, b], [b, c]]: the 1σ ellipse (39 % of a calibrated 2-D error).
+                let (m, d) = (0.5 * (a + c), (0.25 * (a - c) * (a - c) + b * b).sqrt());
+                let (l1, l2) = ((m + d).max(0.0).sqrt(), (m - d).max(0.0).sqrt());
+                let angle = 0.5 * (2.0 * b).atan2(a - c);
+                if l1 * v.px_per_m > 0.5 {
+                    ctx.set_fill_style_str("rgba(21, 101, 192, 0.12)");
+                    ctx.set_stroke_style_str("rgba(21, 101, 192, 0.6)");
+                    ctx.set_line_width(dpr);
+                    ctx.begin_path();
+                    // The canvas's y axis points down: the angle turns the other way.
+                    let _ = ctx.ellipse(px, py, l1 * v.px_per_m, (l2 * v.px_per_m).max(0.5), -angle, 0.0, std::f64::consts::TAU);
+                    ctx.fill();
+                    ctx.stroke();
+                }
+            }
+            ctx.set_fill_style_str(&colour);
+            ctx.begin_path();
+            let _ = ctx.arc(px, py, 6.0 * dpr, 0.0, std::f64::consts::TAU);
+            ctx.fill();
+            if let Some(hd) = self.pose.map(|p| p.heading_rad).filter(|h| h.is_finite()) {
+                // An arrow: the shaft, then a head at its tip.
+                let (len, tip) = (22.0 * dpr, 7.0 * dpr);
+                let (ex, ey) = (px + len * hd.cos(), py - len * hd.sin());
+                ctx.set_stroke_style_str(&colour);
+                ctx.set_line_width(2.5 * dpr);
+                ctx.begin_path();
+                ctx.move_to(px, py);
+                ctx.line_to(ex, ey);
+                for side in [-1.0, 1.0] {
+                    let a = hd + std::f64::consts::PI - side * 0.5;
+                    ctx.move_to(ex, ey);
+                    ctx.line_to(ex + tip * a.cos(), ey - tip * a.sin());
+                }
+                ctx.stroke();
+            }
+        }
+
+        // Legend, top left: one swatch and name per named track.
+        let named: Vec<&Track> = self.tracks.iter().filter(|t| !t.name.is_empty()).collect();
+        if !named.is_empty() {
+            let (x0, y0, row) = (10.0 * dpr, 10.0 * dpr, 18.0 * dpr);
+            let width = named.iter().map(|t| ctx.measure_text(&t.name).map_or(60.0 * dpr, |m| m.width())).fold(0.0, f64::max) + 36.0 * dpr;
+            ctx.set_fill_style_str("rgba(255, 255, 255, 0.85)");
+            ctx.fill_rect(x0, y0, width, row * named.len() as f64 + 8.0 * dpr);
+            for (i, t) in named.iter().enumerate() {
+                let y = y0 + 4.0 * dpr + row * (i as f64 + 0.5);
+                ctx.set_fill_style_str(&t.colour);
+                ctx.fill_rect(x0 + 6.0 * dpr, y - 3.0 * dpr, 18.0 * dpr, 6.0 * dpr);
+                ctx.set_fill_style_str("#1c2330");
+                let _ = ctx.fill_text(&t.name, x0 + 30.0 * dpr, y + 4.0 * dpr);
+            }
+        }
+
+        // Scale bar, bottom left.
+        let (len_m, len_px) = v.scale_bar();
+        let (sx, sy) = (24.0 * dpr, h - 16.0 * dpr);
+        ctx.set_stroke_style_str("#333");
+        ctx.set_line_width(2.0 * dpr);
+        ctx.begin_path();
+        ctx.move_to(sx, sy);
+        ctx.line_to(sx + len_px, sy);
+        ctx.stroke();
+        ctx.set_fill_style_str("#333");
+        let _ = ctx.fill_text(&format!("{len_m} m"), sx, sy - 5.0 * dpr);
+    }
+}
+
+fn context(canvas: &HtmlCanvasElement) -> Result<CanvasRenderingContext2d, JsError> {
+    canvas
+        .get_context("2d")
+        .map_err(|_| JsError::new("canvas: no 2d context"))?
+        .ok_or_else(|| JsError::new("canvas: no 2d context"))?
+        .dyn_into()
+        .map_err(|_| JsError::new("canvas: not a 2d context"))
+}
+
+/// The CSS size and the pixel ratio of a canvas; the backing store is resized to match (HiDPI).
+fn fit_backing_store(canvas: &HtmlCanvasElement) -> (f64, f64, f64) {
+    let dpr = web_sys::window().map_or(1.0, |w| w.device_pixel_ratio()).clamp(1.0, 3.0);
+    let (cw, ch) = (canvas.client_width() as f64, canvas.client_height() as f64);
+    if cw >= 1.0 && ch >= 1.0 {
+        let (w, h) = ((cw * dpr).round() as u32, (ch * dpr).round() as u32);
+        if canvas.width() != w || canvas.height() != h {
+            canvas.set_width(w);
+            canvas.set_height(h);
+        }
+    }
+    (canvas.width() as f64, canvas.height() as f64, if cw >= 1.0 { canvas.width() as f64 / cw } else { 1.0 })
+}
+
+type Listener = (&'static str, Closure<dyn FnMut(web_sys::Event)>);
+/// A gesture handler: changes the scene, true when it needs a redraw.
+type Gesture = Box<dyn Fn(&mut Scene, &web_sys::Event) -> bool>;
+
+/// Trajectories on a canvas: `new Renderer(canvas)`, `setTrack(name, trajectory)` (the
+/// `[t, x, y, …]` of `Navigator.trajectory()`), `setPose(...)`, `draw()`; `attach()` for the
+/// gestures (give the canvas `touch-action: none` for pinch on phones).
+#[wasm_bindgen]
+pub struct Renderer {
+    canvas: HtmlCanvasElement,
+    ctx: CanvasRenderingContext2d,
+    scene: Rc<RefCell<Scene>>,
+    listeners: Vec<Listener>,
+}
+
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        self.detach();
+    }
+}
+
+/// The view as JavaScript sees it (`Renderer.view()`).
+#[derive(serde::Serialize)]
+struct ViewState {
+    center_x_m: f64,
+    center_y_m: f64,
+    px_per_m: f64,
+    device_pixel_ratio: f64,
+    width_px: f64,
+    height_px: f64,
+    mode: ViewMode,
+    follow: bool,
+    grid_step_m: f64,
+}
+
+#[wasm_bindgen]
+impl Renderer {
+    /// A renderer on `canvas` (throws when it has no 2-D context). Fits everything until the
+    /// user pans or zooms.
+    #[wasm_bindgen(constructor)]
+    pub fn new(canvas: HtmlCanvasElement) -> Result<Renderer, JsError> {
+        let ctx = context(&canvas)?;
+        let (w, h, dpr) = fit_backing_store(&canvas);
+        Ok(Renderer { canvas, ctx, scene: Rc::new(RefCell::new(Scene::new(w, h, dpr))), listeners: Vec::new() })
+    }
+
+    fn with<R>(&self, f: impl FnOnce(&mut Scene) -> R) -> Option<R> {
+        self.scene.try_borrow_mut().ok().map(|mut s| f(&mut s))
+    }
+
+    /// Sets (or replaces) the track `name` from a trajectory `[t, x, y, …]` (s, m east, m
+    /// north), in `colour` (CSS; default: the next of the palette). An empty name is left out
+    /// of the legend. Non-finite points are skipped.
+    #[wasm_bindgen(js_name = setTrack)]
+    pub fn set_track(&mut self, name: &str, trajectory: &[f64], colour: Option<String>) {
+        let pts: Vec<(f64, f64, f64)> = trajectory.chunks_exact(3).map(|c| (c[0], c[1], c[2])).filter(|p| p.1.is_finite() && p.2.is_finite()).collect();
+        self.with(|s| {
+            let n = s.tracks.len();
+            match s.tracks.iter_mut().find(|t| t.name == name) {
+                Some(t) => {
+                    t.pts = pts;
+                    if let Some(c) = colour {
+                        t.colour = c;
+                    }
+                }
+                None => s.tracks.push(Track { name: name.to_string(), colour: colour.unwrap_or_else(|| PALETTE[n % PALETTE.len()].to_string()), pts }),
+            }
+        });
+    }
+
+    /// Removes every track (and the pose).
+    #[wasm_bindgen(js_name = clearTracks)]
+    pub fn clear_tracks(&mut self) {
+        self.with(|s| {
+            s.tracks.clear();
+            s.pose = None;
+        });
+    }
+
+    /// Landmarks `[x, y, …]` (m east, m north), numbered from 1.
+    #[wasm_bindgen(js_name = setLandmarks)]
+    pub fn set_landmarks(&mut self, xy: &[f64]) {
+        let l = xy.chunks_exact(2).map(|c| (c[0], c[1])).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+        self.with(|s| s.landmarks = l);
+    }
+
+    /// The current position (m), heading (rad counter-clockwise from east; NaN: none) and,
+    /// when given, its covariance (east-east, east-north, north-north, m²) drawn as the 1σ
+    /// ellipse.
+    #[wasm_bindgen(js_name = setPose)]
+    pub fn set_pose(&mut self, x_m: f64, y_m: f64, heading_rad: f64, ee_m2: Option<f64>, en_m2: Option<f64>, nn_m2: Option<f64>) {
+        let covariance = match (ee_m2, en_m2, nn_m2) {
+            (Some(a), Some(b), Some(c)) => Some((a, b, c)),
+            _ => None,
+        };
+        let pose = (x_m.is_finite() && y_m.is_finite()).then_some(Pose { x_m, y_m, heading_rad, covariance });
+        self.with(|s| s.pose = pose);
+    }
+
+    /// Draws every track up to time `t_s` (s; NaN: all of it), for an animated replay.
+    #[wasm_bindgen(js_name = setTime)]
+    pub fn set_time(&mut self, t_s: f64) {
+        self.with(|s| s.t_s = t_s);
+    }
+
+    /// Follow: keep the current position in view (panning near the edges) without refitting.
+    #[wasm_bindgen(js_name = setFollow)]
+    pub fn set_follow(&mut self, on: bool) {
+        self.with(|s| {
+            s.follow = on;
+            if on && s.view.mode == ViewMode::Fit {
+                s.view.mode = ViewMode::Follow;
+            }
+        });
+    }
+
+    /// Back to fitting everything (as a double-click does).
+    pub fn fit(&mut self) {
+        self.with(|s| s.view.mode = ViewMode::Fit);
+    }
+
+    /// Pans by (`dx`, `dy`) CSS px (the drawing moves with it).
+    #[wasm_bindgen(js_name = panBy)]
+    pub fn pan_by(&mut self, dx_css: f64, dy_css: f64) {
+        self.with(|s| s.view.pan_css(dx_css, dy_css));
+    }
+
+    /// Zooms by `factor` about (`x`, `y`) CSS px from the canvas's top-left corner.
+    #[wasm_bindgen(js_name = zoomAt)]
+    pub fn zoom_at(&mut self, factor: f64, x_css: f64, y_css: f64) {
+        self.with(|s| s.view.zoom_at_css(factor, x_css, y_css));
+    }
+
+    /// `{ center_x_m, center_y_m, px_per_m, device_pixel_ratio, width_px, height_px, mode:
+    /// "fit" | "follow" | "manual", follow, grid_step_m }` (pixels: the canvas's device pixels).
+    #[wasm_bindgen(unchecked_return_type = "{ center_x_m: number; center_y_m: number; px_per_m: number; device_pixel_ratio: number; width_px: number; height_px: number; mode: \"fit\" | \"follow\" | \"manual\"; follow: boolean; grid_step_m: number }")]
+    pub fn view(&self) -> JsValue {
+        let s = self.scene.borrow();
+        let v = s.view;
+        super::to_js(&ViewState { center_x_m: v.center_x_m, center_y_m: v.center_y_m, px_per_m: v.px_per_m, device_pixel_ratio: v.device_pixel_ratio, width_px: v.width_px, height_px: v.height_px, mode: v.mode, follow: s.follow, grid_step_m: v.grid_step_m() })
+    }
+
+    /// Draws the scene, the backing store first sized to the canvas's CSS size × the pixel ratio.
+    pub fn draw(&self) {
+        let (w, h, dpr) = fit_backing_store(&self.canvas);
+        if let Ok(mut s) = self.scene.try_borrow_mut() {
+            s.view.resize(w, h, dpr);
+            s.draw(&self.ctx);
+        }
+    }
+
+    /// Listens to the canvas's pointer, wheel and double-click events: drag pans, two fingers
+    /// pinch, the wheel zooms about the pointer, a double-click fits again; each redraws.
+    /// Calling it twice changes nothing; `detach()` (or `free()`) removes the listeners.
+    pub fn attach(&mut self) -> Result<(), JsError> {
+        if !self.listeners.is_empty() {
+            return Ok(());
+        }
+        let make = |f: Gesture| {
+            let (scene, canvas, ctx) = (self.scene.clone(), self.canvas.clone(), self.ctx.clone());
+            Closure::wrap(Box::new(move |e: web_sys::Event| {
+                let Ok(mut s) = scene.try_borrow_mut() else { return };
+                if f(&mut s, &e) {
+                    let (w, h, dpr) = fit_backing_store(&canvas);
+                    s.view.resize(w, h, dpr);
+                    s.draw(&ctx);
+                }
+            }) as Box<dyn FnMut(web_sys::Event)>)
+        };
+        let xy = |e: &web_sys::Event| e.dyn_ref::<web_sys::MouseEvent>().map(|m| (m.offset_x() as f64, m.offset_y() as f64));
+        let id = |e: &web_sys::Event| e.dyn_ref::<web_sys::PointerEvent>().map(|p| p.pointer_id());
+        let canvas = self.canvas.clone();
+        self.listeners = vec![
+            ("pointerdown", make(Box::new(move |s, e| {
+                if let (Some(i), Some((x, y))) = (id(e), xy(e)) {
+                    let _ = canvas.set_pointer_capture(i);
+                    s.pointer_down(i, x, y);
+                }
+                false
+            }))),
+            ("pointermove", make(Box::new(move |s, e| match (id(e), xy(e)) {
+                (Some(i), Some((x, y))) => s.pointer_move(i, x, y),
+                _ => false,
+            }))),
+            ("pointerup", make(Box::new(move |s, e| {
+                if let Some(i) = id(e) {
+                    s.pointer_up(i);
+                }
+                false
+            }))),
+            ("pointercancel", make(Box::new(move |s, e| {
+                if let Some(i) = id(e) {
+                    s.pointer_up(i);
+                }
+                false
+            }))),
+            ("wheel", make(Box::new(move |s, e| {
+                let (Some(w), Some((x, y))) = (e.dyn_ref::<web_sys::WheelEvent>(), xy(e)) else { return false };
+                e.prevent_default();
+                s.view.zoom_at_css((-w.delta_y() * 0.0015).exp(), x, y);
+                true
+            }))),
+            ("dblclick", make(Box::new(move |s, _| {
+                s.view.mode = ViewMode::Fit;
+                true
+            }))),
+        ];
+        for (name, f) in &self.listeners {
+            let opts = web_sys::AddEventListenerOptions::new();
+            opts.set_passive(false);
+            self.canvas
+                .add_event_listener_with_callback_and_add_event_listener_options(name, f.as_ref().unchecked_ref(), &opts)
+                .map_err(|_| JsError::new("canvas: could not add an event listener"))?;
+        }
+        Ok(())
+    }
+
+    /// Removes the gesture listeners.
+    pub fn detach(&mut self) {
+        for (name, f) in self.listeners.drain(..) {
+            let _ = self.canvas.remove_event_listener_with_callback(name, f.as_ref().unchecked_ref());
+        }
+    }
+}
+
+/// One-shot drawing for `Navigator.draw` and `Replay.draw`: `pts[..upto]` (bounds from all of
+/// them and the landmarks), fitted, with the heading and the 1σ ellipse of `covariance`.
 pub(crate) fn draw_scene(
     canvas: &HtmlCanvasElement,
     pts: &[(f64, f64)],
@@ -14,91 +501,89 @@ pub(crate) fn draw_scene(
     heading_rad: Option<f64>,
     covariance: Option<(f64, f64, f64)>,
 ) -> Result<(), JsError> {
-    let ctx: CanvasRenderingContext2d = canvas
-        .get_context("2d")
-        .map_err(|_| JsError::new("canvas: no 2d context"))?
-        .ok_or_else(|| JsError::new("canvas: no 2d context"))?
-        .dyn_into()
-        .map_err(|_| JsError::new("canvas: not a 2d context"))?;
+    let ctx = context(canvas)?;
     let (w, h) = (canvas.width() as f64, canvas.height() as f64);
+    let dpr = web_sys::window().map_or(1.0, |w| w.device_pixel_ratio()).clamp(1.0, 3.0);
+    let mut s = Scene::new(w, h, dpr);
+    let upto = upto.min(pts.len());
+    s.tracks.push(Track { name: String::new(), colour: PALETTE[0].to_string(), pts: pts.iter().enumerate().map(|(i, p)| (i as f64, p.0, p.1)).collect() });
+    s.landmarks = landmarks.to_vec();
+    if upto > 0 {
+        s.t_s = (upto - 1) as f64;
+        let p = pts[upto - 1];
+        s.pose = Some(Pose { x_m: p.0, y_m: p.1, heading_rad: heading_rad.unwrap_or(f64::NAN), covariance });
+    }
+    // The whole extent stays fixed as the path grows (an animated replay).
+    if let Some(b) = s.bounds() {
+        s.view.fit(b);
+    }
+    s.view.mode = ViewMode::Manual;
+    s.draw(&ctx);
+    Ok(())
+}
+
+/// Draws the empirical CDFs of error series on `canvas`: `errors` holds every series one after
+/// the other, `lengths` their lengths and `names` (newline-separated) their names, coloured as
+/// the renderer's tracks. x: error, m (0 to the largest, rounded up); y: fraction of landmarks.
+#[wasm_bindgen(js_name = drawCdf)]
+pub fn draw_cdf(canvas: &HtmlCanvasElement, errors: &[f64], lengths: &[u32], names: &str) -> Result<(), JsError> {
+    let ctx = context(canvas)?;
+    let (w, h, dpr) = fit_backing_store(canvas);
     ctx.set_fill_style_str("#fbfbf8");
     ctx.fill_rect(0.0, 0.0, w, h);
-    let (mut x0, mut x1, mut y0, mut y1) = (-5.0f64, 5.0f64, -5.0f64, 5.0f64);
-    for p in pts.iter().chain(landmarks).filter(|p| p.0.is_finite() && p.1.is_finite()) {
-        x0 = x0.min(p.0);
-        x1 = x1.max(p.0);
-        y0 = y0.min(p.1);
-        y1 = y1.max(p.1);
+    let mut series = Vec::new();
+    let mut at = 0usize;
+    for (&n, name) in lengths.iter().zip(names.split('\n').chain(std::iter::repeat(""))) {
+        let n = n as usize;
+        let Some(part) = errors.get(at..at + n) else { return Err(JsError::new("drawCdf: lengths exceed the errors")) };
+        at += n;
+        let mut v: Vec<f64> = part.iter().copied().filter(|e| e.is_finite() && *e >= 0.0).collect();
+        v.sort_by(f64::total_cmp);
+        series.push((name.to_string(), v));
     }
-    let margin = 24.0;
-    let scale = ((w - 2.0 * margin) / (x1 - x0)).min((h - 2.0 * margin) / (y1 - y0)).max(1e-6);
-    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    let to_px = |p: (f64, f64)| (w / 2.0 + (p.0 - cx) * scale, h / 2.0 - (p.1 - cy) * scale);
-
-    // Landmarks.
-    ctx.set_font("12px sans-serif");
-    for (i, &l) in landmarks.iter().enumerate() {
-        let (px, py) = to_px(l);
-        ctx.set_fill_style_str("#c62828");
-        ctx.begin_path();
-        let _ = ctx.arc(px, py, 4.0, 0.0, std::f64::consts::TAU);
-        ctx.fill();
-        let _ = ctx.fill_text(&format!("{}", i + 1), px + 6.0, py - 6.0);
-    }
-    // Path.
-    let upto = upto.min(pts.len());
-    if upto > 0 {
-        ctx.set_stroke_style_str("#1565c0");
-        ctx.set_line_width(2.5);
-        ctx.set_line_join("round");
-        ctx.begin_path();
-        for (i, &p) in pts[..upto].iter().enumerate() {
-            let (px, py) = to_px(p);
-            if i == 0 { ctx.move_to(px, py) } else { ctx.line_to(px, py) }
-        }
-        ctx.stroke();
-        let (px, py) = to_px(pts[upto - 1]);
-        if let Some((a, b, c)) = covariance.filter(|c| c.0.is_finite() && c.1.is_finite() && c.2.is_finite()) {
-            // Principal axes of [[a, b], [b, c]]: the 1σ ellipse (39 % of a calibrated 2-D error).
-            let (m, d) = (0.5 * (a + c), (0.25 * (a - c) * (a - c) + b * b).sqrt());
-            let (l1, l2) = ((m + d).max(0.0).sqrt(), (m - d).max(0.0).sqrt());
-            let angle = 0.5 * (2.0 * b).atan2(a - c);
-            if l1 * scale > 0.5 {
-                ctx.set_fill_style_str("rgba(21, 101, 192, 0.12)");
-                ctx.set_stroke_style_str("rgba(21, 101, 192, 0.6)");
-                ctx.set_line_width(1.0);
-                ctx.begin_path();
-                // The canvas's y axis points down: the angle turns the other way.
-                let _ = ctx.ellipse(px, py, l1 * scale, (l2 * scale).max(0.5), -angle, 0.0, std::f64::consts::TAU);
-                ctx.fill();
-                ctx.stroke();
-                ctx.set_stroke_style_str("#1565c0");
-                ctx.set_line_width(2.5);
-            }
-        }
-        ctx.set_fill_style_str("#0d47a1");
-        ctx.begin_path();
-        let _ = ctx.arc(px, py, 6.0, 0.0, std::f64::consts::TAU);
-        ctx.fill();
-        if let Some(hd) = heading_rad.filter(|h| h.is_finite()) {
-            ctx.begin_path();
-            ctx.move_to(px, py);
-            ctx.line_to(px + 18.0 * hd.cos(), py - 18.0 * hd.sin());
-            ctx.stroke();
-        }
-    }
-    // Metre scale: the largest 1-2-5 length under a quarter of the width.
-    let target = (w / 4.0) / scale;
-    let mag = 10f64.powf(target.log10().floor());
-    let len_m = [5.0, 2.0, 1.0].iter().map(|k| k * mag).find(|l| *l <= target).unwrap_or(mag);
-    let (sx, sy) = (margin, h - margin / 2.0 - 4.0);
-    ctx.set_stroke_style_str("#333");
-    ctx.set_line_width(2.0);
+    let max = series.iter().filter_map(|s| s.1.last().copied()).fold(1.0, f64::max);
+    let top = {
+        let m = 10f64.powf(max.log10().floor());
+        [1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0].iter().map(|k| k * m).find(|x| *x >= max).unwrap_or(10.0 * m)
+    };
+    let (l, r, t, b) = (40.0 * dpr, 24.0 * dpr, 12.0 * dpr, 28.0 * dpr);
+    let px = |e: f64| l + (w - l - r) * e / top;
+    let py = |f: f64| h - b - (h - t - b) * f;
+    ctx.set_font(&format!("{}px sans-serif", (11.0 * dpr).round()));
+    ctx.set_stroke_style_str("#d9dee6");
+    ctx.set_line_width(dpr);
+    ctx.set_fill_style_str("#5d6878");
     ctx.begin_path();
-    ctx.move_to(sx, sy);
-    ctx.line_to(sx + len_m * scale, sy);
+    for i in 0..=4 {
+        let f = i as f64 / 4.0;
+        ctx.move_to(l, py(f));
+        ctx.line_to(w - r, py(f));
+        let _ = ctx.fill_text(&format!("{:.0}%", f * 100.0), 4.0 * dpr, py(f) + 4.0 * dpr);
+        let e = top * f;
+        ctx.move_to(px(e), t);
+        ctx.line_to(px(e), h - b);
+        let _ = ctx.fill_text(&format!("{} m", (e * 100.0).round() / 100.0), px(e) - 8.0 * dpr, h - 8.0 * dpr);
+    }
     ctx.stroke();
-    ctx.set_fill_style_str("#333");
-    let _ = ctx.fill_text(&format!("{len_m} m"), sx, sy - 5.0);
+    for (i, (name, v)) in series.iter().enumerate() {
+        if v.is_empty() {
+            continue;
+        }
+        let colour = PALETTE[i % PALETTE.len()];
+        ctx.set_stroke_style_str(colour);
+        ctx.set_line_width(2.0 * dpr);
+        ctx.begin_path();
+        ctx.move_to(px(0.0), py(0.0));
+        let n = v.len() as f64;
+        for (k, &e) in v.iter().enumerate() {
+            ctx.line_to(px(e), py(k as f64 / n));
+            ctx.line_to(px(e), py((k + 1) as f64 / n));
+        }
+        ctx.line_to(px(top), py(1.0));
+        ctx.stroke();
+        ctx.set_fill_style_str(colour);
+        // Names bottom right, where a CDF has reached 100 % and left the space free.
+        let _ = ctx.fill_text(name, w - r - 150.0 * dpr, h - b - (14.0 * (series.len() - i) as f64) * dpr);
+    }
     Ok(())
 }

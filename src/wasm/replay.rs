@@ -16,6 +16,8 @@ pub struct Replay {
     /// Drawn path (t, east, north): start-pose aligned onto the landmarks when the log has them.
     path: Vec<(f64, f64, f64)>,
     landmarks: Vec<(f64, f64)>,
+    /// Landmark errors under the start-pose protocol, m (empty without landmarks).
+    errors: Vec<f64>,
     /// Where the log stopped early, when it did (the replay covers what came before).
     truncated: Option<String>,
 }
@@ -25,11 +27,11 @@ impl Replay {
         let replay = CoreReplay::run_navigator(rec, navigator, |_, _| {});
         let lms = rec.landmarks();
         let trajectory = replay.navigator.trajectory();
-        let (path, landmarks) = match evaluate_start_pose(trajectory, &lms) {
-            Ok(r) => (r.aligned_path, r.landmarks_en.iter().map(|p| (p.1, p.2)).collect()),
-            Err(_) => (trajectory.points().map(|p| (p.t_s, p.x_m, p.y_m)).collect(), Vec::new()),
+        let (path, landmarks, errors) = match evaluate_start_pose(trajectory, &lms) {
+            Ok(r) => (r.aligned_path, r.landmarks_en.iter().map(|p| (p.1, p.2)).collect(), r.errors.iter().map(|e| e.error_m).collect()),
+            Err(_) => (trajectory.points().map(|p| (p.t_s, p.x_m, p.y_m)).collect(), Vec::new(), Vec::new()),
         };
-        Ok(Replay { replay, path, landmarks, truncated: rec.truncated.as_ref().map(|t| t.to_string()) })
+        Ok(Replay { replay, path, landmarks, errors, truncated: rec.truncated.as_ref().map(|t| t.to_string()) })
     }
 }
 
@@ -60,6 +62,24 @@ impl Replay {
     /// Trajectory as `[t, x, y, ...]` (the method's frame, not aligned).
     pub fn trajectory(&self) -> Vec<f64> {
         self.replay.navigator.trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
+    }
+
+    /// The drawn path as `[t, x, y, ...]`: start-pose aligned onto the landmarks when the log has
+    /// three or more (so it shares their frame), else the method's trajectory. For a `Renderer`.
+    pub fn path(&self) -> Vec<f64> {
+        self.path.iter().flat_map(|p| [p.0, p.1, p.2]).collect()
+    }
+
+    /// The landmarks as `[x, y, ...]` (m east, north of landmark 1), in the frame of `path()`.
+    pub fn landmarks(&self) -> Vec<f64> {
+        self.landmarks.iter().flat_map(|p| [p.0, p.1]).collect()
+    }
+
+    /// The error at each scored landmark under the start-pose protocol (start position and first
+    /// bearing given, as `inav eval --protocol start-pose`), m; empty without landmarks.
+    #[wasm_bindgen(js_name = landmarkErrors)]
+    pub fn landmark_errors(&self) -> Vec<f64> {
+        self.errors.clone()
     }
 
     /// Draws the path up to `t_s` (whole extent kept fixed), with landmarks and a metre scale.

@@ -29,6 +29,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("eval", 7),
     ("live", 7),
     ("svg", 8),
+    ("view", 1),
     ("wasm", 9),
 ];
 

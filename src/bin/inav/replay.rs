@@ -113,7 +113,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     }
     let mut rec = rec;
     if let (Some(a), Some(b)) = (args.from, args.to) {
-        if !(a < b) {
+        if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
             return Err(format!("--from {a} must be before --to {b}"));
         }
     }
@@ -168,7 +168,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     let replay = Replay::run_navigator(&rec, navigator, |_, _| {});
     let s = replay.summary();
     if args.json && args.trajectory {
-        let mut v = serde_json::to_value(&s).map_err(|e| e.to_string())?;
+        let mut v = serde_json::to_value(s).map_err(|e| e.to_string())?;
         let pts: Vec<[f64; 3]> = replay.navigator.trajectory().points().map(|p| [p.t_s, p.x_m, p.y_m]).collect();
         v["trajectory"] = serde_json::to_value(pts).map_err(|e| e.to_string())?;
         println!("{}", json(&v)?);
