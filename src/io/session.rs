@@ -46,8 +46,8 @@ pub const MAGIC: &str = "inertial-nav-session";
 pub const VERSION: u32 = 1;
 /// Largest header accepted (the JSON line), bytes.
 pub const MAX_HEADER_BYTES: usize = 64 * 1024;
-/// Longest record line written, bytes: nine numbers of at most 24 characters and their commas.
-const MAX_LINE: usize = 256;
+/// Longest record line written, bytes: nine numbers of at most 24 characters and their commas, twice over.
+const MAX_LINE: usize = 512;
 
 /// True when `line` is a session recording's first line.
 pub fn looks_like(line: &str) -> bool {

@@ -8,16 +8,18 @@
 //! * [`Model`] (`model.rs`): the thesis network, loaded from a weight file and run on a window;
 //! * `renderer.rs`: trajectory drawing on a `<canvas>` through web-sys.
 
+mod attitude;
 mod model;
 mod navigator;
 mod renderer;
 mod replay;
 mod types;
 
+pub use attitude::AttitudeFilter;
 pub use model::Model;
 pub use navigator::Navigator;
 pub use renderer::{draw_cdf, Renderer};
-pub use replay::{replay_log, replay_synthetic, Replay};
+pub use replay::{parse_log, replay_log, replay_synthetic, Replay};
 
 use crate::attitude::MadgwickVariant;
 use crate::nav::{FootSettings, FusedSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};

@@ -114,3 +114,11 @@ pub fn replay_log(
     let rec = read_log(bytes, &ReaderSettings::default()).map_err(|e| JsError::new(&e.to_string()))?;
     Replay::new(&rec, nav)
 }
+
+/// Reads a log of any kind and returns how many samples it holds: the parsing alone (what
+/// `replayLog` does before navigating), for applications that check a file first and for
+/// timing the two apart. Throws as `replayLog` does on malformed input.
+#[wasm_bindgen(js_name = parseLog)]
+pub fn parse_log(bytes: &[u8]) -> Result<usize, JsError> {
+    read_log(bytes, &ReaderSettings::default()).map(|r| r.samples.len()).map_err(|e| JsError::new(&e.to_string()))
+}

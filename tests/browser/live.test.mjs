@@ -249,9 +249,13 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
     try {
       const { reading } = await emulate(page);
       const state = { accel: seg.find((r) => r.kind === 'accel').v, gyro: seg.find((r) => r.kind === 'gyro').v, q: seg.find((r) => r.kind === 'q').v };
-      await reading(state);
+      // Held still (the first readings, no rotation) for a second and a half after the start,
+      // so that the page has settled (its first frames, the first events) before the log's
+      // clock runs: a stall there would drop log time the page never sees.
+      await reading({ ...state, gyro: [0, 0, 0] });
       await startLive(page);
-      // Replay the log in real time: every ~10 ms the readings become the latest record of each
+      await page.waitForTimeout(1500);
+      // Replay the log in real time: every ~3 ms the readings become the latest record of each
       // sensor at the log time reached; Chromium samples them at its own pace (16 ms).
       const wall0 = performance.now();
       let i = 0;
@@ -264,7 +268,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
           changed = true;
         }
         if (changed) await reading(state);
-        await new Promise((r) => setTimeout(r, 10));
+        await new Promise((r) => setTimeout(r, 3));
       }
       await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
       const text = await stopLive(page);
@@ -293,13 +297,15 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       const ref = cli('replay', IPIN_LOG, '--from', String(T0), '--to', String(T1), '--sensors', 'browser', '--json');
       const last = live[live.length - 1];
       const liveSteps = live.length - 1;
+      const liveDist = live.slice(1).reduce((d, p, k) => d + Math.hypot(p[1] - live[k][1], p[2] - live[k][2]), 0);
+      const endErr = Math.hypot(last[1] - ref.final_x_m, last[2] - ref.final_y_m);
+      const mt = text.split('\n').filter((l) => l.startsWith('m,')).map((l) => Number(l.split(',')[1]));
+      const maxGap = Math.max(...mt.slice(1).map((t, k) => t - mt[k]));
+      console.log(`# live IPIN segment: ${liveSteps} steps (log ${ref.steps}), ${liveDist.toFixed(2)} m (log ${ref.distance_m.toFixed(2)}), end ${endErr.toFixed(2)} m from the log's; rates ${caps.accel_hz.toFixed(1)}/${caps.gyro_hz.toFixed(1)}/${caps.orientation_hz?.toFixed(1)} Hz, longest pause between motion events ${maxGap.toFixed(0)} ms`);
       assert.ok(ref.steps > 40, `reference: ${ref.steps} steps`);
       assert.ok(Math.abs(liveSteps - ref.steps) <= 0.05 * ref.steps + 1, `steps: live ${liveSteps} vs log ${ref.steps}`);
-      const liveDist = live.slice(1).reduce((d, p, k) => d + Math.hypot(p[1] - live[k][1], p[2] - live[k][2]), 0);
       assert.ok(Math.abs(liveDist - ref.distance_m) <= 0.05 * ref.distance_m, `distance: live ${liveDist} vs log ${ref.distance_m}`);
-      const endErr = Math.hypot(last[1] - ref.final_x_m, last[2] - ref.final_y_m);
       assert.ok(endErr <= 0.05 * ref.distance_m, `end: live (${last[1]}, ${last[2]}) vs log (${ref.final_x_m}, ${ref.final_y_m}): ${endErr} m`);
-      console.log(`# live IPIN segment: ${liveSteps} steps (log ${ref.steps}), ${liveDist.toFixed(2)} m (log ${ref.distance_m.toFixed(2)}), end ${endErr.toFixed(2)} m from the log's; rates ${caps.accel_hz.toFixed(1)}/${caps.gyro_hz.toFixed(1)}/${caps.orientation_hz?.toFixed(1)} Hz`);
       assert.deepEqual(errors, []);
     } finally {
       await close();
@@ -352,10 +358,49 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       for (let i = 1; i < live.length; i++) longest = Math.max(longest, Math.hypot(live[i][1] - live[i - 1][1], live[i][2] - live[i - 1][2]));
       assert.ok(longest <= 1.0, `a path segment of ${longest} m`);
       assert.ok(!live.some(([t]) => t > before.t_s + 1 && t < before.t_s + 29), 'trajectory points inside the pause');
-      // The recording marks the pause and replays to the same path.
+      // The recording marks the pause and replays to the same path, in the CLI and in the page.
       assert.match(text, /\nv,[0-9.]+,1\n/);
       assert.match(text, /\nv,[0-9.]+,0\n/);
       assertSameTrajectory(live, replayText(text, 'hidden-session.txt').trajectory, 'recording vs live (hidden)');
+      await page.uncheck('#compare');
+      await page.setInputFiles('#log-file', { name: 'hidden-session.txt', mimeType: 'text/plain', buffer: Buffer.from(text) });
+      await page.waitForFunction(() => window.inavDone === true && window.inavSource === 'hidden-session.txt', null, { timeout: WAIT_MS });
+      const read = await page.evaluate(() => ({ final: window.inavFinal }));
+      const last = live[live.length - 1];
+      assert.equal(read.final.steps, live.length - 1, 'the page read back a different number of steps');
+      assert.ok(Math.abs(read.final.final_x_m - last[1]) <= MM && Math.abs(read.final.final_y_m - last[2]) <= MM, 'the page read back another end');
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('the Generic Sensor API (Accelerometer, Gyroscope, AbsoluteOrientationSensor) as the source: steps, absolute orientation, recorded', async () => {
+    const { page, errors, close } = await openPage('?anim_s=0&record');
+    try {
+      const { reading } = await emulate(page);
+      const walk = eval(WALK_FN); // eslint-disable-line no-eval
+      const q = [Math.cos(Math.PI / 8), 0, 0, Math.sin(Math.PI / 8)]; // 45° about up
+      await reading({ accel: [0, 5.6, 8.0], gyro: [0, 0, 0], q });
+      await page.selectOption('#source', 'generic');
+      await startLive(page);
+      const w0 = performance.now();
+      while (performance.now() - w0 < 8000) {
+        const s = walk(performance.now() / 1000);
+        await reading({ accel: [s.x, s.y, s.z], gyro: [s.alpha, s.beta, s.gamma].map((d) => (d * Math.PI) / 180), q });
+        await new Promise((r) => setTimeout(r, 10));
+      }
+      const text = await stopLive(page);
+      const caps = await page.evaluate(() => window.inavLive.capabilities());
+      const state = await page.evaluate(() => window.inavLive.state());
+      assert.ok(caps.accelerometer && caps.gyroscope && caps.orientation === 'absolute', JSON.stringify(caps));
+      assert.ok(caps.accel_hz > 40, `accelerometer at ${caps.accel_hz} Hz`);
+      assert.ok(state.steps >= 8, `${state.steps} steps in 8 s`);
+      assert.match(text, /\na,[0-9.]+,/);
+      assert.match(text, /\ng,[0-9.]+,/);
+      assert.match(text, /\nq,[0-9.]+,/);
+      assert.ok(!/\nm,/.test(text), 'devicemotion events were used as well');
+      assertSameTrajectory(await liveTrajectory(page), replayText(text, 'generic-session.txt').trajectory, 'recording vs live (Generic Sensor API)');
       assert.deepEqual(errors, []);
     } finally {
       await close();

@@ -48,6 +48,12 @@ pub struct EvalArgs {
     /// first with its line number.
     #[arg(long)]
     skip_bad_lines: bool,
+    /// Landmark logs: score every method on `all` the log's sensors, or on what a web page
+    /// would have got (`browser`: accelerometer and gyroscope at 60 Hz, rounded to 0.1 m/s² and
+    /// 0.1 °/s, the log's `AHRS` records as the absolute orientation events, no magnetometer;
+    /// docs/browser.md): the method a phone runs live.
+    #[arg(long, value_enum, default_value_t = SensorsArg::All)]
+    sensors: SensorsArg,
     /// Add a learned method with its shipped model: `dl-heading` (the thesis's model, trained
     /// on all 40 IPIN walks), `dl-velocity` (the generalising model), `fused-dl` (`fused` with
     /// the shipped `dl-velocity` model's speed measuring the step-length scale). Repeatable.
@@ -185,7 +191,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         methods.retain(|m| args.only.iter().any(|n| n == m.name));
     }
     let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines };
-    let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), &reader)?;
+    let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), &reader, args.sensors == SensorsArg::Browser)?;
     let foot = foot_files
         .iter()
         .map(|f| {
@@ -217,6 +223,13 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// `--sensors`.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SensorsArg {
+    All,
+    Browser,
+}
+
 /// Resolves `--kind` for one input; `auto` reads the file to detect its kind.
 fn classify(path: &Path, kind: Kind) -> Result<InputKind, String> {
     Ok(match kind {
@@ -237,14 +250,15 @@ type Trial = (String, Result<Vec<MethodOutcome>, EvalError>);
 /// Scores every landmark log with every method; with `svg`, draws each (log, method) and the
 /// pooled error CDF into that folder. A log that fails to load or score is a failed trial in the
 /// report, not an error.
-fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: Option<&Path>, reader: &inertial_nav::io::ReaderSettings) -> Result<Vec<Trial>, String> {
+fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: Option<&Path>, reader: &inertial_nav::io::ReaderSettings, browser: bool) -> Result<Vec<Trial>, String> {
     if let Some(dir) = svg {
         create_dir(dir)?;
     }
     let mut trials = Vec::new();
     let mut cdf: Vec<(String, Vec<f64>)> = Vec::new();
     for f in files {
-        let res = load_with(f, reader).map_err(EvalError::from).and_then(|rec| evaluate_recording_with(&rec, methods, proto));
+        let view = |rec| if browser { inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default()) } else { rec };
+        let res = load_with(f, reader).map_err(EvalError::from).map(view).and_then(|rec| evaluate_recording_with(&rec, methods, proto));
         if let (Some(dir), Ok(results)) = (svg, &res) {
             for o in results {
                 let (name, r) = (o.name, &o.landmarks);

@@ -1,0 +1,195 @@
+// `npm run bench`: the performance table of docs/PERFORMANCE.md. Every figure is a ratio against
+// a peer measured in the same run on the same input (absolute times on shared machines are
+// noise; the absolute numbers are printed for reference only).
+//
+//   1. Madgwick MARG update per sample from JavaScript: this library's wasm (AttitudeFilter)
+//      against the npm package `ahrs` (pure JavaScript) on the same samples and β, and against
+//      this library natively (bench/src/main.rs);
+//   2. one model window (the shipped dl-velocity model) in wasm against onnxruntime-web (wasm
+//      backend, one thread, the same model as ONNX), after warm-up, median of many runs;
+//   3. whole-method replay throughput in wasm on a real IPIN trial, parsing timed apart;
+//   4. size of the package's .wasm against onnxruntime-web's; cold start (instantiate → first
+//      position) in Node and in headless Chromium;
+//   5. wasm linear memory after an hour of replay.
+//
+// It installs its own dependencies (bench/package.json: ahrs, onnxruntime-web) into
+// bench/node_modules, builds pkg/ and the native timer, and needs ../shared/data for item 3.
+import { execFileSync } from 'node:child_process';
+import { existsSync, readFileSync, readdirSync, statSync } from 'node:fs';
+import { gzipSync } from 'node:zlib';
+import path from 'node:path';
+import { createRequire } from 'node:module';
+import { repoRoot, toolEnv } from '../scripts/util.mjs';
+import { build } from '../scripts/build.mjs';
+
+const BENCH = path.join(repoRoot, 'bench');
+const IPIN = path.resolve(repoRoot, '../shared/data/ipin2023/IPIN2023_T3_TrainingTrial01_repetition01.txt.gz');
+const npm = process.platform === 'win32' ? 'npm.cmd' : 'npm';
+
+if (!existsSync(path.join(BENCH, 'node_modules', 'ahrs')) || !existsSync(path.join(BENCH, 'node_modules', 'onnxruntime-web'))) {
+  console.error('bench: installing bench/package.json (ahrs, onnxruntime-web)');
+  execFileSync(npm, ['install', '--no-audit', '--no-fund'], { cwd: BENCH, stdio: 'inherit', env: toolEnv() });
+}
+await build();
+console.error('bench: native timings (cargo run --release --manifest-path bench/Cargo.toml)');
+const native = JSON.parse(execFileSync('cargo', ['run', '--quiet', '--release', '--manifest-path', path.join(BENCH, 'Cargo.toml'), '--target-dir', path.join(repoRoot, 'target'), '--', ...(existsSync(IPIN) ? [IPIN] : [])],
+  { cwd: repoRoot, encoding: 'utf8', env: toolEnv(), stdio: ['ignore', 'pipe', 'inherit'], maxBuffer: 1 << 24 }));
+
+const wasmBytes = readFileSync(path.join(repoRoot, 'pkg', 'inertial_nav_bg.wasm'));
+const pkg = await import(path.join(repoRoot, 'pkg', 'inertial_nav.js'));
+const tInit0 = performance.now();
+const exports = pkg.initSync({ module: wasmBytes });
+const firstNav = new pkg.Navigator();
+firstNav.pushAccel(0, 0, 0, 9.81);
+firstNav.pushGyro(0, 0, 0, 0);
+const firstState = firstNav.state();
+const coldNodeMs = performance.now() - tInit0;
+if (!Number.isFinite(firstState.x_m)) throw new Error('no first position');
+
+const require = createRequire(path.join(BENCH, 'package.json'));
+const AHRS = require('ahrs');
+const ort = await import(require.resolve('onnxruntime-web'));
+
+const median = (v) => [...v].sort((a, b) => a - b)[Math.floor(v.length / 2)];
+const best = (runs, f) => Math.min(...Array.from({ length: runs }, () => { const t0 = performance.now(); f(); return performance.now() - t0; }));
+
+// ---- 1. Madgwick (the sample formula of bench/src/main.rs)
+const N = 200_000;
+const S = new Float64Array(N * 9);
+for (let i = 0; i < N; i++) {
+  const t = i * 0.01;
+  S.set([0.3 * Math.sin(1.3 * t), 0.2 * Math.cos(0.7 * t), 0.5 * Math.sin(0.31 * t),
+    0.4 * Math.sin(11.3 * t), 0.3 * Math.cos(5.1 * t), 9.81 + 2 * Math.sin(11.3 * t),
+    20 + Math.sin(0.2 * t), 2 * Math.cos(0.3 * t), -40], i * 9);
+}
+let sink = 0;
+const wasmMs = best(7, () => {
+  const f = new pkg.AttitudeFilter(0.1, 'marg');
+  for (let i = 0; i < N; i++) {
+    const o = i * 9;
+    f.update(S[o], S[o + 1], S[o + 2], S[o + 3], S[o + 4], S[o + 5], S[o + 6], S[o + 7], S[o + 8], 0.01);
+  }
+  sink += f.quaternion()[0];
+  f.free();
+});
+const ahrsMs = best(7, () => {
+  const m = new AHRS({ sampleInterval: 100, algorithm: 'Madgwick', beta: 0.1, doInitialisation: false });
+  for (let i = 0; i < N; i++) {
+    const o = i * 9;
+    m.update(S[o], S[o + 1], S[o + 2], S[o + 3], S[o + 4], S[o + 5], S[o + 6], S[o + 7], S[o + 8], 0.01);
+  }
+  sink += m.getQuaternion().w;
+});
+const wasmNs = (wasmMs / N) * 1e6;
+const ahrsNs = (ahrsMs / N) * 1e6;
+
+// ---- 2. One model window: wasm (tract) against onnxruntime-web (wasm, one thread)
+const meta = JSON.parse(readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8'));
+const [, T, C] = meta.input.shape;
+const win = new Float32Array(T * C).map((_, i) => ((i * 7919) % 1000) / 500 - 1);
+const model = new pkg.Model(readFileSync(path.join(repoRoot, 'models', 'dl-velocity.safetensors')), readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8'));
+for (let i = 0; i < 20; i++) model.run(win);
+const tractMs = median(Array.from({ length: 200 }, () => { const t0 = performance.now(); model.run(win); return performance.now() - t0; }));
+ort.env.wasm.numThreads = 1;
+const session = await ort.InferenceSession.create(readFileSync(path.join(repoRoot, 'models', 'dl-velocity.onnx')), { executionProviders: ['wasm'] });
+const feeds = { [session.inputNames[0]]: new ort.Tensor('float32', win, [1, T, C]) };
+for (let i = 0; i < 20; i++) await session.run(feeds);
+const ortTimes = [];
+for (let i = 0; i < 200; i++) {
+  const t0 = performance.now();
+  await session.run(feeds);
+  ortTimes.push(performance.now() - t0);
+}
+const ortMs = median(ortTimes);
+const outTract = model.run(win);
+const outOrt = (await session.run(feeds))[session.outputNames[0]].data;
+const maxDiff = Math.max(...Array.from(outTract, (v, i) => Math.abs(v - outOrt[i])));
+
+// ---- 3. Replay throughput in wasm, parsing apart
+const replays = [];
+if (existsSync(IPIN)) {
+  const bytes = new Uint8Array(readFileSync(IPIN));
+  const nSamples = pkg.parseLog(bytes);
+  const parseMs = best(5, () => { sink += pkg.parseLog(bytes); });
+  const w = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.safetensors'));
+  const m = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8');
+  for (const [name, run] of [
+    ['pdr', () => pkg.replayLog(bytes, 'log')],
+    ['fused', () => pkg.replayLog(bytes, 'log', { method: 'fused' })],
+    ['dl-velocity', () => pkg.replayLog(bytes, 'log', undefined, w, m)],
+  ]) {
+    let duration = 0;
+    const totalMs = best(5, () => { const r = run(); duration = r.summary().duration_s; r.free(); });
+    const nat = native.replays[name];
+    replays.push({ name, samples: nSamples, duration, parseMs, totalMs, navMs: totalMs - parseMs, nativeNavMs: nat ? nat.navigate_s * 1000 : NaN, nativeParseMs: nat ? nat.parse_s * 1000 : NaN });
+  }
+}
+
+// ---- 4. Sizes and cold start in Chromium
+const gz = (b) => gzipSync(b, { level: 9 }).length;
+const ortDist = path.dirname(require.resolve('onnxruntime-web'));
+const ortWasm = readdirSync(ortDist).filter((f) => f.endsWith('.wasm')).map((f) => path.join(ortDist, f))
+  .sort((a, b) => statSync(a).size - statSync(b).size);
+const ortWasmFile = ortWasm.find((f) => /simd/.test(path.basename(f)) && !/jsep|jspi|asyncify/.test(path.basename(f))) ?? ortWasm[0];
+const ortBytes = readFileSync(ortWasmFile);
+let coldChromeMs = NaN;
+try {
+  const { chromium } = await import('playwright-core');
+  const { findBrowser } = await import('../scripts/setup.mjs');
+  const { startServer } = await import('../scripts/serve.mjs');
+  const found = findBrowser([]);
+  if (found) {
+    const server = startServer(0, '127.0.0.1');
+    await new Promise((r) => server.once('listening', r));
+    const browser = await chromium.launch({ executablePath: found.path, headless: true, args: ['--headless', '--no-sandbox', '--disable-gpu'] });
+    const page = await browser.newPage();
+    const url = `http://localhost:${server.address().port}`;
+    const html = `<!doctype html><script type="module">
+      const t0 = performance.now();
+      const m = await import('/pkg/inertial_nav.js');
+      await m.default();
+      const nav = new m.Navigator(); nav.pushAccel(0, 0, 0, 9.81); nav.pushGyro(0, 0, 0, 0);
+      const s = nav.state();
+      window.cold = Number.isFinite(s.x_m) ? performance.now() - t0 : NaN;
+    </script>`;
+    const times = [];
+    await page.route(/\/cold\.html/, (r) => r.fulfill({ contentType: 'text/html', body: html }));
+    for (let i = 0; i < 5; i++) {
+      await page.goto(`${url}/cold.html?${i}`);
+      await page.waitForFunction(() => window.cold !== undefined, null, { timeout: 30_000 });
+      times.push(await page.evaluate(() => window.cold));
+    }
+    coldChromeMs = median(times);
+    await browser.close();
+    server.close();
+  }
+} catch (err) {
+  console.error(`bench: no Chromium cold start (${err.message})`);
+}
+
+// ---- 5. Memory after an hour of replay at 100 Hz
+const memBefore = exports.memory.buffer.byteLength;
+const hour = new pkg.Navigator();
+for (let i = 0; i < 360_000; i++) {
+  const t = i / 100;
+  hour.pushAccel(t, 0.2 * Math.sin(Math.PI * 1.8 * t), 5.6 + 2.5 * Math.sin(2 * Math.PI * 1.8 * t), 8.0);
+  hour.pushGyro(t, 0.01, 0.02, 0.01 * Math.sin(0.1 * t));
+}
+const memAfter = exports.memory.buffer.byteLength;
+const hourSteps = hour.state().steps;
+
+// ---- the table
+const f = (v, d = 1) => (Number.isFinite(v) ? v.toFixed(d) : '–');
+const rows = [
+  ['Madgwick MARG update from JS: wasm vs `ahrs` (JS)', `${f(ahrsNs / wasmNs, 2)}× faster`, '≥ 3×', `wasm ${f(wasmNs, 0)} ns, ahrs ${f(ahrsNs, 0)} ns per update`],
+  ['Madgwick MARG update: wasm from JS vs native', `${f(wasmNs / native.madgwick_ns_per_update, 2)}× native's time`, '–', `native ${f(native.madgwick_ns_per_update, 0)} ns`],
+  ['model window (dl-velocity, 200 × 6): wasm (tract) / onnxruntime-web (wasm, 1 thread)', f(tractMs / ortMs, 2), '≤ 1.0', `tract ${f(tractMs, 2)} ms, ort ${f(ortMs, 2)} ms, native ${f(native.model_window_ms, 2)} ms; outputs agree to ${maxDiff.toExponential(1)}`],
+  ...replays.map((r) => [`\`${r.name}\` replay of a ${f(r.duration, 0)} s IPIN trial in wasm, parsing included`, `${f(r.duration / (r.totalMs / 1000), 0)}× real time`, r.name === 'pdr' ? '≥ 5,000×' : r.name === 'fused' ? '≥ 500×' : '–',
+    `${f(r.samples / (r.totalMs / 1000) / 1e6, 2)} M samples/s; parse ${f(r.parseMs, 0)} ms + navigate ${f(r.navMs, 0)} ms (native: ${f(r.nativeParseMs, 0)} + ${f(r.nativeNavMs, 0)} ms)`]),
+  ['package .wasm gzipped / onnxruntime-web\'s', f(gz(wasmBytes) / gz(ortBytes), 2), '≤ 0.33', `${(wasmBytes.length / 1024).toFixed(0)} KiB raw, ${(gz(wasmBytes) / 1024).toFixed(0)} KiB gz; ${path.basename(ortWasmFile)} ${(ortBytes.length / 1024).toFixed(0)} KiB raw, ${(gz(ortBytes) / 1024).toFixed(0)} KiB gz`],
+  ['cold start, instantiate → first position, headless Chromium', `${f(coldChromeMs, 0)} ms`, '< 300 ms', 'median of 5 page loads (module fetch and compile included)'],
+  ['cold start in Node (initSync → first position)', `${f(coldNodeMs, 0)} ms`, '–', ''],
+  ['wasm linear memory after an hour of replay (100 Hz)', `${(memAfter / 1048576).toFixed(1)} MiB`, 'bounded', `${(memBefore / 1048576).toFixed(1)} MiB before; ${hourSteps} steps`],
+];
+console.log(`| measure | result | goal | details |\n|---|---|---|---|\n${rows.map((r) => `| ${r.join(' | ')} |`).join('\n')}`);
+console.log(`\n(${process.version}, ${new Date().toISOString()}; sink ${sink.toFixed(3)})`);

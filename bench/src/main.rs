@@ -1,0 +1,93 @@
+//! Native timings for `npm run bench` (bench/bench.mjs prints them beside the wasm ones, as
+//! ratios measured in the same run): a Madgwick MARG update, one model window, and whole-method
+//! replays of a log (parsing timed apart). Prints one JSON object.
+//!
+//! `cargo run --release --manifest-path bench/Cargo.toml -- [IPIN_LOG]`
+use inertial_nav::attitude::madgwick::{InitialAttitude, Madgwick, MadgwickSettings};
+use inertial_nav::io::{read_log, ReaderSettings};
+use inertial_nav::model::learned::LearnedModel;
+use inertial_nav::nav::{FusedSettings, LearnedMethod, LearnedSettings, NavSettings, Navigator, Replay};
+use nalgebra::Vector3;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The benchmark's sample sequence (the same formula as bench.mjs): a phone bouncing and turning.
+fn sample(i: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let t = i as f64 * 0.01;
+    let g = [0.3 * (1.3 * t).sin(), 0.2 * (0.7 * t).cos(), 0.5 * (0.31 * t).sin()];
+    let a = [0.4 * (11.3 * t).sin(), 0.3 * (5.1 * t).cos(), 9.81 + 2.0 * (11.3 * t).sin()];
+    let m = [20.0 + (0.2 * t).sin(), 2.0 * (0.3 * t).cos(), -40.0];
+    (g, a, m)
+}
+
+/// Best of `runs` of `f`, seconds.
+fn best(runs: usize, mut f: impl FnMut()) -> f64 {
+    (0..runs).map(|_| {
+        let t0 = Instant::now();
+        f();
+        t0.elapsed().as_secs_f64()
+    }).fold(f64::INFINITY, f64::min)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let n = 200_000;
+    let samples: Vec<_> = (0..n).map(sample).collect();
+    let settings = MadgwickSettings { beta: 0.1, initial: InitialAttitude::Identity, ..Default::default() };
+    let mut sink = 0.0;
+    let madgwick_s = best(7, || {
+        let mut f = Madgwick::new(settings);
+        for (g, a, m) in &samples {
+            let _ = f.update(&Vector3::from(*g), &Vector3::from(*a), Some(&Vector3::from(*m)), 0.01);
+        }
+        sink += f.quaternion_nwu().w;
+    });
+
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let model = LearnedModel::load(&std::fs::read(root.join("models/dl-velocity.safetensors")).unwrap(), &std::fs::read_to_string(root.join("models/dl-velocity.json")).unwrap()).unwrap();
+    let len = 200 * 6;
+    let window: Vec<f32> = (0..len).map(|i| ((i * 7919 % 1000) as f32 / 500.0) - 1.0).collect();
+    let mut out = vec![0f32; model.network().n_out()];
+    for _ in 0..20 {
+        model.network().run_into(&window, &mut out).unwrap();
+    }
+    let window_ms = median((0..200).map(|_| {
+        let t0 = Instant::now();
+        model.network().run_into(&window, &mut out).unwrap();
+        t0.elapsed().as_secs_f64() * 1000.0
+    }).collect());
+
+    let mut replays = serde_json::Map::new();
+    if let Some(log) = std::env::args().nth(1) {
+        let bytes = std::fs::read(&log).unwrap();
+        let parse_s = best(5, || {
+            sink += read_log(&bytes, &ReaderSettings::default()).unwrap().samples.len() as f64;
+        });
+        let rec = read_log(&bytes, &ReaderSettings::default()).unwrap();
+        let (t0, t1) = rec.time_span_s().unwrap();
+        let model = Arc::new(model);
+        for (name, s) in [
+            ("pdr", NavSettings::default()),
+            ("fused", NavSettings::Fused(FusedSettings::default())),
+            ("dl-velocity", NavSettings::Learned(LearnedSettings::new(LearnedMethod::DlVelocity))),
+        ] {
+            // The model only where the method needs it (`fused` with a model would be `fused-dl`).
+            let m = matches!(s, NavSettings::Learned(_)).then(|| model.clone());
+            let nav_s = best(3, || {
+                let nav = Navigator::with_model(&s, m.clone()).unwrap();
+                sink += Replay::run_navigator(&rec, nav, |_, _| {}).summary().distance_m;
+            });
+            replays.insert(name.into(), serde_json::json!({ "samples": rec.samples.len(), "duration_s": t1 - t0, "parse_s": parse_s, "navigate_s": nav_s }));
+        }
+    }
+    println!("{}", serde_json::json!({
+        "madgwick_ns_per_update": madgwick_s / n as f64 * 1e9,
+        "model_window_ms": window_ms,
+        "replays": replays,
+        "sink": sink,
+    }));
+}
