@@ -34,6 +34,9 @@ for proto in start-pose start-position; do
   echo "== $name routes, $proto: ablation"
   $INAV eval $FILES --protocol $proto "${extra[@]}" --only pdr,fused,fused-no-mag,fused-no-zaru,fused-no-hde --ablation --json > out/fused/$name-$proto-ablation.json
   summary out/fused/$name-$proto-ablation.json
+  echo "== $name routes, $proto: what a browser gives (--sensors browser)"
+  $INAV eval $FILES --protocol $proto "${extra[@]}" --sensors browser --only pdr,pdr-phone-ahrs,fused --json > out/fused/$name-$proto-browser.json
+  summary out/fused/$name-$proto-browser.json
 done
 if [ "$name" = held ]; then
   echo "== ms-indoor, start-pose (all 571 walks)"
