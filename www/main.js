@@ -43,6 +43,7 @@ const ui = {
   follow: $('follow'),
   progress: $('progress'),
   cdf: $('cdf'),
+  skipBad: $('skip-bad'),
   record: $('record'),
   download: $('download'),
 };
@@ -261,11 +262,12 @@ function playReplay(r, source, gen, method, extras = []) {
       showCdf([{ r, label }, ...extras]);
       window.inavFinal = final;
       window.inavDone = true;
-      window.inavWarning = final.truncated ?? null;
+      window.inavWarning = final.truncated ?? (final.bad_lines ? `${final.bad_lines} malformed lines skipped` : null);
       setStatus(
         `${source} (${label}): ${final.steps} steps, ${fmt(final.distance_m, 1, ' m')} in ${fmt(final.duration_s, 0, ' s')}` +
         (final.landmarks ? `, ${final.landmarks} landmarks` : '') +
-        (final.truncated ? ` (warning: ${final.truncated})` : ''),
+        (final.truncated ? ` (warning: ${final.truncated})` : '') +
+        (final.bad_lines ? ` (warning: ${final.bad_lines} malformed line${final.bad_lines > 1 ? 's' : ''} skipped; the first: ${final.first_bad_line})` : ''),
       );
     } catch (err) {
       showError(err);
@@ -304,10 +306,13 @@ async function loadFile(file) {
       loadModel(method),
     ]);
     if (gen !== generation) return;
+    // The reader's rule for malformed lines, as `inav replay --skip-bad-lines`.
+    const reader = ui.skipBad?.checked ? { skip_bad_lines: true } : {};
+    const opts = (m) => ({ ...(methodOptions(m) ?? {}), ...reader });
     const r = model
-      ? inav.replayLog(bytes, file.name, undefined, model.weights, model.metadata)
-      : inav.replayLog(bytes, file.name, methodOptions(method));
-    const extras = comparedMethods(method).map((m) => ({ label: METHOD_LABELS[m], r: inav.replayLog(bytes, file.name, methodOptions(m)) }));
+      ? inav.replayLog(bytes, file.name, reader, model.weights, model.metadata)
+      : inav.replayLog(bytes, file.name, opts(method));
+    const extras = comparedMethods(method).map((m) => ({ label: METHOD_LABELS[m], r: inav.replayLog(bytes, file.name, opts(m)) }));
     playReplay(r, file.name, gen, method, extras);
   } catch (err) {
     if (gen !== generation) return;

@@ -65,6 +65,10 @@ struct Options {
     /// WebKit's is inverted).
     #[serde(alias = "accelSign")]
     accel_sign: Option<crate::w3c::AccelSign>,
+    /// Replays only: skip and count malformed lines (GetSensorData, ms-indoor) instead of
+    /// stopping at the first (`inav replay --skip-bad-lines`).
+    #[serde(alias = "skipBadLines")]
+    skip_bad_lines: Option<bool>,
 }
 
 /// Handheld method (option `method`): `pdr`, `fused` (with or without a `dl-velocity` model),
@@ -103,6 +107,13 @@ fn options_json(options: &JsValue) -> Result<serde_json::Value, JsError> {
 /// Converts JavaScript options (`undefined`/`null` for the defaults) into checked settings.
 fn nav_settings(options: JsValue) -> Result<NavSettings, JsError> {
     Ok(settings_of(&options_json(&options)?)?.0)
+}
+
+/// The reader settings of JavaScript options (`skip_bad_lines`).
+fn reader_settings(options: &JsValue) -> Result<crate::io::ReaderSettings, JsError> {
+    let v = options_json(options)?;
+    let o: Options = if v.is_null() { Options::default() } else { serde_json::from_value(v).map_err(|e| JsError::new(&format!("options: {e}")))? };
+    Ok(crate::io::ReaderSettings { rate_hz: None, skip_bad_lines: o.skip_bad_lines.unwrap_or(false) })
 }
 
 /// The navigation settings and the live settings of JSON options.

@@ -2,7 +2,7 @@
 //! and animation.
 
 use super::renderer::draw_scene;
-use super::{navigator_for, to_js};
+use super::{navigator_for, reader_settings, to_js};
 use crate::eval::evaluate_start_pose;
 use crate::io::{read_log, ReaderSettings};
 use crate::nav::{Navigate, Replay as CoreReplay, ReplaySummary};
@@ -20,6 +20,9 @@ pub struct Replay {
     errors: Vec<f64>,
     /// Where the log stopped early, when it did (the replay covers what came before).
     truncated: Option<String>,
+    /// Malformed lines skipped (option `skip_bad_lines`), and the first one's error.
+    bad_lines: usize,
+    first_bad_line: Option<String>,
 }
 
 impl Replay {
@@ -31,13 +34,21 @@ impl Replay {
             Ok(r) => (r.aligned_path, r.landmarks_en.iter().map(|p| (p.1, p.2)).collect(), r.errors.iter().map(|e| e.error_m).collect()),
             Err(_) => (trajectory.points().map(|p| (p.t_s, p.x_m, p.y_m)).collect(), Vec::new(), Vec::new()),
         };
-        Ok(Replay { replay, path, landmarks, errors, truncated: rec.truncated.as_ref().map(|t| t.to_string()) })
+        Ok(Replay {
+            replay,
+            path,
+            landmarks,
+            errors,
+            truncated: rec.truncated.as_ref().map(|t| t.to_string()),
+            bad_lines: rec.bad_lines,
+            first_bad_line: rec.first_bad_line.clone(),
+        })
     }
 }
 
 #[wasm_bindgen]
 impl Replay {
-    /// `{ duration_s, start_t_s, end_t_s, steps, distance_m, final_x_m, final_y_m, final_heading_deg, rejected, landmarks, truncated }`
+    /// `{ duration_s, start_t_s, end_t_s, steps, distance_m, final_x_m, final_y_m, final_heading_deg, rejected, landmarks, truncated, bad_lines, first_bad_line }`
     /// (`truncated`: null, or where a log that ends badly stopped, e.g. "the file stops at line 9306
     /// (truncated or corrupt gzip stream …); the 9305 lines before it were read").
     #[wasm_bindgen(unchecked_return_type = "ReplaySummary")]
@@ -48,8 +59,16 @@ impl Replay {
             s: ReplaySummary,
             landmarks: usize,
             truncated: Option<String>,
+            bad_lines: usize,
+            first_bad_line: Option<String>,
         }
-        to_js(&Summary { s: self.replay.summary(), landmarks: self.landmarks.len(), truncated: self.truncated.clone() })
+        to_js(&Summary {
+            s: self.replay.summary(),
+            landmarks: self.landmarks.len(),
+            truncated: self.truncated.clone(),
+            bad_lines: self.bad_lines,
+            first_bad_line: self.first_bad_line.clone(),
+        })
     }
 
     /// State at time `t_s`: `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected }`.
@@ -110,8 +129,10 @@ pub fn replay_log(
     bytes: &[u8],
     name: &str, #[wasm_bindgen(unchecked_optional_param_type = "NavOptions")] options: Option<JsValue>, #[wasm_bindgen(unchecked_optional_param_type = "Uint8Array")] weights: Option<Vec<u8>>, #[wasm_bindgen(unchecked_optional_param_type = "string")] metadata: Option<String>) -> Result<Replay, JsError> {
     let _ = name;
-    let nav = navigator_for(options.unwrap_or(JsValue::UNDEFINED), weights, metadata)?;
-    let rec = read_log(bytes, &ReaderSettings::default()).map_err(|e| JsError::new(&e.to_string()))?;
+    let options = options.unwrap_or(JsValue::UNDEFINED);
+    let reader = reader_settings(&options)?;
+    let nav = navigator_for(options, weights, metadata)?;
+    let rec = read_log(bytes, &reader).map_err(|e| JsError::new(&e.to_string()))?;
     Replay::new(&rec, nav)
 }
 

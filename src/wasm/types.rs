@@ -23,6 +23,8 @@ export interface NavOptions {
   step_detector?: "thesis" | "windowed";
   /** Sign of `accelerationIncludingGravity`: "inverted" on WebKit (iOS). Default "spec". (Alias: accelSign.) */
   accel_sign?: "spec" | "inverted";
+  /** `replayLog` only: skip and count malformed lines instead of stopping at the first. Default false. */
+  skip_bad_lines?: boolean;
 }
 
 /** A method's state (`Navigator.state()`, `Replay.stateAt()`). */
@@ -126,6 +128,10 @@ export interface ReplaySummary {
   landmarks: number;
   /** Where a log that ends badly stopped, or null. */
   truncated: string | null;
+  /** Malformed lines skipped (option `skip_bad_lines`). */
+  bad_lines: number;
+  /** The first skipped line's error, or null. */
+  first_bad_line: string | null;
 }
 
 /** Free device information stored in a recording's header (`Navigator.startRecording`). */

@@ -176,6 +176,16 @@ describe('demo page', { timeout: 180_000 }, () => {
       // The page still works: the demo replays again.
       await page.click('#replay-demo');
       await waitDone(page, 'synthetic');
+      // Skipping malformed lines on purpose, as `inav replay --skip-bad-lines` does: the same
+      // count, the same first error, and the samples of the other lines.
+      const ref = cli('replay', bad, '--skip-bad-lines', '--json');
+      await page.check('#skip-bad');
+      await page.setInputFiles('#log-file', bad);
+      const final = await waitDone(page, 'malformed_log.txt');
+      assert.equal(final.bad_lines, 1);
+      assert.match(final.first_bad_line, /line 12\b/);
+      assert.equal(final.steps, ref.steps);
+      assert.match(await page.textContent('#status'), /1 malformed line skipped/);
       assert.deepEqual(errors, []);
     } finally {
       await close();

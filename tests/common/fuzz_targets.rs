@@ -108,6 +108,8 @@ pub fn live(data: &[u8]) {
             assert!(live.navigator().state().steps >= before.steps, "the step count never decreases");
             file.extend(live.take_recording().expect("recording"));
         }
+        // The header comes with the first chunk, events or not.
+        file.extend(live.stop_recording().expect("recording"));
         let rec = read(&file).expect("a recording reads back");
         let replay = inertial_nav::nav::Replay::run(&rec, &settings).expect("valid");
         let a: Vec<_> = live.navigator().trajectory().points().map(|p| (p.t_s.to_bits(), p.x_m.to_bits(), p.y_m.to_bits())).collect();
