@@ -1,32 +1,21 @@
 // Full test suite, in order, stopping at the first failure:
-//   1. at once: cargo test --release                native unit + integration tests
-//      and cargo test --profile dist --target wasm32-unknown-unknown --test wasm   (the package
-//                                                   profile: one tract build) wasm-bindgen-test in
-//                                                   headless Node (runner set in .cargo/config.toml)
-//   2. node scripts/build.mjs                       pkg/ for the browser
-//   3. cargo build --release --bin inav             CLI used as the reference by the node and browser tests
-//   4. node --test tests/node/                      the package in Node (initSync), against the CLI
-//   5. node --test tests/browser/                   Playwright (harness.mjs) + the Chromium/Chrome that
+//   1. cargo test --release                         native unit + integration tests
+//   2. cargo test --profile dist --target wasm32-unknown-unknown --test wasm   (the package profile: one tract build)
+//                                                   wasm-bindgen-test in headless Node
+//                                                   (runner set in .cargo/config.toml)
+//   3. node scripts/build.mjs                       pkg/ for the browser
+//   4. cargo build --release --bin inav             CLI used as the reference by the node and browser tests
+//   5. node --test tests/node/                      the package in Node (initSync), against the CLI
+//   6. node --test tests/browser/                   Playwright (harness.mjs) + the Chromium/Chrome that
 //                                                   setup.mjs's findBrowser() finds
 import { run, isMain } from './util.mjs';
 import { build } from './build.mjs';
 
-/** Runs `jobs` at once; resolves when all have, rejects with the first failure. */
-async function together(jobs) {
-  const results = await Promise.allSettled(jobs.map((j) => j()));
-  const failed = results.find((r) => r.status === 'rejected');
-  if (failed) throw failed.reason;
-}
-
 const steps = [
-  // The native and the wasm builds at once: they lock different build directories
-  // (target/release, target/wasm32-unknown-unknown/dist), and each leaves a core idle for long
-  // stretches (tract-core alone is minutes of one rustc), so together they take far less than
-  // one after the other on 2 cores.
-  ['native tests + wasm tests (node)', () => together([
-    () => run('cargo', ['test', '--release']),
-    () => run('cargo', ['test', '--profile', 'dist', '--target', 'wasm32-unknown-unknown', '--test', 'wasm']),
-  ])],
+  // One after the other: run at once (each build locks its own directory) they took 882 s on
+  // this 2-core machine against 403 + 312 s in turn.
+  ['native tests', () => run('cargo', ['test', '--release'])],
+  ['wasm tests (node)', () => run('cargo', ['test', '--profile', 'dist', '--target', 'wasm32-unknown-unknown', '--test', 'wasm'])],
   ['build pkg/', () => build()],
   ['build CLI', () => run('cargo', ['build', '--release', '--bin', 'inav'])],
   ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],

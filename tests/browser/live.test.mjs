@@ -38,7 +38,10 @@ const mul = ([aw, ax, ay, az], [bw, bx, by, bz]) => [
 /** Turns on the sensor overrides of `types` for `page` (before the page listens). */
 async function emulate(page, types = SENSORS) {
   const cdp = await page.context().newCDPSession(page);
-  for (const type of types) await cdp.send('Emulation.setSensorOverrideEnabled', { enabled: true, type });
+  // The Generic Sensor API clamps its frequency to the sensor's: say 60 Hz (the default
+  // metadata of an emulated sensor delivers about 10 Hz).
+  const metadata = { available: true, minimumFrequency: 1, maximumFrequency: 60 };
+  for (const type of types) await cdp.send('Emulation.setSensorOverrideEnabled', { enabled: true, type, metadata });
   const set = (type, reading) => cdp.send('Emulation.setSensorOverrideReadings', { type, reading });
   /** Sets the readings: accel (m/s², with gravity) and gyro (rad/s) as [x, y, z], q as [w, x, y, z]
    * device → ENU; the linear acceleration is accel minus gravity in the device frame. */
@@ -375,6 +378,12 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
     }
   });
 
+
+});
+
+// After the long ones, so that the real-time walk above has the machine to itself (beside the
+// light hidden-page test): more drivers at once made Chromium's events stall (236 ms).
+describe('other live sources and platforms', { concurrency: true, timeout: 120_000 }, () => {
   it('the Generic Sensor API (Accelerometer, Gyroscope, AbsoluteOrientationSensor) as the source: steps, absolute orientation, recorded', async () => {
     const { page, errors, close } = await openPage('?anim_s=0&record');
     try {
@@ -451,4 +460,3 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
     assert.ok(replayText(ios.text, 'ios-session.txt').steps === ios.state.steps);
   });
 });
-
