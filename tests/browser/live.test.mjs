@@ -295,8 +295,10 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       // reference). The page saw the same walk on its own event clock, whose phase and jitter
       // the CLI cannot know. How much the phase alone moves a path was measured on all 40 IPIN
       // walks' 55-115 s (cargo run --release --example browser_view, docs/browser.md): steps
-      // and distance p95 3.6 %, end p95 3.9 % of the distance; this walk's worst phase 3.0 %
-      // and 2.5 %. Bounds: steps within 5 % (+1), distance within 5 %, end within 5 %.
+      // and distance p95 3.6 %, max 8.3 %; end p95 3.9 % of the distance. The driver's own
+      // ticks add jitter on top: quiet runs of this test here gave 65 to 69 steps for 66 (up to
+      // +4.5 %). Bounds: steps within 8 % (+1), distance within 8 %, end within 8 % (the
+      // phase's worst case over the 40 walks, not this run's measured spread plus slack).
       const ref = cli('replay', IPIN_LOG, '--from', String(T0), '--to', String(T1), '--sensors', 'browser', '--json');
       const last = live[live.length - 1];
       const liveSteps = live.length - 1;
@@ -306,9 +308,9 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       const maxGap = Math.max(...mt.slice(1).map((t, k) => t - mt[k]));
       console.log(`# live IPIN segment: ${liveSteps} steps (log ${ref.steps}), ${liveDist.toFixed(2)} m (log ${ref.distance_m.toFixed(2)}), end ${endErr.toFixed(2)} m from the log's; rates ${caps.accel_hz.toFixed(1)}/${caps.gyro_hz.toFixed(1)}/${caps.orientation_hz?.toFixed(1)} Hz, longest pause between motion events ${maxGap.toFixed(0)} ms`);
       assert.ok(ref.steps > 40, `reference: ${ref.steps} steps`);
-      assert.ok(Math.abs(liveSteps - ref.steps) <= 0.05 * ref.steps + 1, `steps: live ${liveSteps} vs log ${ref.steps}`);
-      assert.ok(Math.abs(liveDist - ref.distance_m) <= 0.05 * ref.distance_m, `distance: live ${liveDist} vs log ${ref.distance_m}`);
-      assert.ok(endErr <= 0.05 * ref.distance_m, `end: live (${last[1]}, ${last[2]}) vs log (${ref.final_x_m}, ${ref.final_y_m}): ${endErr} m`);
+      assert.ok(Math.abs(liveSteps - ref.steps) <= 0.08 * ref.steps + 1, `steps: live ${liveSteps} vs log ${ref.steps}`);
+      assert.ok(Math.abs(liveDist - ref.distance_m) <= 0.08 * ref.distance_m, `distance: live ${liveDist} vs log ${ref.distance_m}`);
+      assert.ok(endErr <= 0.08 * ref.distance_m, `end: live (${last[1]}, ${last[2]}) vs log (${ref.final_x_m}, ${ref.final_y_m}): ${endErr} m`);
       assert.deepEqual(errors, []);
     } finally {
       await close();
