@@ -295,10 +295,10 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       // reference). The page saw the same walk on its own event clock, whose phase and jitter
       // the CLI cannot know. How much the phase alone moves a path was measured on all 40 IPIN
       // walks' 55-115 s (cargo run --release --example browser_view, docs/browser.md): steps
-      // and distance p95 3.6 %, max 8.3 %; end p95 3.9 % of the distance. The driver's own
-      // ticks add jitter on top: quiet runs of this test here gave 65 to 69 steps for 66 (up to
-      // +4.5 %). Bounds: steps within 8 % (+1), distance within 8 %, end within 8 % (the
-      // phase's worst case over the 40 walks, not this run's measured spread plus slack).
+      // and distance p95 3.6 %, max 8.3 %; end p95 3.9 %, max 14.1 % of the distance. The
+      // driver's own ticks add jitter on top: quiet runs of this test here gave 65 to 69 steps
+      // for 66 (up to +4.5 %). Bounds: steps within 8 % (+1) and distance within 8 % (the
+      // phase's worst case over the 40 walks), the end within 8 % (twice the phase's p95).
       const ref = cli('replay', IPIN_LOG, '--from', String(T0), '--to', String(T1), '--sensors', 'browser', '--json');
       const last = live[live.length - 1];
       const liveSteps = live.length - 1;
