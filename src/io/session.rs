@@ -255,7 +255,8 @@ pub struct Session {
 impl Session {
     /// The samples the live navigator was given, in the same order.
     pub fn recording(&self) -> Recording {
-        let samples = self.events.iter().flat_map(|e| e.samples(self.header.accel_sign).iter().collect::<Vec<_>>()).collect();
+        let sign = self.header.accel_sign;
+        let samples = self.events.iter().flat_map(|e| e.samples(sign).0.into_iter().flatten()).collect();
         Recording { samples, kind: LogKind::Session, skipped_lines: self.skipped_lines, truncated: None, bad_lines: 0, first_bad_line: None }
     }
 }

@@ -109,18 +109,25 @@ fn nav_settings(options: JsValue) -> Result<NavSettings, JsError> {
     Ok(settings_of(&options_json(&options)?)?.0)
 }
 
+/// The options object of JSON options (`null`: the defaults). Through a JSON value:
+/// serde-wasm-bindgen alone reads only the known keys, and a misspelt option must not pass
+/// silently.
+fn options_of(v: &serde_json::Value) -> Result<Options, JsError> {
+    if v.is_null() {
+        return Ok(Options::default());
+    }
+    serde_json::from_value(v.clone()).map_err(|e| JsError::new(&format!("options: {e}")))
+}
+
 /// The reader settings of JavaScript options (`skip_bad_lines`).
 fn reader_settings(options: &JsValue) -> Result<crate::io::ReaderSettings, JsError> {
-    let v = options_json(options)?;
-    let o: Options = if v.is_null() { Options::default() } else { serde_json::from_value(v).map_err(|e| JsError::new(&format!("options: {e}")))? };
+    let o = options_of(&options_json(options)?)?;
     Ok(crate::io::ReaderSettings { rate_hz: None, skip_bad_lines: o.skip_bad_lines.unwrap_or(false) })
 }
 
 /// The navigation settings and the live settings of JSON options.
 fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveSettings), JsError> {
-    // Through a JSON value: serde-wasm-bindgen alone reads only the known keys, and a
-    // misspelt option must not pass silently.
-    let o: Options = if v.is_null() { Options::default() } else { serde_json::from_value(v.clone()).map_err(|e| JsError::new(&format!("options: {e}")))? };
+    let o = options_of(v)?;
     let live = crate::live::LiveSettings { accel_sign: o.accel_sign.unwrap_or_default(), ..Default::default() };
     let settings = match o.mode.unwrap_or_default() {
         Mode::Foot => {

@@ -97,13 +97,10 @@ impl Scene {
     }
 
     fn draw(&mut self, ctx: &CanvasRenderingContext2d) {
-        let v = &mut self.view;
-        match v.mode {
+        match self.view.mode {
             ViewMode::Fit => {
-                if let Some(b) = Bounds::of(
-                    self.tracks.iter().flat_map(|t| t.pts.iter().map(|p| (p.1, p.2))).chain(self.landmarks.iter().copied()).chain(self.pose.map(|p| (p.x_m, p.y_m))),
-                ) {
-                    v.fit(b);
+                if let Some(b) = self.bounds() {
+                    self.view.fit(b);
                 }
             }
             ViewMode::Follow | ViewMode::Manual => {}

@@ -60,6 +60,20 @@ async function emulate(page, types = SENSORS) {
   return { cdp, reading };
 }
 
+const walkFn = eval(WALK_FN); // eslint-disable-line no-eval
+
+/** Feeds the walk of WALK_FN (at wall-clock time) for `ms` as the emulated sensors, every ~10 ms:
+ * the acceleration times `sign` (−1: as WebKit delivers it), the rates in rad/s, and the
+ * absolute orientation `q` when given. */
+async function feedWalk(reading, ms, { sign = 1, q } = {}) {
+  const w0 = performance.now();
+  while (performance.now() - w0 < ms) {
+    const s = walkFn(performance.now() / 1000);
+    await reading({ accel: [s.x * sign, s.y * sign, s.z * sign], gyro: [s.alpha, s.beta, s.gamma].map((d) => (d * Math.PI) / 180), q });
+    await new Promise((r) => setTimeout(r, 10));
+  }
+}
+
 /** Starts live navigation in the page (with ?record, the session is recorded from the start). */
 async function startLive(page) {
   await page.click('#start-live');
@@ -325,15 +339,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
     const { page, errors, close } = await openPage('?anim_s=0&record');
     try {
       const { reading } = await emulate(page, ['accelerometer', 'linear-acceleration', 'gyroscope']);
-      const walk = eval(WALK_FN); // eslint-disable-line no-eval
-      const feed = async (ms) => {
-        const w0 = performance.now();
-        while (performance.now() - w0 < ms) {
-          const s = walk(performance.now() / 1000);
-          await reading({ accel: [s.x, s.y, s.z], gyro: [s.alpha, s.beta, s.gamma].map((d) => (d * Math.PI) / 180) });
-          await new Promise((r) => setTimeout(r, 10));
-        }
-      };
+      const feed = (ms) => feedWalk(reading, ms);
       await reading({ accel: [0, 5.6, 8.0], gyro: [0, 0, 0] });
       await startLive(page);
       await feed(6000);
@@ -390,17 +396,11 @@ describe('other live sources and platforms', { concurrency: true, timeout: 120_0
     const { page, errors, close } = await openPage('?anim_s=0&record');
     try {
       const { reading } = await emulate(page);
-      const walk = eval(WALK_FN); // eslint-disable-line no-eval
       const q = [Math.cos(Math.PI / 8), 0, 0, Math.sin(Math.PI / 8)]; // 45° about up
       await reading({ accel: [0, 5.6, 8.0], gyro: [0, 0, 0], q });
       await page.selectOption('#source', 'generic');
       await startLive(page);
-      const w0 = performance.now();
-      while (performance.now() - w0 < 8000) {
-        const s = walk(performance.now() / 1000);
-        await reading({ accel: [s.x, s.y, s.z], gyro: [s.alpha, s.beta, s.gamma].map((d) => (d * Math.PI) / 180), q });
-        await new Promise((r) => setTimeout(r, 10));
-      }
+      await feedWalk(reading, 8000, { q });
       const text = await stopLive(page);
       const caps = await page.evaluate(() => window.inavLive.capabilities());
       const state = await page.evaluate(() => window.inavLive.state());
@@ -424,15 +424,9 @@ describe('other live sources and platforms', { concurrency: true, timeout: 120_0
       const { page, errors, close } = await openPage('?anim_s=0&record', { userAgent });
       try {
         const { reading } = await emulate(page, ['accelerometer', 'linear-acceleration', 'gyroscope']);
-        const walk = eval(WALK_FN); // eslint-disable-line no-eval
         await reading({ accel: [0, 5.6 * sign, 8.0 * sign], gyro: [0, 0, 0] });
         await startLive(page);
-        const w0 = performance.now();
-        while (performance.now() - w0 < 8000) {
-          const s = walk(performance.now() / 1000);
-          await reading({ accel: [s.x * sign, s.y * sign, s.z * sign], gyro: [s.alpha, s.beta, s.gamma].map((d) => (d * Math.PI) / 180) });
-          await new Promise((r) => setTimeout(r, 10));
-        }
+        await feedWalk(reading, 8000, { sign });
         const text = await stopLive(page);
         const caps = await page.evaluate(() => window.inavLive.capabilities());
         const state = await page.evaluate(() => window.inavLive.state());
