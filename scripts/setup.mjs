@@ -191,7 +191,10 @@ export async function setup({ browser = false } = {}) {
     console.log(`setup: ${have} already installed`);
   } else {
     console.log(`setup: installing wasm-bindgen-cli ${want} (found: ${have ?? 'none'})`);
-    await run('cargo', ['install', 'wasm-bindgen-cli', '--version', want, '--force']);
+    // Without the default `rustls-tls` feature: TLS only serves the test runner's WebDriver
+    // downloads, which the Node runner never makes, and its C crate (aws-lc-sys) was a
+    // quarter of the build (8.1 → 6.1 CPU minutes here).
+    await run('cargo', ['install', 'wasm-bindgen-cli', '--version', want, '--no-default-features', '--force']);
   }
 
   // 3. npm dependencies (every devDependency: playwright-core, typescript, vite)

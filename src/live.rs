@@ -166,6 +166,8 @@ impl LiveNavigator {
     pub fn new(nav: Navigator, settings: LiveSettings) -> Result<Self, crate::settings::SettingsError> {
         crate::settings::check_open_closed("gap_s", settings.gap_s, 0.0, 3600.0, "must be in (0, 3600] s")?;
         crate::settings::check_open_closed("lost_after_s", settings.lost_after_s, 0.0, 3600.0, "must be in (0, 3600] s")?;
+        let mut nav = nav;
+        nav.set_gap_s(settings.gap_s)?;
         Ok(Self {
             nav,
             settings,
@@ -506,6 +508,13 @@ mod tests {
         // Across the pause at most the step in progress completes: no jump.
         let moved = (after.x_m - before.x_m).hypot(after.y_m - before.y_m);
         assert!(after.steps <= before.steps + 1 && moved <= 1.0, "{} steps, {moved} m", after.steps - before.steps);
+        // The pause is marked in the trajectory: from the last sample before it to the first
+        // after, at the position where the walk stopped being integrated.
+        let gaps: Vec<_> = nav.navigator().gaps().collect();
+        assert_eq!(gaps.len(), 1, "{gaps:?}");
+        let g = gaps[0];
+        assert!((g.from_t_s - before.t_s).abs() < 1e-9 && (g.to_t_s - g.from_t_s - 30.0).abs() < 0.1, "{g:?}");
+        assert!((g.x_m - before.x_m).hypot(g.y_m - before.y_m) <= 1.0, "{g:?} vs {before:?}");
     }
 
     #[test]

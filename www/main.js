@@ -237,6 +237,7 @@ function playReplay(r, source, gen, method, extras = []) {
   renderer.setTrack(selectedMode() === 'foot' ? 'foot-mounted' : label, r.path());
   for (const e of extras) renderer.setTrack(e.label, e.r.path());
   renderer.setLandmarks(r.landmarks());
+  renderer.setGaps(r.gaps());
   ui.cdf.hidden = true;
   redraw = () => {
     renderer.setTime(t);
@@ -582,6 +583,7 @@ async function startLive() {
   const trackName = selectedMode() === 'foot' ? 'foot-mounted (live)' : `${METHOD_LABELS[method]} (live)`;
   redraw = () => {
     renderer.setTrack(trackName, nav.trajectory());
+    renderer.setGaps(nav.gaps());
     const st = plain(nav.state());
     const cov = plain(nav.covariance());
     renderer.setPose(st.x_m, st.y_m, (st.heading_deg * Math.PI) / 180, cov?.ee_m2, cov?.en_m2, cov?.nn_m2);

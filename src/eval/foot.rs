@@ -103,7 +103,7 @@ pub fn read_foot_log(path: &Path, settings: &ReaderSettings) -> Result<(Recordin
         footprints::read(&read_file(p)?).map_err(|e| err(&p.display().to_string(), e))
     };
     if crate::io::detect_kind(&bytes).ok() == Some(LogKind::PyShoeCsv) {
-        let (rec, truth) = pyshoe::read_with_truth(&bytes).map_err(|e| err(&name, e))?;
+        let (rec, truth) = pyshoe::read_with(&bytes, settings.skip_bad_lines).map_err(|e| err(&name, e))?;
         let strides = companion.as_deref().map(listed).transpose()?;
         let truth = (!truth.t_s.is_empty()).then_some(FootTruth::Mocap { truth, strides });
         return Ok((rec, truth));

@@ -126,8 +126,17 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
     read_with_info(bytes).map(|(r, _)| r)
 }
 
+/// [`read`], skipping and counting malformed lines when `skip_bad_lines` is set.
+pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseError> {
+    read_with_info_skipping(bytes, skip_bad_lines).map(|(r, _)| r)
+}
+
 /// Reads a headerless accelerometer CSV and says which layout and time unit it used.
 pub fn read_with_info(bytes: &[u8]) -> Result<(Recording, AccelCsvInfo), ParseError> {
+    read_with_info_skipping(bytes, false)
+}
+
+fn read_with_info_skipping(bytes: &[u8], skip_bad_lines: bool) -> Result<(Recording, AccelCsvInfo), ParseError> {
     // Pass 1: layout, from the first data lines.
     let (mut probed, mut oxford) = (0usize, true);
     for_each_line(bytes, |_, line| {
@@ -149,7 +158,8 @@ pub fn read_with_info(bytes: &[u8]) -> Result<(Recording, AccelCsvInfo), ParseEr
     };
     // Pass 2: values.
     let mut rows: Vec<(Stamp, Vector3<f64>)> = Vec::new();
-    for_each_line(bytes, |n, line| {
+    let mut bad = (0usize, None::<String>);
+    super::for_each_line_skipping(bytes, skip_bad_lines, &mut bad, |n, line| {
         if line.trim().is_empty() {
             return Ok(true);
         }
@@ -190,7 +200,7 @@ pub fn read_with_info(bytes: &[u8]) -> Result<(Recording, AccelCsvInfo), ParseEr
         .collect();
     sort_by_time(&mut samples);
     let info = AccelCsvInfo { layout, time_unit, median_interval_s: median / time_unit.ticks_per_s() as f64 };
-    Ok((Recording { samples, kind: LogKind::AccelCsv, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None }, info))
+    Ok((Recording { samples, kind: LogKind::AccelCsv, skipped_lines: 0, truncated: None, bad_lines: bad.0, first_bad_line: bad.1 }, info))
 }
 
 #[cfg(test)]

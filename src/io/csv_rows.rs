@@ -25,6 +25,22 @@ pub(crate) fn error(e: csv::Error) -> ParseError {
     ParseError::new(line, format!("CSV: {e}"))
 }
 
+/// Malformed rows skipped on purpose: how many, and the first one's error.
+pub(crate) type Skipped = (usize, Option<String>);
+
+/// A row's error: returned as it is, or (when `skip`) counted in `bad` and passed over. The
+/// row was parsed whole before anything was kept, so a skipped row leaves nothing behind.
+pub(crate) fn skip_or_fail(r: Result<(), ParseError>, skip: bool, bad: &mut Skipped) -> Result<(), ParseError> {
+    match r {
+        Err(e) if skip => {
+            bad.0 += 1;
+            bad.1.get_or_insert_with(|| e.to_string());
+            Ok(())
+        }
+        r => r,
+    }
+}
+
 /// One record and its line number.
 pub(crate) struct Row<'a> {
     record: &'a csv::StringRecord,
@@ -51,7 +67,8 @@ impl<'a> Row<'a> {
         Ok(Vector3::new(self.f64(c[0], what)?, self.f64(c[1], what)?, self.f64(c[2], what)?))
     }
 
-    /// Checks that time `t` (column `what`) is later than `last`, and makes it the last.
+    /// Checks that time `t` (column `what`) is later than `last`, and makes it the last (only
+    /// when it is: a refused row changes nothing).
     pub fn increasing(&self, what: &str, t: f64, last: &mut f64) -> Result<(), ParseError> {
         if t <= *last {
             return Err(ParseError::new(self.line, format!("{what} {t} does not increase (previous {last})")));

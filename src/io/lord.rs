@@ -21,6 +21,11 @@ pub fn looks_like(line: &str) -> bool {
 
 /// Reads a SensorConnect CSV (gzip or plain).
 pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
+    read_with(bytes, false)
+}
+
+/// [`read`], skipping and counting malformed rows when `skip_bad_lines` is set.
+pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseError> {
     let mut rdr = csv_rows::reader(bytes, false);
     let headers = rdr.headers().map_err(csv_rows::error)?.clone();
     let col = |name: &str| {
@@ -35,21 +40,29 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
     let mut record = csv::StringRecord::new();
     let mut last_t = f64::NEG_INFINITY;
     let mut rows = 0usize;
+    let mut bad: csv_rows::Skipped = (0, None);
     while rdr.read_record(&mut record).map_err(csv_rows::error)? {
         let row = Row::new(&record, 0);
-        let t_s = row.f64(t, "Time")?;
-        row.increasing("Time", t_s, &mut last_t)?;
-        samples.push(Sample::Accel(AccelSample { t_s, accel_mps2: row.vec3(a, "acceleration")? * STANDARD_GRAVITY_MPS2 }));
-        samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps: row.vec3(g, "angular rate")? }));
-        if let Some(c) = m {
-            samples.push(Sample::Mag(MagSample { t_s, mag_ut: row.vec3(c, "magnetic field")? * UT_PER_GAUSS }));
-        }
-        rows += 1;
+        let parsed = (|| {
+            let t_s = row.f64(t, "Time")?;
+            let accel_mps2 = row.vec3(a, "acceleration")? * STANDARD_GRAVITY_MPS2;
+            let gyro_rps = row.vec3(g, "angular rate")?;
+            let mag = m.map(|c| row.vec3(c, "magnetic field")).transpose()?;
+            row.increasing("Time", t_s, &mut last_t)?;
+            samples.push(Sample::Accel(AccelSample { t_s, accel_mps2 }));
+            samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps }));
+            if let Some(mag) = mag {
+                samples.push(Sample::Mag(MagSample { t_s, mag_ut: mag * UT_PER_GAUSS }));
+            }
+            rows += 1;
+            Ok(())
+        })();
+        csv_rows::skip_or_fail(parsed, skip_bad_lines, &mut bad)?;
     }
     if rows == 0 {
         return Err(ParseError::new(2, "SensorConnect CSV has no data rows"));
     }
-    Ok(Recording { samples, kind: LogKind::LordCsv, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None })
+    Ok(Recording { samples, kind: LogKind::LordCsv, skipped_lines: 0, truncated: None, bad_lines: bad.0, first_bad_line: bad.1 })
 }
 
 #[cfg(test)]

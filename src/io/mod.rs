@@ -68,8 +68,9 @@ pub struct ReaderSettings {
     /// makes such files an error.
     pub rate_hz: Option<f64>,
     /// Skip and count malformed lines instead of stopping at the first
-    /// ([`Recording::bad_lines`]): GetSensorData and ms-indoor logs. Default false: a corrupt
-    /// line is an error with its number.
+    /// ([`Recording::bad_lines`]), in every format (a CSV row is skipped whole; a session
+    /// recording's first two lines stay strict). Default false: a corrupt line is an error
+    /// with its number.
     pub skip_bad_lines: bool,
 }
 
@@ -227,11 +228,11 @@ fn complete_lines(bytes: &[u8]) -> Option<(Vec<u8>, usize, String)> {
 fn read_log_strict(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, ParseError> {
     match detect_kind(bytes)? {
         crate::sample::LogKind::XioCsv => xio::read(bytes, settings),
-        crate::sample::LogKind::AccelCsv => accel_csv::read(bytes),
+        crate::sample::LogKind::AccelCsv => accel_csv::read_with(bytes, settings.skip_bad_lines),
         crate::sample::LogKind::MsIndoor => msindoor::read_with(bytes, settings.skip_bad_lines),
-        crate::sample::LogKind::PyShoeCsv => pyshoe::read(bytes),
-        crate::sample::LogKind::LordCsv => lord::read(bytes),
-        crate::sample::LogKind::Session => session::read(bytes),
+        crate::sample::LogKind::PyShoeCsv => pyshoe::read_with(bytes, settings.skip_bad_lines).map(|(r, _)| r),
+        crate::sample::LogKind::LordCsv => lord::read_with(bytes, settings.skip_bad_lines),
+        crate::sample::LogKind::Session => session::read_with(bytes, settings.skip_bad_lines),
         crate::sample::LogKind::GetSensorData | crate::sample::LogKind::Synthetic => getsensordata::read_with(bytes, settings.skip_bad_lines),
     }
 }
@@ -322,5 +323,29 @@ mod tests {
         // A clean log reports none.
         let rec = read_log(log(5).as_bytes(), &ReaderSettings { skip_bad_lines: true, ..Default::default() }).unwrap();
         assert_eq!((rec.bad_lines, rec.first_bad_line), (0, None));
+    }
+
+    /// The same rule in the CSV readers (x-io, PyShoe, SensorConnect, headerless accelerometer):
+    /// strict by default (the bad row's line), and with the option the bad row is skipped whole
+    /// (none of its samples kept, the time order checked against the rows kept) and counted.
+    #[test]
+    fn csv_readers_skip_and_count_malformed_rows_only_when_asked() {
+        let xio = "Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g),Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)\n\
+            0.00,0,0,0,0,0,1,20,0,40\n0.01,0,0,0,0,0,1,20,0,oops\n0.02,0,0,0,0,0,1,20,0,40\n0.03,0,0,0,0,0,1\n0.04,0,0,0,0,0,1,20,0,40\n";
+        let pyshoe = "# PyShoe trial\nt_s,ax_mps2,ay_mps2,az_mps2,gx_rps,gy_rps,gz_rps,vicon_x_m,vicon_y_m,vicon_z_m,zv_shoe\n\
+            0.0,0,0,9.8,0,0,0,0,0,0,1\n0.1,0,0,9.8,0,0,0,0,0,x,1\n0.2,0,0,9.8,0,0,0,0,0,0,1\n0.1,0,0,9.8,0,0,0,0,0,0,1\n0.3,0,0,9.8,0,0,0,0,0,0,1\n";
+        let lord = "Time,X:scaledAccelX,X:scaledAccelY,X:scaledAccelZ,X:scaledGyroX,X:scaledGyroY,X:scaledGyroZ\n\
+            0.0,0,0,1,0,0,0\n0.01,0,0,1,0,0\n0.02,0,0,1,0,0,0\nnan,0,0,1,0,0,0\n0.04,0,0,1,0,0,0\n";
+        let accel = "0,0.1,0.2,9.8\n10,0.1,0.2,9.8\n20,0.1,zz,9.8\n30,0.1,0.2,9.8\n40,0.1\n50,0.1,0.2,9.8\n";
+        // (text, first bad line, samples kept when skipping, rows skipped)
+        let cases = [(xio, 3, 3 * 3, 2), (pyshoe, 4, 2 * 3, 2), (lord, 3, 2 * 3, 2), (accel, 3, 4, 2)];
+        for (text, line, kept, skipped) in cases {
+            let strict = read_log(text.as_bytes(), &ReaderSettings::default()).unwrap_err();
+            assert_eq!(strict.line, line, "{strict}");
+            let rec = read_log(text.as_bytes(), &ReaderSettings { skip_bad_lines: true, ..Default::default() }).unwrap();
+            assert_eq!((rec.samples.len(), rec.bad_lines), (kept, skipped), "{text}");
+            assert!(rec.first_bad_line.as_deref().unwrap().starts_with(&format!("line {line}:")), "{:?}", rec.first_bad_line);
+            assert!(rec.samples.windows(2).all(|w| w[1].t_s() >= w[0].t_s()));
+        }
     }
 }

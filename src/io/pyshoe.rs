@@ -59,12 +59,18 @@ pub fn looks_like(line: &str) -> bool {
 
 /// Reads a trial's IMU samples (gzip or plain).
 pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
-    read_with_truth(bytes).map(|(r, _)| r)
+    read_with(bytes, false).map(|(r, _)| r)
 }
 
 /// Reads a trial's IMU samples and its motion-capture truth (gzip or plain). The Vicon and
 /// zero-velocity columns are optional: without them the truth is empty.
 pub fn read_with_truth(bytes: &[u8]) -> Result<(Recording, MocapTruth), ParseError> {
+    read_with(bytes, false)
+}
+
+/// [`read_with_truth`], skipping and counting malformed rows when `skip_bad_lines` is set
+/// ([`crate::io::ReaderSettings::skip_bad_lines`]; a skipped row leaves no sample and no truth).
+pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<(Recording, MocapTruth), ParseError> {
     let mut rdr = csv_rows::reader(bytes, true);
     let headers = rdr.headers().map_err(csv_rows::error)?.clone();
     let col = |name: &str| headers.iter().position(|h| h == name);
@@ -80,27 +86,36 @@ pub fn read_with_truth(bytes: &[u8]) -> Result<(Recording, MocapTruth), ParseErr
     let mut truth = MocapTruth::default();
     let mut record = csv::StringRecord::new();
     let mut last_t = f64::NEG_INFINITY;
+    let mut bad: csv_rows::Skipped = (0, None);
     while rdr.read_record(&mut record).map_err(csv_rows::error)? {
         let row = Row::new(&record, 0);
-        let t_s = row.f64(t, "t_s")?;
-        row.increasing("t_s", t_s, &mut last_t)?;
-        let accel_mps2 = row.vec3(a, "accelerometer")?;
-        let gyro_rps = row.vec3(g, "gyroscope")?;
-        samples.push(Sample::Accel(AccelSample { t_s, accel_mps2 }));
-        samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps }));
-        if let Some(c) = vicon {
-            truth.t_s.push(t_s);
-            let p = row.vec3(c, "vicon position")?;
-            truth.position_m.push(Vector3::new(p.x, -p.y, p.z));
-            if let Some(i) = zv {
-                truth.zero_velocity.push(row.f64(i, "zv_shoe")? > 0.5);
+        let parsed = (|| {
+            let t_s = row.f64(t, "t_s")?;
+            let accel_mps2 = row.vec3(a, "accelerometer")?;
+            let gyro_rps = row.vec3(g, "gyroscope")?;
+            let p = vicon.map(|c| row.vec3(c, "vicon position")).transpose()?;
+            let z = match (vicon, zv) {
+                (Some(_), Some(i)) => Some(row.f64(i, "zv_shoe")? > 0.5),
+                _ => None,
+            };
+            row.increasing("t_s", t_s, &mut last_t)?;
+            samples.push(Sample::Accel(AccelSample { t_s, accel_mps2 }));
+            samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps }));
+            if let Some(p) = p {
+                truth.t_s.push(t_s);
+                truth.position_m.push(Vector3::new(p.x, -p.y, p.z));
+                if let Some(z) = z {
+                    truth.zero_velocity.push(z);
+                }
             }
-        }
+            Ok(())
+        })();
+        csv_rows::skip_or_fail(parsed, skip_bad_lines, &mut bad)?;
     }
     if samples.is_empty() {
         return Err(ParseError::new(2, "PyShoe CSV has no data rows"));
     }
-    Ok((Recording { samples, kind: LogKind::PyShoeCsv, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None }, truth))
+    Ok((Recording { samples, kind: LogKind::PyShoeCsv, skipped_lines: 0, truncated: None, bad_lines: bad.0, first_bad_line: bad.1 }, truth))
 }
 
 #[cfg(test)]

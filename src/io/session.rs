@@ -34,7 +34,7 @@
 //! Read back, every event goes through the same conversion as in the live navigator
 //! ([`SessionEvent::samples`]), in file order, so a replay reproduces the live path exactly.
 
-use super::{for_each_line, ParseError};
+use super::ParseError;
 use crate::sample::{LogKind, Recording, Sample};
 use crate::w3c::{Acceleration, AccelSign, DeviceMotion, DeviceOrientation, GenericReading, RotationRate};
 use serde::{Deserialize, Serialize};
@@ -250,6 +250,11 @@ pub struct Session {
     pub events: Vec<SessionEvent>,
     /// Lines of record types this reader does not know (skipped).
     pub skipped_lines: usize,
+    /// Malformed event lines skipped on request ([`read_session_with`]), and the first one's
+    /// error.
+    pub bad_lines: usize,
+    /// The first skipped line's error.
+    pub first_bad_line: Option<String>,
 }
 
 impl Session {
@@ -257,7 +262,7 @@ impl Session {
     pub fn recording(&self) -> Recording {
         let sign = self.header.accel_sign;
         let samples = self.events.iter().flat_map(|e| e.samples(sign).0.into_iter().flatten()).collect();
-        Recording { samples, kind: LogKind::Session, skipped_lines: self.skipped_lines, truncated: None, bad_lines: 0, first_bad_line: None }
+        Recording { samples, kind: LogKind::Session, skipped_lines: self.skipped_lines, truncated: None, bad_lines: self.bad_lines, first_bad_line: self.first_bad_line.clone() }
     }
 }
 
@@ -335,25 +340,41 @@ fn parse_event(n: usize, l: &str) -> Result<Option<SessionEvent>, ParseError> {
 
 /// Reads a session recording (gzip or plain).
 pub fn read_session(bytes: &[u8]) -> Result<Session, ParseError> {
+    read_session_with(bytes, false)
+}
+
+/// [`read_session`]; with `skip_bad_lines`, a malformed event line is skipped and counted
+/// instead of being an error (the first two lines, the format and the header, stay strict).
+pub fn read_session_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Session, ParseError> {
     let mut header = None;
     let mut events = Vec::new();
     let mut skipped_lines = 0;
-    for_each_line(bytes, |n, l| {
-        match n {
-            1 => {
+    let mut bad = (0usize, None::<String>);
+    // The format line and the header are never skipped: an error there ends the reading.
+    let mut fatal = None;
+    super::for_each_line_skipping(bytes, skip_bad_lines, &mut bad, |n, l| {
+        let head = |n: usize, l: &str| -> Result<Option<SessionHeader>, ParseError> {
+            if n == 1 {
                 let v = l.trim().strip_prefix(MAGIC).map(str::trim);
-                match v.map(str::parse::<u32>) {
-                    Some(Ok(VERSION)) => {}
-                    Some(Ok(v)) => return Err(ParseError::new(1, format!("session format version {v}: this reader knows version {VERSION}"))),
-                    _ => return Err(ParseError::new(1, format!("not a session recording (expected '{MAGIC} {VERSION}')"))),
-                }
+                return match v.map(str::parse::<u32>) {
+                    Some(Ok(VERSION)) => Ok(None),
+                    Some(Ok(v)) => Err(ParseError::new(1, format!("session format version {v}: this reader knows version {VERSION}"))),
+                    _ => Err(ParseError::new(1, format!("not a session recording (expected '{MAGIC} {VERSION}')"))),
+                };
             }
-            2 => {
-                if l.len() > MAX_HEADER_BYTES {
-                    return Err(ParseError::new(2, format!("session header: {} bytes, at most {MAX_HEADER_BYTES}", l.len())));
-                }
-                header = Some(serde_json::from_str::<SessionHeader>(l).map_err(|e| ParseError::new(2, format!("session header: {e}")))?);
+            if l.len() > MAX_HEADER_BYTES {
+                return Err(ParseError::new(2, format!("session header: {} bytes, at most {MAX_HEADER_BYTES}", l.len())));
             }
+            serde_json::from_str::<SessionHeader>(l).map(Some).map_err(|e| ParseError::new(2, format!("session header: {e}")))
+        };
+        match n {
+            1 | 2 => match head(n, l) {
+                Ok(h) => header = h.or(header.take()),
+                Err(e) => {
+                    fatal = Some(e);
+                    return Ok(false);
+                }
+            },
             _ if l.trim().is_empty() => {}
             _ => match parse_event(n, l)? {
                 Some(e) => events.push(e),
@@ -362,13 +383,21 @@ pub fn read_session(bytes: &[u8]) -> Result<Session, ParseError> {
         }
         Ok(true)
     })?;
+    if let Some(e) = fatal {
+        return Err(e);
+    }
     let header = header.ok_or_else(|| ParseError::new(2, "session recording without its header line"))?;
-    Ok(Session { header, events, skipped_lines })
+    Ok(Session { header, events, skipped_lines, bad_lines: bad.0, first_bad_line: bad.1 })
 }
 
 /// Reads a session recording into the samples the live navigator was given.
 pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
-    Ok(read_session(bytes)?.recording())
+    read_with(bytes, false)
+}
+
+/// [`read`], skipping and counting malformed event lines when `skip_bad_lines` is set.
+pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseError> {
+    Ok(read_session_with(bytes, skip_bad_lines)?.recording())
 }
 
 #[cfg(test)]
@@ -459,6 +488,17 @@ mod tests {
         ] {
             let e = read_session(text.as_bytes()).unwrap_err();
             assert_eq!(e.line, line, "{text:?}: {e}");
+            // Skipping on request: a bad event line is passed over and counted; the format
+            // line and the header stay errors.
+            let lenient = read_session_with(format!("{text}v,9,0\n").as_bytes(), true);
+            match line {
+                1 | 2 => assert_eq!(lenient.unwrap_err().line, line, "{text:?}"),
+                _ => {
+                    let s = lenient.unwrap();
+                    assert_eq!((s.bad_lines, s.events.len()), (1, 1), "{text:?}");
+                    assert!(s.first_bad_line.unwrap().starts_with("line 3:"));
+                }
+            }
         }
         assert!(read_session(b"inertial-nav-session 1\n").is_err());
         // An unknown record type is skipped and counted.

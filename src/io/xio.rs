@@ -39,29 +39,39 @@ pub fn read(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording, ParseE
     let mut samples = Vec::new();
     let mut record = csv::StringRecord::new();
     let mut k = 0usize;
+    let mut bad: csv_rows::Skipped = (0, None);
+    // Rows read, skipped ones included: without a time column a skipped row still took its
+    // sample period.
+    let mut rows = 0usize;
     while rdr.read_record(&mut record).map_err(csv_rows::error)? {
-        let row = Row::new(&record, k + 2);
-        let t_s = match (time, dt) {
-            (Some(i), _) => row.f64(i, "time")?,
-            (None, Some(dt)) => k as f64 * dt,
-            _ => unreachable!("checked above"),
-        };
-        let gyro_rps = row.vec3(g, "gyroscope")? * deg;
-        let accel_mps2 = row.vec3(a, "accelerometer")? * STANDARD_GRAVITY_MPS2;
-        // Accelerometer first: the attitude filter, stepped by the gyroscope, then uses the
-        // accelerometer sample of the same instant.
-        samples.push(Sample::Accel(AccelSample { t_s, accel_mps2 }));
-        samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps }));
-        if let Some(mc) = m {
-            samples.push(Sample::Mag(MagSample { t_s, mag_ut: row.vec3(mc, "magnetometer")? }));
-        }
-        k += 1;
+        let row = Row::new(&record, rows + 2);
+        rows += 1;
+        let parsed = (|| {
+            let t_s = match (time, dt) {
+                (Some(i), _) => row.f64(i, "time")?,
+                (None, Some(dt)) => (rows - 1) as f64 * dt,
+                _ => unreachable!("checked above"),
+            };
+            let gyro_rps = row.vec3(g, "gyroscope")? * deg;
+            let accel_mps2 = row.vec3(a, "accelerometer")? * STANDARD_GRAVITY_MPS2;
+            let mag_ut = m.map(|mc| row.vec3(mc, "magnetometer")).transpose()?;
+            // Accelerometer first: the attitude filter, stepped by the gyroscope, then uses the
+            // accelerometer sample of the same instant.
+            samples.push(Sample::Accel(AccelSample { t_s, accel_mps2 }));
+            samples.push(Sample::Gyro(GyroSample { t_s, gyro_rps }));
+            if let Some(mag_ut) = mag_ut {
+                samples.push(Sample::Mag(MagSample { t_s, mag_ut }));
+            }
+            k += 1;
+            Ok(())
+        })();
+        csv_rows::skip_or_fail(parsed, settings.skip_bad_lines, &mut bad)?;
     }
     if k == 0 {
         return Err(ParseError::new(2, "x-io CSV has no data rows"));
     }
     sort_by_time(&mut samples);
-    Ok(Recording { samples, kind: LogKind::XioCsv, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None })
+    Ok(Recording { samples, kind: LogKind::XioCsv, skipped_lines: 0, truncated: None, bad_lines: bad.0, first_bad_line: bad.1 })
 }
 
 fn all(c: [Option<usize>; 3]) -> Option<[usize; 3]> {

@@ -414,7 +414,7 @@ impl FusedNav {
         PositionCovariance { t_s: self.t_prop, ee_m2: self.p[(E, E)], en_m2: self.p[(E, N)], nn_m2: self.p[(N, N)] }
     }
 
-    /// The position covariance at each trajectory point (same order and capacity).
+    /// The position covariance at each trajectory point (same order, decimated with it).
     pub fn covariances(&self) -> impl ExactSizeIterator<Item = &PositionCovariance> + '_ {
         self.covariances.iter()
     }
@@ -436,7 +436,19 @@ impl FusedNav {
     }
 
     fn record_point(&mut self, t_s: f64) {
+        let dropped = self.trajectory.dropped();
         self.trajectory.push(TrajectoryPoint { t_s, x_m: self.x[E], y_m: self.x[N] });
+        if self.trajectory.dropped() != dropped {
+            // The trajectory decimated its older part: keep the covariances of the points it
+            // kept (both in time order, so one merge pass).
+            let mut kept = self.trajectory.points().map(|p| p.t_s).peekable();
+            self.covariances.retain(|c| {
+                while kept.peek().is_some_and(|&t| t < c.t_s) {
+                    kept.next();
+                }
+                kept.peek() == Some(&c.t_s)
+            });
+        }
         if self.covariances.len() >= self.capacity {
             self.covariances.pop_front();
         }

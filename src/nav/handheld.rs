@@ -57,7 +57,8 @@ pub struct HandheldSettings {
     /// way to an absolute heading. Default true; a stream with a magnetometer is unaffected
     /// from its first magnetometer sample on.
     pub orientation_reference: bool,
-    /// Trajectory capacity, points (one per step plus the start). Default 100 000 (≈ 14 h of walking).
+    /// Trajectory capacity, points (one per step plus the start). Default 100 000 (≈ 14 h of walking). Beyond it the older part is
+    /// decimated by distance ([`crate::position::Trajectory`]), the recent quarter kept whole.
     pub trajectory_capacity: usize,
 }
 

@@ -47,7 +47,7 @@ pub use replay::{Replay, ReplaySummary};
 
 pub use crate::hygiene::{Rejection, RejectionCounts};
 use crate::model::learned::LearnedModel;
-use crate::position::Trajectory;
+use crate::position::{GapLog, Trajectory, TrajectoryGap};
 use crate::sample::Sample;
 use std::sync::Arc;
 use crate::settings::SettingsError;
@@ -201,10 +201,10 @@ impl NavSettings {
 pub const MAX_TRAJECTORY_CAPACITY: usize = 1_000_000;
 
 fn validate_capacity(n: usize) -> Result<(), SettingsError> {
-    if (1..=MAX_TRAJECTORY_CAPACITY).contains(&n) {
+    if (8..=MAX_TRAJECTORY_CAPACITY).contains(&n) {
         Ok(())
     } else {
-        Err(SettingsError::new("trajectory_capacity", n, "must be 1 to 1000000 points"))
+        Err(SettingsError::new("trajectory_capacity", n, "must be 8 to 1000000 points"))
     }
 }
 
@@ -222,6 +222,7 @@ enum Method {
 pub struct Navigator {
     settings: NavSettings,
     method: Method,
+    gaps: GapLog,
 }
 
 impl Navigator {
@@ -237,7 +238,7 @@ impl Navigator {
                 return Err(SettingsError::new("model", "none", "a learned method needs its model (Navigator::with_model)"));
             }
         };
-        Ok(Self { settings: *settings, method })
+        Ok(Self { settings: *settings, method, gaps: GapLog::new(GapLog::DEFAULT_GAP_S) })
     }
 
     /// Builds the method, with `model` for a learned one or for `fused` (its speed then measures
@@ -245,10 +246,29 @@ impl Navigator {
     /// the model's output is not the method's.
     pub fn with_model(settings: &NavSettings, model: Option<Arc<LearnedModel>>) -> Result<Self, SettingsError> {
         match (settings, model) {
-            (NavSettings::Learned(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Learned(Box::new(LearnedNav::new(*s, m)?)) }),
-            (NavSettings::Fused(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Fused(Box::new(FusedNav::with_model(*s, m)?)) }),
+            (NavSettings::Learned(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Learned(Box::new(LearnedNav::new(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S) }),
+            (NavSettings::Fused(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Fused(Box::new(FusedNav::with_model(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S) }),
             _ => Self::new(settings),
         }
+    }
+
+    /// Sets the pause that counts as a gap ([`Self::gaps`]), s, in (0, 3600]; default
+    /// [`GapLog::DEFAULT_GAP_S`]. Gaps already seen are kept.
+    pub fn set_gap_s(&mut self, gap_s: f64) -> Result<(), SettingsError> {
+        crate::settings::check_open_closed("gap_s", gap_s, 0.0, 3600.0, "must be in (0, 3600] s")?;
+        self.gaps.set_gap_s(gap_s);
+        Ok(())
+    }
+
+    /// The pauses in the samples (longer than the gap threshold), with their positions on the
+    /// trajectory: the method did not integrate across them, so the walk between is unknown.
+    pub fn gaps(&self) -> impl ExactSizeIterator<Item = TrajectoryGap> + '_ {
+        self.gaps.gaps(self.trajectory())
+    }
+
+    /// The gap log itself (threshold, gaps dropped).
+    pub fn gap_log(&self) -> &GapLog {
+        &self.gaps
     }
 
     /// The learned method, when this is one.
@@ -317,12 +337,17 @@ impl Default for Navigator {
 
 impl Navigate for Navigator {
     fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
-        match &mut self.method {
+        let r = match &mut self.method {
             Method::Handheld(h) => h.push(sample),
             Method::Foot(f) => f.push(sample),
             Method::Learned(l) => l.push(sample),
             Method::Fused(f) => f.push(sample),
+        };
+        // A gap rejection restarts the integration at this sample: the pause is a gap too.
+        if matches!(r, Ok(_) | Err(Rejection::Gap)) {
+            self.gaps.observe(sample.t_s());
         }
+        r
     }
 
     fn state(&self) -> NavState {

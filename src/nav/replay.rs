@@ -20,7 +20,7 @@ pub struct Replay {
 }
 
 /// Summary numbers of a replay (what `inav replay --json` prints).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReplaySummary {
     /// Recording duration, s.
     pub duration_s: f64,
@@ -40,6 +40,9 @@ pub struct ReplaySummary {
     pub final_heading_deg: f64,
     /// Samples rejected.
     pub rejected: u64,
+    /// Pauses in the samples longer than the gap threshold, not integrated across, with their
+    /// positions ([`Navigator::gaps`]).
+    pub gaps: Vec<crate::position::TrajectoryGap>,
 }
 
 impl Replay {
@@ -85,6 +88,7 @@ impl Replay {
             final_y_m: s.y_m,
             final_heading_deg: s.heading_deg,
             rejected: s.rejected,
+            gaps: self.navigator.gaps().collect(),
         }
     }
 

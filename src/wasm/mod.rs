@@ -69,6 +69,9 @@ struct Options {
     /// stopping at the first (`inav replay --skip-bad-lines`).
     #[serde(alias = "skipBadLines")]
     skip_bad_lines: Option<bool>,
+    /// The most trajectory points held; beyond it the older part is decimated by distance.
+    #[serde(alias = "trajectoryCapacity")]
+    trajectory_capacity: Option<usize>,
 }
 
 /// Handheld method (option `method`): `pdr`, `fused` (with or without a `dl-velocity` model),
@@ -135,10 +138,17 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
             if let Some((name, _)) = handheld_only.iter().find(|(_, given)| *given) {
                 return Err(JsError::new(&format!("options: {name} applies to mode 'handheld', not 'foot'")));
             }
-            NavSettings::Foot(FootSettings::default())
+            let mut s = FootSettings::default();
+            if let Some(n) = o.trajectory_capacity {
+                s.trajectory_capacity = n;
+            }
+            NavSettings::Foot(s)
         }
         Mode::Handheld => {
             let mut s = HandheldSettings::default();
+            if let Some(n) = o.trajectory_capacity {
+                s.trajectory_capacity = n;
+            }
             if let Some(l) = o.step_length_m {
                 s.stride.step_length_m = l;
             }

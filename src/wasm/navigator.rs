@@ -270,6 +270,13 @@ impl Navigator {
         self.live.navigator().trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
     }
 
+    /// The pauses in the samples (a hidden page, a sensor that stopped: longer than the live
+    /// `gap_s`, 1 s), not integrated across, as `[from_t_s, to_t_s, x_m, y_m, …]`: where the
+    /// walk was when its samples stopped. For `Renderer.setGaps`.
+    pub fn gaps(&self) -> Vec<f64> {
+        self.live.navigator().gaps().flat_map(|g| [g.from_t_s, g.to_t_s, g.x_m, g.y_m]).collect()
+    }
+
     /// The position covariance `{ t_s, ee_m2, en_m2, nn_m2 }` (method `fused`), or `null` for a
     /// method without one.
     #[wasm_bindgen(unchecked_return_type = "PositionCovariance | null")]

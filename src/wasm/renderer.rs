@@ -34,6 +34,8 @@ struct Scene {
     follow: bool,
     tracks: Vec<Track>,
     landmarks: Vec<(f64, f64)>,
+    /// Pauses (from t, to t, x, y): s, s, m, m.
+    gaps: Vec<(f64, f64, f64, f64)>,
     pose: Option<Pose>,
     t_s: f64,
     /// Active pointers (id, x, y in CSS px), at most two (a pinch).
@@ -42,7 +44,7 @@ struct Scene {
 
 impl Scene {
     fn new(width: f64, height: f64, dpr: f64) -> Self {
-        Scene { view: View::new(ViewSettings::default(), width, height, dpr), follow: false, tracks: Vec::new(), landmarks: Vec::new(), pose: None, t_s: f64::NAN, pointers: [None; 2] }
+        Scene { view: View::new(ViewSettings::default(), width, height, dpr), follow: false, tracks: Vec::new(), landmarks: Vec::new(), gaps: Vec::new(), pose: None, t_s: f64::NAN, pointers: [None; 2] }
     }
 
     fn visible(&self, t: &Track) -> usize {
@@ -166,6 +168,19 @@ impl Scene {
                 if i == 0 { ctx.move_to(px, py) } else { ctx.line_to(px, py) }
             }
             ctx.stroke();
+        }
+
+        // Pauses: a ring where the samples stopped (the walk between is unknown), with its
+        // length; in an animated replay only those already reached.
+        ctx.set_line_width(2.0 * dpr);
+        for &(from, to, gx, gy) in self.gaps.iter().filter(|g| self.t_s.is_nan() || g.0 <= self.t_s) {
+            let (px, py) = v.to_px(gx, gy);
+            ctx.set_stroke_style_str("#ef6c00");
+            ctx.begin_path();
+            let _ = ctx.arc(px, py, 7.0 * dpr, 0.0, std::f64::consts::TAU);
+            ctx.stroke();
+            ctx.set_fill_style_str("#ef6c00");
+            let _ = ctx.fill_text(&format!("gap {:.0} s", to - from), px + 9.0 * dpr, py + 14.0 * dpr);
         }
 
         // The current position: the pose, or the end of the first track.
@@ -333,11 +348,12 @@ impl Renderer {
         });
     }
 
-    /// Removes every track (and the pose).
+    /// Removes every track (and the pose and the gaps).
     #[wasm_bindgen(js_name = clearTracks)]
     pub fn clear_tracks(&mut self) {
         self.with(|s| {
             s.tracks.clear();
+            s.gaps.clear();
             s.pose = None;
         });
     }
@@ -347,6 +363,14 @@ impl Renderer {
     pub fn set_landmarks(&mut self, xy: &[f64]) {
         let l = xy.chunks_exact(2).map(|c| (c[0], c[1])).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
         self.with(|s| s.landmarks = l);
+    }
+
+    /// Pauses in the samples, `[from_t_s, to_t_s, x_m, y_m, …]` (`Navigator.gaps()`,
+    /// `Replay.gaps()`), each drawn as a ring labelled with its length.
+    #[wasm_bindgen(js_name = setGaps)]
+    pub fn set_gaps(&mut self, gaps: &[f64]) {
+        let g = gaps.chunks_exact(4).map(|c| (c[0], c[1], c[2], c[3])).filter(|g| g.0.is_finite() && g.1.is_finite() && g.2.is_finite() && g.3.is_finite()).collect();
+        self.with(|s| s.gaps = g);
     }
 
     /// The current position (m), heading (rad counter-clockwise from east; NaN: none) and,

@@ -46,6 +46,20 @@ impl Replay {
     }
 }
 
+/// The point of `path` (t, x, y) at `t_s`, interpolated; clamped to its ends.
+fn path_at(path: &[(f64, f64, f64)], t_s: f64) -> (f64, f64) {
+    let i = path.partition_point(|p| p.0 <= t_s);
+    match (i.checked_sub(1).and_then(|j| path.get(j)), path.get(i)) {
+        (Some(a), Some(b)) if b.0 > a.0 => {
+            let u = (t_s - a.0) / (b.0 - a.0);
+            (a.1 + u * (b.1 - a.1), a.2 + u * (b.2 - a.2))
+        }
+        (Some(a), _) => (a.1, a.2),
+        (None, Some(b)) => (b.1, b.2),
+        (None, None) => (0.0, 0.0),
+    }
+}
+
 #[wasm_bindgen]
 impl Replay {
     /// `{ duration_s, start_t_s, end_t_s, steps, distance_m, final_x_m, final_y_m, final_heading_deg, rejected, landmarks, truncated, bad_lines, first_bad_line }`
@@ -81,6 +95,20 @@ impl Replay {
     /// Trajectory as `[t, x, y, ...]` (the method's frame, not aligned).
     pub fn trajectory(&self) -> Vec<f64> {
         self.replay.navigator.trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
+    }
+
+    /// The pauses in the log's samples (longer than 1 s), not integrated across, as
+    /// `[from_t_s, to_t_s, x_m, y_m, …]` on the drawn path ([`Self::path`]'s frame). For
+    /// `Renderer.setGaps`.
+    pub fn gaps(&self) -> Vec<f64> {
+        self.replay
+            .navigator
+            .gaps()
+            .flat_map(|g| {
+                let (x, y) = path_at(&self.path, g.from_t_s);
+                [g.from_t_s, g.to_t_s, x, y]
+            })
+            .collect()
     }
 
     /// The drawn path as `[t, x, y, ...]`: start-pose aligned onto the landmarks when the log has

@@ -25,6 +25,8 @@ export interface NavOptions {
   accel_sign?: "spec" | "inverted";
   /** `replayLog` only: skip and count malformed lines instead of stopping at the first. Default false. */
   skip_bad_lines?: boolean;
+  /** The most trajectory points held, 8 to 1 000 000; beyond it the older part is decimated by distance, the recent quarter kept whole. Default 100 000. */
+  trajectory_capacity?: number;
 }
 
 /** A method's state (`Navigator.state()`, `Replay.stateAt()`). */
@@ -47,6 +49,18 @@ export interface NavState {
   last_step_length_m: number;
   /** The method's motion mode. */
   motion_mode: "handheld" | "foot-mounted";
+}
+
+/** A pause in the samples (a hidden page, a sensor that stopped): nothing integrated from `from_t_s` to `to_t_s`. */
+export interface TrajectoryGap {
+  /** Time of the last sample before it, s. */
+  from_t_s: number;
+  /** Time of the first sample after it, s. */
+  to_t_s: number;
+  /** Where the walk was when the samples stopped, m east. */
+  x_m: number;
+  /** The same, m north. */
+  y_m: number;
 }
 
 /** One detected step (`Navigator.onStep`). */
@@ -124,6 +138,8 @@ export interface ReplaySummary {
   final_y_m: number;
   final_heading_deg: number;
   rejected: number;
+  /** Pauses in the samples longer than 1 s, not integrated across (positions in the method's frame; `Replay.gaps()` gives them on the drawn path). */
+  gaps: TrajectoryGap[];
   /** Landmarks in the log. */
   landmarks: number;
   /** Where a log that ends badly stopped, or null. */

@@ -363,6 +363,11 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       assert.equal(during.steps, before.steps, 'steps were counted while hidden');
       assert.ok(after.steps >= before.steps + 5, `walking did not resume: ${before.steps} → ${after.steps}`);
       assert.equal(caps.gaps, 1, JSON.stringify(caps));
+      // The pause is marked in the trajectory, where the walk stopped being integrated.
+      const gaps = await page.evaluate(() => Array.from(window.inavLive.gaps()));
+      assert.equal(gaps.length, 4, `gaps ${gaps}`);
+      assert.ok(gaps[1] - gaps[0] > 29 && gaps[1] - gaps[0] < 33, `a gap of ${gaps[1] - gaps[0]} s`);
+      assert.ok(Math.hypot(gaps[2] - before.x_m, gaps[3] - before.y_m) <= 1.0, `gap at ${gaps.slice(2)}, walk stopped at ${before.x_m}, ${before.y_m}`);
       // No jump: every segment of the path is one step (≤ 1 m at the default 0.7 m step), and
       // the step that spans the pause starts where the path stopped.
       let longest = 0;
@@ -372,13 +377,17 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       // The recording marks the pause and replays to the same path, in the CLI and in the page.
       assert.match(text, /\nv,[0-9.]+,1\n/);
       assert.match(text, /\nv,[0-9.]+,0\n/);
-      assertSameTrajectory(live, replayText(text, 'hidden-session.txt').trajectory, 'recording vs live (hidden)');
+      const replayed = replayText(text, 'hidden-session.txt');
+      assertSameTrajectory(live, replayed.trajectory, 'recording vs live (hidden)');
+      assert.equal(replayed.gaps.length, 1, `the replay's gaps: ${JSON.stringify(replayed.gaps)}`);
+      assert.ok(Math.abs(replayed.gaps[0].from_t_s - gaps[0]) < 1e-9 && Math.abs(replayed.gaps[0].x_m - gaps[2]) <= MM);
       await page.uncheck('#compare');
       await page.setInputFiles('#log-file', { name: 'hidden-session.txt', mimeType: 'text/plain', buffer: Buffer.from(text) });
       await page.waitForFunction(() => window.inavDone === true && window.inavSource === 'hidden-session.txt', null, { timeout: WAIT_MS });
       const read = await page.evaluate(() => ({ final: window.inavFinal }));
       const last = live[live.length - 1];
       assert.equal(read.final.steps, live.length - 1, 'the page read back a different number of steps');
+      assert.equal(read.final.gaps.length, 1, 'the page read back no gap');
       assert.ok(Math.abs(read.final.final_x_m - last[1]) <= MM && Math.abs(read.final.final_y_m - last[2]) <= MM, 'the page read back another end');
       assert.deepEqual(errors, []);
     } finally {
@@ -405,7 +414,10 @@ describe('other live sources and platforms', { concurrency: true, timeout: 120_0
       const caps = await page.evaluate(() => window.inavLive.capabilities());
       const state = await page.evaluate(() => window.inavLive.state());
       assert.ok(caps.accelerometer && caps.gyroscope && caps.orientation === 'absolute', JSON.stringify(caps));
-      assert.ok(caps.accel_hz > 40, `accelerometer at ${caps.accel_hz} Hz`);
+      // The overrides declare 60 Hz (without that metadata Chromium delivered about 10 Hz).
+      // Measured: 60 Hz here alone, 34.7 Hz on a CI machine running the WebKit test beside
+      // it; the bound only tells the declared rate from the default one.
+      assert.ok(caps.accel_hz > 20, `accelerometer at ${caps.accel_hz} Hz`);
       assert.ok(state.steps >= 8, `${state.steps} steps in 8 s`);
       assert.match(text, /\na,[0-9.]+,/);
       assert.match(text, /\ng,[0-9.]+,/);

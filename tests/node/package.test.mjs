@@ -178,7 +178,9 @@ describe('long sessions', () => {
   // the first simulated minute and at the end; the trajectory keeps at most its capacity.
   it('an 8-hour session at 200 Hz stays within a fixed memory budget and keeps its precision', () => {
     const memory = wasm.memory;
-    const nav = new Navigator();
+    // A capacity of 10 000 points for 51 841 steps: the older part is decimated by distance.
+    const CAPACITY = 10_000;
+    const nav = Navigator.withOptions({ trajectory_capacity: CAPACITY });
     const RATE = 200;
     const HOURS = 8;
     const STEP_HZ = 1.8;
@@ -205,7 +207,19 @@ describe('long sessions', () => {
       `${points} trajectory points, ${s.steps} steps of ${trueSteps}, ${dist.toFixed(1)} m from the start ` +
       `(${(s.distance_m).toFixed(1)} m walked)`);
     assert.equal(after, before, 'WebAssembly memory grew during the session');
-    assert.ok(points <= 100_000, `${points} trajectory points kept`);
+    assert.ok(points <= CAPACITY && points >= CAPACITY / 2, `${points} trajectory points kept`);
+    // Decimated, the trajectory still starts at the start and lies along the walk, its older
+    // points evenly spaced along it, the last quarter one point per step.
+    const tr = nav.trajectory();
+    assert.deepEqual([tr[0], tr[1], tr[2]], [0, 0, 0], 'the start was dropped');
+    const heading = Math.atan2(s.y_m, s.x_m);
+    let offLine = 0;
+    for (let i = 0; i < tr.length; i += 3) offLine = Math.max(offLine, Math.abs(tr[i + 2] * Math.cos(heading) - tr[i + 1] * Math.sin(heading)));
+    assert.ok(offLine < 1e-6 * dist, `a kept point ${offLine} m off the line walked`);
+    const lastSteps = [];
+    for (let i = tr.length - 3 * (CAPACITY / 4); i + 3 < tr.length; i += 3) lastSteps.push(Math.hypot(tr[i + 4] - tr[i + 1], tr[i + 5] - tr[i + 2]));
+    assert.ok(lastSteps.every((d) => d < 1.5), 'the recent part is not one point per step');
+    console.log(`decimated: ${points} points, the first ${tr[3 * 1 + 1].toFixed(1)} m apart, the recent quarter ${Math.max(...lastSteps).toFixed(2)} m apart at most`);
     // Every step counted (the bounce is an ideal gait), and the straight line stays straight:
     // 36 km from the origin, the position still adds up to the distance walked.
     assert.ok(Math.abs(s.steps - trueSteps) <= 2, `${s.steps} steps, truth ${trueSteps}`);

@@ -44,8 +44,8 @@ pub struct EvalArgs {
     /// Sample rate for logs with no time column, Hz.
     #[arg(long, value_name = "HZ")]
     rate: Option<f64>,
-    /// Skip and count malformed lines (GetSensorData, ms-indoor) instead of stopping at the
-    /// first with its line number.
+    /// Skip and count malformed lines (a CSV row whole) instead of stopping at the first with
+    /// its line number.
     #[arg(long)]
     skip_bad_lines: bool,
     /// Landmark logs: score every method on `all` the log's sensors, or on what a web page

@@ -28,8 +28,8 @@ pub struct ReplayArgs {
     /// Sample rate for logs with no time column, Hz.
     #[arg(long, value_name = "HZ")]
     rate: Option<f64>,
-    /// Skip and count malformed lines (GetSensorData, ms-indoor) instead of stopping at the
-    /// first with its line number.
+    /// Skip and count malformed lines (a CSV row whole) instead of stopping at the first with
+    /// its line number.
     #[arg(long)]
     skip_bad_lines: bool,
     /// Step length, m.
@@ -168,7 +168,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     let replay = Replay::run_navigator(&rec, navigator, |_, _| {});
     let s = replay.summary();
     if args.json && args.trajectory {
-        let mut v = serde_json::to_value(s).map_err(|e| e.to_string())?;
+        let mut v = serde_json::to_value(&s).map_err(|e| e.to_string())?;
         let pts: Vec<[f64; 3]> = replay.navigator.trajectory().points().map(|p| [p.t_s, p.x_m, p.y_m]).collect();
         v["trajectory"] = serde_json::to_value(pts).map_err(|e| e.to_string())?;
         println!("{}", json(&v)?);
@@ -181,6 +181,9 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         println!("final      east {:.3} m, north {:.3} m", s.final_x_m, s.final_y_m);
         println!("heading    {:.1}° (counter-clockwise from east)", s.final_heading_deg);
         println!("rejected   {} samples", s.rejected);
+        for g in &s.gaps {
+            println!("gap        {:.1} s from t = {:.2} s (not integrated across), at east {:.2} m, north {:.2} m", g.to_t_s - g.from_t_s, g.from_t_s, g.x_m, g.y_m);
+        }
         if let Some(l) = replay.navigator.learned() {
             let d = l.learned_diagnostics();
             println!(
