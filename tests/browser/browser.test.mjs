@@ -322,10 +322,13 @@ describe('demo page', { timeout: 180_000 }, () => {
         'state()/summary()/stateAt() must return plain objects');
       const expected = 1.8 * 20;
       assert.equal(r.accepted, r.n, `clean samples were rejected: ${JSON.stringify(r)}`);
-      assert.ok(r.before.steps >= expected * 0.7 && r.before.steps <= expected * 1.15,
-        `expected ~${expected} steps in 20 s at 1.8 Hz, got ${r.before.steps}`);
-      assert.ok(r.before.distance_m > 0.3 * r.before.steps && r.before.distance_m < 1.2 * r.before.steps,
-        `implausible distance ${r.before.distance_m} m for ${r.before.steps} steps`);
+      // The generator's own count (an ideal gait at 1.8 steps/s for 20 s): within 2 steps, as
+      // in Node (the old band, -30 % to +15 %, would have passed a detector missing 10 steps).
+      assert.ok(Math.abs(r.before.steps - expected) <= 2,
+        `expected ${expected} steps in 20 s at 1.8 Hz, got ${r.before.steps}`);
+      // (The old distance check, 0.3-1.2 m per step, held by construction with the fixed 0.7 m
+      // step; the step length is the options table's default:)
+      assert.ok(Math.abs(r.before.distance_m - 0.7 * r.before.steps) < 1e-9, `${r.before.distance_m} m for ${r.before.steps} steps`);
       assert.ok(Math.abs(r.before.t_s - 19.99) < 1e-6 || Math.abs(r.before.t_s - (1 + 19.99)) < 1e-6,
         `state().t_s ${r.before.t_s} is not the last sample time`);
       assert.equal(r.okMissing, false, 'a sample of nulls was accepted');

@@ -62,8 +62,12 @@ fn check_walk(r: &FootResult, approx_path_m: f64, duplicate_rows: u64) {
     // sample with dt = 0; the files have no other defect (largest gap 18 ms < max_dt_s).
     assert_eq!(r.run.diagnostics.rejections.duplicate_time, 2 * duplicate_rows, "{}", m.method);
     assert_eq!(r.run.diagnostics.rejections.total(), 2 * duplicate_rows, "{}", m.method);
-    assert!(m.closure_m.is_finite() && m.closure_3d_m >= m.closure_m);
+    assert!(m.closure_m.is_finite());
 }
+
+/// x-io's published closure on the long walk, 0.421 m over its ~60 m, as a rate: 0.70 % of the
+/// path (the data README's reference result, from x-io's own Gait-Tracking code).
+const PUBLISHED_CLOSURE_RATE: f64 = 0.421 / 60.0;
 
 #[test]
 fn short_walk_closes() {
@@ -78,8 +82,11 @@ fn short_walk_closes() {
     }
     // The default method within the published 0.082 m (measured 0.081 m: a tie, not a win).
     assert!(eskf.summary.closure_m <= 0.082, "{:?}", eskf.summary);
+    // The simpler methods within twice the published rate (0.35 m; the old bound was an
+    // arbitrary 0.5 m): measured 0.155 m (zupt-reset) and 0.172 m (no ZARU). The short walk's
+    // 25 m make the rate itself (0.175 m) a 3 mm margin, too thin to call a regression.
     for r in [&reset, &plain] {
-        assert!(r.summary.closure_m <= 0.5, "{:?}", r.summary);
+        assert!(r.summary.closure_m <= 2.0 * PUBLISHED_CLOSURE_RATE * r.summary.path_m, "{:?}", r.summary);
     }
     check_smoother(&eskf, &smooth);
 }
@@ -97,8 +104,10 @@ fn long_walk_closes() {
     }
     // The default method within the published 0.421 m (measured 0.130 m).
     assert!(eskf.summary.closure_m <= 0.421, "{:?}", eskf.summary);
+    // The simpler methods within the published rate too (the old bound was an arbitrary
+    // 0.5 m): measured 0.178 m (zupt-reset) and 0.244 m (no ZARU) against 0.42 m.
     for r in [&reset, &plain] {
-        assert!(r.summary.closure_m <= 0.5, "{:?}", r.summary);
+        assert!(r.summary.closure_m <= PUBLISHED_CLOSURE_RATE * r.summary.path_m, "{:?}", r.summary);
     }
     check_smoother(&eskf, &smooth);
 }

@@ -42,6 +42,25 @@ fn pooled(logs: &[(String, Recording, FootTruth)], settings: &FootSettings) -> (
     (FootScoreStats::pool(&scores), errors)
 }
 
+/// The errors of a tracker that never leaves the start, scored like the others: the run's own
+/// stance times with every position at the origin. The truth alone sets it, so a bound relative
+/// to it does not come from the measured value.
+fn standing_still(logs: &[(String, Recording, FootTruth)], settings: &FootSettings) -> Vec<f64> {
+    let mut errors: Vec<f64> = logs
+        .iter()
+        .flat_map(|(n, r, t)| {
+            let mut run = track_log(r, settings).unwrap();
+            for p in run.points.iter_mut() {
+                p.position_enu_m = nalgebra::Vector3::zeros();
+            }
+            let s = score(&run, t, protocol_for(t)).unwrap_or_else(|e| panic!("{n}: {e}"));
+            s.scored().map(|e| e.error_m).collect::<Vec<_>>()
+        })
+        .collect();
+    errors.sort_by(f64::total_cmp);
+    errors
+}
+
 /// The thesis's foot-mounted result: 80 % of the errors under 2.5 m.
 const THESIS_P80_M: f64 = 2.5;
 
@@ -80,7 +99,13 @@ fn held_out_mocap_beats_the_fixed_threshold() {
     assert!(fixed.missed > 10 * (adaptive.missed + 1), "the fixed threshold misses running stances: {fixed:?} {adaptive:?}");
     assert!(adaptive.error_m.unwrap().p75_m < fixed.error_m.unwrap().p75_m, "{adaptive:?} {fixed:?}");
     assert!(percentile_sorted(&errors, 90.0) < percentile_sorted(&fixed_errors, 90.0));
-    assert!(percentile_sorted(&errors, 80.0) < THESIS_P80_M, "{adaptive:?}");
+    // The thesis's 2.5 m constrained nothing in a motion-capture room of about 4 × 3.5 m: a
+    // tracker standing at the start scores under it. The bound now comes from that tracker
+    // on the same trials: at most half its p80.
+    let still = standing_still(&logs, &FootSettings::default());
+    let (p80, still_p80) = (percentile_sorted(&errors, 80.0), percentile_sorted(&still, 80.0));
+    println!("held-out mocap p80: {p80:.2} m; standing still {still_p80:.2} m");
+    assert!(p80 <= 0.5 * still_p80, "p80 {p80} m against {still_p80} m standing still: {adaptive:?}");
 }
 
 #[test]

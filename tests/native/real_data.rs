@@ -80,10 +80,38 @@ fn eval_runs_over_every_ipin_trial() {
     println!("phone heading RMS: MARG {marg:.1}°, IMU {imu:.1}°");
     assert!(marg < 15.0, "MARG vs phone heading RMS {marg:.1}°");
     assert!(imu > marg, "the magnetometer must tie the heading to the phone's north: IMU {imu:.1}° vs MARG {marg:.1}°");
-    for m in ["pdr", "pdr-imu", "pdr-marg", "pdr-marg-dr", "pdr-phone-ahrs"] {
-        let h = report.methods[m].heading_error_deg.unwrap();
-        assert!(h.p50 <= h.p75 && h.p75 <= h.p90 && h.p90 < 90.0, "{m}: {h:?}");
-    }
+    // Every method scored every landmark (the percentiles' order held by definition, and a
+    // 90° bound on p90 against a measured 32-41° constrained nothing: both checks are gone).
     let pdr = &report.methods["pdr"];
-    assert!(pdr.landmarks.n > 400 && pdr.landmarks.p50_m.is_finite() && pdr.landmarks.p50_m < pdr.landmarks.p90_m);
+    assert!(pdr.landmarks.n > 400 && pdr.landmarks.p50_m.is_finite());
+}
+
+/// On the routes nothing was tuned on (`training/split.json`'s held-out routes 03, 04, 24, 25,
+/// 26), the default `pdr` (this library's attitude filter and step detector) against the same
+/// pipeline with the phone's own attitude (`pdr-phone-ahrs`: Android's rotation vector, the
+/// same 0.7 m step): an independent reference that every phone ships, so the bound comes from
+/// outside this library. docs/accuracy.md: p50 4.32 m against 4.45 m, p75 6.10 against 6.88 m.
+#[test]
+fn held_out_routes_beat_the_phones_own_attitude() {
+    let Some(d) = shared::shared_data() else { return };
+    let held_out = ["Trial03", "Trial04", "Trial24", "Trial25", "Trial26"];
+    let mut files: Vec<_> = std::fs::read_dir(d.join("ipin2023"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| held_out.iter().any(|r| p.to_string_lossy().contains(&format!("Training{r}_"))))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 20);
+    let methods = default_methods();
+    let trials = files
+        .iter()
+        .map(|f| {
+            let rec = inertial_nav::io::read_log_file(f, &ReaderSettings::default()).map_err(EvalError::from);
+            (f.display().to_string(), rec.and_then(|r| evaluate_recording(&r, &methods)))
+        })
+        .collect();
+    let report = build_report("start-position", trials, Vec::new(), Vec::new());
+    let (pdr, phone) = (&report.methods["pdr"].landmarks, &report.methods["pdr-phone-ahrs"].landmarks);
+    println!("held-out routes, start-position: pdr p50 {:.2} p75 {:.2} m; phone attitude p50 {:.2} p75 {:.2} m", pdr.p50_m, pdr.p75_m, phone.p50_m, phone.p75_m);
+    assert!(pdr.p50_m <= phone.p50_m && pdr.p75_m <= phone.p75_m, "pdr {pdr:?} vs the phone's attitude {phone:?}");
 }

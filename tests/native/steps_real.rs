@@ -99,12 +99,13 @@ fn cli_counts_a_trace_and_a_headerless_csv() {
     assert!(err.contains("line 2"), "{err}");
 
     let Some(d) = shared::shared_data() else { return };
-    let trace = d.join("oxford-steps/Samsung_Dario_Hard_NeckPouch_1");
+    // A held-out trace (the `_1` traces chose the detector's defaults): true count 311 (the
+    // data's own count), the published 5 % target (Salvi et al.), so within 16 steps.
+    let trace = d.join("oxford-steps/Samsung_Dario_Hard_NeckPouch_2");
     let (code, out, err) = inav(&["steps", trace.to_str().unwrap(), "--json", "--detector", "windowed"]);
     assert_eq!(code, 0, "{err}");
     let n = serde_json::from_str::<serde_json::Value>(&out).unwrap()["steps"].as_u64().unwrap();
-    // True count 302; the 5 % target of the issue, on one trace.
-    assert!(n.abs_diff(302) <= 15, "{n}");
+    assert!(n.abs_diff(311) <= 16, "{n}");
     let (code, out, err) = inav(&["steps", "--oxford", d.join("oxford-steps").to_str().unwrap(), "--json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();

@@ -33,8 +33,9 @@ fn calibrated_models_transfer_to_held_out_routes() {
     let dist = |m: &str, split: &str| r.summary[m][split].distance.unwrap();
     let lm = |m: &str, split: &str| r.summary[m][split].landmarks.unwrap();
     for m in ["pdr-fixed", "pdr-pendulum", "pdr-weinberg"] {
-        // Calibration is exact on the pooled training distance (K enters linearly).
-        assert!(dist(m, "train").pooled_ratio_error.abs() < 1e-9, "{m}");
+        // (No check on the training routes: K is fitted to their pooled distance, so its error
+        // there is zero by construction; `eval::stride`'s unit tests cover that arithmetic.)
+        let _ = dist(m, "train");
         // The uncalibrated default (fixed 0.7 m) is 14.3 % long on the held-out routes (pooled),
         // 14.4 % mean |error|. K from other routes must transfer: pooled held-out error within 5 %
         // (measured 1.9 % fixed, 3.1 % pendulum, 3.2 % Weinberg) ...
@@ -57,8 +58,10 @@ fn calibrated_models_transfer_to_held_out_routes() {
     // published 0.41-0.53 range for m/s² (measured 0.472, default 0.47).
     assert!((0.8..2.5).contains(&r.k["pdr-pendulum"]), "{}", r.k["pdr-pendulum"]);
     assert!((0.41..0.53).contains(&r.k["pdr-weinberg"]), "{}", r.k["pdr-weinberg"]);
-    // The fitted fixed step (measured 0.624 m) is a normal adult walking step.
-    assert!((0.5..0.8).contains(&r.k["pdr-fixed"]), "{}", r.k["pdr-fixed"]);
+    // The fitted fixed step (measured 0.624 m) falls among the walkers' true mean step lengths
+    // on these routes, 0.51-0.68 m (issue 9: surveyed landmark distance over counted steps,
+    // per walk), not merely "an adult step" (the old bound, 0.5-0.8 m).
+    assert!((0.51..=0.68).contains(&r.k["pdr-fixed"]), "{}", r.k["pdr-fixed"]);
 }
 
 fn inav(args: &[&str]) -> (i32, String, String) {
