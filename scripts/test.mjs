@@ -1,23 +1,26 @@
 // Full test suite, in order, stopping at the first failure:
-//   1. cargo test --release                         native unit + integration tests
+//   1. cargo test --profile ci                      native unit + integration tests (Cargo.toml's
+//                                                   `ci` profile: release with tract-core unoptimised)
 //   2. cargo test --profile dist --target wasm32-unknown-unknown --test wasm   (the package profile: one tract build)
 //                                                   wasm-bindgen-test in headless Node
 //                                                   (runner set in .cargo/config.toml)
 //   3. node scripts/build.mjs                       pkg/ for the browser
-//   4. cargo build --release --bin inav             CLI used as the reference by the node and browser tests
+//   4. cargo build --profile ci --bin inav          CLI used as the reference by the node and browser
+//                                                   tests (INAV_BIN=target/ci/inav)
 //   5. node --test tests/node/                      the package in Node (initSync), against the CLI
 //   6. node --test tests/browser/                   Playwright (harness.mjs) + the Chromium/Chrome that
 //                                                   setup.mjs's findBrowser() finds
-import { run, isMain } from './util.mjs';
+import path from 'node:path';
+import { run, isMain, repoRoot } from './util.mjs';
 import { build } from './build.mjs';
 
 const steps = [
   // One after the other: run at once (each build locks its own directory) they took 882 s on
   // this 2-core machine against 403 + 312 s in turn.
-  ['native tests', () => run('cargo', ['test', '--release'])],
+  ['native tests', () => run('cargo', ['test', '--profile', 'ci'])],
   ['wasm tests (node)', () => run('cargo', ['test', '--profile', 'dist', '--target', 'wasm32-unknown-unknown', '--test', 'wasm'])],
   ['build pkg/', () => build()],
-  ['build CLI', () => run('cargo', ['build', '--release', '--bin', 'inav'])],
+  ['build CLI', () => run('cargo', ['build', '--profile', 'ci', '--bin', 'inav'])],
   ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],
   // One file at a time: live.test.mjs feeds sensors in real time, and a busy machine would
   // resample them unevenly (measured: 57 steps instead of 66 beside browser.test.mjs on 2 cores).
@@ -25,6 +28,8 @@ const steps = [
 ];
 
 export async function test() {
+  // The Node and browser tests compare with the CLI of the native build above.
+  process.env.INAV_BIN ??= path.join(repoRoot, 'target', 'ci', process.platform === 'win32' ? 'inav.exe' : 'inav');
   for (const [i, [name, fn]] of steps.entries()) {
     const t0 = Date.now();
     console.log(`\n=== [${i + 1}/${steps.length}] ${name} ===`);

@@ -219,7 +219,7 @@ describe('long sessions', () => {
     const lastSteps = [];
     for (let i = tr.length - 3 * (CAPACITY / 4); i + 3 < tr.length; i += 3) lastSteps.push(Math.hypot(tr[i + 4] - tr[i + 1], tr[i + 5] - tr[i + 2]));
     assert.ok(lastSteps.every((d) => d < 1.5), 'the recent part is not one point per step');
-    console.log(`decimated: ${points} points, the first ${tr[3 * 1 + 1].toFixed(1)} m apart, the recent quarter ${Math.max(...lastSteps).toFixed(2)} m apart at most`);
+    console.log(`decimated: ${points} points, the first two ${Math.hypot(tr[4] - tr[1], tr[5] - tr[2]).toFixed(1)} m apart, the recent quarter ${Math.max(...lastSteps).toFixed(2)} m apart at most`);
     // Every step counted (the bounce is an ideal gait), and the straight line stays straight:
     // 36 km from the origin, the position still adds up to the distance walked.
     assert.ok(Math.abs(s.steps - trueSteps) <= 2, `${s.steps} steps, truth ${trueSteps}`);
