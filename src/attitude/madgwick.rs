@@ -22,7 +22,9 @@
 //! Like the original, the correction is evaluated at the previous state against the current
 //! measurement, so while turning the state runs up to one sample (ω·dt) ahead.
 
-use nalgebra::{Quaternion, Rotation3, SMatrix, SVector, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, Rotation3, Unit, UnitQuaternion, Vector3};
+#[cfg(test)]
+use nalgebra::{SMatrix, SVector};
 use serde::Serialize;
 use crate::settings::{check_open_closed, check_range, SettingsError};
 
@@ -251,20 +253,7 @@ impl Madgwick {
                 return Ok(());
             }
         }
-        let q = self.q;
-        let mut q_dot = 0.5 * q * Quaternion::from_imag(*gyro_rps);
-        if let Some(a) = accel {
-            let grad = match mag {
-                Some(m) => marg_gradient(&q, &a, &m),
-                None => imu_gradient(&q, &a),
-            };
-            let n = grad.norm();
-            if n > 0.0 {
-                let g = grad / n;
-                q_dot -= self.settings.beta * Quaternion::new(g[0], g[1], g[2], g[3]);
-            }
-        }
-        let Some(next) = unit_quaternion(&(q + q_dot * dt_s)) else {
+        let Some(next) = step(&self.q, gyro_rps, accel.as_ref(), mag.as_ref(), self.settings.beta, dt_s) else {
             self.diagnostics.rejected_overflow += 1;
             return Err(UpdateRejected::Overflow);
         };
@@ -276,9 +265,80 @@ impl Madgwick {
     }
 }
 
+/// One filter step on plain `f64`s, as Madgwick's own code writes it: `q̇ = ½ q ⊗ ω − β ∇f/|∇f|`,
+/// integrated over `dt_s` and normalised. The same arithmetic as [`marg_gradient`] and
+/// [`imu_gradient`] (the tests hold the two to 1e-12), without the generic matrix products,
+/// which WebAssembly builds at `opt-level = "s"` did not unroll (1.1 µs per update against
+/// `ahrs`' 0.57 µs; docs/PERFORMANCE.md). `a` and `m` are unit vectors.
+#[inline(always)]
+fn step(q: &Quaternion<f64>, g: &Vector3<f64>, a: Option<&Vector3<f64>>, m: Option<&Vector3<f64>>, beta: f64, dt_s: f64) -> Option<Quaternion<f64>> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    // ½ q ⊗ (0, ω)
+    let mut dw = 0.5 * (-x * g.x - y * g.y - z * g.z);
+    let mut dx = 0.5 * (w * g.x + y * g.z - z * g.y);
+    let mut dy = 0.5 * (w * g.y - x * g.z + z * g.x);
+    let mut dz = 0.5 * (w * g.z + x * g.y - y * g.x);
+    if let Some(a) = a {
+        // Gravity objective and its Jacobian's transpose times it (Madgwick 2010, eqs. 25-26).
+        let f1 = 2.0 * (x * z - w * y) - a.x;
+        let f2 = 2.0 * (w * x + y * z) - a.y;
+        let f3 = 2.0 * (0.5 - x * x - y * y) - a.z;
+        let mut s0 = -2.0 * y * f1 + 2.0 * x * f2;
+        let mut s1 = 2.0 * z * f1 + 2.0 * w * f2 - 4.0 * x * f3;
+        let mut s2 = -2.0 * w * f1 + 2.0 * z * f2 - 4.0 * y * f3;
+        let mut s3 = 2.0 * x * f1 + 2.0 * y * f2;
+        if let Some(m) = m {
+            // Earth-frame reference field (the measured one rotated to earth, its horizontal
+            // part on x) and the magnetic objective (eqs. 29-34).
+            let (hx, hy, hz) = rotate(w, x, y, z, m);
+            let bx = (hx * hx + hy * hy).sqrt();
+            let bz = hz;
+            let f4 = 2.0 * bx * (0.5 - y * y - z * z) + 2.0 * bz * (x * z - w * y) - m.x;
+            let f5 = 2.0 * bx * (x * y - w * z) + 2.0 * bz * (w * x + y * z) - m.y;
+            let f6 = 2.0 * bx * (w * y + x * z) + 2.0 * bz * (0.5 - x * x - y * y) - m.z;
+            s0 += -2.0 * bz * y * f4 + (-2.0 * bx * z + 2.0 * bz * x) * f5 + 2.0 * bx * y * f6;
+            s1 += 2.0 * bz * z * f4 + (2.0 * bx * y + 2.0 * bz * w) * f5 + (2.0 * bx * z - 4.0 * bz * x) * f6;
+            s2 += (-4.0 * bx * y - 2.0 * bz * w) * f4 + (2.0 * bx * x + 2.0 * bz * z) * f5 + (2.0 * bx * w - 4.0 * bz * y) * f6;
+            s3 += (-4.0 * bx * z + 2.0 * bz * x) * f4 + (-2.0 * bx * w + 2.0 * bz * y) * f5 + 2.0 * bx * x * f6;
+        }
+        let n = (s0 * s0 + s1 * s1 + s2 * s2 + s3 * s3).sqrt();
+        if n > 0.0 {
+            let k = beta / n;
+            dw -= k * s0;
+            dx -= k * s1;
+            dy -= k * s2;
+            dz -= k * s3;
+        }
+    }
+    unit_quaternion(&Quaternion::new(w + dw * dt_s, x + dx * dt_s, y + dy * dt_s, z + dz * dt_s))
+}
+
+/// `v` rotated by the quaternion `(w, x, y, z)` (`q v q*`, as a product of quaternions, so that
+/// a quaternion a rounding away from unit rotates as before).
+#[inline(always)]
+fn rotate(w: f64, x: f64, y: f64, z: f64, v: &Vector3<f64>) -> (f64, f64, f64) {
+    // t = q ⊗ (0, v)
+    let tw = -x * v.x - y * v.y - z * v.z;
+    let tx = w * v.x + y * v.z - z * v.y;
+    let ty = w * v.y - x * v.z + z * v.x;
+    let tz = w * v.z + x * v.y - y * v.x;
+    // t ⊗ q*, q* = (w, −x, −y, −z): the vector part
+    (
+        -tw * x + tx * w - ty * z + tz * y,
+        -tw * y + tx * z + ty * w - tz * x,
+        -tw * z - tx * y + ty * x + tz * w,
+    )
+}
+
 /// `v / |v|`, or `None` for a zero or non-finite vector. Scaled by the largest component first so
 /// that huge or tiny (but finite, non-zero) inputs neither overflow nor underflow the norm.
+#[inline(always)]
 fn unit_vector(v: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let n2 = v.x * v.x + v.y * v.y + v.z * v.z;
+    // The common case directly; the scaled path below only for norms near the limits of f64.
+    if n2.is_finite() && n2 > 1e-200 {
+        return Some(v * (1.0 / n2.sqrt()));
+    }
     let s = v.amax();
     if !(s.is_finite() && s > 0.0) {
         return None;
@@ -288,7 +348,12 @@ fn unit_vector(v: &Vector3<f64>) -> Option<Vector3<f64>> {
 }
 
 /// `q / |q|` with the same scaling as [`unit_vector`]; `None` when `q` is zero or not finite.
+#[inline(always)]
 fn unit_quaternion(q: &Quaternion<f64>) -> Option<Quaternion<f64>> {
+    let n2 = q.w * q.w + q.i * q.i + q.j * q.j + q.k * q.k;
+    if n2.is_finite() && n2 > 1e-200 {
+        return Some(q * (1.0 / n2.sqrt()));
+    }
     let s = q.coords.amax();
     if !(s.is_finite() && s > 0.0) {
         return None;
@@ -315,7 +380,9 @@ pub fn attitude_from_sensors(accel_mps2: &Vector3<f64>, mag_ut: Option<&Vector3<
         .or_else(|| Some(UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)))
 }
 
-/// Gradient `Jᵀf` of the gravity objective (Madgwick 2010, eqs. 25-26), order (w, x, y, z).
+/// Gradient `Jᵀf` of the gravity objective (Madgwick 2010, eqs. 25-26), order (w, x, y, z): the
+/// matrix form of [`step`]'s arithmetic, its reference in the tests.
+#[cfg(test)]
 fn imu_gradient(q: &Quaternion<f64>, a: &Vector3<f64>) -> SVector<f64, 4> {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
     let f = Vector3::new(2.0 * (x * z - w * y) - a.x, 2.0 * (w * x + y * z) - a.y, 2.0 * (0.5 - x * x - y * y) - a.z);
@@ -328,7 +395,9 @@ fn imu_gradient(q: &Quaternion<f64>, a: &Vector3<f64>) -> SVector<f64, 4> {
     j.transpose() * f
 }
 
-/// Gradient of the gravity + magnetic objective (Madgwick 2010, eqs. 29-34), order (w, x, y, z).
+/// Gradient of the gravity + magnetic objective (Madgwick 2010, eqs. 29-34), order (w, x, y, z):
+/// the matrix form of [`step`]'s arithmetic, its reference in the tests.
+#[cfg(test)]
 fn marg_gradient(q: &Quaternion<f64>, a: &Vector3<f64>, m: &Vector3<f64>) -> SVector<f64, 4> {
     // Earth-frame reference field: the measured field rotated to earth, with its horizontal part on x.
     let h = q * Quaternion::from_imag(*m) * q.conjugate();
@@ -364,6 +433,39 @@ mod tests {
     /// Earth field in the device frame for a phone lying flat with its y axis pointing north.
     fn field_flat_north() -> Vector3<f64> {
         Vector3::new(0.0, 20.0, -43.0)
+    }
+
+    /// The plain arithmetic of [`step`] against the matrix form of the paper's equations, on
+    /// random attitudes, rates and (unit) measurements.
+    #[test]
+    fn the_plain_step_is_the_matrix_form() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut r = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..2000 {
+            let q = Quaternion::new(r(), r(), r(), r()).normalize();
+            let g = Vector3::new(r(), r(), r()) * 3.0;
+            let a = Vector3::new(r(), r(), r()).normalize();
+            let m = Vector3::new(r(), r(), r()).normalize();
+            let (beta, dt) = (0.1, 0.01);
+            for mag in [None, Some(&m)] {
+                let grad = match mag {
+                    Some(m) => marg_gradient(&q, &a, m),
+                    None => imu_gradient(&q, &a),
+                };
+                let g4 = grad / grad.norm();
+                let q_dot = 0.5 * q * Quaternion::from_imag(g) - beta * Quaternion::new(g4[0], g4[1], g4[2], g4[3]);
+                let want = (q + q_dot * dt).normalize();
+                let got = step(&q, &g, Some(&a), mag, beta, dt).unwrap();
+                assert!((got.coords - want.coords).amax() < 1e-12, "{got:?} vs {want:?}");
+            }
+            let want = (q + 0.5 * q * Quaternion::from_imag(g) * dt).normalize();
+            assert!((step(&q, &g, None, None, beta, dt).unwrap().coords - want.coords).amax() < 1e-12);
+        }
     }
 
     #[test]

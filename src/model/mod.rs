@@ -14,3 +14,35 @@ pub mod network;
 pub mod split;
 pub mod stream;
 pub mod weights;
+
+/// Runs the module's static constructors once (WebAssembly only; elsewhere the loader does).
+/// tract registers its operators and kernels from constructors (`inventory`), so this comes
+/// before anything touches tract: the package's `start`, and [`network::Network::new`] for hosts
+/// that never call `start` (wasm-bindgen-test). Cheap after the first call.
+pub fn run_constructors() {
+    #[cfg(target_arch = "wasm32")]
+    // SAFETY: `_initialize` runs `__wasm_call_ctors` at most once.
+    unsafe {
+        _initialize()
+    };
+}
+
+/// The module's constructors, once. Defining `_initialize` makes the linker build a *reactor*
+/// (initialised once by its host) instead of a *command*, which wraps every export in a call to
+/// `__wasm_call_ctors`: with tract's registrations that was about 0.9 µs on every call from
+/// JavaScript, four fifths of a Madgwick update's time (docs/PERFORMANCE.md).
+///
+/// # Safety
+/// Runs the linker-generated constructors; idempotent.
+#[cfg(target_arch = "wasm32")]
+#[no_mangle]
+pub unsafe extern "C" fn _initialize() {
+    static DONE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    if !DONE.swap(true, std::sync::atomic::Ordering::SeqCst) {
+        extern "C" {
+            fn __wasm_call_ctors();
+        }
+        // SAFETY: the linker defines it; the flag above makes this the only call.
+        unsafe { __wasm_call_ctors() };
+    }
+}

@@ -172,6 +172,7 @@ fn build(w: &Weights) -> TractResult<TypedModel> {
 impl Network {
     /// Builds the network from checked weights.
     pub fn new(weights: &Weights) -> Result<Self, ModelError> {
+        super::run_constructors();
         let model = build(weights).map_err(graph_err)?;
         let plan = SimplePlan::new(model).map_err(graph_err)?;
         Ok(Network { plan, arch: weights.arch })

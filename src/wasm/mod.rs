@@ -35,6 +35,8 @@ pub fn start() {
     std::panic::set_hook(Box::new(|info| {
         web_sys::console::error_1(&format!("inertial-nav panicked (please report): {info}").into());
     }));
+    // The linker's constructors (tract's operator registrations) before any other export.
+    crate::model::run_constructors();
 }
 
 /// How the device is carried (option `mode`).
