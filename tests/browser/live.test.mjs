@@ -311,8 +311,10 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       // walks' 55-115 s (cargo run --release --example browser_view, docs/browser.md): steps
       // and distance p95 3.6 %, max 8.3 %; end p95 3.9 %, max 14.1 % of the distance. The
       // driver's own ticks add jitter on top: quiet runs of this test here gave 65 to 69 steps
-      // for 66 (up to +4.5 %). Bounds: steps within 8 % (+1) and distance within 8 % (the
-      // phase's worst case over the 40 walks), the end within 8 % (twice the phase's p95).
+      // for 66 (up to +4.5 %). Bounds: the phase's worst case over the 40 walks, steps within
+      // 8 % (+1) and distance within 8 %, the end within 15 % (its worst case, 14.1 %; twice its
+      // p95, 8 %, failed a CI run here at 8.2 %: 3.80 m with 66 steps for 66, the reference
+      // unchanged to 1e-15).
       const ref = cli('replay', IPIN_LOG, '--from', String(T0), '--to', String(T1), '--sensors', 'browser', '--json');
       const last = live[live.length - 1];
       const liveSteps = live.length - 1;
@@ -324,7 +326,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       assert.ok(ref.steps > 40, `reference: ${ref.steps} steps`);
       assert.ok(Math.abs(liveSteps - ref.steps) <= 0.08 * ref.steps + 1, `steps: live ${liveSteps} vs log ${ref.steps}`);
       assert.ok(Math.abs(liveDist - ref.distance_m) <= 0.08 * ref.distance_m, `distance: live ${liveDist} vs log ${ref.distance_m}`);
-      assert.ok(endErr <= 0.08 * ref.distance_m, `end: live (${last[1]}, ${last[2]}) vs log (${ref.final_x_m}, ${ref.final_y_m}): ${endErr} m`);
+      assert.ok(endErr <= 0.15 * ref.distance_m, `end: live (${last[1]}, ${last[2]}) vs log (${ref.final_x_m}, ${ref.final_y_m}): ${endErr} m`);
       assert.deepEqual(errors, []);
     } finally {
       await close();
