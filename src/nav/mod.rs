@@ -8,7 +8,9 @@
 //!   it was refused; a refused sample is counted and leaves the state exactly as it was. Which
 //!   samples are valid is decided in one place, [`crate::hygiene`];
 //! * **read the state** ([`Navigate::state`]): position, steps, distance, heading, rejections;
-//! * **read the trajectory** ([`Navigate::trajectory`]): fixed capacity, one point per step;
+//! * **read the trajectory** ([`Navigate::trajectory`]): fixed capacity, one point per step (when
+//!   full, the older part is decimated by distance); pauses in the samples are marked
+//!   ([`Navigator::gaps`]);
 //! * **diagnostics** ([`Navigate::diagnostics`]): updates applied and rejections by reason.
 //!
 //! Per-sample work is constant time and allocation-free in every method. Settings are checked
