@@ -14,8 +14,8 @@
 //!   drains into a file.
 //! * [`browser_view`]: a log as a browser would have delivered it (60 Hz, rounded, no
 //!   magnetometer), to replay logs as the live page runs.
-//! * Gaps: a page in the background gets no events; the first event after a pause longer than
-//!   [`LiveSettings::gap_s`] is counted as a gap ([`Capabilities::gaps`]). The methods themselves
+//! * Gaps: a page in the background gets no events; a pause longer than [`LiveSettings::gap_s`]
+//!   is marked in the trajectory ([`Navigator::gaps`]) and counted ([`Capabilities::gaps`]). The methods themselves
 //!   do not integrate across it ([`crate::hygiene`]'s gyroscope gap rule; no step is detected
 //!   in a stream with no samples).
 
@@ -122,7 +122,8 @@ pub struct Capabilities {
     pub orientation_hz: Option<f64>,
     /// Events received (every kind).
     pub events: u64,
-    /// Pauses longer than [`LiveSettings::gap_s`] between events.
+    /// Pauses longer than [`LiveSettings::gap_s`] in the samples used: the navigator's gap
+    /// marks ([`Navigator::gaps`]), counted.
     pub gaps: u64,
     /// The acceleration sign in use.
     pub accel_sign: AccelSign,
@@ -155,7 +156,6 @@ pub struct LiveNavigator {
     orientation_kind: OrientationKind,
     last_event_ms: Option<f64>,
     events: u64,
-    gaps: u64,
     suggested: Option<AccelSign>,
     recorder: Option<SessionWriter>,
     record_dropped: u64,
@@ -177,7 +177,6 @@ impl LiveNavigator {
             orientation_kind: OrientationKind::None,
             last_event_ms: None,
             events: 0,
-            gaps: 0,
             suggested: None,
             recorder: None,
             record_dropped: 0,
@@ -234,11 +233,6 @@ impl LiveNavigator {
         let samples = e.samples(self.settings.accel_sign);
         // Only events that carry measurements time the stream (a visibility change does not).
         if t.is_finite() && !samples.is_empty() {
-            if let Some(t0) = self.last_event_ms {
-                if t - t0 > self.settings.gap_s * 1000.0 {
-                    self.gaps += 1;
-                }
-            }
             if self.last_event_ms.is_none_or(|t0| t > t0) {
                 self.last_event_ms = Some(t);
             }
@@ -298,7 +292,7 @@ impl LiveNavigator {
             gyro_hz: self.gyro.rate_hz(),
             orientation_hz: self.orientation.rate_hz(),
             events: self.events,
-            gaps: self.gaps,
+            gaps: self.nav.gap_log().len() as u64 + self.nav.gap_log().dropped(),
             accel_sign: self.settings.accel_sign,
             accel_sign_suggested: self.suggested,
             recorded: self.recorder.as_ref().map(SessionWriter::written),

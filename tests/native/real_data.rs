@@ -54,12 +54,8 @@ fn xio_walk_parses_and_runs() {
     assert!(s.rejected < 500, "{}", s.rejected);
 }
 
-#[test]
-fn eval_runs_over_every_ipin_trial() {
-    let Some(d) = shared::shared_data() else { return };
-    let mut files: Vec<_> = std::fs::read_dir(d.join("ipin2023")).unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
-    assert_eq!(files.len(), 40);
+/// The default methods' evaluation report of `files` under `protocol`.
+fn report_of(files: &[std::path::PathBuf], protocol: &str) -> inertial_nav::eval::report::EvalReport {
     let methods = default_methods();
     let trials = files
         .iter()
@@ -68,7 +64,16 @@ fn eval_runs_over_every_ipin_trial() {
             (f.display().to_string(), rec.and_then(|r| evaluate_recording(&r, &methods)))
         })
         .collect();
-    let report = build_report("start-pose", trials, Vec::new(), Vec::new());
+    build_report(protocol, trials, Vec::new(), Vec::new())
+}
+
+#[test]
+fn eval_runs_over_every_ipin_trial() {
+    let Some(d) = shared::shared_data() else { return };
+    let mut files: Vec<_> = std::fs::read_dir(d.join("ipin2023")).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    assert_eq!(files.len(), 40);
+    let report = report_of(&files, "start-pose");
     assert!(report.trials.iter().all(|t| t.error.is_none()));
     // Agreement with the phones' own attitude (Android rotation vector, AHRS records), one
     // constant offset per trial removed, from landmark 1 on. Bound: both fuse the same
@@ -102,15 +107,7 @@ fn held_out_routes_beat_the_phones_own_attitude() {
         .collect();
     files.sort();
     assert_eq!(files.len(), 20);
-    let methods = default_methods();
-    let trials = files
-        .iter()
-        .map(|f| {
-            let rec = inertial_nav::io::read_log_file(f, &ReaderSettings::default()).map_err(EvalError::from);
-            (f.display().to_string(), rec.and_then(|r| evaluate_recording(&r, &methods)))
-        })
-        .collect();
-    let report = build_report("start-position", trials, Vec::new(), Vec::new());
+    let report = report_of(&files, "start-position");
     let (pdr, phone) = (&report.methods["pdr"].landmarks, &report.methods["pdr-phone-ahrs"].landmarks);
     println!("held-out routes, start-position: pdr p50 {:.2} p75 {:.2} m; phone attitude p50 {:.2} p75 {:.2} m", pdr.p50_m, pdr.p75_m, phone.p50_m, phone.p75_m);
     assert!(pdr.p50_m <= phone.p50_m && pdr.p75_m <= phone.p75_m, "pdr {pdr:?} vs the phone's attitude {phone:?}");
