@@ -4,7 +4,7 @@
 # (ONNX, weight file, metadata) and logs to $MODELS/<exp>-<target>.log.
 #   training/folds.sh [experiments...]      default: c b1 b2 b3 b4 b5 a
 # Environment (defaults in brackets):
-#   PYTHON [python3]  MODELS [out/models]  DS [out/ds]  TARGETS [velocity heading]
+#   PYTHON [python3]  MODELS [out/models]  DS [out/ds]  TARGETS [velocity-speed velocity heading]
 #   TRAIN_STRIDE [the data set's stride]: training windows every N samples (validation and test
 #     keep the 1 s stride), e.g. 25 for four times the training windows
 #   EPOCHS_VELOCITY [40]  EPOCHS_THESIS [20]
@@ -16,7 +16,7 @@ INAV=target/release/inav
 EXPS=${*:-c b1 b2 b3 b4 b5 a}
 MODELS=${MODELS:-out/models}
 DS=${DS:-out/ds}
-TARGETS=${TARGETS:-velocity heading}
+TARGETS=${TARGETS:-velocity-speed velocity heading}
 EPOCHS_VELOCITY=${EPOCHS_VELOCITY:-40}
 EPOCHS_THESIS=${EPOCHS_THESIS:-20}
 STRIDE_ARGS=()
@@ -27,7 +27,7 @@ for target in $TARGETS; do
     stem=$MODELS/$e-$target
     [ -f "$stem.safetensors" ] && { echo "$stem: done"; continue; }
     ch=9; model=thesis; epochs=$EPOCHS_THESIS
-    [ $target = velocity ] && { ch=6; model=velocity; epochs=$EPOCHS_VELOCITY; }
+    [ $target != heading ] && { ch=6; model=$target; epochs=$EPOCHS_VELOCITY; }
     [ -f "$DS/$e-$target/manifest.json" ] || \
       $INAV dataset --split training/split.json --experiment $e --target $target --channels $ch \
         "${STRIDE_ARGS[@]}" --out "$DS/$e-$target"

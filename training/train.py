@@ -10,6 +10,9 @@ Two models (``--model``):
   after the convolutions, so the LSTM sees 50 steps), for ``--target velocity`` data sets:
   outputs the mean walking velocity over the window in the gravity-aligned frame whose yaw is the
   device's own forward heading (x forward, y left, m/s). The method ``dl-velocity``.
+* ``velocity-speed``: the ``velocity`` network with a third output, the walking speed over the
+  window (the truth's path length over the window's duration), for ``--target velocity-speed``
+  data sets. The same method: direction from the velocity, length from the speed.
 
 Seeded (``--seed``: initialisation, batch order, dropout), 2 threads by default, a tqdm progress
 bar per epoch; Adam, RMSE loss, batches of 128 (the thesis's); the learning rate is ``--lr``.
@@ -40,6 +43,10 @@ MODELS = {
     "velocity": (6, 4, "velocity-attitude-frame", ["v_forward_mps", "v_left_mps"],
                  "velocity-yaw-frame: mean horizontal walking velocity over the window, m/s, in the "
                  "gravity-aligned frame whose yaw is the device's forward heading (x forward, y left)"),
+    "velocity-speed": (6, 4, "velocity-speed", ["v_forward_mps", "v_left_mps", "speed_mps"],
+                       "velocity-speed-yaw-frame: the velocity-yaw-frame outputs and, third, the walking "
+                       "speed over the window (path length over duration, m/s); the method takes the "
+                       "direction from the velocity and the length from the speed"),
 }
 
 

@@ -77,12 +77,26 @@ pub enum Target {
     /// of the truth over the window (m/s), rotated into the gravity-aligned frame whose yaw is the
     /// device's own forward heading (x forward, y left), see [`DatasetSettings::attitude`]. K = 2.
     VelocityAttitudeFrame,
+    /// [`Target::VelocityAttitudeFrame`] and, third, the walking speed over the window: the length
+    /// of the truth's path over the window divided by its duration (m/s). The mean velocity's
+    /// length is the chord's, shorter than the path wherever the window holds a turn, and a
+    /// network trained for a vector under squared error shrinks it wherever the direction is
+    /// uncertain; the speed is neither. K = 3.
+    VelocitySpeed,
 }
 
 impl Target {
     /// Number of target values per window.
     pub fn count(self) -> usize {
-        2
+        match self {
+            Target::Heading | Target::VelocityAttitudeFrame => 2,
+            Target::VelocitySpeed => 3,
+        }
+    }
+
+    /// Whether the target is in the device's yaw frame (and so needs the attitude).
+    fn in_yaw_frame(self) -> bool {
+        self != Target::Heading
     }
 }
 
@@ -316,6 +330,20 @@ impl Truth {
         let (de, dn) = (b.1 - a.1, b.2 - a.2);
         (de.hypot(dn) > 1e-9).then(|| dn.atan2(de))
     }
+
+    /// Length of the path from `t0_s` to `t1_s` (`t0_s <= t1_s`), m: through every landmark
+    /// between them, not the chord.
+    pub fn path_length_m(&self, t0_s: f64, t1_s: f64) -> f64 {
+        let mut prev = self.position(t0_s);
+        let mut length = 0.0;
+        let first = self.points.partition_point(|p| p.0 <= t0_s);
+        for p in self.points[first..].iter().take_while(|p| p.0 < t1_s) {
+            length += (p.1 - prev.0).hypot(p.2 - prev.1);
+            prev = (p.1, p.2);
+        }
+        let end = self.position(t1_s);
+        length + (end.0 - prev.0).hypot(end.1 - prev.1)
+    }
 }
 
 /// Circular mean of angles, rad; `None` when empty or without a mean direction.
@@ -389,7 +417,7 @@ pub fn build_windows(recording: &Recording, source: &str, settings: &DatasetSett
     }
 
     // Attitude: the device's forward heading per gyroscope update (filter frame).
-    let attitude = if settings.target == Target::VelocityAttitudeFrame {
+    let attitude = if settings.target.in_yaw_frame() {
         let mut stepper = AttitudeStepper::new(Madgwick::new(settings.attitude));
         let mut out: Vec<(f64, f64)> = Vec::new();
         for s in &recording.samples {
@@ -441,22 +469,23 @@ pub fn build_windows(recording: &Recording, source: &str, settings: &DatasetSett
                     continue;
                 }
                 let th = dn.atan2(de);
-                Some(([th.cos(), th.sin()], 0.0))
+                Some(([th.cos(), th.sin(), 0.0], 0.0))
             }
-            Target::VelocityAttitudeFrame => {
+            Target::VelocityAttitudeFrame | Target::VelocitySpeed => {
                 let lo = attitude.partition_point(|a| a.0 < ts);
                 let hi = attitude.partition_point(|a| a.0 <= te);
                 let (sc, ss) = attitude[lo..hi].iter().fold((0.0, 0.0), |(c, s), a| (c + a.1.cos(), s + a.1.sin()));
                 circular_mean(sc, ss).map(|yaw| {
                     let psi = yaw + offset;
                     let (vx, vy) = (de / dt, dn / dt);
-                    ([psi.cos() * vx + psi.sin() * vy, -psi.sin() * vx + psi.cos() * vy], psi)
+                    let speed = truth.path_length_m(ts, te) / dt;
+                    ([psi.cos() * vx + psi.sin() * vy, -psi.sin() * vx + psi.cos() * vy, speed], psi)
                 })
             }
         };
         if let Some((y, frame_yaw_rad)) = label {
             set.inputs.extend(filtered[i * c..(i + win) * c].iter().map(|&v| v as f32));
-            set.targets.extend(y.iter().map(|&v| v as f32));
+            set.targets.extend(y[..k].iter().map(|&v| v as f32));
             set.info.push(WindowInfo { source: source.to_string(), start_s: ts, frame_yaw_rad });
         }
         i += settings.stride;
@@ -585,9 +614,10 @@ pub fn write_dataset(
             window_info: set.info.clone(),
         });
     }
-    let target_names = match settings.target {
-        Target::Heading => ["cos_heading", "sin_heading"],
-        Target::VelocityAttitudeFrame => ["v_forward_mps", "v_left_mps"],
+    let target_names: &[&str] = match settings.target {
+        Target::Heading => &["cos_heading", "sin_heading"],
+        Target::VelocityAttitudeFrame => &["v_forward_mps", "v_left_mps"],
+        Target::VelocitySpeed => &["v_forward_mps", "v_left_mps", "speed_mps"],
     };
     let manifest = Manifest {
         data_version: DATA_VERSION,
@@ -673,6 +703,32 @@ mod tests {
             let (c, s) = (info.frame_yaw_rad.cos(), info.frame_yaw_rad.sin());
             let (vx, vy) = (c * f64::from(y[0]) - s * f64::from(y[1]), s * f64::from(y[0]) + c * f64::from(y[1]));
             assert!((vx - 1.2 * h as f64).abs() < 1e-3 && (vy - 1.2 * h as f64).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn the_speed_target_is_the_path_not_the_chord() {
+        // An L: 10 m east in 10 s, then 10 m north in 10 s.
+        let truth = Truth { points: vec![(0.0, 0.0, 0.0), (10.0, 10.0, 0.0), (20.0, 10.0, 10.0)] };
+        assert!((truth.path_length_m(9.0, 11.0) - 2.0).abs() < 1e-12);
+        assert!((truth.path_length_m(2.0, 3.5) - 1.5).abs() < 1e-12);
+        assert!((truth.path_length_m(0.0, 20.0) - 20.0).abs() < 1e-12);
+        assert!((truth.path_length_m(-5.0, 25.0) - 20.0).abs() < 1e-12, "clamped outside the span");
+        // Across the corner the chord is √2 m of the 2 m walked.
+        let (a, b) = (truth.position(9.0), truth.position(11.0));
+        assert!(((b.0 - a.0).hypot(b.1 - a.1) - 2f64.sqrt()).abs() < 1e-12);
+
+        // On the straight walk the speed is the velocity's norm, and the first two values are
+        // the velocity target's.
+        let r = straight_walk();
+        let v = DatasetSettings { target: Target::VelocityAttitudeFrame, channels: Channels::Browser6, ..Default::default() };
+        let vs = DatasetSettings { target: Target::VelocitySpeed, ..v };
+        let (wv, ws) = (build_windows(&r, "walk", &v).unwrap(), build_windows(&r, "walk", &vs).unwrap());
+        assert_eq!(ws.len(), wv.len());
+        assert_eq!(ws.targets.len(), 3 * ws.len());
+        for (y3, y2) in ws.targets.chunks_exact(3).zip(wv.targets.chunks_exact(2)) {
+            assert_eq!(&y3[..2], y2);
+            assert!((y3[2] - 1.2).abs() < 1e-4, "{y3:?}");
         }
     }
 

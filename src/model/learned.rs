@@ -63,21 +63,29 @@ pub struct ModelWindows {
     resampler: crate::signal::resample::Resampler,
     stream: WindowStream,
     input: Vec<f32>,
-    out: [f32; 2],
+    /// The outputs, zero past the network's `n_out`.
+    out: [f32; MAX_OUTPUTS],
 }
 
+/// The most outputs a navigation model has ([`super::metadata::OutputSemantics::count`]).
+pub const MAX_OUTPUTS: usize = 3;
+
 impl ModelWindows {
-    /// A runner for `model` (two outputs); refused when the resampler refuses the model's rate.
+    /// A runner for `model` (1 to [`MAX_OUTPUTS`] outputs); refused when the resampler refuses
+    /// the model's rate.
     pub fn new(model: std::sync::Arc<LearnedModel>) -> Result<Self, crate::settings::SettingsError> {
         use crate::signal::resample::{Resampler, ResamplerSettings};
         let arch = *model.network().architecture();
+        if arch.n_out == 0 || arch.n_out > MAX_OUTPUTS {
+            return Err(crate::settings::SettingsError::new("model.n_out", arch.n_out as f64, "a navigation model has 1 to 3 outputs"));
+        }
         let resampler = Resampler::new(ResamplerSettings {
             rate_hz: model.metadata().rate_hz,
             with_mag: model.needs_magnetometer(),
             ..ResamplerSettings::default()
         })
         .map_err(|_| crate::settings::SettingsError::new("model.rate_hz", model.metadata().rate_hz, "the resampler refused the model's rate"))?;
-        Ok(ModelWindows { stream: model.window_stream(), input: vec![0.0; arch.window * arch.in_channels], out: [0.0; 2], resampler, model })
+        Ok(ModelWindows { stream: model.window_stream(), input: vec![0.0; arch.window * arch.in_channels], out: [0.0; MAX_OUTPUTS], resampler, model })
     }
 
     /// The model.
@@ -100,7 +108,7 @@ impl ModelWindows {
     /// The next window completed by the frames ready, and the model's outputs on it; `aux_rad`
     /// is attached to those frames (the stream averages it per window). `Some(Err)` when the
     /// forward pass failed (that window is skipped); `None` when no frame is left.
-    pub fn next_window(&mut self, aux_rad: f64) -> Option<Result<(super::stream::WindowSpan, [f32; 2]), ModelError>> {
+    pub fn next_window(&mut self, aux_rad: f64) -> Option<Result<(super::stream::WindowSpan, [f32; MAX_OUTPUTS]), ModelError>> {
         let mut values = [0.0f64; 9];
         while let Some(f) = self.resampler.pop_frame() {
             values[..3].copy_from_slice(f.accel_mps2.as_slice());
@@ -110,7 +118,8 @@ impl ModelWindows {
             }
             if let Some(span) = self.stream.push_frame(f.t_s, &values, aux_rad) {
                 self.stream.copy_window(&mut self.input);
-                return Some(self.model.network().run_into(&self.input, &mut self.out).map(|()| (span, self.out)));
+                let n = self.model.network().architecture().n_out;
+                return Some(self.model.network().run_into(&self.input, &mut self.out[..n]).map(|()| (span, self.out)));
             }
         }
         None

@@ -43,10 +43,25 @@ pub enum OutputSemantics {
     /// Mean horizontal walking velocity over the window, m/s, in the gravity-aligned frame whose
     /// yaw is the device's own forward heading (x forward, y left; method `dl-velocity`).
     VelocityYawFrame,
+    /// [`OutputSemantics::VelocityYawFrame`] and, third, the walking speed over the window (the
+    /// length of the path over its duration, m/s): the method takes the direction from the
+    /// velocity and the length from the speed (method `dl-velocity`).
+    VelocitySpeedYawFrame,
     /// No navigation meaning (the untrained parity fixture).
     #[default]
     #[serde(other)]
     None,
+}
+
+impl OutputSemantics {
+    /// How many outputs the network must give for this meaning (`None`: any).
+    pub fn count(self) -> Option<usize> {
+        match self {
+            OutputSemantics::HeadingCosSin | OutputSemantics::VelocityYawFrame => Some(2),
+            OutputSemantics::VelocitySpeedYawFrame => Some(3),
+            OutputSemantics::None => None,
+        }
+    }
 }
 
 /// `output` of the metadata.
@@ -163,8 +178,10 @@ impl Metadata {
         if !self.channels.iter().zip(known).all(|(a, b)| same(a, b)) {
             return Err(ModelError::Metadata(format!("channels {:?}: expected them in the order {:?}", self.channels, &known[..c.min(9)])));
         }
-        if self.output.semantics != OutputSemantics::None && arch.n_out != 2 {
-            return Err(ModelError::Metadata(format!("output {:?} has 2 values, the network gives {}", self.output.semantics, arch.n_out)));
+        if let Some(n) = self.output.semantics.count() {
+            if arch.n_out != n {
+                return Err(ModelError::Metadata(format!("output {:?} has {n} values, the network gives {}", self.output.semantics, arch.n_out)));
+            }
         }
         if self.architecture.n_out != weights.arch.n_out {
             return Err(mismatch("n_out", self.architecture.n_out, weights.arch.n_out));

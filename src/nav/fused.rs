@@ -381,7 +381,7 @@ impl FusedNav {
     /// over windows, which the per-window noise does not model (`docs/fused.md`).
     pub fn with_model(settings: FusedSettings, model: Arc<LearnedModel>) -> Result<Self, SettingsError> {
         let mut nav = Self::new(settings)?;
-        if model.semantics() != OutputSemantics::VelocityYawFrame {
+        if !super::LearnedMethod::DlVelocity.accepts(model.semantics()) {
             return Err(super::learned::model_mismatch(super::LearnedMethod::DlVelocity, model.semantics()));
         }
         nav.speed = Some(ModelWindows::new(model)?);
@@ -588,7 +588,9 @@ impl FusedNav {
                 self.diag.speed_skipped += 1;
                 continue;
             };
-            let speed = f64::from(out[0]).hypot(f64::from(out[1]));
+            let semantics = self.speed.as_ref().map_or(OutputSemantics::None, |m| m.model().semantics());
+            let (vf, vl) = super::learned::with_speed(semantics, f64::from(out[0]), f64::from(out[1]), f64::from(out[2]));
+            let speed = vf.hypot(vl);
             let window_s = span.end_s - span.start_s + 1.0 / rate_hz;
             let steps_m: f64 = self.step_ring.iter().filter(|(t, _)| *t > span.start_s && *t <= span.end_s).map(|(_, l)| l).sum();
             if steps_m < self.settings.speed_min_distance_m.max(1e-3) || !speed.is_finite() {

@@ -53,17 +53,40 @@ impl LearnedMethod {
     pub fn for_output(semantics: OutputSemantics) -> Option<Self> {
         match semantics {
             OutputSemantics::HeadingCosSin => Some(LearnedMethod::DlHeading),
-            OutputSemantics::VelocityYawFrame => Some(LearnedMethod::DlVelocity),
+            OutputSemantics::VelocityYawFrame | OutputSemantics::VelocitySpeedYawFrame => Some(LearnedMethod::DlVelocity),
             OutputSemantics::None => None,
         }
     }
 
-    /// The output a model must have to run this method.
+    /// Whether a model with this output can run the method.
+    pub fn accepts(self, semantics: OutputSemantics) -> bool {
+        Self::for_output(semantics) == Some(self)
+    }
+
+    /// The output a model must have to run this method (the first of them, for `dl-velocity`:
+    /// a model that also gives the speed runs it too, [`Self::accepts`]).
     pub fn semantics(self) -> OutputSemantics {
         match self {
             LearnedMethod::DlHeading => OutputSemantics::HeadingCosSin,
             LearnedMethod::DlVelocity => OutputSemantics::VelocityYawFrame,
         }
+    }
+}
+
+/// The velocity `(forward, left)` of a `dl-velocity` model's outputs: the first two, or for a
+/// model that also predicts the speed ([`OutputSemantics::VelocitySpeedYawFrame`]) their
+/// direction at that speed (a speed below zero is none; a velocity without direction is
+/// forward).
+pub fn with_speed(semantics: OutputSemantics, v_fwd: f64, v_left: f64, speed: f64) -> (f64, f64) {
+    if semantics != OutputSemantics::VelocitySpeedYawFrame {
+        return (v_fwd, v_left);
+    }
+    let speed = speed.max(0.0);
+    let norm = v_fwd.hypot(v_left);
+    if norm > 1e-9 {
+        (speed * v_fwd / norm, speed * v_left / norm)
+    } else {
+        (speed, 0.0)
     }
 }
 
@@ -142,7 +165,7 @@ impl LearnedNav {
     /// the model's output is not the method's.
     pub fn new(settings: LearnedSettings, model: Arc<LearnedModel>) -> Result<Self, SettingsError> {
         settings.validate()?;
-        if model.semantics() != settings.method.semantics() {
+        if !settings.method.accepts(model.semantics()) {
             return Err(model_mismatch(settings.method, model.semantics()));
         }
         Ok(LearnedNav {
@@ -211,7 +234,10 @@ impl LearnedNav {
                         self.heading_rad = Some(b.atan2(a));
                     }
                 }
-                LearnedMethod::DlVelocity => self.integrate(span.start_s, span.end_s, a, b),
+                LearnedMethod::DlVelocity => {
+                    let (a, b) = with_speed(self.windows.model().semantics(), a, b, f64::from(out[2]));
+                    self.integrate(span.start_s, span.end_s, a, b);
+                }
             }
         }
     }
@@ -362,6 +388,19 @@ mod tests {
         assert!(LearnedNav::new(bad, model("dl-velocity")).is_err());
         // Without a model, the navigator says what it needs.
         assert_eq!(crate::nav::Navigator::new(&crate::nav::NavSettings::Learned(LearnedSettings::new(LearnedMethod::DlVelocity))).unwrap_err().name, "model");
+    }
+
+    #[test]
+    fn a_speed_output_sets_the_length_and_the_velocity_the_direction() {
+        let vs = OutputSemantics::VelocitySpeedYawFrame;
+        // Without a speed output the velocity is taken as it is.
+        assert_eq!(with_speed(OutputSemantics::VelocityYawFrame, 0.6, 0.8, 5.0), (0.6, 0.8));
+        let (f, l) = with_speed(vs, 0.6, 0.8, 1.5);
+        assert!((f - 0.9).abs() < 1e-12 && (l - 1.2).abs() < 1e-12, "{f} {l}");
+        assert_eq!(with_speed(vs, 0.6, 0.8, -0.2), (0.0, 0.0));
+        assert_eq!(with_speed(vs, 0.0, 0.0, 1.0), (1.0, 0.0));
+        assert!(LearnedMethod::DlVelocity.accepts(vs) && !LearnedMethod::DlHeading.accepts(vs));
+        assert_eq!(LearnedMethod::for_output(vs), Some(LearnedMethod::DlVelocity));
     }
 
     #[test]

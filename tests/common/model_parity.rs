@@ -49,11 +49,13 @@ pub fn model_parity() -> f32 {
     let mut worst = 0f32;
     for (model, weights, metadata, fixture) in MODELS {
         let net = Network::load(weights, Some(metadata)).unwrap();
-        assert_eq!(net.n_out(), 2);
+        // Two outputs, three for the shipped velocity model (velocity and speed).
+        assert_eq!(net.n_out(), if model == "dl-velocity" { 3 } else { 2 });
         let cases = parity_cases(fixture);
         assert_eq!(cases.len(), 3);
         for (name, input, expected) in cases {
             let got = net.run(&input).unwrap();
+            assert_eq!(got.len(), expected.len(), "{model} {name}");
             for (g, e) in got.iter().zip(&expected) {
                 let d = (g - e).abs();
                 assert!(d <= 1e-4, "{model} {name}: tract {got:?}, onnxruntime {expected:?}");
@@ -69,7 +71,7 @@ pub fn shipped_models_load() {
     use inertial_nav::model::learned::LearnedModel;
     use inertial_nav::model::metadata::OutputSemantics;
     let velocity = LearnedModel::load(MODELS[1].1, MODELS[1].2).unwrap();
-    assert_eq!(velocity.semantics(), OutputSemantics::VelocityYawFrame);
+    assert_eq!(velocity.semantics(), OutputSemantics::VelocitySpeedYawFrame);
     assert!(!velocity.needs_magnetometer(), "the shipped default needs only what a browser has");
     let heading = LearnedModel::load(MODELS[2].1, MODELS[2].2).unwrap();
     assert_eq!(heading.semantics(), OutputSemantics::HeadingCosSin);
@@ -134,6 +136,7 @@ pub fn model_bad_inputs() {
     };
     for (path, v) in [
         (&["architecture", "n_out"][..], serde_json::json!(3)),
+        (&["output", "semantics"][..], serde_json::json!("velocity-speed-yaw-frame")),
         (&["weights", "crc32"][..], serde_json::json!("00000000")),
         (&["weights", "bytes"][..], serde_json::json!(1234)),
         (&["window"][..], serde_json::json!(100)),

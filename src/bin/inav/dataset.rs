@@ -49,11 +49,12 @@ enum Experiment {
     C,
 }
 
-/// `--target`: `heading` or `velocity`.
+/// `--target`: `heading`, `velocity` or `velocity-speed`.
 #[derive(Clone, Copy, ValueEnum)]
 enum TargetArg {
     Heading,
     Velocity,
+    VelocitySpeed,
 }
 
 /// `--channels`: `9` or `6`.
@@ -75,6 +76,7 @@ pub fn run(args: DatasetArgs) -> Result<(), String> {
         target: match args.target {
             TargetArg::Heading => Target::Heading,
             TargetArg::Velocity => Target::VelocityAttitudeFrame,
+            TargetArg::VelocitySpeed => Target::VelocitySpeed,
         },
         channels: match args.channels {
             ChannelsArg::Nine => Channels::Thesis9,

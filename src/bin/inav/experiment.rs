@@ -3,7 +3,7 @@
 //! one report beside `pdr` and `pdr-imu`, with the pooled landmark-error CDF. `dl-velocity-imu` is
 //! `dl-velocity` on the IMU attitude (no magnetometer), as in a browser; `dl-velocity-ungated`
 //! without the step gate; `fused` and `fused-dl` (the fold's `dl-velocity` model measuring the
-//! step-length scale).
+//! step-length scale); the same four for a fold's speed model (`dl-velocity-speed...`).
 use crate::load::{load, load_split};
 use crate::models;
 use crate::output::write_cdf_svg;
@@ -25,8 +25,9 @@ pub struct ExperimentArgs {
     /// `a`, `c`.
     #[arg(long, value_name = "NAMES", value_delimiter = ',', required = true)]
     folds: Vec<String>,
-    /// Folder of the trained models: `<fold>-velocity.json` and `<fold>-heading.json`
-    /// (training/folds.sh writes them).
+    /// Folder of the trained models: `<fold>-velocity.json` and `<fold>-heading.json`, and
+    /// where present `<fold>-velocity-speed.json` (scored as `dl-velocity-speed`;
+    /// training/folds.sh writes them).
     #[arg(long, value_name = "DIR")]
     models: PathBuf,
     /// Folder the split's file names are relative to (default: the split file's `root`).
@@ -61,19 +62,30 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     for fold in &args.folds {
         let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;
         let mut methods = base.clone();
-        for target in ["heading", "velocity"] {
-            let (method, model) = models::load(&args.models.join(format!("{fold}-{target}.json")))?;
-            methods.push(Method { name: method.name(), settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model.clone()) });
+        for target in ["heading", "velocity", "velocity-speed"] {
+            let file = args.models.join(format!("{fold}-{target}.json"));
+            // The speed model is a later experiment: scored where a fold has one.
+            if target == "velocity-speed" && !file.exists() {
+                continue;
+            }
+            let (method, model) = models::load(&file)?;
+            // (method, on the IMU attitude, ungated, fused with it)
+            let names = match target {
+                "velocity" => ["dl-velocity", "dl-velocity-imu", "dl-velocity-ungated", "fused-dl"],
+                "velocity-speed" => ["dl-velocity-speed", "dl-velocity-speed-imu", "dl-velocity-speed-ungated", "fused-dl-speed"],
+                _ => [method.name(); 4],
+            };
+            methods.push(Method { name: names[0], settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model.clone()) });
             if method == LearnedMethod::DlVelocity {
                 // What a browser runs: no magnetometer, so the attitude is the IMU variant.
                 let mut s = LearnedSettings::new(method);
                 s.handheld.attitude.variant = MadgwickVariant::Imu;
-                methods.push(Method { name: "dl-velocity-imu", settings: NavSettings::Learned(s), model: Some(model.clone()) });
+                methods.push(Method { name: names[1], settings: NavSettings::Learned(s), model: Some(model.clone()) });
                 // Without the step gate: every window's velocity integrated.
                 let s = LearnedSettings { step_gate: false, ..LearnedSettings::new(method) };
-                methods.push(Method { name: "dl-velocity-ungated", settings: NavSettings::Learned(s), model: Some(model.clone()) });
+                methods.push(Method { name: names[2], settings: NavSettings::Learned(s), model: Some(model.clone()) });
                 // The fused filter with this fold's model measuring the step-length scale.
-                methods.push(Method { name: "fused-dl", settings: NavSettings::Fused(FusedSettings::default()), model: Some(model) });
+                methods.push(Method { name: names[3], settings: NavSettings::Fused(FusedSettings::default()), model: Some(model) });
             }
         }
         for f in exp.test.iter().filter(|f| args.walks.is_empty() || args.walks.iter().any(|w| f.contains(w.as_str()))) {
