@@ -1,6 +1,6 @@
 // Build the wasm library and generate the JS bindings into pkg/.
 //   cargo build --profile dist --target wasm32-unknown-unknown --lib   (release + fat LTO, for size)
-//   wasm-bindgen --target web --out-dir pkg target/wasm32-unknown-unknown/dist/inertial_nav.wasm
+//   wasm-bindgen --target web --remove-name-section --remove-producers-section --out-dir pkg target/wasm32-unknown-unknown/dist/inertial_nav.wasm
 import path from 'node:path';
 import { existsSync, writeFileSync } from 'node:fs';
 import { repoRoot, run, findTool, isMain } from './util.mjs';
@@ -23,7 +23,10 @@ export async function build() {
   if (!existsSync(path.join(repoRoot, wasm))) throw new Error(`${wasm} was not produced`);
   const wasmBindgen = findTool('wasm-bindgen');
   if (!wasmBindgen) throw new Error('wasm-bindgen not found: run `node scripts/setup.mjs` first');
-  await run(wasmBindgen, ['--target', 'web', '--out-dir', 'pkg', wasm]);
+  // Without the function-name section (tract's long generic names: a quarter of the gzipped
+  // package). A panic's message still reaches the console through the panic hook; its stack
+  // shows function indices instead of names.
+  await run(wasmBindgen, ['--target', 'web', '--remove-name-section', '--remove-producers-section', '--out-dir', 'pkg', wasm]);
   // Node's entry (package.json "exports" → "node"): the module instantiated on import from the
   // package's own file, so `import { Navigator } from 'inertial-nav'` just works there.
   writeFileSync(path.join(repoRoot, 'pkg', 'node.js'), NODE_ENTRY);

@@ -11,7 +11,7 @@
 //! stream, i.e. the least-delayed delivery. This keeps true sampling intervals and the common clock
 //! that `POSI` landmarks use.
 
-use super::{for_each_line_skipping, parse_f64, sort_by_time, ParseError};
+use super::{for_each_line_skipping, parse_f64, sort_by_time, split_fields, FieldName, ParseError};
 use crate::sample::{
     AccelSample, GyroSample, Landmark, LogKind, MagSample, OrientationSample, Recording, Sample,
 };
@@ -47,19 +47,17 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
         if line.is_empty() || line.starts_with('%') {
             return Ok(true);
         }
-        let fields: Vec<&str> = line.split(';').collect();
+        // The records used have at most 9 fields that are read.
+        let (fields, field_count) = split_fields::<9>(line, ';');
         let kind = fields[0].trim();
         let need = |count: usize| -> Result<(), ParseError> {
-            if fields.len() < count {
-                Err(ParseError::new(
-                    n,
-                    format!("{kind} record has {} fields, expected at least {count}", fields.len()),
-                ))
+            if field_count < count {
+                Err(ParseError::new(n, format!("{kind} record has {field_count} fields, expected at least {count}")))
             } else {
                 Ok(())
             }
         };
-        let f = |i: usize, what: &str| parse_f64(n, fields[i], &format!("{kind} {what} (field {})", i + 1));
+        let f = |index: usize, what: &str| parse_f64(n, fields[index], FieldName { kind, what, index });
         data_lines += 1;
         match kind {
             "ACCE" | "GYRO" | "MAGN" => {

@@ -237,8 +237,39 @@ fn read_log_strict(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording,
     }
 }
 
+/// The first `N` fields of a line split at `sep`, and how many fields the line has: no
+/// allocation per line (fields past `N` are counted, not kept).
+pub(crate) fn split_fields<const N: usize>(line: &str, sep: char) -> ([&str; N], usize) {
+    let mut fields = [""; N];
+    let mut count = 0;
+    for f in line.split(sep) {
+        if let Some(slot) = fields.get_mut(count) {
+            *slot = f;
+        }
+        count += 1;
+    }
+    (fields, count)
+}
+
+/// A field's name in an error, `"<record> <what> (field <index + 1>)"`: formatted only when an
+/// error is reported, not for every field read.
+pub(crate) struct FieldName<'a> {
+    /// The record type (`ACCE`, `TYPE_GYROSCOPE`, ...).
+    pub kind: &'a str,
+    /// What the field holds.
+    pub what: &'a str,
+    /// Its index in the line, from 0.
+    pub index: usize,
+}
+
+impl std::fmt::Display for FieldName<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} {} (field {})", self.kind, self.what, self.index + 1)
+    }
+}
+
 /// Parses a finite `f64` field, naming the field in the error.
-pub(crate) fn parse_f64(line: usize, field: &str, what: &str) -> Result<f64, ParseError> {
+pub(crate) fn parse_f64(line: usize, field: &str, what: impl std::fmt::Display) -> Result<f64, ParseError> {
     let v: f64 = field.trim().parse().map_err(|_| {
         ParseError::new(line, format!("{what}: '{}' is not a number", field.trim()))
     })?;

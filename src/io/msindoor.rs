@@ -25,7 +25,7 @@
 //! in time order with the sensor lines in the files (the last one is often written late); the
 //! recording is sorted by time (stable).
 
-use super::{for_each_line_skipping, parse_f64, sort_by_time, ParseError};
+use super::{for_each_line_skipping, parse_f64, sort_by_time, split_fields, FieldName, ParseError};
 use crate::sample::{
     AccelSample, GyroSample, Landmark, LogKind, MagSample, OrientationSample, Recording, Sample,
 };
@@ -42,7 +42,7 @@ pub fn looks_like(line: &str) -> bool {
 }
 
 /// Parses a unix time in whole milliseconds.
-fn parse_time_ms(line: usize, field: &str, what: &str) -> Result<i64, ParseError> {
+fn parse_time_ms(line: usize, field: &str, what: impl std::fmt::Display) -> Result<i64, ParseError> {
     let f = field.trim();
     match f.parse::<i64>() {
         Ok(t) if (0..=MAX_TIME_MS).contains(&t) => Ok(t),
@@ -98,8 +98,9 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
             }
             return Ok(true);
         }
-        let fields: Vec<&str> = line.split('\t').collect();
-        let kind = fields.get(1).map_or("", |f| f.trim());
+        // The records used have at most 5 fields that are read.
+        let (fields, field_count) = split_fields::<5>(line, '\t');
+        let kind = if field_count > 1 { fields[1].trim() } else { "" };
         if !kind.starts_with("TYPE_") {
             return Err(ParseError::new(
                 n,
@@ -107,16 +108,13 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
             ));
         }
         let need = |count: usize| -> Result<(), ParseError> {
-            if fields.len() < count {
-                Err(ParseError::new(
-                    n,
-                    format!("{kind} record has {} fields, expected at least {count}", fields.len()),
-                ))
+            if field_count < count {
+                Err(ParseError::new(n, format!("{kind} record has {field_count} fields, expected at least {count}")))
             } else {
                 Ok(())
             }
         };
-        let f = |i: usize, what: &str| parse_f64(n, fields[i], &format!("{kind} {what} (field {})", i + 1));
+        let f = |index: usize, what: &str| parse_f64(n, fields[index], FieldName { kind, what, index });
         let vector = || -> Result<Vector3<f64>, ParseError> {
             need(5)?;
             Ok(Vector3::new(f(2, "x")?, f(3, "y")?, f(4, "z")?))
@@ -146,7 +144,7 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
                 return Ok(true);
             }
         };
-        let t_ms = parse_time_ms(n, fields[0], &format!("{kind} unix_time_ms (field 1)"))?;
+        let t_ms = parse_time_ms(n, fields[0], FieldName { kind, what: "unix_time_ms", index: 0 })?;
         first_ms = first_ms.min(t_ms);
         samples.push(set_time(sample, t_ms as f64));
         Ok(true)
