@@ -48,7 +48,7 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
             return Ok(true);
         }
         // The records used have at most 9 fields that are read.
-        let (fields, field_count) = split_fields::<9>(line, ';');
+        let (fields, field_count) = split_fields::<9>(line, b';');
         let kind = fields[0].trim();
         let need = |count: usize| -> Result<(), ParseError> {
             if field_count < count {

@@ -83,34 +83,61 @@ pub fn is_gzip(bytes: &[u8]) -> bool {
 /// returns `Ok(false)` or the input ends; returns the number of lines read.
 ///
 /// Decompression errors (a truncated gzip, say) and invalid UTF-8 are reported on the line where
-/// they occur. Lines are borrowed from one reused buffer: no allocation per line.
+/// they occur. Lines are read in place in the decompressor's buffer; only a line split across two
+/// fills of it is gathered, in one reused buffer: no allocation per line.
 pub fn for_each_line(
     bytes: &[u8],
     mut f: impl FnMut(usize, &str) -> Result<bool, ParseError>,
 ) -> Result<usize, ParseError> {
-    let reader: Box<dyn Read + '_> = if is_gzip(bytes) {
+    let gzip = is_gzip(bytes);
+    let reader: Box<dyn Read + '_> = if gzip {
         Box::new(flate2::read::MultiGzDecoder::new(bytes))
     } else {
         Box::new(bytes)
     };
     let mut reader = BufReader::with_capacity(1 << 16, reader);
-    let mut buf = Vec::with_capacity(256);
+    let mut carry: Vec<u8> = Vec::with_capacity(256);
     let mut line_no = 0usize;
+    let mut call = |n: usize, raw: &[u8]| -> Result<bool, ParseError> {
+        let text = std::str::from_utf8(raw).map_err(|_| ParseError::new(n, "line is not valid UTF-8 text"))?;
+        f(n, text.trim_end_matches(['\n', '\r']))
+    };
     loop {
-        buf.clear();
-        let n = reader.read_until(b'\n', &mut buf).map_err(|e| {
-            let what = if is_gzip(bytes) { "truncated or corrupt gzip stream" } else { "read error" };
-            ParseError::new(line_no + 1, format!("{what}: {e}"))
-        })?;
-        if n == 0 {
+        let buf = match reader.fill_buf() {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => {
+                let what = if gzip { "truncated or corrupt gzip stream" } else { "read error" };
+                return Err(ParseError::new(line_no + 1, format!("{what}: {e}")));
+            }
+        };
+        if buf.is_empty() {
+            // A last line without a newline.
+            if !carry.is_empty() {
+                line_no += 1;
+                call(line_no, &carry)?;
+            }
             return Ok(line_no);
         }
-        line_no += 1;
-        let text = std::str::from_utf8(&buf)
-            .map_err(|_| ParseError::new(line_no, "line is not valid UTF-8 text"))?;
-        if !f(line_no, text.trim_end_matches(['\n', '\r']))? {
-            return Ok(line_no);
+        let mut start = 0;
+        for end in memchr::memchr_iter(b'\n', buf) {
+            line_no += 1;
+            let more = if carry.is_empty() {
+                call(line_no, &buf[start..=end])?
+            } else {
+                carry.extend_from_slice(&buf[start..=end]);
+                let more = call(line_no, &carry)?;
+                carry.clear();
+                more
+            };
+            if !more {
+                return Ok(line_no);
+            }
+            start = end + 1;
         }
+        carry.extend_from_slice(&buf[start..]);
+        let len = buf.len();
+        reader.consume(len);
     }
 }
 
@@ -239,16 +266,26 @@ fn read_log_strict(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording,
 
 /// The first `N` fields of a line split at `sep`, and how many fields the line has: no
 /// allocation per line (fields past `N` are counted, not kept).
-pub(crate) fn split_fields<const N: usize>(line: &str, sep: char) -> ([&str; N], usize) {
+pub(crate) fn split_fields<const N: usize>(line: &str, sep: u8) -> ([&str; N], usize) {
+    debug_assert!(sep.is_ascii(), "an ASCII separator: every split is on a character boundary");
     let mut fields = [""; N];
     let mut count = 0;
-    for f in line.split(sep) {
-        if let Some(slot) = fields.get_mut(count) {
-            *slot = f;
+    let mut start = 0;
+    // One pass over the bytes: short fields, for which a `memchr` per field costs more than it
+    // saves.
+    for (i, &c) in line.as_bytes().iter().enumerate() {
+        if c == sep {
+            if let Some(slot) = fields.get_mut(count) {
+                *slot = &line[start..i];
+            }
+            count += 1;
+            start = i + 1;
         }
-        count += 1;
     }
-    (fields, count)
+    if let Some(slot) = fields.get_mut(count) {
+        *slot = &line[start..];
+    }
+    (fields, count + 1)
 }
 
 /// A field's name in an error, `"<record> <what> (field <index + 1>)"`: formatted only when an
@@ -298,6 +335,18 @@ mod tests {
         let mut enc = GzEncoder::new(Vec::new(), Compression::default());
         enc.write_all(text.as_bytes()).unwrap();
         enc.finish().unwrap()
+    }
+
+    #[test]
+    fn fields_split_as_str_split_does() {
+        for line in ["", ";", "a", "a;b", ";a;;b;", "ACCE;1.5;2;3;4;5;6", "é;ü;ß", "a;b;c;d;e;f;g;h;i;j;k;l"] {
+            let all: Vec<&str> = line.split(';').collect();
+            let (fields, count) = split_fields::<4>(line, b';');
+            assert_eq!(count, all.len(), "{line:?}");
+            for (i, f) in fields.iter().enumerate() {
+                assert_eq!(*f, all.get(i).copied().unwrap_or(""), "{line:?} field {i}");
+            }
+        }
     }
 
     #[test]

@@ -99,7 +99,7 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
             return Ok(true);
         }
         // The records used have at most 5 fields that are read.
-        let (fields, field_count) = split_fields::<5>(line, '\t');
+        let (fields, field_count) = split_fields::<5>(line, b'\t');
         let kind = if field_count > 1 { fields[1].trim() } else { "" };
         if !kind.starts_with("TYPE_") {
             return Err(ParseError::new(
