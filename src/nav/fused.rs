@@ -37,7 +37,6 @@ use crate::attitude::madgwick::MadgwickVariant;
 use crate::heading::wrap_pi;
 use crate::hygiene::Rejection;
 use crate::model::learned::{LearnedModel, ModelWindows};
-use crate::model::metadata::OutputSemantics;
 use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::{check_open_closed, check_range, SettingsError};
@@ -583,12 +582,13 @@ impl FusedNav {
         if !self.speed.as_mut().is_some_and(|m| m.push(sample)) {
             return;
         }
-        while let Some((w, rate_hz)) = self.speed.as_mut().and_then(|m| Some((m.next_window(f64::NAN)?, m.model().metadata().rate_hz))) {
+        while let Some((w, rate_hz, semantics)) =
+            self.speed.as_mut().and_then(|m| Some((m.next_window(f64::NAN)?, m.model().metadata().rate_hz, m.model().semantics())))
+        {
             let Ok((span, out)) = w else {
                 self.diag.speed_skipped += 1;
                 continue;
             };
-            let semantics = self.speed.as_ref().map_or(OutputSemantics::None, |m| m.model().semantics());
             let (vf, vl) = super::learned::with_speed(semantics, f64::from(out[0]), f64::from(out[1]), f64::from(out[2]));
             let speed = vf.hypot(vl);
             let window_s = span.end_s - span.start_s + 1.0 / rate_hz;

@@ -14,3 +14,11 @@ pub fn shared_data() -> Option<PathBuf> {
     eprintln!("skipping: ../shared/data not found");
     None
 }
+
+/// The 40 IPIN 2023 trial logs of `data` (`shared_data()`), sorted by name.
+#[allow(dead_code)]
+pub fn ipin_trials(data: &std::path::Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(data.join("ipin2023")).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    files
+}

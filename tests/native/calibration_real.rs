@@ -10,8 +10,7 @@ use inertial_nav::io::{read_log, ReaderSettings};
 #[test]
 fn calibration_on_every_ipin_trial() {
     let Some(d) = shared::shared_data() else { return };
-    let mut files: Vec<_> = std::fs::read_dir(d.join("ipin2023")).unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
+    let files = shared::ipin_trials(&d);
     assert_eq!(files.len(), 40);
     let settings = EvaluateSettings::default();
     let checks: Vec<_> = files

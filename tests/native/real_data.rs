@@ -70,8 +70,7 @@ fn report_of(files: &[std::path::PathBuf], protocol: &str) -> inertial_nav::eval
 #[test]
 fn eval_runs_over_every_ipin_trial() {
     let Some(d) = shared::shared_data() else { return };
-    let mut files: Vec<_> = std::fs::read_dir(d.join("ipin2023")).unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
+    let files = shared::ipin_trials(&d);
     assert_eq!(files.len(), 40);
     let report = report_of(&files, "start-pose");
     assert!(report.trials.iter().all(|t| t.error.is_none()));
@@ -100,12 +99,10 @@ fn eval_runs_over_every_ipin_trial() {
 fn held_out_routes_beat_the_phones_own_attitude() {
     let Some(d) = shared::shared_data() else { return };
     let held_out = ["Trial03", "Trial04", "Trial24", "Trial25", "Trial26"];
-    let mut files: Vec<_> = std::fs::read_dir(d.join("ipin2023"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
+    let files: Vec<_> = shared::ipin_trials(&d)
+        .into_iter()
         .filter(|p| held_out.iter().any(|r| p.to_string_lossy().contains(&format!("Training{r}_"))))
         .collect();
-    files.sort();
     assert_eq!(files.len(), 20);
     let report = report_of(&files, "start-position");
     let (pdr, phone) = (&report.methods["pdr"].landmarks, &report.methods["pdr-phone-ahrs"].landmarks);
