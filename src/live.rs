@@ -232,10 +232,8 @@ impl LiveNavigator {
         let t = e.t_ms();
         let samples = e.samples(self.settings.accel_sign);
         // Only events that carry measurements time the stream (a visibility change does not).
-        if t.is_finite() && !samples.is_empty() {
-            if self.last_event_ms.is_none_or(|t0| t > t0) {
-                self.last_event_ms = Some(t);
-            }
+        if t.is_finite() && !samples.is_empty() && self.last_event_ms.is_none_or(|t0| t > t0) {
+            self.last_event_ms = Some(t);
         }
         self.events += 1;
         let gap_ms = self.settings.gap_s * 1000.0;
