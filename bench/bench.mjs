@@ -83,13 +83,21 @@ const ahrsMs = best(7, () => {
 const wasmNs = (wasmMs / N) * 1e6;
 const ahrsNs = (ahrsMs / N) * 1e6;
 
-// ---- 2. One model window: wasm (tract) against onnxruntime-web (wasm, one thread)
+// ---- 2. One model window: wasm (the fused kernel, the default; tract's graph beside it) against
+// onnxruntime-web (wasm, one thread)
 const meta = JSON.parse(readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8'));
 const [, T, C] = meta.input.shape;
 const win = new Float32Array(T * C).map((_, i) => ((i * 7919) % 1000) / 500 - 1);
-const model = new pkg.Model(readFileSync(path.join(repoRoot, 'models', 'dl-velocity.safetensors')), readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8'));
-for (let i = 0; i < 20; i++) model.run(win);
-const tractMs = median(Array.from({ length: 200 }, () => { const t0 = performance.now(); model.run(win); return performance.now() - t0; }));
+const modelBytes = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.safetensors'));
+const modelMeta = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8');
+const model = new pkg.Model(modelBytes, modelMeta);
+const tractModel = new pkg.Model(modelBytes, modelMeta, 'tract');
+const windowMs = (m) => {
+  for (let i = 0; i < 20; i++) m.run(win);
+  return median(Array.from({ length: 200 }, () => { const t0 = performance.now(); m.run(win); return performance.now() - t0; }));
+};
+const fusedMs = windowMs(model);
+const tractMs = windowMs(tractModel);
 ort.env.wasm.numThreads = 1;
 const session = await ort.InferenceSession.create(readFileSync(path.join(repoRoot, 'models', 'dl-velocity.onnx')), { executionProviders: ['wasm'] });
 const feeds = { [session.inputNames[0]]: new ort.Tensor('float32', win, [1, T, C]) };
@@ -101,9 +109,9 @@ for (let i = 0; i < 200; i++) {
   ortTimes.push(performance.now() - t0);
 }
 const ortMs = median(ortTimes);
-const outTract = model.run(win);
 const outOrt = (await session.run(feeds))[session.outputNames[0]].data;
-const maxDiff = Math.max(...Array.from(outTract, (v, i) => Math.abs(v - outOrt[i])));
+const diff = (m) => Math.max(...Array.from(m.run(win), (v, i) => Math.abs(v - outOrt[i])));
+const maxDiff = Math.max(diff(model), diff(tractModel));
 
 // ---- 3. Replay throughput in wasm, parsing apart
 const replays = [];
@@ -183,7 +191,8 @@ const f = (v, d = 1) => (Number.isFinite(v) ? v.toFixed(d) : '–');
 const rows = [
   ['Madgwick MARG update from JS: wasm vs `ahrs` (JS)', `${f(ahrsNs / wasmNs, 2)}× faster`, '≥ 3×', `wasm ${f(wasmNs, 0)} ns, ahrs ${f(ahrsNs, 0)} ns per update`],
   ['Madgwick MARG update: wasm from JS vs native', `${f(wasmNs / native.madgwick_ns_per_update, 2)}× native's time`, '–', `native ${f(native.madgwick_ns_per_update, 0)} ns`],
-  ['model window (dl-velocity, 200 × 6): wasm (tract) / onnxruntime-web (wasm, 1 thread)', f(tractMs / ortMs, 2), '≤ 1.0', `tract ${f(tractMs, 2)} ms, ort ${f(ortMs, 2)} ms, native ${f(native.model_window_ms, 2)} ms; outputs agree to ${maxDiff.toExponential(1)}`],
+  ['model window (dl-velocity, 200 × 6): wasm (fused kernel, the default) / onnxruntime-web (wasm, 1 thread)', f(fusedMs / ortMs, 2), '≤ 1.0', `fused ${f(fusedMs, 2)} ms, ort ${f(ortMs, 2)} ms, native ${f(native.model_window_ms, 2)} ms; outputs agree to ${maxDiff.toExponential(1)}`],
+  ['model window: wasm (tract-core graph, the reference engine) / onnxruntime-web', f(tractMs / ortMs, 2), '–', `tract ${f(tractMs, 2)} ms; native ${f(native.model_window_tract_ms, 2)} ms`],
   ...replays.map((r) => [`\`${r.name}\` replay of a ${f(r.duration, 0)} s IPIN trial in wasm, parsing included`, `${f(r.duration / (r.totalMs / 1000), 0)}× real time`, r.name === 'pdr' ? '≥ 5,000×' : r.name === 'fused' ? '≥ 500×' : '–',
     `${f(r.samples / (r.totalMs / 1000) / 1e6, 2)} M samples/s; parse ${f(r.parseMs, 0)} ms + navigate ${f(r.navMs, 0)} ms (native: ${f(r.nativeParseMs, 0)} + ${f(r.nativeNavMs, 0)} ms)`]),
   ['package .wasm gzipped / onnxruntime-web\'s', f(gz(wasmBytes) / gz(ortBytes), 2), '≤ 0.33', `${(wasmBytes.length / 1024).toFixed(0)} KiB raw, ${(gz(wasmBytes) / 1024).toFixed(0)} KiB gz; ${path.basename(ortWasmFile)} ${(ortBytes.length / 1024).toFixed(0)} KiB raw, ${(gz(ortBytes) / 1024).toFixed(0)} KiB gz`],

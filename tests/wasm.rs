@@ -145,10 +145,16 @@ fn dl_velocity_runs_in_wasm() {
 
 #[wasm_bindgen_test]
 fn model_glue_throws_on_a_truncated_file() {
-    assert!(inertial_nav::wasm::Model::new(&WEIGHTS[..1000], None).is_err());
-    let m = inertial_nav::wasm::Model::new(WEIGHTS, Some(METADATA.to_string())).ok().expect("the shipped model loads");
-    assert_eq!(m.n_out(), 2);
+    use inertial_nav::wasm::Model;
+    assert!(Model::new(&WEIGHTS[..1000], None, None).is_err());
+    let m = Model::new(WEIGHTS, Some(METADATA.to_string()), None).ok().expect("the shipped model loads");
+    assert_eq!((m.n_out(), m.engine().as_str()), (2, "fused"));
     assert_eq!(m.run(&[0.0; 200 * 9]).ok().expect("a zero window runs").len(), 2);
+    let t = Model::new(WEIGHTS, Some(METADATA.to_string()), Some("tract".into())).ok().expect("on tract");
+    assert_eq!(t.engine(), "tract");
+    assert!(Model::new(WEIGHTS, None, Some("gpu".into())).is_err(), "an unknown engine throws");
+    // A wrong window length: an error, not a panic.
+    assert!(m.run(&[0.0; 7]).is_err() && t.run(&[0.0; 7]).is_err());
 }
 
 /// The fused filter runs in wasm through the JS options, alone and with the shipped model.

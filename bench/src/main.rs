@@ -6,6 +6,8 @@
 use inertial_nav::attitude::madgwick::{InitialAttitude, Madgwick, MadgwickSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::model::learned::LearnedModel;
+use inertial_nav::model::network::{Engine, Network};
+use inertial_nav::model::weights::Weights;
 use inertial_nav::nav::{FusedSettings, LearnedMethod, LearnedSettings, NavSettings, Navigator, Replay};
 use nalgebra::Vector3;
 use std::sync::Arc;
@@ -51,15 +53,21 @@ fn main() {
     let model = LearnedModel::load(&std::fs::read(root.join("models/dl-velocity.safetensors")).unwrap(), &std::fs::read_to_string(root.join("models/dl-velocity.json")).unwrap()).unwrap();
     let len = 200 * 6;
     let window: Vec<f32> = (0..len).map(|i| ((i * 7919 % 1000) as f32 / 500.0) - 1.0).collect();
-    let mut out = vec![0f32; model.network().n_out()];
-    for _ in 0..20 {
-        model.network().run_into(&window, &mut out).unwrap();
-    }
-    let window_ms = median((0..200).map(|_| {
-        let t0 = Instant::now();
-        model.network().run_into(&window, &mut out).unwrap();
-        t0.elapsed().as_secs_f64() * 1000.0
-    }).collect());
+    let window_ms = |net: &Network| {
+        let mut out = vec![0f32; net.n_out()];
+        let mut scratch = net.scratch();
+        for _ in 0..20 {
+            net.run_with(&mut scratch, &window, &mut out).unwrap();
+        }
+        median((0..200).map(|_| {
+            let t0 = Instant::now();
+            net.run_with(&mut scratch, &window, &mut out).unwrap();
+            t0.elapsed().as_secs_f64() * 1000.0
+        }).collect())
+    };
+    let fused_ms = window_ms(model.network());
+    let weights = Weights::from_bytes(&std::fs::read(root.join("models/dl-velocity.safetensors")).unwrap()).unwrap();
+    let tract_ms = window_ms(&Network::with_engine(&weights, Engine::Tract).unwrap());
 
     let mut replays = serde_json::Map::new();
     if let Some(log) = std::env::args().nth(1) {
@@ -86,7 +94,8 @@ fn main() {
     }
     println!("{}", serde_json::json!({
         "madgwick_ns_per_update": madgwick_s / n as f64 * 1e9,
-        "model_window_ms": window_ms,
+        "model_window_ms": fused_ms,
+        "model_window_tract_ms": tract_ms,
         "replays": replays,
         "sink": sink,
     }));

@@ -63,6 +63,8 @@ pub struct ModelWindows {
     resampler: crate::signal::resample::Resampler,
     stream: WindowStream,
     input: Vec<f32>,
+    /// The forward pass's working memory (made once: no allocation per window).
+    scratch: super::kernel::Scratch,
     /// The outputs, zero past the network's `n_out`.
     out: [f32; MAX_OUTPUTS],
 }
@@ -85,7 +87,7 @@ impl ModelWindows {
             ..ResamplerSettings::default()
         })
         .map_err(|_| crate::settings::SettingsError::new("model.rate_hz", model.metadata().rate_hz, "the resampler refused the model's rate"))?;
-        Ok(ModelWindows { stream: model.window_stream(), input: vec![0.0; arch.window * arch.in_channels], out: [0.0; MAX_OUTPUTS], resampler, model })
+        Ok(ModelWindows { stream: model.window_stream(), input: vec![0.0; arch.window * arch.in_channels], scratch: model.network().scratch(), out: [0.0; MAX_OUTPUTS], resampler, model })
     }
 
     /// The model.
@@ -119,7 +121,7 @@ impl ModelWindows {
             if let Some(span) = self.stream.push_frame(f.t_s, &values, aux_rad) {
                 self.stream.copy_window(&mut self.input);
                 let n = self.model.network().architecture().n_out;
-                return Some(self.model.network().run_into(&self.input, &mut self.out[..n]).map(|()| (span, self.out)));
+                return Some(self.model.network().run_with(&mut self.scratch, &self.input, &mut self.out[..n]).map(|()| (span, self.out)));
             }
         }
         None

@@ -2,15 +2,17 @@
 //! sensor data with labels from the landmarks' ground truth, [`dataset`]), the committed
 //! train/validate/test split ([`split`]), and the thesis's CNN-LSTM network: its architecture
 //! ([`arch`]), the weight file and its metadata ([`weights`], [`metadata`]), and the forward
-//! pass through tract-core ([`network`]); the streaming window ([`stream`]) and a model as a
+//! pass ([`network`]: the hand-fused [`kernel`] by default, tract-core's graph as the reference); the streaming window ([`stream`]) and a model as a
 //! navigation method loads it ([`learned`]).
 
 pub mod arch;
 pub mod dataset;
 pub mod error;
+pub mod kernel;
 pub mod learned;
 pub mod metadata;
 pub mod network;
+mod simd;
 pub mod split;
 pub mod stream;
 pub mod weights;

@@ -1,4 +1,6 @@
-//! The thesis network's forward pass as a tract-core graph, built from a checked [`Weights`].
+//! The thesis network's forward pass, built from a checked [`Weights`], on one of two engines
+//! ([`Engine`]): the hand-fused kernel ([`super::kernel`], the default) or a tract-core graph,
+//! described here (the reference the kernel is checked against).
 //!
 //! * Convolutions: tract's `Conv` op on `[batch, time, channel]` (NHWC with one spatial axis, so no
 //!   transposes), kernel `[out, in, 2]` (OIHW, PyTorch's layout), explicit padding one step before
@@ -25,13 +27,32 @@ use tract_core::ops::scan::{InputMapping, OutputMapping, Scan, ScanInfo};
 
 use super::arch::{Architecture, HIDDEN, KERNEL};
 use super::error::ModelError;
+use super::kernel::{Kernel, Scratch};
 use super::metadata::Metadata;
 use super::weights::Weights;
+
+/// Which implementation runs the forward pass (the same arithmetic; outputs agree to about 1e-6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Engine {
+    /// The hand-fused kernel ([`super::kernel`]): register-blocked products into buffers made
+    /// once; 2-3× faster than tract in wasm (docs/PERFORMANCE.md). The default.
+    #[default]
+    Fused,
+    /// tract-core's optimised graph of the network (convolutions, `Scan` over the LSTM): the
+    /// reference implementation.
+    Tract,
+}
+
+#[derive(Debug, Clone)]
+enum Inner {
+    Fused(Box<Kernel>),
+    Tract(Arc<TypedRunnableModel>),
+}
 
 /// The network, ready to run on one window at a time.
 #[derive(Debug, Clone)]
 pub struct Network {
-    plan: Arc<TypedRunnableModel>,
+    inner: Inner,
     arch: Architecture,
 }
 
@@ -170,22 +191,50 @@ fn build(w: &Weights) -> TractResult<TypedModel> {
 }
 
 impl Network {
-    /// Builds the network from checked weights.
+    /// Builds the network from checked weights on the default engine ([`Engine::Fused`]).
     pub fn new(weights: &Weights) -> Result<Self, ModelError> {
-        super::run_constructors();
-        let model = build(weights).map_err(graph_err)?;
-        let plan = SimplePlan::new(model).map_err(graph_err)?;
-        Ok(Network { plan, arch: weights.arch })
+        Self::with_engine(weights, Engine::default())
+    }
+
+    /// Builds the network from checked weights on `engine`.
+    pub fn with_engine(weights: &Weights, engine: Engine) -> Result<Self, ModelError> {
+        let inner = match engine {
+            Engine::Fused => Inner::Fused(Box::new(Kernel::new(weights)?)),
+            Engine::Tract => {
+                super::run_constructors();
+                let model = build(weights).map_err(graph_err)?;
+                Inner::Tract(SimplePlan::new(model).map_err(graph_err)?)
+            }
+        };
+        Ok(Network { inner, arch: weights.arch })
     }
 
     /// Reads a weight file and, where given, its metadata JSON, checks both and that they agree,
-    /// and builds the network.
+    /// and builds the network on the default engine.
     pub fn load(weights: &[u8], metadata: Option<&str>) -> Result<Self, ModelError> {
+        Self::load_with(weights, metadata, Engine::default())
+    }
+
+    /// [`Self::load`] on `engine`.
+    pub fn load_with(weights: &[u8], metadata: Option<&str>, engine: Engine) -> Result<Self, ModelError> {
         let w = Weights::from_bytes(weights)?;
         if let Some(json) = metadata {
             Metadata::from_json(json)?.check(&w, weights)?;
         }
-        Self::new(&w)
+        Self::with_engine(&w, engine)
+    }
+
+    /// The engine that runs it.
+    pub fn engine(&self) -> Engine {
+        match self.inner {
+            Inner::Fused(_) => Engine::Fused,
+            Inner::Tract(_) => Engine::Tract,
+        }
+    }
+
+    /// Working memory for [`Self::run_with`] (the fused engine's buffers; unused by tract's).
+    pub fn scratch(&self) -> Scratch {
+        Scratch::new(self.arch)
     }
 
     /// Outputs of the dense layer.
@@ -200,8 +249,23 @@ impl Network {
 
     /// Runs the network on one window: `window × in_channels` values, time-major
     /// (`window[t * in_channels + c]`), already median-filtered and standardised. Writes `n_out`
-    /// values into `out`.
+    /// values into `out`. Allocates its working memory per call: a runner of many windows keeps a
+    /// [`Self::scratch`] and calls [`Self::run_with`].
     pub fn run_into(&self, window: &[f32], out: &mut [f32]) -> Result<(), ModelError> {
+        let mut scratch = match self.inner {
+            Inner::Fused(_) => Some(self.scratch()),
+            Inner::Tract(_) => None,
+        };
+        self.run_checked(scratch.as_mut(), window, out)
+    }
+
+    /// [`Self::run_into`] with working memory from [`Self::scratch`]: no allocation on the
+    /// fused engine.
+    pub fn run_with(&self, scratch: &mut Scratch, window: &[f32], out: &mut [f32]) -> Result<(), ModelError> {
+        self.run_checked(Some(scratch), window, out)
+    }
+
+    fn run_checked(&self, scratch: Option<&mut Scratch>, window: &[f32], out: &mut [f32]) -> Result<(), ModelError> {
         let (w, c) = (self.arch.window, self.arch.in_channels);
         if window.len() != w * c {
             return Err(ModelError::Input(format!("{} values, expected {w} × {c}", window.len())));
@@ -212,8 +276,13 @@ impl Network {
         if let Some(i) = window.iter().position(|v| !v.is_finite()) {
             return Err(ModelError::Input(format!("value {i} (step {}, channel {}) is not finite", i / c, i % c)));
         }
+        let plan = match (&self.inner, scratch) {
+            (Inner::Fused(k), Some(s)) => return k.run(s, window, out),
+            (Inner::Fused(k), None) => return k.run(&mut self.scratch(), window, out),
+            (Inner::Tract(plan), _) => plan,
+        };
         let input = Tensor::from_shape(&[1, w, c], window).map_err(graph_err)?;
-        let result = self.plan.run(tvec!(input.into_tvalue())).map_err(graph_err)?;
+        let result = plan.run(tvec!(input.into_tvalue())).map_err(graph_err)?;
         let y = result.first().ok_or_else(|| ModelError::Graph("no output".into()))?;
         let y = y.to_plain_array_view::<f32>().map_err(graph_err)?;
         if y.len() != out.len() {

@@ -4,7 +4,7 @@
 //!
 //! [`ModelError`]: crate::model::error::ModelError
 
-use crate::model::network::Network;
+use crate::model::network::{Engine, Network};
 use wasm_bindgen::prelude::*;
 
 /// A loaded network (`new Model(weightsBytes, metadataJson)`).
@@ -16,11 +16,26 @@ pub struct Model {
 #[wasm_bindgen]
 impl Model {
     /// Reads and checks a weight file and, where given, its metadata JSON; throws on a truncated,
-    /// corrupted or mismatched model.
+    /// corrupted or mismatched model. `engine`: `"fused"` (the default: the hand-fused kernel) or
+    /// `"tract"` (tract-core's graph, the reference); anything else throws.
     #[wasm_bindgen(constructor)]
-    pub fn new(weights: &[u8], metadata: Option<String>) -> Result<Model, JsError> {
-        let net = Network::load(weights, metadata.as_deref()).map_err(|e| JsError::new(&e.to_string()))?;
+    pub fn new(weights: &[u8], metadata: Option<String>, engine: Option<String>) -> Result<Model, JsError> {
+        let engine = match engine.as_deref() {
+            None | Some("fused") => Engine::Fused,
+            Some("tract") => Engine::Tract,
+            Some(other) => return Err(JsError::new(&format!("engine {other:?}: expected \"fused\" or \"tract\""))),
+        };
+        let net = Network::load_with(weights, metadata.as_deref(), engine).map_err(|e| JsError::new(&e.to_string()))?;
         Ok(Model { net })
+    }
+
+    /// The engine: `"fused"` or `"tract"`.
+    #[wasm_bindgen(getter)]
+    pub fn engine(&self) -> String {
+        match self.net.engine() {
+            Engine::Fused => "fused".into(),
+            Engine::Tract => "tract".into(),
+        }
     }
 
     /// Outputs of the network.

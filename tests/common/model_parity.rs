@@ -43,26 +43,54 @@ fn parity_cases(fixture: &str) -> Vec<(String, Vec<f32>, Vec<f32>)> {
         .collect()
 }
 
-/// tract's outputs on every shipped weight file equal onnxruntime's on the ONNX file it was
-/// converted from to 1e-4; returns the largest difference.
+/// Both engines' outputs on every shipped weight file equal onnxruntime's on the ONNX file it was
+/// converted from to 1e-4, and each other's to 1e-5 on the fixtures and on windows far outside
+/// the standardised range (the activations saturate); a scratch reused across windows gives the
+/// outputs of a fresh one. Returns the largest difference from onnxruntime.
 pub fn model_parity() -> f32 {
+    use inertial_nav::model::network::Engine;
     let mut worst = 0f32;
+    let mut worst_engines = 0f32;
     for (model, weights, metadata, fixture) in MODELS {
-        let net = Network::load(weights, Some(metadata)).unwrap();
+        let fused = Network::load_with(weights, Some(metadata), Engine::Fused).unwrap();
+        let tract = Network::load_with(weights, Some(metadata), Engine::Tract).unwrap();
+        assert_eq!((fused.engine(), tract.engine()), (Engine::Fused, Engine::Tract));
+        assert_eq!(Network::load(weights, Some(metadata)).unwrap().engine(), Engine::Fused, "the default");
         // Two outputs, three for the shipped velocity model (velocity and speed).
-        assert_eq!(net.n_out(), if model == "dl-velocity" { 3 } else { 2 });
+        assert_eq!(fused.n_out(), if model == "dl-velocity" { 3 } else { 2 });
         let cases = parity_cases(fixture);
         assert_eq!(cases.len(), 3);
-        for (name, input, expected) in cases {
-            let got = net.run(&input).unwrap();
-            assert_eq!(got.len(), expected.len(), "{model} {name}");
-            for (g, e) in got.iter().zip(&expected) {
-                let d = (g - e).abs();
-                assert!(d <= 1e-4, "{model} {name}: tract {got:?}, onnxruntime {expected:?}");
-                worst = worst.max(d);
+        let mut scratch = fused.scratch();
+        for (name, input, expected) in &cases {
+            for net in [&fused, &tract] {
+                let got = net.run(input).unwrap();
+                assert_eq!(got.len(), expected.len(), "{model} {name}");
+                for (g, e) in got.iter().zip(expected) {
+                    let d = (g - e).abs();
+                    assert!(d <= 1e-4, "{model} {name} {:?}: {got:?}, onnxruntime {expected:?}", net.engine());
+                    worst = worst.max(d);
+                }
+            }
+        }
+        // Synthetic windows: a smooth walk-like one, and one of ±5-20 σ values.
+        let n = fused.architecture().window * fused.architecture().in_channels;
+        let smooth: Vec<f32> = (0..n).map(|i| (i as f32 * 0.013).sin() * 1.5).collect();
+        let wild: Vec<f32> = (0..n).map(|i| ((i * 7919 % 1000) as f32 / 50.0 - 10.0) * if i % 3 == 0 { 2.0 } else { 0.5 }).collect();
+        let windows: Vec<&[f32]> = cases.iter().map(|c| c.1.as_slice()).chain([smooth.as_slice(), wild.as_slice()]).collect();
+        for w in windows {
+            let t = tract.run(w).unwrap();
+            let f = fused.run(w).unwrap();
+            let mut reused = vec![0.0; fused.n_out()];
+            fused.run_with(&mut scratch, w, &mut reused).unwrap();
+            assert_eq!(f, reused, "{model}: a reused scratch carries nothing over");
+            for (a, b) in f.iter().zip(&t) {
+                let d = (a - b).abs();
+                assert!(d <= 1e-5, "{model}: fused {f:?}, tract {t:?}");
+                worst_engines = worst_engines.max(d);
             }
         }
     }
+    eprintln!("model parity: engines vs onnxruntime {worst:.1e}, fused vs tract {worst_engines:.1e}");
     worst
 }
 

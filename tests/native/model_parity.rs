@@ -1,4 +1,4 @@
-//! The thesis network in tract (native) against onnxruntime on the ONNX file it was converted
+//! The thesis network on both engines (native) against onnxruntime on the ONNX file it was converted
 //! from (fixture by `scripts/model_fixture.py`), and its load-time errors. The same checks run in
 //! wasm (`wasm.rs`).
 #![cfg(not(target_arch = "wasm32"))]
@@ -6,9 +6,9 @@
 include!("../common/model_parity.rs");
 
 #[test]
-fn tract_equals_onnxruntime_to_1e_4() {
+fn both_engines_equal_onnxruntime_to_1e_4() {
     let worst = model_parity();
-    println!("largest |tract - onnxruntime|: {worst:e}");
+    println!("largest |engine - onnxruntime|: {worst:e}");
 }
 
 #[test]
