@@ -1,9 +1,11 @@
-//! Four f32 lanes, one source for both targets: WebAssembly's `v128` where the build has
-//! `simd128` (the package: `.cargo/config.toml`), a plain `[f32; 4]` elsewhere (which LLVM turns
-//! into SSE/NEON on its own). The fused forward pass ([`super::kernel`]) is written against it.
+//! Four f32 lanes, one source for every target: WebAssembly's `v128` where the build has
+//! `simd128` (the package: `.cargo/config.toml`), SSE2's `__m128` on x86-64 (as an array the
+//! accumulators were spilled to the stack: 3.5 ms a window against 0.5 ms in wasm), a plain
+//! `[f32; 4]` elsewhere. The fused forward pass ([`super::kernel`]) is written against it.
 
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 mod imp {
+    use super::MAGIC_BITS;
     use core::arch::wasm32::*;
 
     /// Four f32 lanes.
@@ -59,21 +61,84 @@ mod imp {
         pub fn max(self, o: V4) -> Self {
             V4(f32x4_pmax(self.0, o.0))
         }
+        /// `2^n` from lanes `t = v + MAGIC`, `n = round(v)` in [-126, 127] (see [`super::exp`]).
         #[inline(always)]
-        pub fn floor(self) -> Self {
-            V4(f32x4_floor(self.0))
-        }
-        /// `2^n` for lanes holding integers in [-126, 127].
-        #[inline(always)]
-        pub fn pow2i(self) -> Self {
-            let n = i32x4_trunc_sat_f32x4(self.0);
-            V4(i32x4_shl(i32x4_add(n, i32x4_splat(127)), 23))
+        pub fn pow2_of_magic(self) -> Self {
+            V4(i32x4_shl(i32x4_sub(self.0, i32x4_splat(MAGIC_BITS - 127)), 23))
         }
     }
 }
 
-#[cfg(not(all(target_arch = "wasm32", target_feature = "simd128")))]
+#[cfg(target_arch = "x86_64")]
 mod imp {
+    use super::MAGIC_BITS;
+    use core::arch::x86_64::*;
+
+    /// Four f32 lanes (SSE2, which every x86-64 has).
+    #[derive(Clone, Copy)]
+    pub struct V4(__m128);
+
+    // SAFETY (every `unsafe` below): SSE2 is part of the x86-64 baseline, so the intrinsics are
+    // always available; loads and stores go through slices of at least four values.
+    impl V4 {
+        /// Every lane `x`.
+        #[inline(always)]
+        pub fn splat(x: f32) -> Self {
+            V4(unsafe { _mm_set1_ps(x) })
+        }
+        /// Lanes `s[0..4]`.
+        #[inline(always)]
+        pub fn load(s: &[f32]) -> Self {
+            let s = &s[..4];
+            V4(unsafe { _mm_loadu_ps(s.as_ptr()) })
+        }
+        /// Writes the lanes to `s[0..4]`.
+        #[inline(always)]
+        pub fn store(self, s: &mut [f32]) {
+            let s = &mut s[..4];
+            unsafe { _mm_storeu_ps(s.as_mut_ptr(), self.0) }
+        }
+        /// `self + a · b`, rounded twice (as on wasm, so that both targets compute alike).
+        #[inline(always)]
+        pub fn mul_add(self, a: V4, b: V4) -> Self {
+            V4(unsafe { _mm_add_ps(self.0, _mm_mul_ps(a.0, b.0)) })
+        }
+        #[inline(always)]
+        pub fn add(self, o: V4) -> Self {
+            V4(unsafe { _mm_add_ps(self.0, o.0) })
+        }
+        #[inline(always)]
+        pub fn sub(self, o: V4) -> Self {
+            V4(unsafe { _mm_sub_ps(self.0, o.0) })
+        }
+        #[inline(always)]
+        pub fn mul(self, o: V4) -> Self {
+            V4(unsafe { _mm_mul_ps(self.0, o.0) })
+        }
+        #[inline(always)]
+        pub fn div(self, o: V4) -> Self {
+            V4(unsafe { _mm_div_ps(self.0, o.0) })
+        }
+        #[inline(always)]
+        pub fn min(self, o: V4) -> Self {
+            // `minps(o, self)` = `o < self ? o : self`, wasm's `pmin(self, o)`.
+            V4(unsafe { _mm_min_ps(o.0, self.0) })
+        }
+        #[inline(always)]
+        pub fn max(self, o: V4) -> Self {
+            V4(unsafe { _mm_max_ps(o.0, self.0) })
+        }
+        /// `2^n` from lanes `t = v + MAGIC`, `n = round(v)` in [-126, 127] (see [`super::exp`]).
+        #[inline(always)]
+        pub fn pow2_of_magic(self) -> Self {
+            V4(unsafe { _mm_castsi128_ps(_mm_slli_epi32(_mm_sub_epi32(_mm_castps_si128(self.0), _mm_set1_epi32(MAGIC_BITS - 127)), 23)) })
+        }
+    }
+}
+
+#[cfg(not(any(all(target_arch = "wasm32", target_feature = "simd128"), target_arch = "x86_64")))]
+mod imp {
+    use super::MAGIC_BITS;
     /// Four f32 lanes.
     #[derive(Clone, Copy)]
     pub struct V4([f32; 4]);
@@ -128,27 +193,32 @@ mod imp {
         pub fn max(self, o: V4) -> Self {
             V4(map2(self.0, o.0, |x, y| if x < y { y } else { x }))
         }
+        /// `2^n` from lanes `t = v + MAGIC`, `n = round(v)` in [-126, 127] (see [`super::exp`]).
         #[inline(always)]
-        pub fn floor(self) -> Self {
-            V4(self.0.map(f32::floor))
-        }
-        /// `2^n` for lanes holding integers in [-126, 127].
-        #[inline(always)]
-        pub fn pow2i(self) -> Self {
-            V4(self.0.map(|n| f32::from_bits(((n as i32 + 127) << 23) as u32)))
+        pub fn pow2_of_magic(self) -> Self {
+            V4(self.0.map(|t| f32::from_bits(t.to_bits().wrapping_sub(MAGIC_BITS as u32 - 127) << 23)))
         }
     }
 }
 
 pub use imp::V4;
 
-/// `e^x` per lane, Cephes' `expf`: `x = n ln 2 + r`, |r| ≤ ln 2 / 2, a degree-5 minimax polynomial
+/// `1.5 · 2^23`: adding it to a float of magnitude under `2^22` rounds it to the nearest integer
+/// (the sum's spacing is 1) and leaves that integer in the sum's low mantissa bits, so rounding
+/// and `2^n` need no `floor` (one instruction on wasm, a library call per lane on baseline x86-64).
+const MAGIC: f32 = 12_582_912.0;
+/// The bits of [`MAGIC`].
+const MAGIC_BITS: i32 = 0x4B40_0000;
+
+/// `e^x` per lane, Cephes' `expf`: `x = n ln 2 + r`, |r| ≤ ln 2 / 2 (`n` rounded to nearest
+/// through [`MAGIC`]), a degree-5 minimax polynomial
 /// in `r`, scaled by `2^n` (about 1 ulp). `x` is clamped to [-87.3, 88.3], where `2^n` is a normal
 /// float.
 #[inline(always)]
 pub fn exp(x: V4) -> V4 {
     let x = x.max(V4::splat(-87.3)).min(V4::splat(88.3));
-    let n = x.mul(V4::splat(std::f32::consts::LOG2_E)).add(V4::splat(0.5)).floor();
+    let t = x.mul(V4::splat(std::f32::consts::LOG2_E)).add(V4::splat(MAGIC));
+    let n = t.sub(V4::splat(MAGIC));
     let r = x.sub(n.mul(V4::splat(0.693_359_4))).sub(n.mul(V4::splat(-2.121_944_4e-4)));
     let mut p = V4::splat(1.987_569_1e-4);
     for c in [1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 0.166_666_65, 0.5] {
@@ -156,7 +226,7 @@ pub fn exp(x: V4) -> V4 {
     }
     let r2 = r.mul(r);
     let y = V4::splat(1.0).add(r).mul_add(p, r2);
-    y.mul(n.pow2i())
+    y.mul(t.pow2_of_magic())
 }
 
 /// `1 / (1 + e^-x)` per lane.
