@@ -16,7 +16,7 @@
 // bench/node_modules, builds pkg/ and the native timer, and needs ../shared/data for item 3.
 import { execFileSync } from 'node:child_process';
 import { existsSync, readFileSync, readdirSync, statSync } from 'node:fs';
-import { gzipSync } from 'node:zlib';
+import { gzipSync, gunzipSync } from 'node:zlib';
 import path from 'node:path';
 import { createRequire } from 'node:module';
 import { repoRoot, toolEnv } from '../scripts/util.mjs';
@@ -115,10 +115,14 @@ const maxDiff = Math.max(diff(model), diff(tractModel));
 
 // ---- 3. Replay throughput in wasm, parsing apart
 const replays = [];
+let gunzipMs = NaN;
 if (existsSync(IPIN)) {
   const bytes = new Uint8Array(readFileSync(IPIN));
   const nSamples = pkg.parseLog(bytes);
   const parseMs = best(5, () => { sink += pkg.parseLog(bytes); });
+  // A peer for the replay in the same run: Node's own zlib (C) only inflating the same file, so
+  // the replay's figure can be read apart from the machine's speed of the moment.
+  gunzipMs = best(9, () => { sink += gunzipSync(bytes).length; });
   const w = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.safetensors'));
   const m = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8');
   for (const [name, run] of [
@@ -194,7 +198,7 @@ const rows = [
   ['model window (dl-velocity, 200 × 6): wasm (fused kernel, the default) / onnxruntime-web (wasm, 1 thread)', f(fusedMs / ortMs, 2), '≤ 1.0', `fused ${f(fusedMs, 2)} ms, ort ${f(ortMs, 2)} ms, native ${f(native.model_window_ms, 2)} ms; outputs agree to ${maxDiff.toExponential(1)}`],
   ['model window: wasm (tract-core graph, the reference engine) / onnxruntime-web', f(tractMs / ortMs, 2), '–', `tract ${f(tractMs, 2)} ms; native ${f(native.model_window_tract_ms, 2)} ms`],
   ...replays.map((r) => [`\`${r.name}\` replay of a ${f(r.duration, 0)} s IPIN trial in wasm, parsing included`, `${f(r.duration / (r.totalMs / 1000), 0)}× real time`, r.name === 'pdr' ? '≥ 5,000×' : r.name === 'fused' ? '≥ 500×' : '–',
-    `${f(r.samples / (r.totalMs / 1000) / 1e6, 2)} M samples/s; parse ${f(r.parseMs, 0)} ms + navigate ${f(r.navMs, 0)} ms (native: ${f(r.nativeParseMs, 0)} + ${f(r.nativeNavMs, 0)} ms)`]),
+    `${f(r.samples / (r.totalMs / 1000) / 1e6, 2)} M samples/s; parse ${f(r.parseMs, 0)} ms + navigate ${f(r.navMs, 0)} ms (native: ${f(r.nativeParseMs, 0)} + ${f(r.nativeNavMs, 0)} ms); ${f(r.totalMs / gunzipMs, 2)}× the time Node's zlib takes only to inflate the file (${f(gunzipMs, 1)} ms)`]),
   ['package .wasm gzipped / onnxruntime-web\'s', f(gz(wasmBytes) / gz(ortBytes), 2), '≤ 0.33', `${(wasmBytes.length / 1024).toFixed(0)} KiB raw, ${(gz(wasmBytes) / 1024).toFixed(0)} KiB gz; ${path.basename(ortWasmFile)} ${(ortBytes.length / 1024).toFixed(0)} KiB raw, ${(gz(ortBytes) / 1024).toFixed(0)} KiB gz`],
   ['cold start, instantiate → first position, headless Chromium', `${f(coldChromeMs, 0)} ms`, '< 300 ms', 'median of 5 page loads (module fetch and compile included)'],
   ['cold start in Node (initSync → first position)', `${f(coldNodeMs, 0)} ms`, '–', ''],
