@@ -2,7 +2,8 @@
 # The fused estimator's figures of docs/fused.md (issue 10): the held-out routes 03, 04, 24, 25, 26
 # (settings tuned on 01, 02, 21, 22, 23), both protocols, `pdr`, `pdr-imu`, `dl-velocity`, `fused`
 # and `fused-dl` (each walk with the dl-velocity model of the fold that tests its route), then the
-# ablation (`inav eval --ablation`), then ms-indoor (start-pose; never tuned on).
+# ablation (`inav eval --ablation`), then ms-indoor (start-pose; never tuned on), also fed the raw
+# gyroscope, with the filter's bias against Android's (`examples/gyro_bias.rs`).
 # Writes out/fused/*.json (the inav eval schema) and prints the tables' numbers.
 #   scripts/fused_experiments.sh [tune]      tune: the tuning routes instead of the held-out ones
 # Needs: cargo build --release --bin inav; the fold models in out/models (training/folds.sh).
@@ -32,7 +33,7 @@ for proto in start-pose start-position; do
     --walks $W --json 2>/dev/null > out/fused/$name-$proto-experiment.json
   summary out/fused/$name-$proto-experiment.json
   echo "== $name routes, $proto: ablation"
-  $INAV eval $FILES --protocol $proto "${extra[@]}" --only pdr,fused,fused-no-mag,fused-no-zaru,fused-no-hde --ablation --json > out/fused/$name-$proto-ablation.json
+  $INAV eval $FILES --protocol $proto "${extra[@]}" --only pdr,fused,fused-no-mag,fused-no-zaru,fused-no-hde,fused-no-bias --ablation --json > out/fused/$name-$proto-ablation.json
   summary out/fused/$name-$proto-ablation.json
   echo "== $name routes, $proto: what a browser gives (--sensors browser)"
   $INAV eval $FILES --protocol $proto "${extra[@]}" --sensors browser --only pdr,pdr-phone-ahrs,fused --json > out/fused/$name-$proto-browser.json
@@ -42,4 +43,9 @@ if [ "$name" = held ]; then
   echo "== ms-indoor, start-pose (all 571 walks)"
   $INAV eval $(find $D/ms-indoor -name '*.txt.gz' | sort) --only pdr,pdr-imu,fused,fused-no-mag --ablation --json > out/fused/ms-indoor-start-pose.json
   summary out/fused/ms-indoor-start-pose.json
+  echo "== ms-indoor, start-pose, the raw gyroscope (TYPE_GYROSCOPE_UNCALIBRATED): with and without the bias state"
+  $INAV eval $(find $D/ms-indoor -name '*.txt.gz' | sort) --raw-gyro --only pdr,fused,fused-no-bias --ablation --json > out/fused/ms-indoor-raw-gyro.json
+  summary out/fused/ms-indoor-raw-gyro.json
+  echo "== ms-indoor: the filter's vertical bias against Android's (raw rates)"
+  cargo run --release --example gyro_bias -- $(find $D/ms-indoor -name '*.txt.gz' | sort)
 fi

@@ -241,6 +241,7 @@ pub fn ablation_methods() -> Vec<Method> {
         m("fused-no-mag", FusedSettings { magnetometer: false, ..base }),
         m("fused-no-zaru", FusedSettings { zaru: false, ..base }),
         m("fused-no-hde", FusedSettings { hde: false, ..base }),
+        m("fused-no-bias", FusedSettings { bias: false, ..base }),
     ]
 }
 

@@ -72,6 +72,10 @@ pub struct ReaderSettings {
     /// recording's first two lines stay strict). Default false: a corrupt line is an error
     /// with its number.
     pub skip_bad_lines: bool,
+    /// ms-indoor walks: the gyroscope from `TYPE_GYROSCOPE_UNCALIBRATED` (the raw rates, Android's
+    /// bias estimate not removed) instead of `TYPE_GYROSCOPE`. Default false. Other formats
+    /// ignore it.
+    pub raw_gyro: bool,
 }
 
 /// True when `bytes` start with the gzip magic number.
@@ -256,7 +260,7 @@ fn read_log_strict(bytes: &[u8], settings: &ReaderSettings) -> Result<Recording,
     match detect_kind(bytes)? {
         crate::sample::LogKind::XioCsv => xio::read(bytes, settings),
         crate::sample::LogKind::AccelCsv => accel_csv::read_with(bytes, settings.skip_bad_lines),
-        crate::sample::LogKind::MsIndoor => msindoor::read_with(bytes, settings.skip_bad_lines),
+        crate::sample::LogKind::MsIndoor => msindoor::read_gyro(bytes, settings.skip_bad_lines, settings.raw_gyro),
         crate::sample::LogKind::PyShoeCsv => pyshoe::read_with(bytes, settings.skip_bad_lines).map(|(r, _)| r),
         crate::sample::LogKind::LordCsv => lord::read_with(bytes, settings.skip_bad_lines),
         crate::sample::LogKind::Session => session::read_with(bytes, settings.skip_bad_lines),

@@ -16,7 +16,11 @@
 //!   plan's own frame, whose rotation from north is not given. Landmarks are numbered 1, 2, ... in
 //!   file order; their floor is the header's `FloorName` (`F<n>` → n, `B<n>` → −n; 0 otherwise).
 //!
-//! Every other `TYPE_...` record (`TYPE_GYROSCOPE_UNCALIBRATED`, WiFi, beacons, ...) is skipped and
+//! * `TYPE_GYROSCOPE_UNCALIBRATED x y z bx by bz [accuracy]`: with [`read_gyro`]'s `raw`, the raw
+//!   rates `x y z` → [`Sample::Gyro`] instead of `TYPE_GYROSCOPE`'s; Android's bias estimate
+//!   `bx by bz` (rad/s) from [`android_gyro_bias`].
+//!
+//! Every other `TYPE_...` record (WiFi, beacons, ...) is skipped and
 //! counted in [`Recording::skipped_lines`]. Values after the used ones (accuracy, ...) are ignored.
 //!
 //! # Time
@@ -70,6 +74,13 @@ pub fn read(bytes: &[u8]) -> Result<Recording, ParseError> {
 /// [`read`], skipping and counting malformed lines when `skip_bad_lines` is set
 /// ([`Recording::bad_lines`]).
 pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseError> {
+    read_gyro(bytes, skip_bad_lines, false)
+}
+
+/// [`read_with`], the gyroscope from `TYPE_GYROSCOPE_UNCALIBRATED`'s raw rates when `raw` is set
+/// (and `TYPE_GYROSCOPE` skipped), from `TYPE_GYROSCOPE` otherwise.
+pub fn read_gyro(bytes: &[u8], skip_bad_lines: bool, raw: bool) -> Result<Recording, ParseError> {
+    let (calibrated_kind, raw_kind) = if raw { ("", "TYPE_GYROSCOPE_UNCALIBRATED") } else { ("TYPE_GYROSCOPE", "") };
     let mut bad = (0usize, None);
     // Times are kept in whole unix milliseconds (exact in f64) until the origin is known.
     let mut samples: Vec<Sample> = Vec::new();
@@ -121,7 +132,7 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
         };
         let sample = match kind {
             "TYPE_ACCELEROMETER" => Sample::Accel(AccelSample { t_s: 0.0, accel_mps2: vector()? }),
-            "TYPE_GYROSCOPE" => Sample::Gyro(GyroSample { t_s: 0.0, gyro_rps: vector()? }),
+            k if k == calibrated_kind || k == raw_kind => Sample::Gyro(GyroSample { t_s: 0.0, gyro_rps: vector()? }),
             "TYPE_MAGNETIC_FIELD" => Sample::Mag(MagSample { t_s: 0.0, mag_ut: vector()? }),
             "TYPE_ROTATION_VECTOR" => {
                 let v = vector()?;
@@ -166,6 +177,76 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
     }
     sort_by_time(&mut samples);
     Ok(Recording { samples, kind: LogKind::MsIndoor, skipped_lines: skipped, truncated: None, bad_lines: bad.0, first_bad_line: bad.1 })
+}
+
+/// Android's estimate of the gyroscope's bias on every `TYPE_GYROSCOPE_UNCALIBRATED` record:
+/// (time, s, on [`read`]'s clock; `bx by bz`, rad/s, device frame). Malformed records are errors
+/// with their line, as in [`read`].
+pub fn android_gyro_bias(bytes: &[u8]) -> Result<Vec<(f64, Vector3<f64>)>, ParseError> {
+    let mut out = Vec::new();
+    let mut start_ms: Option<i64> = None;
+    let mut first_ms = i64::MAX;
+    super::for_each_line(bytes, |n, raw| {
+        let line = raw.trim();
+        if let Some(header) = line.strip_prefix('#') {
+            for item in header.split('\t').map(str::trim) {
+                if let Some(v) = item.strip_prefix("startTime:") {
+                    start_ms = Some(parse_time_ms(n, v, "startTime")?);
+                }
+            }
+            return Ok(true);
+        }
+        let (fields, count) = split_fields::<8>(line, b'\t');
+        if count < 2 {
+            return Ok(true);
+        }
+        let t_ms = parse_time_ms(n, fields[0], "unix_time_ms")?;
+        // `read`'s origin without a header: its first record of any used kind.
+        if fields[1].trim().starts_with("TYPE_") {
+            first_ms = first_ms.min(t_ms);
+        }
+        if fields[1].trim() != "TYPE_GYROSCOPE_UNCALIBRATED" {
+            return Ok(true);
+        }
+        if count < 8 {
+            return Err(ParseError::new(n, format!("TYPE_GYROSCOPE_UNCALIBRATED record has {count} fields, expected at least 8")));
+        }
+        let kind = "TYPE_GYROSCOPE_UNCALIBRATED";
+        let f = |index: usize, what: &str| parse_f64(n, fields[index], FieldName { kind, what, index });
+        out.push((t_ms as f64, Vector3::new(f(5, "bx")?, f(6, "by")?, f(7, "bz")?)));
+        Ok(true)
+    })?;
+    let origin = start_ms.unwrap_or(first_ms) as f64;
+    for (t, _) in &mut out {
+        *t = (*t - origin) / 1000.0;
+    }
+    Ok(out)
+}
+
+/// Android's bias about the vertical, rad/s, averaged over a walk: each of `bias`
+/// ([`android_gyro_bias`]) projected on "up" in the device frame (the accelerometer's direction,
+/// low-passed over 1 s, from `rec`), which is how the fused filter's bias state is defined.
+/// `None` when no bias record follows an accelerometer sample.
+pub fn android_vertical_bias_rps(rec: &Recording, bias: &[(f64, Vector3<f64>)]) -> Option<f64> {
+    let mut up = None::<Vector3<f64>>;
+    let mut t_last = f64::NAN;
+    let mut j = 0;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for s in &rec.samples {
+        if let Sample::Accel(a) = s {
+            let alpha = if t_last.is_finite() { (a.t_s - t_last).clamp(0.0, 1.0) } else { 1.0 };
+            t_last = a.t_s;
+            up = Some(up.map_or(a.accel_mps2, |u| u + (a.accel_mps2 - u) * alpha));
+        }
+        while j < bias.len() && bias[j].0 <= s.t_s() {
+            if let Some(u) = up.and_then(|u| u.try_normalize(1e-6)) {
+                sum += bias[j].1.dot(&u);
+                n += 1;
+            }
+            j += 1;
+        }
+    }
+    (n > 0 && sum.is_finite()).then(|| sum / n as f64)
 }
 
 /// `sample` with its time set to `t_s`.
@@ -222,6 +303,30 @@ mod tests {
         assert_eq!(lms[0].floor, 2);
         let Sample::Accel(a) = rec.samples[1] else { panic!("{:?}", rec.samples[1]) };
         assert_eq!(a.accel_mps2, Vector3::new(-0.85562134, 1.8243561, 9.826508));
+    }
+
+    #[test]
+    fn the_raw_gyroscope_and_androids_bias_come_from_the_uncalibrated_records() {
+        let gyro = |rec: &Recording| -> Vec<(f64, Vector3<f64>)> {
+            rec.samples.iter().filter_map(|s| if let Sample::Gyro(g) = s { Some((g.t_s, g.gyro_rps)) } else { None }).collect()
+        };
+        let raw = read_gyro(WALK.as_bytes(), false, true).unwrap();
+        let g = gyro(&raw);
+        assert_eq!(g.len(), 1, "only the uncalibrated record");
+        assert!((g[0].0 - 0.146).abs() < 1e-12);
+        assert_eq!(g[0].1, Vector3::new(-0.35, 0.0017, 0.057));
+        assert_eq!(raw.skipped_lines, 2, "the two calibrated records");
+        assert_eq!(gyro(&read(WALK.as_bytes()).unwrap()).len(), 2);
+        let b = android_gyro_bias(WALK.as_bytes()).unwrap();
+        assert_eq!(b.len(), 1);
+        assert!((b[0].0 - 0.146).abs() < 1e-12);
+        assert_eq!(b[0].1, Vector3::new(-0.0015, -6.2561035E-4, -1.373291E-4));
+        // A short uncalibrated record: an error with its line, not a panic.
+        let bad = WALK.replace("-0.0015\t-6.2561035E-4\t-1.373291E-4\t3", "-0.0015");
+        assert_eq!(android_gyro_bias(bad.as_bytes()).unwrap_err().line, 9);
+        // Through the reader settings.
+        let settings = crate::io::ReaderSettings { raw_gyro: true, ..Default::default() };
+        assert_eq!(gyro(&crate::io::read_log(WALK.as_bytes(), &settings).unwrap()).len(), 1);
     }
 
     #[test]

@@ -64,6 +64,9 @@ pub struct FusedSettings {
     pub zaru: bool,
     /// Heuristic drift elimination. Default true.
     pub hde: bool,
+    /// Estimate the gyroscope's vertical bias as a state. Default true; false holds it at 0 (no
+    /// initial uncertainty, no random walk: the ablation `fused-no-bias`).
+    pub bias: bool,
     /// Noise of the learned model's speed as a measurement of the step-length scale, relative
     /// (1σ per window). Default 0.25: per window the model is off by about a fifth; its bias per
     /// walker (5-10 %, `docs/learned.md`) is what remains after a minute.
@@ -146,6 +149,7 @@ impl Default for FusedSettings {
             magnetometer: true,
             zaru: true,
             hde: true,
+            bias: true,
 
             speed_noise: 0.25,
             speed_min_distance_m: 1.0,
@@ -250,6 +254,8 @@ pub struct FusedDiagnostics {
     pub dominant_deg: Option<f64>,
     /// Bias estimate, deg/s.
     pub bias_dps: f64,
+    /// Bias uncertainty (1σ), deg/s.
+    pub bias_sd_dps: f64,
     /// Step-length scale estimate.
     pub scale: f64,
     /// Walking-heading uncertainty (1σ), degrees.
@@ -339,7 +345,7 @@ impl FusedNav {
 
         let mut p = Mat5::zeros();
         p[(D, D)] = settings.initial_heading_sd_deg.to_radians().powi(2);
-        p[(B, B)] = settings.initial_bias_sd_dps.to_radians().powi(2);
+        p[(B, B)] = if settings.bias { settings.initial_bias_sd_dps.to_radians().powi(2) } else { 0.0 };
         p[(K, K)] = settings.initial_scale_sd.powi(2);
         let cap = handheld.trajectory_capacity;
         Ok(Self {
@@ -401,6 +407,7 @@ impl FusedNav {
     pub fn fused_diagnostics(&self) -> FusedDiagnostics {
         FusedDiagnostics {
             bias_dps: self.x[B].to_degrees(),
+            bias_sd_dps: self.p[(B, B)].max(0.0).sqrt().to_degrees(),
             scale: self.x[K],
             heading_sd_deg: self.p[(D, D)].max(0.0).sqrt().to_degrees(),
             dominant_deg: self.dominant_rad().map(f64::to_degrees),
@@ -472,7 +479,7 @@ impl FusedNav {
         self.x[D] = wrap_pi(self.x[D] - self.x[B] * dt);
         let mut q = Mat5::zeros();
         q[(D, D)] = self.settings.heading_rw_dps_sqrt_s.to_radians().powi(2) * dt;
-        q[(B, B)] = self.settings.bias_rw_dps_sqrt_s.to_radians().powi(2) * dt;
+        q[(B, B)] = if self.settings.bias { self.settings.bias_rw_dps_sqrt_s.to_radians().powi(2) * dt } else { 0.0 };
         self.p = f * self.p * f.transpose() + q;
         self.symmetrise();
     }
@@ -973,5 +980,22 @@ mod synthetic_tests {
         let err = (x1 - tx).hypot(y1 - ty);
         assert!(err < 0.03 * w.true_distance_m, "end error {err:.2} m over {:.0} m", w.true_distance_m);
         let _ = Navigator::new(&fused).unwrap();
+    }
+
+    /// Without the bias state the bias stays exactly 0 with no uncertainty, and the walk's end
+    /// moves away from the truth (the 0.5°/s bias is then integrated into the heading between
+    /// magnetometer updates).
+    #[test]
+    fn without_the_bias_state_the_bias_is_held_at_zero() {
+        let (_, w) = walk();
+        let on = Replay::run(&w.recording, &NavSettings::Fused(FusedSettings::default())).unwrap();
+        let off = Replay::run(&w.recording, &NavSettings::Fused(FusedSettings { bias: false, ..FusedSettings::default() })).unwrap();
+        let d = off.navigator.fused().unwrap().fused_diagnostics();
+        assert_eq!((d.bias_dps, d.bias_sd_dps), (0.0, 0.0), "{d:?}");
+        assert!(d.zaru_updates > 0, "the zero-rate updates still run: {d:?}");
+        let (tx, ty) = w.final_position_m();
+        let err = |r: &Replay| (r.summary().final_x_m - tx).hypot(r.summary().final_y_m - ty);
+        println!("end error with the bias state {:.2} m, without {:.2} m", err(&on), err(&off));
+        assert!(err(&off) > err(&on), "with {:.2} m, without {:.2} m", err(&on), err(&off));
     }
 }

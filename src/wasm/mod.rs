@@ -127,7 +127,7 @@ fn options_of(v: &serde_json::Value) -> Result<Options, JsError> {
 /// The reader settings of JavaScript options (`skip_bad_lines`).
 fn reader_settings(options: &JsValue) -> Result<crate::io::ReaderSettings, JsError> {
     let o = options_of(&options_json(options)?)?;
-    Ok(crate::io::ReaderSettings { rate_hz: None, skip_bad_lines: o.skip_bad_lines.unwrap_or(false) })
+    Ok(crate::io::ReaderSettings { rate_hz: None, skip_bad_lines: o.skip_bad_lines.unwrap_or(false), ..Default::default() })
 }
 
 /// The navigation settings and the live settings of JSON options.

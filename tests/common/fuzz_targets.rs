@@ -13,8 +13,10 @@ use nalgebra::Vector3;
 /// Every log reader on the bytes: samples come out in time order or an error names a line.
 pub fn readers(data: &[u8]) {
     let _ = detect_kind(data);
+    let _ = inertial_nav::io::msindoor::android_gyro_bias(data);
     for skip in [false, true] {
-        if let Ok(rec) = read_log(data, &ReaderSettings { rate_hz: Some(100.0), skip_bad_lines: skip }) {
+        // The raw gyroscope with the lenient reader (ms-indoor only; the others ignore it).
+        if let Ok(rec) = read_log(data, &ReaderSettings { rate_hz: Some(100.0), skip_bad_lines: skip, raw_gyro: skip }) {
             if rec.kind == inertial_nav::sample::LogKind::Session {
                 // A session keeps the order in which the live navigator got its events; replaying
                 // it must not panic whatever they hold.

@@ -121,3 +121,39 @@ fn walks_score_at_their_waypoints() {
     let e = evaluate_recording(&rec, &default_methods()).unwrap_err();
     assert_eq!(e, EvalError::Protocol(ProtocolError::TooFewLandmarks(2)));
 }
+
+/// Fed the raw rates (`TYPE_GYROSCOPE_UNCALIBRATED`), the fused filter's vertical bias at the end
+/// of each floor-F1 walk agrees with Android's own estimate within its 2σ on at least 75 % of the
+/// walks (measured: 81 % on F1's 106 walks, 86 % on all 571; docs/fused.md). An overconfident bias
+/// state fails this; so does a filter that drifts its bias on raw rates.
+#[test]
+fn the_bias_state_agrees_with_androids_within_its_uncertainty() {
+    use inertial_nav::io::msindoor::{android_gyro_bias, android_vertical_bias_rps};
+    use inertial_nav::nav::{FusedSettings, Navigator};
+    let Some(d) = shared::shared_data() else { return };
+    let mut files: Vec<_> = std::fs::read_dir(d.join("ms-indoor/site1/F1")).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    assert!(files.len() > 100, "{}", files.len());
+    let raw = ReaderSettings { raw_gyro: true, ..Default::default() };
+    let (mut inside, mut n) = (0, 0);
+    for f in &files {
+        let bytes = std::fs::read(f).unwrap();
+        let rec = read_log(&bytes, &raw).unwrap();
+        let gyro = rec.samples.iter().filter(|s| matches!(s, Sample::Gyro(_))).count();
+        let bias = android_gyro_bias(&bytes).unwrap();
+        assert_eq!(gyro, bias.len(), "{f:?}: one raw rate per uncalibrated record");
+        let android = android_vertical_bias_rps(&rec, &bias).unwrap().to_degrees();
+        let mut nav = Navigator::new(&NavSettings::Fused(FusedSettings::default())).unwrap();
+        for s in &rec.samples {
+            let _ = nav.push(s);
+        }
+        let est = nav.fused().unwrap().fused_diagnostics();
+        // At most the prior (0.5°/s) grown by its random walk (0.005°/s/√s) over a walk of
+        // under ten minutes: √(0.5² + 0.005²·600) = 0.515.
+        assert!(est.bias_sd_dps > 0.0 && est.bias_sd_dps <= 0.515, "{f:?}: σ {}", est.bias_sd_dps);
+        inside += usize::from((est.bias_dps - android).abs() <= 2.0 * est.bias_sd_dps);
+        n += 1;
+    }
+    let pct = inside as f64 / n as f64 * 100.0;
+    assert!(pct >= 75.0, "{inside} of {n} walks inside 2σ ({pct:.0} %)");
+}

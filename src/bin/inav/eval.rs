@@ -48,6 +48,10 @@ pub struct EvalArgs {
     /// its line number.
     #[arg(long)]
     skip_bad_lines: bool,
+    /// ms-indoor walks: the raw gyroscope (`TYPE_GYROSCOPE_UNCALIBRATED`, Android's bias not
+    /// removed) instead of the calibrated one.
+    #[arg(long)]
+    raw_gyro: bool,
     /// Landmark logs: score every method on `all` the log's sensors, or on what a web page
     /// would have got (`browser`: accelerometer and gyroscope at 60 Hz, rounded to 0.1 m/s² and
     /// 0.1 °/s, the log's `AHRS` records as the absolute orientation events, no magnetometer;
@@ -71,7 +75,7 @@ pub struct EvalArgs {
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     only: Vec<String>,
     /// Also score `fused` with each aid removed in turn (`fused-no-mag`, `fused-no-zaru`,
-    /// `fused-no-hde`), to measure each one's contribution.
+    /// `fused-no-hde`, `fused-no-bias`), to measure each one's contribution.
     #[arg(long)]
     ablation: bool,
     /// `--stride`, `--calibrate-on`, `--body-height`.
@@ -190,12 +194,12 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         }
         methods.retain(|m| args.only.iter().any(|n| n == m.name));
     }
-    let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines };
+    let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro };
     let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), &reader, args.sensors == SensorsArg::Browser)?;
     let foot = foot_files
         .iter()
         .map(|f| {
-            let (rec, truth) = read_foot_log(f, &inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines })?;
+            let (rec, truth) = read_foot_log(f, &inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro })?;
             foot_trial(&f.display().to_string(), &rec, truth.as_ref(), &foot_methods()).map_err(EvalError::from)
         })
         .collect::<Result<Vec<_>, _>>()

@@ -32,6 +32,10 @@ pub struct ReplayArgs {
     /// its line number.
     #[arg(long)]
     skip_bad_lines: bool,
+    /// ms-indoor walks: the raw gyroscope (`TYPE_GYROSCOPE_UNCALIBRATED`, Android's bias not
+    /// removed) instead of the calibrated one.
+    #[arg(long)]
+    raw_gyro: bool,
     /// Step length, m.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     step_length: Option<f64>,
@@ -103,7 +107,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             (w.recording, truth)
         }
         (Some(f), false) => {
-            let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines };
+            let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro };
             (load_with(f, &reader).map_err(|e| e.to_string())?, Vec::new())
         }
         _ => return Err("give either a FILE or --synthetic".into()),
