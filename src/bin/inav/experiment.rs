@@ -49,6 +49,10 @@ pub struct ExperimentArgs {
     /// `Trial03,Trial04` for two routes.
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     walks: Vec<String>,
+    /// `fused-dl*`: noise of the model's speed as a measurement of the step-length scale,
+    /// relative, per window (`FusedSettings::speed_noise`; default 0.25).
+    #[arg(long, value_name = "REL")]
+    speed_noise: Option<f64>,
 }
 
 /// Runs `inav experiment`.
@@ -85,7 +89,12 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 let s = LearnedSettings { step_gate: false, ..LearnedSettings::new(method) };
                 methods.push(Method { name: names[2], settings: NavSettings::Learned(s), model: Some(model.clone()) });
                 // The fused filter with this fold's model measuring the step-length scale.
-                methods.push(Method { name: names[3], settings: NavSettings::Fused(FusedSettings::default()), model: Some(model) });
+                let mut fused = FusedSettings::default();
+                if let Some(v) = args.speed_noise {
+                    fused.speed_noise = v;
+                }
+                fused.validate().map_err(|e| format!("--speed-noise: {e}"))?;
+                methods.push(Method { name: names[3], settings: NavSettings::Fused(fused), model: Some(model) });
             }
         }
         for f in exp.test.iter().filter(|f| args.walks.is_empty() || args.walks.iter().any(|w| f.contains(w.as_str()))) {
