@@ -6,7 +6,11 @@ use super::foot_truth::{score, FootProtocol, FootScore, FootTruth};
 use crate::io::footprints::{self, Footprint};
 use crate::io::{pyshoe, read_file, read_log, FileError, ReaderSettings};
 use crate::nav::foot::{track_log, FootMethod, FootRun, FootSettings};
+use crate::attitude::madgwick::MadgwickVariant;
+use crate::model::learned::LearnedModel;
+use crate::nav::{LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator, Replay};
 use crate::sample::{LogKind, Recording};
+use nalgebra::Vector3;
 use crate::settings::SettingsError;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -134,6 +138,56 @@ pub fn foot_methods() -> Vec<(&'static str, FootSettings)> {
     .collect()
 }
 
+/// The learned foot-mounted method (`dl-foot`): the `dl-velocity` navigation method with a model
+/// trained on foot-mounted windows (`training/foot_model_split.json`), every window's velocity
+/// integrated (no step gate: the handheld step detector does not apply to a foot), on the IMU
+/// attitude. It has no stance phases of its own, so it is scored at those of `eskf` (the
+/// default's detector): each point of that run gets the learned path's position at its time
+/// (linear between the path's points), and the stances are averaged from them as for any run.
+pub fn learned_foot_run(eskf: &FootRun, recording: &Recording, model: std::sync::Arc<LearnedModel>) -> Result<FootRun, SettingsError> {
+    let mut settings = LearnedSettings { step_gate: false, ..LearnedSettings::new(LearnedMethod::DlVelocity) };
+    settings.handheld.attitude.variant = MadgwickVariant::Imu;
+    let nav = Navigator::with_model(&NavSettings::Learned(settings), Some(model))?;
+    let replay = Replay::run_navigator(recording, nav, |_, _| {});
+    let path: Vec<(f64, f64, f64)> = replay.navigator.trajectory().points().map(|p| (p.t_s, p.x_m, p.y_m)).collect();
+    // The learned path's position at `t` (linear between its points, held outside them).
+    let at = |t: f64| -> (f64, f64) {
+        let j = path.partition_point(|p| p.0 <= t);
+        match (j.checked_sub(1).and_then(|i| path.get(i)), path.get(j)) {
+            (Some(a), Some(b)) if b.0 > a.0 => {
+                let u = ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
+                (a.1 + u * (b.1 - a.1), a.2 + u * (b.2 - a.2))
+            }
+            (Some(a), _) => (a.1, a.2),
+            (None, Some(b)) => (b.1, b.2),
+            (None, None) => (0.0, 0.0),
+        }
+    };
+    let mut run = eskf.clone();
+    run.method = "dl-foot";
+    for p in &mut run.points {
+        let (x, y) = at(p.t_s);
+        p.position_enu_m = Vector3::new(x, y, 0.0);
+    }
+    // The stride events and the state from the learned path too (stride lengths, distance).
+    let (mut prev, mut distance) = (at(f64::NEG_INFINITY), 0.0);
+    for ev in &mut run.events {
+        if let crate::nav::NavEvent::Step(step) = ev {
+            let (x, y) = at(step.t_s);
+            step.length_m = (x - prev.0).hypot(y - prev.1);
+            if step.length_m > 0.0 {
+                step.heading_rad = (y - prev.1).atan2(x - prev.0);
+            }
+            (step.x_m, step.y_m) = (x, y);
+            distance += step.length_m;
+            prev = (x, y);
+        }
+    }
+    run.state.distance_m = distance;
+    (run.state.x_m, run.state.y_m) = prev;
+    Ok(run)
+}
+
 /// Scores `recording` (named `file`) with every method of `methods` (e.g. [`foot_methods`]),
 /// against `truth` when there is one.
 pub fn foot_trial(
@@ -158,4 +212,80 @@ pub fn foot_trial(
         }
     }
     Ok(FootTrial { file: file.to_string(), truth: truth.map(truth_name), methods: summaries, scores, score_error })
+}
+
+/// [`foot_trial`] and, with `model`, the learned method [`learned_foot_run`] (`dl-foot`) beside
+/// them.
+pub fn foot_trial_with_model(
+    file: &str,
+    recording: &Recording,
+    truth: Option<&FootTruth>,
+    methods: &[(&'static str, FootSettings)],
+    model: Option<std::sync::Arc<LearnedModel>>,
+) -> Result<FootTrial, SettingsError> {
+    let mut trial = foot_trial(file, recording, truth, methods)?;
+    if let Some(model) = model {
+        let eskf = track_log(recording, &FootSettings::default())?;
+        let run = learned_foot_run(&eskf, recording, model)?;
+        trial.methods.insert(run.method.to_string(), summarize(&run));
+        if let Some(t) = truth {
+            match score(&run, t, protocol_for(t)) {
+                Ok(s) => {
+                    trial.scores.insert(run.method.to_string(), s);
+                }
+                Err(e) => trial.score_error = Some(format!("{}: {e}", run.method)),
+            }
+        }
+    }
+    Ok(trial)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::foot::synthetic::{foot_walk, FootWalkSettings};
+
+    /// The learned method is scored at the default filter's stances: same stance count and
+    /// times, positions (points, stride events, distance) from the learned path. A handheld model
+    /// stands in for a foot-mounted one (only the plumbing is under test).
+    #[test]
+    fn dl_foot_takes_the_filters_stances_and_the_models_path() {
+        let walk = foot_walk(&FootWalkSettings { rate_hz: 200.0, ..FootWalkSettings::default() });
+        let model = LearnedModel::load(
+            include_bytes!("../../models/dl-velocity.safetensors"),
+            include_str!("../../models/dl-velocity.json"),
+        )
+        .unwrap();
+        let eskf = track_log(&walk.recording, &FootSettings::default()).unwrap();
+        let run = learned_foot_run(&eskf, &walk.recording, std::sync::Arc::new(model)).unwrap();
+        assert_eq!(run.method, "dl-foot");
+        assert_eq!(run.points.len(), eskf.points.len());
+        assert!(run.points.iter().zip(&eskf.points).all(|(a, b)| a.t_s == b.t_s && a.in_stance == b.in_stance));
+        let steps = |r: &FootRun| r.events.iter().filter(|e| matches!(e, crate::nav::NavEvent::Step(_))).count();
+        assert_eq!(steps(&run), steps(&eskf));
+        // The model's path moves (the walk is 14 m of strides) and is not the filter's.
+        let s = summarize(&run);
+        assert!(s.path_m > 1.0 && (s.path_m - summarize(&eskf).path_m).abs() > 1e-3, "{s:?}");
+        assert!((s.stride_distance_m - run.state.distance_m).abs() < 1e-12);
+        assert!(run.points.iter().all(|p| p.position_enu_m.iter().all(|v| v.is_finite())));
+    }
+
+    /// Motion-capture positions become landmarks every `every` samples and at the last, in time
+    /// order among the samples.
+    #[test]
+    fn mocap_landmarks_for_the_data_set() {
+        use crate::io::pyshoe::MocapTruth;
+        let walk = foot_walk(&FootWalkSettings::default());
+        let n = 25;
+        let truth = MocapTruth {
+            t_s: (0..n).map(|i| i as f64 * 0.1).collect(),
+            position_m: (0..n).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect(),
+            zero_velocity: vec![],
+        };
+        let rec = crate::model::dataset::with_mocap_landmarks(&walk.recording, &truth, 10);
+        let lms = rec.landmarks();
+        assert_eq!(lms.iter().map(|l| l.t_s).collect::<Vec<_>>(), [0, 10, 20, 24].map(|i| truth.t_s[i]).to_vec());
+        assert_eq!(rec.samples.len(), walk.recording.samples.len() + 4);
+        assert!(rec.samples.windows(2).all(|w| w[0].t_s() <= w[1].t_s()));
+    }
 }

@@ -346,6 +346,25 @@ impl Truth {
     }
 }
 
+/// `recording` with the motion-capture truth as landmarks (plan metres, one every `every` truth
+/// samples and the last), so that [`build_windows`] labels foot-mounted windows from it as it
+/// labels handheld ones from surveyed landmarks. Allocates per log.
+pub fn with_mocap_landmarks(recording: &Recording, truth: &crate::io::pyshoe::MocapTruth, every: usize) -> Recording {
+    let every = every.max(1);
+    let n = truth.t_s.len().min(truth.position_m.len());
+    let mut out = recording.clone();
+    let mut index = 0u32;
+    for i in (0..n).filter(|i| i % every == 0 || *i + 1 == n) {
+        let (t, p) = (truth.t_s[i], truth.position_m[i]);
+        if t.is_finite() && p.x.is_finite() && p.y.is_finite() {
+            index += 1;
+            out.samples.push(crate::sample::Sample::Landmark(crate::sample::Landmark::plan(t, index, p.x, p.y, 0)));
+        }
+    }
+    out.samples.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+    out
+}
+
 /// Circular mean of angles, rad; `None` when empty or without a mean direction.
 fn circular_mean(sum_cos: f64, sum_sin: f64) -> Option<f64> {
     (sum_cos.hypot(sum_sin) > 1e-12).then(|| sum_sin.atan2(sum_cos))

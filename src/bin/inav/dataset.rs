@@ -3,7 +3,7 @@
 use crate::load::{load, load_split};
 use crate::output::create_dir;
 use clap::{Args, ValueEnum};
-use inertial_nav::model::dataset::{build_windows, write_dataset, Channels, DatasetSettings, Target, WindowSet};
+use inertial_nav::model::dataset::{build_windows, with_mocap_landmarks, write_dataset, Channels, DatasetSettings, Target, WindowSet};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -30,6 +30,12 @@ pub struct DatasetArgs {
     /// more, overlapping training windows.
     #[arg(long, value_name = "SAMPLES")]
     train_stride: Option<usize>,
+    /// Common sample rate, Hz (default 100; the foot-mounted trials: 200, their own rate).
+    #[arg(long, value_name = "HZ")]
+    rate: Option<f64>,
+    /// Window stride of the validation and test parts, samples (default 100).
+    #[arg(long, value_name = "SAMPLES")]
+    stride: Option<usize>,
     /// Output folder (created).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -47,6 +53,7 @@ enum Experiment {
     B4,
     B5,
     C,
+    Foot,
 }
 
 /// `--target`: `heading`, `velocity` or `velocity-speed`.
@@ -84,6 +91,11 @@ pub fn run(args: DatasetArgs) -> Result<(), String> {
         },
         ..DatasetSettings::default()
     };
+    let settings = DatasetSettings {
+        rate_hz: args.rate.unwrap_or(settings.rate_hz),
+        stride: args.stride.unwrap_or(settings.stride),
+        ..settings
+    };
     settings.validate().map_err(|e| e.to_string())?;
     let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
     let mut parts = Vec::new();
@@ -93,7 +105,16 @@ pub fn run(args: DatasetArgs) -> Result<(), String> {
         let mut set = WindowSet::empty(settings.window, settings.channels.count(), settings.target.count());
         let s = if part == "train" { &train_settings } else { &settings };
         for f in files {
-            let rec = load(&root.join(f), None).map_err(|e| e.to_string())?;
+            let path = root.join(f);
+            let rec = load(&path, None).map_err(|e| e.to_string())?;
+            // A motion-capture trial: its Vicon positions (every 10th, 20 Hz) are the landmarks.
+            let rec = if rec.kind == inertial_nav::sample::LogKind::PyShoeCsv {
+                let bytes = std::fs::read(&path).map_err(|e| format!("{f}: {e}"))?;
+                let (_, truth) = inertial_nav::io::pyshoe::read_with_truth(&bytes).map_err(|e| format!("{f}: {e}"))?;
+                with_mocap_landmarks(&rec, &truth, 10)
+            } else {
+                rec
+            };
             let w = build_windows(&rec, f, s).map_err(|e| format!("{f}: {e}"))?;
             set.extend(&w).map_err(|e| e.to_string())?;
         }

@@ -6,7 +6,7 @@ use crate::output::{create_dir, json, write_cdf_svg, write_trajectory_svg};
 use crate::stride::{eval_methods, EvalStrideArgs};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::landmarks::Protocol;
-use inertial_nav::eval::foot::{foot_methods, foot_trial, read_foot_log};
+use inertial_nav::eval::foot::{foot_methods, foot_trial_with_model, read_foot_log};
 use inertial_nav::eval::report::{ablation_methods, build_report, default_methods, evaluate_recording_with, EvalReport, Method, MethodOutcome, StepCounts};
 use inertial_nav::eval::steps::eval_oxford;
 use inertial_nav::eval::EvalError;
@@ -78,6 +78,11 @@ pub struct EvalArgs {
     /// `fused-no-hde`, `fused-no-bias`), to measure each one's contribution.
     #[arg(long)]
     ablation: bool,
+    /// Foot logs: also score the learned foot-mounted method `dl-foot` with this model (a
+    /// `dl-velocity` model trained on foot-mounted windows, e.g. `out/models/foot-velocity-speed.json`;
+    /// training/README.md), at the default filter's stance phases.
+    #[arg(long, value_name = "FILE.json")]
+    foot_model: Option<PathBuf>,
     /// `--stride`, `--calibrate-on`, `--body-height`.
     #[command(flatten)]
     stride: EvalStrideArgs,
@@ -196,11 +201,15 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     }
     let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro };
     let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), &reader, args.sensors == SensorsArg::Browser)?;
+    let foot_model = match &args.foot_model {
+        Some(p) => Some(crate::models::load(p)?.1),
+        None => None,
+    };
     let foot = foot_files
         .iter()
         .map(|f| {
             let (rec, truth) = read_foot_log(f, &inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro })?;
-            foot_trial(&f.display().to_string(), &rec, truth.as_ref(), &foot_methods()).map_err(EvalError::from)
+            foot_trial_with_model(&f.display().to_string(), &rec, truth.as_ref(), &foot_methods(), foot_model.clone()).map_err(EvalError::from)
         })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
