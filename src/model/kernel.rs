@@ -1,5 +1,5 @@
 //! The network's forward pass by hand: the same arithmetic as the tract graph ([`super::network`]),
-//! in a few register-blocked loops over four-lane vectors ([`super::simd`]), into buffers
+//! in a few register-blocked loops over four-lane vectors (`src/model/simd.rs`), into buffers
 //! allocated once ([`Scratch`]).
 //!
 //! Why: tract's generic path ran one window in 2.4 ms in wasm, 2.7 times onnxruntime-web's time,
