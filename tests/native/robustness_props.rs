@@ -138,3 +138,49 @@ proptest! {
         }
     }
 }
+
+/// The shipped model's network on both engines.
+fn engines() -> &'static (inertial_nav::model::network::Network, inertial_nav::model::network::Network) {
+    use inertial_nav::model::network::{Engine, Network};
+    static NETS: std::sync::OnceLock<(Network, Network)> = std::sync::OnceLock::new();
+    NETS.get_or_init(|| {
+        let w = include_bytes!("../../models/dl-velocity.safetensors");
+        let m = include_str!("../../models/dl-velocity.json");
+        (Network::load_with(w, Some(m), Engine::Fused).unwrap(), Network::load_with(w, Some(m), Engine::Tract).unwrap())
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Any window, no panic on either engine: a non-finite value is an error on both; finite
+    /// values run on both, and within the standardised range's ±50 σ the two agree to 1e-4
+    /// (relative; measured 2.4e-7 on the fixtures). Extremes (±1e30) may overflow to a
+    /// non-finite output on either, but never panic.
+    #[test]
+    fn both_engines_take_any_window(
+        base in prop::collection::vec(-3.0f32..3.0, 1200),
+        spikes in prop::collection::vec((0usize..1200, prop_oneof![
+            Just(f32::NAN), Just(f32::INFINITY), Just(1e30f32), Just(-1e30f32), Just(f32::MIN_POSITIVE / 2.0), -50.0f32..50.0,
+        ]), 0..4),
+    ) {
+        let (fused, tract) = engines();
+        let mut w = base;
+        for (i, v) in &spikes {
+            w[*i] = *v;
+        }
+        let (f, t) = (fused.run(&w), tract.run(&w));
+        if w.iter().any(|v| !v.is_finite()) {
+            prop_assert!(f.is_err() && t.is_err());
+        } else {
+            let (f, t) = (f.unwrap(), t.unwrap());
+            if w.iter().all(|v| v.abs() <= 50.0) {
+                for (a, b) in f.iter().zip(&t) {
+                    prop_assert!((a - b).abs() <= 1e-4 * (1.0 + b.abs()), "fused {:?}, tract {:?}", f, t);
+                }
+            }
+        }
+        // A window of the wrong length: an error, not a panic.
+        prop_assert!(fused.run(&w[..w.len() - 1]).is_err());
+    }
+}
