@@ -158,6 +158,27 @@ describe('learned models in the package', () => {
     assert.equal(thrown(() => Navigator.withModel(undefined, weights, metadata)), null);
     assert.match(thrown(() => Navigator.withOptions({ method: 'dl-velocity' })) ?? '', /needs its model/);
   });
+
+  it('runs a window on the fused kernel (the default) and on tract, with the same outputs', () => {
+    const { weights, metadata } = packagedModel('dl-velocity');
+    const fused = new pkg.Model(weights, metadata);
+    const tract = new pkg.Model(weights, metadata, 'tract');
+    try {
+      assert.equal(fused.engine, 'fused');
+      assert.equal(tract.engine, 'tract');
+      const [, T, C] = JSON.parse(metadata).input.shape;
+      const win = new Float32Array(T * C).map((_, i) => Math.sin(i * 0.37) * 2);
+      const a = fused.run(win);
+      const b = tract.run(win);
+      assert.equal(a.length, 3);
+      for (let i = 0; i < a.length; i++) assert.ok(Math.abs(a[i] - b[i]) < 1e-5, `${a} vs ${b}`);
+      assert.match(thrown(() => fused.run(win.subarray(1))) ?? '', /expected/);
+      assert.match(thrown(() => new pkg.Model(weights, metadata, 'gpu')) ?? '', /engine/);
+    } finally {
+      fused.free();
+      tract.free();
+    }
+  });
 });
 
 describe('package size', () => {
