@@ -96,8 +96,14 @@ pub struct Scratch {
 }
 
 impl Scratch {
-    /// Working memory for a network of `arch` (about 120 kB for the shipped model).
+    /// Working memory for a network of `arch` (about 120 kB for the shipped model). An `arch`
+    /// outside [`Architecture::cnn_lstm`]'s limits gets an empty scratch, which [`Kernel::run`]
+    /// refuses (no network has that architecture).
     pub fn new(arch: Architecture) -> Self {
+        let arch = match Architecture::cnn_lstm(arch.window, arch.in_channels, arch.pool, arch.n_out) {
+            Some(a) if a == arch => a,
+            _ => Architecture { window: 0, in_channels: 0, pool: 1, n_out: 0 },
+        };
         let rows = arch.window + 1;
         let ch = arch.conv_channels();
         let strides = [ch[0], lanes4(ch[1]), lanes4(ch[2]), lanes4(ch[3]), lanes4(ch[4])];
@@ -184,10 +190,22 @@ fn matvec_block<const NV: usize>(h: &[f32], w: &[f32], n: usize, j: usize, acc: 
 }
 
 impl Kernel {
-    /// Packs checked weights.
+    /// Packs weights (each tensor's length is checked against the architecture: a hand-built
+    /// [`Weights`] that does not match is an error, not a panic).
     pub fn new(w: &Weights) -> Result<Self, ModelError> {
-        let get = |n: &'static str| w.get(n).ok_or(ModelError::MissingTensor(n));
         let arch = w.arch;
+        if Architecture::cnn_lstm(arch.window, arch.in_channels, arch.pool, arch.n_out) != Some(arch) {
+            return Err(ModelError::Graph(format!("{arch:?} is not a usable network (window, channels, pool, outputs)")));
+        }
+        // `Weights` from `Weights::from_bytes` are checked; one built by hand may not be: every
+        // tensor must be there with its architecture's length, or packing would index past it.
+        for spec in arch.tensors() {
+            let v = w.get(spec.name).ok_or(ModelError::MissingTensor(spec.name))?;
+            if v.len() != spec.len() {
+                return Err(ModelError::Shape { name: spec.name, expected: spec.shape.clone(), found: vec![v.len()] });
+            }
+        }
+        let get = |n: &'static str| w.get(n).ok_or(ModelError::MissingTensor(n));
         let ch = arch.conv_channels();
         let names = [("conv1.weight", "conv1.bias"), ("conv2.weight", "conv2.bias"), ("conv3.weight", "conv3.bias"), ("conv4.weight", "conv4.bias")];
         let mut stride_in = ch[0];
@@ -301,5 +319,36 @@ impl Kernel {
             *o = b + wrow.iter().zip(h.iter()).map(|(w, x)| w * x).sum::<f32>();
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Weights put together by hand with a short or missing tensor: an error, never a panic.
+    #[test]
+    fn mismatched_hand_built_weights_are_refused() {
+        let w = Weights::from_bytes(include_bytes!("../../models/dl-velocity.safetensors")).unwrap();
+        assert!(Kernel::new(&w).is_ok());
+        let mut short = w.clone();
+        short.tensors[6].1.pop();
+        assert!(matches!(Kernel::new(&short), Err(ModelError::Shape { .. })));
+        let tract = super::super::network::Engine::Tract;
+        assert!(super::super::network::Network::with_engine(&short, tract).is_err(), "tract's graph refuses it too");
+        let mut missing = w.clone();
+        missing.tensors.remove(9);
+        assert!(matches!(Kernel::new(&missing), Err(ModelError::MissingTensor(_))));
+        // An architecture outside the limits: refused, and its scratch is empty.
+        let mut huge = w.clone();
+        huge.arch.window = usize::MAX;
+        assert!(Kernel::new(&huge).is_err());
+        assert!(super::super::network::Network::with_engine(&huge, tract).is_err());
+        assert_eq!(Scratch::new(huge.arch).layers[0].len(), 0);
+        // Another output count in the architecture than the dense layer has.
+        let mut other = w;
+        other.arch.n_out = 5;
+        assert!(Kernel::new(&other).is_err());
+        assert!(super::super::network::Network::new(&other).is_err());
     }
 }

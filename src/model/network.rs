@@ -198,6 +198,11 @@ impl Network {
 
     /// Builds the network from checked weights on `engine`.
     pub fn with_engine(weights: &Weights, engine: Engine) -> Result<Self, ModelError> {
+        let a = weights.arch;
+        // A hand-built `Weights` may name any architecture; one read from a file is checked.
+        if Architecture::cnn_lstm(a.window, a.in_channels, a.pool, a.n_out) != Some(a) {
+            return Err(ModelError::Graph(format!("{a:?} is not a usable network (window, channels, pool, outputs)")));
+        }
         let inner = match engine {
             Engine::Fused => Inner::Fused(Box::new(Kernel::new(weights)?)),
             Engine::Tract => {
