@@ -5,13 +5,13 @@
 use super::foot_truth::{score, FootProtocol, FootScore, FootTruth};
 use crate::io::footprints::{self, Footprint};
 use crate::io::{pyshoe, read_file, read_log, FileError, ReaderSettings};
-use crate::nav::foot::{track_log, FootMethod, FootRun, FootSettings};
 use crate::attitude::madgwick::MadgwickVariant;
 use crate::model::learned::LearnedModel;
+use crate::nav::foot::{track_log, FootMethod, FootRun, FootSettings};
 use crate::nav::{LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator, Replay};
 use crate::sample::{LogKind, Recording};
-use nalgebra::Vector3;
 use crate::settings::SettingsError;
+use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -196,26 +196,11 @@ pub fn foot_trial(
     truth: Option<&FootTruth>,
     methods: &[(&'static str, FootSettings)],
 ) -> Result<FootTrial, SettingsError> {
-    let mut summaries = BTreeMap::new();
-    let mut scores = BTreeMap::new();
-    let mut score_error = None;
-    for (name, settings) in methods {
-        let run = track_log(recording, settings)?;
-        summaries.insert(name.to_string(), summarize(&run));
-        if let Some(t) = truth {
-            match score(&run, t, protocol_for(t)) {
-                Ok(s) => {
-                    scores.insert(name.to_string(), s);
-                }
-                Err(e) => score_error = Some(format!("{name}: {e}")),
-            }
-        }
-    }
-    Ok(FootTrial { file: file.to_string(), truth: truth.map(truth_name), methods: summaries, scores, score_error })
+    foot_trial_with_model(file, recording, truth, methods, None)
 }
 
 /// [`foot_trial`] and, with `model`, the learned method [`learned_foot_run`] (`dl-foot`) beside
-/// them.
+/// them, at the stances of the default filter's run (taken from `methods` when it is there).
 pub fn foot_trial_with_model(
     file: &str,
     recording: &Recording,
@@ -223,21 +208,37 @@ pub fn foot_trial_with_model(
     methods: &[(&'static str, FootSettings)],
     model: Option<std::sync::Arc<LearnedModel>>,
 ) -> Result<FootTrial, SettingsError> {
-    let mut trial = foot_trial(file, recording, truth, methods)?;
-    if let Some(model) = model {
-        let eskf = track_log(recording, &FootSettings::default())?;
-        let run = learned_foot_run(&eskf, recording, model)?;
-        trial.methods.insert(run.method.to_string(), summarize(&run));
+    let mut summaries = BTreeMap::new();
+    let mut scores = BTreeMap::new();
+    let mut score_error = None;
+    let mut add = |name: &str, run: &FootRun| {
+        summaries.insert(name.to_string(), summarize(run));
         if let Some(t) = truth {
-            match score(&run, t, protocol_for(t)) {
+            match score(run, t, protocol_for(t)) {
                 Ok(s) => {
-                    trial.scores.insert(run.method.to_string(), s);
+                    scores.insert(name.to_string(), s);
                 }
-                Err(e) => trial.score_error = Some(format!("{}: {e}", run.method)),
+                Err(e) => score_error = Some(format!("{name}: {e}")),
             }
         }
+    };
+    let mut default_run = None;
+    for (name, settings) in methods {
+        let run = track_log(recording, settings)?;
+        add(name, &run);
+        if model.is_some() && *settings == FootSettings::default() {
+            default_run = Some(run);
+        }
     }
-    Ok(trial)
+    if let Some(model) = model {
+        let eskf = match default_run {
+            Some(run) => run,
+            None => track_log(recording, &FootSettings::default())?,
+        };
+        let run = learned_foot_run(&eskf, recording, model)?;
+        add(run.method, &run);
+    }
+    Ok(FootTrial { file: file.to_string(), truth: truth.map(truth_name), methods: summaries, scores, score_error })
 }
 
 #[cfg(test)]
@@ -256,6 +257,8 @@ mod tests {
             include_str!("../../models/dl-velocity.json"),
         )
         .unwrap();
+        // `foot_trial_with_model` takes the default's run from the method list: `eskf` is it.
+        assert!(foot_methods().iter().any(|(n, s)| *n == "eskf" && *s == FootSettings::default()));
         let eskf = track_log(&walk.recording, &FootSettings::default()).unwrap();
         let run = learned_foot_run(&eskf, &walk.recording, std::sync::Arc::new(model)).unwrap();
         assert_eq!(run.method, "dl-foot");

@@ -80,7 +80,17 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
 /// [`read_with`], the gyroscope from `TYPE_GYROSCOPE_UNCALIBRATED`'s raw rates when `raw` is set
 /// (and `TYPE_GYROSCOPE` skipped), from `TYPE_GYROSCOPE` otherwise.
 pub fn read_gyro(bytes: &[u8], skip_bad_lines: bool, raw: bool) -> Result<Recording, ParseError> {
-    let (calibrated_kind, raw_kind) = if raw { ("", "TYPE_GYROSCOPE_UNCALIBRATED") } else { ("TYPE_GYROSCOPE", "") };
+    read_gyro_and_bias(bytes, skip_bad_lines, raw, None)
+}
+
+/// [`read_gyro`], and with `bias` Android's estimate from every `TYPE_GYROSCOPE_UNCALIBRATED`
+/// record gathered into it, on the recording's clock (one parser for both, so one origin).
+fn read_gyro_and_bias(
+    bytes: &[u8],
+    skip_bad_lines: bool,
+    raw_gyro: bool,
+    mut bias: Option<&mut Vec<(f64, Vector3<f64>)>>,
+) -> Result<Recording, ParseError> {
     let mut bad = (0usize, None);
     // Times are kept in whole unix milliseconds (exact in f64) until the origin is known.
     let mut samples: Vec<Sample> = Vec::new();
@@ -109,8 +119,8 @@ pub fn read_gyro(bytes: &[u8], skip_bad_lines: bool, raw: bool) -> Result<Record
             }
             return Ok(true);
         }
-        // The records used have at most 5 fields that are read.
-        let (fields, field_count) = split_fields::<5>(line, b'\t');
+        // The records used have at most 8 fields that are read (the uncalibrated gyroscope's).
+        let (fields, field_count) = split_fields::<8>(line, b'\t');
         let kind = if field_count > 1 { fields[1].trim() } else { "" };
         if !kind.starts_with("TYPE_") {
             return Err(ParseError::new(
@@ -132,7 +142,19 @@ pub fn read_gyro(bytes: &[u8], skip_bad_lines: bool, raw: bool) -> Result<Record
         };
         let sample = match kind {
             "TYPE_ACCELEROMETER" => Sample::Accel(AccelSample { t_s: 0.0, accel_mps2: vector()? }),
-            k if k == calibrated_kind || k == raw_kind => Sample::Gyro(GyroSample { t_s: 0.0, gyro_rps: vector()? }),
+            "TYPE_GYROSCOPE" if !raw_gyro => Sample::Gyro(GyroSample { t_s: 0.0, gyro_rps: vector()? }),
+            "TYPE_GYROSCOPE_UNCALIBRATED" if raw_gyro || bias.is_some() => {
+                if let Some(out) = bias.as_deref_mut() {
+                    need(8)?;
+                    let t_ms = parse_time_ms(n, fields[0], FieldName { kind, what: "unix_time_ms", index: 0 })?;
+                    out.push((t_ms as f64, Vector3::new(f(5, "bx")?, f(6, "by")?, f(7, "bz")?)));
+                }
+                if !raw_gyro {
+                    skipped += 1;
+                    return Ok(true);
+                }
+                Sample::Gyro(GyroSample { t_s: 0.0, gyro_rps: vector()? })
+            }
             "TYPE_MAGNETIC_FIELD" => Sample::Mag(MagSample { t_s: 0.0, mag_ut: vector()? }),
             "TYPE_ROTATION_VECTOR" => {
                 let v = vector()?;
@@ -168,6 +190,9 @@ pub fn read_gyro(bytes: &[u8], skip_bad_lines: bool, raw: bool) -> Result<Record
         ));
     }
     let origin_ms = start_ms.unwrap_or(first_ms) as f64;
+    for (t, _) in bias.iter_mut().flat_map(|b| b.iter_mut()) {
+        *t = (*t - origin_ms) / 1000.0;
+    }
     for s in &mut samples {
         let t_s = (s.t_s() - origin_ms) / 1000.0;
         *s = set_time(*s, t_s);
@@ -184,42 +209,7 @@ pub fn read_gyro(bytes: &[u8], skip_bad_lines: bool, raw: bool) -> Result<Record
 /// with their line, as in [`read`].
 pub fn android_gyro_bias(bytes: &[u8]) -> Result<Vec<(f64, Vector3<f64>)>, ParseError> {
     let mut out = Vec::new();
-    let mut start_ms: Option<i64> = None;
-    let mut first_ms = i64::MAX;
-    super::for_each_line(bytes, |n, raw| {
-        let line = raw.trim();
-        if let Some(header) = line.strip_prefix('#') {
-            for item in header.split('\t').map(str::trim) {
-                if let Some(v) = item.strip_prefix("startTime:") {
-                    start_ms = Some(parse_time_ms(n, v, "startTime")?);
-                }
-            }
-            return Ok(true);
-        }
-        let (fields, count) = split_fields::<8>(line, b'\t');
-        if count < 2 {
-            return Ok(true);
-        }
-        let t_ms = parse_time_ms(n, fields[0], "unix_time_ms")?;
-        // `read`'s origin without a header: its first record of any used kind.
-        if fields[1].trim().starts_with("TYPE_") {
-            first_ms = first_ms.min(t_ms);
-        }
-        if fields[1].trim() != "TYPE_GYROSCOPE_UNCALIBRATED" {
-            return Ok(true);
-        }
-        if count < 8 {
-            return Err(ParseError::new(n, format!("TYPE_GYROSCOPE_UNCALIBRATED record has {count} fields, expected at least 8")));
-        }
-        let kind = "TYPE_GYROSCOPE_UNCALIBRATED";
-        let f = |index: usize, what: &str| parse_f64(n, fields[index], FieldName { kind, what, index });
-        out.push((t_ms as f64, Vector3::new(f(5, "bx")?, f(6, "by")?, f(7, "bz")?)));
-        Ok(true)
-    })?;
-    let origin = start_ms.unwrap_or(first_ms) as f64;
-    for (t, _) in &mut out {
-        *t = (*t - origin) / 1000.0;
-    }
+    read_gyro_and_bias(bytes, false, false, Some(&mut out))?;
     Ok(out)
 }
 

@@ -76,7 +76,7 @@ pub struct Architecture {
 }
 
 /// Names of the convolutions' kernels and biases, in order.
-const CONV_NAMES: [(&str, &str); 4] = [
+pub(crate) const CONV_NAMES: [(&str, &str); 4] = [
     ("conv1.weight", "conv1.bias"),
     ("conv2.weight", "conv2.bias"),
     ("conv3.weight", "conv3.bias"),
@@ -101,7 +101,13 @@ impl Architecture {
         ok.then_some(Architecture { window, in_channels, pool, n_out })
     }
 
-    /// Whether this is the thesis's network (9 channels, 200 steps, no pooling).
+    /// Whether [`Self::cnn_lstm`] would build this one: the check for an `Architecture` put
+    /// together by hand (its fields are public), before anything is sized from it.
+    pub fn is_usable(&self) -> bool {
+        Self::cnn_lstm(self.window, self.in_channels, self.pool, self.n_out) == Some(*self)
+    }
+
+        /// Whether this is the thesis's network (9 channels, 200 steps, no pooling).
     pub fn is_thesis(&self) -> bool {
         self.window == WINDOW && self.in_channels == CHANNELS && self.pool == 1
     }

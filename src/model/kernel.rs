@@ -21,7 +21,7 @@
 //! The results equal tract's to about 1e-6 (`tests/common/model_parity.rs` holds both to the
 //! onnxruntime fixture).
 
-use super::arch::{Architecture, GATES, HIDDEN, KERNEL};
+use super::arch::{Architecture, CONV_NAMES, GATES, HIDDEN, KERNEL};
 use super::error::ModelError;
 use super::simd::{self, V4};
 use super::weights::Weights;
@@ -100,10 +100,7 @@ impl Scratch {
     /// outside [`Architecture::cnn_lstm`]'s limits gets an empty scratch, which [`Kernel::run`]
     /// refuses (no network has that architecture).
     pub fn new(arch: Architecture) -> Self {
-        let arch = match Architecture::cnn_lstm(arch.window, arch.in_channels, arch.pool, arch.n_out) {
-            Some(a) if a == arch => a,
-            _ => Architecture { window: 0, in_channels: 0, pool: 1, n_out: 0 },
-        };
+        let arch = if arch.is_usable() { arch } else { Architecture { window: 0, in_channels: 0, pool: 1, n_out: 0 } };
         let rows = arch.window + 1;
         let ch = arch.conv_channels();
         let strides = [ch[0], lanes4(ch[1]), lanes4(ch[2]), lanes4(ch[3]), lanes4(ch[4])];
@@ -126,26 +123,26 @@ impl Scratch {
 fn gemm(a: &[f32], lda: usize, rows: usize, k: usize, b: &[f32], n: usize, bias: &[f32], out: &mut [f32], ldo: usize, elu: bool) {
     let mut m = 0;
     while m + 4 <= rows {
-        let mut j = 0;
-        while j + 8 <= n {
-            block::<4, 2>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
-            j += 8;
-        }
-        if j < n {
-            block::<4, 1>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
-        }
+        row_block::<4>(a, lda, m, k, b, n, bias, out, ldo, elu);
         m += 4;
     }
     while m < rows {
-        let mut j = 0;
-        while j + 8 <= n {
-            block::<1, 2>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
-            j += 8;
-        }
-        if j < n {
-            block::<1, 1>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
-        }
+        row_block::<1>(a, lda, m, k, b, n, bias, out, ldo, elu);
         m += 1;
+    }
+}
+
+/// Rows `m .. m + R` of [`gemm`]: 8 columns at a time, then a last 4.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn row_block<const R: usize>(a: &[f32], lda: usize, m: usize, k: usize, b: &[f32], n: usize, bias: &[f32], out: &mut [f32], ldo: usize, elu: bool) {
+    let mut j = 0;
+    while j + 8 <= n {
+        block::<R, 2>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
+        j += 8;
+    }
+    if j < n {
+        block::<R, 1>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
     }
 }
 
@@ -194,7 +191,7 @@ impl Kernel {
     /// [`Weights`] that does not match is an error, not a panic).
     pub fn new(w: &Weights) -> Result<Self, ModelError> {
         let arch = w.arch;
-        if Architecture::cnn_lstm(arch.window, arch.in_channels, arch.pool, arch.n_out) != Some(arch) {
+        if !arch.is_usable() {
             return Err(ModelError::Graph(format!("{arch:?} is not a usable network (window, channels, pool, outputs)")));
         }
         // `Weights` from `Weights::from_bytes` are checked; one built by hand may not be: every
@@ -207,10 +204,9 @@ impl Kernel {
         }
         let get = |n: &'static str| w.get(n).ok_or(ModelError::MissingTensor(n));
         let ch = arch.conv_channels();
-        let names = [("conv1.weight", "conv1.bias"), ("conv2.weight", "conv2.bias"), ("conv3.weight", "conv3.bias"), ("conv4.weight", "conv4.bias")];
         let mut stride_in = ch[0];
         let mut convs = Vec::with_capacity(4);
-        for (l, (wn, bn)) in names.iter().enumerate() {
+        for (l, (wn, bn)) in CONV_NAMES.iter().enumerate() {
             let c = Conv::pack(get(wn)?, get(bn)?, ch[l], ch[l + 1], stride_in);
             stride_in = c.stride_out;
             convs.push(c);

@@ -198,10 +198,9 @@ impl Network {
 
     /// Builds the network from checked weights on `engine`.
     pub fn with_engine(weights: &Weights, engine: Engine) -> Result<Self, ModelError> {
-        let a = weights.arch;
         // A hand-built `Weights` may name any architecture; one read from a file is checked.
-        if Architecture::cnn_lstm(a.window, a.in_channels, a.pool, a.n_out) != Some(a) {
-            return Err(ModelError::Graph(format!("{a:?} is not a usable network (window, channels, pool, outputs)")));
+        if !weights.arch.is_usable() {
+            return Err(ModelError::Graph(format!("{:?} is not a usable network (window, channels, pool, outputs)", weights.arch)));
         }
         let inner = match engine {
             Engine::Fused => Inner::Fused(Box::new(Kernel::new(weights)?)),
@@ -257,11 +256,7 @@ impl Network {
     /// values into `out`. Allocates its working memory per call: a runner of many windows keeps a
     /// [`Self::scratch`] and calls [`Self::run_with`].
     pub fn run_into(&self, window: &[f32], out: &mut [f32]) -> Result<(), ModelError> {
-        let mut scratch = match self.inner {
-            Inner::Fused(_) => Some(self.scratch()),
-            Inner::Tract(_) => None,
-        };
-        self.run_checked(scratch.as_mut(), window, out)
+        self.run_checked(None, window, out)
     }
 
     /// [`Self::run_into`] with working memory from [`Self::scratch`]: no allocation on the
@@ -270,6 +265,7 @@ impl Network {
         self.run_checked(Some(scratch), window, out)
     }
 
+    /// The checks, then the engine; the fused one makes a scratch when none is given.
     fn run_checked(&self, scratch: Option<&mut Scratch>, window: &[f32], out: &mut [f32]) -> Result<(), ModelError> {
         let (w, c) = (self.arch.window, self.arch.in_channels);
         if window.len() != w * c {

@@ -208,7 +208,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     let foot = foot_files
         .iter()
         .map(|f| {
-            let (rec, truth) = read_foot_log(f, &inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro })?;
+            let (rec, truth) = read_foot_log(f, &reader)?;
             foot_trial_with_model(&f.display().to_string(), &rec, truth.as_ref(), &foot_methods(), foot_model.clone()).map_err(EvalError::from)
         })
         .collect::<Result<Vec<_>, _>>()
