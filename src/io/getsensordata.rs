@@ -11,7 +11,8 @@
 //! stream, i.e. the least-delayed delivery. This keeps true sampling intervals and the common clock
 //! that `POSI` landmarks use.
 
-use super::{for_each_line_skipping, parse_f64, sort_by_time, split_fields, FieldName, ParseError};
+use super::fields::Fields;
+use super::{for_each_line_bytes_skipping, sort_by_time, FieldName, ParseError};
 use crate::sample::{
     AccelSample, GyroSample, Landmark, LogKind, MagSample, OrientationSample, Recording, Sample,
 };
@@ -24,6 +25,63 @@ enum Stream {
     Gyro = 1,
     Mag = 2,
     Ahrs = 3,
+}
+
+/// The record types that are read.
+#[derive(Clone, Copy)]
+enum Kind {
+    Accel,
+    Gyro,
+    Mag,
+    Ahrs,
+    Posi,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Accel => "ACCE",
+            Kind::Gyro => "GYRO",
+            Kind::Mag => "MAGN",
+            Kind::Ahrs => "AHRS",
+            Kind::Posi => "POSI",
+        }
+    }
+
+    /// The fields a record needs (its type included).
+    fn fields(self) -> usize {
+        match self {
+            Kind::Ahrs => 9,
+            _ => 6,
+        }
+    }
+}
+
+/// A record's fields being read, for errors that name the line, the record and the field.
+struct Record<'a> {
+    fields: Fields<'a>,
+    n: usize,
+    kind: Kind,
+}
+
+impl Record<'_> {
+    /// An error for a line that ends at field `index`.
+    fn missing(&self, index: usize) -> ParseError {
+        ParseError::new(self.n, format!("{} record has {index} fields, expected at least {}", self.kind.name(), self.kind.fields()))
+    }
+
+    /// The next field as a finite number.
+    fn f64(&mut self, what: &str) -> Result<f64, ParseError> {
+        let index = self.fields.index();
+        let name = FieldName { kind: self.kind.name(), what, index };
+        self.fields.next_f64(self.n, name).unwrap_or_else(|| Err(self.missing(index)))
+    }
+
+    /// Passes over the next field, unread.
+    fn skip(&mut self) -> Result<(), ParseError> {
+        let index = self.fields.index();
+        self.fields.next_bytes().map(|_| ()).ok_or_else(|| self.missing(index))
+    }
 }
 
 /// Reads a GetSensorData log (gzip or plain text).
@@ -42,43 +100,48 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
     let mut skipped = 0usize;
     let mut data_lines = 0usize;
 
-    for_each_line_skipping(bytes, skip_bad_lines, &mut bad, |n, raw| {
-        let line = raw.trim();
-        if line.is_empty() || line.starts_with('%') {
+    for_each_line_bytes_skipping(bytes, skip_bad_lines, &mut bad, |n, raw| {
+        let line = raw.trim_ascii();
+        if line.is_empty() || line[0] == b'%' {
             return Ok(true);
         }
-        // The records used have at most 9 fields that are read.
-        let (fields, field_count) = split_fields::<9>(line, b';');
-        let kind = fields[0].trim();
-        let need = |count: usize| -> Result<(), ParseError> {
-            if field_count < count {
-                Err(ParseError::new(n, format!("{kind} record has {field_count} fields, expected at least {count}")))
-            } else {
-                Ok(())
+        let mut fields = Fields::new(line, b';');
+        let kind_bytes = fields.next_trimmed().unwrap_or_default();
+        let kind = match kind_bytes {
+            b"ACCE" => Kind::Accel,
+            b"GYRO" => Kind::Gyro,
+            b"MAGN" => Kind::Mag,
+            b"AHRS" => Kind::Ahrs,
+            b"POSI" => Kind::Posi,
+            _ => {
+                skipped += 1;
+                return Ok(true);
             }
         };
-        let f = |index: usize, what: &str| parse_f64(n, fields[index], FieldName { kind, what, index });
+        let mut r = Record { fields, n, kind };
         data_lines += 1;
         match kind {
-            "ACCE" | "GYRO" | "MAGN" => {
-                need(6)?;
-                let app = f(1, "AppTimestamp")?;
-                let sensor = f(2, "SensorTimestamp")?;
-                let v = Vector3::new(f(3, "x")?, f(4, "y")?, f(5, "z")?);
+            Kind::Accel | Kind::Gyro | Kind::Mag => {
+                let app = r.f64("AppTimestamp")?;
+                let sensor = r.f64("SensorTimestamp")?;
+                let v = Vector3::new(r.f64("x")?, r.f64("y")?, r.f64("z")?);
                 let (stream, sample) = match kind {
-                    "ACCE" => (Stream::Accel, Sample::Accel(AccelSample { t_s: sensor, accel_mps2: v })),
-                    "GYRO" => (Stream::Gyro, Sample::Gyro(GyroSample { t_s: sensor, gyro_rps: v })),
+                    Kind::Accel => (Stream::Accel, Sample::Accel(AccelSample { t_s: sensor, accel_mps2: v })),
+                    Kind::Gyro => (Stream::Gyro, Sample::Gyro(GyroSample { t_s: sensor, gyro_rps: v })),
                     _ => (Stream::Mag, Sample::Mag(MagSample { t_s: sensor, mag_ut: v })),
                 };
                 offset[stream as usize] = offset[stream as usize].min(app - sensor);
                 samples.push(sample);
                 stream_of.push(Some(stream));
             }
-            "AHRS" => {
-                need(9)?;
-                let app = f(1, "AppTimestamp")?;
-                let sensor = f(2, "SensorTimestamp")?;
-                let (qx, qy, qz) = (f(6, "qx")?, f(7, "qy")?, f(8, "qz")?);
+            Kind::Ahrs => {
+                let app = r.f64("AppTimestamp")?;
+                let sensor = r.f64("SensorTimestamp")?;
+                // The Euler angles (fields 4-6) are not used, nor read; the quaternion is.
+                for _ in 0..3 {
+                    r.skip()?;
+                }
+                let (qx, qy, qz) = (r.f64("qx")?, r.f64("qy")?, r.f64("qz")?);
                 let s2 = qx * qx + qy * qy + qz * qz;
                 if s2 > 1.0 + 1e-3 {
                     return Err(ParseError::new(n, format!("AHRS quaternion vector part has norm² {s2:.4} > 1")));
@@ -89,22 +152,17 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
                 samples.push(Sample::Orientation(OrientationSample { t_s: sensor, device_to_enu: q }));
                 stream_of.push(Some(Stream::Ahrs));
             }
-            "POSI" => {
-                need(6)?;
-                let t_s = f(1, "Timestamp")?;
-                let index = f(2, "Counter")?;
-                let lat_deg = f(3, "Latitude")?;
-                let lon_deg = f(4, "Longitude")?;
-                let floor = f(5, "floor")?;
+            Kind::Posi => {
+                let t_s = r.f64("Timestamp")?;
+                let index = r.f64("Counter")?;
+                let lat_deg = r.f64("Latitude")?;
+                let lon_deg = r.f64("Longitude")?;
+                let floor = r.f64("floor")?;
                 if !(-90.0..=90.0).contains(&lat_deg) || !(-180.0..=180.0).contains(&lon_deg) {
                     return Err(ParseError::new(n, format!("POSI position ({lat_deg}, {lon_deg}) is not a valid latitude/longitude")));
                 }
                 samples.push(Sample::Landmark(Landmark::wgs84(t_s, index.max(0.0) as u32, lat_deg, lon_deg, floor as i32)));
                 stream_of.push(None);
-            }
-            _ => {
-                data_lines -= 1;
-                skipped += 1;
             }
         }
         Ok(true)

@@ -8,6 +8,7 @@
 
 pub mod accel_csv;
 mod csv_rows;
+mod fields;
 pub mod footprints;
 pub mod getsensordata;
 pub mod lord;
@@ -93,6 +94,18 @@ pub fn for_each_line(
     bytes: &[u8],
     mut f: impl FnMut(usize, &str) -> Result<bool, ParseError>,
 ) -> Result<usize, ParseError> {
+    for_each_line_bytes(bytes, |n, raw| {
+        let text = std::str::from_utf8(raw).map_err(|_| ParseError::new(n, "line is not valid UTF-8 text"))?;
+        f(n, text)
+    })
+}
+
+/// [`for_each_line`] on the lines' bytes (their `\n` and `\r` ends removed), not checked as UTF-8:
+/// for readers that check only the fields they use.
+pub(crate) fn for_each_line_bytes(
+    bytes: &[u8],
+    mut f: impl FnMut(usize, &[u8]) -> Result<bool, ParseError>,
+) -> Result<usize, ParseError> {
     let gzip = is_gzip(bytes);
     let reader: Box<dyn Read + '_> = if gzip {
         Box::new(flate2::read::MultiGzDecoder::new(bytes))
@@ -102,9 +115,11 @@ pub fn for_each_line(
     let mut reader = BufReader::with_capacity(1 << 16, reader);
     let mut carry: Vec<u8> = Vec::with_capacity(256);
     let mut line_no = 0usize;
-    let mut call = |n: usize, raw: &[u8]| -> Result<bool, ParseError> {
-        let text = std::str::from_utf8(raw).map_err(|_| ParseError::new(n, "line is not valid UTF-8 text"))?;
-        f(n, text.trim_end_matches(['\n', '\r']))
+    let mut call = |n: usize, mut raw: &[u8]| -> Result<bool, ParseError> {
+        while let [rest @ .., b'\n' | b'\r'] = raw {
+            raw = rest;
+        }
+        f(n, raw)
     };
     loop {
         let buf = match reader.fill_buf() {
@@ -153,7 +168,20 @@ pub(crate) fn for_each_line_skipping(
     bad: &mut (usize, Option<String>),
     mut f: impl FnMut(usize, &str) -> Result<bool, ParseError>,
 ) -> Result<usize, ParseError> {
-    for_each_line(bytes, |n, line| match f(n, line) {
+    for_each_line_bytes_skipping(bytes, skip, bad, |n, raw| {
+        let text = std::str::from_utf8(raw).map_err(|_| ParseError::new(n, "line is not valid UTF-8 text"))?;
+        f(n, text)
+    })
+}
+
+/// [`for_each_line_skipping`] on the lines' bytes ([`for_each_line_bytes`]).
+pub(crate) fn for_each_line_bytes_skipping(
+    bytes: &[u8],
+    skip: bool,
+    bad: &mut (usize, Option<String>),
+    mut f: impl FnMut(usize, &[u8]) -> Result<bool, ParseError>,
+) -> Result<usize, ParseError> {
+    for_each_line_bytes(bytes, |n, line| match f(n, line) {
         Err(e) if skip && e.line == n => {
             bad.0 += 1;
             bad.1.get_or_insert_with(|| e.to_string());
