@@ -15,7 +15,7 @@ fn main() {
     files.sort();
     let tuning = |f: &std::path::Path| ["Trial01_", "Trial02_", "Trial21_", "Trial22_", "Trial23_"].iter().any(|r| f.to_string_lossy().contains(r));
     let recs: Vec<_> = files.iter().map(|f| (tuning(f), f.display().to_string(), read_log(&std::fs::read(f).unwrap(), &ReaderSettings::default()).unwrap())).collect();
-    for (name, method) in [("thesis", StepMethod::Thesis), ("windowed", StepMethod::Windowed)] {
+    for (name, method) in [("thesis", StepMethod::Thesis), ("windowed", StepMethod::Windowed), ("auto", StepMethod::Auto)] {
         let mut s = HandheldSettings { step_method: method, ..Default::default() };
         // K: total true path over total walked distance on the tuning routes.
         let (mut est, mut truth) = (0.0, 0.0);

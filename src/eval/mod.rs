@@ -4,6 +4,7 @@
 //! calibration checks ([`calibration`]). Methods come in as [`crate::nav::NavSettings`]; the
 //! whole `inav eval` report is built here ([`report::EvalReport`]).
 pub mod calibration;
+pub mod carry;
 pub mod distance;
 pub mod foot;
 pub mod foot_truth;

@@ -16,7 +16,7 @@ use crate::attitude::{Gating, GatingSettings, Madgwick, MadgwickSettings};
 use crate::heading::{HeadingSettings, StepHeading};
 use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
-use crate::steps::{StepDetector, StepDetectorSettings, StepMethod, WindowedStepDetector, WindowedStepSettings};
+use crate::steps::{CarryClassifier, CarrySettings, StepDetector, StepDetectorSettings, StepMethod, WindowedStepDetector, WindowedStepSettings};
 use crate::stride::{StepLength, Stride, StrideSettings};
 use serde::Serialize;
 
@@ -41,10 +41,13 @@ pub struct HandheldSettings {
     pub gating: GatingSettings,
     /// Step detector (thesis), used when `step_method` is [`StepMethod::Thesis`].
     pub steps: StepDetectorSettings,
-    /// Which step detector runs. Default [`StepMethod::Thesis`].
+    /// Which step detector runs. Default [`StepMethod::Auto`].
     pub step_method: StepMethod,
-    /// Windowed step detector, used when `step_method` is [`StepMethod::Windowed`].
+    /// Windowed step detector, used when `step_method` is [`StepMethod::Windowed`] or
+    /// [`StepMethod::Auto`].
     pub windowed_steps: WindowedStepSettings,
+    /// Carrying-position recogniser, run when `step_method` is [`StepMethod::Auto`].
+    pub carry: CarrySettings,
     /// Step length (model and its settings). Default: fixed 0.7 m.
     pub stride: StrideSettings,
     /// Step heading.
@@ -70,6 +73,7 @@ impl Default for HandheldSettings {
             steps: StepDetectorSettings::default(),
             step_method: StepMethod::default(),
             windowed_steps: WindowedStepSettings::default(),
+            carry: CarrySettings::default(),
             stride: StrideSettings::default(),
             heading: HeadingSettings::default(),
             heading_source: HeadingSource::Filter,
@@ -86,6 +90,7 @@ impl HandheldSettings {
         self.gating.validate().map_err(|e| e.within("gating"))?;
         self.steps.validate().map_err(|e| e.within("steps"))?;
         self.windowed_steps.validate().map_err(|e| e.within("windowed_steps"))?;
+        self.carry.validate().map_err(|e| e.within("carry"))?;
         self.stride.validate().map_err(|e| e.within("stride"))?;
         self.heading.validate().map_err(|e| e.within("heading"))?;
         super::validate_capacity(self.trajectory_capacity)
@@ -99,6 +104,7 @@ pub struct HandheldPdr {
     attitude: AttitudeStepper,
     detector: StepDetector,
     windowed: Option<WindowedStepDetector>,
+    carry: Option<CarryClassifier>,
     stride: Stride,
     heading: StepHeading,
     position: RhoTheta,
@@ -118,8 +124,12 @@ impl HandheldPdr {
                 .with_orientation_reference(settings.orientation_reference),
             detector: StepDetector::new(settings.steps),
             windowed: match settings.step_method {
-                StepMethod::Windowed => Some(WindowedStepDetector::new(settings.windowed_steps)),
+                StepMethod::Windowed | StepMethod::Auto => Some(WindowedStepDetector::new(settings.windowed_steps)),
                 StepMethod::Thesis => None,
+            },
+            carry: match settings.step_method {
+                StepMethod::Auto => Some(CarryClassifier::new(settings.carry)?),
+                StepMethod::Thesis | StepMethod::Windowed => None,
             },
             stride: Stride::new(&settings.stride)?,
             heading: StepHeading::new(settings.heading),
@@ -151,9 +161,19 @@ impl HandheldPdr {
                     let up = filter.linear_accel_enu(&a.accel_mps2, self.settings.stride.gravity_mps2).z;
                     self.stride.update(t, up);
                 }
-                let step = match &mut self.windowed {
-                    Some(w) => w.update(t, &a.accel_mps2),
-                    None => self.detector.update(t, a.accel_mps2.norm()),
+                let step = match (&mut self.windowed, &mut self.carry) {
+                    (Some(w), None) => w.update(t, &a.accel_mps2),
+                    (None, _) => self.detector.update(t, a.accel_mps2.norm()),
+                    (Some(w), Some(carry)) => {
+                        // Both detectors run, so that the one switched to is already warm.
+                        carry.update(t, &a.accel_mps2);
+                        let windowed = w.update(t, &a.accel_mps2);
+                        let thesis = self.detector.update(t, a.accel_mps2.norm());
+                        match carry.position().map_or(StepMethod::Thesis, StepMethod::for_position) {
+                            StepMethod::Windowed => windowed,
+                            _ => thesis,
+                        }
+                    }
                 };
                 if let Some(step) = step {
                     return Ok(Some(self.complete_step(step.t_s)));
@@ -224,6 +244,11 @@ impl HandheldPdr {
     /// The windowed step detector, when `step_method` selects it (for diagnostics).
     pub fn windowed_step_detector(&self) -> Option<&WindowedStepDetector> {
         self.windowed.as_ref()
+    }
+
+    /// The carrying-position recogniser, when `step_method` is [`StepMethod::Auto`].
+    pub fn carry_classifier(&self) -> Option<&CarryClassifier> {
+        self.carry.as_ref()
     }
 
     /// The attitude stepper (update and rejection counters).
@@ -297,12 +322,14 @@ mod step_selection_tests {
     #[test]
     fn pipeline_default_is_thesis_and_both_count_the_synthetic_walk() {
         let settings = HandheldSettings::default();
-        assert_eq!(settings.step_method, StepMethod::Thesis);
+        assert_eq!(settings.step_method, StepMethod::Auto);
         let walk = crate::synthetic::default_walk();
         for m in StepMethod::ALL {
             let replay = Replay::run(&walk.recording, &NavSettings::Handheld(HandheldSettings { step_method: m, ..settings })).unwrap();
             let n = replay.summary().steps;
-            assert_eq!(replay.navigator.handheld().unwrap().windowed_step_detector().is_some(), m == StepMethod::Windowed);
+            let h = replay.navigator.handheld().unwrap();
+            assert_eq!(h.windowed_step_detector().is_some(), m != StepMethod::Thesis);
+            assert_eq!(h.carry_classifier().is_some(), m == StepMethod::Auto);
             // Start-up (first stats window) and the last step's look-ahead may cost a step each.
             assert!(n.abs_diff(walk.true_steps) <= 2, "{}: {n} vs {}", m.name(), walk.true_steps);
         }

@@ -7,11 +7,14 @@
 //! each step is reported a fraction of a step late, with the peak's own time stamp.
 //!
 //! This is the thesis baseline. [`windowed`] holds a position-robust windowed peak detector
-//! (after the Oxford step counter); [`StepMethod`] selects one of the two in
-//! [`crate::nav::HandheldSettings`] (default: the thesis detector).
+//! (after the Oxford step counter); [`carry`] recognises how the phone is carried; and
+//! [`StepMethod`] selects in [`crate::nav::HandheldSettings`] one detector, or (the default,
+//! [`StepMethod::Auto`]) the one that suits the recognised carrying position.
 
+pub mod carry;
 pub mod windowed;
 
+pub use carry::{CarryClassifier, CarryModel, CarryPosition, CarrySettings};
 pub use windowed::{WindowedStepDetector, WindowedStepSettings};
 
 use crate::signal::{Ewma, MovingAverage};
@@ -23,22 +26,39 @@ use crate::settings::{check_open_closed, check_range, SettingsError};
 #[serde(rename_all = "kebab-case")]
 pub enum StepMethod {
     /// [`StepDetector`]: the thesis detector (moving average, EWMA baseline, fixed threshold).
-    #[default]
     Thesis,
     /// [`WindowedStepDetector`]: windowed peak detection with a threshold relative to the local
     /// score statistics (Oxford-style), robust to the carrying position.
     Windowed,
+    /// Both detectors run; the steps counted are those of the one [`StepMethod::for_position`]
+    /// picks for the carrying position that [`carry::CarryClassifier`] recognises (the thesis
+    /// detector until the first walking window is recognised). The default.
+    #[default]
+    Auto,
 }
 
 impl StepMethod {
-    /// Both methods, thesis first.
-    pub const ALL: [StepMethod; 2] = [StepMethod::Thesis, StepMethod::Windowed];
+    /// Every method, thesis first.
+    pub const ALL: [StepMethod; 3] = [StepMethod::Thesis, StepMethod::Windowed, StepMethod::Auto];
 
-    /// The method's name as the CLI and reports write it (`thesis`, `windowed`).
+    /// The method's name as the CLI and reports write it (`thesis`, `windowed`, `auto`).
     pub fn name(self) -> &'static str {
         match self {
             StepMethod::Thesis => "thesis",
             StepMethod::Windowed => "windowed",
+            StepMethod::Auto => "auto",
+        }
+    }
+
+    /// The detector [`StepMethod::Auto`] runs for a carrying position: the thesis detector in the
+    /// hand (on the IPIN walks, phone held in front, it gives the better positions: 5.62 against
+    /// 6.40 m p75, docs/accuracy.md) and in a swinging hand (3.4 % against 7.4 % count error on
+    /// Oxford), the windowed one in pockets, bags and on the body (2-3 % against 2-17 %).
+    pub fn for_position(position: carry::CarryPosition) -> StepMethod {
+        use carry::CarryPosition::*;
+        match position {
+            Hand | Swinging => StepMethod::Thesis,
+            Pocket | Bag | Body => StepMethod::Windowed,
         }
     }
 }
@@ -49,7 +69,8 @@ impl std::str::FromStr for StepMethod {
         match s.trim().to_ascii_lowercase().as_str() {
             "thesis" => Ok(StepMethod::Thesis),
             "windowed" => Ok(StepMethod::Windowed),
-            other => Err(crate::settings::UnknownName { what: "step detector", given: other.to_string(), expected: "thesis or windowed" }),
+            "auto" => Ok(StepMethod::Auto),
+            other => Err(crate::settings::UnknownName { what: "step detector", given: other.to_string(), expected: "thesis, windowed or auto" }),
         }
     }
 }

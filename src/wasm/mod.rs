@@ -99,6 +99,7 @@ enum Variant {
 enum Detector {
     Thesis,
     Windowed,
+    Auto,
 }
 
 /// JavaScript options as JSON (`null` for `undefined`/`null`).
@@ -167,6 +168,7 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
                 s.step_method = match d {
                     Detector::Thesis => StepMethod::Thesis,
                     Detector::Windowed => StepMethod::Windowed,
+                    Detector::Auto => StepMethod::Auto,
                 };
             }
             match o.method {

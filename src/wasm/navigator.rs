@@ -50,7 +50,7 @@ impl Navigator {
     /// A navigator with options (`NavOptions`, all optional; unknown keys are an error):
     /// `{ mode: "handheld" | "foot", method: "pdr" | "fused" | "dl-velocity" | "dl-heading",
     /// step_length_m: 0.68, variant: "marg" | "imu", beta: 0.1, step_detector: "thesis" |
-    /// "windowed", accel_sign: "spec" | "inverted" }` (`method` to `step_detector` for `handheld`
+    /// "windowed" | "auto", accel_sign: "spec" | "inverted" }` (`method` to `step_detector` for `handheld`
     /// only; a learned `method` needs its model: [`Self::with_model`]; `accel_sign` is the
     /// platform's sign of `accelerationIncludingGravity`, "inverted" on WebKit). Values are checked by the core's
     /// settings rules; throws on invalid options, and nothing is created then.

@@ -19,8 +19,8 @@ export interface NavOptions {
   variant?: "marg" | "imu";
   /** Madgwick gain, rad/s, in [0, 10]. Default 0.1. */
   beta?: number;
-  /** Step detector. Default "thesis". (Alias: stepDetector.) */
-  step_detector?: "thesis" | "windowed";
+  /** Step detector: "auto" picks the one for the recognised carrying position (thesis in the hand, windowed in a pocket, bag or on the body). Default "auto". (Alias: stepDetector.) */
+  step_detector?: "thesis" | "windowed" | "auto";
   /** Sign of `accelerationIncludingGravity`: "inverted" on WebKit (iOS). Default "spec". (Alias: accelSign.) */
   accel_sign?: "spec" | "inverted";
   /** `replayLog` only: skip and count malformed lines instead of stopping at the first. Default false. */

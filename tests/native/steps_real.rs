@@ -25,13 +25,14 @@ fn oxford_step_counts() {
     let r = eval_oxford(&d.join("oxford-steps"), &HandheldSettings::default()).unwrap();
     assert!(r.failed.is_empty(), "{:?}", r.failed);
     assert_eq!(r.traces.len(), 48);
-    eprintln!("mean |count - truth| / truth, %      traces  thesis windowed");
+    eprintln!("mean |count - truth| / truth, %      traces  thesis windowed   auto");
     for (name, g) in r.by_position.iter().map(|(p, g)| (p.as_str(), g)).chain([
         ("tuning split (_1)", &r.tuning),
         ("held-out split (_2.._4)", &r.held_out),
         ("overall", &r.overall),
     ]) {
-        eprintln!("{name:<36} {:>6} {:>7.2} {:>8.2}", g.traces, 100.0 * g.mean_rel_error["thesis"], 100.0 * g.mean_rel_error["windowed"]);
+        let e = |m: &str| 100.0 * g.mean_rel_error[m];
+        eprintln!("{name:<36} {:>6} {:>7.2} {:>8.2} {:>6.2}", g.traces, e("thesis"), e("windowed"), e("auto"));
     }
     let w = |g: &inertial_nav::eval::steps::GroupError| g.mean_rel_error["windowed"];
     // The target of issue 4: the published optimised Oxford algorithm reaches 95 % average accuracy
@@ -163,4 +164,45 @@ fn tune_windowed_on_split_1() {
         );
     }
     eprintln!("defaults: {:6.2} %", 100.0 * score(WindowedStepSettings::default()));
+}
+
+/// The carrying-position recogniser, scored on people it was not fitted on (leave one Oxford
+/// person out), and the shipped model refitted from the data.
+#[test]
+fn carrying_positions_are_recognised_on_people_not_fitted_on() {
+    use inertial_nav::eval::carry::{evaluate, ipin_sources, oxford_sources};
+    use inertial_nav::steps::{CarryModel, CarrySettings};
+    let Some(d) = shared::shared_data() else { return };
+    let settings = CarrySettings::default();
+    let oxford = oxford_sources(&d.join("oxford-steps"), &settings).unwrap();
+    let ipin = ipin_sources(&shared::ipin_trials(&d), &settings).unwrap();
+    assert_eq!((oxford.len(), ipin.len()), (48, 40));
+    let r = evaluate(&oxford, &ipin, &settings, &HandheldSettings::default(), &d.join("oxford-steps")).unwrap();
+    // The shipped model is the one this data fits (to the 4 decimals it is written with).
+    let shipped = CarryModel::default();
+    for (fitted, shipped) in r.model.classes.iter().zip(&shipped.classes) {
+        let (f, s) = (fitted.unwrap(), shipped.unwrap());
+        for k in 0..3 {
+            assert!((f.mean[k] - s.mean[k]).abs() < 1e-3 && (f.sd[k] - s.sd[k]).abs() < 1e-3, "{f:?} vs {s:?}");
+        }
+    }
+    for (p, g) in &r.by_position {
+        eprintln!("{p:<10} {:>3} traces {:>4} windows {:>5.1} % right, recognised as {:?}", g.traces, g.windows, 100.0 * g.accuracy, g.recognised_as);
+    }
+    eprintln!("IPIN held-out: {:.1} % hand of {} windows", 100.0 * r.ipin_held_out.accuracy, r.ipin_held_out.windows);
+    // Five positions: chance is 20 %. Measured (docs/accuracy.md): hand 74, pocket 63, bag 52,
+    // body 75 %; the floors sit ten points below, so that a change that loses a position fails.
+    // The swinging arm has traces of one person only, so it is never seen in training when it
+    // is tested, and has no floor.
+    let acc = |p: &str| r.by_position[p].accuracy;
+    assert!(acc("hand") >= 0.64 && acc("pocket") >= 0.53 && acc("bag") >= 0.42 && acc("body") >= 0.65, "{:?}", r.by_position);
+    // The phone in front on the IPIN routes not fitted on is the hand (measured 97.6 %): the
+    // default's detector on those walks is the thesis one, as before.
+    assert!(r.ipin_held_out.accuracy >= 0.95, "{:?}", r.ipin_held_out);
+    // What it is for: in pockets the thesis detector overcounts by 13-17 %; the automatic pick,
+    // with models that never saw the person, stays within 5 % (measured 2.9 and 4.5 %).
+    for p in ["frontpocket", "backpocket"] {
+        let e = &r.auto_counts[p].mean_rel_error;
+        assert!(e["auto"] <= 0.05 && e["auto"] < e["thesis"] / 2.0, "{p}: {e:?}");
+    }
 }
