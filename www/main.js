@@ -29,6 +29,7 @@ const ui = {
   distance: $('distance'),
   heading: $('heading'),
   position: $('position'),
+  carry: $('carry'),
   status: $('status'),
   error: $('error'),
   startLive: $('start-live'),
@@ -84,6 +85,8 @@ function showState(s) {
   ui.heading.textContent = fmt(s.heading_deg, 0, '°');
   ui.position.textContent = Number.isFinite(s.x_m) && Number.isFinite(s.y_m)
     ? `${s.x_m.toFixed(1)}, ${s.y_m.toFixed(1)} m` : '–';
+  // Recognised from the last 4 s of walking (the default step detector picks its detector by it).
+  ui.carry.textContent = s.carry_position ?? '–';
 }
 
 /** serde-wasm-bindgen turns some Rust structs into a JS Map; the page wants

@@ -487,6 +487,7 @@ impl Navigate for FootTracker {
             rejected: self.diagnostics.rejections.total(),
             last_step_length_m: self.last_stride_m,
             motion_mode: MotionMode::FootMounted,
+            carry_position: None,
         }
     }
 

@@ -838,6 +838,7 @@ impl Navigate for FusedNav {
             rejected: pdr.rejected,
             last_step_length_m: self.last_step.map_or(0.0, |s| s.length_m),
             motion_mode: MotionMode::Handheld,
+            carry_position: pdr.carry_position,
         }
     }
 

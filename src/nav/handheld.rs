@@ -274,6 +274,7 @@ impl Navigate for HandheldPdr {
             rejected: self.attitude.counts().total(),
             last_step_length_m: self.last_step.map_or(0.0, |s| s.length_m),
             motion_mode: MotionMode::Handheld,
+            carry_position: self.carry.as_ref().and_then(CarryClassifier::position),
         }
     }
 
@@ -320,7 +321,7 @@ mod step_selection_tests {
     use crate::nav::{NavSettings, Replay};
 
     #[test]
-    fn pipeline_default_is_thesis_and_both_count_the_synthetic_walk() {
+    fn pipeline_default_is_auto_and_every_detector_counts_the_synthetic_walk() {
         let settings = HandheldSettings::default();
         assert_eq!(settings.step_method, StepMethod::Auto);
         let walk = crate::synthetic::default_walk();
@@ -330,10 +331,15 @@ mod step_selection_tests {
             let h = replay.navigator.handheld().unwrap();
             assert_eq!(h.windowed_step_detector().is_some(), m != StepMethod::Thesis);
             assert_eq!(h.carry_classifier().is_some(), m == StepMethod::Auto);
+            // The synthetic phone is held flat in front: the hand, reported in the state.
+            let carried = replay.navigator.state().carry_position;
+            assert_eq!(carried, (m == StepMethod::Auto).then_some(crate::steps::CarryPosition::Hand), "{}", m.name());
+            assert_eq!(replay.state_at(replay.end_t_s).carry_position, carried);
             // Start-up (first stats window) and the last step's look-ahead may cost a step each.
             assert!(n.abs_diff(walk.true_steps) <= 2, "{}: {n} vs {}", m.name(), walk.true_steps);
         }
         assert_eq!("Windowed".parse::<StepMethod>(), Ok(StepMethod::Windowed));
+        assert_eq!("auto".parse::<StepMethod>(), Ok(StepMethod::Auto));
         assert!("magic".parse::<StepMethod>().is_err());
     }
 }

@@ -142,6 +142,10 @@ pub struct NavState {
     pub last_step_length_m: f64,
     /// Motion mode of the method.
     pub motion_mode: MotionMode,
+    /// How the phone is carried, as last recognised (handheld methods with the `auto` step
+    /// detector, the default; `None` before the first walking window and for other detectors and
+    /// the foot-mounted method).
+    pub carry_position: Option<crate::steps::CarryPosition>,
 }
 
 /// What a method did with its input.

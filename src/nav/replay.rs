@@ -92,7 +92,8 @@ impl Replay {
         }
     }
 
-    /// State at time `t_s` (steps, distance and position after the last step at or before it).
+    /// State at time `t_s` (steps, distance and position after the last step at or before it;
+    /// the carrying position only from the end of the replay on, since it is not kept per step).
     pub fn state_at(&self, t_s: f64) -> NavState {
         let n = self.steps.partition_point(|e| e.t_s <= t_s);
         let (x_m, y_m, heading_rad) = match n {
@@ -124,6 +125,7 @@ impl Replay {
             rejected: self.navigator.state().rejected,
             last_step_length_m: if n > 0 { self.steps[n - 1].length_m } else { 0.0 },
             motion_mode: self.navigator.settings().motion_mode(),
+            carry_position: if t_s >= self.end_t_s { self.navigator.state().carry_position } else { None },
         }
     }
 }

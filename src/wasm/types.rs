@@ -47,6 +47,8 @@ export interface NavState {
   rejected: number;
   /** Length of the last step, m (0 before the first). */
   last_step_length_m: number;
+  /** How the phone is carried, as last recognised (the default "auto" step detector; null before the first 4 s of walking, with a fixed detector, and foot-mounted). */
+  carry_position: "hand" | "pocket" | "bag" | "body" | "swinging" | null;
   /** The method's motion mode. */
   motion_mode: "handheld" | "foot-mounted";
 }

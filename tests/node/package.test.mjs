@@ -131,6 +131,9 @@ describe('learned models in the package', () => {
     try {
       const p = pdr.summary();
       assert.ok(Math.hypot(p.final_x_m - s.final_x_m, p.final_y_m - s.final_y_m) > 0.1, 'same end point as PDR');
+      // The default step detector recognises the synthetic phone, held flat in front, as in the hand.
+      assert.equal(pdr.stateAt(p.end_t_s).carry_position, 'hand');
+      assert.equal(pdr.stateAt(p.start_t_s).carry_position, null, 'not kept per step: only at the end');
     } finally {
       pdr.free();
     }
