@@ -47,29 +47,21 @@ fn plain_decimal(s: &[u8], sep: u8) -> Option<(f64, usize)> {
     // At most 19 digits fit a u64 without an overflow check (a checked multiply is a 128-bit
     // one on wasm32); a longer mantissa goes to the standard parser.
     let mut mantissa = 0u64;
-    let mut digits = 0usize;
-    let mut fraction = 0usize;
-    while let Some(&c) = s.get(i) {
-        let d = c.wrapping_sub(b'0');
-        if d >= 10 {
-            break;
+    // Appends the digits at `i` to the mantissa; returns how many there were.
+    let mut run = |i: &mut usize| {
+        let start = *i;
+        while let Some(d) = s.get(*i).map(|c| c.wrapping_sub(b'0')).filter(|d| *d < 10) {
+            mantissa = mantissa.wrapping_mul(10).wrapping_add(d as u64);
+            *i += 1;
         }
-        mantissa = mantissa.wrapping_mul(10).wrapping_add(d as u64);
-        digits += 1;
-        i += 1;
-    }
+        *i - start
+    };
+    let mut digits = run(&mut i);
+    let mut fraction = 0;
     if s.get(i) == Some(&b'.') {
         i += 1;
-        while let Some(&c) = s.get(i) {
-            let d = c.wrapping_sub(b'0');
-            if d >= 10 {
-                break;
-            }
-            mantissa = mantissa.wrapping_mul(10).wrapping_add(d as u64);
-            digits += 1;
-            fraction += 1;
-            i += 1;
-        }
+        fraction = run(&mut i);
+        digits += fraction;
     }
     while i < s.len() && is_space(s[i]) {
         i += 1;
