@@ -304,11 +304,17 @@ impl CarryClassifier {
         self.count = 0;
     }
 
+    /// Largest acceleration magnitude taken, m/s² (1000 g: beyond any phone's accelerometer,
+    /// and small enough that a window's sums stay finite).
+    pub const MAX_ACCEL_MPS2: f64 = 1.0e4;
+
     /// One accelerometer sample (device frame, m/s², time in s). Returns the window's features
     /// and position (`None` for a still window) when this sample completes a window. A
-    /// non-finite sample or one that goes back in time is ignored.
+    /// non-finite sample, one above [`Self::MAX_ACCEL_MPS2`] or one that goes back in time is
+    /// ignored.
     pub fn update(&mut self, t_s: f64, accel_mps2: &Vector3<f64>) -> Option<(CarryFeatures, Option<CarryPosition>)> {
-        if !t_s.is_finite() || accel_mps2.iter().any(|v| !v.is_finite()) || t_s < self.t_last {
+        let plausible = accel_mps2.iter().all(|v| v.abs() <= Self::MAX_ACCEL_MPS2);
+        if !t_s.is_finite() || !plausible || t_s < self.t_last {
             return None;
         }
         let dt = t_s - self.t_last;

@@ -184,3 +184,29 @@ proptest! {
         prop_assert!(fused.run(&w[..w.len() - 1]).is_err());
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// The carrying-position recogniser takes any sample: a non-finite one or one back in time
+    /// changes nothing, and every window it reports has finite features.
+    #[test]
+    fn the_carry_recogniser_takes_any_sample(samples in prop::collection::vec((any::<bool>(), any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.05), 0..600)) {
+        use inertial_nav::steps::{CarryClassifier, CarrySettings};
+        let mut c = CarryClassifier::new(CarrySettings::default()).unwrap();
+        let mut t = 0.0;
+        for (wild, wt, v, dt) in samples {
+            t += dt;
+            let (t_s, a) = if wild { (wt, Vector3::from(v)) } else { (t, Vector3::from(v).map(|x| x.clamp(-50.0, 50.0))) };
+            let before = format!("{c:?}");
+            let out = c.update(t_s, &a);
+            if !t_s.is_finite() || a.iter().any(|x| !(x.abs() <= CarryClassifier::MAX_ACCEL_MPS2)) {
+                prop_assert!(out.is_none());
+                prop_assert_eq!(format!("{c:?}"), before);
+            }
+            if let Some((f, _)) = out {
+                prop_assert!(f.tilt_deg.is_finite() && f.wobble_deg.is_finite() && f.spread_mps2.is_finite(), "{:?}", f);
+            }
+        }
+    }
+}
