@@ -68,7 +68,9 @@ pub struct FusedSettings {
     /// initial uncertainty, no random walk: the ablation `fused-no-bias`).
     pub bias: bool,
     /// Noise of the learned model's speed as a measurement of the step-length scale, relative
-    /// (1σ per window). Default 0.25: per window the model is off by about a fifth; its bias per
+    /// (1σ) for a window whose steps cover [`SPEED_NOISE_REFERENCE_M`]; its variance grows in
+    /// proportion to the window's step distance, so that the scale comes out as the ratio of the
+    /// summed distances. Default 0.25: per window the model is off by about a fifth; its bias per
     /// walker (5-10 %, `docs/learned.md`) is what remains after a minute.
     pub speed_noise: f64,
     /// Least distance the steps covered in a window for its speed to measure the scale, m.
@@ -299,6 +301,10 @@ struct StillBlock {
     acc2: f64,
     stepped: bool,
 }
+
+/// The window step distance at which [`FusedSettings::speed_noise`] is the relative noise, m
+/// (about four steps: a 2 s window of walking).
+pub const SPEED_NOISE_REFERENCE_M: f64 = 2.5;
 
 /// Steps kept for the speed measurement (the last window's worth and more).
 const STEP_RING: usize = 64;
@@ -607,9 +613,13 @@ impl FusedNav {
             let z = speed * window_s;
             let mut h = SMatrix::<f64, 1, 5>::zeros();
             h[(0, K)] = steps_m;
-            // The noise must not depend on `z` or `k`: weights that grow as the speed falls bias
-            // the scale low.
-            let r = (self.settings.speed_noise * steps_m).powi(2);
+            // The noise must not depend on `z` or `k` (weights that grow as the speed falls bias
+            // the scale low), and its variance grows with the steps' distance, not its square:
+            // the estimate is then Σz / ΣL, the distance the model walked over the distance the
+            // steps walked. With a variance in L², every window weighs the same and the scale
+            // is the mean of the windows' ratios z/L, which short windows pull high (measured on
+            // IPIN, docs/fused.md).
+            let r = self.settings.speed_noise.powi(2) * steps_m * SPEED_NOISE_REFERENCE_M;
             self.propagate(span.end_s.max(self.t_prop));
             if self.update_scalar(&h, z - steps_m * self.x[K], r, false) {
                 self.diag.speed_updates += 1;

@@ -50,7 +50,7 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     walks: Vec<String>,
     /// `fused-dl*`: noise of the model's speed as a measurement of the step-length scale,
-    /// relative, per window (`FusedSettings::speed_noise`; default 0.25).
+    /// relative, for a window of 2.5 m of steps (`FusedSettings::speed_noise`; default 0.25).
     #[arg(long, value_name = "REL")]
     speed_noise: Option<f64>,
 }
@@ -66,12 +66,14 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     for fold in &args.folds {
         let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;
         let mut methods = base.clone();
+        let mut found = 0;
         for target in ["heading", "velocity", "velocity-speed"] {
             let file = args.models.join(format!("{fold}-{target}.json"));
-            // The speed model is a later experiment: scored where a fold has one.
-            if target == "velocity-speed" && !file.exists() {
+            // Each model is scored where the fold has one (training/folds.sh TARGETS=...).
+            if !file.exists() {
                 continue;
             }
+            found += 1;
             let (method, model) = models::load(&file)?;
             // (method, on the IMU attitude, ungated, fused with it)
             let names = match target {
@@ -96,6 +98,9 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 fused.validate().map_err(|e| format!("--speed-noise: {e}"))?;
                 methods.push(Method { name: names[3], settings: NavSettings::Fused(fused), model: Some(model) });
             }
+        }
+        if found == 0 {
+            return Err(format!("{}: no {fold}-heading, {fold}-velocity or {fold}-velocity-speed model (training/folds.sh)", args.models.display()));
         }
         for f in exp.test.iter().filter(|f| args.walks.is_empty() || args.walks.iter().any(|w| f.contains(w.as_str()))) {
             let path = root.join(f);
