@@ -2,13 +2,18 @@
 //! for this motion-mode recognition): in the hand (held in front, the texting pose), in a trouser
 //! pocket, in a bag, on the body (armband, neck pouch) or in a swinging hand.
 //!
-//! Every `window_s` of walking gives three features, computed on the fly without a buffer:
+//! Every `window_s` of walking gives four features, computed on the fly (the only buffer is the
+//! window's 40 ms bins of `|a|`, allocated once):
 //! - **tilt**, degrees: the angle between the device's z axis (out of the screen) and the window's
 //!   mean acceleration (gravity). About 20-60° in the hand, 75-90° in a pocket or on the body.
 //! - **wobble**, degrees: the mean angle between the short-term acceleration direction (low-passed
 //!   over `fast_s`) and the slow one (over `slow_s`): how much the phone's attitude swings with
 //!   each stride. Small in the hand and on the body, large in a pocket, a bag and a swinging arm.
 //! - **spread**, m/s²: the standard deviation of `|a|`: how hard the phone is shaken.
+//! - **stride against step**: how much more `|a|` repeats at the stride (0.8-1.5 s) than at the
+//!   step (0.35-0.75 s), from its autocorrelation over the window (`|a|` averaged into 40 ms
+//!   bins). On a thigh the two legs' steps differ, so a pocket repeats at the stride; in the
+//!   hand and on the body every step looks alike.
 //!
 //! A window whose spread is under `min_motion_mps2` is not walking and leaves the position as it
 //! was. Otherwise the position is the most likely class of a Gaussian naive-Bayes model
@@ -71,6 +76,9 @@ impl CarryPosition {
     }
 }
 
+/// How many features a window has.
+pub const FEATURES: usize = 4;
+
 /// One window's features.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CarryFeatures {
@@ -80,22 +88,27 @@ pub struct CarryFeatures {
     pub wobble_deg: f64,
     /// Standard deviation of the acceleration magnitude, m/s².
     pub spread_mps2: f64,
+    /// Periodicity of `|a|` at the stride against the step: the largest autocorrelation at a lag
+    /// of 0.8-1.5 s minus the largest at 0.35-0.75 s (−1 to 2). Positive where the two legs'
+    /// steps differ, as on a thigh (a pocket); about zero or negative where every step looks
+    /// alike (the hand, the body).
+    pub stride_vs_step: f64,
 }
 
 impl CarryFeatures {
-    fn array(&self) -> [f64; 3] {
-        [self.tilt_deg, self.wobble_deg, self.spread_mps2]
+    fn array(&self) -> [f64; FEATURES] {
+        [self.tilt_deg, self.wobble_deg, self.spread_mps2, self.stride_vs_step]
     }
 }
 
 /// One class of the model: mean and standard deviation of each feature (tilt °, wobble °,
-/// spread m/s²).
+/// spread m/s², stride-versus-step periodicity).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CarryClass {
     /// Feature means.
-    pub mean: [f64; 3],
+    pub mean: [f64; FEATURES],
     /// Feature standard deviations (each at least [`CarryModel::MIN_SD`]).
-    pub sd: [f64; 3],
+    pub sd: [f64; FEATURES],
 }
 
 /// A Gaussian naive-Bayes model of the features per position, equal priors.
@@ -111,14 +124,14 @@ impl Default for CarryModel {
     /// tuning routes, with the default [`CarrySettings`] (`tests/native/steps_real.rs` refits it
     /// and checks these numbers).
     fn default() -> Self {
-        let c = |mean: [f64; 3], sd: [f64; 3]| Some(CarryClass { mean, sd });
+        let c = |mean: [f64; FEATURES], sd: [f64; FEATURES]| Some(CarryClass { mean, sd });
         Self {
             classes: [
-                c([38.3548, 9.5570, 2.0182], [17.4525, 14.8834, 1.1692]),
-                c([78.6399, 8.9532, 4.4763], [10.3563, 4.1053, 1.4288]),
-                c([49.5980, 9.3598, 3.6685], [25.2711, 6.4360, 0.9378]),
-                c([77.9535, 6.0165, 2.8852], [7.7105, 2.6233, 0.6836]),
-                c([81.6957, 8.3206, 1.9052], [7.6165, 5.3394, 0.1854]),
+                c([38.3548, 9.5570, 2.0182, -0.0749], [17.4525, 14.8834, 1.1692, 0.0959]),
+                c([78.6399, 8.9532, 4.4763, 0.3529], [10.3563, 4.1053, 1.4288, 0.1364]),
+                c([49.5980, 9.3598, 3.6685, -0.0516], [25.2711, 6.4360, 0.9378, 0.0818]),
+                c([77.9535, 6.0165, 2.8852, -0.0972], [7.7105, 2.6233, 0.6836, 0.0439]),
+                c([81.6957, 8.3206, 1.9052, 0.1169], [7.6165, 5.3394, 0.1854, 0.0881]),
             ],
         }
     }
@@ -127,14 +140,14 @@ impl Default for CarryModel {
 impl CarryModel {
     /// The smallest standard deviation a class keeps (a feature that never varied in training
     /// would otherwise rule out any other value).
-    pub const MIN_SD: [f64; 3] = [2.0, 0.5, 0.1];
+    pub const MIN_SD: [f64; FEATURES] = [2.0, 0.5, 0.1, 0.02];
 
     /// Fits the model to labelled windows: per position, each feature's mean and standard
     /// deviation. A position without windows gets no class. Non-finite features are ignored.
     pub fn fit(windows: &[(CarryPosition, CarryFeatures)]) -> Self {
         let mut classes = [None; 5];
         for p in CarryPosition::ALL {
-            let xs: Vec<[f64; 3]> = windows
+            let xs: Vec<[f64; FEATURES]> = windows
                 .iter()
                 .filter(|(q, f)| *q == p && f.array().iter().all(|v| v.is_finite()))
                 .map(|(_, f)| f.array())
@@ -143,9 +156,9 @@ impl CarryModel {
                 continue;
             }
             let n = xs.len() as f64;
-            let mut mean = [0.0; 3];
-            let mut sd = [0.0; 3];
-            for k in 0..3 {
+            let mut mean = [0.0; FEATURES];
+            let mut sd = [0.0; FEATURES];
+            for k in 0..FEATURES {
                 mean[k] = xs.iter().map(|x| x[k]).sum::<f64>() / n;
                 let var = xs.iter().map(|x| (x[k] - mean[k]).powi(2)).sum::<f64>() / n;
                 sd[k] = var.sqrt().max(Self::MIN_SD[k]);
@@ -161,7 +174,7 @@ impl CarryModel {
         let mut out = [f64::NEG_INFINITY; 5];
         for (slot, class) in out.iter_mut().zip(&self.classes) {
             if let Some(c) = class {
-                *slot = (0..3).map(|k| -0.5 * ((x[k] - c.mean[k]) / c.sd[k]).powi(2) - c.sd[k].ln()).sum();
+                *slot = (0..FEATURES).map(|k| -0.5 * ((x[k] - c.mean[k]) / c.sd[k]).powi(2) - c.sd[k].ln()).sum();
             }
         }
         out
@@ -237,10 +250,23 @@ pub struct CarryDiagnostics {
     pub last_features: Option<CarryFeatures>,
 }
 
-/// The carrying-position recogniser, streaming: constant time and no allocation per sample.
+/// `|a|` is averaged into bins of this length for the autocorrelation, s (25 Hz: well above the
+/// 1-2.5 Hz of steps, and the same lags whatever the sensor's rate).
+const BIN_S: f64 = 0.04;
+
+/// The step lags (0.35-0.75 s) and the stride lags (0.8-1.5 s), in bins.
+const STEP_LAGS: std::ops::RangeInclusive<usize> = 9..=19;
+const STRIDE_LAGS: std::ops::RangeInclusive<usize> = 20..=38;
+
+/// The carrying-position recogniser, streaming: constant time and no allocation per sample (the
+/// window's bins of `|a|` are allocated once, for `window_s`).
 #[derive(Debug, Clone)]
 pub struct CarryClassifier {
     settings: CarrySettings,
+    /// Mean `|a|` per [`BIN_S`] of the window so far.
+    bins: Vec<f64>,
+    bin_sum: f64,
+    bin_n: u32,
     fast: Option<Vector3<f64>>,
     slow: Option<Vector3<f64>>,
     t_last: f64,
@@ -260,6 +286,9 @@ impl CarryClassifier {
         settings.validate()?;
         Ok(Self {
             settings,
+            bins: Vec::with_capacity((settings.window_s / BIN_S).ceil() as usize + 2),
+            bin_sum: 0.0,
+            bin_n: 0,
             fast: None,
             slow: None,
             t_last: f64::NAN,
@@ -297,6 +326,9 @@ impl CarryClassifier {
 
     fn start_window(&mut self, t_s: f64) {
         self.t_start = t_s;
+        self.bins.clear();
+        self.bin_sum = 0.0;
+        self.bin_n = 0;
         self.sum_accel = Vector3::zeros();
         self.sum_norm = 0.0;
         self.sum_norm2 = 0.0;
@@ -339,6 +371,16 @@ impl CarryClassifier {
             self.sum_wobble_deg += (fast.dot(&slow) / denom).clamp(-1.0, 1.0).acos().to_degrees();
         }
         let norm = a.norm();
+        // The bin this sample falls in; bins a gap skipped repeat the last value.
+        let bin = ((t_s - self.t_start) / BIN_S) as usize;
+        while self.bins.len() < bin && self.bins.len() < self.bins.capacity() {
+            let v = if self.bin_n > 0 { self.bin_sum / f64::from(self.bin_n) } else { self.bins.last().copied().unwrap_or(norm) };
+            self.bins.push(v);
+            self.bin_sum = 0.0;
+            self.bin_n = 0;
+        }
+        self.bin_sum += norm;
+        self.bin_n += 1;
         self.sum_accel += a;
         self.sum_norm += norm;
         self.sum_norm2 += norm * norm;
@@ -353,6 +395,7 @@ impl CarryClassifier {
             tilt_deg: if g.norm() > 0.0 { (g.z.abs() / g.norm()).clamp(0.0, 1.0).acos().to_degrees() } else { 90.0 },
             wobble_deg: self.sum_wobble_deg / n,
             spread_mps2: (self.sum_norm2 / n - mean * mean).max(0.0).sqrt(),
+            stride_vs_step: stride_vs_step(&mut self.bins),
         };
         self.start_window(t_s);
         self.diagnostics.last_features = Some(features);
@@ -369,6 +412,24 @@ impl CarryClassifier {
         };
         Some((features, position))
     }
+}
+
+/// The largest autocorrelation of `bins` at the stride lags minus the largest at the step lags
+/// (0 for a window too short or flat). `bins` is centred in place.
+fn stride_vs_step(bins: &mut [f64]) -> f64 {
+    let n = bins.len();
+    if n <= *STRIDE_LAGS.end() {
+        return 0.0;
+    }
+    let mean = bins.iter().sum::<f64>() / n as f64;
+    bins.iter_mut().for_each(|v| *v -= mean);
+    let energy: f64 = bins.iter().map(|v| v * v).sum();
+    if !(energy > 0.0) {
+        return 0.0;
+    }
+    let ac = |lag: usize| bins.iter().zip(&bins[lag..]).map(|(a, b)| a * b).sum::<f64>() / energy;
+    let best = |lags: std::ops::RangeInclusive<usize>| lags.map(ac).fold(f64::NEG_INFINITY, f64::max);
+    best(STRIDE_LAGS) - best(STEP_LAGS)
 }
 
 #[cfg(test)]
@@ -408,6 +469,31 @@ mod tests {
     }
 
     #[test]
+    fn the_periodicity_feature_tells_alike_steps_from_alternating_ones() {
+        let run = |stride_amplitude: f64| {
+            let mut c = CarryClassifier::new(CarrySettings::default()).unwrap();
+            let samples: Vec<(f64, Vector3<f64>)> = (0..1200)
+                .map(|i| {
+                    let t = i as f64 / 100.0;
+                    // Steps at 2 Hz; every other one stronger by `stride_amplitude` (one leg's).
+                    let step = (std::f64::consts::TAU * 2.0 * t).sin().max(0.0);
+                    let leg = 1.0 + stride_amplitude * (std::f64::consts::TAU * t).sin();
+                    (t, Vector3::new(0.0, 0.0, 9.81 + 3.0 * step * leg))
+                })
+                .collect();
+            let out = run(&mut c, &samples);
+            out[1].0.stride_vs_step
+        };
+        let alike = run(0.0);
+        let alternating = run(0.8);
+        assert!(alike < 0.05, "alike steps: {alike}");
+        assert!(alternating > 0.2, "alternating steps: {alternating}");
+        // Too short a window for the stride lags: no periodicity.
+        assert_eq!(stride_vs_step(&mut [1.0; 20]), 0.0);
+        assert_eq!(stride_vs_step(&mut [1.0; 60]), 0.0, "flat");
+    }
+
+    #[test]
     fn a_still_phone_keeps_its_position_and_bad_samples_change_nothing() {
         let mut c = CarryClassifier::new(CarrySettings::default()).unwrap();
         let out = run(&mut c, &walk(30.0, 2.5, 0.0, 12.0));
@@ -425,7 +511,7 @@ mod tests {
 
     #[test]
     fn the_fit_recovers_each_class_and_the_model_is_validated() {
-        let f = |t, w, s| CarryFeatures { tilt_deg: t, wobble_deg: w, spread_mps2: s };
+        let f = |t, w, s| CarryFeatures { tilt_deg: t, wobble_deg: w, spread_mps2: s, stride_vs_step: 0.0 };
         let windows = [
             (CarryPosition::Hand, f(30.0, 4.0, 1.0)),
             (CarryPosition::Hand, f(40.0, 6.0, 2.0)),
@@ -434,8 +520,8 @@ mod tests {
         ];
         let m = CarryModel::fit(&windows);
         let hand = m.classes[0].unwrap();
-        assert_eq!(hand.mean, [35.0, 5.0, 1.5]);
-        assert_eq!(hand.sd, [5.0, 1.0, 0.5]);
+        assert_eq!(hand.mean, [35.0, 5.0, 1.5, 0.0]);
+        assert_eq!(hand.sd, [5.0, 1.0, 0.5, CarryModel::MIN_SD[3]]);
         assert_eq!(m.classes[1].unwrap().sd, CarryModel::MIN_SD, "one finite window: the floors");
         assert!(m.classes[2].is_none());
         assert_eq!(m.classify(&f(33.0, 5.0, 1.2)), Some(CarryPosition::Hand));

@@ -190,17 +190,17 @@ fn carrying_positions_are_recognised_on_people_not_fitted_on() {
         eprintln!("{p:<10} {:>3} traces {:>4} windows {:>5.1} % right, recognised as {:?}", g.traces, g.windows, 100.0 * g.accuracy, g.recognised_as);
     }
     eprintln!("IPIN held-out: {:.1} % hand of {} windows", 100.0 * r.ipin_held_out.accuracy, r.ipin_held_out.windows);
-    // Five positions: chance is 20 %. Measured (docs/accuracy.md): hand 74, pocket 63, bag 52,
-    // body 75 %; the floors sit ten points below, so that a change that loses a position fails.
+    // Five positions: chance is 20 %. Measured (docs/accuracy.md): hand 74, pocket 92, bag 60,
+    // body 89 %; the floors sit ten points below, so that a change that loses a position fails.
     // The swinging arm has traces of one person only, so it is never seen in training when it
     // is tested, and has no floor.
     let acc = |p: &str| r.by_position[p].accuracy;
-    assert!(acc("hand") >= 0.64 && acc("pocket") >= 0.53 && acc("bag") >= 0.42 && acc("body") >= 0.65, "{:?}", r.by_position);
-    // The phone in front on the IPIN routes not fitted on is the hand (measured 97.6 %): the
+    assert!(acc("hand") >= 0.64 && acc("pocket") >= 0.82 && acc("bag") >= 0.50 && acc("body") >= 0.78, "{:?}", r.by_position);
+    // The phone in front on the IPIN routes not fitted on is the hand (measured 96.6 %): the
     // default's detector on those walks is the thesis one, as before.
     assert!(r.ipin_held_out.accuracy >= 0.95, "{:?}", r.ipin_held_out);
     // What it is for: in pockets the thesis detector overcounts by 13-17 %; the automatic pick,
-    // with models that never saw the person, stays within 5 % (measured 2.9 and 4.5 %).
+    // with models that never saw the person, stays within 5 % (measured 3.2 and 4.4 %).
     for p in ["frontpocket", "backpocket"] {
         let e = &r.auto_counts[p].mean_rel_error;
         assert!(e["auto"] <= 0.05 && e["auto"] < e["thesis"] / 2.0, "{p}: {e:?}");
