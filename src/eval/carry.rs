@@ -41,7 +41,7 @@ pub fn walking_windows(rec: &Recording, settings: &CarrySettings) -> Result<Vec<
 }
 
 /// One labelled source of windows.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Serialize)]
 pub struct CarrySource {
     /// Trace folder or log file name.
     pub name: String,
@@ -56,6 +56,9 @@ pub struct CarrySource {
     /// The walking windows.
     #[serde(skip)]
     pub windows: Vec<CarryFeatures>,
+    /// Oxford: the trace itself, for the step counts (read once).
+    #[serde(skip)]
+    pub recording: Option<Recording>,
 }
 
 /// How one group of windows was recognised.
@@ -110,6 +113,7 @@ pub fn oxford_sources(dir: &Path, settings: &CarrySettings) -> Result<Vec<CarryS
         out.push(CarrySource {
             person: t.trace.split('_').nth(1).unwrap_or("").to_string(),
             windows: walking_windows(&rec, settings)?,
+            recording: Some(rec),
             name: t.trace,
             position,
             label: t.position,
@@ -127,7 +131,7 @@ pub fn ipin_sources(files: &[PathBuf], settings: &CarrySettings) -> Result<Vec<(
         let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let tuning = IPIN_TUNING_ROUTES.iter().any(|r| name.contains(&format!("Trial{r}_")));
         let windows = walking_windows(&rec, settings)?;
-        out.push((tuning, CarrySource { name, person: "ipin".into(), position: CarryPosition::Hand, label: "ipin".into(), truth_steps: None, windows }));
+        out.push((tuning, CarrySource { name, person: "ipin".into(), position: CarryPosition::Hand, label: "ipin".into(), truth_steps: None, windows, recording: None }));
     }
     Ok(out)
 }
@@ -167,7 +171,6 @@ pub fn evaluate(
     ipin: &[(bool, CarrySource)],
     settings: &CarrySettings,
     handheld: &HandheldSettings,
-    oxford_dir: &Path,
 ) -> Result<CarryReport, EvalError> {
     let ipin_tuning: Vec<&CarrySource> = ipin.iter().filter(|(t, _)| *t).map(|(_, s)| s).collect();
     let mut people: Vec<&str> = oxford.iter().map(|s| s.person.as_str()).collect();
@@ -181,13 +184,12 @@ pub fn evaluate(
         for s in oxford.iter().filter(|s| s.person == *person) {
             recognise(by_position.entry(s.position.name().to_string()).or_default(), &model, s);
             recognise(by_person.entry(s.person.clone()).or_default(), &model, s);
-            let Some(truth) = s.truth_steps else { continue };
-            let rec = read_trace(&oxford_dir.join(&s.name))?;
+            let (Some(truth), Some(rec)) = (s.truth_steps, &s.recording) else { continue };
             let entry = auto.entry(s.label.clone()).or_default();
             entry.0 += 1;
             for m in StepMethod::ALL {
                 let h = HandheldSettings { step_method: m, carry: CarrySettings { model, ..*settings }, ..*handheld };
-                let n = count_steps(&rec, h)?;
+                let n = count_steps(rec, h)?;
                 *entry.1.entry(m.name().to_string()).or_default() += (n as f64 - truth as f64).abs() / truth as f64;
             }
         }

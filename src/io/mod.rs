@@ -94,10 +94,12 @@ pub fn for_each_line(
     bytes: &[u8],
     mut f: impl FnMut(usize, &str) -> Result<bool, ParseError>,
 ) -> Result<usize, ParseError> {
-    for_each_line_bytes(bytes, |n, raw| {
-        let text = std::str::from_utf8(raw).map_err(|_| ParseError::new(n, "line is not valid UTF-8 text"))?;
-        f(n, text)
-    })
+    for_each_line_bytes(bytes, |n, raw| f(n, utf8_line(n, raw)?))
+}
+
+/// Line `n`'s bytes as text, or the error that names the line.
+fn utf8_line(n: usize, raw: &[u8]) -> Result<&str, ParseError> {
+    std::str::from_utf8(raw).map_err(|_| ParseError::new(n, "line is not valid UTF-8 text"))
 }
 
 /// [`for_each_line`] on the lines' bytes (their `\n` and `\r` ends removed), not checked as UTF-8:
@@ -168,10 +170,7 @@ pub(crate) fn for_each_line_skipping(
     bad: &mut (usize, Option<String>),
     mut f: impl FnMut(usize, &str) -> Result<bool, ParseError>,
 ) -> Result<usize, ParseError> {
-    for_each_line_bytes_skipping(bytes, skip, bad, |n, raw| {
-        let text = std::str::from_utf8(raw).map_err(|_| ParseError::new(n, "line is not valid UTF-8 text"))?;
-        f(n, text)
-    })
+    for_each_line_bytes_skipping(bytes, skip, bad, |n, raw| f(n, utf8_line(n, raw)?))
 }
 
 /// [`for_each_line_skipping`] on the lines' bytes ([`for_each_line_bytes`]).

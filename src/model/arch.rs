@@ -107,7 +107,16 @@ impl Architecture {
         Self::cnn_lstm(self.window, self.in_channels, self.pool, self.n_out) == Some(*self)
     }
 
-        /// Whether this is the thesis's network (9 channels, 200 steps, no pooling).
+    /// [`Self::is_usable`] as the error both engines give for an architecture they cannot build.
+    pub fn check(&self) -> Result<(), super::error::ModelError> {
+        if self.is_usable() {
+            Ok(())
+        } else {
+            Err(super::error::ModelError::Graph(format!("{self:?} is not a usable network (window, channels, pool, outputs)")))
+        }
+    }
+
+    /// Whether this is the thesis's network (9 channels, 200 steps, no pooling).
     pub fn is_thesis(&self) -> bool {
         self.window == WINDOW && self.in_channels == CHANNELS && self.pool == 1
     }

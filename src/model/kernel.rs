@@ -191,9 +191,7 @@ impl Kernel {
     /// [`Weights`] that does not match is an error, not a panic).
     pub fn new(w: &Weights) -> Result<Self, ModelError> {
         let arch = w.arch;
-        if !arch.is_usable() {
-            return Err(ModelError::Graph(format!("{arch:?} is not a usable network (window, channels, pool, outputs)")));
-        }
+        arch.check()?;
         // `Weights` from `Weights::from_bytes` are checked; one built by hand may not be: every
         // tensor must be there with its architecture's length, or packing would index past it.
         for spec in arch.tensors() {

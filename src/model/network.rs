@@ -199,9 +199,7 @@ impl Network {
     /// Builds the network from checked weights on `engine`.
     pub fn with_engine(weights: &Weights, engine: Engine) -> Result<Self, ModelError> {
         // A hand-built `Weights` may name any architecture; one read from a file is checked.
-        if !weights.arch.is_usable() {
-            return Err(ModelError::Graph(format!("{:?} is not a usable network (window, channels, pool, outputs)", weights.arch)));
-        }
+        weights.arch.check()?;
         let inner = match engine {
             Engine::Fused => Inner::Fused(Box::new(Kernel::new(weights)?)),
             Engine::Tract => {

@@ -18,11 +18,12 @@ pub use carry::{CarryClassifier, CarryModel, CarryPosition, CarrySettings};
 pub use windowed::{WindowedStepDetector, WindowedStepSettings};
 
 use crate::signal::{Ewma, MovingAverage};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use crate::settings::{check_open_closed, check_range, SettingsError};
 
-/// Which step detector a pipeline runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+/// Which step detector a pipeline runs (JSON and JavaScript options: `"thesis"`, `"windowed"`,
+/// `"auto"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StepMethod {
     /// [`StepDetector`]: the thesis detector (moving average, EWMA baseline, fixed threshold).

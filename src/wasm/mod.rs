@@ -62,7 +62,7 @@ struct Options {
     variant: Option<Variant>,
     beta: Option<f64>,
     #[serde(alias = "stepDetector")]
-    step_detector: Option<Detector>,
+    step_detector: Option<StepMethod>,
     /// Live sessions only: the sign of `accelerationIncludingGravity` ("spec" or "inverted";
     /// WebKit's is inverted).
     #[serde(alias = "accelSign")]
@@ -94,13 +94,6 @@ enum Variant {
     Imu,
 }
 
-#[derive(serde::Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase")]
-enum Detector {
-    Thesis,
-    Windowed,
-    Auto,
-}
 
 /// JavaScript options as JSON (`null` for `undefined`/`null`).
 fn options_json(options: &JsValue) -> Result<serde_json::Value, JsError> {
@@ -165,11 +158,7 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
                 };
             }
             if let Some(d) = o.step_detector {
-                s.step_method = match d {
-                    Detector::Thesis => StepMethod::Thesis,
-                    Detector::Windowed => StepMethod::Windowed,
-                    Detector::Auto => StepMethod::Auto,
-                };
+                s.step_method = d;
             }
             match o.method {
                 None | Some(MethodName::Pdr) => NavSettings::Handheld(s),

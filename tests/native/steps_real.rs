@@ -177,7 +177,7 @@ fn carrying_positions_are_recognised_on_people_not_fitted_on() {
     let oxford = oxford_sources(&d.join("oxford-steps"), &settings).unwrap();
     let ipin = ipin_sources(&shared::ipin_trials(&d), &settings).unwrap();
     assert_eq!((oxford.len(), ipin.len()), (48, 40));
-    let r = evaluate(&oxford, &ipin, &settings, &HandheldSettings::default(), &d.join("oxford-steps")).unwrap();
+    let r = evaluate(&oxford, &ipin, &settings, &HandheldSettings::default()).unwrap();
     // The shipped model is the one this data fits (to the 4 decimals it is written with).
     let shipped = CarryModel::default();
     for (fitted, shipped) in r.model.classes.iter().zip(&shipped.classes) {

@@ -71,7 +71,7 @@ fn carry_report(oxford: &Path, ipin: &Path) -> Result<CarryReport, String> {
         .collect();
     files.sort();
     let ipin = carry::ipin_sources(&files, &settings).map_err(|e| e.to_string())?;
-    carry::evaluate(&sources, &ipin, &settings, &HandheldSettings::default(), oxford).map_err(|e| e.to_string())
+    carry::evaluate(&sources, &ipin, &settings, &HandheldSettings::default()).map_err(|e| e.to_string())
 }
 
 /// The carrying-position report as tables.
