@@ -8,7 +8,7 @@ use inertial_nav::nav::foot::{track_log, FootSettings};
 fn main() {
     let path = std::env::args().nth(1).expect("FILE");
     let (rec, truth) = read_foot_log(std::path::Path::new(&path), &ReaderSettings::default()).expect("read");
-    // Overrides for experiments: FRACTION, WINDOW, SIGMA_ACCEL, SIGMA_ZUPT, NO_ZARU.
+    // Overrides for experiments: FRACTION, WINDOW, SIGMA_ACCEL, SIGMA_ZUPT, EROSION, NO_HDE, NO_ZARU.
     let mut settings = FootSettings::default();
     let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect("number"));
     if let Some(v) = env("FRACTION") {
@@ -22,6 +22,12 @@ fn main() {
     }
     if let Some(v) = env("SIGMA_ZUPT") {
         settings.eskf.sigma_zupt_mps = v;
+    }
+    if let Some(v) = env("EROSION") {
+        settings.zupt_erosion_samples = v as usize;
+    }
+    if std::env::var("NO_HDE").is_ok() {
+        settings.hde.enabled = false;
     }
     if std::env::var("NO_ZARU").is_ok() {
         settings.eskf.zaru = false;

@@ -80,6 +80,12 @@ fn main() {
         if let Ok(v) = std::env::var("EROSION") {
             s.zupt_erosion_samples = v.parse().expect("number");
         }
+        if let Ok(v) = std::env::var("ZUPT_MAX_SPEED") {
+            s.zupt_max_speed_mps = v.parse().expect("number");
+        }
+        if let Ok(v) = std::env::var("ZUPT_CONFIRM") {
+            s.zupt_confirm_s = v.parse().expect("number");
+        }
         if let Ok(v) = std::env::var("MIN_SWING") {
             s.min_swing_s = v.parse().expect("number");
         }

@@ -77,6 +77,19 @@ pub struct FootSettings {
     /// `training/foot_split.json` and on the held-out motion capture, but not on the held-out
     /// corridor walks (docs/foot.md).
     pub zupt_erosion_samples: usize,
+    /// Largest speed at which a stance sample is taken for rest at once, m/s. At a fast pace the
+    /// foot looks still for a few samples in mid-swing (acceleration ≈ gravity while the pitch
+    /// rate changes sign), moving at 2-5 m/s; zeroing its velocity there loses most of the
+    /// stride. A stance sample whose predicted speed is above this gets the zero-velocity update
+    /// only once the stance has lasted `zupt_confirm_s`. Default 1.0 (a foot in a real stance was
+    /// predicted at 0.1-0.6 m/s on the tuning walks, a mid-swing lull at 0.75-4.4 m/s;
+    /// docs/foot.md). Valid (0, 100]; 100 turns the check off.
+    pub zupt_max_speed_mps: f64,
+    /// Stance duration after which the zero-velocity update applies whatever the predicted
+    /// speed, s (a mid-swing lull lasted at most 30 ms on the tuning walks, a real stance at
+    /// least 50 ms; after a swing with a saturated gyroscope a real stance can be predicted at
+    /// several m/s). Default 0.04. Valid [0, 1].
+    pub zupt_confirm_s: f64,
     /// Capacity of the stance trajectory, points (one per stance phase). Default 100 000.
     pub trajectory_capacity: usize,
 }
@@ -107,6 +120,8 @@ impl Default for FootSettings {
             min_swing_s: 0.35,
             hde: FootHdeSettings::default(),
             zupt_erosion_samples: 0,
+            zupt_max_speed_mps: 1.0,
+            zupt_confirm_s: 0.04,
             trajectory_capacity: 100_000,
         }
     }
@@ -125,6 +140,8 @@ impl FootSettings {
         if self.zupt_erosion_samples > MAX_EROSION {
             return Err(SettingsError::new("zupt_erosion_samples", self.zupt_erosion_samples, "must be 0 to 16 samples"));
         }
+        check_open_closed("zupt_max_speed_mps", self.zupt_max_speed_mps, 0.0, 100.0, "must be in (0, 100] m/s")?;
+        crate::settings::check_range("zupt_confirm_s", self.zupt_confirm_s, 0.0, 1.0, "must be in [0, 1] s")?;
         super::validate_capacity(self.trajectory_capacity)
     }
 }
@@ -186,6 +203,9 @@ pub struct FootDiagnostics {
     pub integrated: u64,
     /// IMU samples seen before the first stance (no attitude yet): used by the detector only.
     pub before_first_stance: u64,
+    /// Stance samples not taken for rest: the foot was predicted faster than
+    /// `zupt_max_speed_mps` and its stance was shorter than `zupt_confirm_s` (mid-swing lulls).
+    pub zupt_deferred: u64,
     /// Samples rejected, per reason ([`crate::hygiene`]).
     pub rejections: RejectionCounts,
 }
@@ -315,7 +335,7 @@ impl FootTracker {
         self.stance_run = if stance { self.stance_run + 1 } else { 0 };
         let d = self.settings.zupt_erosion_samples;
         if d == 0 {
-            return self.process(t, accel, gyro, dt, stance, true);
+            return self.process(t, accel, gyro, dt, stance, true, 0.0);
         }
         // Delay line: the oldest of d + 1 samples is processed, at rest for the update only if
         // all d + 1 decisions since are stance.
@@ -332,12 +352,16 @@ impl FootTracker {
         self.delay_head = (self.delay_head + 1) % n;
         self.delay_len -= 1;
         let still = self.stance_run >= n;
-        self.process(p.t, &p.accel, &p.gyro, p.dt, p.stance, still)
+        // The delay line has seen the stance go on for d more samples.
+        let ahead_s = if still { d as f64 * p.dt } else { 0.0 };
+        self.process(p.t, &p.accel, &p.gyro, p.dt, p.stance, still, ahead_s)
     }
 
     /// One IMU sample through the engine and the stance bookkeeping: `stance` counts,
-    /// `zupt_ok` (with `stance`) lets the zero-velocity update apply.
-    fn process(&mut self, t: f64, accel: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64, stance: bool, zupt_ok: bool) -> Option<FootEvent> {
+    /// `zupt_ok` (with `stance`) lets the zero-velocity update apply, `ahead_s` is how much longer
+    /// the stance is already known to last (the erosion delay line's look-ahead).
+    #[allow(clippy::too_many_arguments)]
+    fn process(&mut self, t: f64, accel: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64, stance: bool, zupt_ok: bool, ahead_s: f64) -> Option<FootEvent> {
         if !self.started {
             if !stance {
                 self.diagnostics.before_first_stance += 1;
@@ -355,11 +379,24 @@ impl FootTracker {
         }
         self.stance_s = if stance { self.stance_s + dt } else { 0.0 };
         let standing = self.stance_s >= self.settings.eskf.zaru_min_stance_s;
+        // A fast-moving foot is not taken for rest until its stance is confirmed (mid-swing lulls).
+        let confirmed = self.stance_s + ahead_s >= self.settings.zupt_confirm_s;
+        let slow = |v: Vector3<f64>| v.norm() <= self.settings.zupt_max_speed_mps;
         let zupt = stance && zupt_ok;
         match &mut self.engine {
-            Engine::Reset(r) => r.step(accel, gyro, dt, zupt),
+            Engine::Reset(r) => {
+                let zupt = zupt && (confirmed || slow(r.velocity_mps()));
+                if stance && zupt_ok && !zupt {
+                    self.diagnostics.zupt_deferred += 1;
+                }
+                r.step(accel, gyro, dt, zupt)
+            }
             Engine::Eskf(f) => {
                 f.propagate(accel, gyro, dt);
+                let zupt = zupt && (confirmed || slow(f.nominal().velocity_mps));
+                if stance && zupt_ok && !zupt {
+                    self.diagnostics.zupt_deferred += 1;
+                }
                 if zupt {
                     f.zero_velocity_update(gyro, standing);
                 }
@@ -598,6 +635,51 @@ mod tests {
             assert_eq!(t.update(&a(t0 + 1.0025, 0.0)), Ok(None));
             assert!(t.update(&g(t0 + 1.0025, 0.0)).is_ok());
             assert_eq!(t.foot_state().t_s, t0 + 1.0025);
+        }
+    }
+
+    #[test]
+    fn a_mid_swing_lull_is_not_taken_for_rest() {
+        // Swings of 0.9 s; the second one (3.3-4.2 s) made to look still for 30 ms at its middle,
+        // where the foot moves at 2.7 m/s with no horizontal acceleration: acceleration of norm g
+        // in a fixed direction, no rotation. The SHOE detector calls it stance, as it does at a
+        // fast pace on the LORD walks (there 0.3 s into a longer swing, so that it merged with
+        // the stance before; here, 0.45 s in, it counts as one more stride).
+        let mut walk = foot_walk(&FootWalkSettings { swing_s: 0.9, ..Default::default() });
+        let g = 9.806_65;
+        let mid = walk.recording.samples.iter().find_map(|s| match s {
+            Sample::Accel(a) if a.t_s >= 3.75 => Some(a.accel_mps2.normalize() * g),
+            _ => None,
+        });
+        for s in walk.recording.samples.iter_mut() {
+            match s {
+                Sample::Accel(a) if (3.735..3.765).contains(&a.t_s) => a.accel_mps2 = mid.unwrap(),
+                Sample::Gyro(w) if (3.735..3.765).contains(&w.t_s) => w.gyro_rps = Vector3::zeros(),
+                _ => {}
+            }
+        }
+        let run = |s: &FootSettings| {
+            let mut t = FootTracker::new(*s).unwrap();
+            for smp in &walk.recording.samples {
+                let _ = t.update(smp);
+            }
+            (t.foot_state(), t.foot_diagnostics().zupt_deferred)
+        };
+        for method in [FootMethod::Eskf, FootMethod::ZuptReset] {
+            let (gated, deferred) = run(&FootSettings { method, ..Default::default() });
+            let (ungated, none) = run(&FootSettings { method, zupt_max_speed_mps: 100.0, ..Default::default() });
+            assert_eq!((gated.steps, ungated.steps), (14, 14), "{method:?}");
+            // Zeroed at 2.7 m/s, half-way, the stride loses about half its length.
+            assert!(ungated.distance_m < walk.path_m - 0.5, "{method:?}: without the check {ungated:?}");
+            // Not zeroed: the distance as without the lull (the 30 ms coast differs from the
+            // true motion by millimetres; 12 strides of noise-free data keep 5 mm each).
+            assert!((gated.distance_m - walk.path_m).abs() < 0.06, "{method:?}: {gated:?}");
+            // The detector window (8 samples) sees 12 still samples as still for 5.
+            assert!(deferred >= 3 && none == 0, "{method:?}: {deferred} {none}");
+        }
+        let bad = [(100.5, 0.04), (0.0, 0.04), (f64::NAN, 0.04), (1.0, -0.1), (1.0, 1.5)];
+        for (v, c) in bad {
+            assert!(FootSettings { zupt_max_speed_mps: v, zupt_confirm_s: c, ..Default::default() }.validate().is_err(), "{v} {c}");
         }
     }
 

@@ -8,7 +8,7 @@
 use crate::shared;
 
 use inertial_nav::eval::foot::{foot_methods, protocol_for, read_foot_log};
-use inertial_nav::eval::foot_truth::{score, FootScoreStats, FootTruth};
+use inertial_nav::eval::foot_truth::{score, stances, FootScoreStats, FootTruth};
 use inertial_nav::eval::stats::percentile_sorted;
 use inertial_nav::io::ReaderSettings;
 use inertial_nav::nav::foot::{track_log, FootSettings};
@@ -83,6 +83,34 @@ fn held_out_footprints() {
         assert!((stats.missed + stats.extra) * 100 <= stats.true_strides, "{name}: {stats:?}");
         assert!(percentile_sorted(&errors, 80.0) < THESIS_P80_M, "{name}: {stats:?}");
     }
+}
+
+/// Each estimated stride's length over its surveyed one (stances matched with footprints by count).
+fn stride_ratios(logs: &[(String, Recording, FootTruth)], settings: &FootSettings) -> Vec<f64> {
+    let mut ratios = Vec::new();
+    for (_, rec, truth) in logs {
+        let FootTruth::Footprints(f) = truth else { continue };
+        let st = stances(&track_log(rec, settings).unwrap());
+        for i in 1..st.len().min(f.len()) {
+            let est = (st[i].position_enu_m - st[i - 1].position_enu_m).xy().norm();
+            let surveyed = (f[i].x_m - f[i - 1].x_m).hypot(f[i].y_m - f[i - 1].y_m);
+            ratios.push(est / surveyed);
+        }
+    }
+    ratios
+}
+
+#[test]
+fn held_out_strides_keep_their_length_through_mid_swing_lulls() {
+    let Some(logs) = held_out("footprints") else { return };
+    // A mid-swing lull zeroed at several m/s loses most of a stride (it kept 12-56 % of it on
+    // the tuning walks); single strides otherwise scatter by a few per cent about the survey.
+    let shortest = |s: &FootSettings| stride_ratios(&logs, s).into_iter().fold(f64::INFINITY, f64::min);
+    let unchecked = FootSettings { zupt_max_speed_mps: 100.0, ..Default::default() };
+    let (with, without) = (shortest(&FootSettings::default()), shortest(&unchecked));
+    println!("shortest held-out stride over its surveyed length: {with:.2} (without the check {without:.2})");
+    assert!(without < 0.6, "the held-out walks have a lull: {without}");
+    assert!(with > 0.6, "{with}");
 }
 
 #[test]
