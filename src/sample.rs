@@ -203,6 +203,19 @@ pub enum LogKind {
     Session,
 }
 
+impl LogKind {
+    /// The measuring range of the gyroscope that wrote logs of this kind, ±rad/s, where the
+    /// format belongs to one sensor whose range is known: the LORD 3DM-GX5 of `foot-gcp`, whose
+    /// rate sits on a plateau at 8.74-8.79 rad/s in fast swings (its ±500 °/s, 8.727 rad/s).
+    /// `None` for formats that many sensors write.
+    pub fn gyro_range_rps(&self) -> Option<f64> {
+        match self {
+            LogKind::LordCsv => Some(500f64.to_radians()),
+            _ => None,
+        }
+    }
+}
+
 impl Recording {
     /// Landmarks in time order.
     pub fn landmarks(&self) -> Vec<Landmark> {

@@ -23,6 +23,7 @@ use crate::hygiene::{Rejection, RejectionCounts, SampleGate};
 use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::{check_open_closed, SettingsError};
+use crate::signal::desaturate::{GyroDesaturator, ImuSample};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
@@ -90,6 +91,13 @@ pub struct FootSettings {
     /// least 50 ms; after a swing with a saturated gyroscope a real stance can be predicted at
     /// several m/s). Default 0.04. Valid [0, 1].
     pub zupt_confirm_s: f64,
+    /// The gyroscope's measuring range, ±rad/s, for rebuilding clipped rates
+    /// ([`crate::signal::desaturate`]): samples are held while any axis is within 1.5 % of it
+    /// and released rebuilt when the rate comes back (at most 65 samples late). 0: unknown, no
+    /// rebuilding; [`track_log`] then takes the range of the recording's sensor where it is known
+    /// ([`LogKind::gyro_range_rps`](crate::sample::LogKind::gyro_range_rps): the LORD
+    /// 3DM-GX5's ±500 °/s). Default 0. Valid 0 or [1, 100].
+    pub gyro_range_rps: f64,
     /// Capacity of the stance trajectory, points (one per stance phase). Default 100 000.
     pub trajectory_capacity: usize,
 }
@@ -122,6 +130,7 @@ impl Default for FootSettings {
             zupt_erosion_samples: 0,
             zupt_max_speed_mps: 1.0,
             zupt_confirm_s: 0.04,
+            gyro_range_rps: 0.0,
             trajectory_capacity: 100_000,
         }
     }
@@ -142,6 +151,9 @@ impl FootSettings {
         }
         check_open_closed("zupt_max_speed_mps", self.zupt_max_speed_mps, 0.0, 100.0, "must be in (0, 100] m/s")?;
         crate::settings::check_range("zupt_confirm_s", self.zupt_confirm_s, 0.0, 1.0, "must be in [0, 1] s")?;
+        if self.gyro_range_rps != 0.0 {
+            crate::settings::check_range("gyro_range_rps", self.gyro_range_rps, 1.0, 100.0, "must be 0 (unknown) or in [1, 100] rad/s")?;
+        }
         super::validate_capacity(self.trajectory_capacity)
     }
 }
@@ -206,6 +218,8 @@ pub struct FootDiagnostics {
     /// Stance samples not taken for rest: the foot was predicted faster than
     /// `zupt_max_speed_mps` and its stance was shorter than `zupt_confirm_s` (mid-swing lulls).
     pub zupt_deferred: u64,
+    /// Gyroscope rates rebuilt from a clipped run (one per axis and sample; `gyro_range_rps`).
+    pub gyro_rebuilt: u64,
     /// Samples rejected, per reason ([`crate::hygiene`]).
     pub rejections: RejectionCounts,
 }
@@ -241,6 +255,7 @@ pub struct FootTracker {
     last_stride_heading_rad: f64,
     last_stride_m: f64,
     hde: FootHde,
+    desaturator: GyroDesaturator,
     delay: [Pending; MAX_EROSION + 1],
     delay_len: usize,
     delay_head: usize,
@@ -274,6 +289,7 @@ impl FootTracker {
             last_stride_heading_rad: 0.0,
             last_stride_m: 0.0,
             hde: FootHde::new(settings.hde),
+            desaturator: GyroDesaturator::new(settings.gyro_range_rps),
             delay: [Pending { t: 0.0, accel: Vector3::zeros(), gyro: Vector3::zeros(), dt: 0.0, stance: false }; MAX_EROSION + 1],
             delay_len: 0,
             delay_head: 0,
@@ -294,14 +310,23 @@ impl FootTracker {
     /// unchanged apart from the rejection counters (and, for a gap, the time from which
     /// integration restarts).
     pub fn update(&mut self, sample: &Sample) -> Result<Option<FootEvent>, Rejection> {
-        let r = self.update_inner(sample);
+        self.update_observed(sample, &mut |_| {})
+    }
+
+    /// [`Self::update`], calling `observe` after every IMU sample integrated (not those before
+    /// the first stance, nor those still in the erosion delay line). One sample can
+    /// release several at once (a rebuilt clipped run, `gyro_range_rps`); the event returned is
+    /// then the first of them (a run is held only while the foot turns fast, in a swing, so
+    /// one at most in practice).
+    pub fn update_observed(&mut self, sample: &Sample, observe: &mut dyn FnMut(&FootTracker)) -> Result<Option<FootEvent>, Rejection> {
+        let r = self.update_inner(sample, observe);
         if let Err(reason) = r {
             self.diagnostics.rejections.count(reason);
         }
         r
     }
 
-    fn update_inner(&mut self, sample: &Sample) -> Result<Option<FootEvent>, Rejection> {
+    fn update_inner(&mut self, sample: &Sample, observe: &mut dyn FnMut(&FootTracker)) -> Result<Option<FootEvent>, Rejection> {
         if let Err(r) = self.gate.check(sample) {
             if r == Rejection::Gap {
                 self.gate.commit(sample);
@@ -322,7 +347,20 @@ impl FootTracker {
                 self.gate.commit(sample);
                 self.imu_started = true;
                 // The first IMU sample only starts the clock.
-                return Ok(prev.and_then(|t0| self.imu_step(t, &accel, &g.gyro_rps, t - t0)));
+                let Some(t0) = prev else { return Ok(None) };
+                let n = self.desaturator.push(ImuSample { t_s: t, accel_mps2: accel, gyro_rps: g.gyro_rps, dt_s: t - t0 });
+                let mut event = None;
+                for k in 0..n {
+                    let e = self.desaturator.ready(k);
+                    let integrated = self.diagnostics.integrated;
+                    let ev = self.imu_step(e.t_s, &e.accel_mps2, &e.gyro_rps, e.dt_s);
+                    event = event.or(ev);
+                    if self.diagnostics.integrated > integrated {
+                        observe(self);
+                    }
+                }
+                self.diagnostics.gyro_rebuilt = self.desaturator.reconstructed();
+                return Ok(event);
             }
             Sample::Mag(_) | Sample::Orientation(_) | Sample::Landmark(_) => None,
         };
@@ -483,6 +521,23 @@ impl FootTracker {
         &self.detector
     }
 
+    /// A stance transition as the navigation contract's event: a new stance is a
+    /// [`NavEvent::Step`] (the stride's heading is the last stride's), its end
+    /// [`NavEvent::StanceEnd`].
+    pub fn nav_event(&self, e: &FootEvent) -> NavEvent {
+        match e.kind {
+            FootEventKind::StanceStart => NavEvent::Step(StepEvent {
+                t_s: e.t_s,
+                index: e.steps,
+                length_m: e.stride_m,
+                heading_rad: self.last_stride_heading_rad,
+                x_m: e.position_enu_m.x,
+                y_m: e.position_enu_m.y,
+            }),
+            FootEventKind::StanceEnd => NavEvent::StanceEnd { t_s: e.t_s },
+        }
+    }
+
     /// The Kalman filter, when the method is [`FootMethod::Eskf`] and it has started.
     pub fn eskf(&self) -> Option<&Eskf> {
         match &self.engine {
@@ -497,17 +552,7 @@ impl Navigate for FootTracker {
     /// A new stance phase is a [`NavEvent::Step`] (its length the stride since the previous
     /// stance, 0 for the first); the end of a stance is [`NavEvent::StanceEnd`].
     fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
-        Ok(self.update(sample)?.map(|e| match e.kind {
-            FootEventKind::StanceStart => NavEvent::Step(StepEvent {
-                t_s: e.t_s,
-                index: e.steps,
-                length_m: e.stride_m,
-                heading_rad: self.last_stride_heading_rad,
-                x_m: e.position_enu_m.x,
-                y_m: e.position_enu_m.y,
-            }),
-            FootEventKind::StanceEnd => NavEvent::StanceEnd { t_s: e.t_s },
-        }))
+        Ok(self.update(sample)?.map(|e| self.nav_event(&e)))
     }
 
     /// Position of the foot now (between stances too); heading is the direction of the last
@@ -681,6 +726,37 @@ mod tests {
         for (v, c) in bad {
             assert!(FootSettings { zupt_max_speed_mps: v, zupt_confirm_s: c, ..Default::default() }.validate().is_err(), "{v} {c}");
         }
+    }
+
+    #[test]
+    fn a_clipped_gyroscope_is_rebuilt_given_its_range() {
+        // Ten straight strides whose swing pitches at up to 2.74 rad/s; a ±2 rad/s gyroscope
+        // clips it for about 150 ms (59 samples at 400 Hz) of every stride.
+        let strides = vec![crate::foot::synthetic::Stride { length_m: 1.2, turn_deg: 0.0 }; 10];
+        let mut walk = foot_walk(&FootWalkSettings { strides, ..Default::default() });
+        let range = 2.0;
+        for s in walk.recording.samples.iter_mut() {
+            if let Sample::Gyro(g) = s {
+                g.gyro_rps = g.gyro_rps.map(|w| w.clamp(-range, range));
+            }
+        }
+        let rebuilt = track_log(&walk.recording, &FootSettings { gyro_range_rps: range, ..Default::default() }).unwrap();
+        let clipped = track_log(&walk.recording, &FootSettings::default()).unwrap();
+        let (r, c) = (summarize(&rebuilt), summarize(&clipped));
+        assert_eq!((r.steps, c.steps), (11, 11));
+        assert!(rebuilt.diagnostics.gyro_rebuilt > 100 && clipped.diagnostics.gyro_rebuilt == 0, "{:?}", rebuilt.diagnostics);
+        // Every integrated sample is a point, rebuilt runs included.
+        assert_eq!(rebuilt.points.len() as u64, rebuilt.diagnostics.integrated);
+        assert!(rebuilt.points.windows(2).all(|p| p[1].t_s > p[0].t_s));
+        // The plateau loses pitch in every swing: the attitude tilts between stances and the
+        // foot's 3-D path (lift included) comes out long. Rebuilt, it is close to the path from
+        // the unclipped rates.
+        let truth = summarize(&track_log(&foot_walk(&FootWalkSettings { strides: vec![crate::foot::synthetic::Stride { length_m: 1.2, turn_deg: 0.0 }; 10], ..Default::default() }).recording, &FootSettings::default()).unwrap());
+        println!("3-D path: unclipped {:.3} m, clipped {:.3} m, rebuilt {:.3} m", truth.path_m, c.path_m, r.path_m);
+        assert!((c.path_m - truth.path_m).abs() > 0.1, "{c:?}");
+        assert!((r.path_m - truth.path_m).abs() < 0.3 * (c.path_m - truth.path_m).abs(), "{r:?} {truth:?}");
+        assert!(FootSettings { gyro_range_rps: 0.5, ..Default::default() }.validate().is_err());
+        assert!(FootSettings { gyro_range_rps: f64::NAN, ..Default::default() }.validate().is_err());
     }
 
     #[test]

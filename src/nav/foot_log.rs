@@ -52,18 +52,16 @@ impl FootRun {
 pub fn track_log(recording: &Recording, settings: &FootSettings) -> Result<FootRun, SettingsError> {
     let n_imu = recording.samples.iter().filter(|s| matches!(s, Sample::Gyro(_))).count();
     let smooth = settings.smooth && settings.method == FootMethod::Eskf;
+    let mut settings = *settings;
+    if settings.gyro_range_rps == 0.0 {
+        settings.gyro_range_rps = recording.kind.gyro_range_rps().unwrap_or(0.0);
+    }
+    let settings = &settings;
     let mut tracker = FootTracker::new(*settings)?;
     let mut points = Vec::with_capacity(n_imu);
     let mut records: Vec<SmootherRecord> = Vec::with_capacity(if smooth { n_imu } else { 0 });
     let mut events = Vec::new();
-    for s in &recording.samples {
-        let before = tracker.foot_diagnostics().integrated;
-        if let Ok(Some(ev)) = tracker.push(s) {
-            events.push(ev);
-        }
-        if tracker.foot_diagnostics().integrated == before {
-            continue;
-        }
+    let mut observe = |tracker: &FootTracker| {
         let st = tracker.foot_state();
         points.push(FootPoint { t_s: st.t_s, position_enu_m: st.position_enu_m, in_stance: st.in_stance });
         if smooth {
@@ -78,6 +76,11 @@ pub fn track_log(recording: &Recording, settings: &FootSettings) -> Result<FootR
                     });
                 }
             }
+        }
+    };
+    for s in &recording.samples {
+        if let Ok(Some(ev)) = tracker.update_observed(s, &mut observe) {
+            events.push(tracker.nav_event(&ev));
         }
     }
     if smooth && records.len() == points.len() {

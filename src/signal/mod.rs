@@ -2,9 +2,11 @@
 //! construction (no allocation per sample).
 //!
 //! [`Ewma`] and [`MovingAverage`] are here; [`median`] (running median), [`lowpass`]
-//! (Butterworth biquad), [`standardize`] (z-scores with stored statistics) and [`resample`]
-//! (asynchronous streams onto one grid) are submodules.
+//! (Butterworth biquad), [`standardize`] (z-scores with stored statistics), [`resample`]
+//! (asynchronous streams onto one grid) and [`desaturate`] (a clipped gyroscope rebuilt) are
+//! submodules.
 
+pub mod desaturate;
 pub mod lowpass;
 pub mod median;
 pub mod resample;
