@@ -80,6 +80,9 @@ fn main() {
         if let Ok(v) = std::env::var("EROSION") {
             s.zupt_erosion_samples = v.parse().expect("number");
         }
+        if let Ok(v) = std::env::var("SIGMA_ZUPT") {
+            s.eskf.sigma_zupt_mps = v.parse().expect("number");
+        }
         if let Ok(v) = std::env::var("ZUPT_MAX_SPEED") {
             s.zupt_max_speed_mps = v.parse().expect("number");
         }
