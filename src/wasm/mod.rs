@@ -74,6 +74,9 @@ struct Options {
     /// The most trajectory points held; beyond it the older part is decimated by distance.
     #[serde(alias = "trajectoryCapacity")]
     trajectory_capacity: Option<usize>,
+    /// Mode "foot" only: the gyroscope's range, ±rad/s, for rebuilding clipped rates
+    /// (`FootSettings::gyro_range_rps`).
+    gyro_range_rps: Option<f64>,
 }
 
 /// Handheld method (option `method`): `pdr`, `fused` (with or without a `dl-velocity` model),
@@ -138,9 +141,15 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
             if let Some(n) = o.trajectory_capacity {
                 s.trajectory_capacity = n;
             }
+            if let Some(r) = o.gyro_range_rps {
+                s.gyro_range_rps = r;
+            }
             NavSettings::Foot(s)
         }
         Mode::Handheld => {
+            if o.gyro_range_rps.is_some() {
+                return Err(JsError::new("options: gyro_range_rps applies to mode 'foot', not 'handheld'"));
+            }
             let mut s = HandheldSettings::default();
             if let Some(n) = o.trajectory_capacity {
                 s.trajectory_capacity = n;

@@ -25,6 +25,8 @@ export interface NavOptions {
   accel_sign?: "spec" | "inverted";
   /** `replayLog` only: skip and count malformed lines instead of stopping at the first. Default false. */
   skip_bad_lines?: boolean;
+  /** Mode "foot" only: the gyroscope's measuring range, ±rad/s, 0 (unknown) or 1 to 100; clipped rates are held and rebuilt (at most 65 samples late). Default 0. */
+  gyro_range_rps?: number;
   /** The most trajectory points held, 8 to 1 000 000; beyond it the older part is decimated by distance, the recent quarter kept whole. Default 100 000. */
   trajectory_capacity?: number;
 }

@@ -77,6 +77,9 @@ describe('Navigator in Node', () => {
     assert.match(msg({ mode: 'foot', step_length_m: 0.7 }), /applies to mode 'handheld'/);
     assert.match(msg({ mode: 'skates' }), /unknown variant/);
     assert.equal(msg({ mode: 'handheld', step_length_m: 0.65 }), null);
+    assert.equal(msg({ mode: 'foot', gyro_range_rps: 500 * Math.PI / 180 }), null);
+    assert.match(msg({ mode: 'foot', gyro_range_rps: 0.5 }), /gyro_range_rps = 0.5: must be 0 \(unknown\) or in \[1, 100\] rad\/s/);
+    assert.match(msg({ gyro_range_rps: 8.7 }), /applies to mode 'foot'/);
   });
 });
 

@@ -43,6 +43,10 @@ pub struct FootArgs {
     /// walk's dominant directions).
     #[arg(long)]
     no_hde: bool,
+    /// The gyroscope's measuring range, ±rad/s: clipped rates are rebuilt (default: the log's
+    /// sensor's where known, the LORD's 500 °/s; otherwise none).
+    #[arg(long, value_name = "RAD_S")]
+    gyro_range: Option<f64>,
 }
 
 // The value enums' variants have no doc comments: clap would print them as per-value help and
@@ -84,6 +88,9 @@ pub fn run(a: FootArgs) -> Result<(), String> {
     s.detector.adaptive = !a.fixed_threshold;
     s.eskf.zaru = !a.no_zaru;
     s.hde.enabled = !a.no_hde;
+    if let Some(r) = a.gyro_range {
+        s.gyro_range_rps = r;
+    }
     let r = track_log(&rec, &s).map_err(|e| e.to_string())?;
     let m = &summarize(&r);
     if a.json {
