@@ -8,7 +8,8 @@ use inertial_nav::nav::foot::{track_log, FootSettings};
 fn main() {
     let path = std::env::args().nth(1).expect("FILE");
     let (rec, truth) = read_foot_log(std::path::Path::new(&path), &ReaderSettings::default()).expect("read");
-    // Overrides for experiments: FRACTION, WINDOW, SIGMA_ACCEL, SIGMA_ZUPT, EROSION, NO_HDE, NO_ZARU.
+    // Overrides for experiments: FRACTION, WINDOW, SIGMA_ACCEL, SIGMA_ZUPT, EROSION, NO_HDE, NO_ZARU,
+    // GYRO_DELAY (s).
     let mut settings = FootSettings::default();
     let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect("number"));
     if let Some(v) = env("FRACTION") {
@@ -28,6 +29,9 @@ fn main() {
     }
     if std::env::var("NO_HDE").is_ok() {
         settings.hde.enabled = false;
+    }
+    if let Some(v) = env("GYRO_DELAY") {
+        settings.gyro_delay_s = Some(v);
     }
     if std::env::var("NO_ZARU").is_ok() {
         settings.eskf.zaru = false;

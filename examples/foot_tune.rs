@@ -80,6 +80,10 @@ fn main() {
         if let Ok(v) = std::env::var("EROSION") {
             s.zupt_erosion_samples = v.parse().expect("number");
         }
+        if let Ok(v) = std::env::var("GYRO_DELAY") {
+            // The gyroscope's delay, s, for every log (by default each sensor's known one).
+            s.gyro_delay_s = Some(v.parse().expect("number"));
+        }
         if let Ok(v) = std::env::var("SIGMA_ZUPT") {
             s.eskf.sigma_zupt_mps = v.parse().expect("number");
         }

@@ -5,6 +5,13 @@
 //! rate rad/s, magnetic field gauss (converted to µT, 1 G = 100 µT). The IMU axes are kept as
 //! recorded (z reads about −1 g at rest: specific force in a z-down frame). The IMU's own
 //! roll/pitch/yaw columns are not read.
+//!
+//! **Bunched time stamps.** An export can carry the host's receive time instead of the IMU's
+//! clock: rows then arrive in bursts (`walk40`: a fifth of the intervals are under 0.1 ms or
+//! about 12 ms, at a mean of 5.000 ms). Where more than 5 % of the intervals lie outside half to
+//! one and a half times the mean interval and the rows fit a uniform clock within 0.1 s, the rows
+//! are re-timed on that clock (a least-squares line through row number and time): the IMU samples
+//! at a fixed rate, and integrating with the receive intervals would not.
 
 use super::xio::STANDARD_GRAVITY_MPS2;
 use super::csv_rows::{self, Row};
@@ -62,7 +69,52 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
     if rows == 0 {
         return Err(ParseError::new(2, "SensorConnect CSV has no data rows"));
     }
+    let per_row = 2 + usize::from(m.is_some());
+    if samples.len() == rows * per_row {
+        retime_if_bunched(&mut samples, per_row);
+    }
     Ok(Recording { samples, kind: LogKind::LordCsv, skipped_lines: 0, truncated: None, bad_lines: bad.0, first_bad_line: bad.1 })
+}
+
+/// Largest distance of a row from the fitted uniform clock for re-timing, s.
+const MAX_RETIME_RESIDUAL_S: f64 = 0.1;
+
+/// Re-times rows of `per_row` samples each on a uniform clock where their time stamps come in
+/// bursts (see the module's documentation); otherwise leaves them.
+fn retime_if_bunched(samples: &mut [Sample], per_row: usize) {
+    let times: Vec<f64> = samples.iter().step_by(per_row).map(Sample::t_s).collect();
+    let n = times.len();
+    if n < 20 {
+        return;
+    }
+    let mean_dt = (times[n - 1] - times[0]) / (n - 1) as f64;
+    let off = times.windows(2).filter(|w| !(0.5 * mean_dt..=1.5 * mean_dt).contains(&(w[1] - w[0]))).count();
+    if off * 20 < n {
+        return;
+    }
+    // Least squares t = a + b·k.
+    let kbar = (n - 1) as f64 / 2.0;
+    let tbar = times.iter().sum::<f64>() / n as f64;
+    let (sxy, sxx) = times.iter().enumerate().fold((0.0, 0.0), |(sxy, sxx), (k, t)| {
+        let dk = k as f64 - kbar;
+        (sxy + dk * (t - tbar), sxx + dk * dk)
+    });
+    let b = sxy / sxx;
+    let a = tbar - b * kbar;
+    if b.is_nan() || b <= 0.0 || times.iter().enumerate().any(|(k, t)| (t - (a + b * k as f64)).abs() > MAX_RETIME_RESIDUAL_S) {
+        return;
+    }
+    for (k, row) in samples.chunks_mut(per_row).enumerate() {
+        let t = a + b * k as f64;
+        for s in row {
+            match s {
+                Sample::Accel(x) => x.t_s = t,
+                Sample::Gyro(x) => x.t_s = t,
+                Sample::Mag(x) => x.t_s = t,
+                _ => {}
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -84,6 +136,25 @@ mod tests {
             }
             s => panic!("{s:?}"),
         }
+    }
+
+    #[test]
+    fn bunched_time_stamps_are_retimed_and_even_ones_kept() {
+        let row = |t: f64| format!("{t},0,0,-1,0,0,0,0.2,0,0.4,0,0,0\n");
+        let head = CSV.lines().next().unwrap();
+        // 200 rows at 5 ms, received in pairs: 0.01 ms, then 9.99 ms.
+        let bunched: String = (0..200).map(|k| row((k / 2) as f64 * 0.01 + (k % 2) as f64 * 1e-5)).collect();
+        let rec = read(format!("{head}\n{bunched}").as_bytes()).unwrap();
+        let t: Vec<f64> = rec.samples.iter().step_by(3).map(Sample::t_s).collect();
+        assert!(t.windows(2).all(|w| ((w[1] - w[0]) - 0.005).abs() < 1e-5), "{:?}", &t[..4]);
+        assert!(rec.samples.chunks(3).all(|r| r.iter().all(|s| s.t_s() == r[0].t_s())));
+        let even: String = (0..200).map(|k| row(k as f64 * 0.005)).collect();
+        let rec = read(format!("{head}\n{even}").as_bytes()).unwrap();
+        assert_eq!(rec.samples[3 * 7].t_s(), 7.0 * 0.005);
+        // Bunched, but with a 2 s gap: no uniform clock fits, the stamps are kept.
+        let gap: String = (0..200).map(|k| row((k / 2) as f64 * 0.01 + (k % 2) as f64 * 1e-5 + if k >= 100 { 2.0 } else { 0.0 })).collect();
+        let rec = read(format!("{head}\n{gap}").as_bytes()).unwrap();
+        assert_eq!(rec.samples[3].t_s(), 1e-5);
     }
 
     #[test]

@@ -98,9 +98,24 @@ pub struct FootSettings {
     /// ([`LogKind::gyro_range_rps`](crate::sample::LogKind::gyro_range_rps): the LORD
     /// 3DM-GX5's ±500 °/s). Default 0. Valid 0 or [1, 100].
     pub gyro_range_rps: f64,
+    /// How much later the gyroscope reports a motion than the accelerometer, s (different
+    /// on-board filters): each gyroscope sample is paired with the accelerometer interpolated
+    /// this much earlier, and the IMU sample is taken at that time. Zeroing the velocity then
+    /// no longer misreads the tilt error of fast swings as a velocity: with the LORD 3DM-GX5 the
+    /// strides came out 2-4 % short without it. `None`: unknown; [`track_log`] then takes the
+    /// delay of the recording's sensor where it is known
+    /// ([`LogKind::gyro_delay_s`](crate::sample::LogKind::gyro_delay_s)), the streaming
+    /// tracker 0. Default `None`. Valid [0, 0.05] s.
+    pub gyro_delay_s: Option<f64>,
     /// Capacity of the stance trajectory, points (one per stance phase). Default 100 000.
     pub trajectory_capacity: usize,
 }
+
+/// Largest [`FootSettings::gyro_delay_s`], s.
+pub const MAX_GYRO_DELAY_S: f64 = 0.05;
+
+/// Accelerometer samples kept for pairing with a delayed gyroscope (64: 64 ms at 1 kHz).
+const ACCEL_HISTORY: usize = 64;
 
 /// Largest [`FootSettings::zupt_erosion_samples`].
 pub const MAX_EROSION: usize = 16;
@@ -131,6 +146,7 @@ impl Default for FootSettings {
             zupt_max_speed_mps: 1.0,
             zupt_confirm_s: 0.04,
             gyro_range_rps: 0.0,
+            gyro_delay_s: None,
             trajectory_capacity: 100_000,
         }
     }
@@ -151,6 +167,9 @@ impl FootSettings {
         }
         check_open_closed("zupt_max_speed_mps", self.zupt_max_speed_mps, 0.0, 100.0, "must be in (0, 100] m/s")?;
         crate::settings::check_range("zupt_confirm_s", self.zupt_confirm_s, 0.0, 1.0, "must be in [0, 1] s")?;
+        if let Some(d) = self.gyro_delay_s {
+            crate::settings::check_range("gyro_delay_s", d, 0.0, MAX_GYRO_DELAY_S, "must be in [0, 0.05] s")?;
+        }
         if self.gyro_range_rps != 0.0 {
             crate::settings::check_range("gyro_range_rps", self.gyro_range_rps, 1.0, 100.0, "must be 0 (unknown) or in [1, 100] rad/s")?;
         }
@@ -242,6 +261,9 @@ pub struct FootTracker {
     started: bool,
     gate: SampleGate,
     accel: Option<(f64, Vector3<f64>)>,
+    accel_ring: [(f64, Vector3<f64>); ACCEL_HISTORY],
+    accel_head: usize,
+    accel_len: usize,
     imu_started: bool,
     t_s: f64,
     in_stance: bool,
@@ -276,6 +298,9 @@ impl FootTracker {
             started: false,
             gate: SampleGate::new(settings.max_dt_s),
             accel: None,
+            accel_ring: [(0.0, Vector3::zeros()); ACCEL_HISTORY],
+            accel_head: 0,
+            accel_len: 0,
             imu_started: false,
             t_s: f64::NAN,
             in_stance: false,
@@ -337,18 +362,23 @@ impl FootTracker {
         let event = match sample {
             Sample::Accel(a) => {
                 self.accel = Some((t, a.accel_mps2));
+                self.accel_ring[self.accel_head] = (t, a.accel_mps2);
+                self.accel_head = (self.accel_head + 1) % ACCEL_HISTORY;
+                self.accel_len = (self.accel_len + 1).min(ACCEL_HISTORY);
                 None
             }
             Sample::Gyro(g) => {
-                let Some((_, accel)) = self.accel.filter(|(ta, _)| (t - ta).abs() <= self.settings.max_pair_dt_s) else {
+                let delay = self.settings.gyro_delay_s.unwrap_or(0.0);
+                let Some(accel) = self.accel_at(t - delay) else {
                     return Err(Rejection::Unpaired);
                 };
+                let t_imu = t - delay;
                 let prev = self.gate.last_gyro_t_s().filter(|_| self.imu_started);
                 self.gate.commit(sample);
                 self.imu_started = true;
                 // The first IMU sample only starts the clock.
                 let Some(t0) = prev else { return Ok(None) };
-                let n = self.desaturator.push(ImuSample { t_s: t, accel_mps2: accel, gyro_rps: g.gyro_rps, dt_s: t - t0 });
+                let n = self.desaturator.push(ImuSample { t_s: t_imu, accel_mps2: accel, gyro_rps: g.gyro_rps, dt_s: t - t0 });
                 let mut event = None;
                 for k in 0..n {
                     let e = self.desaturator.ready(k);
@@ -366,6 +396,34 @@ impl FootTracker {
         };
         self.gate.commit(sample);
         Ok(event)
+    }
+
+    /// The accelerometer at `t`: the latest sample within `max_pair_dt_s` without a gyroscope
+    /// delay, else interpolated between the two kept samples around `t` (the nearest kept one
+    /// within `max_pair_dt_s` at the ends).
+    fn accel_at(&self, t: f64) -> Option<Vector3<f64>> {
+        let near = |(ta, a): (f64, Vector3<f64>)| ((t - ta).abs() <= self.settings.max_pair_dt_s).then_some(a);
+        if self.settings.gyro_delay_s.unwrap_or(0.0) == 0.0 {
+            return self.accel.and_then(near);
+        }
+        let at = |k: usize| self.accel_ring[(self.accel_head + ACCEL_HISTORY - self.accel_len + k) % ACCEL_HISTORY];
+        if self.accel_len == 0 {
+            return None;
+        }
+        // Newest first: the delay is short against the history.
+        for k in (1..self.accel_len).rev() {
+            let (t0, a0) = at(k - 1);
+            let (t1, a1) = at(k);
+            if t0 <= t && t <= t1 {
+                if t1 - t0 > 2.0 * self.settings.max_pair_dt_s {
+                    return None;
+                }
+                let u = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+                return Some(a0 + (a1 - a0) * u);
+            }
+        }
+        let (oldest, newest) = (at(0), at(self.accel_len - 1));
+        if t < oldest.0 { near(oldest) } else { near(newest) }
     }
 
     fn imu_step(&mut self, t: f64, accel: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64) -> Option<FootEvent> {
@@ -757,6 +815,34 @@ mod tests {
         assert!((r.path_m - truth.path_m).abs() < 0.3 * (c.path_m - truth.path_m).abs(), "{r:?} {truth:?}");
         assert!(FootSettings { gyro_range_rps: 0.5, ..Default::default() }.validate().is_err());
         assert!(FootSettings { gyro_range_rps: f64::NAN, ..Default::default() }.validate().is_err());
+    }
+
+    #[test]
+    fn a_delayed_gyroscope_is_paired_with_the_accelerometer_of_its_time() {
+        // The gyroscope reports each rate 10 ms (4 samples at 400 Hz) late.
+        let walk = foot_walk(&FootWalkSettings::default());
+        let mut late = walk.clone();
+        let rates: Vec<Vector3<f64>> = walk.recording.samples.iter().filter_map(|s| if let Sample::Gyro(g) = s { Some(g.gyro_rps) } else { None }).collect();
+        let mut k = 0;
+        for s in late.recording.samples.iter_mut() {
+            if let Sample::Gyro(g) = s {
+                g.gyro_rps = rates[k.max(4) - 4];
+                k += 1;
+            }
+        }
+        let run = |rec: &crate::sample::Recording, d: Option<f64>| summarize(&track_log(rec, &FootSettings { gyro_delay_s: d, ..Default::default() }).unwrap());
+        let (truth, unpaired, paired) = (run(&walk.recording, None), run(&late.recording, None), run(&late.recording, Some(0.01)));
+        // Resolved with the attitude of 10 ms later, the swing's specific force tilts: the
+        // distance walked is off by decimetres (here long, 14.57 against 14.4 m); paired with
+        // the accelerometer of its time, by centimetres. The first two gyroscope samples have no
+        // accelerometer 10 ms before them: rejected as unpaired.
+        assert!((unpaired.stride_distance_m - walk.path_m).abs() > 0.1, "{unpaired:?}");
+        assert!((paired.stride_distance_m - walk.path_m).abs() < 0.2 * (unpaired.stride_distance_m - walk.path_m).abs(), "{paired:?} {unpaired:?}");
+        assert_eq!((unpaired.rejected, paired.rejected), (0, 2));
+        assert!(paired.closure_m < truth.closure_m + 0.02, "{paired:?} {truth:?}");
+        for d in [-0.001, 0.051, f64::NAN] {
+            assert!(FootSettings { gyro_delay_s: Some(d), ..Default::default() }.validate().is_err(), "{d}");
+        }
     }
 
     #[test]

@@ -56,6 +56,9 @@ pub fn track_log(recording: &Recording, settings: &FootSettings) -> Result<FootR
     if settings.gyro_range_rps == 0.0 {
         settings.gyro_range_rps = recording.kind.gyro_range_rps().unwrap_or(0.0);
     }
+    if settings.gyro_delay_s.is_none() {
+        settings.gyro_delay_s = recording.kind.gyro_delay_s();
+    }
     let settings = &settings;
     let mut tracker = FootTracker::new(*settings)?;
     let mut points = Vec::with_capacity(n_imu);

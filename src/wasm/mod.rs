@@ -77,6 +77,9 @@ struct Options {
     /// Mode "foot" only: the gyroscope's range, ±rad/s, for rebuilding clipped rates
     /// (`FootSettings::gyro_range_rps`).
     gyro_range_rps: Option<f64>,
+    /// Mode "foot" only: how much later the gyroscope reports than the accelerometer, s
+    /// (`FootSettings::gyro_delay_s`).
+    gyro_delay_s: Option<f64>,
 }
 
 /// Handheld method (option `method`): `pdr`, `fused` (with or without a `dl-velocity` model),
@@ -144,11 +147,14 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
             if let Some(r) = o.gyro_range_rps {
                 s.gyro_range_rps = r;
             }
+            if let Some(d) = o.gyro_delay_s {
+                s.gyro_delay_s = Some(d);
+            }
             NavSettings::Foot(s)
         }
         Mode::Handheld => {
-            if o.gyro_range_rps.is_some() {
-                return Err(JsError::new("options: gyro_range_rps applies to mode 'foot', not 'handheld'"));
+            if let Some((name, _)) = [("gyro_range_rps", o.gyro_range_rps.is_some()), ("gyro_delay_s", o.gyro_delay_s.is_some())].iter().find(|(_, given)| *given) {
+                return Err(JsError::new(&format!("options: {name} applies to mode 'foot', not 'handheld'")));
             }
             let mut s = HandheldSettings::default();
             if let Some(n) = o.trajectory_capacity {

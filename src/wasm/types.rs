@@ -27,6 +27,8 @@ export interface NavOptions {
   skip_bad_lines?: boolean;
   /** Mode "foot" only: the gyroscope's measuring range, ±rad/s, 0 (unknown) or 1 to 100; clipped rates are held and rebuilt (at most 65 samples late). Default 0. */
   gyro_range_rps?: number;
+  /** Mode "foot" only: how much later the gyroscope reports a motion than the accelerometer, s, 0 to 0.05; each rate is paired with the accelerometer that much earlier. Default 0 (live; replays of LORD 3DM-GX5 logs: 0.01). */
+  gyro_delay_s?: number;
   /** The most trajectory points held, 8 to 1 000 000; beyond it the older part is decimated by distance, the recent quarter kept whole. Default 100 000. */
   trajectory_capacity?: number;
 }

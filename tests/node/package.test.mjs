@@ -80,6 +80,9 @@ describe('Navigator in Node', () => {
     assert.equal(msg({ mode: 'foot', gyro_range_rps: 500 * Math.PI / 180 }), null);
     assert.match(msg({ mode: 'foot', gyro_range_rps: 0.5 }), /gyro_range_rps = 0.5: must be 0 \(unknown\) or in \[1, 100\] rad\/s/);
     assert.match(msg({ gyro_range_rps: 8.7 }), /applies to mode 'foot'/);
+    assert.equal(msg({ mode: 'foot', gyro_delay_s: 0.01 }), null);
+    assert.match(msg({ mode: 'foot', gyro_delay_s: 0.1 }), /gyro_delay_s = 0.1: must be in \[0, 0.05\] s/);
+    assert.match(msg({ gyro_delay_s: 0.01 }), /applies to mode 'foot'/);
   });
 });
 

@@ -47,6 +47,10 @@ pub struct FootArgs {
     /// sensor's where known, the LORD's 500 °/s; otherwise none).
     #[arg(long, value_name = "RAD_S")]
     gyro_range: Option<f64>,
+    /// How much later the gyroscope reports a motion than the accelerometer, s (default: the
+    /// log's sensor's where known, the LORD's 0.01; otherwise 0).
+    #[arg(long, value_name = "S")]
+    gyro_delay: Option<f64>,
 }
 
 // The value enums' variants have no doc comments: clap would print them as per-value help and
@@ -91,6 +95,7 @@ pub fn run(a: FootArgs) -> Result<(), String> {
     if let Some(r) = a.gyro_range {
         s.gyro_range_rps = r;
     }
+    s.gyro_delay_s = a.gyro_delay;
     let r = track_log(&rec, &s).map_err(|e| e.to_string())?;
     let m = &summarize(&r);
     if a.json {
