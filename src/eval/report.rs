@@ -279,16 +279,38 @@ pub fn evaluate_recording(rec: &Recording, methods: &[Method]) -> Result<Vec<Met
     evaluate_recording_with(rec, methods, Protocol::StartPose)
 }
 
-/// Scores one recording with every method under `protocol`.
+/// Which positions are scored at the landmarks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scoring {
+    /// The final trajectory at each landmark's time (a method that turns its past, as `fused`
+    /// does at its first absolute heading, is scored on the turned path).
+    #[default]
+    Path,
+    /// The position the method showed at each landmark's time, as a live page would have drawn it.
+    Live,
+}
+
+/// Scores one recording with every method under `protocol`, on the final path.
 pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Protocol) -> Result<Vec<MethodOutcome>, EvalError> {
+    evaluate_recording_scored(rec, methods, protocol, Scoring::Path)
+}
+
+/// Scores one recording with every method under `protocol`, on the positions `scoring` names.
+pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: Protocol, scoring: Scoring) -> Result<Vec<MethodOutcome>, EvalError> {
     let landmarks = rec.landmarks();
     let t_first = landmarks.first().map_or(f64::NEG_INFINITY, |l| l.t_s);
     methods
         .iter()
         .map(|m| {
             let mut phone = OffsetFreeDifference::new();
+            let mut live = crate::position::Trajectory::with_capacity(if scoring == Scoring::Live { landmarks.len() + 1 } else { 8 });
             let navigator = Navigator::with_model(&m.settings, m.model.clone())?;
             let replay = Replay::run_navigator(rec, navigator, |nav, s| {
+                if let (Sample::Landmark(l), Scoring::Live) = (s, scoring) {
+                    let st = nav.state();
+                    live.push(crate::position::TrajectoryPoint { t_s: l.t_s, x_m: st.x_m, y_m: st.y_m });
+                }
                 // The attitude's agreement with the phone's own (handheld methods only).
                 if let (Sample::Orientation(o), Some(h)) = (s, nav.handheld()) {
                     if o.t_s >= t_first && h.attitude().is_initialised() {
@@ -296,7 +318,10 @@ pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Pr
                     }
                 }
             });
-            let lm = evaluate(replay.navigator.trajectory(), &landmarks, protocol)?;
+            let lm = match scoring {
+                Scoring::Path => evaluate(replay.navigator.trajectory(), &landmarks, protocol)?,
+                Scoring::Live => evaluate(&live, &landmarks, protocol)?,
+            };
             // `fused` turns its whole path once, when its first absolute heading arrives; the step
             // events already emitted keep the old frame, so its steps are read off the path.
             let steps = if replay.navigator.fused().is_some() { steps_from_path(replay.navigator.trajectory()) } else { replay.steps.clone() };
@@ -382,4 +407,37 @@ pub fn build_report(
         }
     }
     EvalReport { protocol: protocol.to_string(), methods, trials: out, foot, foot_scores, step_counts }
+}
+
+#[cfg(test)]
+mod scoring_tests {
+    use super::*;
+
+    #[test]
+    fn live_scoring_takes_the_position_shown_at_each_landmark() {
+        let walk = crate::synthetic::default_walk();
+        let pdr: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr").collect();
+        let protocol = Protocol::StartPosition { declination_rad: 0.0 };
+        let score = |s| evaluate_recording_scored(&walk.recording, &pdr, protocol, s).unwrap().remove(0).landmarks;
+        let (path, live) = (score(Scoring::Path), score(Scoring::Live));
+        // What a page showed: the state after each landmark's sample, moved by start-position
+        // onto the first landmark.
+        let mut shown = Vec::new();
+        let nav = Navigator::with_model(&pdr[0].settings, None).unwrap();
+        Replay::run_navigator(&walk.recording, nav, |nav, s| {
+            if let Sample::Landmark(_) = s {
+                shown.push((nav.state().x_m, nav.state().y_m));
+            }
+        });
+        assert_eq!(live.errors.len(), path.errors.len());
+        let (x0, y0) = shown[0];
+        let first_true = live.landmarks_en[0];
+        for e in &live.errors {
+            let (x, y) = shown[e.index as usize - 1];
+            let expect = (first_true.1 + x - x0, first_true.2 + y - y0);
+            assert!((e.est_en_m.0 - expect.0).abs() < 1e-9 && (e.est_en_m.1 - expect.1).abs() < 1e-9, "{e:?} {expect:?}");
+        }
+        // The path is interpolated between steps, the live position is the last step's.
+        assert!(path.errors.iter().zip(&live.errors).any(|(a, b)| (a.error_m - b.error_m).abs() > 0.01));
+    }
 }

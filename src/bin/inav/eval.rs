@@ -7,7 +7,7 @@ use crate::stride::{eval_methods, EvalStrideArgs};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::foot::{foot_methods, foot_trial_with_model, read_foot_log};
-use inertial_nav::eval::report::{ablation_methods, build_report, default_methods, evaluate_recording_with, EvalReport, Method, MethodOutcome, StepCounts};
+use inertial_nav::eval::report::{ablation_methods, build_report, default_methods, evaluate_recording_scored, EvalReport, Method, MethodOutcome, Scoring, StepCounts};
 use inertial_nav::eval::steps::eval_oxford;
 use inertial_nav::eval::EvalError;
 use crate::models;
@@ -58,6 +58,11 @@ pub struct EvalArgs {
     /// docs/browser.md): the method a phone runs live.
     #[arg(long, value_enum, default_value_t = SensorsArg::All)]
     sensors: SensorsArg,
+    /// Landmark logs: score the position each method showed at each landmark's time, as a live
+    /// page drew it, instead of its final path there (which a method that turns its past, as
+    /// `fused` at its first absolute heading, has rewritten).
+    #[arg(long)]
+    live: bool,
     /// Add a learned method with its shipped model: `dl-heading` (the thesis's model, trained
     /// on all 40 IPIN walks), `dl-velocity` (the generalising model), `fused-dl` (`fused` with
     /// the shipped `dl-velocity` model's speed measuring the step-length scale). Repeatable.
@@ -200,7 +205,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         methods.retain(|m| args.only.iter().any(|n| n == m.name));
     }
     let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro };
-    let trials = landmark_trials(&landmark_files, &methods, proto, args.svg.as_deref(), &reader, args.sensors == SensorsArg::Browser)?;
+    let trials = landmark_trials(&landmark_files, &methods, proto, if args.live { Scoring::Live } else { Scoring::Path }, args.svg.as_deref(), &reader, args.sensors == SensorsArg::Browser)?;
     let foot_model = match &args.foot_model {
         Some(p) => Some(crate::models::load(p)?.1),
         None => None,
@@ -221,7 +226,8 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         .map(|d| eval_oxford(d, &HandheldSettings::default()))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    let report = build_report(proto.name(), trials, foot, steps);
+    let name = if args.live { format!("{}, live", proto.name()) } else { proto.name().to_string() };
+    let report = build_report(&name, trials, foot, steps);
     if args.json {
         println!("{}", report.to_json_pretty());
     } else {
@@ -263,7 +269,7 @@ type Trial = (String, Result<Vec<MethodOutcome>, EvalError>);
 /// Scores every landmark log with every method; with `svg`, draws each (log, method) and the
 /// pooled error CDF into that folder. A log that fails to load or score is a failed trial in the
 /// report, not an error.
-fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: Option<&Path>, reader: &inertial_nav::io::ReaderSettings, browser: bool) -> Result<Vec<Trial>, String> {
+fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scoring: Scoring, svg: Option<&Path>, reader: &inertial_nav::io::ReaderSettings, browser: bool) -> Result<Vec<Trial>, String> {
     if let Some(dir) = svg {
         create_dir(dir)?;
     }
@@ -271,7 +277,7 @@ fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, svg: 
     let mut cdf: Vec<(String, Vec<f64>)> = Vec::new();
     for f in files {
         let view = |rec| if browser { inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default()) } else { rec };
-        let res = load_with(f, reader).map_err(EvalError::from).map(view).and_then(|rec| evaluate_recording_with(&rec, methods, proto));
+        let res = load_with(f, reader).map_err(EvalError::from).map(view).and_then(|rec| evaluate_recording_scored(&rec, methods, proto, scoring));
         if let (Some(dir), Ok(results)) = (svg, &res) {
             for o in results {
                 let (name, r) = (o.name, &o.landmarks);
