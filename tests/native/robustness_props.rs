@@ -98,12 +98,14 @@ proptest! {
     }
 
     #[test]
-    fn every_method_rejects_without_changing_its_state(method in 0u8..5, samples in prop::collection::vec((0u8..4, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
+    fn every_method_rejects_without_changing_its_state(method in 0u8..6, samples in prop::collection::vec((0u8..4, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
         let mut nav = match method {
             0 => Navigator::new(&NavSettings::default()).unwrap(),
             1 => Navigator::new(&NavSettings::Foot(FootSettings::default())).unwrap(),
             2 => Navigator::with_model(&NavSettings::Learned(LearnedSettings::new(LearnedMethod::DlVelocity)), Some(dl_velocity())).unwrap(),
             3 => Navigator::new(&NavSettings::Fused(FusedSettings::default())).unwrap(),
+            // Foot-mounted with a ±2 rad/s gyroscope to rebuild and a 10 ms delay to pair across.
+            5 => Navigator::new(&NavSettings::Foot(FootSettings { gyro_range_rps: 2.0, gyro_delay_s: Some(0.01), ..Default::default() })).unwrap(),
             _ => Navigator::with_model(&NavSettings::Fused(FusedSettings::default()), Some(dl_velocity())).unwrap(),
         };
         let mut t = 0.0;
@@ -136,6 +138,33 @@ proptest! {
                 prop_assert!(c.en_m2 * c.en_m2 <= c.ee_m2 * c.nn_m2 * (1.0 + 1e-9) + 1e-12);
             }
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// Any samples, non-finite ones included: never more out than in, at most a run and two
+    /// at once, and whatever is held is released once the rate has been back for two samples.
+    #[test]
+    fn the_gyroscope_desaturator_takes_any_sample(range in prop_oneof![Just(0.0), Just(f64::NAN), 1.0f64..10.0], samples in prop::collection::vec((any::<f64>(), any::<[f64; 3]>(), -12.0f64..12.0), 0..300)) {
+        use inertial_nav::signal::desaturate::{GyroDesaturator, ImuSample, MAX_RUN};
+        let mut d = GyroDesaturator::new(range);
+        let (mut pushed, mut out) = (0usize, 0usize);
+        for (k, (wild, v, w)) in samples.iter().enumerate() {
+            let t_s = if k % 17 == 5 { *wild } else { k as f64 * 0.005 };
+            let s = ImuSample { t_s, accel_mps2: Vector3::from(*v), gyro_rps: Vector3::new(*w, -w / 2.0, 0.1), dt_s: 0.005 };
+            let n = d.push(s);
+            pushed += 1;
+            out += n;
+            prop_assert!(n <= MAX_RUN + 2);
+            prop_assert!(out + d.pending() == pushed);
+        }
+        // The sample that ends a run is held for one more (the slope after the run).
+        for t_s in [1e9, 1e9 + 0.005] {
+            d.push(ImuSample { t_s, accel_mps2: Vector3::zeros(), gyro_rps: Vector3::zeros(), dt_s: 0.005 });
+        }
+        prop_assert!(d.pending() == 0, "{} held after two still samples", d.pending());
     }
 }
 
