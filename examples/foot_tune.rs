@@ -4,6 +4,10 @@
 //! does on held-out walks), for footprints (`foot-gcp`: p75 error beyond 5 m as % of the distance
 //! walked, strides missed/extra) and motion capture (`foot-vicon`: p75 error, m).
 //! `cargo run --release --example foot_tune -- [tune|test] [../shared/data]`
+//!
+//! The grid: `FRACTIONS`, `WINDOWS`, `HORIZONS` (comma-separated). Each other setting, for every
+//! grid point: `HDE=strides,tolerance°,capture°,σ°`, `EROSION` (samples), `MIN_SWING` (s),
+//! `GYRO_DELAY` (s, every log), `SIGMA_ZUPT` (m/s), `ZUPT_MAX_SPEED` (m/s), `ZUPT_CONFIRM` (s).
 use inertial_nav::eval::foot::{protocol_for, read_foot_log};
 use inertial_nav::eval::foot_truth::{score, FootScoreStats, FootTruth};
 use inertial_nav::io::ReaderSettings;
