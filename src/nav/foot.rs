@@ -260,7 +260,6 @@ pub struct FootTracker {
     engine: Engine,
     started: bool,
     gate: SampleGate,
-    accel: Option<(f64, Vector3<f64>)>,
     accel_ring: [(f64, Vector3<f64>); ACCEL_HISTORY],
     accel_head: usize,
     accel_len: usize,
@@ -297,7 +296,6 @@ impl FootTracker {
             engine: Self::engine(&settings, UnitQuaternion::identity()),
             started: false,
             gate: SampleGate::new(settings.max_dt_s),
-            accel: None,
             accel_ring: [(0.0, Vector3::zeros()); ACCEL_HISTORY],
             accel_head: 0,
             accel_len: 0,
@@ -361,7 +359,6 @@ impl FootTracker {
         let t = sample.t_s();
         let event = match sample {
             Sample::Accel(a) => {
-                self.accel = Some((t, a.accel_mps2));
                 self.accel_ring[self.accel_head] = (t, a.accel_mps2);
                 self.accel_head = (self.accel_head + 1) % ACCEL_HISTORY;
                 self.accel_len = (self.accel_len + 1).min(ACCEL_HISTORY);
@@ -402,13 +399,14 @@ impl FootTracker {
     /// delay, else interpolated between the two kept samples around `t` (the nearest kept one
     /// within `max_pair_dt_s` at the ends).
     fn accel_at(&self, t: f64) -> Option<Vector3<f64>> {
-        let near = |(ta, a): (f64, Vector3<f64>)| ((t - ta).abs() <= self.settings.max_pair_dt_s).then_some(a);
-        if self.settings.gyro_delay_s.unwrap_or(0.0) == 0.0 {
-            return self.accel.and_then(near);
-        }
-        let at = |k: usize| self.accel_ring[(self.accel_head + ACCEL_HISTORY - self.accel_len + k) % ACCEL_HISTORY];
         if self.accel_len == 0 {
             return None;
+        }
+        let near = |(ta, a): (f64, Vector3<f64>)| ((t - ta).abs() <= self.settings.max_pair_dt_s).then_some(a);
+        let at = |k: usize| self.accel_ring[(self.accel_head + ACCEL_HISTORY - self.accel_len + k) % ACCEL_HISTORY];
+        let newest = at(self.accel_len - 1);
+        if self.settings.gyro_delay_s.unwrap_or(0.0) == 0.0 {
+            return near(newest);
         }
         // Newest first: the delay is short against the history.
         for k in (1..self.accel_len).rev() {
@@ -422,7 +420,7 @@ impl FootTracker {
                 return Some(a0 + (a1 - a0) * u);
             }
         }
-        let (oldest, newest) = (at(0), at(self.accel_len - 1));
+        let oldest = at(0);
         if t < oldest.0 { near(oldest) } else { near(newest) }
     }
 
@@ -476,27 +474,26 @@ impl FootTracker {
         self.stance_s = if stance { self.stance_s + dt } else { 0.0 };
         let standing = self.stance_s >= self.settings.eskf.zaru_min_stance_s;
         // A fast-moving foot is not taken for rest until its stance is confirmed (mid-swing lulls).
-        let confirmed = self.stance_s + ahead_s >= self.settings.zupt_confirm_s;
-        let slow = |v: Vector3<f64>| v.norm() <= self.settings.zupt_max_speed_mps;
-        let zupt = stance && zupt_ok;
-        match &mut self.engine {
-            Engine::Reset(r) => {
-                let zupt = zupt && (confirmed || slow(r.velocity_mps()));
-                if stance && zupt_ok && !zupt {
-                    self.diagnostics.zupt_deferred += 1;
-                }
-                r.step(accel, gyro, dt, zupt)
-            }
+        // The velocity the update would zero: the reset method steps in one call, from the
+        // velocity before the sample; the filter propagates first.
+        let predicted = match &mut self.engine {
+            Engine::Reset(r) => r.velocity_mps(),
             Engine::Eskf(f) => {
                 f.propagate(accel, gyro, dt);
-                let zupt = zupt && (confirmed || slow(f.nominal().velocity_mps));
-                if stance && zupt_ok && !zupt {
-                    self.diagnostics.zupt_deferred += 1;
-                }
-                if zupt {
-                    f.zero_velocity_update(gyro, standing);
-                }
+                f.nominal().velocity_mps
             }
+        };
+        let confirmed = self.stance_s + ahead_s >= self.settings.zupt_confirm_s;
+        let zupt = stance && zupt_ok && (confirmed || predicted.norm() <= self.settings.zupt_max_speed_mps);
+        if stance && zupt_ok && !zupt {
+            self.diagnostics.zupt_deferred += 1;
+        }
+        match &mut self.engine {
+            Engine::Reset(r) => r.step(accel, gyro, dt, zupt),
+            Engine::Eskf(f) if zupt => {
+                f.zero_velocity_update(gyro, standing);
+            }
+            Engine::Eskf(_) => {}
         }
         self.t_s = t;
         self.in_stance = stance;
