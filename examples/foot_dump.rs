@@ -27,6 +27,9 @@ fn main() {
     if let Some(v) = env("EROSION") {
         settings.zupt_erosion_samples = v as usize;
     }
+    if std::env::var("CONSIDER_GYRO_BIAS").is_ok() {
+        settings.eskf.walking_gyro_bias = false;
+    }
     if std::env::var("NO_HDE").is_ok() {
         settings.hde.enabled = false;
     }

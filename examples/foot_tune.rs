@@ -7,7 +7,8 @@
 //!
 //! The grid: `FRACTIONS`, `WINDOWS`, `HORIZONS` (comma-separated). Each other setting, for every
 //! grid point: `HDE=strides,tolerance°,capture°,σ°`, `EROSION` (samples), `MIN_SWING` (s),
-//! `GYRO_DELAY` (s, every log), `SIGMA_ZUPT` (m/s), `ZUPT_MAX_SPEED` (m/s), `ZUPT_CONFIRM` (s).
+//! `GYRO_DELAY` (s, every log), `SIGMA_ZUPT` (m/s), `ZUPT_MAX_SPEED` (m/s), `ZUPT_CONFIRM` (s),
+//! `ZARU_MIN_STANCE` (s), `CONSIDER_GYRO_BIAS` (set: the gyroscope bias held in walking stances); `PER_WALK` prints each footprint walk's p75.
 use inertial_nav::eval::foot::{protocol_for, read_foot_log};
 use inertial_nav::eval::foot_truth::{score, FootScoreStats, FootTruth};
 use inertial_nav::io::ReaderSettings;
@@ -40,6 +41,14 @@ fn main() {
                     .iter()
                     .filter_map(|(rec, truth)| score(&track_log(rec, s).ok()?, truth, protocol_for(truth)).ok())
                     .collect();
+                if std::env::var("PER_WALK").is_ok() && matches!(logs.first(), Some((_, FootTruth::Footprints(_)))) {
+                    // Each walk's p75, % of distance, in the split's order.
+                    let p: Vec<String> = scores
+                        .iter()
+                        .map(|x| FootScoreStats::pool(std::slice::from_ref(x)).error_pct.map_or("-".into(), |e| format!("{:.2}", e.p75_m)))
+                        .collect();
+                    println!("per walk p75 %: {}", p.join(" "));
+                }
                 FootScoreStats::pool(&scores)
             })
             .collect()
@@ -80,6 +89,12 @@ fn main() {
             s.hde.straight_tolerance_rad = p[1].to_radians();
             s.hde.capture_rad = p[2].to_radians();
             s.hde.sigma_rad = p[3].to_radians();
+        }
+        if std::env::var("CONSIDER_GYRO_BIAS").is_ok() {
+            s.eskf.walking_gyro_bias = false;
+        }
+        if let Ok(v) = std::env::var("ZARU_MIN_STANCE") {
+            s.eskf.zaru_min_stance_s = v.parse().expect("number");
         }
         if let Ok(v) = std::env::var("EROSION") {
             s.zupt_erosion_samples = v.parse().expect("number");

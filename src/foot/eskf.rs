@@ -58,6 +58,11 @@ pub struct EskfSettings {
     /// Zero-angular-rate measurement noise, rad/s. Default 0.5°/s (the gyroscope process noise:
     /// a foot in stance still rolls a little).
     pub sigma_zaru_rps: f64,
+    /// Let the zero-velocity updates of walking stances correct the gyroscope bias, as
+    /// OpenShoe's filter does. Default true. False holds the bias as a consider state in walking
+    /// stances (learnt only standing still, by the zero-angular-rate updates): tried in session
+    /// 13, better on the tuning part and worse held out, so not the default (docs/foot.md).
+    pub walking_gyro_bias: bool,
     /// Estimate the accelerometer and gyroscope biases (15 states) or not (9 states). Default true.
     pub estimate_biases: bool,
     /// Initial position standard deviation, m. Default 1e-5 (OpenShoe).
@@ -85,6 +90,7 @@ impl Default for EskfSettings {
             zaru: true,
             zaru_min_stance_s: 1.0,
             sigma_zaru_rps: 0.5_f64.to_radians(),
+            walking_gyro_bias: true,
             estimate_biases: true,
             init_sigma_pos_m: 1e-5,
             init_sigma_vel_mps: 1e-5,
@@ -302,7 +308,7 @@ impl Eskf {
         } else {
             let mut h = SMatrix::<f64, 3, N>::zeros();
             h.fixed_view_mut::<3, 3>(0, 3).fill_with_identity();
-            self.correct(&h, &(-self.x.velocity_mps), &(Matrix3::identity() * s.sigma_zupt_mps.powi(2)))
+            self.correct_masked(&h, &(-self.x.velocity_mps), &(Matrix3::identity() * s.sigma_zupt_mps.powi(2)), !s.walking_gyro_bias)
         };
         self.last_correction = dx;
         dx
@@ -331,11 +337,28 @@ impl Eskf {
         y: &SVector<f64, M>,
         r: &SMatrix<f64, M, M>,
     ) -> ErrorState {
+        self.correct_masked(h, y, r, false)
+    }
+
+    /// [`Self::correct`], with the gyroscope bias held as a consider state when
+    /// `consider_gyro_bias` (a Schmidt update: its gain rows are zero, so the bias keeps its
+    /// value while its covariance and correlations stay consistent; the Joseph form holds for
+    /// any gain).
+    fn correct_masked<const M: usize>(
+        &mut self,
+        h: &SMatrix<f64, M, N>,
+        y: &SVector<f64, M>,
+        r: &SMatrix<f64, M, M>,
+        consider_gyro_bias: bool,
+    ) -> ErrorState {
         let pht = self.p * h.transpose();
         let s = h * pht + r;
         let Some(chol) = s.cholesky() else { return ErrorState::zeros() };
         // K = P Hᵀ S⁻¹ = (S⁻¹ H P)ᵀ, S symmetric.
-        let k = chol.solve(&pht.transpose()).transpose();
+        let mut k = chol.solve(&pht.transpose()).transpose();
+        if consider_gyro_bias {
+            k.fixed_rows_mut::<3>(12).fill(0.0);
+        }
         let dx = k * y;
         let ikh = Covariance::identity() - k * h;
         let p = ikh * self.p * ikh.transpose() + k * r * k.transpose();
@@ -410,5 +433,36 @@ mod tests {
         }
         assert!(f.nominal().position_m.norm() < 1e-4, "{}", f.nominal().position_m);
         assert!((f.nominal().gyro_bias_rps - bias).norm() < 1e-4, "{}", f.nominal().gyro_bias_rps);
+    }
+
+    #[test]
+    fn a_considered_gyro_bias_is_learnt_standing_and_held_in_walking_stances() {
+        let g = 9.806_65;
+        let bias = Vector3::new(0.002, -0.003, 0.004);
+        let run = |walking_gyro_bias: bool| {
+            let s = EskfSettings { walking_gyro_bias, ..Default::default() };
+            let mut f = Eskf::new(s, UnitQuaternion::identity());
+            for _ in 0..2000 {
+                f.propagate(&Vector3::new(0.0, 0.0, g), &bias, 0.005);
+                f.zero_velocity_update(&bias, true);
+            }
+            let learnt = f.nominal().gyro_bias_rps;
+            // A swing with a wrong rate, then walking stances: the velocity residual is the
+            // model's error, and only the default lets it move the bias.
+            for _ in 0..100 {
+                f.propagate(&Vector3::new(0.5, 0.0, g), &Vector3::new(0.0, 0.3, 0.0), 0.005);
+            }
+            for _ in 0..20 {
+                f.propagate(&Vector3::new(0.0, 0.0, g), &bias, 0.005);
+                f.zero_velocity_update(&bias, false);
+            }
+            (learnt, f.nominal().gyro_bias_rps)
+        };
+        let (learnt, held) = run(false);
+        assert!((learnt - bias).norm() < 2e-4, "{learnt}");
+        assert_eq!(held, learnt);
+        let (learnt, moved) = run(true);
+        assert!((learnt - bias).norm() < 2e-4, "{learnt}");
+        assert!((moved - learnt).norm() > 1e-5, "{moved} {learnt}");
     }
 }
