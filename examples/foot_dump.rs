@@ -9,7 +9,7 @@ fn main() {
     let path = std::env::args().nth(1).expect("FILE");
     let (rec, truth) = read_foot_log(std::path::Path::new(&path), &ReaderSettings::default()).expect("read");
     // Overrides for experiments: FRACTION, WINDOW, SIGMA_ACCEL, SIGMA_ZUPT, EROSION, NO_HDE, NO_ZARU,
-    // GYRO_DELAY (s).
+    // GYRO_DELAY (s), GYRO_RANGE (rad/s), CONSIDER_GYRO_BIAS, NO_GYRO_BIAS.
     let mut settings = FootSettings::default();
     let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect("number"));
     if let Some(v) = env("FRACTION") {
@@ -35,6 +35,14 @@ fn main() {
     }
     if let Some(v) = env("GYRO_DELAY") {
         settings.gyro_delay_s = Some(v);
+    }
+    if let Some(v) = env("GYRO_RANGE") {
+        settings.gyro_range_rps = v;
+    }
+    if std::env::var("NO_GYRO_BIAS").is_ok() {
+        // The gyroscope bias never learnt (held at zero in walking stances, no standstill update).
+        settings.eskf.walking_gyro_bias = false;
+        settings.eskf.zaru = false;
     }
     if std::env::var("NO_ZARU").is_ok() {
         settings.eskf.zaru = false;
