@@ -103,3 +103,30 @@ fn eval_stride_option_adds_methods() {
     }
     assert!(err.contains("pdr-pendulum: K = "), "{err}");
 }
+
+#[test]
+fn eval_step_length_sets_every_step_method_but_the_stride_ones() {
+    let Some(d) = shared::shared_data() else { return };
+    let f = d.join("ipin2023/IPIN2023_T3_TrainingTrial03_repetition01.txt.gz");
+    let f = f.to_str().unwrap();
+    let ratio = |args: &[&str]| -> serde_json::Value {
+        let mut all = vec!["eval", f, "--json", "--only", "pdr,pdr-phone-ahrs,fused,pdr-fixed", "--stride", "fixed"];
+        all.extend_from_slice(args);
+        let (code, out, err) = inav(&all);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let (base, short) = (ratio(&[]), ratio(&["--step-length", "0.56"]));
+    let r = |v: &serde_json::Value, m: &str| v["methods"][m]["distance"]["p50_ratio"].as_f64().unwrap();
+    // The same steps at 0.56 instead of 0.7 m: the distance of the PDR methods scales by 0.8
+    // exactly; the fused filter's scale state moves it too, not exactly; `--stride fixed` keeps
+    // its own 0.7 m.
+    for m in ["pdr", "pdr-phone-ahrs"] {
+        assert!((r(&short, m) / r(&base, m) - 0.8).abs() < 1e-9, "{m}: {} / {}", r(&short, m), r(&base, m));
+    }
+    assert!(r(&short, "fused") < 0.9 * r(&base, "fused"), "{} {}", r(&short, "fused"), r(&base, "fused"));
+    assert_eq!(r(&short, "pdr-fixed"), r(&base, "pdr-fixed"));
+    let (code, _, err) = inav(&["eval", f, "--only", "pdr", "--step-length", "4"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("must be a step length in (0, 3] m"), "{err}");
+}

@@ -88,6 +88,12 @@ pub struct EvalArgs {
     /// training/README.md), at the default filter's stance phases.
     #[arg(long, value_name = "FILE.json")]
     foot_model: Option<PathBuf>,
+    /// Landmark logs: the fixed step length of every step method (`pdr` and its variants,
+    /// `fused` and its ablations, `fused-dl`), m, to compare heading sources at one step length
+    /// (e.g. the K that `inav stride-eval` calibrates on the tuning walks). Default: each
+    /// method's own (0.7 m). The `--stride` methods keep their models.
+    #[arg(long, value_name = "M")]
+    step_length: Option<f64>,
     /// `--stride`, `--calibrate-on`, `--body-height`.
     #[command(flatten)]
     stride: EvalStrideArgs,
@@ -134,6 +140,18 @@ impl ProtocolName {
     }
 }
 
+/// `--step-length`: the fixed step length `l` (m) of every step method but those named in `keep`
+/// (checked with the other settings when each method is built: StrideSettings::validate).
+pub fn set_step_length(methods: &mut [Method], l: f64, keep: &[&str]) {
+    for m in methods.iter_mut().filter(|m| !keep.contains(&m.name)) {
+        match &mut m.settings {
+            NavSettings::Handheld(h) => h.stride.step_length_m = l,
+            NavSettings::Fused(f) => f.handheld.stride.step_length_m = l,
+            NavSettings::Learned(_) | NavSettings::Foot(_) => {}
+        }
+    }
+}
+
 /// Adds every method's landmark errors of one trial to the pooled CDF curves (one per method).
 pub fn pool_errors(cdf: &mut Vec<(String, Vec<f64>)>, outcomes: &[MethodOutcome]) {
     for o in outcomes {
@@ -170,7 +188,9 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     }
     let proto = args.protocol.protocol(args.declination);
     let mut methods = default_methods();
-    methods.extend(eval_methods(&args.stride, args.rate)?);
+    let stride_methods = eval_methods(&args.stride, args.rate)?;
+    let stride_names: Vec<&'static str> = stride_methods.iter().map(|m| m.name).collect();
+    methods.extend(stride_methods);
     if args.ablation {
         methods.extend(ablation_methods());
     }
@@ -196,6 +216,9 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         }
         let settings = LearnedSettings { step_gate: !args.no_step_gate, ..LearnedSettings::new(method) };
         methods.push(Method { name: method.name(), settings: NavSettings::Learned(settings), model: Some(model) });
+    }
+    if let Some(l) = args.step_length {
+        set_step_length(&mut methods, l, &stride_names);
     }
     if !args.only.is_empty() {
         if let Some(n) = args.only.iter().find(|n| !methods.iter().any(|m| m.name == n.as_str())) {

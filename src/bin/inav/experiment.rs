@@ -1,13 +1,13 @@
 //! `inav experiment`: the learned methods' experiments of the split file, each test walk scored
 //! with the models of its own fold (a model never sees the walks it is scored on), pooled into
-//! one report beside `pdr` and `pdr-imu`, with the pooled landmark-error CDF. `dl-velocity-imu` is
+//! one report beside `pdr`, `pdr-phone-ahrs` and `pdr-imu`, with the pooled landmark-error CDF. `dl-velocity-imu` is
 //! `dl-velocity` on the IMU attitude (no magnetometer), as in a browser; `dl-velocity-ungated`
 //! without the step gate; `fused` and `fused-dl` (the fold's `dl-velocity` model measuring the
 //! step-length scale); the same four for a fold's speed model (`dl-velocity-speed...`).
 use crate::load::{load, load_split};
 use crate::models;
 use crate::output::write_cdf_svg;
-use crate::eval::{pool_errors, ProtocolName};
+use crate::eval::{pool_errors, set_step_length, ProtocolName};
 use clap::Args;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, Method};
 use inertial_nav::eval::EvalError;
@@ -53,6 +53,11 @@ pub struct ExperimentArgs {
     /// relative, for a window of 2.5 m of steps (`FusedSettings::speed_noise`; default 0.25).
     #[arg(long, value_name = "REL")]
     speed_noise: Option<f64>,
+    /// The fixed step length of every step method (`pdr`, `pdr-phone-ahrs`, `pdr-imu`, `fused`,
+    /// `fused-dl*`), m, to compare them at one step length (e.g. the K `inav stride-eval`
+    /// calibrates on the tuning walks). Default: each method's own (0.7 m).
+    #[arg(long, value_name = "M")]
+    step_length: Option<f64>,
 }
 
 /// Runs `inav experiment`.
@@ -61,7 +66,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
     let proto = args.protocol.protocol(args.declination);
     let base: Vec<Method> =
-        default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "pdr-imu" || m.name == "fused").collect();
+        default_methods().into_iter().filter(|m| ["pdr", "pdr-phone-ahrs", "pdr-imu", "fused"].contains(&m.name)).collect();
     let mut trials = Vec::new();
     for fold in &args.folds {
         let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;
@@ -99,6 +104,9 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 methods.push(Method { name: names[3], settings: NavSettings::Fused(fused), model: Some(model) });
             }
         }
+        if let Some(l) = args.step_length {
+            set_step_length(&mut methods, l, &[]);
+        }
         if found == 0 {
             return Err(format!("{}: no {fold}-heading, {fold}-velocity or {fold}-velocity-speed model (training/folds.sh)", args.models.display()));
         }
@@ -120,7 +128,8 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
         return Err(format!("no walk could be scored (the first: {})", report.trials.first().and_then(|t| t.error.as_deref()).unwrap_or("no test walks")));
     }
     if let Some(out) = &args.svg {
-        let title = format!("landmark error CDF, experiment {}, protocol {}", args.folds.join("+"), proto.name());
+        let step = args.step_length.map_or(String::new(), |l| format!(", step length {l} m"));
+        let title = format!("landmark error CDF, experiment {}, protocol {}{step}", args.folds.join("+"), proto.name());
         write_cdf_svg(out, &title, &cdf)?;
     }
     if args.json {
