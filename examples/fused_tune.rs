@@ -1,0 +1,56 @@
+//! The fused filter's settings swept on one part of the IPIN split (routes 01, 02, 21, 22, 23
+//! tune; 03, 04, 24, 25, 26 are held out), both protocols, landmark p75 and heading p75:
+//! `cargo run --release --example fused_tune -- [tune|test] [all|browser]`.
+//! Each setting from the environment, comma-separated values swept one at a time against the
+//! defaults: `MAG_NOISE` (°), `MAG_INTERVAL` (s), `HEADING_RW` (°/√s), `STEP_HEADING_SD` (°),
+//! `STRAIGHT_SD` (°); `STEP_LENGTH` (m) for every run (default 0.7).
+use inertial_nav::eval::landmarks::Protocol;
+use inertial_nav::eval::report::{build_report, evaluate_recording_with, Method};
+use inertial_nav::io::{read_log_file, ReaderSettings};
+use inertial_nav::live::{browser_view, BrowserView};
+use inertial_nav::nav::{FusedSettings, NavSettings};
+
+fn main() {
+    let part = std::env::args().nth(1).unwrap_or_else(|| "tune".into());
+    let browser = std::env::args().nth(2).is_some_and(|s| s == "browser");
+    let routes = if part == "tune" { ["01", "02", "21", "22", "23"] } else { ["03", "04", "24", "25", "26"] };
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ipin2023");
+    let mut recs = Vec::new();
+    for r in routes {
+        for k in 1..=4 {
+            let f = dir.join(format!("IPIN2023_T3_TrainingTrial{r}_repetition0{k}.txt.gz"));
+            let rec = read_log_file(&f, &ReaderSettings::default()).expect("log");
+            recs.push((f.display().to_string(), if browser { browser_view(&rec, &BrowserView::default()) } else { rec }));
+        }
+    }
+    let env = |k: &str| -> Vec<f64> { std::env::var(k).map(|v| v.split(',').map(|x| x.parse().expect("number")).collect()).unwrap_or_default() };
+    let step = env("STEP_LENGTH").first().copied().unwrap_or(0.7);
+    let mut grid: Vec<(String, FusedSettings)> = vec![("default".into(), FusedSettings::default())];
+    let knobs: [(&str, fn(&mut FusedSettings, f64)); 5] = [
+        ("MAG_NOISE", |s, v| s.mag_noise_deg = v),
+        ("MAG_INTERVAL", |s, v| s.mag_min_interval_s = v),
+        ("HEADING_RW", |s, v| s.heading_rw_dps_sqrt_s = v),
+        ("STEP_HEADING_SD", |s, v| s.step_heading_sd_deg = v),
+        ("STRAIGHT_SD", |s, v| s.straight_sd_deg = v),
+    ];
+    for (name, set) in knobs {
+        for v in env(name) {
+            let mut s = FusedSettings::default();
+            set(&mut s, v);
+            grid.push((format!("{name}={v}"), s));
+        }
+    }
+    println!("part {part}, sensors {}, step length {step} m: landmark p75 m (heading p75°), start-pose | start-position", if browser { "browser" } else { "all" });
+    for (name, mut s) in grid {
+        s.handheld.stride.step_length_m = step;
+        let methods = [Method { name: "fused", settings: NavSettings::Fused(s), model: None }];
+        let mut line = format!("{name:24}");
+        for proto in [Protocol::StartPose, Protocol::StartPosition { declination_rad: 4f64.to_radians() }] {
+            let trials = recs.iter().map(|(f, rec)| (f.clone(), evaluate_recording_with(rec, &methods, proto))).collect();
+            let report = build_report(proto.name(), trials, Vec::new(), Vec::new());
+            let m = &report.methods["fused"];
+            line += &format!(" | {:.2} ({:.1}°)", m.landmarks.p75_m, m.heading_error_deg.map_or(f64::NAN, |h| h.p75));
+        }
+        println!("{line}");
+    }
+}
