@@ -38,6 +38,10 @@ for proto in start-pose start-position; do
   echo "== $name routes, $proto: what a browser gives (--sensors browser)"
   $INAV eval $FILES --protocol $proto "${extra[@]}" --sensors browser --only pdr,pdr-phone-ahrs,fused --json > out/fused/$name-$proto-browser.json
   summary out/fused/$name-$proto-browser.json
+  echo "== $name routes, $proto: what a browser gives, with the fold models (experiment --sensors browser)"
+  $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
+    --walks $W --sensors browser --json 2>/dev/null > out/fused/$name-$proto-browser-experiment.json
+  summary out/fused/$name-$proto-browser-experiment.json
 done
 if [ "$name" = held ]; then
   echo "== ms-indoor, start-pose (all 571 walks)"

@@ -267,7 +267,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
 
 /// `--sensors`.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum SensorsArg {
+pub enum SensorsArg {
     All,
     Browser,
 }

@@ -7,7 +7,7 @@
 use crate::load::{load, load_split};
 use crate::models;
 use crate::output::write_cdf_svg;
-use crate::eval::{pool_errors, set_step_length, ProtocolName};
+use crate::eval::{pool_errors, set_step_length, ProtocolName, SensorsArg};
 use clap::Args;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, Method};
 use inertial_nav::eval::EvalError;
@@ -58,6 +58,10 @@ pub struct ExperimentArgs {
     /// calibrates on the tuning walks). Default: each method's own (0.7 m).
     #[arg(long, value_name = "M")]
     step_length: Option<f64>,
+    /// Score every method on `all` the log's sensors, or on what a web page would have got
+    /// (`browser`, as `inav eval --sensors browser`).
+    #[arg(long, value_enum, default_value_t = SensorsArg::All)]
+    sensors: SensorsArg,
 }
 
 /// Runs `inav experiment`.
@@ -112,7 +116,9 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
         }
         for f in exp.test.iter().filter(|f| args.walks.is_empty() || args.walks.iter().any(|w| f.contains(w.as_str()))) {
             let path = root.join(f);
-            let res = load(&path, None).map_err(EvalError::from).and_then(|rec| evaluate_recording_with(&rec, &methods, proto));
+            let browser = args.sensors == SensorsArg::Browser;
+            let view = |rec| if browser { inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default()) } else { rec };
+            let res = load(&path, None).map_err(EvalError::from).and_then(|rec| evaluate_recording_with(&view(rec), &methods, proto));
             eprintln!("{fold}: {f}{}", if res.is_ok() { "" } else { " (not scored)" });
             trials.push((f.clone(), res));
         }
@@ -129,7 +135,8 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     }
     if let Some(out) = &args.svg {
         let step = args.step_length.map_or(String::new(), |l| format!(", step length {l} m"));
-        let title = format!("landmark error CDF, experiment {}, protocol {}{step}", args.folds.join("+"), proto.name());
+        let sensors = if args.sensors == SensorsArg::Browser { ", browser sensors" } else { "" };
+        let title = format!("landmark error CDF, experiment {}, protocol {}{step}{sensors}", args.folds.join("+"), proto.name());
         write_cdf_svg(out, &title, &cdf)?;
     }
     if args.json {
