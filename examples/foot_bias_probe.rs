@@ -11,9 +11,7 @@ fn main() {
         let (rec, _) = read_foot_log(std::path::Path::new(&path), &ReaderSettings::default()).expect("read");
         let mut s = FootSettings::default();
         s.hde.enabled = std::env::var("NO_HDE").is_err();
-        s.gyro_range_rps = rec.kind.gyro_range_rps().unwrap_or(0.0);
-        s.gyro_delay_s = rec.kind.gyro_delay_s();
-        let mut tr = FootTracker::new(s).expect("settings");
+        let mut tr = FootTracker::new(s.with_sensor_of(rec.kind)).expect("settings");
         let marks = [1.0, 2.0, 3.0, 5.0, 10.0, 30.0, 60.0, 1e9];
         let mut next = 0;
         let t_end = rec.samples.last().map_or(0.0, |x| x.t_s());

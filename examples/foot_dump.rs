@@ -50,7 +50,8 @@ fn main() {
     let run = track_log(&rec, &settings).expect("settings");
     if let Ok(span) = std::env::var("TRACE") {
         let v: Vec<f64> = span.split(',').map(|x| x.parse().expect("number")).collect();
-        let mut tr = inertial_nav::nav::foot::FootTracker::new(FootSettings::default()).expect("settings");
+        // The same tracker as the run above, sample by sample.
+        let mut tr = inertial_nav::nav::foot::FootTracker::new(settings.with_sensor_of(rec.kind)).expect("settings");
         for s in &rec.samples {
             let _ = tr.update(s);
             if let inertial_nav::sample::Sample::Gyro(g) = s {

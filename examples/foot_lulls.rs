@@ -10,7 +10,7 @@ use inertial_nav::sample::Sample;
 fn main() {
     let path = std::env::args().nth(1).expect("FILE");
     let (rec, _) = read_foot_log(std::path::Path::new(&path), &ReaderSettings::default()).expect("read");
-    let mut tr = FootTracker::new(FootSettings::default()).expect("settings");
+    let mut tr = FootTracker::new(FootSettings::default().with_sensor_of(rec.kind)).expect("settings");
     let (mut prev_speed, mut prev_stance, mut run, mut start, mut speed0) = (0.0, false, 0usize, 0.0, 0.0);
     let (mut prev_v, mut v0) = (nalgebra::Vector3::zeros(), nalgebra::Vector3::zeros());
     let (mut last_p, mut p0) = (nalgebra::Vector3::zeros(), nalgebra::Vector3::zeros());

@@ -21,7 +21,7 @@ use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent}
 use crate::foot::{Eskf, EskfSettings, FootHde, FootHdeSettings, ResetStrapdown, StrapdownSettings, ZuptDetector, ZuptSettings};
 use crate::hygiene::{Rejection, RejectionCounts, SampleGate};
 use crate::position::{Trajectory, TrajectoryPoint};
-use crate::sample::Sample;
+use crate::sample::{LogKind, Sample};
 use crate::settings::{check_open_closed, SettingsError};
 use crate::signal::desaturate::{GyroDesaturator, ImuSample};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -174,6 +174,21 @@ impl FootSettings {
             crate::settings::check_range("gyro_range_rps", self.gyro_range_rps, 1.0, 100.0, "must be 0 (unknown) or in [1, 100] rad/s")?;
         }
         super::validate_capacity(self.trajectory_capacity)
+    }
+
+    /// These settings with the sensor facts left unknown (`gyro_range_rps` 0, `gyro_delay_s`
+    /// `None`) taken from the sensor that wrote logs of `kind`, where it is known
+    /// ([`LogKind::gyro_range_rps`], [`LogKind::gyro_delay_s`]); what the caller set is kept.
+    /// Every replay of a log goes through it ([`track_log`], [`super::Replay`], `inav replay`,
+    /// the page's `replayLog`), so one log gives one path whatever runs it.
+    pub fn with_sensor_of(mut self, kind: LogKind) -> Self {
+        if self.gyro_range_rps == 0.0 {
+            self.gyro_range_rps = kind.gyro_range_rps().unwrap_or(0.0);
+        }
+        if self.gyro_delay_s.is_none() {
+            self.gyro_delay_s = kind.gyro_delay_s();
+        }
+        self
     }
 }
 
@@ -736,6 +751,21 @@ mod tests {
             assert!(t.update(&g(t0 + 1.0025, 0.0)).is_ok());
             assert_eq!(t.foot_state().t_s, t0 + 1.0025);
         }
+    }
+
+    #[test]
+    fn the_sensor_facts_of_a_log_fill_only_what_the_settings_leave_unknown() {
+        use crate::sample::LogKind;
+        let lord = FootSettings::default().with_sensor_of(LogKind::LordCsv);
+        assert_eq!((lord.gyro_range_rps, lord.gyro_delay_s), (500f64.to_radians(), Some(0.010)));
+        let own = FootSettings { gyro_range_rps: 5.0, gyro_delay_s: Some(0.0), ..Default::default() }.with_sensor_of(LogKind::LordCsv);
+        assert_eq!((own.gyro_range_rps, own.gyro_delay_s), (5.0, Some(0.0)));
+        let other = FootSettings::default().with_sensor_of(LogKind::XioCsv);
+        assert_eq!((other.gyro_range_rps, other.gyro_delay_s), (0.0, None));
+        let nav = crate::nav::NavSettings::Foot(FootSettings::default()).for_recording(LogKind::LordCsv);
+        assert_eq!(nav, crate::nav::NavSettings::Foot(lord));
+        let handheld = crate::nav::NavSettings::default();
+        assert_eq!(handheld.for_recording(LogKind::LordCsv), handheld);
     }
 
     #[test]

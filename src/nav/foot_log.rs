@@ -52,14 +52,7 @@ impl FootRun {
 pub fn track_log(recording: &Recording, settings: &FootSettings) -> Result<FootRun, SettingsError> {
     let n_imu = recording.samples.iter().filter(|s| matches!(s, Sample::Gyro(_))).count();
     let smooth = settings.smooth && settings.method == FootMethod::Eskf;
-    let mut settings = *settings;
-    if settings.gyro_range_rps == 0.0 {
-        settings.gyro_range_rps = recording.kind.gyro_range_rps().unwrap_or(0.0);
-    }
-    if settings.gyro_delay_s.is_none() {
-        settings.gyro_delay_s = recording.kind.gyro_delay_s();
-    }
-    let settings = &settings;
+    let settings = &settings.with_sensor_of(recording.kind);
     let mut tracker = FootTracker::new(*settings)?;
     let mut points = Vec::with_capacity(n_imu);
     let mut records: Vec<SmootherRecord> = Vec::with_capacity(if smooth { n_imu } else { 0 });

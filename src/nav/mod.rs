@@ -184,6 +184,15 @@ impl Default for NavSettings {
 }
 
 impl NavSettings {
+    /// These settings for replaying a log of `kind`: the foot tracker's unknown sensor facts
+    /// from that log's sensor ([`FootSettings::with_sensor_of`]); the other methods unchanged.
+    pub fn for_recording(&self, kind: crate::sample::LogKind) -> NavSettings {
+        match self {
+            NavSettings::Foot(f) => NavSettings::Foot(f.with_sensor_of(kind)),
+            other => *other,
+        }
+    }
+
     /// Checks every rule of the method's settings; the first broken one is the error.
     pub fn validate(&self) -> Result<(), SettingsError> {
         match self {

@@ -46,7 +46,8 @@ pub struct ReplaySummary {
 }
 
 impl Replay {
-    /// Runs `recording` through a new method built from `settings`.
+    /// Runs `recording` through a new method built from `settings` (with the sensor facts of
+    /// the log's kind that the settings leave unknown: [`NavSettings::for_recording`]).
     pub fn run(recording: &Recording, settings: &NavSettings) -> Result<Self, SettingsError> {
         Self::run_with(recording, settings, |_, _| {})
     }
@@ -58,7 +59,7 @@ impl Replay {
         settings: &NavSettings,
         observe: impl FnMut(&Navigator, &Sample),
     ) -> Result<Self, SettingsError> {
-        Ok(Self::run_navigator(recording, Navigator::new(settings)?, observe))
+        Ok(Self::run_navigator(recording, Navigator::new(&settings.for_recording(recording.kind))?, observe))
     }
 
     /// Runs `recording` through `navigator` (built by the caller, e.g. with a model:

@@ -100,7 +100,6 @@ enum Variant {
     Imu,
 }
 
-
 /// JavaScript options as JSON (`null` for `undefined`/`null`).
 fn options_json(options: &JsValue) -> Result<serde_json::Value, JsError> {
     if options.is_undefined() || options.is_null() {
@@ -212,11 +211,12 @@ fn learned_navigator(options: JsValue, weights: &[u8], metadata: &str) -> Result
     crate::nav::Navigator::with_model(&NavSettings::Learned(settings), Some(std::sync::Arc::new(model))).map_err(|e| JsError::new(&format!("options: {e}")))
 }
 
-/// The navigator for `options`, or for a learned model when `weights` and `metadata` are given.
-fn navigator_for(options: JsValue, weights: Option<Vec<u8>>, metadata: Option<String>) -> Result<crate::nav::Navigator, JsError> {
+/// The navigator for `options` replaying a log of `kind`, or for a learned model when `weights`
+/// and `metadata` are given.
+fn navigator_for(options: JsValue, weights: Option<Vec<u8>>, metadata: Option<String>, kind: crate::sample::LogKind) -> Result<crate::nav::Navigator, JsError> {
     match (weights, metadata) {
         (Some(w), Some(m)) => learned_navigator(options, &w, &m),
-        (None, None) => crate::nav::Navigator::new(&nav_settings(options)?).map_err(|e| JsError::new(&format!("options: {e}"))),
+        (None, None) => crate::nav::Navigator::new(&nav_settings(options)?.for_recording(kind)).map_err(|e| JsError::new(&format!("options: {e}"))),
         _ => Err(JsError::new("model: give both the weights and the metadata")),
     }
 }

@@ -142,8 +142,9 @@ impl Replay {
 /// `Navigator.withModel`).
 #[wasm_bindgen(js_name = replaySynthetic)]
 pub fn replay_synthetic(#[wasm_bindgen(unchecked_optional_param_type = "NavOptions")] options: Option<JsValue>, #[wasm_bindgen(unchecked_optional_param_type = "Uint8Array")] weights: Option<Vec<u8>>, #[wasm_bindgen(unchecked_optional_param_type = "string")] metadata: Option<String>) -> Result<Replay, JsError> {
-    let nav = navigator_for(options.unwrap_or(JsValue::UNDEFINED), weights, metadata)?;
-    Replay::new(&crate::synthetic::default_walk().recording, nav)
+    let walk = crate::synthetic::default_walk();
+    let nav = navigator_for(options.unwrap_or(JsValue::UNDEFINED), weights, metadata, walk.recording.kind)?;
+    Replay::new(&walk.recording, nav)
 }
 
 /// Reads a log (any kind `inav` reads, gzip or plain: GetSensorData, x-io CSV, a recorded
@@ -159,8 +160,8 @@ pub fn replay_log(
     let _ = name;
     let options = options.unwrap_or(JsValue::UNDEFINED);
     let reader = reader_settings(&options)?;
-    let nav = navigator_for(options, weights, metadata)?;
     let rec = read_log(bytes, &reader).map_err(|e| JsError::new(&e.to_string()))?;
+    let nav = navigator_for(options, weights, metadata, rec.kind)?;
     Replay::new(&rec, nav)
 }
 

@@ -140,6 +140,25 @@ fn held_out_strides_are_unbiased_with_the_gyroscope_delay() {
 }
 
 #[test]
+fn a_replay_of_a_lord_walk_runs_the_tracker_that_track_log_runs() {
+    use inertial_nav::nav::{NavSettings, Navigate, Replay};
+    let Some(logs) = held_out("footprints") else { return };
+    let (name, rec, _) = &logs[0];
+    // `Replay` (what `inav replay` and the page's `replayLog` run) takes the sensor facts of the
+    // log's kind, as `track_log` does: the same tracker, so the same final position.
+    let run = track_log(rec, &FootSettings::default()).unwrap();
+    let replay = Replay::run(rec, &NavSettings::Foot(FootSettings::default())).unwrap();
+    let NavSettings::Foot(used) = replay.navigator.settings() else { panic!("foot") };
+    assert_eq!((used.gyro_delay_s, used.gyro_range_rps), (Some(0.010), 500f64.to_radians()), "{name}");
+    let (a, b) = (run.state, replay.navigator.state());
+    assert_eq!((a.x_m, a.y_m, a.steps), (b.x_m, b.y_m, b.steps), "{name}");
+    // What the caller sets is kept.
+    let own = Replay::run(rec, &NavSettings::Foot(FootSettings { gyro_delay_s: Some(0.0), ..Default::default() })).unwrap();
+    assert!(matches!(own.navigator.settings(), NavSettings::Foot(f) if f.gyro_delay_s == Some(0.0)));
+    assert_ne!((own.navigator.state().x_m, own.navigator.state().y_m), (b.x_m, b.y_m));
+}
+
+#[test]
 fn held_out_mocap_beats_the_fixed_threshold() {
     let Some(logs) = held_out("mocap") else { return };
     assert_eq!(logs.len(), 19);

@@ -168,7 +168,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         }
         (s, _) => (s, None),
     };
-    let navigator = Navigator::with_model(&settings, model).map_err(|e| e.to_string())?;
+    let navigator = Navigator::with_model(&settings.for_recording(rec.kind), model).map_err(|e| e.to_string())?;
     let replay = Replay::run_navigator(&rec, navigator, |_, _| {});
     let s = replay.summary();
     if args.json && args.trajectory {
