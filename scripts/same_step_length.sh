@@ -14,15 +14,8 @@ INAV=target/release/inav
 D=${DATA:-../shared/data}
 mkdir -p out/same-step docs/figures
 TUNE=$(ls $D/ipin2023/*.txt.gz | grep -E "Trial(0[12]|2[123])_")
-K=$($INAV eval $TUNE --stride fixed --calibrate-on $TUNE --only pdr-fixed 2>&1 >/dev/null | sed -n 's/^pdr-fixed: K = //p')
-echo "K calibrated on the tuning routes: $K m"
-for proto in start-pose start-position; do
-  extra=(); [ $proto = start-position ] && extra=(--declination 4)
-  echo "== held-out routes, $proto, step length $K m"
-  $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
-    --walks Trial03,Trial04,Trial24,Trial25,Trial26 --step-length "$K" --svg docs/figures/cdf_same_step_$proto.svg --json \
-    2>/dev/null > out/same-step/$proto.json
-  python3 - out/same-step/$proto.json <<'PY'
+summary() { # report.json: each method's figures
+  python3 - "$1" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
 for k, v in sorted(d["methods"].items()):
@@ -31,15 +24,18 @@ for k, v in sorted(d["methods"].items()):
     h = v["heading_error_deg"]["p75"]
     print(f"  {k:26s} n {v['n']:4d} p50 {v['p50_m']:.2f} p75 {v['p75_m']:.2f} p90 {v['p90_m']:.2f} heading p75 {h:.1f}° distance {v['distance']['p50_ratio']:.3f}{cs}")
 PY
+}
+K=$($INAV eval $TUNE --stride fixed --calibrate-on $TUNE --only pdr-fixed 2>&1 >/dev/null | sed -n 's/^pdr-fixed: K = //p')
+echo "K calibrated on the tuning routes: $K m"
+for proto in start-pose start-position; do
+  extra=(); [ $proto = start-position ] && extra=(--declination 4)
+  echo "== held-out routes, $proto, step length $K m"
+  $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
+    --walks Trial03,Trial04,Trial24,Trial25,Trial26 --step-length "$K" --svg docs/figures/cdf_same_step_$proto.svg --json \
+    2>/dev/null > out/same-step/$proto.json
+  summary out/same-step/$proto.json
   echo "== held-out routes, $proto, step length $K m, what a browser gives (--sensors browser)"
   $INAV eval $(ls $D/ipin2023/*.txt.gz | grep -E "Trial(0[34]|2[456])_") --protocol $proto "${extra[@]}" --sensors browser \
     --step-length "$K" --only pdr,pdr-phone-ahrs,fused --json > out/same-step/$proto-browser.json
-  python3 - out/same-step/$proto-browser.json <<'PY'
-import json, sys
-d = json.load(open(sys.argv[1]))
-for k, v in sorted(d["methods"].items()):
-    c = v.get("consistency")
-    cs = f" inside 1σ {c['inside_1sigma_pct']:.0f} % 2σ {c['inside_2sigma_pct']:.0f} %" if c else ""
-    print(f"  {k:26s} n {v['n']:4d} p50 {v['p50_m']:.2f} p75 {v['p75_m']:.2f} p90 {v['p90_m']:.2f} heading p75 {v['heading_error_deg']['p75']:.1f}° distance {v['distance']['p50_ratio']:.3f}{cs}")
-PY
+  summary out/same-step/$proto-browser.json
 done
