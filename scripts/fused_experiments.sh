@@ -6,7 +6,8 @@
 # gyroscope, with the filter's bias against Android's (`examples/gyro_bias.rs`).
 # Writes out/fused/*.json (the inav eval schema) and prints the tables' numbers.
 #   scripts/fused_experiments.sh [tune]      tune: the tuning routes instead of the held-out ones
-# Needs: cargo build --release --bin inav; the fold models in out/models (training/folds.sh).
+# Needs: cargo build --release --bin inav; the fold models in out/models (training/folds.sh; with
+# TARGETS=velocity-speed-var also the `-var` rows: the model's variance head).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 INAV=target/release/inav
@@ -47,6 +48,9 @@ if [ "$name" = held ]; then
   echo "== ms-indoor, start-pose (all 571 walks)"
   $INAV eval $(find $D/ms-indoor -name '*.txt.gz' | sort) --only pdr,pdr-imu,fused,fused-no-mag --ablation --json > out/fused/ms-indoor-start-pose.json
   summary out/fused/ms-indoor-start-pose.json
+  echo "== ms-indoor F1-F4, start-pose, the shipped model's experiment c (fused-dl-speed-var: its variance head)"
+  $INAV experiment --split training/split.json --folds c --models out/models --json 2>/dev/null > out/fused/ms-indoor-experiment-c.json
+  summary out/fused/ms-indoor-experiment-c.json
   echo "== ms-indoor, start-pose, the raw gyroscope (TYPE_GYROSCOPE_UNCALIBRATED): with and without the bias state"
   $INAV eval $(find $D/ms-indoor -name '*.txt.gz' | sort) --raw-gyro --only pdr,fused,fused-no-bias --ablation --json > out/fused/ms-indoor-raw-gyro.json
   summary out/fused/ms-indoor-raw-gyro.json

@@ -5,6 +5,7 @@
 #   training/folds.sh [experiments...]      default: c b1 b2 b3 b4 b5 a
 # Environment (defaults in brackets):
 #   PYTHON [python3]  MODELS [out/models]  DS [out/ds]  TARGETS [velocity-speed velocity heading]
+#     (also velocity-speed-var: the velocity-speed data set, a model that predicts its speed's variance)
 #   TRAIN_STRIDE [the data set's stride]: training windows every N samples (validation and test
 #     keep the 1 s stride), e.g. 25 for four times the training windows
 #   EPOCHS_VELOCITY [40]  EPOCHS_THESIS [20]
@@ -28,11 +29,12 @@ for target in $TARGETS; do
     [ -f "$stem.safetensors" ] && { echo "$stem: done"; continue; }
     ch=9; model=thesis; epochs=$EPOCHS_THESIS
     [ $target != heading ] && { ch=6; model=$target; epochs=$EPOCHS_VELOCITY; }
-    [ -f "$DS/$e-$target/manifest.json" ] || \
-      $INAV dataset --split training/split.json --experiment $e --target $target --channels $ch \
-        "${STRIDE_ARGS[@]}" --out "$DS/$e-$target"
+    data=${target%-var}
+    [ -f "$DS/$e-$data/manifest.json" ] || \
+      $INAV dataset --split training/split.json --experiment $e --target $data --channels $ch \
+        "${STRIDE_ARGS[@]}" --out "$DS/$e-$data"
     echo "training $stem ($model, $epochs epochs)"
-    $PY training/train.py --data "$DS/$e-$target" --model $model --epochs $epochs --out "$stem" > "$stem.log" 2>&1
+    $PY training/train.py --data "$DS/$e-$data" --model $model --epochs $epochs --out "$stem" > "$stem.log" 2>&1
     tr "\r" "\n" < "$stem.log" | grep -E "^epoch [0-9]+:" | tail -1 || true
   done
 done

@@ -13,6 +13,16 @@ Two models (``--model``):
 * ``velocity-speed``: the ``velocity`` network with a third output, the walking speed over the
   window (the truth's path length over the window's duration), for ``--target velocity-speed``
   data sets. The same method: direction from the velocity, length from the speed.
+* ``velocity-speed-var``: ``velocity-speed``, trained exactly as above, with a fourth output
+  fitted afterwards: the natural log of the speed's variance (m²/s²), so that the network
+  states its own uncertainty per window (TLIO's idea). Training the variance jointly, by a
+  Gaussian negative log-likelihood (NLL) on the same trunk, destabilised it here (validation
+  RMSE 0.30-0.62 against 0.22). So the trunk and the three means are frozen at their best
+  epoch, and one more row of the last linear layer (101 numbers: ``ln σ² = w·h + c`` on the
+  LSTM's last state) is fitted by the NLL ``½(ln σ² + r²/σ²)`` of the speed's residual ``r`` on
+  the **validation** windows: the training windows' residuals are smaller than unseen walks'
+  (overfit), so a variance fitted on them would be too small. The NLL is convex in the row;
+  L-BFGS, weight decay 1e-3. ``fused-dl`` weighs each window's speed by it.
 
 Seeded (``--seed``: initialisation, batch order, dropout), 2 threads by default, a tqdm progress
 bar per epoch; Adam, RMSE loss, batches of 128 (the thesis's); the learning rate is ``--lr``.
@@ -47,7 +57,74 @@ MODELS = {
                        "velocity-speed-yaw-frame: the velocity-yaw-frame outputs and, third, the walking "
                        "speed over the window (path length over duration, m/s); the method takes the "
                        "direction from the velocity and the length from the speed"),
+    "velocity-speed-var": (6, 4, "velocity-speed", ["v_forward_mps", "v_left_mps", "speed_mps"],
+                           "velocity-speed-var-yaw-frame: the velocity-speed-yaw-frame outputs and, fourth "
+                           "(ln_speed_var_m2ps2), the natural log of the speed's predicted variance (m^2/s^2), "
+                           "a head fitted by Gaussian negative log-likelihood on the validation windows"),
 }
+
+# Bounds of the predicted log variance: σ from 2.5 mm/s to 7 m/s (the Rust side clamps the same).
+LOGVAR_MIN, LOGVAR_MAX = -12.0, 4.0
+
+
+def hidden(model: CnnLstm, x: torch.Tensor, batch: int = 512) -> torch.Tensor:
+    """The LSTM's last state (what the dense layer reads), eval mode."""
+    model.eval()
+    saved = model.dense
+    model.dense = torch.nn.Identity()
+    try:
+        with torch.no_grad():
+            return torch.cat([model(x[i:i + batch]) for i in range(0, len(x), batch)])
+    finally:
+        model.dense = saved
+
+
+def speed_nll(lv: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
+    lv = torch.clamp(lv, LOGVAR_MIN, LOGVAR_MAX)
+    return 0.5 * torch.mean(lv + r * r * torch.exp(-lv))
+
+
+def add_variance_head(model: CnnLstm, xva: torch.Tensor, yva: torch.Tensor, xtr: torch.Tensor,
+                      ytr: torch.Tensor) -> tuple[CnnLstm, dict]:
+    """A copy of ``model`` with one more output, ln σ² of its last (speed) output, fitted on the
+    validation windows with everything else frozen; with its calibration on both parts."""
+    n = model.n_out
+    out = CnnLstm(n_out=n + 1, in_channels=model.in_channels, pool=model.pool)
+    sd = {k: v.clone() for k, v in model.state_dict().items()}
+    w, b = sd.pop("dense.weight"), sd.pop("dense.bias")
+    out.load_state_dict(sd, strict=False)
+    hva, htr = hidden(model, xva), hidden(model, xtr)
+    with torch.no_grad():
+        rva = hva @ w[n - 1] + b[n - 1] - yva[:, n - 1]
+        rtr = htr @ w[n - 1] + b[n - 1] - ytr[:, n - 1]
+    row = torch.zeros(w.shape[1], requires_grad=True)
+    c = torch.tensor(float(torch.log(torch.mean(rva * rva))), requires_grad=True)
+    opt = torch.optim.LBFGS([row, c], max_iter=500, line_search_fn="strong_wolfe")
+
+    def closure():
+        opt.zero_grad()
+        loss = speed_nll(hva @ row + c, rva) + 1e-3 * torch.sum(row * row)
+        loss.backward()
+        return loss
+
+    opt.step(closure)
+    with torch.no_grad():
+        out.dense.weight.copy_(torch.cat([w, row.detach()[None]]))
+        out.dense.bias.copy_(torch.cat([b, c.detach()[None]]))
+
+    def calib(h: torch.Tensor, r: torch.Tensor) -> dict:
+        with torch.no_grad():
+            lv = torch.clamp(h @ row + c, LOGVAR_MIN, LOGVAR_MAX)
+            s = torch.exp(0.5 * lv)
+            return {"nll": round(float(speed_nll(lv, r)), 4), "inside_1sigma": round(float(torch.mean((r.abs() <= s).float())), 3),
+                    "inside_2sigma": round(float(torch.mean((r.abs() <= 2 * s).float())), 3),
+                    "sd_p10_mps": round(float(torch.quantile(s, 0.1)), 4), "sd_p50_mps": round(float(torch.median(s)), 4),
+                    "sd_p90_mps": round(float(torch.quantile(s, 0.9)), 4), "rmse_mps": round(float(torch.sqrt(torch.mean(r * r))), 4)}
+
+    info = {"fitted_on": "validation windows (trunk and means frozen)", "constant_only_nll":
+            round(float(speed_nll(torch.full_like(rva, float(torch.log(torch.mean(rva * rva)))), rva)), 4),
+            "val": calib(hva, rva), "train": calib(htr, rtr)}
+    return out, info
 
 
 def load_part(d: Path, part: str) -> tuple[np.ndarray, np.ndarray]:
@@ -116,6 +193,11 @@ def main() -> None:
         elif epoch + 1 - best[1] >= a.patience:
             break
     model.load_state_dict(best[2])
+    variance = None
+    if a.model == "velocity-speed-var":
+        model, variance = add_variance_head(model, xva, yva, xtr, ytr)
+        out_names = out_names + ["ln_speed_var_m2ps2"]
+        print(f"variance head: {json.dumps(variance)}", flush=True)
     stats = manifest["standardization"]
     info = {
         "status": f"TRAINED on experiment {manifest['experiment']} of training/split.json ({a.model} model)",
@@ -128,7 +210,8 @@ def main() -> None:
                      "epochs_run": len(history), "best_epoch": best[1], "best_val_rmse": round(best[0], 5),
                      "patience": a.patience, "threads": a.threads, "seconds": round(time.time() - t0),
                      "torch": torch.__version__, "history": history,
-                     "windows": {"train": len(xtr), "val": len(xva)}},
+                     "windows": {"train": len(xtr), "val": len(xva)},
+                     **({"variance_head": variance} if variance else {})},
         "split": {"file": "training/split.json", "experiment": manifest["experiment"]},
         "data_version": manifest["data_version"], "data_hash": manifest["data_hash"],
     }

@@ -70,7 +70,7 @@ pub struct ModelWindows {
 }
 
 /// The most outputs a navigation model has ([`super::metadata::OutputSemantics::count`]).
-pub const MAX_OUTPUTS: usize = 3;
+pub const MAX_OUTPUTS: usize = 4;
 
 impl ModelWindows {
     /// A runner for `model` (1 to [`MAX_OUTPUTS`] outputs); refused when the resampler refuses
@@ -79,7 +79,7 @@ impl ModelWindows {
         use crate::signal::resample::{Resampler, ResamplerSettings};
         let arch = *model.network().architecture();
         if arch.n_out == 0 || arch.n_out > MAX_OUTPUTS {
-            return Err(crate::settings::SettingsError::new("model.n_out", arch.n_out as f64, "a navigation model has 1 to 3 outputs"));
+            return Err(crate::settings::SettingsError::new("model.n_out", arch.n_out as f64, "a navigation model has 1 to 4 outputs"));
         }
         let resampler = Resampler::new(ResamplerSettings {
             rate_hz: model.metadata().rate_hz,

@@ -47,6 +47,10 @@ pub enum OutputSemantics {
     /// length of the path over its duration, m/s): the method takes the direction from the
     /// velocity and the length from the speed (method `dl-velocity`).
     VelocitySpeedYawFrame,
+    /// [`OutputSemantics::VelocitySpeedYawFrame`] and, fourth, the natural log of the speed's
+    /// predicted variance, m²/s² (a variance head trained by a Gaussian negative log-likelihood,
+    /// `training/train.py`): `fused-dl` weighs each window's speed by it (method `dl-velocity`).
+    VelocitySpeedVarYawFrame,
     /// No navigation meaning (the untrained parity fixture).
     #[default]
     #[serde(other)]
@@ -56,9 +60,11 @@ pub enum OutputSemantics {
 impl OutputSemantics {
     /// How many outputs the network must give for this meaning (`None`: any).
     pub fn count(self) -> Option<usize> {
+        // (Keep `model::learned::MAX_OUTPUTS` the largest of these.)
         match self {
             OutputSemantics::HeadingCosSin | OutputSemantics::VelocityYawFrame => Some(2),
             OutputSemantics::VelocitySpeedYawFrame => Some(3),
+            OutputSemantics::VelocitySpeedVarYawFrame => Some(4),
             OutputSemantics::None => None,
         }
     }

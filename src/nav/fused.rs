@@ -1,9 +1,10 @@
 //! The fused method: the handheld pipeline's steps and attitude, and every heading aid that needs
 //! no map, weighed by their uncertainty in one extended Kalman filter.
 //!
-//! State (5): east and north position (m), `δ`, the angle from the attitude's step heading to the
-//! walking heading (rad), `b`, the gyroscope's bias about the vertical (rad/s), and `k`, the
-//! step-length scale (1 = the stride model's length).
+//! State (6): east and north position (m), `δ`, the angle from the attitude's step heading to the
+//! walking heading (rad), `b`, the gyroscope's bias about the vertical (rad/s), `k`, the
+//! step-length scale (1 = the stride model's length), and `β`, a learned model's relative speed
+//! bias on this walk (with a model only).
 //!
 //! * **Attitude**: the IMU Madgwick filter (tilt from the accelerometer, yaw integrated from the
 //!   gyroscope), so that its yaw error is the integral of the vertical bias: `δ̇ = −b`.
@@ -23,7 +24,11 @@
 //!
 //! The steps and the heading aids come from different sensors (accelerometer; gyroscope and
 //! magnetometer), so their errors are independent enough to fuse as such. The learned model's
-//! velocity comes from the same accelerometer as the steps and is not fused here yet.
+//! speed (`fused-dl`) comes from the same accelerometer as the steps: it measures only the scale
+//! (`speed·T = k·(1+β)·ΣL` per window; the steps carry a count, not a length), each window with
+//! the variance the model predicts for it when it has a variance head, and with `β`, the bias its
+//! windows share on one walker, as a state, so that a minute of windows does not count as a
+//! minute of independent evidence.
 //!
 //! Per sample: constant-time work on fixed-size matrices; nothing is allocated after
 //! construction (the trajectory and its covariances have fixed capacities).
@@ -37,19 +42,24 @@ use crate::attitude::madgwick::MadgwickVariant;
 use crate::heading::wrap_pi;
 use crate::hygiene::Rejection;
 use crate::model::learned::{LearnedModel, ModelWindows};
+use crate::model::metadata::OutputSemantics;
 use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::{check_open_closed, check_range, SettingsError};
 use nalgebra::{SMatrix, SVector, Vector3};
 use serde::Serialize;
 
-type Mat5 = SMatrix<f64, 5, 5>;
-type Vec5 = SVector<f64, 5>;
+/// States: east, north, `δ`, `b`, `k`, and `β`, the learned model's relative speed bias on this
+/// walk (0 and unused without a model).
+const NS: usize = 6;
+type StateMat = SMatrix<f64, NS, NS>;
+type StateVec = SVector<f64, NS>;
 const E: usize = 0;
 const N: usize = 1;
 const D: usize = 2;
 const B: usize = 3;
 const K: usize = 4;
+const M: usize = 5;
 
 /// Settings of the fused method. Angles in degrees where a person sets them (converted once).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -73,6 +83,16 @@ pub struct FusedSettings {
     /// summed distances. Default 0.25: per window the model is off by about a fifth; its bias per
     /// walker (5-10 %, `docs/learned.md`) is what remains after a minute.
     pub speed_noise: f64,
+    /// The learned model's speed bias on one walk (1σ, relative): a state `β` the speed
+    /// measures together with the scale (`speed·T = k·(1+β)·ΣL`), so that windows of one walker,
+    /// whose errors share this bias, are not fused as independent; the scale then stays
+    /// uncertain by about this much however long the walk. 0 removes the state (every window
+    /// independent). Default 0.08 (chosen on the tuning routes from 0, 0.03, 0.05, 0.08 and 0.12;
+    /// docs/fused.md).
+    pub speed_bias_sd: f64,
+    /// With a model that predicts its speed's variance (`velocity-speed-var`), use that variance
+    /// for each window instead of [`Self::speed_noise`]. Default true.
+    pub speed_model_variance: bool,
     /// Least distance the steps covered in a window for its speed to measure the scale, m.
     /// Default 1.
     pub speed_min_distance_m: f64,
@@ -154,6 +174,8 @@ impl Default for FusedSettings {
             bias: true,
 
             speed_noise: 0.25,
+            speed_bias_sd: 0.08,
+            speed_model_variance: true,
             speed_min_distance_m: 1.0,
             initial_heading_sd_deg: 180.0,
             initial_bias_sd_dps: 0.5,
@@ -197,6 +219,7 @@ impl FusedSettings {
     pub fn validate(&self) -> Result<(), SettingsError> {
         self.handheld.validate().map_err(|e| e.within("handheld"))?;
         check_open_closed("speed_noise", self.speed_noise, 0.0, 10.0, "must be in (0, 10] (relative)")?;
+        check_range("speed_bias_sd", self.speed_bias_sd, 0.0, 1.0, "must be in [0, 1] (relative)")?;
         check_range("speed_min_distance_m", self.speed_min_distance_m, 0.0, 100.0, "must be in [0, 100] m")?;
         check_open_closed("initial_heading_sd_deg", self.initial_heading_sd_deg, 0.0, 360.0, "must be in (0, 360] degrees")?;
         check_open_closed("initial_bias_sd_dps", self.initial_bias_sd_dps, 0.0, 100.0, "must be in (0, 100] deg/s")?;
@@ -260,6 +283,11 @@ pub struct FusedDiagnostics {
     pub bias_sd_dps: f64,
     /// Step-length scale estimate.
     pub scale: f64,
+    /// The learned model's relative speed bias on this walk (`β`), and its 1σ (0 without a
+    /// model or with [`FusedSettings::speed_bias_sd`] 0).
+    pub speed_bias: f64,
+    /// 1σ of [`Self::speed_bias`].
+    pub speed_bias_sd: f64,
     /// Walking-heading uncertainty (1σ), degrees.
     pub heading_sd_deg: f64,
 }
@@ -317,8 +345,8 @@ pub struct FusedNav {
     speed: Option<ModelWindows>,
     step_ring: [(f64, f64); STEP_RING],
     step_ring_i: usize,
-    x: Vec5,
-    p: Mat5,
+    x: StateVec,
+    p: StateMat,
     t_prop: f64,
     mag: MagBlock,
     still: StillBlock,
@@ -349,7 +377,7 @@ impl FusedNav {
         handheld.attitude.variant = MadgwickVariant::Imu;
         let pdr = HandheldPdr::new(handheld)?;
 
-        let mut p = Mat5::zeros();
+        let mut p = StateMat::zeros();
         p[(D, D)] = settings.initial_heading_sd_deg.to_radians().powi(2);
         p[(B, B)] = if settings.bias { settings.initial_bias_sd_dps.to_radians().powi(2) } else { 0.0 };
         p[(K, K)] = settings.initial_scale_sd.powi(2);
@@ -360,7 +388,7 @@ impl FusedNav {
             speed: None,
             step_ring: [(f64::NEG_INFINITY, 0.0); STEP_RING],
             step_ring_i: 0,
-            x: Vec5::new(0.0, 0.0, 0.0, 0.0, 1.0),
+            x: StateVec::from([0.0, 0.0, 0.0, 0.0, 1.0, 0.0]),
             p,
             t_prop: f64::NAN,
             mag: MagBlock { t0: f64::NAN, ..Default::default() },
@@ -396,6 +424,7 @@ impl FusedNav {
             return Err(super::learned::model_mismatch(super::LearnedMethod::DlVelocity, model.semantics()));
         }
         nav.speed = Some(ModelWindows::new(model)?);
+        nav.p[(M, M)] = nav.settings.speed_bias_sd.powi(2);
         Ok(nav)
     }
 
@@ -415,6 +444,8 @@ impl FusedNav {
             bias_dps: self.x[B].to_degrees(),
             bias_sd_dps: self.p[(B, B)].max(0.0).sqrt().to_degrees(),
             scale: self.x[K],
+            speed_bias: self.x[M],
+            speed_bias_sd: self.p[(M, M)].max(0.0).sqrt(),
             heading_sd_deg: self.p[(D, D)].max(0.0).sqrt().to_degrees(),
             dominant_deg: self.dominant_rad().map(f64::to_degrees),
             ..self.diag
@@ -480,10 +511,10 @@ impl FusedNav {
         // A gap (a backgrounded tab) is not integrated across beyond a minute's worth of drift.
         let dt = dt.min(60.0);
         self.t_prop = t_s;
-        let mut f = Mat5::identity();
+        let mut f = StateMat::identity();
         f[(D, B)] = -dt;
         self.x[D] = wrap_pi(self.x[D] - self.x[B] * dt);
-        let mut q = Mat5::zeros();
+        let mut q = StateMat::zeros();
         q[(D, D)] = self.settings.heading_rw_dps_sqrt_s.to_radians().powi(2) * dt;
         q[(B, B)] = if self.settings.bias { self.settings.bias_rw_dps_sqrt_s.to_radians().powi(2) * dt } else { 0.0 };
         self.p = f * self.p * f.transpose() + q;
@@ -496,7 +527,7 @@ impl FusedNav {
 
     /// A scalar measurement `z = h·x + v` (innovation `y` given, angles already wrapped); gated
     /// at `gate_sigma` unless `force`. Returns whether it was applied.
-    fn update_scalar(&mut self, h: &SMatrix<f64, 1, 5>, y: f64, r: f64, force: bool) -> bool {
+    fn update_scalar(&mut self, h: &SMatrix<f64, 1, NS>, y: f64, r: f64, force: bool) -> bool {
         let s = (h * self.p * h.transpose())[(0, 0)] + r;
         if s.is_nan() || s <= 0.0 || !y.is_finite() {
             return false;
@@ -504,18 +535,18 @@ impl FusedNav {
         if !force && y * y > self.settings.gate_sigma.powi(2) * s {
             return false;
         }
-        let k: Vec5 = self.p * h.transpose() / s;
+        let k: StateVec = self.p * h.transpose() / s;
         self.x += k * y;
         self.x[D] = wrap_pi(self.x[D]);
         // Joseph form: stays symmetric positive semi-definite.
-        let ikh = Mat5::identity() - k * h;
+        let ikh = StateMat::identity() - k * h;
         self.p = ikh * self.p * ikh.transpose() + k * k.transpose() * r;
         self.symmetrise();
         true
     }
 
     fn heading_update(&mut self, delta_measured: f64, sd_rad: f64, force: bool) -> bool {
-        let mut h = SMatrix::<f64, 1, 5>::zeros();
+        let mut h = SMatrix::<f64, 1, NS>::zeros();
         h[(0, D)] = 1.0;
         self.update_scalar(&h, wrap_pi(delta_measured - self.x[D]), sd_rad * sd_rad, force)
     }
@@ -527,7 +558,7 @@ impl FusedNav {
     fn reset_heading(&mut self, delta: f64, sd_rad: f64) {
         let shift = wrap_pi(delta - self.x[D]);
         self.x[D] = wrap_pi(delta);
-        for i in 0..5 {
+        for i in 0..NS {
             self.p[(D, i)] = 0.0;
             self.p[(i, D)] = 0.0;
         }
@@ -537,7 +568,7 @@ impl FusedNav {
         let r = SMatrix::<f64, 2, 2>::new(c, -s, s, c);
         let pos = r * nalgebra::Vector2::new(self.x[E], self.x[N]);
         (self.x[E], self.x[N]) = (pos.x, pos.y);
-        let mut t = Mat5::identity();
+        let mut t = StateMat::identity();
         t.fixed_view_mut::<2, 2>(E, E).copy_from(&r);
         self.p = t * self.p * t.transpose();
         self.trajectory.rotate(shift);
@@ -579,7 +610,7 @@ impl FusedNav {
                 && acc_sd < self.settings.still_accel_sd_mps2;
             if still {
                 self.propagate(t_s);
-                let mut h = SMatrix::<f64, 1, 5>::zeros();
+                let mut h = SMatrix::<f64, 1, NS>::zeros();
                 h[(0, B)] = 1.0;
                 let z = blk.sum_up / blk.n_gyro as f64;
                 if self.update_scalar(&h, z - self.x[B], self.settings.zaru_noise_dps.to_radians().powi(2), false) {
@@ -611,22 +642,34 @@ impl FusedNav {
                 continue;
             }
             let z = speed * window_s;
-            let mut h = SMatrix::<f64, 1, 5>::zeros();
-            h[(0, K)] = steps_m;
-            // The noise must not depend on `z` or `k` (weights that grow as the speed falls bias
-            // the scale low), and its variance grows with the steps' distance, not its square:
-            // the estimate is then Σz / ΣL, the distance the model walked over the distance the
-            // steps walked. With a variance in L², every window weighs the same and the scale
-            // is the mean of the windows' ratios z/L, which short windows pull high (measured on
-            // IPIN, docs/fused.md).
-            let r = self.settings.speed_noise.powi(2) * steps_m * SPEED_NOISE_REFERENCE_M;
+            let predicted_var = (semantics == OutputSemantics::VelocitySpeedVarYawFrame && self.settings.speed_model_variance)
+                .then(|| f64::from(out[3]).clamp(-12.0, 4.0).exp() * window_s * window_s);
+            // Without a variance head the noise must not depend on `z` or `k` (weights that grow
+            // as the speed falls bias the scale low), and its variance grows with the steps'
+            // distance, not its square: the estimate is then Σz / ΣL, the distance the model
+            // walked over the distance the steps walked. With a variance in L², every window
+            // weighs the same and the scale is the mean of the windows' ratios z/L, which short
+            // windows pull high (measured on IPIN, docs/fused.md). With one, the model says
+            // which of its windows to trust (a turn, a stumble).
+            let r = predicted_var.unwrap_or(self.settings.speed_noise.powi(2) * steps_m * SPEED_NOISE_REFERENCE_M);
             self.propagate(span.end_s.max(self.t_prop));
-            if self.update_scalar(&h, z - steps_m * self.x[K], r, false) {
+            if self.speed_measurement(z, steps_m, r) {
                 self.diag.speed_updates += 1;
             } else {
                 self.diag.speed_skipped += 1;
             }
         }
+    }
+
+    /// One window's distance `z` (the model's speed × the window) against the unscaled steps'
+    /// `steps_m`, variance `r` (m²): `z = k·(1+β)·ΣL`, with `β` the model's bias on this walk,
+    /// shared by its windows (linearised about the current `k`, `β`). Gated.
+    fn speed_measurement(&mut self, z: f64, steps_m: f64, r: f64) -> bool {
+        let (k, beta) = (self.x[K], self.x[M]);
+        let mut h = SMatrix::<f64, 1, NS>::zeros();
+        h[(0, K)] = steps_m * (1.0 + beta);
+        h[(0, M)] = k * steps_m;
+        self.update_scalar(&h, z - steps_m * k * (1.0 + beta), r, false)
     }
 
     fn on_accel(&mut self, accel_mps2: &Vector3<f64>) {
@@ -742,7 +785,7 @@ impl FusedNav {
         let (c, s) = (psi.cos(), psi.sin());
         self.x[E] += k * l * c;
         self.x[N] += k * l * s;
-        let mut f = Mat5::identity();
+        let mut f = StateMat::identity();
         f[(E, D)] = -k * l * s;
         f[(E, K)] = l * c;
         f[(N, D)] = k * l * c;
@@ -751,7 +794,7 @@ impl FusedNav {
         let (sl, sh) = (self.settings.step_length_sd * k * l, self.settings.step_heading_sd_deg.to_radians());
         let g = SMatrix::<f64, 2, 2>::new(c, -k * l * s, s, k * l * c);
         let qs = g * SMatrix::<f64, 2, 2>::new(sl * sl, 0.0, 0.0, sh * sh) * g.transpose();
-        let mut q = Mat5::zeros();
+        let mut q = StateMat::zeros();
         q.fixed_view_mut::<2, 2>(E, E).copy_from(&qs);
         self.p = f * self.p * f.transpose() + q;
         self.symmetrise();
@@ -890,6 +933,34 @@ mod tests {
         let tr = |c: &PositionCovariance| c.ee_m2 + c.nn_m2;
         assert_eq!(tr(&covs[0]), 0.0);
         assert!(tr(covs.last().unwrap()) > tr(&covs[covs.len() / 2]));
+    }
+
+    /// Windows of a walker whose model reads 10 % short on every window: with the bias state
+    /// the scale moves toward 0.9 only as far as the priors split the shared error (k's 0.1
+    /// against β's 0.05: 80 % of the way) and keeps an uncertainty the windows cannot remove;
+    /// fused as independent (β's σ 0), 200 windows collapse the scale's σ to under 1 %,
+    /// a confidence the walker's bias does not allow.
+    #[test]
+    fn the_models_shared_bias_keeps_the_scale_uncertain() {
+        let run = |bias_sd: f64| {
+            let mut nav = FusedNav::new(FusedSettings { speed_bias_sd: bias_sd, ..Default::default() }).unwrap();
+            nav.p[(M, M)] = bias_sd * bias_sd;
+            for _ in 0..200 {
+                // 2.5 m of steps, the model 2.25 m, its noise 10 % per window.
+                assert!(nav.speed_measurement(2.25, 2.5, 0.25f64.powi(2)));
+            }
+            let d = nav.fused_diagnostics();
+            (d.scale, nav.p[(K, K)].sqrt(), d.speed_bias, d.speed_bias_sd)
+        };
+        let (k0, sd0, b0, _) = run(0.0);
+        assert!((k0 - 0.9).abs() < 0.005 && sd0 < 0.01 && b0 == 0.0, "{k0} ± {sd0}, β {b0}");
+        let (k, sd, b, sd_b) = run(0.05);
+        // Shrinkage: the product k·(1+β) is measured at 0.9; k takes 0.1²/(0.1²+0.05²) of it.
+        let shrink = 0.01 / (0.01 + 0.0025);
+        assert!((k - (1.0 - 0.1 * shrink)).abs() < 0.01, "scale {k}");
+        assert!((k * (1.0 + b) - 0.9).abs() < 0.005, "k·(1+β) = {}", k * (1.0 + b));
+        // σ_k → √(σk²σβ²/(σk²+σβ²)) ≈ 0.045 however many windows.
+        assert!((sd - 0.0447).abs() < 0.004 && sd_b > 0.03, "scale σ {sd}, β σ {sd_b}");
     }
 
     #[test]

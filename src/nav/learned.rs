@@ -53,7 +53,9 @@ impl LearnedMethod {
     pub fn for_output(semantics: OutputSemantics) -> Option<Self> {
         match semantics {
             OutputSemantics::HeadingCosSin => Some(LearnedMethod::DlHeading),
-            OutputSemantics::VelocityYawFrame | OutputSemantics::VelocitySpeedYawFrame => Some(LearnedMethod::DlVelocity),
+            OutputSemantics::VelocityYawFrame | OutputSemantics::VelocitySpeedYawFrame | OutputSemantics::VelocitySpeedVarYawFrame => {
+                Some(LearnedMethod::DlVelocity)
+            }
             OutputSemantics::None => None,
         }
     }
@@ -74,11 +76,12 @@ impl LearnedMethod {
 }
 
 /// The velocity `(forward, left)` of a `dl-velocity` model's outputs: the first two, or for a
-/// model that also predicts the speed ([`OutputSemantics::VelocitySpeedYawFrame`]) their
+/// model that also predicts the speed ([`OutputSemantics::VelocitySpeedYawFrame`], or
+/// [`OutputSemantics::VelocitySpeedVarYawFrame`] with its variance) their
 /// direction at that speed (a speed below zero is none; a velocity without direction is
 /// forward).
 pub fn with_speed(semantics: OutputSemantics, v_fwd: f64, v_left: f64, speed: f64) -> (f64, f64) {
-    if semantics != OutputSemantics::VelocitySpeedYawFrame {
+    if !matches!(semantics, OutputSemantics::VelocitySpeedYawFrame | OutputSemantics::VelocitySpeedVarYawFrame) {
         return (v_fwd, v_left);
     }
     let speed = speed.max(0.0);

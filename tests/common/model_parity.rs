@@ -56,8 +56,8 @@ pub fn model_parity() -> f32 {
         let tract = Network::load_with(weights, Some(metadata), Engine::Tract).unwrap();
         assert_eq!((fused.engine(), tract.engine()), (Engine::Fused, Engine::Tract));
         assert_eq!(Network::load(weights, Some(metadata)).unwrap().engine(), Engine::Fused, "the default");
-        // Two outputs, three for the shipped velocity model (velocity and speed).
-        assert_eq!(fused.n_out(), if model == "dl-velocity" { 3 } else { 2 });
+        // Two outputs, four for the shipped velocity model (velocity, speed, the speed's log variance).
+        assert_eq!(fused.n_out(), if model == "dl-velocity" { 4 } else { 2 });
         let cases = parity_cases(fixture);
         assert_eq!(cases.len(), 3);
         let mut scratch = fused.scratch();
@@ -99,7 +99,7 @@ pub fn shipped_models_load() {
     use inertial_nav::model::learned::LearnedModel;
     use inertial_nav::model::metadata::OutputSemantics;
     let velocity = LearnedModel::load(MODELS[1].1, MODELS[1].2).unwrap();
-    assert_eq!(velocity.semantics(), OutputSemantics::VelocitySpeedYawFrame);
+    assert_eq!(velocity.semantics(), OutputSemantics::VelocitySpeedVarYawFrame);
     assert!(!velocity.needs_magnetometer(), "the shipped default needs only what a browser has");
     let heading = LearnedModel::load(MODELS[2].1, MODELS[2].2).unwrap();
     assert_eq!(heading.semantics(), OutputSemantics::HeadingCosSin);

@@ -3,7 +3,8 @@
 //! one report beside `pdr`, `pdr-phone-ahrs` and `pdr-imu`, with the pooled landmark-error CDF. `dl-velocity-imu` is
 //! `dl-velocity` on the IMU attitude (no magnetometer), as in a browser; `dl-velocity-ungated`
 //! without the step gate; `fused` and `fused-dl` (the fold's `dl-velocity` model measuring the
-//! step-length scale); the same four for a fold's speed model (`dl-velocity-speed...`).
+//! step-length scale); the same four for a fold's speed model (`dl-velocity-speed...`) and for
+//! one that also predicts its speed's variance (`dl-velocity-speed-var...`).
 use crate::load::{load, load_split};
 use crate::models;
 use crate::output::write_cdf_svg;
@@ -26,8 +27,8 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "NAMES", value_delimiter = ',', required = true)]
     folds: Vec<String>,
     /// Folder of the trained models: `<fold>-velocity.json` and `<fold>-heading.json`, and
-    /// where present `<fold>-velocity-speed.json` (scored as `dl-velocity-speed`;
-    /// training/folds.sh writes them).
+    /// where present `<fold>-velocity-speed.json` (scored as `dl-velocity-speed`) and
+    /// `<fold>-velocity-speed-var.json` (`dl-velocity-speed-var`; training/folds.sh writes them).
     #[arg(long, value_name = "DIR")]
     models: PathBuf,
     /// Folder the split's file names are relative to (default: the split file's `root`).
@@ -53,6 +54,14 @@ pub struct ExperimentArgs {
     /// relative, for a window of 2.5 m of steps (`FusedSettings::speed_noise`; default 0.25).
     #[arg(long, value_name = "REL")]
     speed_noise: Option<f64>,
+    /// `fused-dl*`: the model's speed bias on one walk as a state, 1σ relative
+    /// (`FusedSettings::speed_bias_sd`; 0 fuses every window as independent).
+    #[arg(long, value_name = "REL")]
+    speed_bias_sd: Option<f64>,
+    /// `fused-dl-speed-var`: weigh each window by the model's predicted variance (`true`, the
+    /// default) or by `--speed-noise` as for a model without a variance head (`false`).
+    #[arg(long, value_name = "BOOL")]
+    speed_model_variance: Option<bool>,
     /// The fixed step length of every step method (`pdr`, `pdr-phone-ahrs`, `pdr-imu`, `fused`,
     /// `fused-dl*`), m, to compare them at one step length (e.g. the K `inav stride-eval`
     /// calibrates on the tuning walks). Default: each method's own (0.7 m).
@@ -76,7 +85,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
         let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;
         let mut methods = base.clone();
         let mut found = 0;
-        for target in ["heading", "velocity", "velocity-speed"] {
+        for target in ["heading", "velocity", "velocity-speed", "velocity-speed-var"] {
             let file = args.models.join(format!("{fold}-{target}.json"));
             // Each model is scored where the fold has one (training/folds.sh TARGETS=...).
             if !file.exists() {
@@ -88,6 +97,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             let names = match target {
                 "velocity" => ["dl-velocity", "dl-velocity-imu", "dl-velocity-ungated", "fused-dl"],
                 "velocity-speed" => ["dl-velocity-speed", "dl-velocity-speed-imu", "dl-velocity-speed-ungated", "fused-dl-speed"],
+                "velocity-speed-var" => ["dl-velocity-speed-var", "dl-velocity-speed-var-imu", "dl-velocity-speed-var-ungated", "fused-dl-speed-var"],
                 _ => [method.name(); 4],
             };
             methods.push(Method { name: names[0], settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model.clone()) });
@@ -104,7 +114,13 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 if let Some(v) = args.speed_noise {
                     fused.speed_noise = v;
                 }
-                fused.validate().map_err(|e| format!("--speed-noise: {e}"))?;
+                if let Some(v) = args.speed_bias_sd {
+                    fused.speed_bias_sd = v;
+                }
+                if let Some(v) = args.speed_model_variance {
+                    fused.speed_model_variance = v;
+                }
+                fused.validate().map_err(|e| format!("--speed-noise / --speed-bias-sd: {e}"))?;
                 methods.push(Method { name: names[3], settings: NavSettings::Fused(fused), model: Some(model) });
             }
         }
@@ -112,7 +128,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             set_step_length(&mut methods, l, &[]);
         }
         if found == 0 {
-            return Err(format!("{}: no {fold}-heading, {fold}-velocity or {fold}-velocity-speed model (training/folds.sh)", args.models.display()));
+            return Err(format!("{}: no {fold}-heading, {fold}-velocity, {fold}-velocity-speed or {fold}-velocity-speed-var model (training/folds.sh)", args.models.display()));
         }
         for f in exp.test.iter().filter(|f| args.walks.is_empty() || args.walks.iter().any(|w| f.contains(w.as_str()))) {
             let path = root.join(f);
