@@ -87,12 +87,16 @@ pub struct FusedSettings {
     /// measures together with the scale (`speed·T = k·(1+β)·ΣL`), so that windows of one walker,
     /// whose errors share this bias, are not fused as independent; the scale then stays
     /// uncertain by about this much however long the walk. 0 removes the state (every window
-    /// independent). Default 0.08 (chosen on the tuning routes from 0, 0.03, 0.05, 0.08 and 0.12;
+    /// independent). Default 0.05 (chosen on the tuning routes from 0, 0.03, 0.05, 0.08 and 0.12;
     /// docs/fused.md).
     pub speed_bias_sd: f64,
     /// With a model that predicts its speed's variance (`velocity-speed-var`), use that variance
     /// for each window instead of [`Self::speed_noise`]. Default true.
     pub speed_model_variance: bool,
+    /// When the learned speed corrects the scale, redraw the walk so far at the new scale (its
+    /// trajectory scaled about the start, as the first absolute heading turns it), instead of
+    /// keeping the steps already drawn at the scale they had. Default true (docs/fused.md).
+    pub speed_rescales_path: bool,
     /// Least distance the steps covered in a window for its speed to measure the scale, m.
     /// Default 1.
     pub speed_min_distance_m: f64,
@@ -174,8 +178,9 @@ impl Default for FusedSettings {
             bias: true,
 
             speed_noise: 0.25,
-            speed_bias_sd: 0.08,
+            speed_bias_sd: 0.05,
             speed_model_variance: true,
+            speed_rescales_path: true,
             speed_min_distance_m: 1.0,
             initial_heading_sd_deg: 180.0,
             initial_bias_sd_dps: 0.5,
@@ -669,7 +674,18 @@ impl FusedNav {
         let mut h = SMatrix::<f64, 1, NS>::zeros();
         h[(0, K)] = steps_m * (1.0 + beta);
         h[(0, M)] = k * steps_m;
-        self.update_scalar(&h, z - steps_m * k * (1.0 + beta), r, false)
+        if !self.update_scalar(&h, z - steps_m * k * (1.0 + beta), r, false) {
+            return false;
+        }
+        if self.settings.speed_rescales_path && k > 0.0 {
+            // Every point so far is a sum of steps from the start at (about) the scale `k`.
+            let factor = self.x[K] / k;
+            if factor.is_finite() && factor > 0.0 {
+                self.trajectory.scale(factor);
+                self.distance_m *= factor;
+            }
+        }
+        true
     }
 
     fn on_accel(&mut self, accel_mps2: &Vector3<f64>) {
@@ -961,6 +977,36 @@ mod tests {
         assert!((k * (1.0 + b) - 0.9).abs() < 0.005, "k·(1+β) = {}", k * (1.0 + b));
         // σ_k → √(σk²σβ²/(σk²+σβ²)) ≈ 0.045 however many windows.
         assert!((sd - 0.0447).abs() < 0.004 && sd_b > 0.03, "scale σ {sd}, β σ {sd_b}");
+    }
+
+    /// A scale correction redraws the walk so far: every point scaled about the start by the
+    /// new scale over the old (the product of the factors: the final scale, from 1); without
+    /// `speed_rescales_path` the points already drawn stay where they were.
+    #[test]
+    fn a_scale_correction_redraws_the_walk_so_far() {
+        let walk = crate::synthetic::default_walk();
+        let run = |rescale: bool| {
+            let mut nav = FusedNav::new(FusedSettings { speed_rescales_path: rescale, ..Default::default() }).unwrap();
+            for s in &walk.recording.samples {
+                let _ = nav.push(s);
+            }
+            let before: Vec<(f64, f64)> = nav.trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
+            for _ in 0..50 {
+                assert!(nav.speed_measurement(2.0, 2.5, 0.2f64.powi(2)));
+            }
+            let after: Vec<(f64, f64)> = nav.trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
+            (before, after, nav.fused_diagnostics().scale)
+        };
+        let (before, after, k) = run(true);
+        assert!(k < 0.95, "the scale moved toward 0.8: {k}");
+        assert_eq!(before.len(), after.len());
+        let far = before.iter().zip(&after).max_by(|a, b| a.0 .0.hypot(a.0 .1).total_cmp(&b.0 .0.hypot(b.0 .1))).unwrap();
+        assert!(far.0 .0.hypot(far.0 .1) > 10.0);
+        for ((x0, y0), (x1, y1)) in before.iter().zip(&after) {
+            assert!((x1 - k * x0).abs() < 1e-9 * (1.0 + x0.abs()) && (y1 - k * y0).abs() < 1e-9 * (1.0 + y0.abs()), "{x0},{y0} -> {x1},{y1} at {k}");
+        }
+        let (before, after, _) = run(false);
+        assert_eq!(before, after);
     }
 
     #[test]

@@ -173,6 +173,19 @@ impl Trajectory {
         }
     }
 
+    /// Scales every point about the origin by `factor`: the walk so far redrawn at a new
+    /// step-length scale (each step's length times `factor`, when every point is a sum of steps
+    /// from the origin). A factor that is not finite and positive is ignored. O(points), no
+    /// allocation.
+    pub fn scale(&mut self, factor: f64) {
+        if !(factor.is_finite() && factor > 0.0) {
+            return;
+        }
+        for p in self.points.iter_mut() {
+            (p.x_m, p.y_m) = (factor * p.x_m, factor * p.y_m);
+        }
+    }
+
     /// Position at `t_s`, linearly interpolated between points; clamped to the ends.
     pub fn position_at(&self, t_s: f64) -> Option<(f64, f64)> {
         let first = self.points.front()?;

@@ -179,7 +179,7 @@ describe('learned models in the package', () => {
       const win = new Float32Array(T * C).map((_, i) => Math.sin(i * 0.37) * 2);
       const a = fused.run(win);
       const b = tract.run(win);
-      assert.equal(a.length, 3);
+      assert.equal(a.length, 4); // velocity (2), speed, the speed's log variance
       for (let i = 0; i < a.length; i++) assert.ok(Math.abs(a[i] - b[i]) < 1e-5, `${a} vs ${b}`);
       assert.match(thrown(() => fused.run(win.subarray(1))) ?? '', /expected/);
       assert.match(thrown(() => new pkg.Model(weights, metadata, 'gpu')) ?? '', /engine/);

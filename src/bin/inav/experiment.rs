@@ -58,6 +58,15 @@ pub struct ExperimentArgs {
     /// (`FusedSettings::speed_bias_sd`; 0 fuses every window as independent).
     #[arg(long, value_name = "REL")]
     speed_bias_sd: Option<f64>,
+    /// `fused-dl*`: the step-length scale's initial uncertainty, 1σ relative
+    /// (`FusedSettings::initial_scale_sd`; default 0.1).
+    #[arg(long, value_name = "REL")]
+    initial_scale_sd: Option<f64>,
+    /// `fused-dl*`: redraw the walk so far when the learned speed corrects the scale (`true`,
+    /// the default) or keep the steps drawn at their old scale (`false`;
+    /// `FusedSettings::speed_rescales_path`).
+    #[arg(long, value_name = "BOOL")]
+    speed_rescales_path: Option<bool>,
     /// `fused-dl-speed-var`: weigh each window by the model's predicted variance (`true`, the
     /// default) or by `--speed-noise` as for a model without a variance head (`false`).
     #[arg(long, value_name = "BOOL")]
@@ -116,6 +125,12 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 }
                 if let Some(v) = args.speed_bias_sd {
                     fused.speed_bias_sd = v;
+                }
+                if let Some(v) = args.initial_scale_sd {
+                    fused.initial_scale_sd = v;
+                }
+                if let Some(v) = args.speed_rescales_path {
+                    fused.speed_rescales_path = v;
                 }
                 if let Some(v) = args.speed_model_variance {
                     fused.speed_model_variance = v;
