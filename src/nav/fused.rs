@@ -1,10 +1,11 @@
 //! The fused method: the handheld pipeline's steps and attitude, and every heading aid that needs
 //! no map, weighed by their uncertainty in one extended Kalman filter.
 //!
-//! State (6): east and north position (m), `δ`, the angle from the attitude's step heading to the
+//! State (7): east and north position (m), `δ`, the angle from the attitude's step heading to the
 //! walking heading (rad), `b`, the gyroscope's bias about the vertical (rad/s), `k`, the
-//! step-length scale (1 = the stride model's length), and `β`, a learned model's relative speed
-//! bias on this walk (with a model only).
+//! step-length scale (1 = the stride model's length), `β`, a learned model's relative speed
+//! bias on this walk (with a model only), and `θ`, the building's dominant direction (rad,
+//! modulo 90°, once learnt).
 //!
 //! * **Attitude**: the IMU Madgwick filter (tilt from the accelerometer, yaw integrated from the
 //!   gyroscope), so that its yaw error is the integral of the vertical bias: `δ̇ = −b`.
@@ -18,9 +19,12 @@
 //! * **Zero angular rate** while standing still (no step, low gyroscope and accelerometer spread
 //!   over a block): the vertical rate measured is the bias.
 //! * **Heuristic drift elimination** (Borenstein et al.): the building's dominant directions are
-//!   learnt from the walk's own straight stretches (the 4θ circular mean); a straight stretch near
-//!   one of them is pulled to it. Straight stretches far from them (diagonals) and curved walking
-//!   are left alone, and nothing is pulled until the learnt directions are concentrated.
+//!   learnt from the walk's own straight stretches (the 4θ circular mean), then carried as a
+//!   state `θ`; a straight stretch near one of them measures `heading − θ` (a multiple of 90°):
+//!   the drift, not the absolute heading, which stays the magnetometer's to tell. Straight
+//!   stretches far from them (diagonals) and curved walking are left alone, and nothing is
+//!   pulled until the learnt directions are concentrated. A magnetometer update that turns `θ`
+//!   corrects the heading the whole walk shares, so the walk so far turns with it.
 //!
 //! The steps and the heading aids come from different sensors (accelerometer; gyroscope and
 //! magnetometer), so their errors are independent enough to fuse as such. The learned model's
@@ -49,9 +53,10 @@ use crate::settings::{check_open_closed, check_range, SettingsError};
 use nalgebra::{SMatrix, SVector, Vector3};
 use serde::Serialize;
 
-/// States: east, north, `δ`, `b`, `k`, and `β`, the learned model's relative speed bias on this
-/// walk (0 and unused without a model).
-const NS: usize = 6;
+/// States: east, north, `δ`, `b`, `k`, `β`, the learned model's relative speed bias on this
+/// walk (0 and unused without a model), and `θ`, the building's dominant direction (modulo
+/// 90°) in the navigation frame (unused until drift elimination has learnt it).
+const NS: usize = 7;
 type StateMat = SMatrix<f64, NS, NS>;
 type StateVec = SVector<f64, NS>;
 const E: usize = 0;
@@ -60,6 +65,7 @@ const D: usize = 2;
 const B: usize = 3;
 const K: usize = 4;
 const M: usize = 5;
+const T: usize = 6;
 
 /// Settings of the fused method. Angles in degrees where a person sets them (converted once).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -137,8 +143,10 @@ pub struct FusedSettings {
     /// Least time between two magnetometer updates, s: indoor field errors persist over metres,
     /// so blocks close in time are not independent. Default 2.
     pub mag_min_interval_s: f64,
-    /// Noise of a quasi-static magnetometer heading (1σ), degrees. Default 6 (indoor fields are
-    /// off by several degrees even where steady).
+    /// Noise of a quasi-static magnetometer heading (1σ), degrees. Default 20 (indoor fields are
+    /// off by several degrees even where steady, and by tens near steel; since drift
+    /// elimination no longer gates the magnetometer out, every block is averaged in: chosen on
+    /// the tuning routes from 4-25°, docs/fused.md).
     pub mag_noise_deg: f64,
     /// Still-detection block length, s. Default 1.
     pub still_block_s: f64,
@@ -164,6 +172,23 @@ pub struct FusedSettings {
     pub hde_capture_deg: f64,
     /// Noise of a drift-elimination measurement (1σ), degrees. Default 4.
     pub hde_noise_deg: f64,
+    /// The dominant direction as a state `θ` (initialised, with the heading's uncertainty, when
+    /// the straight stretches first concentrate): a straight stretch then measures the walking
+    /// heading *relative to* `θ`, which holds the heading's drift but says nothing of its
+    /// absolute value, so the heading's absolute uncertainty stays what the magnetometer (or the
+    /// device orientation) made it. False: the direction learnt is taken as known, and each
+    /// stretch measures the absolute heading (the filter grows sure of a heading nothing
+    /// absolute measured, and gates the magnetometer from then on). Default true (docs/fused.md).
+    pub hde_direction_state: bool,
+    /// With the dominant direction as a state: when a magnetometer (or device orientation)
+    /// update turns `θ`, i.e. corrects the absolute heading that the whole walk shares rather
+    /// than the drift, turn the walk so far with it (its trajectory about the start, as the
+    /// first heading does), so that its shape stays what the relative heading made it. Default
+    /// true (docs/fused.md).
+    pub mag_rotates_path: bool,
+    /// Initial uncertainty of `θ` beyond the heading's own (1σ), degrees: the spread of the
+    /// straight stretches' mean. Default 3.
+    pub hde_direction_sd_deg: f64,
     /// Innovation gate, in standard deviations. Default 3.
     pub gate_sigma: f64,
 }
@@ -197,7 +222,7 @@ impl Default for FusedSettings {
             mag_agree_blocks: 3,
             mag_agree_deg: 10.0,
             mag_min_interval_s: 2.0,
-            mag_noise_deg: 6.0,
+            mag_noise_deg: 20.0,
             still_block_s: 1.0,
             still_gyro_dps: 8.0,
             still_accel_sd_mps2: 0.25,
@@ -208,6 +233,9 @@ impl Default for FusedSettings {
             hde_min_concentration: 0.6,
             hde_capture_deg: 12.0,
             hde_noise_deg: 4.0,
+            hde_direction_state: true,
+            mag_rotates_path: true,
+            hde_direction_sd_deg: 3.0,
             gate_sigma: 3.0,
         }
     }
@@ -257,6 +285,7 @@ impl FusedSettings {
         check_range("hde_min_concentration", self.hde_min_concentration, 0.0, 1.0, "must be in [0, 1]")?;
         check_open_closed("hde_capture_deg", self.hde_capture_deg, 0.0, 45.0, "must be in (0, 45] degrees")?;
         check_open_closed("hde_noise_deg", self.hde_noise_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
+        check_open_closed("hde_direction_sd_deg", self.hde_direction_sd_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
         check_open_closed("gate_sigma", self.gate_sigma, 0.0, 1e6, "must be positive (standard deviations)")
     }
 }
@@ -361,6 +390,8 @@ pub struct FusedNav {
     c4: f64,
     s4: f64,
     n4: u64,
+    /// Whether `θ` (the dominant direction state) has been initialised.
+    direction_known: bool,
     heading_known: bool,
     candidates: [f64; MAX_AGREE_BLOCKS],
     candidates_n: usize,
@@ -393,7 +424,7 @@ impl FusedNav {
             speed: None,
             step_ring: [(f64::NEG_INFINITY, 0.0); STEP_RING],
             step_ring_i: 0,
-            x: StateVec::from([0.0, 0.0, 0.0, 0.0, 1.0, 0.0]),
+            x: StateVec::from([0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]),
             p,
             t_prop: f64::NAN,
             mag: MagBlock { t0: f64::NAN, ..Default::default() },
@@ -404,6 +435,7 @@ impl FusedNav {
             c4: 0.0,
             s4: 0.0,
             n4: 0,
+            direction_known: false,
             heading_known: false,
             candidates: [0.0; MAX_AGREE_BLOCKS],
             candidates_n: 0,
@@ -452,7 +484,7 @@ impl FusedNav {
             speed_bias: self.x[M],
             speed_bias_sd: self.p[(M, M)].max(0.0).sqrt(),
             heading_sd_deg: self.p[(D, D)].max(0.0).sqrt().to_degrees(),
-            dominant_deg: self.dominant_rad().map(f64::to_degrees),
+            dominant_deg: if self.direction_known { Some(self.x[T].to_degrees()) } else { self.dominant_rad().map(f64::to_degrees) },
             ..self.diag
         }
     }
@@ -543,6 +575,7 @@ impl FusedNav {
         let k: StateVec = self.p * h.transpose() / s;
         self.x += k * y;
         self.x[D] = wrap_pi(self.x[D]);
+        self.x[T] = wrap_pi(self.x[T]);
         // Joseph form: stays symmetric positive semi-definite.
         let ikh = StateMat::identity() - k * h;
         self.p = ikh * self.p * ikh.transpose() + k * k.transpose() * r;
@@ -562,12 +595,25 @@ impl FusedNav {
     /// trajectory so far and what drift elimination learnt turn with the frame (once per session).
     fn reset_heading(&mut self, delta: f64, sd_rad: f64) {
         let shift = wrap_pi(delta - self.x[D]);
+        // The dominant direction turns with the frame and keeps its uncertainty relative to
+        // the heading (what the straight stretches measured), on top of the new heading's.
+        let rel_var = self.p[(T, T)] + self.p[(D, D)] - 2.0 * self.p[(T, D)];
         self.x[D] = wrap_pi(delta);
         for i in 0..NS {
             self.p[(D, i)] = 0.0;
             self.p[(i, D)] = 0.0;
         }
         self.p[(D, D)] = sd_rad * sd_rad;
+        if self.direction_known {
+            self.x[T] = wrap_pi(self.x[T] + shift);
+            for i in 0..NS {
+                self.p[(T, i)] = 0.0;
+                self.p[(i, T)] = 0.0;
+            }
+            self.p[(T, T)] = rel_var.max(0.0) + sd_rad * sd_rad;
+            self.p[(T, D)] = sd_rad * sd_rad;
+            self.p[(D, T)] = sd_rad * sd_rad;
+        }
         // The walk so far was dead-reckoned in the old frame: it turns with it.
         let (c, s) = (shift.cos(), shift.sin());
         let r = SMatrix::<f64, 2, 2>::new(c, -s, s, c);
@@ -576,16 +622,28 @@ impl FusedNav {
         let mut t = StateMat::identity();
         t.fixed_view_mut::<2, 2>(E, E).copy_from(&r);
         self.p = t * self.p * t.transpose();
-        self.trajectory.rotate(shift);
+        self.rotate_history(shift);
+        for h in &mut self.recent {
+            *h = wrap_pi(*h + shift);
+        }
+    }
+
+    /// Turns what was recorded in the navigation frame (the trajectory and its covariances, the
+    /// straight headings' 4θ sums) by `angle` about the origin: a change of frame for the walk
+    /// so far, not for the state.
+    fn rotate_history(&mut self, angle: f64) {
+        if angle == 0.0 || !angle.is_finite() {
+            return;
+        }
+        let (c, s) = (angle.cos(), angle.sin());
+        let r = SMatrix::<f64, 2, 2>::new(c, -s, s, c);
+        self.trajectory.rotate(angle);
         for cov in self.covariances.iter_mut() {
             let m = r * SMatrix::<f64, 2, 2>::new(cov.ee_m2, cov.en_m2, cov.en_m2, cov.nn_m2) * r.transpose();
             (cov.ee_m2, cov.en_m2, cov.nn_m2) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
         }
-        let (c, s) = ((4.0 * shift).cos(), (4.0 * shift).sin());
+        let (c, s) = ((4.0 * angle).cos(), (4.0 * angle).sin());
         (self.c4, self.s4) = (c * self.c4 - s * self.s4, s * self.c4 + c * self.s4);
-        for h in &mut self.recent {
-            *h = wrap_pi(*h + shift);
-        }
     }
 
     fn on_gyro(&mut self, t_s: f64, gyro_rps: &Vector3<f64>) {
@@ -760,7 +818,15 @@ impl FusedNav {
             return;
         }
         self.last_mag_s = t;
+        let (theta, pos) = (self.x[T], (self.x[E], self.x[N]));
         if self.heading_known && self.heading_update(z, sd_rad, false) {
+            if self.direction_known && self.settings.mag_rotates_path {
+                // The whole walk, the current position included, turns with the shared heading.
+                let turn = wrap_pi(self.x[T] - theta);
+                let (c, s) = (turn.cos(), turn.sin());
+                (self.x[E], self.x[N]) = (c * pos.0 - s * pos.1, s * pos.0 + c * pos.1);
+                self.rotate_history(turn);
+            }
             self.diag.mag_updates += 1;
             self.candidates_n = 0;
             return;
@@ -851,16 +917,37 @@ impl FusedNav {
         self.c4 += (4.0 * mean).cos();
         self.s4 += (4.0 * mean).sin();
         self.n4 += 1;
-        let Some(beta) = self.dominant_rad() else { return };
+        let Some(learnt) = self.dominant_rad() else { return };
+        if s.hde_direction_state && !self.direction_known {
+            // θ = the straight headings' mean = (attitude heading + δ): correlated with
+            // everything δ is, plus the spread of that mean.
+            self.direction_known = true;
+            self.x[T] = learnt;
+            for i in 0..NS {
+                self.p[(T, i)] = self.p[(D, i)];
+                self.p[(i, T)] = self.p[(i, D)];
+            }
+            self.p[(T, T)] = self.p[(D, D)] + s.hde_direction_sd_deg.to_radians().powi(2);
+        }
+        let dominant = if self.direction_known { self.x[T] } else { learnt };
         let q = std::f64::consts::FRAC_PI_2;
-        let nearest = beta + (wrap_pi(mean - beta) / q).round() * q;
+        let nearest = dominant + (wrap_pi(mean - dominant) / q).round() * q;
         let off = wrap_pi(mean - nearest);
         if off.abs() > s.hde_capture_deg.to_radians() {
             return; // a diagonal: stand back
         }
-        // The stretch's mean heading should be `nearest`: a measurement of δ.
-        let delta_meas = self.x[D] - off;
-        if self.heading_update(delta_meas, s.hde_noise_deg.to_radians(), false) {
+        let applied = if self.direction_known {
+            // The stretch's heading (attitude + δ) minus θ should be a multiple of 90°: a
+            // measurement of δ − θ, i.e. of the drift, not of the absolute heading.
+            let mut h = SMatrix::<f64, 1, NS>::zeros();
+            h[(0, D)] = 1.0;
+            h[(0, T)] = -1.0;
+            self.update_scalar(&h, -off, s.hde_noise_deg.to_radians().powi(2), false)
+        } else {
+            // The stretch's mean heading should be `nearest`: a measurement of δ.
+            self.heading_update(self.x[D] - off, s.hde_noise_deg.to_radians(), false)
+        };
+        if applied {
             self.diag.hde_updates += 1;
         }
     }
@@ -1108,6 +1195,75 @@ mod synthetic_tests {
         let err = (x1 - tx).hypot(y1 - ty);
         assert!(err < 0.03 * w.true_distance_m, "end error {err:.2} m over {:.0} m", w.true_distance_m);
         let _ = Navigator::new(&fused).unwrap();
+    }
+
+    /// Drift elimination learns the building's direction as a state: it holds the heading's drift
+    /// (the straight stretches pull it) but, knowing nothing absolute, leaves the absolute
+    /// heading's uncertainty to the magnetometer. Taken as a known direction instead, the same
+    /// walk ends with the filter far surer of its heading than the magnetometer made it.
+    #[test]
+    fn drift_elimination_holds_the_drift_not_the_absolute_heading() {
+        let (_, w) = walk();
+        let run = |state: bool| {
+            let s = FusedSettings { hde_direction_state: state, ..FusedSettings::default() };
+            let r = Replay::run(&w.recording, &NavSettings::Fused(s)).unwrap();
+            let f = r.navigator.fused().unwrap();
+            let d = f.fused_diagnostics();
+            let rel = (f.p[(D, D)] + f.p[(T, T)] - 2.0 * f.p[(D, T)]).max(0.0).sqrt().to_degrees();
+            (d, rel, r.summary())
+        };
+        let (with, rel, end) = run(true);
+        let (without, _, end0) = run(false);
+        println!(
+            "heading σ {:.2}° (relative to θ {rel:.2}°) vs {:.2}°, hde {} vs {}, ends ({:.2}, {:.2}) vs ({:.2}, {:.2})",
+            with.heading_sd_deg, without.heading_sd_deg, with.hde_updates, without.hde_updates, end.final_x_m, end.final_y_m, end0.final_x_m, end0.final_y_m
+        );
+        assert!(with.hde_updates >= 20 && without.hde_updates >= 20, "{with:?} {without:?}");
+        // The stretches pin the heading relative to θ to within a few degrees …
+        assert!(rel < 3.0, "δ − θ σ {rel:.2}°");
+        // … while the absolute heading keeps the magnetometer's uncertainty (20° per block,
+        // one block per 2 s over about two minutes: ~2-3°), well above what the known-direction
+        // variant claims.
+        assert!(with.heading_sd_deg > 1.5 * without.heading_sd_deg, "{:.2}° vs {:.2}°", with.heading_sd_deg, without.heading_sd_deg);
+        // Both walk the synthetic route to its end.
+        let (tx, ty) = w.final_position_m();
+        assert!((end.final_x_m - tx).hypot(end.final_y_m - ty) < 0.03 * w.true_distance_m);
+    }
+
+    /// A magnetometer update that turns the building's direction `θ` corrects the heading the
+    /// whole walk shares: the walk so far and the current position turn with it, about the start,
+    /// by the same angle (its shape is kept); with `mag_rotates_path` off nothing drawn moves.
+    #[test]
+    fn an_absolute_heading_correction_turns_the_walk_so_far() {
+        let (_, w) = walk();
+        for rotate in [true, false] {
+            let mut nav = FusedNav::new(FusedSettings { mag_rotates_path: rotate, ..FusedSettings::default() }).unwrap();
+            for s in &w.recording.samples {
+                let _ = nav.push(s);
+            }
+            assert!(nav.direction_known && nav.heading_known);
+            let before: Vec<(f64, f64)> = nav.trajectory.points().map(|p| (p.x_m, p.y_m)).collect();
+            let (pos, theta) = ((nav.x[E], nav.x[N]), nav.x[T]);
+            nav.last_mag_s = f64::NEG_INFINITY;
+            let updates = nav.diag.mag_updates;
+            nav.mag_measurement(wrap_pi(nav.x[D] + 10f64.to_radians()), 5f64.to_radians());
+            assert_eq!(nav.diag.mag_updates, updates + 1);
+            let turn = wrap_pi(nav.x[T] - theta);
+            assert!(turn > 0.5f64.to_radians(), "θ turned by {:.2}°", turn.to_degrees());
+            let after: Vec<(f64, f64)> = nav.trajectory.points().map(|p| (p.x_m, p.y_m)).collect();
+            let (c, s) = (turn.cos(), turn.sin());
+            let rot = |(x, y): (f64, f64)| (c * x - s * y, s * x + c * y);
+            if rotate {
+                for (b, a) in before.iter().zip(&after) {
+                    let r = rot(*b);
+                    assert!((r.0 - a.0).abs() < 1e-9 && (r.1 - a.1).abs() < 1e-9, "{b:?} -> {a:?}, expected {r:?}");
+                }
+                let r = rot(pos);
+                assert!((r.0 - nav.x[E]).abs() < 1e-9 && (r.1 - nav.x[N]).abs() < 1e-9);
+            } else {
+                assert_eq!(before, after);
+            }
+        }
     }
 
     /// Without the bias state the bias stays exactly 0 with no uncertainty, and the walk's end
