@@ -3,7 +3,8 @@
 //! `cargo run --release --example fused_tune -- [tune|test] [all|browser]`.
 //! Each setting from the environment, comma-separated values swept one at a time against the
 //! defaults: `MAG_NOISE` (°), `MAG_INTERVAL` (s), `HEADING_RW` (°/√s), `STEP_HEADING_SD` (°),
-//! `STRAIGHT_SD` (°); `STEP_LENGTH` (m) for every run (default 0.7).
+//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD` (relative); `STEP_LENGTH`
+//! (m) for every run (default 0.7).
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, evaluate_recording_with, Method};
 use inertial_nav::io::{read_log_file, ReaderSettings};
@@ -26,12 +27,15 @@ fn main() {
     let env = |k: &str| -> Vec<f64> { std::env::var(k).map(|v| v.split(',').map(|x| x.parse().expect("number")).collect()).unwrap_or_default() };
     let step = env("STEP_LENGTH").first().copied().unwrap_or(0.7);
     let mut grid: Vec<(String, FusedSettings)> = vec![("default".into(), FusedSettings::default())];
-    let knobs: [(&str, fn(&mut FusedSettings, f64)); 5] = [
+    let knobs: [(&str, fn(&mut FusedSettings, f64)); 8] = [
         ("MAG_NOISE", |s, v| s.mag_noise_deg = v),
         ("MAG_INTERVAL", |s, v| s.mag_min_interval_s = v),
         ("HEADING_RW", |s, v| s.heading_rw_dps_sqrt_s = v),
         ("STEP_HEADING_SD", |s, v| s.step_heading_sd_deg = v),
         ("STRAIGHT_SD", |s, v| s.straight_sd_deg = v),
+        ("MAG_MIN_STEPS", |s, v| s.mag_min_steps = v as u32),
+        ("HDE_NOISE", |s, v| s.hde_noise_deg = v),
+        ("STEP_LENGTH_SD", |s, v| s.step_length_sd = v),
     ];
     for (name, set) in knobs {
         for v in env(name) {

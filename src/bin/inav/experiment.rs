@@ -10,7 +10,7 @@ use crate::models;
 use crate::output::write_cdf_svg;
 use crate::eval::{pool_errors, set_step_length, ProtocolName, SensorsArg};
 use clap::Args;
-use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_with, Method};
+use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_scored, Method, Scoring};
 use inertial_nav::eval::EvalError;
 use inertial_nav::attitude::MadgwickVariant;
 use inertial_nav::nav::{FusedSettings, LearnedMethod, LearnedSettings, NavSettings};
@@ -80,6 +80,10 @@ pub struct ExperimentArgs {
     /// (`browser`, as `inav eval --sensors browser`).
     #[arg(long, value_enum, default_value_t = SensorsArg::All)]
     sensors: SensorsArg,
+    /// Score the position each method showed at each landmark's time, as a live page drew it,
+    /// instead of its final path there (as `inav eval --live`).
+    #[arg(long)]
+    live: bool,
 }
 
 /// Runs `inav experiment`.
@@ -89,6 +93,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     let proto = args.protocol.protocol(args.declination);
     let base: Vec<Method> =
         default_methods().into_iter().filter(|m| ["pdr", "pdr-phone-ahrs", "pdr-imu", "fused"].contains(&m.name)).collect();
+    let scoring = if args.live { Scoring::Live } else { Scoring::Path };
     let mut trials = Vec::new();
     for fold in &args.folds {
         let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;
@@ -149,7 +154,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             let path = root.join(f);
             let browser = args.sensors == SensorsArg::Browser;
             let view = |rec| if browser { inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default()) } else { rec };
-            let res = load(&path, None).map_err(EvalError::from).and_then(|rec| evaluate_recording_with(&view(rec), &methods, proto));
+            let res = load(&path, None).map_err(EvalError::from).and_then(|rec| evaluate_recording_scored(&view(rec), &methods, proto, scoring));
             eprintln!("{fold}: {f}{}", if res.is_ok() { "" } else { " (not scored)" });
             trials.push((f.clone(), res));
         }
@@ -160,7 +165,8 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             pool_errors(&mut cdf, outcomes);
         }
     }
-    let report = build_report(proto.name(), trials, Vec::new(), Vec::new());
+    let name = if args.live { format!("{}, live", proto.name()) } else { proto.name().to_string() };
+    let report = build_report(&name, trials, Vec::new(), Vec::new());
     if !report.scored_anything() {
         return Err(format!("no walk could be scored (the first: {})", report.trials.first().and_then(|t| t.error.as_deref()).unwrap_or("no test walks")));
     }
