@@ -4,9 +4,9 @@
 //! Each setting from the environment, comma-separated values swept one at a time against the
 //! defaults: `MAG_NOISE` (°), `MAG_INTERVAL` (s), `HEADING_RW` (°/√s), `STEP_HEADING_SD` (°),
 //! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD` (relative); `STEP_LENGTH`
-//! (m) for every run (default 0.7).
+//! (m) for every run (default 0.7); `LIVE=1` scores the positions shown live (`inav eval --live`).
 use inertial_nav::eval::landmarks::Protocol;
-use inertial_nav::eval::report::{build_report, evaluate_recording_with, Method};
+use inertial_nav::eval::report::{build_report, evaluate_recording_scored, Method, Scoring};
 use inertial_nav::io::{read_log_file, ReaderSettings};
 use inertial_nav::live::{browser_view, BrowserView};
 use inertial_nav::nav::{FusedSettings, NavSettings};
@@ -26,6 +26,7 @@ fn main() {
     }
     let env = |k: &str| -> Vec<f64> { std::env::var(k).map(|v| v.split(',').map(|x| x.parse().expect("number")).collect()).unwrap_or_default() };
     let step = env("STEP_LENGTH").first().copied().unwrap_or(0.7);
+    let scoring = if std::env::var("LIVE").is_ok_and(|v| v == "1") { Scoring::Live } else { Scoring::Path };
     let mut grid: Vec<(String, FusedSettings)> = vec![("default".into(), FusedSettings::default())];
     let knobs: [(&str, fn(&mut FusedSettings, f64)); 8] = [
         ("MAG_NOISE", |s, v| s.mag_noise_deg = v),
@@ -50,7 +51,7 @@ fn main() {
         let methods = [Method { name: "fused", settings: NavSettings::Fused(s), model: None }];
         let mut line = format!("{name:24}");
         for proto in [Protocol::StartPose, Protocol::StartPosition { declination_rad: 4f64.to_radians() }] {
-            let trials = recs.iter().map(|(f, rec)| (f.clone(), evaluate_recording_with(rec, &methods, proto))).collect();
+            let trials = recs.iter().map(|(f, rec)| (f.clone(), evaluate_recording_scored(rec, &methods, proto, scoring))).collect();
             let report = build_report(proto.name(), trials, Vec::new(), Vec::new());
             let m = &report.methods["fused"];
             line += &format!(" | {:.2} ({:.1}°)", m.landmarks.p75_m, m.heading_error_deg.map_or(f64::NAN, |h| h.p75));
