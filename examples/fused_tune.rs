@@ -3,7 +3,7 @@
 //! `cargo run --release --example fused_tune -- [tune|test] [all|browser]`.
 //! Each setting from the environment, comma-separated values swept one at a time against the
 //! defaults: `MAG_NOISE` (°), `MAG_INTERVAL` (s), `HEADING_RW` (°/√s), `STEP_HEADING_SD` (°),
-//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD` (relative); `STEP_LENGTH`
+//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative); `STEP_LENGTH`
 //! (m) for every run (default 0.7); `LIVE=1` scores the positions shown live (`inav eval --live`).
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, evaluate_recording_scored, Method, Scoring};
@@ -28,7 +28,7 @@ fn main() {
     let step = env("STEP_LENGTH").first().copied().unwrap_or(0.7);
     let scoring = if std::env::var("LIVE").is_ok_and(|v| v == "1") { Scoring::Live } else { Scoring::Path };
     let mut grid: Vec<(String, FusedSettings)> = vec![("default".into(), FusedSettings::default())];
-    let knobs: [(&str, fn(&mut FusedSettings, f64)); 8] = [
+    let knobs: [(&str, fn(&mut FusedSettings, f64)); 9] = [
         ("MAG_NOISE", |s, v| s.mag_noise_deg = v),
         ("MAG_INTERVAL", |s, v| s.mag_min_interval_s = v),
         ("HEADING_RW", |s, v| s.heading_rw_dps_sqrt_s = v),
@@ -36,6 +36,7 @@ fn main() {
         ("STRAIGHT_SD", |s, v| s.straight_sd_deg = v),
         ("MAG_MIN_STEPS", |s, v| s.mag_min_steps = v as u32),
         ("HDE_NOISE", |s, v| s.hde_noise_deg = v),
+        ("SCALE_SD", |s, v| s.initial_scale_sd = v),
         ("STEP_LENGTH_SD", |s, v| s.step_length_sd = v),
     ];
     for (name, set) in knobs {
@@ -45,7 +46,7 @@ fn main() {
             grid.push((format!("{name}={v}"), s));
         }
     }
-    println!("part {part}, sensors {}, step length {step} m: landmark p75 m (heading p75°), start-pose | start-position", if browser { "browser" } else { "all" });
+    println!("part {part}, sensors {}, step length {step} m: landmark p75 m (heading p75°) [inside 1σ / 2σ], start-pose | start-position", if browser { "browser" } else { "all" });
     for (name, mut s) in grid {
         s.handheld.stride.step_length_m = step;
         let methods = [Method { name: "fused", settings: NavSettings::Fused(s), model: None }];
@@ -54,7 +55,8 @@ fn main() {
             let trials = recs.iter().map(|(f, rec)| (f.clone(), evaluate_recording_scored(rec, &methods, proto, scoring))).collect();
             let report = build_report(proto.name(), trials, Vec::new(), Vec::new());
             let m = &report.methods["fused"];
-            line += &format!(" | {:.2} ({:.1}°)", m.landmarks.p75_m, m.heading_error_deg.map_or(f64::NAN, |h| h.p75));
+            let c = m.consistency.map_or(String::new(), |c| format!(" [{:.0}/{:.0} %]", c.inside_1sigma_pct, c.inside_2sigma_pct));
+            line += &format!(" | {:.2} ({:.1}°){c}", m.landmarks.p75_m, m.heading_error_deg.map_or(f64::NAN, |h| h.p75));
         }
         println!("{line}");
     }
