@@ -2,7 +2,8 @@
 #![cfg(not(target_arch = "wasm32"))]
 use crate::shared;
 
-use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording};
+use inertial_nav::eval::landmarks::Protocol;
+use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording, evaluate_recording_with, Method};
 use inertial_nav::eval::EvalError;
 use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::nav::{NavSettings, Replay};
@@ -55,16 +56,36 @@ fn xio_walk_parses_and_runs() {
 }
 
 /// The default methods' evaluation report of `files` under `protocol`.
-fn report_of(files: &[std::path::PathBuf], protocol: &str) -> inertial_nav::eval::report::EvalReport {
-    let methods = default_methods();
+/// The IPIN site's declination (+4.0°, docs: the data's README), for `start-position`.
+const START_POSITION: Protocol = Protocol::StartPosition { declination_rad: 4.0 * std::f64::consts::PI / 180.0 };
+
+fn report_of(files: &[std::path::PathBuf], protocol: Protocol) -> inertial_nav::eval::report::EvalReport {
+    report_with(files, protocol, &default_methods(), false)
+}
+
+/// `methods` scored on `files` under `protocol`, on all the logs' sensors or (`browser`) on what
+/// a web page would have got.
+fn report_with(files: &[std::path::PathBuf], protocol: Protocol, methods: &[Method], browser: bool) -> inertial_nav::eval::report::EvalReport {
     let trials = files
         .iter()
         .map(|f| {
             let rec = inertial_nav::io::read_log_file(f, &ReaderSettings::default()).map_err(EvalError::from);
-            (f.display().to_string(), rec.and_then(|r| evaluate_recording(&r, &methods)))
+            let rec = rec.map(|r| if browser { inertial_nav::live::browser_view(&r, &inertial_nav::live::BrowserView::default()) } else { r });
+            (f.display().to_string(), rec.and_then(|r| evaluate_recording_with(&r, methods, protocol)))
         })
         .collect();
-    build_report(protocol, trials, Vec::new(), Vec::new())
+    build_report(protocol.name(), trials, Vec::new(), Vec::new())
+}
+
+/// The held-out routes of the split (docs/accuracy.md): 20 walks.
+fn held_out_files(d: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let held_out = ["Trial03", "Trial04", "Trial24", "Trial25", "Trial26"];
+    let files: Vec<_> = shared::ipin_trials(d)
+        .into_iter()
+        .filter(|p| held_out.iter().any(|r| p.to_string_lossy().contains(&format!("Training{r}_"))))
+        .collect();
+    assert_eq!(files.len(), 20);
+    files
 }
 
 #[test]
@@ -72,7 +93,7 @@ fn eval_runs_over_every_ipin_trial() {
     let Some(d) = shared::shared_data() else { return };
     let files = shared::ipin_trials(&d);
     assert_eq!(files.len(), 40);
-    let report = report_of(&files, "start-pose");
+    let report = report_of(&files, Protocol::StartPose);
     assert!(report.trials.iter().all(|t| t.error.is_none()));
     // Agreement with the phones' own attitude (Android rotation vector, AHRS records), one
     // constant offset per trial removed, from landmark 1 on. Bound: both fuse the same
@@ -98,14 +119,35 @@ fn eval_runs_over_every_ipin_trial() {
 #[test]
 fn held_out_routes_beat_the_phones_own_attitude() {
     let Some(d) = shared::shared_data() else { return };
-    let held_out = ["Trial03", "Trial04", "Trial24", "Trial25", "Trial26"];
-    let files: Vec<_> = shared::ipin_trials(&d)
-        .into_iter()
-        .filter(|p| held_out.iter().any(|r| p.to_string_lossy().contains(&format!("Training{r}_"))))
-        .collect();
-    assert_eq!(files.len(), 20);
-    let report = report_of(&files, "start-position");
+    let report = report_of(&held_out_files(&d), START_POSITION);
     let (pdr, phone) = (&report.methods["pdr"].landmarks, &report.methods["pdr-phone-ahrs"].landmarks);
     println!("held-out routes, start-position: pdr p50 {:.2} p75 {:.2} m; phone attitude p50 {:.2} p75 {:.2} m", pdr.p50_m, pdr.p75_m, phone.p50_m, phone.p75_m);
     assert!(pdr.p50_m <= phone.p50_m && pdr.p75_m <= phone.p75_m, "pdr {pdr:?} vs the phone's attitude {phone:?}");
+}
+
+/// The fused filter on the held-out routes (settings tuned on the other five, docs/fused.md):
+/// under start-pose its p75 is at most 0.8 of `pdr`'s (measured 5.59 against 8.01 m: 0.70), and
+/// under start-position its walking heading p75 is below `pdr`'s (14.9° against 18.5°) with a
+/// p75 within 10 % of `pdr`'s (6.37 against 6.10 m); on what a browser gives it beats `pdr`
+/// under both protocols (6.46 / 5.81 against 8.66 / 6.43 m). A filter whose drift elimination
+/// pins the absolute heading (session 13's: start-position 7.68 m, heading 28.0°) fails the
+/// second bound; one without the magnetometer (12.81 / 27.26 m) every bound.
+#[test]
+fn the_fused_filter_on_the_held_out_routes() {
+    use inertial_nav::nav::FusedSettings;
+    let Some(d) = shared::shared_data() else { return };
+    let files = held_out_files(&d);
+    let methods: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "fused").collect();
+    assert!(matches!(methods[1].settings, NavSettings::Fused(s) if s == FusedSettings::default()));
+    let p75 = |r: &inertial_nav::eval::report::EvalReport, m: &str| (r.methods[m].landmarks.p75_m, r.methods[m].heading_error_deg.unwrap().p75);
+    let pose = report_with(&files, Protocol::StartPose, &methods, false);
+    let position = report_with(&files, START_POSITION, &methods, false);
+    let (bpose, bposition) = (report_with(&files, Protocol::StartPose, &methods, true), report_with(&files, START_POSITION, &methods, true));
+    let [(f1, _), (p1, _)] = [p75(&pose, "fused"), p75(&pose, "pdr")];
+    let [(f2, fh2), (p2, ph2)] = [p75(&position, "fused"), p75(&position, "pdr")];
+    let [(f3, _), (p3, _), (f4, _), (p4, _)] = [p75(&bpose, "fused"), p75(&bpose, "pdr"), p75(&bposition, "fused"), p75(&bposition, "pdr")];
+    println!("held-out p75: start-pose fused {f1:.2} pdr {p1:.2} m; start-position fused {f2:.2} ({fh2:.1}°) pdr {p2:.2} ({ph2:.1}°); browser {f3:.2} / {f4:.2} against {p3:.2} / {p4:.2} m");
+    assert!(f1 <= 0.8 * p1, "start-pose: fused {f1:.2} against pdr {p1:.2} m");
+    assert!(fh2 < ph2 && f2 <= 1.1 * p2, "start-position: fused {f2:.2} m ({fh2:.1}°) against pdr {p2:.2} m ({ph2:.1}°)");
+    assert!(f3 < p3 && f4 < p4, "browser: fused {f3:.2} / {f4:.2} against pdr {p3:.2} / {p4:.2} m");
 }
