@@ -453,8 +453,9 @@ impl FusedNav {
     /// A fused navigator that also runs `model` (a `dl-velocity` model: velocity per window) and
     /// fuses its speed as a measurement of the step-length scale. The steps and the model read
     /// the same accelerometer; the model informs only the scale (the steps carry no information
-    /// on it, only a count), so nothing is counted twice; its errors per walker are correlated
-    /// over windows, which the per-window noise does not model (`docs/fused.md`).
+    /// on it, only a count), so nothing is counted twice; its error shared by one walker's
+    /// windows is the state `β` (`speed_bias_sd`), and each window's own is the variance the
+    /// model predicts for it where it has a variance head (`docs/fused.md`).
     pub fn with_model(settings: FusedSettings, model: Arc<LearnedModel>) -> Result<Self, SettingsError> {
         let mut nav = Self::new(settings)?;
         if !super::LearnedMethod::DlVelocity.accepts(model.semantics()) {
@@ -1187,7 +1188,8 @@ mod synthetic_tests {
         let (p0, p1) = (Replay::run(&w.recording, &pdr).unwrap().summary(), Replay::run(&dist, &pdr).unwrap().summary());
         let pdr_shift = (p1.final_x_m - p0.final_x_m).hypot(p1.final_y_m - p0.final_y_m);
         println!("fused shift {fused_shift:.3} m, pdr shift {pdr_shift:.3} m, bias {:.3} vs {true_bias_dps:.3} ± {sd_b:.3}, blocks {} vs {}", d.bias_dps, g.mag_disturbed_blocks, d.mag_disturbed_blocks);
-        // Measured: fused 0.001 m, pdr 1.9 m.
+        // Measured: fused 0.04 m (0.001 m before the magnetometer's noise went from 6 to 20°),
+        // pdr 1.9 m.
         assert!(fused_shift < 0.5, "fused moved by {fused_shift:.2} m (pdr by {pdr_shift:.2} m)");
         assert!(pdr_shift > 4.0 * fused_shift.max(0.1), "pdr moved by {pdr_shift:.2} m, fused by {fused_shift:.2} m");
         // And the walk is right: within 3 % of the distance of the true end.
