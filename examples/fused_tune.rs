@@ -3,7 +3,7 @@
 //! `cargo run --release --example fused_tune -- [tune|test] [all|browser]`.
 //! Each setting from the environment, comma-separated values swept one at a time against the
 //! defaults: `MAG_NOISE` (°), `MAG_INTERVAL` (s), `HEADING_RW` (°/√s), `STEP_HEADING_SD` (°),
-//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative), `MAG_AGREE` (blocks); `STEP_LENGTH`
+//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative), `MAG_AGREE` (blocks), `MAG_HEADING_SD`, `MAG_DIP_SD` (°), `MAG_NORM_SD` (relative); `STEP_LENGTH`
 //! (m) for every run (default 0.7); `LIVE=1` scores the positions shown live (`inav eval --live`).
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, evaluate_recording_scored, Method, Scoring};
@@ -28,7 +28,7 @@ fn main() {
     let step = env("STEP_LENGTH").first().copied().unwrap_or(0.7);
     let scoring = if std::env::var("LIVE").is_ok_and(|v| v == "1") { Scoring::Live } else { Scoring::Path };
     let mut grid: Vec<(String, FusedSettings)> = vec![("default".into(), FusedSettings::default())];
-    let knobs: [(&str, fn(&mut FusedSettings, f64)); 10] = [
+    let knobs: [(&str, fn(&mut FusedSettings, f64)); 13] = [
         ("MAG_NOISE", |s, v| s.mag_noise_deg = v),
         ("MAG_INTERVAL", |s, v| s.mag_min_interval_s = v),
         ("HEADING_RW", |s, v| s.heading_rw_dps_sqrt_s = v),
@@ -38,6 +38,9 @@ fn main() {
         ("HDE_NOISE", |s, v| s.hde_noise_deg = v),
         ("SCALE_SD", |s, v| s.initial_scale_sd = v),
         ("MAG_AGREE", |s, v| s.mag_agree_blocks = v as usize),
+        ("MAG_HEADING_SD", |s, v| s.mag_heading_sd_deg = v),
+        ("MAG_NORM_SD", |s, v| s.mag_norm_sd = v),
+        ("MAG_DIP_SD", |s, v| s.mag_dip_sd_deg = v),
         ("STEP_LENGTH_SD", |s, v| s.step_length_sd = v),
     ];
     for (name, set) in knobs {
