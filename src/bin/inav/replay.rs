@@ -198,8 +198,10 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         if let Some(f) = replay.navigator.fused() {
             let d = f.fused_diagnostics();
             let c = f.position_covariance();
+            // With a model: its speed bias on this walk (the state β) beside the scale.
+            let beta = if d.speed_updates > 0 { format!(" (model speed bias {:+.1} ± {:.1} %, {} windows)", 100.0 * d.speed_bias, 100.0 * d.speed_bias_sd, d.speed_updates) } else { String::new() };
             println!(
-                "fused      {} magnetometer updates ({} blocks disturbed, {} gated), {} zero-rate, {} drift-elimination ({} straight steps, dominant {}), bias {:.3}°/s, scale {:.3}, heading ±{:.1}°, position ±{:.2} m",
+                "fused      {} magnetometer updates ({} blocks disturbed, {} gated), {} zero-rate, {} drift-elimination ({} straight steps, dominant {}), bias {:.3}°/s, scale {:.3}{beta}, heading ±{:.1}°, position ±{:.2} m",
                 d.mag_updates, d.mag_disturbed_blocks, d.mag_gated, d.zaru_updates, d.hde_updates, d.straight_steps,
                 d.dominant_deg.map_or("none".to_string(), |x| format!("{x:.1}°")), d.bias_dps, d.scale, d.heading_sd_deg,
                 (c.ee_m2 + c.nn_m2).max(0.0).sqrt()
