@@ -3,7 +3,7 @@
 //! `cargo run --release --example fused_tune -- [tune|test] [all|browser]`.
 //! Each setting from the environment, comma-separated values swept one at a time against the
 //! defaults: `MAG_NOISE` (°), `MAG_INTERVAL` (s), `HEADING_RW` (°/√s), `STEP_HEADING_SD` (°),
-//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative), `MAG_AGREE` (blocks), `MAG_HEADING_SD`, `MAG_DIP_SD` (°), `MAG_NORM_SD` (relative); `STEP_LENGTH`
+//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative), `MAG_AGREE` (blocks), `MAG_HEADING_SD`, `MAG_DIP_SD` (°), `MAG_NORM_SD` (relative), `HDE_CAPTURE` (°), `STRAIGHT_STEPS`, `HDE_MIN_STEPS`; `STEP_LENGTH`
 //! (m) for every run (default 0.7); `LIVE=1` scores the positions shown live (`inav eval --live`).
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, evaluate_recording_scored, Method, Scoring};
@@ -28,7 +28,7 @@ fn main() {
     let step = env("STEP_LENGTH").first().copied().unwrap_or(0.7);
     let scoring = if std::env::var("LIVE").is_ok_and(|v| v == "1") { Scoring::Live } else { Scoring::Path };
     let mut grid: Vec<(String, FusedSettings)> = vec![("default".into(), FusedSettings::default())];
-    let knobs: [(&str, fn(&mut FusedSettings, f64)); 13] = [
+    let knobs: [(&str, fn(&mut FusedSettings, f64)); 16] = [
         ("MAG_NOISE", |s, v| s.mag_noise_deg = v),
         ("MAG_INTERVAL", |s, v| s.mag_min_interval_s = v),
         ("HEADING_RW", |s, v| s.heading_rw_dps_sqrt_s = v),
@@ -41,6 +41,9 @@ fn main() {
         ("MAG_HEADING_SD", |s, v| s.mag_heading_sd_deg = v),
         ("MAG_NORM_SD", |s, v| s.mag_norm_sd = v),
         ("MAG_DIP_SD", |s, v| s.mag_dip_sd_deg = v),
+        ("HDE_CAPTURE", |s, v| s.hde_capture_deg = v),
+        ("STRAIGHT_STEPS", |s, v| s.straight_steps = v as usize),
+        ("HDE_MIN_STEPS", |s, v| s.hde_min_steps = v as usize),
         ("STEP_LENGTH_SD", |s, v| s.step_length_sd = v),
     ];
     for (name, set) in knobs {
