@@ -28,7 +28,7 @@ fn main() {
     let step = env("STEP_LENGTH").first().copied().unwrap_or(0.7);
     let scoring = if std::env::var("LIVE").is_ok_and(|v| v == "1") { Scoring::Live } else { Scoring::Path };
     let mut grid: Vec<(String, FusedSettings)> = vec![("default".into(), FusedSettings::default())];
-    let knobs: [(&str, fn(&mut FusedSettings, f64)); 16] = [
+    let knobs: &[(&str, fn(&mut FusedSettings, f64))] = &[
         ("MAG_NOISE", |s, v| s.mag_noise_deg = v),
         ("MAG_INTERVAL", |s, v| s.mag_min_interval_s = v),
         ("HEADING_RW", |s, v| s.heading_rw_dps_sqrt_s = v),
@@ -46,7 +46,7 @@ fn main() {
         ("HDE_MIN_STEPS", |s, v| s.hde_min_steps = v as usize),
         ("STEP_LENGTH_SD", |s, v| s.step_length_sd = v),
     ];
-    for (name, set) in knobs {
+    for &(name, set) in knobs {
         for v in env(name) {
             let mut s = FusedSettings::default();
             set(&mut s, v);

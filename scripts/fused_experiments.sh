@@ -15,18 +15,7 @@ D=${DATA:-../shared/data}
 mkdir -p out/fused
 if [ "${1:-}" = tune ]; then W=Trial01,Trial02,Trial21,Trial22,Trial23; R='0[12]|2[123]'; name=tune; else W=Trial03,Trial04,Trial24,Trial25,Trial26; R='0[34]|2[456]'; name=held; fi
 FILES=$(ls $D/ipin2023/*.txt.gz | grep -E "Trial($R)_")
-summary() { # file.json
-  python3 - "$1" <<'PY'
-import json, sys
-d = json.load(open(sys.argv[1]))
-for k, v in sorted(d["methods"].items()):
-    c = v.get("consistency")
-    cs = f" inside 1σ {c['inside_1sigma_pct']:.0f} % 2σ {c['inside_2sigma_pct']:.0f} % mean NEES {c['mean_nees']:.1f}" if c else ""
-    h = v["heading_error_deg"]["p75"]
-    dist = v["distance"]
-    print(f"  {k:22s} n {v['n']:4d} p50 {v['p50_m']:.2f} p75 {v['p75_m']:.2f} p90 {v['p90_m']:.2f} heading p75 {h:.1f}° distance {dist['p50_ratio']:.3f} ({dist['mean_abs_error_pct']:.1f} %){cs}")
-PY
-}
+summary() { python3 scripts/summary.py "$1"; }
 for proto in start-pose start-position; do
   extra=(); [ $proto = start-position ] && extra=(--declination 4)
   echo "== $name routes, $proto: experiment (fold models)"

@@ -14,17 +14,7 @@ INAV=target/release/inav
 D=${DATA:-../shared/data}
 mkdir -p out/same-step docs/figures
 TUNE=$(ls $D/ipin2023/*.txt.gz | grep -E "Trial(0[12]|2[123])_")
-summary() { # report.json: each method's figures
-  python3 - "$1" <<'PY'
-import json, sys
-d = json.load(open(sys.argv[1]))
-for k, v in sorted(d["methods"].items()):
-    c = v.get("consistency")
-    cs = f" inside 1σ {c['inside_1sigma_pct']:.0f} % 2σ {c['inside_2sigma_pct']:.0f} %" if c else ""
-    h = v["heading_error_deg"]["p75"]
-    print(f"  {k:26s} n {v['n']:4d} p50 {v['p50_m']:.2f} p75 {v['p75_m']:.2f} p90 {v['p90_m']:.2f} heading p75 {h:.1f}° distance {v['distance']['p50_ratio']:.3f}{cs}")
-PY
-}
+summary() { python3 scripts/summary.py "$1"; }
 K=$($INAV eval $TUNE --stride fixed --calibrate-on $TUNE --only pdr-fixed 2>&1 >/dev/null | sed -n 's/^pdr-fixed: K = //p')
 echo "K calibrated on the tuning routes: $K m"
 for proto in start-pose start-position; do

@@ -241,6 +241,12 @@ impl Default for FusedSettings {
     }
 }
 
+/// The counter-clockwise rotation by `angle` of the plane.
+fn rotation(angle: f64) -> SMatrix<f64, 2, 2> {
+    let (c, s) = (angle.cos(), angle.sin());
+    SMatrix::<f64, 2, 2>::new(c, -s, s, c)
+}
+
 /// Most magnetometer blocks that can be asked to agree.
 pub const MAX_AGREE_BLOCKS: usize = 16;
 
@@ -615,29 +621,27 @@ impl FusedNav {
             self.p[(T, D)] = sd_rad * sd_rad;
             self.p[(D, T)] = sd_rad * sd_rad;
         }
-        // The walk so far was dead-reckoned in the old frame: it turns with it.
-        let (c, s) = (shift.cos(), shift.sin());
-        let r = SMatrix::<f64, 2, 2>::new(c, -s, s, c);
-        let pos = r * nalgebra::Vector2::new(self.x[E], self.x[N]);
-        (self.x[E], self.x[N]) = (pos.x, pos.y);
+        // The walk so far was dead-reckoned in the old frame: it turns with it, and so does the
+        // position's covariance.
         let mut t = StateMat::identity();
-        t.fixed_view_mut::<2, 2>(E, E).copy_from(&r);
+        t.fixed_view_mut::<2, 2>(E, E).copy_from(&rotation(shift));
         self.p = t * self.p * t.transpose();
-        self.rotate_history(shift);
+        self.turn_walk(shift, (self.x[E], self.x[N]));
         for h in &mut self.recent {
             *h = wrap_pi(*h + shift);
         }
     }
 
-    /// Turns what was recorded in the navigation frame (the trajectory and its covariances, the
-    /// straight headings' 4θ sums) by `angle` about the origin: a change of frame for the walk
-    /// so far, not for the state.
-    fn rotate_history(&mut self, angle: f64) {
+    /// Turns the walk by `angle` about the origin: the position becomes `from` turned, and what
+    /// was recorded in the navigation frame (the trajectory and its covariances, the straight
+    /// headings' 4θ sums) turns with it: a change of frame for the walk so far.
+    fn turn_walk(&mut self, angle: f64, from: (f64, f64)) {
         if angle == 0.0 || !angle.is_finite() {
             return;
         }
-        let (c, s) = (angle.cos(), angle.sin());
-        let r = SMatrix::<f64, 2, 2>::new(c, -s, s, c);
+        let r = rotation(angle);
+        let pos = r * nalgebra::Vector2::new(from.0, from.1);
+        (self.x[E], self.x[N]) = (pos.x, pos.y);
         self.trajectory.rotate(angle);
         for cov in self.covariances.iter_mut() {
             let m = r * SMatrix::<f64, 2, 2>::new(cov.ee_m2, cov.en_m2, cov.en_m2, cov.nn_m2) * r.transpose();
@@ -823,10 +827,7 @@ impl FusedNav {
         if self.heading_known && self.heading_update(z, sd_rad, false) {
             if self.direction_known && self.settings.mag_rotates_path {
                 // The whole walk, the current position included, turns with the shared heading.
-                let turn = wrap_pi(self.x[T] - theta);
-                let (c, s) = (turn.cos(), turn.sin());
-                (self.x[E], self.x[N]) = (c * pos.0 - s * pos.1, s * pos.0 + c * pos.1);
-                self.rotate_history(turn);
+                self.turn_walk(wrap_pi(self.x[T] - theta), pos);
             }
             self.diag.mag_updates += 1;
             self.candidates_n = 0;

@@ -86,6 +86,23 @@ pub struct ExperimentArgs {
     live: bool,
 }
 
+impl ExperimentArgs {
+    /// The settings of every `fused-dl*` method: the defaults with the options given.
+    fn fused_dl_settings(&self) -> Result<FusedSettings, String> {
+        let d = FusedSettings::default();
+        let s = FusedSettings {
+            speed_noise: self.speed_noise.unwrap_or(d.speed_noise),
+            speed_bias_sd: self.speed_bias_sd.unwrap_or(d.speed_bias_sd),
+            initial_scale_sd: self.initial_scale_sd.unwrap_or(d.initial_scale_sd),
+            speed_rescales_path: self.speed_rescales_path.unwrap_or(d.speed_rescales_path),
+            speed_model_variance: self.speed_model_variance.unwrap_or(d.speed_model_variance),
+            ..d
+        };
+        s.validate().map_err(|e| format!("the fused-dl options: {e}"))?;
+        Ok(s)
+    }
+}
+
 /// Runs `inav experiment`.
 pub fn run(args: ExperimentArgs) -> Result<(), String> {
     let split = load_split(&args.split)?;
@@ -94,6 +111,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     let base: Vec<Method> =
         default_methods().into_iter().filter(|m| ["pdr", "pdr-phone-ahrs", "pdr-imu", "fused"].contains(&m.name)).collect();
     let scoring = if args.live { Scoring::Live } else { Scoring::Path };
+    let fused_dl = args.fused_dl_settings()?;
     let mut trials = Vec::new();
     for fold in &args.folds {
         let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;
@@ -124,24 +142,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 let s = LearnedSettings { step_gate: false, ..LearnedSettings::new(method) };
                 methods.push(Method { name: names[2], settings: NavSettings::Learned(s), model: Some(model.clone()) });
                 // The fused filter with this fold's model measuring the step-length scale.
-                let mut fused = FusedSettings::default();
-                if let Some(v) = args.speed_noise {
-                    fused.speed_noise = v;
-                }
-                if let Some(v) = args.speed_bias_sd {
-                    fused.speed_bias_sd = v;
-                }
-                if let Some(v) = args.initial_scale_sd {
-                    fused.initial_scale_sd = v;
-                }
-                if let Some(v) = args.speed_rescales_path {
-                    fused.speed_rescales_path = v;
-                }
-                if let Some(v) = args.speed_model_variance {
-                    fused.speed_model_variance = v;
-                }
-                fused.validate().map_err(|e| format!("--speed-noise / --speed-bias-sd: {e}"))?;
-                methods.push(Method { name: names[3], settings: NavSettings::Fused(fused), model: Some(model) });
+                methods.push(Method { name: names[3], settings: NavSettings::Fused(fused_dl), model: Some(model) });
             }
         }
         if let Some(l) = args.step_length {
