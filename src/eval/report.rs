@@ -77,13 +77,12 @@ impl ConsistencyStats {
 
 /// NEES of each scored landmark of `lm` under the method's position covariance, rotated like the
 /// estimate by the protocol's alignment (empty when the method has no covariance).
-fn landmark_nees(nav: &Navigator, lm: &LandmarkResult) -> Vec<f64> {
-    let Some(f) = nav.fused() else { return Vec::new() };
+fn landmark_nees(covariance_at: impl Fn(f64) -> Option<crate::nav::fused::PositionCovariance>, lm: &LandmarkResult) -> Vec<f64> {
     let (c, s) = (lm.rotation_rad.cos(), lm.rotation_rad.sin());
     lm.errors
         .iter()
         .filter_map(|e| {
-            let p = f.covariance_at(e.t_s)?;
+            let p = covariance_at(e.t_s)?;
             let r = nalgebra::Matrix2::new(c, -s, s, c);
             let cov = r * nalgebra::Matrix2::new(p.ee_m2, p.en_m2, p.en_m2, p.nn_m2) * r.transpose();
             let d = nalgebra::Vector2::new(e.est_en_m.0 - e.true_en_m.0, e.est_en_m.1 - e.true_en_m.1);
@@ -289,6 +288,10 @@ pub enum Scoring {
     Path,
     /// The position the method showed at each landmark's time, as a live page would have drawn it.
     Live,
+    /// The fused methods' smoothed walk ([`crate::nav::FusedNav::smoothed`]: each step's
+    /// heading and scale as the whole walk tells them) with its smoothed covariance; other
+    /// methods as [`Scoring::Path`].
+    Smoothed,
 }
 
 /// Scores one recording with every method under `protocol`, on the final path.
@@ -318,16 +321,21 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                     }
                 }
             });
+            let smoothed = if scoring == Scoring::Smoothed { replay.navigator.fused().and_then(|f| f.smoothed()) } else { None };
+            let path = smoothed.as_ref().map_or(replay.navigator.trajectory(), |s| &s.trajectory);
             let lm = match scoring {
-                Scoring::Path => evaluate(replay.navigator.trajectory(), &landmarks, protocol)?,
+                Scoring::Path | Scoring::Smoothed => evaluate(path, &landmarks, protocol)?,
                 Scoring::Live => evaluate(&live, &landmarks, protocol)?,
             };
             // `fused` turns its whole path once, when its first absolute heading arrives; the step
             // events already emitted keep the old frame, so its steps are read off the path.
-            let steps = if replay.navigator.fused().is_some() { steps_from_path(replay.navigator.trajectory()) } else { replay.steps.clone() };
+            let steps = if replay.navigator.fused().is_some() { steps_from_path(path) } else { replay.steps.clone() };
             let heading_errors_deg = segment_heading_errors_deg(&steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
-            let distance_ratio = distance_ratio(replay.navigator.trajectory(), &lm.landmarks_en);
-            let nees = landmark_nees(&replay.navigator, &lm);
+            let distance_ratio = distance_ratio(path, &lm.landmarks_en);
+            let nees = match &smoothed {
+                Some(s) => landmark_nees(|t| s.covariance_at(t), &lm),
+                None => replay.navigator.fused().map_or_else(Vec::new, |f| landmark_nees(|t| f.covariance_at(t), &lm)),
+            };
             Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees })
         })
         .collect()

@@ -41,6 +41,7 @@ use std::collections::VecDeque;
 use std::sync::Arc;
 
 use super::handheld::{HandheldPdr, HandheldSettings};
+use super::smoother::{History, Op};
 use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
 use crate::attitude::madgwick::MadgwickVariant;
 use crate::heading::wrap_pi;
@@ -56,16 +57,16 @@ use serde::Serialize;
 /// States: east, north, `δ`, `b`, `k`, `β`, the learned model's relative speed bias on this
 /// walk (0 and unused without a model), and `θ`, the building's dominant direction (modulo
 /// 90°) in the navigation frame (unused until drift elimination has learnt it).
-const NS: usize = 7;
-type StateMat = SMatrix<f64, NS, NS>;
-type StateVec = SVector<f64, NS>;
-const E: usize = 0;
-const N: usize = 1;
-const D: usize = 2;
-const B: usize = 3;
-const K: usize = 4;
-const M: usize = 5;
-const T: usize = 6;
+pub(super) const NS: usize = 7;
+pub(super) type StateMat = SMatrix<f64, NS, NS>;
+pub(super) type StateVec = SVector<f64, NS>;
+pub(super) const E: usize = 0;
+pub(super) const N: usize = 1;
+pub(super) const D: usize = 2;
+pub(super) const B: usize = 3;
+pub(super) const K: usize = 4;
+pub(super) const M: usize = 5;
+pub(super) const T: usize = 6;
 
 /// Settings of the fused method. Angles in degrees where a person sets them (converted once).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -191,6 +192,11 @@ pub struct FusedSettings {
     pub hde_direction_sd_deg: f64,
     /// Innovation gate, in standard deviations. Default 3.
     pub gate_sigma: f64,
+    /// Filter epochs kept for the smoother ([`FusedNav::smoothed`]: what the whole walk says
+    /// about the heading and the scale at each step), preallocated; about 3-5 per second of
+    /// walking, ~300 bytes each. Older epochs drop out, and the path before them keeps what
+    /// was drawn. 0 turns the smoother off. Default 4096 (a quarter of an hour).
+    pub smoother_epochs: usize,
 }
 
 impl Default for FusedSettings {
@@ -237,8 +243,41 @@ impl Default for FusedSettings {
             mag_rotates_path: true,
             hde_direction_sd_deg: 3.0,
             gate_sigma: 3.0,
+            smoother_epochs: 4096,
         }
     }
+}
+
+/// The transition of the time update over `dt` s: `δ ← δ − b·dt`, with the heading's and the
+/// bias's random walks (`F`, `Q`).
+pub(super) fn time_model(s: &FusedSettings, dt: f64) -> (StateMat, StateMat) {
+    let mut f = StateMat::identity();
+    f[(D, B)] = -dt;
+    let mut q = StateMat::zeros();
+    q[(D, D)] = s.heading_rw_dps_sqrt_s.to_radians().powi(2) * dt;
+    q[(B, B)] = if s.bias { s.bias_rw_dps_sqrt_s.to_radians().powi(2) * dt } else { 0.0 };
+    (f, q)
+}
+
+/// The transition of a step of (unscaled) length `l` and attitude heading `psi_att` from state
+/// `x`: `p ← p + k·l·(cos ψ, sin ψ)`, `ψ = psi_att + δ`, with the step's length and heading
+/// scatter as process noise (`F`, `Q`, `ψ`).
+pub(super) fn step_model(s: &FusedSettings, x: &StateVec, l: f64, psi_att: f64) -> (StateMat, StateMat, f64) {
+    let k = x[K];
+    let psi = wrap_pi(psi_att + x[D]);
+    let (c, sn) = (psi.cos(), psi.sin());
+    let mut f = StateMat::identity();
+    f[(E, D)] = -k * l * sn;
+    f[(E, K)] = l * c;
+    f[(N, D)] = k * l * c;
+    f[(N, K)] = l * sn;
+    // Per-step scatter of length and heading, mapped into the position.
+    let (sl, sh) = (s.step_length_sd * k * l, s.step_heading_sd_deg.to_radians());
+    let g = SMatrix::<f64, 2, 2>::new(c, -k * l * sn, sn, k * l * c);
+    let qs = g * SMatrix::<f64, 2, 2>::new(sl * sl, 0.0, 0.0, sh * sh) * g.transpose();
+    let mut q = StateMat::zeros();
+    q.fixed_view_mut::<2, 2>(E, E).copy_from(&qs);
+    (f, q, psi)
 }
 
 /// The counter-clockwise rotation by `angle` of the plane.
@@ -249,6 +288,9 @@ fn rotation(angle: f64) -> SMatrix<f64, 2, 2> {
 
 /// Most magnetometer blocks that can be asked to agree.
 pub const MAX_AGREE_BLOCKS: usize = 16;
+
+/// Most epochs the smoother can keep ([`FusedSettings::smoother_epochs`]).
+pub const MAX_SMOOTHER_EPOCHS: usize = 1_000_000;
 
 /// Most steps a straight stretch can span (the ring of recent step headings).
 pub const MAX_STRAIGHT_STEPS: usize = 32;
@@ -292,7 +334,11 @@ impl FusedSettings {
         check_open_closed("hde_capture_deg", self.hde_capture_deg, 0.0, 45.0, "must be in (0, 45] degrees")?;
         check_open_closed("hde_noise_deg", self.hde_noise_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
         check_open_closed("hde_direction_sd_deg", self.hde_direction_sd_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
-        check_open_closed("gate_sigma", self.gate_sigma, 0.0, 1e6, "must be positive (standard deviations)")
+        check_open_closed("gate_sigma", self.gate_sigma, 0.0, 1e6, "must be positive (standard deviations)")?;
+        if self.smoother_epochs > MAX_SMOOTHER_EPOCHS {
+            return Err(SettingsError::new("smoother_epochs", self.smoother_epochs, "must be 0 to 1000000 epochs"));
+        }
+        Ok(())
     }
 }
 
@@ -343,6 +389,52 @@ pub struct PositionCovariance {
     pub en_m2: f64,
     /// Variance north, m².
     pub nn_m2: f64,
+}
+
+/// The fused filter's walk smoothed ([`FusedNav::smoothed`]).
+#[derive(Debug, Clone)]
+pub struct SmoothedPath {
+    /// The path: the start and one point per step.
+    pub trajectory: Trajectory,
+    /// The smoothed position covariance at each point of [`Self::trajectory`], same order.
+    pub covariances: Vec<PositionCovariance>,
+    /// Steps smoothed.
+    pub steps: usize,
+}
+
+impl SmoothedPath {
+    /// The position covariance at `t_s`, linearly interpolated between points.
+    pub fn covariance_at(&self, t_s: f64) -> Option<PositionCovariance> {
+        interpolate_covariance(self.covariances.len(), |i| self.covariances[i], t_s)
+    }
+}
+
+/// The covariance at `t_s` among `n` time-ordered ones (`get(i)`), linearly interpolated.
+fn interpolate_covariance(n: usize, get: impl Fn(usize) -> PositionCovariance, t_s: f64) -> Option<PositionCovariance> {
+    if n == 0 {
+        return None;
+    }
+    let first = get(0);
+    if t_s <= first.t_s || !t_s.is_finite() {
+        return Some(first);
+    }
+    // First index whose time is after `t_s`.
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if get(mid).t_s <= t_s {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    if lo >= n {
+        return Some(get(n - 1));
+    }
+    let (a, b) = (get(lo - 1), get(lo));
+    let u = if b.t_s > a.t_s { (t_s - a.t_s) / (b.t_s - a.t_s) } else { 1.0 };
+    let l = |x: f64, y: f64| x + u * (y - x);
+    Some(PositionCovariance { t_s, ee_m2: l(a.ee_m2, b.ee_m2), en_m2: l(a.en_m2, b.en_m2), nn_m2: l(a.nn_m2, b.nn_m2) })
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -409,6 +501,7 @@ pub struct FusedNav {
     steps: u64,
     last_step: Option<StepEvent>,
     diag: FusedDiagnostics,
+    history: History,
 }
 
 impl FusedNav {
@@ -453,6 +546,7 @@ impl FusedNav {
             steps: 0,
             last_step: None,
             diag: FusedDiagnostics { scale: 1.0, ..Default::default() },
+            history: History::new(settings.smoother_epochs),
         })
     }
 
@@ -508,18 +602,47 @@ impl FusedNav {
 
     /// The position covariance at `t_s`, linearly interpolated between trajectory points.
     pub fn covariance_at(&self, t_s: f64) -> Option<PositionCovariance> {
-        let first = *self.covariances.front()?;
-        if t_s <= first.t_s || !t_s.is_finite() {
-            return Some(first);
+        interpolate_covariance(self.covariances.len(), |i| self.covariances[i], t_s)
+    }
+
+    /// The walk smoothed: every step's heading and scale as the whole walk so far tells them
+    /// (a Rauch-Tung-Striebel pass over the filter's kept epochs, `nav::smoother`), the path
+    /// dead-reckoned again from them, and each point's smoothed position covariance. The live
+    /// state is untouched. `None` when the smoother is off (`smoother_epochs` 0) or nothing
+    /// was recorded. Allocates; meant for the end of a replay or an occasional redraw, not
+    /// for every sample.
+    pub fn smoothed(&self) -> Option<SmoothedPath> {
+        if self.settings.smoother_epochs == 0 {
+            return None;
         }
-        let i = self.covariances.partition_point(|c| c.t_s <= t_s);
-        if i >= self.covariances.len() {
-            return self.covariances.back().copied();
+        let first = *self.trajectory.points().next()?;
+        let steps = self.history.smooth(&self.settings, &self.x, &self.p);
+        let mut trajectory = Trajectory::with_capacity(self.trajectory.capacity());
+        let mut covariances = Vec::with_capacity(steps.len() + 1);
+        // Steps that fell out of the ring keep the path drawn for them.
+        let from_s = if self.history.dropped() > 0 { self.history.first_step_s().unwrap_or(f64::INFINITY) } else { f64::NEG_INFINITY };
+        let (mut x, mut y) = (first.x_m, first.y_m);
+        for p in self.trajectory.points().take_while(|p| p.t_s < from_s || p.t_s == first.t_s) {
+            trajectory.push(*p);
+            covariances.push(self.covariance_at(p.t_s).unwrap_or_default());
+            (x, y) = (p.x_m, p.y_m);
         }
-        let (a, b) = (self.covariances[i - 1], self.covariances[i]);
-        let u = if b.t_s > a.t_s { (t_s - a.t_s) / (b.t_s - a.t_s) } else { 1.0 };
-        let l = |x: f64, y: f64| x + u * (y - x);
-        Some(PositionCovariance { t_s, ee_m2: l(a.ee_m2, b.ee_m2), en_m2: l(a.en_m2, b.en_m2), nn_m2: l(a.nn_m2, b.nn_m2) })
+        for st in steps.iter().filter(|st| st.t_s >= from_s) {
+            x += st.length_m * st.heading_rad.cos();
+            y += st.length_m * st.heading_rad.sin();
+            trajectory.push(TrajectoryPoint { t_s: st.t_s, x_m: x, y_m: y });
+            covariances.push(st.covariance);
+        }
+        if trajectory.dropped() > 0 {
+            let mut kept = trajectory.points().map(|p| p.t_s).peekable();
+            covariances.retain(|c| {
+                while kept.peek().is_some_and(|&t| t < c.t_s) {
+                    kept.next();
+                }
+                kept.peek() == Some(&c.t_s)
+            });
+        }
+        Some(SmoothedPath { trajectory, covariances, steps: steps.len() })
     }
 
     fn record_point(&mut self, t_s: f64) {
@@ -555,12 +678,9 @@ impl FusedNav {
         // A gap (a backgrounded tab) is not integrated across beyond a minute's worth of drift.
         let dt = dt.min(60.0);
         self.t_prop = t_s;
-        let mut f = StateMat::identity();
-        f[(D, B)] = -dt;
+        self.history.record(t_s, Op::Time { dt_s: dt }, &self.x, &self.p);
+        let (f, q) = time_model(&self.settings, dt);
         self.x[D] = wrap_pi(self.x[D] - self.x[B] * dt);
-        let mut q = StateMat::zeros();
-        q[(D, D)] = self.settings.heading_rw_dps_sqrt_s.to_radians().powi(2) * dt;
-        q[(B, B)] = if self.settings.bias { self.settings.bias_rw_dps_sqrt_s.to_radians().powi(2) * dt } else { 0.0 };
         self.p = f * self.p * f.transpose() + q;
         self.symmetrise();
     }
@@ -627,6 +747,7 @@ impl FusedNav {
         t.fixed_view_mut::<2, 2>(E, E).copy_from(&rotation(shift));
         self.p = t * self.p * t.transpose();
         self.turn_walk(shift, (self.x[E], self.x[N]));
+        self.history.turn(shift);
         for h in &mut self.recent {
             *h = wrap_pi(*h + shift);
         }
@@ -864,22 +985,11 @@ impl FusedNav {
         self.step_ring_i = (self.step_ring_i + 1) % STEP_RING;
         self.propagate(ev.t_s);
         let (l, psi_att) = (ev.length_m, ev.heading_rad);
+        self.history.record(ev.t_s, Op::Step { length_m: l, heading_att_rad: psi_att }, &self.x, &self.p);
         let k = self.x[K];
-        let psi = wrap_pi(psi_att + self.x[D]);
-        let (c, s) = (psi.cos(), psi.sin());
-        self.x[E] += k * l * c;
-        self.x[N] += k * l * s;
-        let mut f = StateMat::identity();
-        f[(E, D)] = -k * l * s;
-        f[(E, K)] = l * c;
-        f[(N, D)] = k * l * c;
-        f[(N, K)] = l * s;
-        // Per-step scatter of length and heading, mapped into the position.
-        let (sl, sh) = (self.settings.step_length_sd * k * l, self.settings.step_heading_sd_deg.to_radians());
-        let g = SMatrix::<f64, 2, 2>::new(c, -k * l * s, s, k * l * c);
-        let qs = g * SMatrix::<f64, 2, 2>::new(sl * sl, 0.0, 0.0, sh * sh) * g.transpose();
-        let mut q = StateMat::zeros();
-        q.fixed_view_mut::<2, 2>(E, E).copy_from(&qs);
+        let (f, q, psi) = step_model(&self.settings, &self.x, l, psi_att);
+        self.x[E] += k * l * psi.cos();
+        self.x[N] += k * l * psi.sin();
         self.p = f * self.p * f.transpose() + q;
         self.symmetrise();
         self.distance_m += k * l;
@@ -1198,6 +1308,58 @@ mod synthetic_tests {
         let err = (x1 - tx).hypot(y1 - ty);
         assert!(err < 0.03 * w.true_distance_m, "end error {err:.2} m over {:.0} m", w.true_distance_m);
         let _ = Navigator::new(&fused).unwrap();
+    }
+
+    /// The smoother hands each correction of the heading back to the steps before it. On a walk
+    /// whose bias (1°/s) is learnt only while walking (no stand-still at the start, the field
+    /// disturbed over the first leg), the filter's path keeps the early legs at the heading it
+    /// had then; the smoothed walk is closer to the truth (RMS over the points, measured 0.35
+    /// against 0.43 m; a backward pass that does nothing gives the path's, one with a sign
+    /// error far more), and the live state and drawn path are untouched. A ring too small for the walk keeps the drawn path before it; no ring, no
+    /// smoothed walk.
+    #[test]
+    fn the_smoothed_walk_is_closer_to_the_truth() {
+        let s = SyntheticSettings { still_before_s: 2.0, gyro_bias_rps: [0.0, 0.0, 1.0f64.to_radians()], ..walk().0 };
+        let mut w = generate(&s);
+        // The field is disturbed over the first leg: the heading and the bias are learnt later.
+        w.recording = disturbed(&w.recording, 0.0, 30.0);
+        let rms = |t: &Trajectory| {
+            let e: Vec<f64> = t
+                .points()
+                .map(|p| {
+                    let i = w.truth.partition_point(|q| q.t_s < p.t_s).min(w.truth.len() - 1);
+                    (p.x_m - w.truth[i].x_m).hypot(p.y_m - w.truth[i].y_m)
+                })
+                .collect();
+            (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+        };
+        let r = Replay::run(&w.recording, &NavSettings::Fused(FusedSettings::default())).unwrap();
+        let f = r.navigator.fused().unwrap();
+        let before = (f.state(), f.trajectory().points().copied().collect::<Vec<_>>());
+        let sm = f.smoothed().unwrap();
+        assert_eq!((f.state(), f.trajectory().points().copied().collect::<Vec<_>>()), before);
+        assert_eq!(sm.trajectory.len(), f.trajectory().len());
+        assert_eq!(sm.covariances.len(), sm.trajectory.len());
+        let (a, b) = (rms(f.trajectory()), rms(&sm.trajectory));
+        println!("RMS to the truth: path {a:.2} m, smoothed {b:.2} m");
+        assert!(b < 0.9 * a, "smoothed {b:.2} against the path's {a:.2} m");
+        // The smoothed covariance is no larger than the filter's at the end of the walk.
+        let (pc, sc) = (f.position_covariance(), *sm.covariances.last().unwrap());
+        assert!(sc.ee_m2 + sc.nn_m2 <= (pc.ee_m2 + pc.nn_m2) * (1.0 + 1e-6), "{sc:?} vs {pc:?}");
+
+        let small = FusedSettings { smoother_epochs: 40, ..FusedSettings::default() };
+        let r = Replay::run(&w.recording, &NavSettings::Fused(small)).unwrap();
+        let f = r.navigator.fused().unwrap();
+        let sm = f.smoothed().unwrap();
+        assert!(sm.steps < f.steps as usize);
+        let kept = f.trajectory().points().count() - sm.steps;
+        assert!(f.trajectory().points().take(kept).eq(sm.trajectory.points().take(kept)));
+        assert!(sm.trajectory.points().all(|p| p.x_m.is_finite() && p.y_m.is_finite()));
+
+        let off = FusedSettings { smoother_epochs: 0, ..FusedSettings::default() };
+        let r = Replay::run(&w.recording, &NavSettings::Fused(off)).unwrap();
+        assert!(r.navigator.fused().unwrap().smoothed().is_none());
+        assert!(FusedSettings { smoother_epochs: MAX_SMOOTHER_EPOCHS + 1, ..FusedSettings::default() }.validate().is_err());
     }
 
     /// Drift elimination learns the building's direction as a state: it holds the heading's drift

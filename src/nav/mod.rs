@@ -40,9 +40,11 @@ pub mod fused;
 pub mod handheld;
 pub mod learned;
 mod replay;
+mod smoother;
 
 pub use foot::{FootSettings, FootTracker};
-pub use fused::{FusedNav, FusedSettings};
+pub use fused::{FusedNav, FusedSettings, SmoothedPath};
+pub use smoother::SmoothedStep;
 pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
 pub use replay::{Replay, ReplaySummary};

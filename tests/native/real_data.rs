@@ -66,12 +66,17 @@ fn report_of(files: &[std::path::PathBuf], protocol: Protocol) -> inertial_nav::
 /// `methods` scored on `files` under `protocol`, on all the logs' sensors or (`browser`) on what
 /// a web page would have got.
 fn report_with(files: &[std::path::PathBuf], protocol: Protocol, methods: &[Method], browser: bool) -> inertial_nav::eval::report::EvalReport {
+    report_scored(files, protocol, methods, browser, inertial_nav::eval::report::Scoring::Path)
+}
+
+/// As [`report_with`], scored on the positions `scoring` names.
+fn report_scored(files: &[std::path::PathBuf], protocol: Protocol, methods: &[Method], browser: bool, scoring: inertial_nav::eval::report::Scoring) -> inertial_nav::eval::report::EvalReport {
     let trials = files
         .iter()
         .map(|f| {
             let rec = inertial_nav::io::read_log_file(f, &ReaderSettings::default()).map_err(EvalError::from);
             let rec = rec.map(|r| if browser { inertial_nav::live::browser_view(&r, &inertial_nav::live::BrowserView::default()) } else { r });
-            (f.display().to_string(), rec.and_then(|r| evaluate_recording_with(&r, methods, protocol)))
+            (f.display().to_string(), rec.and_then(|r| inertial_nav::eval::report::evaluate_recording_scored(&r, methods, protocol, scoring)))
         })
         .collect();
     build_report(protocol.name(), trials, Vec::new(), Vec::new())
@@ -150,4 +155,29 @@ fn the_fused_filter_on_the_held_out_routes() {
     assert!(f1 <= 0.8 * p1, "start-pose: fused {f1:.2} against pdr {p1:.2} m");
     assert!(fh2 < ph2 && f2 <= 1.1 * p2, "start-position: fused {f2:.2} m ({fh2:.1}°) against pdr {p2:.2} m ({ph2:.1}°)");
     assert!(f3 < p3 && f4 < p4, "browser: fused {f3:.2} / {f4:.2} against pdr {p3:.2} / {p4:.2} m");
+}
+
+/// The fused filter's smoothed walk on the held-out routes (docs/fused.md, session 15): the
+/// smoother hands each correction of the heading back to the steps before it, so the walk it
+/// redraws must be closer to the truth than the filter's own path under both protocols
+/// (measured p75 4.49 against 5.59 m start-pose, 4.68 against 6.37 m start-position) and its
+/// start-pose p75 at most 0.65 of `pdr`'s (measured 0.56). A smoother whose backward pass
+/// drops the heading's corrections gives the filter's path (fails the first bound); one that
+/// carries the position's non-Kalman jumps back into the heading, or loses the frame change
+/// of the first heading, scatters the early walk (fails both).
+#[test]
+fn the_smoothed_walk_on_the_held_out_routes() {
+    use inertial_nav::eval::report::Scoring;
+    let Some(d) = shared::shared_data() else { return };
+    let files = held_out_files(&d);
+    let methods: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "fused").collect();
+    let p75 = |r: &inertial_nav::eval::report::EvalReport, m: &str| r.methods[m].landmarks.p75_m;
+    let (pose, position) = (report_with(&files, Protocol::StartPose, &methods, false), report_with(&files, START_POSITION, &methods, false));
+    let (spose, sposition) = (report_scored(&files, Protocol::StartPose, &methods, false, Scoring::Smoothed), report_scored(&files, START_POSITION, &methods, false, Scoring::Smoothed));
+    let (f1, s1, p1) = (p75(&pose, "fused"), p75(&spose, "fused"), p75(&pose, "pdr"));
+    let (f2, s2) = (p75(&position, "fused"), p75(&sposition, "fused"));
+    println!("held-out p75, fused path / smoothed: start-pose {f1:.2} / {s1:.2} m (pdr {p1:.2}), start-position {f2:.2} / {s2:.2} m");
+    assert_eq!(p75(&spose, "pdr"), p1, "methods without a smoother are scored on their path");
+    assert!(s1 < f1 && s2 < f2, "smoothed {s1:.2} / {s2:.2} against the path's {f1:.2} / {f2:.2} m");
+    assert!(s1 <= 0.65 * p1, "start-pose: smoothed {s1:.2} against pdr {p1:.2} m");
 }

@@ -63,6 +63,11 @@ pub struct EvalArgs {
     /// `fused` at its first absolute heading, has rewritten).
     #[arg(long)]
     live: bool,
+    /// Landmark logs: score the fused methods on their smoothed walk (each step's heading and
+    /// scale as the whole walk tells them, `FusedNav::smoothed`) with its smoothed covariance;
+    /// other methods on their path.
+    #[arg(long, conflicts_with = "live")]
+    smoothed: bool,
     /// Add a learned method with its shipped model: `dl-heading` (the thesis's model, trained
     /// on all 40 IPIN walks), `dl-velocity` (the generalising model), `fused-dl` (`fused` with
     /// the shipped `dl-velocity` model's speed measuring the step-length scale). Repeatable.
@@ -228,7 +233,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         methods.retain(|m| args.only.iter().any(|n| n == m.name));
     }
     let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro };
-    let trials = landmark_trials(&landmark_files, &methods, proto, if args.live { Scoring::Live } else { Scoring::Path }, args.svg.as_deref(), &reader, args.sensors == SensorsArg::Browser)?;
+    let trials = landmark_trials(&landmark_files, &methods, proto, scoring_of(args.live, args.smoothed), args.svg.as_deref(), &reader, args.sensors == SensorsArg::Browser)?;
     let foot_model = match &args.foot_model {
         Some(p) => Some(crate::models::load(p)?.1),
         None => None,
@@ -249,7 +254,11 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         .map(|d| eval_oxford(d, &HandheldSettings::default()))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    let name = if args.live { format!("{}, live", proto.name()) } else { proto.name().to_string() };
+    let name = match (args.live, args.smoothed) {
+        (true, _) => format!("{}, live", proto.name()),
+        (_, true) => format!("{}, smoothed", proto.name()),
+        _ => proto.name().to_string(),
+    };
     let report = build_report(&name, trials, foot, steps);
     if args.json {
         println!("{}", report.to_json_pretty());
@@ -410,4 +419,13 @@ fn print_text(report: &EvalReport) -> Result<(), String> {
         println!();
     }
     Ok(())
+}
+
+/// The scoring the flags ask for (`--live` and `--smoothed` exclude each other).
+pub(crate) fn scoring_of(live: bool, smoothed: bool) -> Scoring {
+    match (live, smoothed) {
+        (true, _) => Scoring::Live,
+        (_, true) => Scoring::Smoothed,
+        _ => Scoring::Path,
+    }
 }

@@ -10,7 +10,7 @@ use crate::models;
 use crate::output::write_cdf_svg;
 use crate::eval::{pool_errors, set_step_length, ProtocolName, SensorsArg};
 use clap::Args;
-use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_scored, Method, Scoring};
+use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_scored, Method};
 use inertial_nav::eval::EvalError;
 use inertial_nav::attitude::MadgwickVariant;
 use inertial_nav::nav::{FusedSettings, LearnedMethod, LearnedSettings, NavSettings};
@@ -84,6 +84,9 @@ pub struct ExperimentArgs {
     /// instead of its final path there (as `inav eval --live`).
     #[arg(long)]
     live: bool,
+    /// Score the fused methods on their smoothed walk (as `inav eval --smoothed`).
+    #[arg(long, conflicts_with = "live")]
+    smoothed: bool,
 }
 
 impl ExperimentArgs {
@@ -110,7 +113,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     let proto = args.protocol.protocol(args.declination);
     let base: Vec<Method> =
         default_methods().into_iter().filter(|m| ["pdr", "pdr-phone-ahrs", "pdr-imu", "fused"].contains(&m.name)).collect();
-    let scoring = if args.live { Scoring::Live } else { Scoring::Path };
+    let scoring = super::eval::scoring_of(args.live, args.smoothed);
     let fused_dl = args.fused_dl_settings()?;
     let mut trials = Vec::new();
     for fold in &args.folds {
@@ -166,7 +169,11 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             pool_errors(&mut cdf, outcomes);
         }
     }
-    let name = if args.live { format!("{}, live", proto.name()) } else { proto.name().to_string() };
+    let name = match (args.live, args.smoothed) {
+        (true, _) => format!("{}, live", proto.name()),
+        (_, true) => format!("{}, smoothed", proto.name()),
+        _ => proto.name().to_string(),
+    };
     let report = build_report(&name, trials, Vec::new(), Vec::new());
     if !report.scored_anything() {
         return Err(format!("no walk could be scored (the first: {})", report.trials.first().and_then(|t| t.error.as_deref()).unwrap_or("no test walks")));

@@ -1,0 +1,48 @@
+//! One IPIN log through `fused`: each landmark's error on the filter's path and on its smoothed
+//! walk, start-position (declination 4°), and the walk's headings at the landmarks.
+//!   cargo run --release --example smooth_probe -- FILE [browser]
+use inertial_nav::eval::landmarks::{evaluate, Protocol};
+use inertial_nav::io::{read_log_file, ReaderSettings};
+use inertial_nav::live::{browser_view, BrowserView};
+use inertial_nav::nav::{FusedSettings, NavSettings, Navigate, Navigator, Replay};
+
+fn main() {
+    let f = std::env::args().nth(1).expect("FILE");
+    let mut rec = read_log_file(std::path::Path::new(&f), &ReaderSettings::default()).expect("log");
+    if std::env::args().nth(2).is_some_and(|s| s == "browser") {
+        rec = browser_view(&rec, &BrowserView::default());
+    }
+    let model = std::env::var("MODEL").ok().map(|m| {
+        let json = std::fs::read_to_string(&m).expect("model json");
+        let w = std::fs::read(m.replace(".json", ".safetensors")).expect("weights");
+        std::sync::Arc::new(inertial_nav::model::learned::LearnedModel::load(&w, &json).expect("model"))
+    });
+    let nav = Navigator::with_model(&NavSettings::Fused(FusedSettings::default()), model).expect("nav");
+    let replay = Replay::run_navigator(&rec, nav, |_, _| {});
+    let fused = replay.navigator.fused().expect("fused");
+    let sm = fused.smoothed().expect("smoothed");
+    let lms = rec.landmarks();
+    for proto in [Protocol::StartPose, Protocol::StartPosition { declination_rad: 4f64.to_radians() }] {
+        let a = evaluate(replay.navigator.trajectory(), &lms, proto).expect("path");
+        let b = evaluate(&sm.trajectory, &lms, proto).expect("smoothed");
+        println!("{}: rotation path {:.1}°, smoothed {:.1}°", proto.name(), a.rotation_rad.to_degrees(), b.rotation_rad.to_degrees());
+        for (x, y) in a.errors.iter().zip(&b.errors) {
+            println!("  t {:7.1}  true ({:6.1},{:6.1})  path ({:6.1},{:6.1}) {:5.2} m   smoothed ({:6.1},{:6.1}) {:5.2} m", x.t_s, x.true_en_m.0, x.true_en_m.1, x.est_en_m.0, x.est_en_m.1, x.error_m, y.est_en_m.0, y.est_en_m.1, y.error_m);
+        }
+    }
+    println!("{:?}", fused.fused_diagnostics());
+    if let Ok(r) = std::env::var("RANGE") {
+        let v: Vec<f64> = r.split(',').map(|x| x.parse().unwrap()).collect();
+        let a: Vec<_> = replay.navigator.trajectory().points().copied().collect();
+        let b: Vec<_> = sm.trajectory.points().copied().collect();
+        for i in 1..a.len().min(b.len()) {
+            if a[i].t_s < v[0] || a[i].t_s > v[1] { continue; }
+            let h = |p: &[inertial_nav::position::TrajectoryPoint]| (p[i].y_m - p[i - 1].y_m).atan2(p[i].x_m - p[i - 1].x_m).to_degrees();
+            let l = |p: &[inertial_nav::position::TrajectoryPoint]| (p[i].y_m - p[i - 1].y_m).hypot(p[i].x_m - p[i - 1].x_m);
+            println!("  t {:7.2} path {:7.1}° {:.2} m   smoothed {:7.1}° {:.2} m", a[i].t_s, h(&a), l(&a), h(&b), l(&b));
+        }
+    }
+}
+
+#[allow(dead_code)]
+fn unused() {}

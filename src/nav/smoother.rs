@@ -1,0 +1,237 @@
+//! The fused filter's smoother (Rauch-Tung-Striebel): the heading and the scale at each step as
+//! the whole walk tells them, not only the walk so far.
+//!
+//! The filter corrects its heading when a quasi-static magnetometer block, a straight stretch or
+//! a still second arrives, and its scale when the learned speed does; the steps already taken
+//! keep the heading they had (the path redraws only what the whole walk shares: the scale and
+//! the absolute heading). A correction of the drift says something about every step since the
+//! last one: the smoother hands it back.
+//!
+//! Epochs: before each prediction (a time update over `dt`, or a step) the filter's posterior
+//! state and covariance are kept in a preallocated ring ([`History::record`]). The backward
+//! pass runs on the states that the position does not feed back into (`δ`, `b`, `k`, `β`, `θ`;
+//! nothing measures the position), so that what the filter did to its position outside a
+//! Kalman update (turning and rescaling the walk) cannot leak into them; the path is then dead
+//! reckoned again from the smoothed heading and scale of each step, and its covariance comes
+//! from the same recursion on the full state.
+
+use std::collections::VecDeque;
+
+use super::fused::{step_model, time_model, FusedSettings, PositionCovariance, StateMat, StateVec, B, D, E, K, N, NS, T};
+use crate::heading::wrap_pi;
+use nalgebra::SMatrix;
+
+/// The states the backward pass of the mean runs on (all but the position).
+const SUB: [usize; 5] = [D, B, K, super::fused::M, T];
+const NSUB: usize = SUB.len();
+type SubMat = SMatrix<f64, NSUB, NSUB>;
+
+/// Upper triangle of a symmetric state matrix.
+const PACKED: usize = NS * (NS + 1) / 2;
+
+/// A prediction of the filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Op {
+    /// The time update over `dt_s` s.
+    Time {
+        /// Seconds integrated (after the filter's own clamp).
+        dt_s: f64,
+    },
+    /// A step.
+    Step {
+        /// The stride model's (unscaled) length, m.
+        length_m: f64,
+        /// The attitude's heading over the step, rad.
+        heading_att_rad: f64,
+    },
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Epoch {
+    t_s: f64,
+    op: Op,
+    x: StateVec,
+    p: [f64; PACKED],
+}
+
+fn pack(p: &StateMat) -> [f64; PACKED] {
+    let mut out = [0.0; PACKED];
+    let mut n = 0;
+    for i in 0..NS {
+        for j in i..NS {
+            out[n] = p[(i, j)];
+            n += 1;
+        }
+    }
+    out
+}
+
+fn unpack(v: &[f64; PACKED]) -> StateMat {
+    let mut p = StateMat::zeros();
+    let mut n = 0;
+    for i in 0..NS {
+        for j in i..NS {
+            p[(i, j)] = v[n];
+            p[(j, i)] = v[n];
+            n += 1;
+        }
+    }
+    p
+}
+
+/// The Moore-Penrose inverse, singular values below `1e-12` of the largest dropped (states not
+/// yet in use have no variance).
+macro_rules! pinv {
+    ($name:ident, $n:expr) => {
+        fn $name(m: &SMatrix<f64, $n, $n>) -> Option<SMatrix<f64, $n, $n>> {
+            let svd = m.svd(true, true);
+            let max = svd.singular_values.max();
+            if !max.is_finite() || max <= 0.0 {
+                return None;
+            }
+            svd.pseudo_inverse(max * 1e-12).ok()
+        }
+    };
+}
+pinv!(pinv_full, NS);
+pinv!(pinv_sub, NSUB);
+
+/// One step of the smoothed walk.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmoothedStep {
+    /// Time of the step, s.
+    pub t_s: f64,
+    /// Its length at the smoothed scale, m.
+    pub length_m: f64,
+    /// Its smoothed walking heading, rad (counter-clockwise from east).
+    pub heading_rad: f64,
+    /// The smoothed position covariance after it.
+    pub covariance: PositionCovariance,
+}
+
+/// The filter's epochs kept for smoothing (a preallocated ring; nothing grows).
+#[derive(Debug, Clone)]
+pub(super) struct History {
+    epochs: VecDeque<Epoch>,
+    capacity: usize,
+    dropped: u64,
+}
+
+impl History {
+    /// Room for `capacity` epochs (0: nothing is kept).
+    pub(super) fn new(capacity: usize) -> Self {
+        Self { epochs: VecDeque::with_capacity(capacity), capacity, dropped: 0 }
+    }
+
+    /// Epochs that fell out of the ring.
+    pub(super) fn dropped(&self) -> u64 {
+        self.dropped
+    }
+
+    /// Time of the first step kept, if any.
+    pub(super) fn first_step_s(&self) -> Option<f64> {
+        self.epochs.iter().find(|e| matches!(e.op, Op::Step { .. })).map(|e| e.t_s)
+    }
+
+    /// Keeps the posterior `x`, `p` from before the prediction `op` at `t_s`.
+    pub(super) fn record(&mut self, t_s: f64, op: Op, x: &StateVec, p: &StateMat) {
+        if self.capacity == 0 {
+            return;
+        }
+        if self.epochs.len() >= self.capacity {
+            self.epochs.pop_front();
+            self.dropped += 1;
+        }
+        self.epochs.push_back(Epoch { t_s, op, x: *x, p: pack(p) });
+    }
+
+    /// The navigation frame turned by `angle` (the first absolute heading): what was kept turns
+    /// with it.
+    pub(super) fn turn(&mut self, angle: f64) {
+        if angle == 0.0 || !angle.is_finite() {
+            return;
+        }
+        let mut r = StateMat::identity();
+        let (c, s) = (angle.cos(), angle.sin());
+        r[(E, E)] = c;
+        r[(E, N)] = -s;
+        r[(N, E)] = s;
+        r[(N, N)] = c;
+        for e in self.epochs.iter_mut() {
+            e.x[D] = wrap_pi(e.x[D] + angle);
+            e.x[T] = wrap_pi(e.x[T] + angle);
+            let (x, y) = (e.x[E], e.x[N]);
+            (e.x[E], e.x[N]) = (c * x - s * y, s * x + c * y);
+            e.p = pack(&(r * unpack(&e.p) * r.transpose()));
+        }
+    }
+
+    /// The backward pass from the filter's current posterior `x_now`, `p_now`: every step kept,
+    /// in time order, with its smoothed heading, length and position covariance. Allocates (one
+    /// entry per step); not a per-sample call.
+    pub(super) fn smooth(&self, s: &FusedSettings, x_now: &StateVec, p_now: &StateMat) -> Vec<SmoothedStep> {
+        let mut out = Vec::with_capacity(self.epochs.iter().filter(|e| matches!(e.op, Op::Step { .. })).count());
+        let (mut xs, mut ps) = (*x_now, *p_now);
+        for e in self.epochs.iter().rev() {
+            let p = unpack(&e.p);
+            let (f, q, xm) = match e.op {
+                Op::Time { dt_s } => {
+                    let (f, q) = time_model(s, dt_s);
+                    let mut xm = e.x;
+                    xm[D] = wrap_pi(e.x[D] - e.x[B] * dt_s);
+                    (f, q, xm)
+                }
+                Op::Step { length_m, heading_att_rad } => {
+                    let (f, q, psi) = step_model(s, &e.x, length_m, heading_att_rad);
+                    out.push(SmoothedStep {
+                        t_s: e.t_s,
+                        length_m: xs[K] * length_m,
+                        heading_rad: wrap_pi(heading_att_rad + xs[D]),
+                        covariance: PositionCovariance { t_s: e.t_s, ee_m2: ps[(E, E)], en_m2: ps[(E, N)], nn_m2: ps[(N, N)] },
+                    });
+                    let mut xm = e.x;
+                    xm[E] += e.x[K] * length_m * psi.cos();
+                    xm[N] += e.x[K] * length_m * psi.sin();
+                    (f, q, xm)
+                }
+            };
+            let pm = f * p * f.transpose() + q;
+            // The covariance, on the full state.
+            if let Some(pmi) = pinv_full(&pm) {
+                let c = p * f.transpose() * pmi;
+                let next = p + c * (ps - pm) * c.transpose();
+                let next = (next + next.transpose()) * 0.5;
+                ps = if (0..NS).all(|i| next[(i, i)] >= 0.0 && next[(i, i)].is_finite()) { next } else { p };
+            } else {
+                ps = p;
+            }
+            // The mean, on the states the position does not feed back into: a step leaves them
+            // as they were, so only the time updates carry a correction back.
+            if let Op::Time { .. } = e.op {
+                let sub = |m: &StateMat| SubMat::from_fn(|i, j| m[(SUB[i], SUB[j])]);
+                let (psub, pmsub, fsub) = (sub(&p), sub(&pm), sub(&f));
+                let mut next = e.x;
+                if let Some(pmi) = pinv_sub(&pmsub) {
+                    let c = psub * fsub.transpose() * pmi;
+                    let diff = nalgebra::SVector::<f64, NSUB>::from_fn(|i, _| {
+                        let d = xs[SUB[i]] - xm[SUB[i]];
+                        if SUB[i] == D || SUB[i] == T {
+                            wrap_pi(d)
+                        } else {
+                            d
+                        }
+                    });
+                    let corr = c * diff;
+                    for (i, &k) in SUB.iter().enumerate() {
+                        next[k] += corr[i];
+                    }
+                    next[D] = wrap_pi(next[D]);
+                    next[T] = wrap_pi(next[T]);
+                }
+                xs = if next.iter().all(|v| v.is_finite()) { next } else { e.x };
+            }
+        }
+        out.reverse();
+        out
+    }
+}
