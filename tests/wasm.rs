@@ -174,4 +174,6 @@ fn fused_runs_in_wasm() {
     assert!(!nav.covariance().is_null());
     assert_eq!(field(&nav.covariance(), "ee_m2"), 0.0);
     assert!(inertial_nav::wasm::Navigator::new().covariance().is_null());
+    // No walk yet, or a method without a smoother: an empty smoothed walk, not a throw.
+    assert!(nav.smoothed_trajectory().is_empty() && inertial_nav::wasm::Navigator::new().smoothed_trajectory().is_empty());
 }

@@ -270,6 +270,15 @@ impl Navigator {
         self.live.navigator().trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
     }
 
+    /// Method `fused`: the walk so far smoothed, as `[t, x, y, …]` like [`Self::trajectory`]
+    /// (each step's heading and scale as the whole walk so far tells them; the live position is
+    /// unchanged). Empty for other methods or with the smoother off. Allocates and costs a pass
+    /// over the walk: call it when the walk ends or now and then, not per sample.
+    #[wasm_bindgen(js_name = smoothedTrajectory)]
+    pub fn smoothed_trajectory(&self) -> Vec<f64> {
+        self.live.navigator().fused().and_then(|f| f.smoothed()).map_or_else(Vec::new, |s| s.trajectory.points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect())
+    }
+
     /// The pauses in the samples (a hidden page, a sensor that stopped: longer than the live
     /// `gap_s`, 1 s), not integrated across, as `[from_t_s, to_t_s, x_m, y_m, …]`: where the
     /// walk was when its samples stopped. For `Renderer.setGaps`.

@@ -3,7 +3,7 @@
 use crate::shared;
 
 use inertial_nav::eval::landmarks::Protocol;
-use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording, evaluate_recording_with, Method};
+use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording, Method};
 use inertial_nav::eval::EvalError;
 use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::nav::{NavSettings, Replay};
