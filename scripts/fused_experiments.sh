@@ -32,6 +32,15 @@ for proto in start-pose start-position; do
   $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
     --walks $W --sensors browser --json 2>/dev/null > out/fused/$name-$proto-browser-experiment.json
   summary out/fused/$name-$proto-browser-experiment.json
+  for sens in all browser; do
+    echo "== $name routes, $proto: the smoothed walk, $sens sensors (experiment --smoothed)"
+    $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
+      --walks $W --sensors $sens --smoothed --json 2>/dev/null > out/fused/$name-$proto-$sens-smoothed-experiment.json
+    summary out/fused/$name-$proto-$sens-smoothed-experiment.json
+  done
+  echo "== $name routes, $proto: ablation, smoothed"
+  $INAV eval $FILES --protocol $proto "${extra[@]}" --only pdr,fused,fused-no-mag,fused-no-zaru,fused-no-hde,fused-no-bias --ablation --smoothed --json > out/fused/$name-$proto-ablation-smoothed.json
+  summary out/fused/$name-$proto-ablation-smoothed.json
 done
 if [ "$name" = held ]; then
   echo "== ms-indoor, start-pose (all 571 walks)"
@@ -40,6 +49,8 @@ if [ "$name" = held ]; then
   echo "== ms-indoor F1-F4, start-pose, the shipped model's experiment c (fused-dl-speed-var: its variance head)"
   $INAV experiment --split training/split.json --folds c --models out/models --json 2>/dev/null > out/fused/ms-indoor-experiment-c.json
   summary out/fused/ms-indoor-experiment-c.json
+  $INAV experiment --split training/split.json --folds c --models out/models --smoothed --json 2>/dev/null > out/fused/ms-indoor-experiment-c-smoothed.json
+  summary out/fused/ms-indoor-experiment-c-smoothed.json
   echo "== ms-indoor, start-pose, the raw gyroscope (TYPE_GYROSCOPE_UNCALIBRATED): with and without the bias state"
   $INAV eval $(find $D/ms-indoor -name '*.txt.gz' | sort) --raw-gyro --only pdr,fused,fused-no-bias --ablation --json > out/fused/ms-indoor-raw-gyro.json
   summary out/fused/ms-indoor-raw-gyro.json
