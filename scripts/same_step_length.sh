@@ -28,4 +28,8 @@ for proto in start-pose start-position; do
   $INAV eval $(ls $D/ipin2023/*.txt.gz | grep -E "Trial(0[34]|2[456])_") --protocol $proto "${extra[@]}" --sensors browser \
     --step-length "$K" --only pdr,pdr-phone-ahrs,fused --json > out/same-step/$proto-browser.json
   summary out/same-step/$proto-browser.json
+  echo "== held-out routes, $proto, step length $K m, the fused methods' smoothed walk (--smoothed)"
+  $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
+    --walks Trial03,Trial04,Trial24,Trial25,Trial26 --step-length "$K" --smoothed --json 2>/dev/null > out/same-step/$proto-smoothed.json
+  summary out/same-step/$proto-smoothed.json
 done
