@@ -3,8 +3,8 @@
 //! `cargo run --release --example fused_tune -- [tune|test] [all|browser]`.
 //! Each setting from the environment, comma-separated values swept one at a time against the
 //! defaults: `MAG_NOISE` (°), `MAG_INTERVAL` (s), `HEADING_RW` (°/√s), `STEP_HEADING_SD` (°),
-//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative), `MAG_AGREE` (blocks), `MAG_HEADING_SD`, `MAG_DIP_SD` (°), `MAG_NORM_SD` (relative), `HDE_CAPTURE` (°), `STRAIGHT_STEPS`, `HDE_MIN_STEPS`; `STEP_LENGTH`
-//! (m) for every run (default 0.7); `LIVE=1` scores the positions shown live (`inav eval --live`).
+//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative), `MAG_AGREE` (blocks), `MAG_HEADING_SD`, `MAG_DIP_SD` (°), `MAG_NORM_SD` (relative), `HDE_CAPTURE` (°), `STRAIGHT_STEPS`, `HDE_MIN_STEPS`, `MAG_ERROR_SD` (°), `MAG_ERROR_LENGTH` (m); `STEP_LENGTH`
+//! (m) for every run (default 0.7); `LIVE=1` scores the positions shown live (`inav eval --live`), `SMOOTHED=1` the smoothed walk.
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, evaluate_recording_scored, Method, Scoring};
 use inertial_nav::io::{read_log_file, ReaderSettings};
@@ -26,7 +26,13 @@ fn main() {
     }
     let env = |k: &str| -> Vec<f64> { std::env::var(k).map(|v| v.split(',').map(|x| x.parse().expect("number")).collect()).unwrap_or_default() };
     let step = env("STEP_LENGTH").first().copied().unwrap_or(0.7);
-    let scoring = if std::env::var("LIVE").is_ok_and(|v| v == "1") { Scoring::Live } else { Scoring::Path };
+    let scoring = if std::env::var("LIVE").is_ok_and(|v| v == "1") {
+        Scoring::Live
+    } else if std::env::var("SMOOTHED").is_ok_and(|v| v == "1") {
+        Scoring::Smoothed
+    } else {
+        Scoring::Path
+    };
     let mut grid: Vec<(String, FusedSettings)> = vec![("default".into(), FusedSettings::default())];
     let knobs: &[(&str, fn(&mut FusedSettings, f64))] = &[
         ("MAG_NOISE", |s, v| s.mag_noise_deg = v),
@@ -45,6 +51,9 @@ fn main() {
         ("STRAIGHT_STEPS", |s, v| s.straight_steps = v as usize),
         ("HDE_MIN_STEPS", |s, v| s.hde_min_steps = v as usize),
         ("STEP_LENGTH_SD", |s, v| s.step_length_sd = v),
+        ("MAG_ERROR_SD", |s, v| s.mag_error_sd_deg = v),
+        ("MAG_ERROR_LENGTH", |s, v| s.mag_error_length_m = v),
+        ("MAG_ROTATES_PATH", |s, v| s.mag_rotates_path = v != 0.0),
     ];
     for &(name, set) in knobs {
         for v in env(name) {

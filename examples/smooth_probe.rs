@@ -7,6 +7,9 @@ use inertial_nav::live::{browser_view, BrowserView};
 use inertial_nav::nav::{FusedSettings, NavSettings, Navigate, Navigator, Replay};
 
 fn main() {
+    if std::env::var("OFFSETS").is_ok() {
+        return offsets();
+    }
     let f = std::env::args().nth(1).expect("FILE");
     let mut rec = read_log_file(std::path::Path::new(&f), &ReaderSettings::default()).expect("log");
     if std::env::args().nth(2).is_some_and(|s| s == "browser") {
@@ -44,5 +47,30 @@ fn main() {
     }
 }
 
-#[allow(dead_code)]
-fn unused() {}
+/// `OFFSETS=1 smooth_probe FILES…`: per walk, the rotation about the first landmark that best
+/// fits the landmarks under start-position (the walk's absolute heading error), on the path and
+/// on the smoothed walk.
+fn offsets() {
+    for f in std::env::args().skip(1) {
+        let rec = read_log_file(std::path::Path::new(&f), &ReaderSettings::default()).expect("log");
+        let nav = Navigator::new(&NavSettings::Fused(FusedSettings::default())).expect("nav");
+        let replay = Replay::run_navigator(&rec, nav, |_, _| {});
+        let sm = replay.navigator.fused().and_then(|f| f.smoothed()).expect("smoothed");
+        let lms = rec.landmarks();
+        let proto = Protocol::StartPosition { declination_rad: 4f64.to_radians() };
+        let fit = |t: &inertial_nav::position::Trajectory| {
+            let r = evaluate(t, &lms, proto).expect("scored");
+            let (e0, t0) = (r.errors[0].est_en_m, r.errors[0].true_en_m);
+            let (mut c, mut s) = (0.0, 0.0);
+            for e in &r.errors[1..] {
+                let (ax, ay) = (e.est_en_m.0 - e0.0, e.est_en_m.1 - e0.1);
+                let (bx, by) = (e.true_en_m.0 - t0.0, e.true_en_m.1 - t0.1);
+                c += ax * bx + ay * by;
+                s += ax * by - ay * bx;
+            }
+            s.atan2(c).to_degrees()
+        };
+        let name = std::path::Path::new(&f).file_name().unwrap().to_string_lossy().replace("IPIN2023_T3_Training", "").replace(".txt.gz", "");
+        println!("{name:24} best rotation: path {:6.1}°  smoothed {:6.1}°", fit(replay.navigator.trajectory()), fit(&sm.trajectory));
+    }
+}

@@ -57,7 +57,7 @@ use serde::Serialize;
 /// States: east, north, `δ`, `b`, `k`, `β`, the learned model's relative speed bias on this
 /// walk (0 and unused without a model), and `θ`, the building's dominant direction (modulo
 /// 90°) in the navigation frame (unused until drift elimination has learnt it).
-pub(super) const NS: usize = 7;
+pub(super) const NS: usize = 8;
 pub(super) type StateMat = SMatrix<f64, NS, NS>;
 pub(super) type StateVec = SVector<f64, NS>;
 pub(super) const E: usize = 0;
@@ -67,6 +67,9 @@ pub(super) const B: usize = 3;
 pub(super) const K: usize = 4;
 pub(super) const M: usize = 5;
 pub(super) const T: usize = 6;
+/// `μ`, the indoor field's heading error where the walker is (rad): what a quasi-static block
+/// measures besides `δ`; correlated over `mag_error_length_m` of walking, constant while standing.
+pub(super) const MU: usize = 7;
 
 /// Settings of the fused method. Angles in degrees where a person sets them (converted once).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -149,6 +152,14 @@ pub struct FusedSettings {
     /// elimination no longer gates the magnetometer out, every block is averaged in: chosen on
     /// the tuning routes from 4-25°, docs/fused.md).
     pub mag_noise_deg: f64,
+    /// The indoor field's heading error as a state `μ` (1σ), degrees: a quasi-static block
+    /// measures `δ + μ`, and `μ` is the same for blocks at one spot (it decorrelates over
+    /// [`Self::mag_error_length_m`] of walking, not over time), so that a minute of blocks while
+    /// standing in one bent field counts as one block. 0: every block independent (noise
+    /// [`Self::mag_noise_deg`] only). Default 0.
+    pub mag_error_sd_deg: f64,
+    /// Distance walked over which the field's heading error decorrelates, m. Default 5.
+    pub mag_error_length_m: f64,
     /// Still-detection block length, s. Default 1.
     pub still_block_s: f64,
     /// Largest RMS gyroscope norm over a still block, deg/s. Default 8 (a phone held by a
@@ -227,8 +238,10 @@ impl Default for FusedSettings {
             mag_heading_sd_deg: 3.0,
             mag_agree_blocks: 3,
             mag_agree_deg: 10.0,
-            mag_min_interval_s: 2.0,
-            mag_noise_deg: 20.0,
+            mag_min_interval_s: 1.0,
+            mag_noise_deg: 5.0,
+            mag_error_sd_deg: 10.0,
+            mag_error_length_m: 3.0,
             still_block_s: 1.0,
             still_gyro_dps: 8.0,
             still_accel_sd_mps2: 0.25,
@@ -277,6 +290,10 @@ pub(super) fn step_model(s: &FusedSettings, x: &StateVec, l: f64, psi_att: f64) 
     let qs = g * SMatrix::<f64, 2, 2>::new(sl * sl, 0.0, 0.0, sh * sh) * g.transpose();
     let mut q = StateMat::zeros();
     q.fixed_view_mut::<2, 2>(E, E).copy_from(&qs);
+    // The field's error decorrelates with the distance walked (first-order Gauss-Markov).
+    let phi = (-(k * l).abs() / s.mag_error_length_m).exp();
+    f[(MU, MU)] = phi;
+    q[(MU, MU)] = s.mag_error_sd_deg.to_radians().powi(2) * (1.0 - phi * phi);
     (f, q, psi)
 }
 
@@ -319,6 +336,8 @@ impl FusedSettings {
         check_open_closed("mag_agree_deg", self.mag_agree_deg, 0.0, 180.0, "must be in (0, 180] degrees")?;
         check_range("mag_min_interval_s", self.mag_min_interval_s, 0.0, 3600.0, "must be in [0, 3600] s")?;
         check_open_closed("mag_noise_deg", self.mag_noise_deg, 0.0, 180.0, "must be in (0, 180] degrees")?;
+        check_range("mag_error_sd_deg", self.mag_error_sd_deg, 0.0, 90.0, "must be in [0, 90] degrees")?;
+        check_open_closed("mag_error_length_m", self.mag_error_length_m, 0.0, 10_000.0, "must be in (0, 10000] m")?;
         check_open_closed("still_block_s", self.still_block_s, 0.0, 60.0, "must be in (0, 60] s")?;
         check_open_closed("still_gyro_dps", self.still_gyro_dps, 0.0, 1000.0, "must be in (0, 1000] deg/s")?;
         check_open_closed("still_accel_sd_mps2", self.still_accel_sd_mps2, 0.0, 100.0, "must be in (0, 100] m/s²")?;
@@ -516,6 +535,7 @@ impl FusedNav {
         p[(D, D)] = settings.initial_heading_sd_deg.to_radians().powi(2);
         p[(B, B)] = if settings.bias { settings.initial_bias_sd_dps.to_radians().powi(2) } else { 0.0 };
         p[(K, K)] = settings.initial_scale_sd.powi(2);
+        p[(MU, MU)] = settings.mag_error_sd_deg.to_radians().powi(2);
         let cap = handheld.trajectory_capacity;
         Ok(Self {
             settings,
@@ -523,7 +543,7 @@ impl FusedNav {
             speed: None,
             step_ring: [(f64::NEG_INFINITY, 0.0); STEP_RING],
             step_ring_i: 0,
-            x: StateVec::from([0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]),
+            x: StateVec::from([0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
             p,
             t_prop: f64::NAN,
             mag: MagBlock { t0: f64::NAN, ..Default::default() },
@@ -716,30 +736,46 @@ impl FusedNav {
         self.update_scalar(&h, wrap_pi(delta_measured - self.x[D]), sd_rad * sd_rad, force)
     }
 
+    /// A quasi-static block's heading offset `z = δ + μ + v` (`v` of `sd_rad`), gated.
+    fn mag_update(&mut self, z: f64, sd_rad: f64) -> bool {
+        let mut h = SMatrix::<f64, 1, NS>::zeros();
+        h[(0, D)] = 1.0;
+        h[(0, MU)] = 1.0;
+        self.update_scalar(&h, wrap_pi(z - self.x[D] - self.x[MU]), sd_rad * sd_rad, false)
+    }
+
     /// The first absolute heading: a change of frame, not a measurement. `δ` is set and
     /// decorrelated from the rest of the state (through a Kalman update, a large first correction
     /// would also move the bias by its correlation with the heading); the position, the
     /// trajectory so far and what drift elimination learnt turn with the frame (once per session).
     fn reset_heading(&mut self, delta: f64, sd_rad: f64) {
-        let shift = wrap_pi(delta - self.x[D]);
+        let shift = wrap_pi(delta - self.x[MU] - self.x[D]);
         // The dominant direction turns with the frame and keeps its uncertainty relative to
         // the heading (what the straight stretches measured), on top of the new heading's.
         let rel_var = self.p[(T, T)] + self.p[(D, D)] - 2.0 * self.p[(T, D)];
-        self.x[D] = wrap_pi(delta);
+        // The blocks measured `δ + μ`: `δ` is the mean less the field's error there, whose
+        // uncertainty it inherits (and its correlation with `μ`); `μ` keeps its prior.
+        let mu_var = self.p[(MU, MU)];
+        let d_var = sd_rad * sd_rad + mu_var;
+        self.x[D] = wrap_pi(delta - self.x[MU]);
         for i in 0..NS {
             self.p[(D, i)] = 0.0;
             self.p[(i, D)] = 0.0;
         }
-        self.p[(D, D)] = sd_rad * sd_rad;
+        self.p[(D, D)] = d_var;
+        self.p[(D, MU)] = -mu_var;
+        self.p[(MU, D)] = -mu_var;
         if self.direction_known {
             self.x[T] = wrap_pi(self.x[T] + shift);
             for i in 0..NS {
                 self.p[(T, i)] = 0.0;
                 self.p[(i, T)] = 0.0;
             }
-            self.p[(T, T)] = rel_var.max(0.0) + sd_rad * sd_rad;
-            self.p[(T, D)] = sd_rad * sd_rad;
-            self.p[(D, T)] = sd_rad * sd_rad;
+            self.p[(T, T)] = rel_var.max(0.0) + d_var;
+            self.p[(T, D)] = d_var;
+            self.p[(D, T)] = d_var;
+            self.p[(T, MU)] = -mu_var;
+            self.p[(MU, T)] = -mu_var;
         }
         // The walk so far was dead-reckoned in the old frame: it turns with it, and so does the
         // position's covariance.
@@ -945,7 +981,7 @@ impl FusedNav {
         }
         self.last_mag_s = t;
         let (theta, pos) = (self.x[T], (self.x[E], self.x[N]));
-        if self.heading_known && self.heading_update(z, sd_rad, false) {
+        if self.heading_known && self.mag_update(z, sd_rad) {
             if self.direction_known && self.settings.mag_rotates_path {
                 // The whole walk, the current position included, turns with the shared heading.
                 self.turn_walk(wrap_pi(self.x[T] - theta), pos);
@@ -990,6 +1026,7 @@ impl FusedNav {
         let (f, q, psi) = step_model(&self.settings, &self.x, l, psi_att);
         self.x[E] += k * l * psi.cos();
         self.x[N] += k * l * psi.sin();
+        self.x[MU] *= f[(MU, MU)];
         self.p = f * self.p * f.transpose() + q;
         self.symmetrise();
         self.distance_m += k * l;
@@ -1362,6 +1399,34 @@ mod synthetic_tests {
         assert!(FusedSettings { smoother_epochs: MAX_SMOOTHER_EPOCHS + 1, ..FusedSettings::default() }.validate().is_err());
     }
 
+    /// The field's error as a state: a minute of quasi-static blocks while standing at one spot
+    /// share that spot's field, so they leave the heading about as uncertain as one block there
+    /// (at least the field error's σ, 10°; measured 10.1°), where blocks fused as independent
+    /// (`mag_error_sd_deg` 0, the same 5° noise) claim a heading known to a degree or two
+    /// (measured 1.6°). Walking then decorrelates the field: at the end of the walk the heading
+    /// σ is a few degrees (measured 2.8°, 138 blocks fused).
+    #[test]
+    fn blocks_at_one_spot_count_as_one() {
+        let s = SyntheticSettings { still_before_s: 60.0, ..walk().0 };
+        let w = generate(&s);
+        let run = |sd: f64| {
+            let mut nav = FusedNav::new(FusedSettings { mag_error_sd_deg: sd, ..FusedSettings::default() }).unwrap();
+            let mut at_spot = f64::NAN;
+            for smp in &w.recording.samples {
+                if smp.t_s() >= s.still_before_s - 1.0 && at_spot.is_nan() {
+                    at_spot = nav.fused_diagnostics().heading_sd_deg;
+                }
+                let _ = nav.push(smp);
+            }
+            (at_spot, nav.fused_diagnostics())
+        };
+        let ((with, end), (without, _)) = (run(FusedSettings::default().mag_error_sd_deg), run(0.0));
+        println!("heading σ after the stand-still {with:.1}° against {without:.1}°; at the end {:.1}°, {} blocks fused", end.heading_sd_deg, end.mag_updates);
+        assert!(end.mag_updates > 50, "{end:?}");
+        assert!(with > 9.0 && without < 2.0, "{with:.1}° against {without:.1}°");
+        assert!(end.heading_sd_deg < 0.5 * with, "{:.1}° at the end", end.heading_sd_deg);
+    }
+
     /// Drift elimination learns the building's direction as a state: it holds the heading's drift
     /// (the straight stretches pull it) but, knowing nothing absolute, leaves the absolute
     /// heading's uncertainty to the magnetometer. Taken as a known direction instead, the same
@@ -1402,7 +1467,10 @@ mod synthetic_tests {
     fn an_absolute_heading_correction_turns_the_walk_so_far() {
         let (_, w) = walk();
         for rotate in [true, false] {
-            let mut nav = FusedNav::new(FusedSettings { mag_rotates_path: rotate, ..FusedSettings::default() }).unwrap();
+            // Without the field's error as a state, and with noisy blocks (20°, one per 2 s): else
+            // one off block goes mostly to `μ` (the field there) and hardly turns `θ`.
+            let s = FusedSettings { mag_rotates_path: rotate, mag_error_sd_deg: 0.0, mag_noise_deg: 20.0, mag_min_interval_s: 2.0, ..FusedSettings::default() };
+            let mut nav = FusedNav::new(s).unwrap();
             for s in &w.recording.samples {
                 let _ = nav.push(s);
             }

@@ -22,7 +22,7 @@ use crate::heading::wrap_pi;
 use nalgebra::SMatrix;
 
 /// The states the backward pass of the mean runs on (all but the position).
-const SUB: [usize; 5] = [D, B, K, super::fused::M, T];
+const SUB: [usize; 6] = [D, B, K, super::fused::M, T, super::fused::MU];
 const NSUB: usize = SUB.len();
 type SubMat = SMatrix<f64, NSUB, NSUB>;
 
@@ -192,6 +192,7 @@ impl History {
                     let mut xm = e.x;
                     xm[E] += e.x[K] * length_m * psi.cos();
                     xm[N] += e.x[K] * length_m * psi.sin();
+                    xm[super::fused::MU] *= f[(super::fused::MU, super::fused::MU)];
                     (f, q, xm)
                 }
             };
@@ -205,9 +206,8 @@ impl History {
             } else {
                 ps = p;
             }
-            // The mean, on the states the position does not feed back into: a step leaves them
-            // as they were, so only the time updates carry a correction back.
-            if let Op::Time { .. } = e.op {
+            // The mean, on the states the position does not feed back into.
+            {
                 let sub = |m: &StateMat| SubMat::from_fn(|i, j| m[(SUB[i], SUB[j])]);
                 let (psub, pmsub, fsub) = (sub(&p), sub(&pm), sub(&f));
                 let mut next = e.x;

@@ -71,6 +71,22 @@ pub struct ExperimentArgs {
     /// default) or by `--speed-noise` as for a model without a variance head (`false`).
     #[arg(long, value_name = "BOOL")]
     speed_model_variance: Option<bool>,
+    /// `fused-dl*`: the indoor field's heading error as a state, 1σ degrees
+    /// (`FusedSettings::mag_error_sd_deg`; 0, the default, fuses every block as independent).
+    #[arg(long, value_name = "DEG")]
+    mag_error_sd: Option<f64>,
+    /// `fused-dl*`: the distance over which that error decorrelates, m
+    /// (`FusedSettings::mag_error_length_m`).
+    #[arg(long, value_name = "M")]
+    mag_error_length: Option<f64>,
+    /// `fused-dl*`: a quasi-static block's own heading noise, 1σ degrees
+    /// (`FusedSettings::mag_noise_deg`).
+    #[arg(long, value_name = "DEG")]
+    mag_noise: Option<f64>,
+    /// `fused-dl*`: least time between magnetometer updates, s
+    /// (`FusedSettings::mag_min_interval_s`).
+    #[arg(long, value_name = "S")]
+    mag_interval: Option<f64>,
     /// The fixed step length of every step method (`pdr`, `pdr-phone-ahrs`, `pdr-imu`, `fused`,
     /// `fused-dl*`), m, to compare them at one step length (e.g. the K `inav stride-eval`
     /// calibrates on the tuning walks). Default: each method's own (0.7 m).
@@ -99,6 +115,10 @@ impl ExperimentArgs {
             initial_scale_sd: self.initial_scale_sd.unwrap_or(d.initial_scale_sd),
             speed_rescales_path: self.speed_rescales_path.unwrap_or(d.speed_rescales_path),
             speed_model_variance: self.speed_model_variance.unwrap_or(d.speed_model_variance),
+            mag_error_sd_deg: self.mag_error_sd.unwrap_or(d.mag_error_sd_deg),
+            mag_error_length_m: self.mag_error_length.unwrap_or(d.mag_error_length_m),
+            mag_noise_deg: self.mag_noise.unwrap_or(d.mag_noise_deg),
+            mag_min_interval_s: self.mag_interval.unwrap_or(d.mag_min_interval_s),
             ..d
         };
         s.validate().map_err(|e| format!("the fused-dl options: {e}"))?;
