@@ -156,9 +156,10 @@ pub struct FusedSettings {
     /// measures `δ + μ`, and `μ` is the same for blocks at one spot (it decorrelates over
     /// [`Self::mag_error_length_m`] of walking, not over time), so that a minute of blocks while
     /// standing in one bent field counts as one block. 0: every block independent (noise
-    /// [`Self::mag_noise_deg`] only). Default 0.
+    /// [`Self::mag_noise_deg`] only). Default 0: 10° (with a 5° block noise, one block per
+    /// second) was better on the tuning routes and worse on the held-out ones (docs/fused.md).
     pub mag_error_sd_deg: f64,
-    /// Distance walked over which the field's heading error decorrelates, m. Default 5.
+    /// Distance walked over which the field's heading error decorrelates, m. Default 3.
     pub mag_error_length_m: f64,
     /// Still-detection block length, s. Default 1.
     pub still_block_s: f64,
@@ -238,9 +239,9 @@ impl Default for FusedSettings {
             mag_heading_sd_deg: 3.0,
             mag_agree_blocks: 3,
             mag_agree_deg: 10.0,
-            mag_min_interval_s: 1.0,
-            mag_noise_deg: 5.0,
-            mag_error_sd_deg: 10.0,
+            mag_min_interval_s: 2.0,
+            mag_noise_deg: 20.0,
+            mag_error_sd_deg: 0.0,
             mag_error_length_m: 3.0,
             still_block_s: 1.0,
             still_gyro_dps: 8.0,
@@ -1399,7 +1400,8 @@ mod synthetic_tests {
         assert!(FusedSettings { smoother_epochs: MAX_SMOOTHER_EPOCHS + 1, ..FusedSettings::default() }.validate().is_err());
     }
 
-    /// The field's error as a state: a minute of quasi-static blocks while standing at one spot
+    /// The field's error as a state (10°, with 5° blocks, one per second; not the default): a
+    /// minute of quasi-static blocks while standing at one spot
     /// share that spot's field, so they leave the heading about as uncertain as one block there
     /// (at least the field error's σ, 10°; measured 10.1°), where blocks fused as independent
     /// (`mag_error_sd_deg` 0, the same 5° noise) claim a heading known to a degree or two
@@ -1410,7 +1412,8 @@ mod synthetic_tests {
         let s = SyntheticSettings { still_before_s: 60.0, ..walk().0 };
         let w = generate(&s);
         let run = |sd: f64| {
-            let mut nav = FusedNav::new(FusedSettings { mag_error_sd_deg: sd, ..FusedSettings::default() }).unwrap();
+            let fs = FusedSettings { mag_error_sd_deg: sd, mag_noise_deg: 5.0, mag_min_interval_s: 1.0, ..FusedSettings::default() };
+            let mut nav = FusedNav::new(fs).unwrap();
             let mut at_spot = f64::NAN;
             for smp in &w.recording.samples {
                 if smp.t_s() >= s.still_before_s - 1.0 && at_spot.is_nan() {
@@ -1420,7 +1423,7 @@ mod synthetic_tests {
             }
             (at_spot, nav.fused_diagnostics())
         };
-        let ((with, end), (without, _)) = (run(FusedSettings::default().mag_error_sd_deg), run(0.0));
+        let ((with, end), (without, _)) = (run(10.0), run(0.0));
         println!("heading σ after the stand-still {with:.1}° against {without:.1}°; at the end {:.1}°, {} blocks fused", end.heading_sd_deg, end.mag_updates);
         assert!(end.mag_updates > 50, "{end:?}");
         assert!(with > 9.0 && without < 2.0, "{with:.1}° against {without:.1}°");
@@ -1467,9 +1470,9 @@ mod synthetic_tests {
     fn an_absolute_heading_correction_turns_the_walk_so_far() {
         let (_, w) = walk();
         for rotate in [true, false] {
-            // Without the field's error as a state, and with noisy blocks (20°, one per 2 s): else
-            // one off block goes mostly to `μ` (the field there) and hardly turns `θ`.
-            let s = FusedSettings { mag_rotates_path: rotate, mag_error_sd_deg: 0.0, mag_noise_deg: 20.0, mag_min_interval_s: 2.0, ..FusedSettings::default() };
+            // Without the field's error as a state (the default): with it, one off block goes
+            // mostly to `μ` (the field there) and hardly turns `θ`.
+            let s = FusedSettings { mag_rotates_path: rotate, ..FusedSettings::default() };
             let mut nav = FusedNav::new(s).unwrap();
             for s in &w.recording.samples {
                 let _ = nav.push(s);
