@@ -30,6 +30,29 @@ fn replay_synthetic_json_and_svg() {
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
 }
 
+/// `--smoothed`: the fused method's smoothed walk is what `--trajectory` writes: as many
+/// points as the filter's path, starting where it starts and ending within a metre of its end
+/// (the smoother's last epoch is the filter's own state; measured 6 mm on the synthetic walk),
+/// yet not the same path. Other methods ignore the flag.
+#[test]
+fn replay_writes_the_smoothed_walk() {
+    let traj = |args: &[&str]| {
+        let (code, out, err) = inav(args);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        v["trajectory"].as_array().unwrap().iter().map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap(), p[2].as_f64().unwrap()]).collect::<Vec<_>>()
+    };
+    let path = traj(&["replay", "--synthetic", "--method", "fused", "--json", "--trajectory"]);
+    let smoothed = traj(&["replay", "--synthetic", "--method", "fused", "--json", "--trajectory", "--smoothed"]);
+    assert!(path.len() > 50 && path.len() == smoothed.len());
+    assert_eq!(path[0], smoothed[0]);
+    let (a, b) = (path.last().unwrap(), smoothed.last().unwrap());
+    assert!((a[1] - b[1]).hypot(a[2] - b[2]) < 1.0, "{a:?} against {b:?}");
+    assert!(path.iter().zip(&smoothed).any(|(p, q)| (p[1] - q[1]).hypot(p[2] - q[2]) > 0.01));
+    let pdr = traj(&["replay", "--synthetic", "--json", "--trajectory"]);
+    assert_eq!(pdr, traj(&["replay", "--synthetic", "--json", "--trajectory", "--smoothed"]));
+}
+
 #[test]
 fn malformed_logs_give_line_numbered_errors() {
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![

@@ -68,6 +68,11 @@ pub struct ReplayArgs {
     /// With --json: add the trajectory as `"trajectory": [[t_s, x_m, y_m], …]`.
     #[arg(long)]
     trajectory: bool,
+    /// Methods `fused` and `fused-dl`: the trajectory written (`--json --trajectory`, `--svg`)
+    /// is the smoothed walk (each step's heading and scale as the whole walk tells them,
+    /// `FusedNav::smoothed`) instead of the filter's path; ignored by other methods.
+    #[arg(long)]
+    smoothed: bool,
     /// `--stride`, `--stride-k`, `--body-height`, `--calibrate-distance`.
     #[command(flatten)]
     stride: ReplayStrideArgs,
@@ -171,9 +176,11 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     let navigator = Navigator::with_model(&settings.for_recording(rec.kind), model).map_err(|e| e.to_string())?;
     let replay = Replay::run_navigator(&rec, navigator, |_, _| {});
     let s = replay.summary();
+    let smoothed = if args.smoothed { replay.navigator.fused().and_then(|f| f.smoothed()) } else { None };
+    let path = smoothed.as_ref().map_or(replay.navigator.trajectory(), |s| &s.trajectory);
     if args.json && args.trajectory {
         let mut v = serde_json::to_value(&s).map_err(|e| e.to_string())?;
-        let pts: Vec<[f64; 3]> = replay.navigator.trajectory().points().map(|p| [p.t_s, p.x_m, p.y_m]).collect();
+        let pts: Vec<[f64; 3]> = path.points().map(|p| [p.t_s, p.x_m, p.y_m]).collect();
         v["trajectory"] = serde_json::to_value(pts).map_err(|e| e.to_string())?;
         println!("{}", json(&v)?);
     } else if args.json {
@@ -209,10 +216,10 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         }
     }
     if let Some(out) = &args.svg {
-        let est: Vec<(f64, f64)> = replay.navigator.trajectory().points().map(|p| (p.x_m, p.y_m)).collect();
+        let est: Vec<(f64, f64)> = path.points().map(|p| (p.x_m, p.y_m)).collect();
         // Landmarks are drawn in the estimate's frame after start-pose alignment when the log has them.
         let lms = rec.landmarks();
-        let (est, lm_en) = match evaluate_start_pose(replay.navigator.trajectory(), &lms) {
+        let (est, lm_en) = match evaluate_start_pose(path, &lms) {
             Ok(r) => (r.aligned_path.iter().map(|p| (p.1, p.2)).collect(), r.landmarks_en.iter().map(|p| (p.1, p.2)).collect()),
             Err(_) => (est, Vec::new()),
         };
