@@ -30,6 +30,7 @@ for proto in start-pose start-position; do
   summary out/same-step/$proto-browser.json
   echo "== held-out routes, $proto, step length $K m, the fused methods' smoothed walk (--smoothed)"
   $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
-    --walks Trial03,Trial04,Trial24,Trial25,Trial26 --step-length "$K" --smoothed --json 2>/dev/null > out/same-step/$proto-smoothed.json
+    --walks Trial03,Trial04,Trial24,Trial25,Trial26 --step-length "$K" --smoothed --svg docs/figures/cdf_same_step_smoothed_$proto.svg \
+    --json 2>/dev/null > out/same-step/$proto-smoothed.json
   summary out/same-step/$proto-smoothed.json
 done
