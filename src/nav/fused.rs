@@ -1,11 +1,15 @@
 //! The fused method: the handheld pipeline's steps and attitude, and every heading aid that needs
 //! no map, weighed by their uncertainty in one extended Kalman filter.
 //!
-//! State (7): east and north position (m), `δ`, the angle from the attitude's step heading to the
+//! State (8): east and north position (m), `δ`, the angle from the attitude's step heading to the
 //! walking heading (rad), `b`, the gyroscope's bias about the vertical (rad/s), `k`, the
 //! step-length scale (1 = the stride model's length), `β`, a learned model's relative speed
-//! bias on this walk (with a model only), and `θ`, the building's dominant direction (rad,
-//! modulo 90°, once learnt).
+//! bias on this walk (with a model only), `θ`, the building's dominant direction (rad,
+//! modulo 90°, once learnt), and `μ`, the indoor field's heading error where the walker is
+//! (rad; only with `mag_error_sd_deg` > 0, off by default).
+//!
+//! The smoother (`nav::smoother`, [`FusedNav::smoothed`]) runs backward over the filter's kept
+//! epochs: the walk redrawn with what the whole walk says about each step's heading and scale.
 //!
 //! * **Attitude**: the IMU Madgwick filter (tilt from the accelerometer, yaw integrated from the
 //!   gyroscope), so that its yaw error is the integral of the vertical bias: `δ̇ = −b`.
@@ -206,8 +210,9 @@ pub struct FusedSettings {
     pub gate_sigma: f64,
     /// Filter epochs kept for the smoother ([`FusedNav::smoothed`]: what the whole walk says
     /// about the heading and the scale at each step), preallocated; about 3-5 per second of
-    /// walking, ~300 bytes each. Older epochs drop out, and the path before them keeps what
-    /// was drawn. 0 turns the smoother off. Default 4096 (a quarter of an hour).
+    /// walking, ~400 bytes each (1.5 MiB for the default). Older epochs drop out, and the path
+    /// before them keeps what was drawn. 0 turns the smoother off. Default 4096 (a quarter of an
+    /// hour).
     pub smoother_epochs: usize,
 }
 
