@@ -136,6 +136,13 @@ proptest! {
                 // A covariance: finite, non-negative variances, |correlation| ≤ 1 (with rounding).
                 prop_assert!(c.ee_m2.is_finite() && c.nn_m2.is_finite() && c.ee_m2 >= 0.0 && c.nn_m2 >= 0.0);
                 prop_assert!(c.en_m2 * c.en_m2 <= c.ee_m2 * c.nn_m2 * (1.0 + 1e-9) + 1e-12);
+                // The smoothed walk (of any state): the drawn path's length, finite points, and
+                // covariances.
+                if let Some(sm) = f.smoothed() {
+                    prop_assert_eq!(sm.trajectory.len(), nav.trajectory().len());
+                    prop_assert!(sm.trajectory.points().all(|p| p.x_m.is_finite() && p.y_m.is_finite()));
+                    prop_assert!(sm.covariances.iter().all(|c| c.ee_m2.is_finite() && c.nn_m2.is_finite() && c.ee_m2 >= 0.0 && c.nn_m2 >= 0.0));
+                }
             }
         }
     }
