@@ -34,6 +34,13 @@ fn main() {
         }
     }
     println!("{:?}", fused.fused_diagnostics());
+    if std::env::var("APART").is_ok() {
+        let a: Vec<_> = replay.navigator.trajectory().points().copied().collect();
+        let b: Vec<_> = sm.trajectory.points().copied().collect();
+        for i in (0..a.len().min(b.len())).step_by(10) {
+            println!("  t {:7.1}  path ({:6.1},{:6.1})  smoothed ({:6.1},{:6.1})  apart {:.2} m", a[i].t_s, a[i].x_m, a[i].y_m, b[i].x_m, b[i].y_m, (a[i].x_m - b[i].x_m).hypot(a[i].y_m - b[i].y_m));
+        }
+    }
     if let Ok(r) = std::env::var("RANGE") {
         let v: Vec<f64> = r.split(',').map(|x| x.parse().unwrap()).collect();
         let a: Vec<_> = replay.navigator.trajectory().points().copied().collect();
@@ -71,6 +78,12 @@ fn offsets() {
             s.atan2(c).to_degrees()
         };
         let name = std::path::Path::new(&f).file_name().unwrap().to_string_lossy().replace("IPIN2023_T3_Training", "").replace(".txt.gz", "");
-        println!("{name:24} best rotation: path {:6.1}°  smoothed {:6.1}°", fit(replay.navigator.trajectory()), fit(&sm.trajectory));
+        let (a, b) = (replay.navigator.trajectory().points().last().copied().unwrap(), sm.trajectory.points().last().copied().unwrap());
+        println!(
+            "{name:24} best rotation: path {:6.1}°  smoothed {:6.1}°; ends {:.2} m apart",
+            fit(replay.navigator.trajectory()),
+            fit(&sm.trajectory),
+            (a.x_m - b.x_m).hypot(a.y_m - b.y_m)
+        );
     }
 }
