@@ -44,7 +44,6 @@ mod smoother;
 
 pub use foot::{FootSettings, FootTracker};
 pub use fused::{FusedNav, FusedSettings, SmoothedPath};
-pub use smoother::SmoothedStep;
 pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
 pub use replay::{Replay, ReplaySummary};

@@ -98,7 +98,7 @@ pinv!(pinv_sub, NSUB);
 
 /// One step of the smoothed walk.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SmoothedStep {
+pub(super) struct SmoothedStep {
     /// Time of the step, s.
     pub t_s: f64,
     /// Its length at the smoothed scale, m.
