@@ -29,8 +29,14 @@ fn main() {
         let a = evaluate(replay.navigator.trajectory(), &lms, proto).expect("path");
         let b = evaluate(&sm.trajectory, &lms, proto).expect("smoothed");
         println!("{}: rotation path {:.1}°, smoothed {:.1}°", proto.name(), a.rotation_rad.to_degrees(), b.rotation_rad.to_degrees());
+        let t0 = b.landmarks_en[0].0;
         for (x, y) in a.errors.iter().zip(&b.errors) {
-            println!("  t {:7.1}  true ({:6.1},{:6.1})  path ({:6.1},{:6.1}) {:5.2} m   smoothed ({:6.1},{:6.1}) {:5.2} m", x.t_s, x.true_en_m.0, x.true_en_m.1, x.est_en_m.0, x.est_en_m.1, x.error_m, y.est_en_m.0, y.est_en_m.1, y.error_m);
+            let sd = |c: Option<inertial_nav::nav::fused::PositionCovariance>| c.map_or(f64::NAN, |c| (c.ee_m2 + c.nn_m2).sqrt());
+            println!(
+                "  t {:7.1}  true ({:6.1},{:6.1})  path ({:6.1},{:6.1}) {:5.2} m   smoothed ({:6.1},{:6.1}) {:5.2} m  σ path {:.2} smoothed {:.2} relative {:.2} m",
+                x.t_s, x.true_en_m.0, x.true_en_m.1, x.est_en_m.0, x.est_en_m.1, x.error_m, y.est_en_m.0, y.est_en_m.1, y.error_m,
+                sd(fused.covariance_at(x.t_s)), sd(sm.covariance_at(x.t_s)), sd(sm.relative_covariance(t0, x.t_s))
+            );
         }
     }
     println!("{:?}", fused.fused_diagnostics());

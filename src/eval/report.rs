@@ -75,8 +75,10 @@ impl ConsistencyStats {
     }
 }
 
-/// NEES of each scored landmark of `lm` under the method's position covariance, rotated like the
-/// estimate by the protocol's alignment (empty when the method has no covariance).
+/// NEES of each scored landmark of `lm` under the covariance `covariance_at` gives for its time
+/// (the smoothed walk's: relative to the first landmark's position, which both protocols put
+/// the walk on; the filter's: absolute), rotated like the estimate by the protocol's alignment
+/// (empty when the method has no covariance; landmarks without one are left out).
 fn landmark_nees(covariance_at: impl Fn(f64) -> Option<crate::nav::fused::PositionCovariance>, lm: &LandmarkResult) -> Vec<f64> {
     let (c, s) = (lm.rotation_rad.cos(), lm.rotation_rad.sin());
     lm.errors
@@ -333,7 +335,17 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
             let heading_errors_deg = segment_heading_errors_deg(&steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
             let distance_ratio = distance_ratio(path, &lm.landmarks_en);
             let nees = match &smoothed {
-                Some(s) => landmark_nees(|t| s.covariance_at(t), &lm),
+                // Both protocols put the walk on the first landmark: the smoothed walk's
+                // uncertainty there on is the covariance relative to it.
+                Some(s) => {
+                    let t0 = lm.landmarks_en.first().map_or(f64::NAN, |l| l.0);
+                    landmark_nees(|t| s.relative_covariance(t0, t), &lm)
+                }
+                // The filter's own covariance, absolute: it has no cross-covariance across time to
+                // take the first landmark's off with (`P(t) − P(t₀)` is not a covariance on most
+                // landmarks: the filter's updates shrink what was there), so on walks whose steps
+                // before the first heading left tens of metres of σ these figures cover
+                // everything (docs/fused.md).
                 None => replay.navigator.fused().map_or_else(Vec::new, |f| landmark_nees(|t| f.covariance_at(t), &lm)),
             };
             Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees })

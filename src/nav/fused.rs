@@ -425,12 +425,23 @@ pub struct SmoothedPath {
     pub covariances: Vec<PositionCovariance>,
     /// Steps smoothed.
     pub steps: usize,
+    gains: super::smoother::Gains,
 }
 
 impl SmoothedPath {
     /// The position covariance at `t_s`, linearly interpolated between points.
     pub fn covariance_at(&self, t_s: f64) -> Option<PositionCovariance> {
         interpolate_covariance(self.covariances.len(), |i| self.covariances[i], t_s)
+    }
+
+    /// The covariance of the position at `t_s` relative to the position at `t0_s` (the position
+    /// after the last step at or before each): what a walk put on a known point at `t0_s` is
+    /// uncertain by at `t_s`. The uncertainty gathered before `t0_s` (the steps before the
+    /// first absolute heading, with a heading σ of 180°) is not in it, and neither is what the
+    /// two positions share. `None` when no step lies between them or when the steps before
+    /// `t0_s` fell out of the smoother's ring.
+    pub fn relative_covariance(&self, t0_s: f64, t_s: f64) -> Option<PositionCovariance> {
+        self.gains.relative_covariance(t0_s, t_s)
     }
 }
 
@@ -642,7 +653,7 @@ impl FusedNav {
             return None;
         }
         let first = *self.trajectory.points().next()?;
-        let steps = self.history.smooth(&self.settings, &self.x, &self.p);
+        let (steps, gains) = self.history.smooth(&self.settings, &self.x, &self.p);
         let mut trajectory = Trajectory::with_capacity(self.trajectory.capacity());
         let mut covariances = Vec::with_capacity(steps.len() + 1);
         // Steps that fell out of the ring keep the path drawn for them.
@@ -668,7 +679,7 @@ impl FusedNav {
                 kept.peek() == Some(&c.t_s)
             });
         }
-        Some(SmoothedPath { trajectory, covariances, steps: steps.len() })
+        Some(SmoothedPath { trajectory, covariances, steps: steps.len(), gains })
     }
 
     fn record_point(&mut self, t_s: f64) {
@@ -1358,7 +1369,8 @@ mod synthetic_tests {
     /// disturbed over the first leg), the filter's path keeps the early legs at the heading it
     /// had then; the smoothed walk is closer to the truth (RMS over the points, measured 0.35
     /// against 0.43 m; a backward pass that does nothing gives the path's, one with a sign
-    /// error far more), and the live state and drawn path are untouched. A ring too small for the walk keeps the drawn path before it; no ring, no
+    /// error far more), its covariance relative to the first step covers it, and the live state
+    /// and drawn path are untouched. A ring too small for the walk keeps the drawn path before it; no ring, no
     /// smoothed walk.
     #[test]
     fn the_smoothed_walk_is_closer_to_the_truth() {
@@ -1390,6 +1402,28 @@ mod synthetic_tests {
         let (pc, sc) = (f.position_covariance(), *sm.covariances.last().unwrap());
         assert!(sc.ee_m2 + sc.nn_m2 <= (pc.ee_m2 + pc.nn_m2) * (1.0 + 1e-6), "{sc:?} vs {pc:?}");
 
+        // The covariance relative to the first step's position.
+        let t0 = sm.trajectory.points().nth(1).unwrap().t_s;
+        let nees: Vec<f64> = sm
+            .trajectory
+            .points()
+            .skip(2)
+            .filter_map(|p| {
+                let c = sm.relative_covariance(t0, p.t_s)?;
+                let i = w.truth.partition_point(|q| q.t_s < p.t_s).min(w.truth.len() - 1);
+                let j = w.truth.partition_point(|q| q.t_s < t0).min(w.truth.len() - 1);
+                let p0 = sm.trajectory.points().nth(1).unwrap();
+                let (dx, dy) = ((p.x_m - p0.x_m) - (w.truth[i].x_m - w.truth[j].x_m), (p.y_m - p0.y_m) - (w.truth[i].y_m - w.truth[j].y_m));
+                let m = nalgebra::Matrix2::new(c.ee_m2, c.en_m2, c.en_m2, c.nn_m2).try_inverse()?;
+                Some((nalgebra::Vector2::new(dx, dy).transpose() * m * nalgebra::Vector2::new(dx, dy))[(0, 0)])
+            })
+            .collect();
+        let mean = nees.iter().sum::<f64>() / nees.len() as f64;
+        println!("relative NEES: {} points, mean {mean:.2}, max {:.2}", nees.len(), nees.iter().cloned().fold(0.0, f64::max));
+        // Every point after the first step has one; the synthetic steps are exact where the
+        // filter allows 8 % and 4° per step, so the walk is well inside it (measured mean 0.05,
+        // max 0.61; a cross-covariance with the wrong sign or gain gives NEES in the hundreds).
+        assert!(nees.len() + 3 >= sm.trajectory.len() && mean < 1.0 && mean > 0.0, "{} points, mean {mean}", nees.len());
         let small = FusedSettings { smoother_epochs: 40, ..FusedSettings::default() };
         let r = Replay::run(&w.recording, &NavSettings::Fused(small)).unwrap();
         let f = r.navigator.fused().unwrap();

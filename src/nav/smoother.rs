@@ -169,8 +169,10 @@ impl History {
     /// The backward pass from the filter's current posterior `x_now`, `p_now`: every step kept,
     /// in time order, with its smoothed heading, length and position covariance. Allocates (one
     /// entry per step); not a per-sample call.
-    pub(super) fn smooth(&self, s: &FusedSettings, x_now: &StateVec, p_now: &StateMat) -> Vec<SmoothedStep> {
+    pub(super) fn smooth(&self, s: &FusedSettings, x_now: &StateVec, p_now: &StateMat) -> (Vec<SmoothedStep>, Gains) {
         let mut out = Vec::with_capacity(self.epochs.iter().filter(|e| matches!(e.op, Op::Step { .. })).count());
+        let first_s = if self.dropped > 0 { self.epochs.front().map_or(f64::INFINITY, |e| e.t_s) } else { f64::NEG_INFINITY };
+        let mut gains = Gains { epochs: Vec::with_capacity(self.epochs.len()), p_final: *p_now, first_s };
         let (mut xs, mut ps) = (*x_now, *p_now);
         for e in self.epochs.iter().rev() {
             let p = unpack(&e.p);
@@ -198,14 +200,20 @@ impl History {
             };
             let pm = f * p * f.transpose() + q;
             // The covariance, on the full state.
+            let mut gain = StateMat::zeros();
             if let Some(pmi) = pinv_full(&pm) {
                 let c = p * f.transpose() * pmi;
                 let next = p + c * (ps - pm) * c.transpose();
                 let next = (next + next.transpose()) * 0.5;
-                ps = if (0..NS).all(|i| next[(i, i)] >= 0.0 && next[(i, i)].is_finite()) { next } else { p };
+                if (0..NS).all(|i| next[(i, i)] >= 0.0 && next[(i, i)].is_finite()) {
+                    (ps, gain) = (next, c);
+                } else {
+                    ps = p;
+                }
             } else {
                 ps = p;
             }
+            gains.epochs.push(GainEpoch { t_s: e.t_s, step: matches!(e.op, Op::Step { .. }), gain, ps });
             // The mean, on the states the position does not feed back into.
             {
                 let sub = |m: &StateMat| SubMat::from_fn(|i, j| m[(SUB[i], SUB[j])]);
@@ -232,6 +240,65 @@ impl History {
             }
         }
         out.reverse();
-        out
+        gains.epochs.reverse();
+        (out, gains)
+    }
+}
+
+/// One epoch of the backward pass: the smoother's gain `C` (the smoothed state here is the
+/// filter's plus `C` times the next epoch's correction) and the smoothed covariance.
+#[derive(Debug, Clone, Copy)]
+struct GainEpoch {
+    t_s: f64,
+    step: bool,
+    gain: StateMat,
+    ps: StateMat,
+}
+
+/// What the backward pass needs to give the covariance between two times of the smoothed walk.
+#[derive(Debug, Clone)]
+pub(super) struct Gains {
+    epochs: Vec<GainEpoch>,
+    p_final: StateMat,
+    /// The first epoch kept, s, when older ones fell out of the ring (else −∞).
+    first_s: f64,
+}
+
+impl Gains {
+    /// The epoch whose state holds the position at `t_s`: the one before the first step after
+    /// it (the position moves only at steps), or the end.
+    fn state_index(&self, t_s: f64) -> usize {
+        self.epochs.iter().position(|e| e.step && e.t_s > t_s).unwrap_or(self.epochs.len())
+    }
+
+    fn ps(&self, i: usize) -> &StateMat {
+        self.epochs.get(i).map_or(&self.p_final, |e| &e.ps)
+    }
+
+    /// The covariance of the smoothed position at `t_s` relative to the smoothed position at
+    /// `t0_s`: `P(t) + P(t₀) − 2 Cov(p(t₀), p(t))`, the cross-covariance from the gains
+    /// (`Cov(x_a, x_b) = C_a ⋯ C_{b−1} P_b`). `None` when both are the same state or the result
+    /// is not positive definite.
+    pub(super) fn relative_covariance(&self, t0_s: f64, t_s: f64) -> Option<PositionCovariance> {
+        if !(t0_s >= self.first_s && t_s >= self.first_s) {
+            return None;
+        }
+        let (i0, i1) = (self.state_index(t0_s), self.state_index(t_s));
+        let (a, b) = (i0.min(i1), i0.max(i1));
+        if a == b {
+            return None;
+        }
+        let mut r = SMatrix::<f64, 2, NS>::zeros();
+        r[(0, E)] = 1.0;
+        r[(1, N)] = 1.0;
+        for e in &self.epochs[a..b] {
+            r *= e.gain;
+        }
+        let pb = self.ps(b);
+        let x = r * pb.fixed_view::<NS, 2>(0, E);
+        let pa = self.ps(a).fixed_view::<2, 2>(E, E).into_owned();
+        let rel = pa + pb.fixed_view::<2, 2>(E, E) - x - x.transpose();
+        let ok = rel[(0, 0)] > 0.0 && rel[(1, 1)] > 0.0 && rel.determinant() > 0.0 && rel.iter().all(|v| v.is_finite());
+        ok.then(|| PositionCovariance { t_s, ee_m2: rel[(0, 0)], en_m2: 0.5 * (rel[(0, 1)] + rel[(1, 0)]), nn_m2: rel[(1, 1)] })
     }
 }

@@ -87,6 +87,13 @@ pub struct ExperimentArgs {
     /// (`FusedSettings::mag_min_interval_s`).
     #[arg(long, value_name = "S")]
     mag_interval: Option<f64>,
+    /// `fused-dl*`: the per-step length scatter, relative 1σ (`FusedSettings::step_length_sd`).
+    #[arg(long, value_name = "REL")]
+    step_length_sd: Option<f64>,
+    /// `fused-dl*`: the per-step heading scatter, 1σ degrees
+    /// (`FusedSettings::step_heading_sd_deg`).
+    #[arg(long, value_name = "DEG")]
+    step_heading_sd: Option<f64>,
     /// The fixed step length of every step method (`pdr`, `pdr-phone-ahrs`, `pdr-imu`, `fused`,
     /// `fused-dl*`), m, to compare them at one step length (e.g. the K `inav stride-eval`
     /// calibrates on the tuning walks). Default: each method's own (0.7 m).
@@ -119,6 +126,8 @@ impl ExperimentArgs {
             mag_error_length_m: self.mag_error_length.unwrap_or(d.mag_error_length_m),
             mag_noise_deg: self.mag_noise.unwrap_or(d.mag_noise_deg),
             mag_min_interval_s: self.mag_interval.unwrap_or(d.mag_min_interval_s),
+            step_length_sd: self.step_length_sd.unwrap_or(d.step_length_sd),
+            step_heading_sd_deg: self.step_heading_sd.unwrap_or(d.step_heading_sd_deg),
             ..d
         };
         s.validate().map_err(|e| format!("the fused-dl options: {e}"))?;
