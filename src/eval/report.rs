@@ -76,8 +76,9 @@ impl ConsistencyStats {
 }
 
 /// NEES of each scored landmark of `lm` under the covariance `covariance_at` gives for its time
-/// (the smoothed walk's: relative to the first landmark's position, which both protocols put
-/// the walk on; the filter's: absolute), rotated like the estimate by the protocol's alignment
+/// (relative to the first landmark's position, which both protocols put the walk on: exact for
+/// the filter by a copy of its position there, for the smoothed walk from the smoother's
+/// gains), rotated like the estimate by the protocol's alignment
 /// (empty when the method has no covariance; landmarks without one are left out).
 fn landmark_nees(covariance_at: impl Fn(f64) -> Option<crate::nav::fused::PositionCovariance>, lm: &LandmarkResult) -> Vec<f64> {
     let (c, s) = (lm.rotation_rad.cos(), lm.rotation_rad.sin());
@@ -311,10 +312,17 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
             let mut phone = OffsetFreeDifference::new();
             let mut live = crate::position::Trajectory::with_capacity(if scoring == Scoring::Live { landmarks.len() + 1 } else { 8 });
             let navigator = Navigator::with_model(&m.settings, m.model.clone())?;
-            let replay = Replay::run_navigator(rec, navigator, |nav, s| {
+            let replay = Replay::run_navigator_mut(rec, navigator, |nav, s| {
                 if let (Sample::Landmark(l), Scoring::Live) = (s, scoring) {
                     let st = nav.state();
                     live.push(crate::position::TrajectoryPoint { t_s: l.t_s, x_m: st.x_m, y_m: st.y_m });
+                }
+                // Both protocols put the walk on the first landmark: the filter's covariance
+                // relative to its position there is what the landmark errors are compared with.
+                if let (Sample::Landmark(l), Some(f)) = (s, nav.fused_mut()) {
+                    if l.t_s == t_first {
+                        f.mark_reference();
+                    }
                 }
                 // The attitude's agreement with the phone's own (handheld methods only).
                 if let (Sample::Orientation(o), Some(h)) = (s, nav.handheld()) {
@@ -341,12 +349,9 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                     let t0 = lm.landmarks_en.first().map_or(f64::NAN, |l| l.0);
                     landmark_nees(|t| s.relative_covariance(t0, t), &lm)
                 }
-                // The filter's own covariance, absolute: it has no cross-covariance across time to
-                // take the first landmark's off with (`P(t) − P(t₀)` is not a covariance on most
-                // landmarks: the filter's updates shrink what was there), so on walks whose steps
-                // before the first heading left tens of metres of σ these figures cover
-                // everything (docs/fused.md).
-                None => replay.navigator.fused().map_or_else(Vec::new, |f| landmark_nees(|t| f.covariance_at(t), &lm)),
+                // The filter's, relative to the first landmark's position (its copy in the state,
+                // marked as the landmark went by).
+                None => replay.navigator.fused().map_or_else(Vec::new, |f| landmark_nees(|t| f.relative_covariance_at(t), &lm)),
             };
             Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees })
         })

@@ -61,7 +61,7 @@ use serde::Serialize;
 /// States: east, north, `δ`, `b`, `k`, `β`, the learned model's relative speed bias on this
 /// walk (0 and unused without a model), and `θ`, the building's dominant direction (modulo
 /// 90°) in the navigation frame (unused until drift elimination has learnt it).
-pub(super) const NS: usize = 8;
+pub(super) const NS: usize = 10;
 pub(super) type StateMat = SMatrix<f64, NS, NS>;
 pub(super) type StateVec = SVector<f64, NS>;
 pub(super) const E: usize = 0;
@@ -74,6 +74,11 @@ pub(super) const T: usize = 6;
 /// `μ`, the indoor field's heading error where the walker is (rad): what a quasi-static block
 /// measures besides `δ`; correlated over `mag_error_length_m` of walking, constant while standing.
 pub(super) const MU: usize = 7;
+/// A copy of the east and north position at a reference point ([`FusedNav::mark_reference`]),
+/// never measured and never moved: with it the covariance of the position relative to that
+/// point is exact (stochastic cloning).
+pub(super) const CE: usize = 8;
+pub(super) const CN: usize = 9;
 
 /// Settings of the fused method. Angles in degrees where a person sets them (converted once).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -531,8 +536,12 @@ pub struct FusedNav {
     candidates_n: usize,
     last_mag_s: f64,
     trajectory: Trajectory,
-    covariances: VecDeque<PositionCovariance>,
+    /// Each trajectory point's covariance, absolute and relative to the reference point (NaN
+    /// before one is marked).
+    covariances: VecDeque<(PositionCovariance, PositionCovariance)>,
     capacity: usize,
+    /// Whether [`FusedNav::mark_reference`] was called.
+    reference: bool,
     distance_m: f64,
     steps: u64,
     last_step: Option<StepEvent>,
@@ -560,7 +569,8 @@ impl FusedNav {
             speed: None,
             step_ring: [(f64::NEG_INFINITY, 0.0); STEP_RING],
             step_ring_i: 0,
-            x: StateVec::from([0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+            x: StateVec::from([0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            reference: false,
             p,
             t_prop: f64::NAN,
             mag: MagBlock { t0: f64::NAN, ..Default::default() },
@@ -634,12 +644,53 @@ impl FusedNav {
 
     /// The position covariance at each trajectory point (same order, decimated with it).
     pub fn covariances(&self) -> impl ExactSizeIterator<Item = &PositionCovariance> + '_ {
-        self.covariances.iter()
+        self.covariances.iter().map(|c| &c.0)
+    }
+
+    /// From now on, also carry the covariance of the position relative to the current one
+    /// (a known point the walker is at: a landmark, a scanned code), exactly, by keeping a copy
+    /// of the position in the state (stochastic cloning; the estimates do not change). A later
+    /// call moves the reference.
+    pub fn mark_reference(&mut self) {
+        self.x[CE] = self.x[E];
+        self.x[CN] = self.x[N];
+        for i in 0..NS {
+            self.p[(CE, i)] = self.p[(E, i)];
+            self.p[(CN, i)] = self.p[(N, i)];
+        }
+        for i in 0..NS {
+            self.p[(i, CE)] = self.p[(i, E)];
+            self.p[(i, CN)] = self.p[(i, N)];
+        }
+        self.reference = true;
+    }
+
+    /// The covariance of the current position relative to the reference point
+    /// ([`Self::mark_reference`]), or `None` before one is marked.
+    pub fn relative_position_covariance(&self) -> Option<PositionCovariance> {
+        self.reference.then(|| self.relative_now())
+    }
+
+    fn relative_now(&self) -> PositionCovariance {
+        let p = &self.p;
+        let (ee, en, nn) = (
+            p[(E, E)] + p[(CE, CE)] - 2.0 * p[(E, CE)],
+            p[(E, N)] + p[(CE, CN)] - p[(E, CN)] - p[(CE, N)],
+            p[(N, N)] + p[(CN, CN)] - 2.0 * p[(N, CN)],
+        );
+        PositionCovariance { t_s: self.t_prop, ee_m2: ee.max(0.0), en_m2: en, nn_m2: nn.max(0.0) }
+    }
+
+    /// The covariance relative to the reference point at `t_s`, linearly interpolated between
+    /// trajectory points; `None` before a reference was marked.
+    pub fn relative_covariance_at(&self, t_s: f64) -> Option<PositionCovariance> {
+        let c = interpolate_covariance(self.covariances.len(), |i| self.covariances[i].1, t_s)?;
+        (c.ee_m2.is_finite() && c.nn_m2.is_finite()).then_some(c)
     }
 
     /// The position covariance at `t_s`, linearly interpolated between trajectory points.
     pub fn covariance_at(&self, t_s: f64) -> Option<PositionCovariance> {
-        interpolate_covariance(self.covariances.len(), |i| self.covariances[i], t_s)
+        interpolate_covariance(self.covariances.len(), |i| self.covariances[i].0, t_s)
     }
 
     /// The walk smoothed: every step's heading and scale as the whole walk so far tells them
@@ -690,16 +741,18 @@ impl FusedNav {
             // kept (both in time order, so one merge pass).
             let mut kept = self.trajectory.points().map(|p| p.t_s).peekable();
             self.covariances.retain(|c| {
-                while kept.peek().is_some_and(|&t| t < c.t_s) {
+                while kept.peek().is_some_and(|&t| t < c.0.t_s) {
                     kept.next();
                 }
-                kept.peek() == Some(&c.t_s)
+                kept.peek() == Some(&c.0.t_s)
             });
         }
         if self.covariances.len() >= self.capacity {
             self.covariances.pop_front();
         }
-        self.covariances.push_back(PositionCovariance { t_s, ee_m2: self.p[(E, E)], en_m2: self.p[(E, N)], nn_m2: self.p[(N, N)] });
+        let nan = PositionCovariance { t_s, ee_m2: f64::NAN, en_m2: f64::NAN, nn_m2: f64::NAN };
+        let rel = if self.reference { PositionCovariance { t_s, ..self.relative_now() } } else { nan };
+        self.covariances.push_back((PositionCovariance { t_s, ee_m2: self.p[(E, E)], en_m2: self.p[(E, N)], nn_m2: self.p[(N, N)] }, rel));
     }
 
     /// Propagates the heading and bias to `t_s` (`δ̇ = −b`, random walks).
@@ -798,6 +851,7 @@ impl FusedNav {
         // position's covariance.
         let mut t = StateMat::identity();
         t.fixed_view_mut::<2, 2>(E, E).copy_from(&rotation(shift));
+        t.fixed_view_mut::<2, 2>(CE, CE).copy_from(&rotation(shift));
         self.p = t * self.p * t.transpose();
         self.turn_walk(shift, (self.x[E], self.x[N]));
         self.history.turn(shift);
@@ -817,10 +871,12 @@ impl FusedNav {
         let pos = r * nalgebra::Vector2::new(from.0, from.1);
         (self.x[E], self.x[N]) = (pos.x, pos.y);
         self.trajectory.rotate(angle);
-        for cov in self.covariances.iter_mut() {
+        for cov in self.covariances.iter_mut().flat_map(|c| [&mut c.0, &mut c.1]) {
             let m = r * SMatrix::<f64, 2, 2>::new(cov.ee_m2, cov.en_m2, cov.en_m2, cov.nn_m2) * r.transpose();
             (cov.ee_m2, cov.en_m2, cov.nn_m2) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
         }
+        let cl = r * nalgebra::Vector2::new(self.x[CE], self.x[CN]);
+        (self.x[CE], self.x[CN]) = (cl.x, cl.y);
         let (c, s) = ((4.0 * angle).cos(), (4.0 * angle).sin());
         (self.c4, self.s4) = (c * self.c4 - s * self.s4, s * self.c4 + c * self.s4);
     }
@@ -1467,6 +1523,45 @@ mod synthetic_tests {
         assert!(end.mag_updates > 50, "{end:?}");
         assert!(with > 9.0 && without < 2.0, "{with:.1}° against {without:.1}°");
         assert!(end.heading_sd_deg < 0.5 * with, "{:.1}° at the end", end.heading_sd_deg);
+    }
+
+    /// A reference point (stochastic cloning) changes no estimate; right after it the relative
+    /// covariance is zero. Marked where the walk is still at its start (no step yet, no
+    /// uncertainty), the relative covariance at the end is the absolute one. Marked 30 s into
+    /// the walk instead, it is larger than the absolute one at the end of this loop, which
+    /// closes near the start: the scale's error grows with the distance from the reference, not
+    /// from the start (measured 3.73 against 1.19 m).
+    #[test]
+    fn a_reference_point_gives_the_covariance_since_it() {
+        let (s, w) = walk();
+        for (t_mark, same) in [(s.still_before_s - 1.0, true), (s.still_before_s + 30.0, false)] {
+            let mut a = FusedNav::new(FusedSettings::default()).unwrap();
+            let mut b = a.clone();
+            let mut at_mark = None;
+            for smp in &w.recording.samples {
+                let _ = a.push(smp);
+                let _ = b.push(smp);
+                if at_mark.is_none() && smp.t_s() >= t_mark {
+                    assert!(b.relative_position_covariance().is_none());
+                    b.mark_reference();
+                    at_mark = b.relative_position_covariance();
+                }
+            }
+            let z = at_mark.unwrap();
+            assert!(z.ee_m2.abs() < 1e-9 && z.nn_m2.abs() < 1e-9 && z.en_m2.abs() < 1e-9, "{z:?}");
+            assert_eq!((a.x[E], a.x[N], a.x[D], a.x[K]), (b.x[E], b.x[N], b.x[D], b.x[K]));
+            assert_eq!(a.trajectory().points().collect::<Vec<_>>(), b.trajectory().points().collect::<Vec<_>>());
+            let (abs, rel) = (b.position_covariance(), b.relative_position_covariance().unwrap());
+            let (sa, sr) = ((abs.ee_m2 + abs.nn_m2).sqrt(), (rel.ee_m2 + rel.nn_m2).sqrt());
+            println!("mark at {t_mark:.0} s, end: absolute σ {sa:.3} m, relative {sr:.3} m");
+            assert!(rel.ee_m2 > 0.0 && rel.nn_m2 > 0.0);
+            if same {
+                assert!((sr - sa).abs() < 1e-6 * sa.max(1.0), "{sr} against {sa}");
+            } else {
+                assert!(sr > 2.0 * sa, "{sr} against {sa}");
+            }
+            assert!(b.relative_covariance_at(t_mark - 1.0).is_none() && b.relative_covariance_at(t_mark + 20.0).is_some());
+        }
     }
 
     /// Drift elimination learns the building's direction as a state: it holds the heading's drift

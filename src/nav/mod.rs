@@ -303,6 +303,14 @@ impl Navigator {
         }
     }
 
+    /// The fused method, mutable (to mark a reference point: [`FusedNav::mark_reference`]).
+    pub fn fused_mut(&mut self) -> Option<&mut FusedNav> {
+        match &mut self.method {
+            Method::Fused(f) => Some(f),
+            _ => None,
+        }
+    }
+
     /// Settings in use.
     pub fn settings(&self) -> &NavSettings {
         &self.settings

@@ -64,13 +64,19 @@ impl Replay {
 
     /// Runs `recording` through `navigator` (built by the caller, e.g. with a model:
     /// [`Navigator::with_model`]), calling `observe` after every sample.
-    pub fn run_navigator(recording: &Recording, mut navigator: Navigator, mut observe: impl FnMut(&Navigator, &Sample)) -> Self {
+    pub fn run_navigator(recording: &Recording, navigator: Navigator, mut observe: impl FnMut(&Navigator, &Sample)) -> Self {
+        Self::run_navigator_mut(recording, navigator, |nav, s| observe(nav, s))
+    }
+
+    /// Like [`Self::run_navigator`], with the navigator mutable in `observe` (to mark a
+    /// reference point as a sample goes by: [`crate::nav::FusedNav::mark_reference`]).
+    pub fn run_navigator_mut(recording: &Recording, mut navigator: Navigator, mut observe: impl FnMut(&mut Navigator, &Sample)) -> Self {
         let mut steps = Vec::new();
         for s in &recording.samples {
             if let Ok(Some(NavEvent::Step(ev))) = navigator.push(s) {
                 steps.push(ev);
             }
-            observe(&navigator, s);
+            observe(&mut navigator, s);
         }
         let (start_t_s, end_t_s) = recording.time_span_s().unwrap_or((0.0, 0.0));
         Self { navigator, steps, start_t_s, end_t_s }

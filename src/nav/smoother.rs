@@ -157,6 +157,11 @@ impl History {
         r[(E, N)] = -s;
         r[(N, E)] = s;
         r[(N, N)] = c;
+        let (ce, cn) = (super::fused::CE, super::fused::CN);
+        r[(ce, ce)] = c;
+        r[(ce, cn)] = -s;
+        r[(cn, ce)] = s;
+        r[(cn, cn)] = c;
         for e in self.epochs.iter_mut() {
             e.x[D] = wrap_pi(e.x[D] + angle);
             e.x[T] = wrap_pi(e.x[T] + angle);
