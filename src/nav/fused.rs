@@ -165,10 +165,14 @@ pub struct FusedSettings {
     /// measures `δ + μ`, and `μ` is the same for blocks at one spot (it decorrelates over
     /// [`Self::mag_error_length_m`] of walking, not over time), so that a minute of blocks while
     /// standing in one bent field counts as one block. 0: every block independent (noise
-    /// [`Self::mag_noise_deg`] only). Default 0: 10° (with a 5° block noise, one block per
-    /// second) was better on the tuning routes and worse on the held-out ones (docs/fused.md).
+    /// [`Self::mag_noise_deg`] only). Default 10 with [`Self::mag_error_length_m`] 10 km: the
+    /// route's field offset, constant over a walk, which the walk cannot see (the tuning walks'
+    /// offsets: RMS 9.7°); it changes the estimates by centimetres and the covariance by what
+    /// the landmark errors show (docs/fused.md). A short length (3 m, with a 5° block noise,
+    /// one block per second) was better on the tuning routes and worse held out.
     pub mag_error_sd_deg: f64,
-    /// Distance walked over which the field's heading error decorrelates, m. Default 3.
+    /// Distance walked over which the field's heading error decorrelates, m. Default 10,000
+    /// (constant over a walk).
     pub mag_error_length_m: f64,
     /// Still-detection block length, s. Default 1.
     pub still_block_s: f64,
@@ -251,8 +255,8 @@ impl Default for FusedSettings {
             mag_agree_deg: 10.0,
             mag_min_interval_s: 2.0,
             mag_noise_deg: 20.0,
-            mag_error_sd_deg: 0.0,
-            mag_error_length_m: 3.0,
+            mag_error_sd_deg: 10.0,
+            mag_error_length_m: 10_000.0,
             still_block_s: 1.0,
             still_gyro_dps: 8.0,
             still_accel_sd_mps2: 0.25,
@@ -1495,7 +1499,8 @@ mod synthetic_tests {
         assert!(FusedSettings { smoother_epochs: MAX_SMOOTHER_EPOCHS + 1, ..FusedSettings::default() }.validate().is_err());
     }
 
-    /// The field's error as a state (10°, with 5° blocks, one per second; not the default): a
+    /// The field's error as a state decorrelating over 3 m of walking (10°, with 5° blocks, one
+    /// per second; not the default, whose error is constant over the walk): a
     /// minute of quasi-static blocks while standing at one spot
     /// share that spot's field, so they leave the heading about as uncertain as one block there
     /// (at least the field error's σ, 10°; measured 10.1°), where blocks fused as independent
@@ -1507,7 +1512,7 @@ mod synthetic_tests {
         let s = SyntheticSettings { still_before_s: 60.0, ..walk().0 };
         let w = generate(&s);
         let run = |sd: f64| {
-            let fs = FusedSettings { mag_error_sd_deg: sd, mag_noise_deg: 5.0, mag_min_interval_s: 1.0, ..FusedSettings::default() };
+            let fs = FusedSettings { mag_error_sd_deg: sd, mag_error_length_m: 3.0, mag_noise_deg: 5.0, mag_min_interval_s: 1.0, ..FusedSettings::default() };
             let mut nav = FusedNav::new(fs).unwrap();
             let mut at_spot = f64::NAN;
             for smp in &w.recording.samples {
