@@ -38,6 +38,10 @@ for proto in start-pose start-position; do
       --walks $W --sensors $sens --smoothed --json 2>/dev/null > out/fused/$name-$proto-$sens-smoothed-experiment.json
     summary out/fused/$name-$proto-$sens-smoothed-experiment.json
   done
+  echo "== $name routes, $proto: scored on what was shown live (experiment --live)"
+  $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
+    --walks $W --live --json 2>/dev/null > out/fused/$name-$proto-live-experiment.json
+  summary out/fused/$name-$proto-live-experiment.json
   echo "== $name routes, $proto: ablation, smoothed"
   $INAV eval $FILES --protocol $proto "${extra[@]}" --only pdr,fused,fused-no-mag,fused-no-zaru,fused-no-hde,fused-no-bias --ablation --smoothed --json > out/fused/$name-$proto-ablation-smoothed.json
   summary out/fused/$name-$proto-ablation-smoothed.json
