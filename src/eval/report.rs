@@ -297,6 +297,17 @@ pub enum Scoring {
     Smoothed,
 }
 
+impl Scoring {
+    /// A report's name for `protocol` scored this way (`start-pose`, `start-pose, live`, …).
+    pub fn report_name(self, protocol: &str) -> String {
+        match self {
+            Scoring::Path => protocol.to_string(),
+            Scoring::Live => format!("{protocol}, live"),
+            Scoring::Smoothed => format!("{protocol}, smoothed"),
+        }
+    }
+}
+
 /// Scores one recording with every method under `protocol`, on the final path.
 pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Protocol) -> Result<Vec<MethodOutcome>, EvalError> {
     evaluate_recording_scored(rec, methods, protocol, Scoring::Path)

@@ -276,21 +276,24 @@ impl Default for FusedSettings {
     }
 }
 
-/// The transition of the time update over `dt` s: `δ ← δ − b·dt`, with the heading's and the
-/// bias's random walks (`F`, `Q`).
-pub(super) fn time_model(s: &FusedSettings, dt: f64) -> (StateMat, StateMat) {
+/// The time update over `dt` s from state `x`: `δ ← δ − b·dt`, with the heading's and the
+/// bias's random walks (the predicted state, `F`, `Q`). The filter and its smoother share it.
+pub(super) fn time_model(s: &FusedSettings, x: &StateVec, dt: f64) -> (StateVec, StateMat, StateMat) {
     let mut f = StateMat::identity();
     f[(D, B)] = -dt;
     let mut q = StateMat::zeros();
     q[(D, D)] = s.heading_rw_dps_sqrt_s.to_radians().powi(2) * dt;
     q[(B, B)] = if s.bias { s.bias_rw_dps_sqrt_s.to_radians().powi(2) * dt } else { 0.0 };
-    (f, q)
+    let mut xp = *x;
+    xp[D] = wrap_pi(x[D] - x[B] * dt);
+    (xp, f, q)
 }
 
-/// The transition of a step of (unscaled) length `l` and attitude heading `psi_att` from state
-/// `x`: `p ← p + k·l·(cos ψ, sin ψ)`, `ψ = psi_att + δ`, with the step's length and heading
-/// scatter as process noise (`F`, `Q`, `ψ`).
-pub(super) fn step_model(s: &FusedSettings, x: &StateVec, l: f64, psi_att: f64) -> (StateMat, StateMat, f64) {
+/// A step of (unscaled) length `l` and attitude heading `psi_att` from state `x`:
+/// `p ← p + k·l·(cos ψ, sin ψ)`, `ψ = psi_att + δ`, with the step's length and heading scatter
+/// as process noise, and the field's error decaying with the distance (the predicted state,
+/// `F`, `Q`, `ψ`). The filter and its smoother share it.
+pub(super) fn step_model(s: &FusedSettings, x: &StateVec, l: f64, psi_att: f64) -> (StateVec, StateMat, StateMat, f64) {
     let k = x[K];
     let psi = wrap_pi(psi_att + x[D]);
     let (c, sn) = (psi.cos(), psi.sin());
@@ -309,7 +312,32 @@ pub(super) fn step_model(s: &FusedSettings, x: &StateVec, l: f64, psi_att: f64) 
     let phi = (-(k * l).abs() / s.mag_error_length_m).exp();
     f[(MU, MU)] = phi;
     q[(MU, MU)] = s.mag_error_sd_deg.to_radians().powi(2) * (1.0 - phi * phi);
-    (f, q, psi)
+    let mut xp = *x;
+    xp[E] += k * l * c;
+    xp[N] += k * l * sn;
+    xp[MU] *= phi;
+    (xp, f, q, psi)
+}
+
+/// The change of frame by `angle` for the state: the position and its reference copy turn
+/// (for `T · P · Tᵀ`).
+pub(super) fn frame_turn(angle: f64) -> StateMat {
+    let mut t = StateMat::identity();
+    t.fixed_view_mut::<2, 2>(E, E).copy_from(&rotation(angle));
+    t.fixed_view_mut::<2, 2>(CE, CE).copy_from(&rotation(angle));
+    t
+}
+
+/// A filter for covariances kept one per trajectory point, after the trajectory decimated its
+/// older part: true for the times it kept (called in time order; one merge pass).
+fn kept_by(trajectory: &Trajectory) -> impl FnMut(f64) -> bool + '_ {
+    let mut kept = trajectory.points().map(|p| p.t_s).peekable();
+    move |t| {
+        while kept.peek().is_some_and(|&k| k < t) {
+            kept.next();
+        }
+        kept.peek() == Some(&t)
+    }
 }
 
 /// The counter-clockwise rotation by `angle` of the plane.
@@ -726,13 +754,8 @@ impl FusedNav {
             covariances.push(st.covariance);
         }
         if trajectory.dropped() > 0 {
-            let mut kept = trajectory.points().map(|p| p.t_s).peekable();
-            covariances.retain(|c| {
-                while kept.peek().is_some_and(|&t| t < c.t_s) {
-                    kept.next();
-                }
-                kept.peek() == Some(&c.t_s)
-            });
+            let mut keep = kept_by(&trajectory);
+            covariances.retain(|c| keep(c.t_s));
         }
         Some(SmoothedPath { trajectory, covariances, steps: steps.len(), gains })
     }
@@ -742,14 +765,9 @@ impl FusedNav {
         self.trajectory.push(TrajectoryPoint { t_s, x_m: self.x[E], y_m: self.x[N] });
         if self.trajectory.dropped() != dropped {
             // The trajectory decimated its older part: keep the covariances of the points it
-            // kept (both in time order, so one merge pass).
-            let mut kept = self.trajectory.points().map(|p| p.t_s).peekable();
-            self.covariances.retain(|c| {
-                while kept.peek().is_some_and(|&t| t < c.0.t_s) {
-                    kept.next();
-                }
-                kept.peek() == Some(&c.0.t_s)
-            });
+            // kept.
+            let mut keep = kept_by(&self.trajectory);
+            self.covariances.retain(|c| keep(c.0.t_s));
         }
         if self.covariances.len() >= self.capacity {
             self.covariances.pop_front();
@@ -773,8 +791,8 @@ impl FusedNav {
         let dt = dt.min(60.0);
         self.t_prop = t_s;
         self.history.record(t_s, Op::Time { dt_s: dt }, &self.x, &self.p);
-        let (f, q) = time_model(&self.settings, dt);
-        self.x[D] = wrap_pi(self.x[D] - self.x[B] * dt);
+        let (x, f, q) = time_model(&self.settings, &self.x, dt);
+        self.x = x;
         self.p = f * self.p * f.transpose() + q;
         self.symmetrise();
     }
@@ -853,9 +871,7 @@ impl FusedNav {
         }
         // The walk so far was dead-reckoned in the old frame: it turns with it, and so does the
         // position's covariance.
-        let mut t = StateMat::identity();
-        t.fixed_view_mut::<2, 2>(E, E).copy_from(&rotation(shift));
-        t.fixed_view_mut::<2, 2>(CE, CE).copy_from(&rotation(shift));
+        let t = frame_turn(shift);
         self.p = t * self.p * t.transpose();
         self.turn_walk(shift, (self.x[E], self.x[N]));
         self.history.turn(shift);
@@ -1100,10 +1116,8 @@ impl FusedNav {
         let (l, psi_att) = (ev.length_m, ev.heading_rad);
         self.history.record(ev.t_s, Op::Step { length_m: l, heading_att_rad: psi_att }, &self.x, &self.p);
         let k = self.x[K];
-        let (f, q, psi) = step_model(&self.settings, &self.x, l, psi_att);
-        self.x[E] += k * l * psi.cos();
-        self.x[N] += k * l * psi.sin();
-        self.x[MU] *= f[(MU, MU)];
+        let (x, f, q, psi) = step_model(&self.settings, &self.x, l, psi_att);
+        self.x = x;
         self.p = f * self.p * f.transpose() + q;
         self.symmetrise();
         self.distance_m += k * l;

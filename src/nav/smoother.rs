@@ -17,7 +17,7 @@
 
 use std::collections::VecDeque;
 
-use super::fused::{step_model, time_model, FusedSettings, PositionCovariance, StateMat, StateVec, B, D, E, K, N, NS, T};
+use super::fused::{frame_turn, step_model, time_model, FusedSettings, PositionCovariance, StateMat, StateVec, B, D, E, K, N, NS, T};
 use crate::heading::wrap_pi;
 use nalgebra::SMatrix;
 
@@ -151,17 +151,8 @@ impl History {
         if angle == 0.0 || !angle.is_finite() {
             return;
         }
-        let mut r = StateMat::identity();
+        let r = frame_turn(angle);
         let (c, s) = (angle.cos(), angle.sin());
-        r[(E, E)] = c;
-        r[(E, N)] = -s;
-        r[(N, E)] = s;
-        r[(N, N)] = c;
-        let (ce, cn) = (super::fused::CE, super::fused::CN);
-        r[(ce, ce)] = c;
-        r[(ce, cn)] = -s;
-        r[(cn, ce)] = s;
-        r[(cn, cn)] = c;
         for e in self.epochs.iter_mut() {
             e.x[D] = wrap_pi(e.x[D] + angle);
             e.x[T] = wrap_pi(e.x[T] + angle);
@@ -181,26 +172,17 @@ impl History {
         let (mut xs, mut ps) = (*x_now, *p_now);
         for e in self.epochs.iter().rev() {
             let p = unpack(&e.p);
-            let (f, q, xm) = match e.op {
-                Op::Time { dt_s } => {
-                    let (f, q) = time_model(s, dt_s);
-                    let mut xm = e.x;
-                    xm[D] = wrap_pi(e.x[D] - e.x[B] * dt_s);
-                    (f, q, xm)
-                }
+            let (xm, f, q) = match e.op {
+                Op::Time { dt_s } => time_model(s, &e.x, dt_s),
                 Op::Step { length_m, heading_att_rad } => {
-                    let (f, q, psi) = step_model(s, &e.x, length_m, heading_att_rad);
+                    let (xm, f, q, _) = step_model(s, &e.x, length_m, heading_att_rad);
                     out.push(SmoothedStep {
                         t_s: e.t_s,
                         length_m: xs[K] * length_m,
                         heading_rad: wrap_pi(heading_att_rad + xs[D]),
                         covariance: PositionCovariance { t_s: e.t_s, ee_m2: ps[(E, E)], en_m2: ps[(E, N)], nn_m2: ps[(N, N)] },
                     });
-                    let mut xm = e.x;
-                    xm[E] += e.x[K] * length_m * psi.cos();
-                    xm[N] += e.x[K] * length_m * psi.sin();
-                    xm[super::fused::MU] *= f[(super::fused::MU, super::fused::MU)];
-                    (f, q, xm)
+                    (xm, f, q)
                 }
             };
             let pm = f * p * f.transpose() + q;

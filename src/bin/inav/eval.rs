@@ -254,11 +254,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         .map(|d| eval_oxford(d, &HandheldSettings::default()))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    let name = match (args.live, args.smoothed) {
-        (true, _) => format!("{}, live", proto.name()),
-        (_, true) => format!("{}, smoothed", proto.name()),
-        _ => proto.name().to_string(),
-    };
+    let name = scoring_of(args.live, args.smoothed).report_name(proto.name());
     let report = build_report(&name, trials, foot, steps);
     if args.json {
         println!("{}", report.to_json_pretty());

@@ -198,11 +198,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             pool_errors(&mut cdf, outcomes);
         }
     }
-    let name = match (args.live, args.smoothed) {
-        (true, _) => format!("{}, live", proto.name()),
-        (_, true) => format!("{}, smoothed", proto.name()),
-        _ => proto.name().to_string(),
-    };
+    let name = scoring.report_name(proto.name());
     let report = build_report(&name, trials, Vec::new(), Vec::new());
     if !report.scored_anything() {
         return Err(format!("no walk could be scored (the first: {})", report.trials.first().and_then(|t| t.error.as_deref()).unwrap_or("no test walks")));
