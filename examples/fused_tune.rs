@@ -54,6 +54,7 @@ fn main() {
         ("MAG_ERROR_SD", |s, v| s.mag_error_sd_deg = v),
         ("MAG_ERROR_LENGTH", |s, v| s.mag_error_length_m = v),
         ("MAG_ROTATES_PATH", |s, v| s.mag_rotates_path = v != 0.0),
+        ("BUILDING_AXIS_SD", |s, v| s.building_axis_sd_deg = v),
     ];
     for &(name, set) in knobs {
         for v in env(name) {
@@ -63,8 +64,11 @@ fn main() {
         }
     }
     println!("part {part}, sensors {}, step length {step} m: landmark p75 m (heading p75°) [inside 1σ / 2σ], start-pose | start-position", if browser { "browser" } else { "all" });
+    // AXIS=DEG: every run with the building's axis (FusedSettings::building_axis_deg).
+    let axis = env("AXIS").first().copied();
     for (name, mut s) in grid {
         s.handheld.stride.step_length_m = step;
+        s.building_axis_deg = axis.or(s.building_axis_deg);
         let methods = [Method { name: "fused", settings: NavSettings::Fused(s), model: None }];
         let mut line = format!("{name:24}");
         for proto in [Protocol::StartPose, Protocol::StartPosition { declination_rad: 4f64.to_radians() }] {

@@ -85,11 +85,24 @@ fn offsets() {
         };
         let name = std::path::Path::new(&f).file_name().unwrap().to_string_lossy().replace("IPIN2023_T3_Training", "").replace(".txt.gz", "");
         let (a, b) = (replay.navigator.trajectory().points().last().copied().unwrap(), sm.trajectory.points().last().copied().unwrap());
+        // The truth's own axis: the 4θ mean of the landmark segments' bearings, weighted by length.
+        let r = evaluate(&sm.trajectory, &lms, proto).expect("scored");
+        let (mut c4, mut s4) = (0.0, 0.0);
+        for w in r.errors.windows(2) {
+            let (dx, dy) = (w[1].true_en_m.0 - w[0].true_en_m.0, w[1].true_en_m.1 - w[0].true_en_m.1);
+            let (l, h) = (dx.hypot(dy), dy.atan2(dx));
+            c4 += l * (4.0 * h).cos();
+            s4 += l * (4.0 * h).sin();
+        }
+        let d = replay.navigator.fused().unwrap().fused_diagnostics();
         println!(
-            "{name:24} best rotation: path {:6.1}°  smoothed {:6.1}°; ends {:.2} m apart",
+            "{name:24} best rotation: path {:6.1}°  smoothed {:6.1}°; ends {:.2} m apart; dominant {:6.1}° (truth's axis {:6.1}°, R {:.2})",
             fit(replay.navigator.trajectory()),
             fit(&sm.trajectory),
-            (a.x_m - b.x_m).hypot(a.y_m - b.y_m)
+            (a.x_m - b.x_m).hypot(a.y_m - b.y_m),
+            d.dominant_deg.unwrap_or(f64::NAN),
+            s4.atan2(c4).to_degrees() / 4.0,
+            c4.hypot(s4) / r.errors.windows(2).map(|w| (w[1].true_en_m.0 - w[0].true_en_m.0).hypot(w[1].true_en_m.1 - w[0].true_en_m.1)).sum::<f64>()
         );
     }
 }

@@ -188,6 +188,11 @@ impl LiveNavigator {
         &self.nav
     }
 
+    /// The navigator, for what it offers beyond samples (e.g. the fused method's reference point).
+    pub fn navigator_mut(&mut self) -> &mut Navigator {
+        &mut self.nav
+    }
+
     /// Settings in use.
     pub fn settings(&self) -> &LiveSettings {
         &self.settings

@@ -6,6 +6,8 @@
 use serde::Serialize;
 use crate::settings::{check_range, SettingsError};
 
+pub mod axis;
+
 /// Settings of the step-heading estimator.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct HeadingSettings {

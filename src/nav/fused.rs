@@ -215,6 +215,18 @@ pub struct FusedSettings {
     /// Initial uncertainty of `θ` beyond the heading's own (1σ), degrees: the spread of the
     /// straight stretches' mean. Default 3.
     pub hde_direction_sd_deg: f64,
+    /// The building's axis, if known: the azimuth of one of its wall directions (any of the
+    /// four), degrees clockwise from the navigation frame's north (true north when
+    /// `handheld.heading.offset_rad` holds the declination, else magnetic north). When drift
+    /// elimination first learns the walk's dominant direction `θ`, this measures it (modulo
+    /// 90°), and the walk so far turns with the correction. The magnetometer's absolute heading
+    /// indoors is off by the route's field (5-15° per route, docs/fused.md); a building's axis is
+    /// one number for all its routes: from a floor plan, or the consensus of earlier walks'
+    /// dominant directions there (`inav building-axis`), which averages the routes' fields.
+    /// Default none (the walk alone).
+    pub building_axis_deg: Option<f64>,
+    /// Uncertainty of [`Self::building_axis_deg`] (1σ), degrees. Default 3.
+    pub building_axis_sd_deg: f64,
     /// Innovation gate, in standard deviations. Default 3.
     pub gate_sigma: f64,
     /// Filter epochs kept for the smoother ([`FusedNav::smoothed`]: what the whole walk says
@@ -270,6 +282,8 @@ impl Default for FusedSettings {
             hde_direction_state: true,
             mag_rotates_path: true,
             hde_direction_sd_deg: 3.0,
+            building_axis_deg: None,
+            building_axis_sd_deg: 3.0,
             gate_sigma: 3.0,
             smoother_epochs: 4096,
         }
@@ -396,6 +410,10 @@ impl FusedSettings {
         check_open_closed("hde_capture_deg", self.hde_capture_deg, 0.0, 45.0, "must be in (0, 45] degrees")?;
         check_open_closed("hde_noise_deg", self.hde_noise_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
         check_open_closed("hde_direction_sd_deg", self.hde_direction_sd_deg, 0.0, 90.0, "must be in (0, 90] degrees")?;
+        if let Some(a) = self.building_axis_deg {
+            check_range("building_axis_deg", a, -360.0, 360.0, "must be in [-360, 360] degrees")?;
+        }
+        check_open_closed("building_axis_sd_deg", self.building_axis_sd_deg, 0.0, 45.0, "must be in (0, 45] degrees")?;
         check_open_closed("gate_sigma", self.gate_sigma, 0.0, 1e6, "must be positive (standard deviations)")?;
         if self.smoother_epochs > MAX_SMOOTHER_EPOCHS {
             return Err(SettingsError::new("smoother_epochs", self.smoother_epochs, "must be 0 to 1000000 epochs"));
@@ -423,8 +441,15 @@ pub struct FusedDiagnostics {
     pub hde_updates: u64,
     /// Straight-stretch steps seen by drift elimination.
     pub straight_steps: u64,
-    /// Learnt dominant direction (modulo 90°), degrees, once concentrated.
+    /// Learnt dominant direction (modulo 90°), degrees counter-clockwise from the navigation
+    /// frame's east, once concentrated.
     pub dominant_deg: Option<f64>,
+    /// 1σ of [`Self::dominant_deg`] once it is a state, degrees (the absolute heading's
+    /// uncertainty included).
+    pub dominant_sd_deg: Option<f64>,
+    /// Whether the building's axis ([`FusedSettings::building_axis_deg`]) was fused (false when
+    /// none is set, before the dominant direction is learnt, or when it was gated out).
+    pub building_axis_fused: bool,
     /// Bias estimate, deg/s.
     pub bias_dps: f64,
     /// Bias uncertainty (1σ), deg/s.
@@ -438,6 +463,15 @@ pub struct FusedDiagnostics {
     pub speed_bias_sd: f64,
     /// Walking-heading uncertainty (1σ), degrees.
     pub heading_sd_deg: f64,
+}
+
+impl FusedDiagnostics {
+    /// [`Self::dominant_deg`] as an azimuth, degrees clockwise from the navigation frame's north,
+    /// in [0, 90): what [`FusedSettings::building_axis_deg`] takes and
+    /// [`crate::heading::axis::axis_of`] averages over walks.
+    pub fn dominant_azimuth_deg(&self) -> Option<f64> {
+        self.dominant_deg.map(|t| (90.0 - t).rem_euclid(90.0))
+    }
 }
 
 /// A point's position covariance, m²: (east-east, east-north, north-north).
@@ -665,6 +699,7 @@ impl FusedNav {
             speed_bias_sd: self.p[(M, M)].max(0.0).sqrt(),
             heading_sd_deg: self.p[(D, D)].max(0.0).sqrt().to_degrees(),
             dominant_deg: if self.direction_known { Some(self.x[T].to_degrees()) } else { self.dominant_rad().map(f64::to_degrees) },
+            dominant_sd_deg: self.direction_known.then(|| self.p[(T, T)].max(0.0).sqrt().to_degrees()),
             ..self.diag
         }
     }
@@ -680,9 +715,12 @@ impl FusedNav {
     }
 
     /// From now on, also carry the covariance of the position relative to the current one
-    /// (a known point the walker is at: a landmark, a scanned code), exactly, by keeping a copy
-    /// of the position in the state (stochastic cloning; the estimates do not change). A later
-    /// call moves the reference.
+    /// (a known point the walker is at: a landmark, a scanned code, the start a page put the
+    /// walk on), exactly, by keeping a copy of the position in the state (stochastic cloning;
+    /// nothing measures it, so the heading, scale and bias estimates do not change). The walk's
+    /// later turns (an absolute heading correction that the walk so far shares) pivot on this
+    /// point instead of the origin, so that it stays where it was put: the walk's shape is the
+    /// same, only its place. A later call moves the reference.
     pub fn mark_reference(&mut self) {
         self.x[CE] = self.x[E];
         self.x[CN] = self.x[N];
@@ -880,22 +918,26 @@ impl FusedNav {
         }
     }
 
-    /// Turns the walk by `angle` about the origin: the position becomes `from` turned, and what
+    /// Turns the walk by `angle` about its anchor: the position becomes `from` turned, and what
     /// was recorded in the navigation frame (the trajectory and its covariances, the straight
-    /// headings' 4θ sums) turns with it: a change of frame for the walk so far.
+    /// headings' 4θ sums) turns with it: a change of frame for the walk so far. The anchor is the
+    /// reference point once one is marked ([`Self::mark_reference`]: where the walk was put on
+    /// the world, e.g. a known start), else the origin: the point that a page pinned stays
+    /// pinned, and the position shown jumps only by what the turn says of the walk since it.
     fn turn_walk(&mut self, angle: f64, from: (f64, f64)) {
         if angle == 0.0 || !angle.is_finite() {
             return;
         }
         let r = rotation(angle);
-        let pos = r * nalgebra::Vector2::new(from.0, from.1);
+        let c = if self.reference { nalgebra::Vector2::new(self.x[CE], self.x[CN]) } else { nalgebra::Vector2::zeros() };
+        let pos = c + r * (nalgebra::Vector2::new(from.0, from.1) - c);
         (self.x[E], self.x[N]) = (pos.x, pos.y);
-        self.trajectory.rotate(angle);
+        self.trajectory.rotate_about(angle, (c.x, c.y));
         for cov in self.covariances.iter_mut().flat_map(|c| [&mut c.0, &mut c.1]) {
             let m = r * SMatrix::<f64, 2, 2>::new(cov.ee_m2, cov.en_m2, cov.en_m2, cov.nn_m2) * r.transpose();
             (cov.ee_m2, cov.en_m2, cov.nn_m2) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
         }
-        let cl = r * nalgebra::Vector2::new(self.x[CE], self.x[CN]);
+        let cl = c + r * (nalgebra::Vector2::new(self.x[CE], self.x[CN]) - c);
         (self.x[CE], self.x[CN]) = (cl.x, cl.y);
         let (c, s) = ((4.0 * angle).cos(), (4.0 * angle).sin());
         (self.c4, self.s4) = (c * self.c4 - s * self.s4, s * self.c4 + c * self.s4);
@@ -1138,6 +1180,26 @@ impl FusedNav {
         (r >= s.hde_min_concentration).then(|| self.s4.atan2(self.c4) / 4.0)
     }
 
+    /// The building's axis `az_deg` (an azimuth, clockwise from north) measures `θ` modulo 90°.
+    /// `θ` was just learnt with the walk's absolute heading in it, so the correction is one the
+    /// whole walk shares: the walk so far turns with it, as for a magnetometer update.
+    fn building_axis_update(&mut self, az_deg: f64) {
+        let q = std::f64::consts::FRAC_PI_2;
+        // θ is counter-clockwise from east: an azimuth `az` is the direction 90° − az.
+        let target = q - az_deg.to_radians();
+        let y = wrap_pi(target - self.x[T]);
+        let y = y - (y / q).round() * q;
+        let mut h = SMatrix::<f64, 1, NS>::zeros();
+        h[(0, T)] = 1.0;
+        let (theta, pos) = (self.x[T], (self.x[E], self.x[N]));
+        if self.update_scalar(&h, y, self.settings.building_axis_sd_deg.to_radians().powi(2), false) {
+            self.diag.building_axis_fused = true;
+            if self.settings.mag_rotates_path {
+                self.turn_walk(wrap_pi(self.x[T] - theta), pos);
+            }
+        }
+    }
+
     /// Heuristic drift elimination on the step just taken (heading `psi`).
     fn hde(&mut self, psi: f64) {
         let s = self.settings;
@@ -1157,7 +1219,12 @@ impl FusedNav {
         self.c4 += (4.0 * mean).cos();
         self.s4 += (4.0 * mean).sin();
         self.n4 += 1;
-        let Some(learnt) = self.dominant_rad() else { return };
+        let learnt = if self.direction_known {
+            self.x[T]
+        } else {
+            let Some(l) = self.dominant_rad() else { return };
+            l
+        };
         if s.hde_direction_state && !self.direction_known {
             // θ = the straight headings' mean = (attitude heading + δ): correlated with
             // everything δ is, plus the spread of that mean.
@@ -1168,6 +1235,9 @@ impl FusedNav {
                 self.p[(i, T)] = self.p[(i, D)];
             }
             self.p[(T, T)] = self.p[(D, D)] + s.hde_direction_sd_deg.to_radians().powi(2);
+            if let Some(az) = s.building_axis_deg {
+                self.building_axis_update(az);
+            }
         }
         let dominant = if self.direction_known { self.x[T] } else { learnt };
         let q = std::f64::consts::FRAC_PI_2;
@@ -1544,8 +1614,8 @@ mod synthetic_tests {
         assert!(end.heading_sd_deg < 0.5 * with, "{:.1}° at the end", end.heading_sd_deg);
     }
 
-    /// A reference point (stochastic cloning) changes no estimate; right after it the relative
-    /// covariance is zero. Marked where the walk is still at its start (no step yet, no
+    /// A reference point (stochastic cloning) changes no estimate but the walk's place (its later
+    /// turns pivot on it); right after it the relative covariance is zero. Marked where the walk is still at its start (no step yet, no
     /// uncertainty), the relative covariance at the end is the absolute one. Marked 30 s into
     /// the walk instead, it is larger than the absolute one at the end of this loop, which
     /// closes near the start: the scale's error grows with the distance from the reference, not
@@ -1568,8 +1638,13 @@ mod synthetic_tests {
             }
             let z = at_mark.unwrap();
             assert!(z.ee_m2.abs() < 1e-9 && z.nn_m2.abs() < 1e-9 && z.en_m2.abs() < 1e-9, "{z:?}");
-            assert_eq!((a.x[E], a.x[N], a.x[D], a.x[K]), (b.x[E], b.x[N], b.x[D], b.x[K]));
-            assert_eq!(a.trajectory().points().collect::<Vec<_>>(), b.trajectory().points().collect::<Vec<_>>());
+            assert_eq!((a.x[D], a.x[K], a.x[B]), (b.x[D], b.x[K], b.x[B]));
+            // The same walk, moved as a whole: every point by the current position's offset.
+            let (dx, dy) = (b.x[E] - a.x[E], b.x[N] - a.x[N]);
+            assert_eq!(a.trajectory().len(), b.trajectory().len());
+            for (p, q) in a.trajectory().points().zip(b.trajectory().points()) {
+                assert!(p.t_s == q.t_s && (q.x_m - p.x_m - dx).abs() < 1e-9 && (q.y_m - p.y_m - dy).abs() < 1e-9, "{p:?} {q:?} ({dx}, {dy})");
+            }
             let (abs, rel) = (b.position_covariance(), b.relative_position_covariance().unwrap());
             let (sa, sr) = ((abs.ee_m2 + abs.nn_m2).sqrt(), (rel.ee_m2 + rel.nn_m2).sqrt());
             println!("mark at {t_mark:.0} s, end: absolute σ {sa:.3} m, relative {sr:.3} m");
@@ -1614,6 +1689,51 @@ mod synthetic_tests {
         // Both walk the synthetic route to its end.
         let (tx, ty) = w.final_position_m();
         assert!((end.final_x_m - tx).hypot(end.final_y_m - ty) < 0.03 * w.true_distance_m);
+    }
+
+    /// A route whose whole field is bent by the same angle (what the IPIN routes show: 5-15° per
+    /// route) walks off by that angle whatever the filter averages; the building's axis, one
+    /// number, takes it out. An axis that disagrees with the walk by far more than the heading's
+    /// uncertainty is refused, and the walk is left as the magnetometer made it.
+    #[test]
+    fn the_buildings_axis_takes_out_the_routes_field_offset() {
+        // Corridors at 20° counter-clockwise from east: azimuth 70° (modulo 90°).
+        let s = SyntheticSettings { start_heading_deg: 110.0, ..walk().0 };
+        let w = generate(&s);
+        let mut rec = w.recording.clone();
+        let bend = 12f64.to_radians();
+        for m in rec.samples.iter_mut() {
+            if let Sample::Mag(m) = m {
+                m.mag_ut = Rotation3::from_axis_angle(&Vector3::z_axis(), bend) * m.mag_ut;
+            }
+        }
+        let truth = w.truth.last().unwrap().heading_rad;
+        let run = |axis: Option<f64>| {
+            let settings = FusedSettings { building_axis_deg: axis, ..FusedSettings::default() };
+            let r = Replay::run(&rec, &NavSettings::Fused(settings)).unwrap();
+            let f = r.navigator.fused().unwrap();
+            let err = wrap_pi(r.navigator.state().heading_deg.to_radians() - truth).to_degrees();
+            // RMS distance to the truth along the walk (the loop closes, so its end says little).
+            let t = r.navigator.trajectory();
+            let d2: Vec<f64> = w.truth.iter().filter_map(|p| t.position_at(p.t_s).map(|(x, y)| (x - p.x_m).powi(2) + (y - p.y_m).powi(2))).collect();
+            let rms = (d2.iter().sum::<f64>() / d2.len() as f64).sqrt();
+            (err, rms, f.fused_diagnostics())
+        };
+        let (err0, end0, d0) = run(None);
+        let (err1, end1, d1) = run(Some(70.0 - 360.0));
+        let (err2, end2, d2) = run(Some(70.0 + 40.0));
+        println!("heading error {err0:.2}° / {err1:.2}° / {err2:.2}°, RMS {end0:.2} / {end1:.2} / {end2:.2} m; {d1:?}");
+        // The bend is in the heading the walk ends with (the 12° about the device's z axis, at its 30° pitch: ~8°).
+        assert!(err0.abs() > 6.0, "{err0:.2}°");
+        assert!(!d0.building_axis_fused);
+        // With the axis (given as an equivalent azimuth): within the axis's 3° σ and the drift
+        // elimination's few degrees.
+        assert!(d1.building_axis_fused);
+        assert!(err1.abs() < 3.0, "{err1:.2}°");
+        assert!(end1 < 0.5 * end0, "{end1:.2} vs {end0:.2} m");
+        // 40° off: refused by the 3σ gate (√(10² + 3²)·3 ≈ 31°), nothing changes.
+        assert!(!d2.building_axis_fused);
+        assert!((err2 - err0).abs() < 1e-9 && (end2 - end0).abs() < 1e-9);
     }
 
     /// A magnetometer update that turns the building's direction `θ` corrects the heading the

@@ -167,9 +167,17 @@ impl Trajectory {
     /// Turns every point by `angle_rad` (counter-clockwise) about the origin: a change of frame
     /// (e.g. when an absolute heading first becomes known). O(points), no allocation.
     pub fn rotate(&mut self, angle_rad: f64) {
+        self.rotate_about(angle_rad, (0.0, 0.0));
+    }
+
+    /// Rotates every point counter-clockwise by `angle_rad` about `center_m` (x, y), which stays
+    /// where it is. O(points), no allocation.
+    pub fn rotate_about(&mut self, angle_rad: f64, center_m: (f64, f64)) {
         let (c, s) = (angle_rad.cos(), angle_rad.sin());
+        let (cx, cy) = center_m;
         for p in self.points.iter_mut() {
-            (p.x_m, p.y_m) = (c * p.x_m - s * p.y_m, s * p.x_m + c * p.y_m);
+            let (dx, dy) = (p.x_m - cx, p.y_m - cy);
+            (p.x_m, p.y_m) = (cx + c * dx - s * dy, cy + s * dx + c * dy);
         }
     }
 

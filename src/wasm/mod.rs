@@ -80,6 +80,13 @@ struct Options {
     /// Mode "foot" only: how much later the gyroscope reports than the accelerometer, s
     /// (`FootSettings::gyro_delay_s`).
     gyro_delay_s: Option<f64>,
+    /// Method "fused" only: the building's axis, degrees clockwise from the navigation frame's
+    /// north (`FusedSettings::building_axis_deg`).
+    #[serde(alias = "buildingAxisDeg")]
+    building_axis_deg: Option<f64>,
+    /// Method "fused" only: its 1σ, degrees (`FusedSettings::building_axis_sd_deg`).
+    #[serde(alias = "buildingAxisSdDeg")]
+    building_axis_sd_deg: Option<f64>,
 }
 
 /// Handheld method (option `method`): `pdr`, `fused` (with or without a `dl-velocity` model),
@@ -135,7 +142,7 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
     let live = crate::live::LiveSettings { accel_sign: o.accel_sign.unwrap_or_default(), ..Default::default() };
     let settings = match o.mode.unwrap_or_default() {
         Mode::Foot => {
-            let handheld_only = [("method", o.method.is_some()), ("step_length_m", o.step_length_m.is_some()), ("variant", o.variant.is_some()), ("beta", o.beta.is_some()), ("step_detector", o.step_detector.is_some())];
+            let handheld_only = [("method", o.method.is_some()), ("building_axis_deg", o.building_axis_deg.is_some()), ("building_axis_sd_deg", o.building_axis_sd_deg.is_some()), ("step_length_m", o.step_length_m.is_some()), ("variant", o.variant.is_some()), ("beta", o.beta.is_some()), ("step_detector", o.step_detector.is_some())];
             if let Some((name, _)) = handheld_only.iter().find(|(_, given)| *given) {
                 return Err(JsError::new(&format!("options: {name} applies to mode 'handheld', not 'foot'")));
             }
@@ -174,11 +181,24 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
             if let Some(d) = o.step_detector {
                 s.step_method = d;
             }
+            if !matches!(o.method, Some(MethodName::Fused)) {
+                if let Some((name, _)) = [("building_axis_deg", o.building_axis_deg.is_some()), ("building_axis_sd_deg", o.building_axis_sd_deg.is_some())].iter().find(|(_, given)| *given) {
+                    return Err(JsError::new(&format!("options: {name} applies to method 'fused'")));
+                }
+            }
             match o.method {
                 None | Some(MethodName::Pdr) => NavSettings::Handheld(s),
                 Some(MethodName::DlHeading) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlHeading) }),
                 Some(MethodName::DlVelocity) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlVelocity) }),
-                Some(MethodName::Fused) => NavSettings::Fused(FusedSettings { handheld: s, ..FusedSettings::default() }),
+                Some(MethodName::Fused) => {
+                    let d = FusedSettings::default();
+                    NavSettings::Fused(FusedSettings {
+                        handheld: s,
+                        building_axis_deg: o.building_axis_deg.or(d.building_axis_deg),
+                        building_axis_sd_deg: o.building_axis_sd_deg.unwrap_or(d.building_axis_sd_deg),
+                        ..d
+                    })
+                }
             }
         }
     };

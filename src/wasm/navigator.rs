@@ -293,6 +293,22 @@ impl Navigator {
         self.live.navigator().fused().map_or(JsValue::NULL, |f| to_js(&f.position_covariance()))
     }
 
+    /// Method `fused`: the walker is at a known point now (the start a page put the walk on, a
+    /// landmark): from now on `relativeCovariance()` is the position's uncertainty since it, and
+    /// the walk's later turns pivot on it so that it stays where it was put. False for a method
+    /// without a filter.
+    #[wasm_bindgen(js_name = markReference)]
+    pub fn mark_reference(&mut self) -> bool {
+        self.live.navigator_mut().fused_mut().map(|f| f.mark_reference()).is_some()
+    }
+
+    /// The position covariance relative to the reference point (`markReference`), or `null`
+    /// before one is marked or for a method without one.
+    #[wasm_bindgen(js_name = relativeCovariance, unchecked_return_type = "PositionCovariance | null")]
+    pub fn relative_covariance(&self) -> JsValue {
+        self.live.navigator().fused().and_then(|f| f.relative_position_covariance()).map_or(JsValue::NULL, |c| to_js(&c))
+    }
+
     /// Draws the trajectory so far on `canvas`, scaled to fit (method `fused`: with the current
     /// 1σ position ellipse).
     pub fn draw(&self, canvas: &HtmlCanvasElement) -> Result<(), JsError> {

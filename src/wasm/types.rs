@@ -31,6 +31,10 @@ export interface NavOptions {
   gyro_delay_s?: number;
   /** The most trajectory points held, 8 to 1 000 000; beyond it the older part is decimated by distance, the recent quarter kept whole. Default 100 000. */
   trajectory_capacity?: number;
+  /** Method "fused" only: the building's axis (its walls' azimuth, any of the four), degrees clockwise from the navigation frame's north (magnetic north unless a declination is applied), in [-360, 360]; from a floor plan, or the consensus of earlier walks' `dominant_azimuth_deg` there (`inav building-axis`). It takes out the route's magnetic field offset. Default none. (Alias: buildingAxisDeg.) */
+  building_axis_deg?: number;
+  /** Method "fused" only: the building axis's 1σ, degrees, in (0, 45]. Default 3. (Alias: buildingAxisSdDeg.) */
+  building_axis_sd_deg?: number;
 }
 
 /** A method's state (`Navigator.state()`, `Replay.stateAt()`). */

@@ -99,6 +99,14 @@ pub struct ExperimentArgs {
     /// calibrates on the tuning walks). Default: each method's own (0.7 m).
     #[arg(long, value_name = "M")]
     step_length: Option<f64>,
+    /// `fused` and `fused-dl*`: the building's axis, an azimuth in degrees clockwise from the navigation
+    /// frame's north (`FusedSettings::building_axis_deg`; `inav building-axis` gives the
+    /// consensus of walks' dominant directions).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    building_axis: Option<f64>,
+    /// `fused` and `fused-dl*`: its 1σ, degrees (`FusedSettings::building_axis_sd_deg`).
+    #[arg(long, value_name = "DEG")]
+    building_axis_sd: Option<f64>,
     /// Score every method on `all` the log's sensors, or on what a web page would have got
     /// (`browser`, as `inav eval --sensors browser`).
     #[arg(long, value_enum, default_value_t = SensorsArg::All)]
@@ -128,6 +136,8 @@ impl ExperimentArgs {
             mag_min_interval_s: self.mag_interval.unwrap_or(d.mag_min_interval_s),
             step_length_sd: self.step_length_sd.unwrap_or(d.step_length_sd),
             step_heading_sd_deg: self.step_heading_sd.unwrap_or(d.step_heading_sd_deg),
+            building_axis_deg: self.building_axis.or(d.building_axis_deg),
+            building_axis_sd_deg: self.building_axis_sd.unwrap_or(d.building_axis_sd_deg),
             ..d
         };
         s.validate().map_err(|e| format!("the fused-dl options: {e}"))?;
@@ -140,10 +150,16 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     let split = load_split(&args.split)?;
     let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
     let proto = args.protocol.protocol(args.declination);
-    let base: Vec<Method> =
-        default_methods().into_iter().filter(|m| ["pdr", "pdr-phone-ahrs", "pdr-imu", "fused"].contains(&m.name)).collect();
-    let scoring = super::eval::scoring_of(args.live, args.smoothed);
     let fused_dl = args.fused_dl_settings()?;
+    let mut base: Vec<Method> =
+        default_methods().into_iter().filter(|m| ["pdr", "pdr-phone-ahrs", "pdr-imu", "fused"].contains(&m.name)).collect();
+    // The building's axis is the building's, not the model's: `fused` gets it too.
+    for m in base.iter_mut() {
+        if let NavSettings::Fused(s) = &mut m.settings {
+            (s.building_axis_deg, s.building_axis_sd_deg) = (fused_dl.building_axis_deg, fused_dl.building_axis_sd_deg);
+        }
+    }
+    let scoring = super::eval::scoring_of(args.live, args.smoothed);
     let mut trials = Vec::new();
     for fold in &args.folds {
         let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;

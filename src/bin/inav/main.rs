@@ -4,6 +4,8 @@
 #[cfg(not(target_arch = "wasm32"))]
 mod attitude;
 #[cfg(not(target_arch = "wasm32"))]
+mod building_axis;
+#[cfg(not(target_arch = "wasm32"))]
 mod calibrate;
 #[cfg(not(target_arch = "wasm32"))]
 mod dataset;
@@ -63,6 +65,9 @@ enum Command {
     /// Score the learned methods' experiments: each test walk with its own fold's models,
     /// pooled beside `pdr`.
     Experiment(experiment::ExperimentArgs),
+    /// A building's axis (its walls' azimuth, modulo 90°) from logs recorded in it: the walks'
+    /// own dominant directions (sensors only), or their surveyed landmarks.
+    BuildingAxis(building_axis::BuildingAxisArgs),
 }
 
 /// Runs the subcommand; an error is printed as `inav: error: ...` with exit code 1 (clap's own
@@ -80,6 +85,7 @@ fn main() {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Dataset(args) => dataset::run(args),
         Command::Experiment(args) => experiment::run(args),
+        Command::BuildingAxis(args) => building_axis::run(args),
     };
     if let Err(e) = result {
         eprintln!("inav: error: {e}");
