@@ -608,6 +608,9 @@ pub struct FusedNav {
     capacity: usize,
     /// Whether [`FusedNav::mark_reference`] was called.
     reference: bool,
+    /// Where the walk started, in the navigation frame: the origin, moved by the walk's turns
+    /// about a reference point. A scale correction redraws the walk about it.
+    start_m: (f64, f64),
     distance_m: f64,
     steps: u64,
     last_step: Option<StepEvent>,
@@ -637,6 +640,7 @@ impl FusedNav {
             step_ring_i: 0,
             x: StateVec::from([0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
             reference: false,
+            start_m: (0.0, 0.0),
             p,
             t_prop: f64::NAN,
             mag: MagBlock { t0: f64::NAN, ..Default::default() },
@@ -937,6 +941,8 @@ impl FusedNav {
             let m = r * SMatrix::<f64, 2, 2>::new(cov.ee_m2, cov.en_m2, cov.en_m2, cov.nn_m2) * r.transpose();
             (cov.ee_m2, cov.en_m2, cov.nn_m2) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
         }
+        let st = c + r * (nalgebra::Vector2::new(self.start_m.0, self.start_m.1) - c);
+        self.start_m = (st.x, st.y);
         let cl = c + r * (nalgebra::Vector2::new(self.x[CE], self.x[CN]) - c);
         (self.x[CE], self.x[CN]) = (cl.x, cl.y);
         let (c, s) = ((4.0 * angle).cos(), (4.0 * angle).sin());
@@ -1036,7 +1042,7 @@ impl FusedNav {
             // Every point so far is a sum of steps from the start at (about) the scale `k`.
             let factor = self.x[K] / k;
             if factor.is_finite() && factor > 0.0 {
-                self.trajectory.scale(factor);
+                self.trajectory.scale_about(factor, self.start_m);
                 self.distance_m *= factor;
             }
         }
@@ -1219,12 +1225,7 @@ impl FusedNav {
         self.c4 += (4.0 * mean).cos();
         self.s4 += (4.0 * mean).sin();
         self.n4 += 1;
-        let learnt = if self.direction_known {
-            self.x[T]
-        } else {
-            let Some(l) = self.dominant_rad() else { return };
-            l
-        };
+        let Some(learnt) = self.dominant_rad() else { return };
         if s.hde_direction_state && !self.direction_known {
             // θ = the straight headings' mean = (attitude heading + δ): correlated with
             // everything δ is, plus the spread of that mean.

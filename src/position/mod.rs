@@ -186,11 +186,18 @@ impl Trajectory {
     /// from the origin). A factor that is not finite and positive is ignored. O(points), no
     /// allocation.
     pub fn scale(&mut self, factor: f64) {
+        self.scale_about(factor, (0.0, 0.0));
+    }
+
+    /// Scales every point about `center_m` (x, y) by `factor` (ignored unless finite and
+    /// positive). O(points), no allocation.
+    pub fn scale_about(&mut self, factor: f64, center_m: (f64, f64)) {
         if !(factor.is_finite() && factor > 0.0) {
             return;
         }
+        let (cx, cy) = center_m;
         for p in self.points.iter_mut() {
-            (p.x_m, p.y_m) = (factor * p.x_m, factor * p.y_m);
+            (p.x_m, p.y_m) = (cx + factor * (p.x_m - cx), cy + factor * (p.y_m - cy));
         }
     }
 
