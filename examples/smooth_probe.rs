@@ -20,7 +20,9 @@ fn main() {
         let w = std::fs::read(m.replace(".json", ".safetensors")).expect("weights");
         std::sync::Arc::new(inertial_nav::model::learned::LearnedModel::load(&w, &json).expect("model"))
     });
-    let nav = Navigator::with_model(&NavSettings::Fused(FusedSettings::default()), model).expect("nav");
+    // AXIS=DEG: with the building's axis.
+    let axis = std::env::var("AXIS").ok().map(|a| a.parse::<f64>().expect("AXIS"));
+    let nav = Navigator::with_model(&NavSettings::Fused(FusedSettings { building_axis_deg: axis, ..FusedSettings::default() }), model).expect("nav");
     let replay = Replay::run_navigator(&rec, nav, |_, _| {});
     let fused = replay.navigator.fused().expect("fused");
     let sm = fused.smoothed().expect("smoothed");

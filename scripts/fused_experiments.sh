@@ -16,6 +16,32 @@ mkdir -p out/fused
 if [ "${1:-}" = tune ]; then W=Trial01,Trial02,Trial21,Trial22,Trial23; R='0[12]|2[123]'; name=tune; else W=Trial03,Trial04,Trial24,Trial25,Trial26; R='0[34]|2[456]'; name=held; fi
 FILES=$(ls $D/ipin2023/*.txt.gz | grep -E "Trial($R)_")
 summary() { python3 scripts/summary.py "$1"; }
+# The building's axis, always from the tuning routes (01, 02, 21-23), never from the routes scored:
+# from their surveyed landmarks (a floor plan's axis; true north − 4° declination = the filter's
+# magnetic frame), and from their walks' own dominant directions (sensors only, no truth).
+TUNE_FILES=$(ls $D/ipin2023/*.txt.gz | grep -E "Trial(0[12]|2[123])_")
+axis_of() { $INAV building-axis $TUNE_FILES "$@" --json | python3 -c 'import json,sys; print(round(json.load(sys.stdin)["axis"]["azimuth_deg"], 1))'; }
+AXIS_PLAN=$(axis_of --from landmarks --declination 4)
+AXIS_WALKS=$(axis_of --from walks)
+AXIS_WALKS_BROWSER=$(axis_of --from walks --sensors browser)
+echo "== the building's axis from the tuning routes: landmarks $AXIS_PLAN°, walks $AXIS_WALKS° (browser $AXIS_WALKS_BROWSER°)"
+for proto in start-pose start-position; do
+  extra=(); [ $proto = start-position ] && extra=(--declination 4)
+  for sens in all browser; do
+    for view in path smoothed live; do
+      v=(); [ $view != path ] && v=(--$view)
+      walks=$AXIS_WALKS; [ $sens = browser ] && walks=$AXIS_WALKS_BROWSER
+      echo "== $name routes, $proto, $sens sensors, $view: with the plan's axis ($AXIS_PLAN°, 1σ 3°)"
+      $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
+        --walks $W --sensors $sens "${v[@]}" --building-axis $AXIS_PLAN --json 2>/dev/null > out/fused/$name-$proto-$sens-$view-axis-plan.json
+      summary out/fused/$name-$proto-$sens-$view-axis-plan.json
+      echo "== $name routes, $proto, $sens sensors, $view: with the walks' axis ($walks°, 1σ 6°)"
+      $INAV experiment --split training/split.json --folds b1,b2,b3,b4,b5 --models out/models --protocol $proto "${extra[@]}" \
+        --walks $W --sensors $sens "${v[@]}" --building-axis $walks --building-axis-sd 6 --json 2>/dev/null > out/fused/$name-$proto-$sens-$view-axis-walks.json
+      summary out/fused/$name-$proto-$sens-$view-axis-walks.json
+    done
+  done
+done
 for proto in start-pose start-position; do
   extra=(); [ $proto = start-position ] && extra=(--declination 4)
   echo "== $name routes, $proto: experiment (fold models)"

@@ -176,4 +176,15 @@ fn fused_runs_in_wasm() {
     assert!(inertial_nav::wasm::Navigator::new().covariance().is_null());
     // No walk yet, or a method without a smoother: an empty smoothed walk, not a throw.
     assert!(nav.smoothed_trajectory().is_empty() && inertial_nav::wasm::Navigator::new().smoothed_trajectory().is_empty());
+    // A reference point: the relative covariance from then on (null before, and for pdr).
+    let mut nav = nav;
+    assert!(nav.relative_covariance().is_null());
+    assert!(nav.mark_reference());
+    assert_eq!(field(&nav.relative_covariance(), "ee_m2"), 0.0);
+    assert!(!inertial_nav::wasm::Navigator::new().mark_reference() && inertial_nav::wasm::Navigator::new().relative_covariance().is_null());
+    // The building's axis is a fused option: refused out of range or for another method.
+    let with = |o: &str| inertial_nav::wasm::Navigator::with_options(Some(js_sys::JSON::parse(o).unwrap())).is_ok();
+    assert!(with(r#"{"method": "fused", "building_axis_deg": 66.3, "buildingAxisSdDeg": 2}"#));
+    assert!(!with(r#"{"method": "fused", "building_axis_deg": 1000}"#) && !with(r#"{"method": "fused", "building_axis_sd_deg": 0}"#));
+    assert!(!with(r#"{"building_axis_deg": 10}"#) && !with(r#"{"mode": "foot", "building_axis_deg": 10}"#));
 }

@@ -161,3 +161,26 @@ fn calibrate_exits_1_when_nothing_could_be_checked() {
         assert!(err.contains("nothing could be checked") && err.contains("No such file"), "{err}");
     }
 }
+
+/// `inav building-axis`: the landmarks' axis of a log (north then east: 0° modulo 90°, shifted
+/// by the declination), a log without a direction named as such, a missing file a note, not
+/// an error; the JSON carries the consensus.
+#[test]
+fn building_axis_from_landmarks_and_its_refusals() {
+    // Three landmarks: 11 m north, then 7 m east.
+    let log = "ACCE;0.00;0;0.0;0.0;9.81;3\nPOSI;0.5;1;49.46;11.11;0;100\nPOSI;1.0;2;49.4601;11.11;0;100\nPOSI;1.5;3;49.4601;11.1101;0;100\n";
+    let p = temp("axis.txt", log.as_bytes());
+    let (code, out, err) = inav(&["building-axis", p.to_str().unwrap(), "--from", "landmarks", "--declination", "4", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let az = v["axis"]["azimuth_deg"].as_f64().unwrap();
+    assert!((az - 86.0).abs() < 1e-6, "{out}");
+    let one = temp("one.txt", b"ACCE;0.00;0;0.0;0.0;9.81;3\nPOSI;0.5;1;49.46;11.11;0;100\n");
+    let (code, out, err) = inav(&["building-axis", one.to_str().unwrap(), "/nonexistent/x.txt", "--from", "landmarks"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("no direction") && out.contains("/nonexistent/x.txt") && out.contains("no axis"), "{out}");
+    // A walk too short for a dominant direction: none, and no axis.
+    let (code, out, _) = inav(&["building-axis", p.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(out.contains("no axis"), "{out}");
+}

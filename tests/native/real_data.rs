@@ -181,3 +181,56 @@ fn the_smoothed_walk_on_the_held_out_routes() {
     assert!(s1 < f1 && s2 < f2, "smoothed {s1:.2} / {s2:.2} against the path's {f1:.2} / {f2:.2} m");
     assert!(s1 <= 0.65 * p1, "start-pose: smoothed {s1:.2} against pdr {p1:.2} m");
 }
+
+/// The building's axis from the surveyed landmarks (`heading::axis::landmarks_axis`): every
+/// route of the museum, tuning and held out, lies within 5° of the tuning routes' consensus
+/// (measured: 66.3° magnetic, i.e. 70.3° true; routes 62.2-67.9° magnetic), and the consensus is
+/// concentrated (R ≥ 0.99). An azimuth computed with the wrong handedness, or segments not
+/// weighted, spreads the routes over tens of degrees.
+#[test]
+fn the_buildings_axis_is_one_number_for_its_routes() {
+    use inertial_nav::heading::axis::{axis_of, landmarks_axis};
+    let Some(d) = shared::shared_data() else { return };
+    let per_route = |routes: &[&str]| -> Vec<f64> {
+        routes
+            .iter()
+            .map(|r| {
+                let f = shared::ipin_trials(&d).into_iter().find(|p| p.to_string_lossy().contains(&format!("Training{r}_"))).unwrap();
+                let rec = inertial_nav::io::read_log_file(&f, &ReaderSettings::default()).unwrap();
+                landmarks_axis(&rec.landmarks()).unwrap().unwrap().azimuth_deg
+            })
+            .collect()
+    };
+    let tuning = per_route(&["Trial01", "Trial02", "Trial21", "Trial22", "Trial23"]);
+    let held = per_route(&["Trial03", "Trial04", "Trial24", "Trial25", "Trial26"]);
+    let consensus = axis_of(&tuning.iter().map(|&a| (a, 1.0)).collect::<Vec<_>>()).unwrap();
+    println!("axis, true north: tuning {tuning:.1?} → {consensus:?}; held out {held:.1?}");
+    assert!(consensus.concentration >= 0.99, "{consensus:?}");
+    let apart = |a: f64| ((a - consensus.azimuth_deg + 45.0).rem_euclid(90.0) - 45.0).abs();
+    for a in tuning.iter().chain(&held) {
+        assert!(apart(*a) < 5.0, "{a:.1}° against {:.1}°", consensus.azimuth_deg);
+    }
+    // A museum whose corridors run about 20° off the compass (70° from north).
+    assert!((consensus.azimuth_deg - 70.3).abs() < 3.0, "{consensus:?}");
+}
+
+/// What `fused` shows live, held out, with the walk pinned at the first landmark (the
+/// evaluation marks it there; the filter's later turns pivot on it): under start-pose below
+/// `pdr`'s live p75 and within 1.45× its own path (measured 7.59 against 8.33 and 5.63 m; when
+/// the turns pivoted on the origin, 9.06 m: 1.61×), under start-position within 1.05× its path
+/// (measured 6.41 against 6.39 m; pivoting on the origin, 7.25 m).
+#[test]
+fn what_fused_shows_live_follows_its_path() {
+    use inertial_nav::eval::report::Scoring;
+    let Some(d) = shared::shared_data() else { return };
+    let files = held_out_files(&d);
+    let methods: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "fused").collect();
+    let p75 = |r: &inertial_nav::eval::report::EvalReport, m: &str| r.methods[m].landmarks.p75_m;
+    let (pose, position) = (report_with(&files, Protocol::StartPose, &methods, false), report_with(&files, START_POSITION, &methods, false));
+    let (lpose, lposition) = (report_scored(&files, Protocol::StartPose, &methods, false, Scoring::Live), report_scored(&files, START_POSITION, &methods, false, Scoring::Live));
+    let (f1, l1, p1) = (p75(&pose, "fused"), p75(&lpose, "fused"), p75(&lpose, "pdr"));
+    let (f2, l2) = (p75(&position, "fused"), p75(&lposition, "fused"));
+    println!("held-out p75, fused path / live: start-pose {f1:.2} / {l1:.2} m (pdr live {p1:.2}), start-position {f2:.2} / {l2:.2} m");
+    assert!(l1 < p1 && l1 <= 1.45 * f1, "start-pose: live {l1:.2}, path {f1:.2}, pdr live {p1:.2} m");
+    assert!(l2 <= 1.05 * f2, "start-position: live {l2:.2}, path {f2:.2} m");
+}
