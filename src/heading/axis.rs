@@ -30,12 +30,13 @@ pub struct AxisEstimate {
 /// The axis of `(azimuth_deg, weight)` pairs (non-finite or non-positive weights and
 /// non-finite azimuths are left out); `None` when none is left or they cancel.
 pub fn axis_of(directions: &[(f64, f64)]) -> Option<AxisEstimate> {
+    let valid = |&(az, wt): &(f64, f64)| az.is_finite() && wt.is_finite() && wt > 0.0;
+    // Weights relative to the largest, so that no sum overflows.
+    let wmax = directions.iter().filter(|d| valid(d)).map(|d| d.1).fold(0.0, f64::max);
     let (mut c, mut s, mut w, mut n) = (0.0, 0.0, 0.0, 0);
-    for &(az, wt) in directions {
-        if !az.is_finite() || !wt.is_finite() || wt <= 0.0 {
-            continue;
-        }
-        let a = 4.0 * az.to_radians();
+    for &(az, wt) in directions.iter().filter(|d| valid(d)) {
+        let wt = wt / wmax;
+        let a = 4.0 * az.rem_euclid(360.0).to_radians();
         c += wt * a.cos();
         s += wt * a.sin();
         w += wt;
@@ -49,6 +50,8 @@ pub fn axis_of(directions: &[(f64, f64)]) -> Option<AxisEstimate> {
         return None;
     }
     let az = (s.atan2(c) / 4.0).to_degrees().rem_euclid(90.0);
+    // rem_euclid of a tiny negative angle rounds to 90 itself.
+    let az = if az >= 90.0 { 0.0 } else { az };
     Some(AxisEstimate { azimuth_deg: az, concentration: r, spread_deg: (-2.0 * r.ln()).max(0.0).sqrt().to_degrees() / 4.0, n })
 }
 

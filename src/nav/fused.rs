@@ -368,6 +368,8 @@ pub const MAX_SMOOTHER_EPOCHS: usize = 1_000_000;
 
 /// Most steps a straight stretch can span (the ring of recent step headings).
 pub const MAX_STRAIGHT_STEPS: usize = 32;
+/// Straight steps kept for the dominant direction's mode.
+const STRAIGHT_RING: usize = 64;
 
 impl FusedSettings {
     /// Checks every rule.
@@ -595,6 +597,10 @@ pub struct FusedNav {
     c4: f64,
     s4: f64,
     n4: u64,
+    /// The last straight steps' headings (navigation frame), for the dominant direction's mode.
+    straight_ring: [f64; STRAIGHT_RING],
+    straight_ring_n: usize,
+    straight_ring_i: usize,
     /// Whether `θ` (the dominant direction state) has been initialised.
     direction_known: bool,
     heading_known: bool,
@@ -651,6 +657,9 @@ impl FusedNav {
             c4: 0.0,
             s4: 0.0,
             n4: 0,
+            straight_ring: [0.0; STRAIGHT_RING],
+            straight_ring_n: 0,
+            straight_ring_i: 0,
             direction_known: false,
             heading_known: false,
             candidates: [0.0; MAX_AGREE_BLOCKS],
@@ -947,6 +956,9 @@ impl FusedNav {
         (self.x[CE], self.x[CN]) = (cl.x, cl.y);
         let (c, s) = ((4.0 * angle).cos(), (4.0 * angle).sin());
         (self.c4, self.s4) = (c * self.c4 - s * self.s4, s * self.c4 + c * self.s4);
+        for h in self.straight_ring.iter_mut() {
+            *h = wrap_pi(*h + angle);
+        }
     }
 
     fn on_gyro(&mut self, t_s: f64, gyro_rps: &Vector3<f64>) {
@@ -1206,6 +1218,31 @@ impl FusedNav {
         }
     }
 
+    /// The dominant direction's mode: from `start`, the 4θ mean of the kept straight steps
+    /// within the capture angle of it, three times (a mean shift), so that diagonals and bends
+    /// do not pull the direction the corridors give.
+    fn dominant_mode(&self, start: f64) -> f64 {
+        let q = std::f64::consts::FRAC_PI_2;
+        let cap = self.settings.hde_capture_deg.to_radians();
+        let mut d = start;
+        for _ in 0..3 {
+            let (mut c, mut s, mut n) = (0.0, 0.0, 0);
+            for &h in &self.straight_ring[..self.straight_ring_n] {
+                let off = wrap_pi(h - d);
+                if (off - (off / q).round() * q).abs() <= cap {
+                    c += (4.0 * h).cos();
+                    s += (4.0 * h).sin();
+                    n += 1;
+                }
+            }
+            if n == 0 {
+                break;
+            }
+            d = s.atan2(c) / 4.0;
+        }
+        d
+    }
+
     /// Heuristic drift elimination on the step just taken (heading `psi`).
     fn hde(&mut self, psi: f64) {
         let s = self.settings;
@@ -1225,12 +1262,17 @@ impl FusedNav {
         self.c4 += (4.0 * mean).cos();
         self.s4 += (4.0 * mean).sin();
         self.n4 += 1;
+        self.straight_ring[self.straight_ring_i] = mean;
+        self.straight_ring_i = (self.straight_ring_i + 1) % STRAIGHT_RING;
+        self.straight_ring_n = (self.straight_ring_n + 1).min(STRAIGHT_RING);
         let Some(learnt) = self.dominant_rad() else { return };
         if s.hde_direction_state && !self.direction_known {
             // θ = the straight headings' mean = (attitude heading + δ): correlated with
             // everything δ is, plus the spread of that mean.
             self.direction_known = true;
-            self.x[T] = learnt;
+            // The mode, not the mean, of the straight headings: diagonals and bends would pull
+            // the mean off the corridors (better on every tuning figure, docs/fused.md).
+            self.x[T] = self.dominant_mode(learnt);
             for i in 0..NS {
                 self.p[(T, i)] = self.p[(D, i)];
                 self.p[(i, T)] = self.p[(i, D)];

@@ -98,12 +98,20 @@ proptest! {
     }
 
     #[test]
+    fn a_buildings_axis_of_anything_is_an_axis_or_none(dirs in prop::collection::vec((any::<f64>(), any::<f64>()), 0..50)) {
+        if let Some(a) = inertial_nav::heading::axis::axis_of(&dirs) {
+            prop_assert!((0.0..90.0).contains(&a.azimuth_deg) && (0.0..=1.0).contains(&a.concentration) && a.spread_deg >= 0.0 && a.n > 0, "{a:?}");
+        }
+    }
+
+    #[test]
     fn every_method_rejects_without_changing_its_state(method in 0u8..6, samples in prop::collection::vec((0u8..4, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
         let mut nav = match method {
             0 => Navigator::new(&NavSettings::default()).unwrap(),
             1 => Navigator::new(&NavSettings::Foot(FootSettings::default())).unwrap(),
             2 => Navigator::with_model(&NavSettings::Learned(LearnedSettings::new(LearnedMethod::DlVelocity)), Some(dl_velocity())).unwrap(),
-            3 => Navigator::new(&NavSettings::Fused(FusedSettings::default())).unwrap(),
+            // With a building's axis, so that its update is exercised too.
+            3 => Navigator::new(&NavSettings::Fused(FusedSettings { building_axis_deg: Some(33.0), ..FusedSettings::default() })).unwrap(),
             // Foot-mounted with a ±2 rad/s gyroscope to rebuild and a 10 ms delay to pair across.
             5 => Navigator::new(&NavSettings::Foot(FootSettings { gyro_range_rps: 2.0, gyro_delay_s: Some(0.01), ..Default::default() })).unwrap(),
             _ => Navigator::with_model(&NavSettings::Fused(FusedSettings::default()), Some(dl_velocity())).unwrap(),
