@@ -68,7 +68,8 @@ fn main() {
 fn offsets() {
     for f in std::env::args().skip(1) {
         let rec = read_log_file(std::path::Path::new(&f), &ReaderSettings::default()).expect("log");
-        let nav = Navigator::new(&NavSettings::Fused(FusedSettings::default())).expect("nav");
+        let axis = std::env::var("AXIS").ok().map(|a| a.parse::<f64>().expect("AXIS"));
+        let nav = Navigator::new(&NavSettings::Fused(FusedSettings { building_axis_deg: axis, ..FusedSettings::default() })).expect("nav");
         let replay = Replay::run_navigator(&rec, nav, |_, _| {});
         let sm = replay.navigator.fused().and_then(|f| f.smoothed()).expect("smoothed");
         let lms = rec.landmarks();
