@@ -157,6 +157,17 @@ fn the_fused_filter_on_the_held_out_routes() {
     assert!(f3 < p3 && f4 < p4, "browser: fused {f3:.2} / {f4:.2} against pdr {p3:.2} / {p4:.2} m");
 }
 
+/// `fused` and `pdr` on `files`, p75 m, per protocol (start-pose, start-position): `fused` on its
+/// path, `fused` scored as `scoring` says, `pdr` on its path, `pdr` scored so.
+fn path_and_scored(files: &[std::path::PathBuf], scoring: inertial_nav::eval::report::Scoring) -> [(f64, f64, f64, f64); 2] {
+    let methods: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "fused").collect();
+    let p75 = |r: &inertial_nav::eval::report::EvalReport, m: &str| r.methods[m].landmarks.p75_m;
+    [Protocol::StartPose, START_POSITION].map(|proto| {
+        let (path, scored) = (report_with(files, proto, &methods, false), report_scored(files, proto, &methods, false, scoring));
+        (p75(&path, "fused"), p75(&scored, "fused"), p75(&path, "pdr"), p75(&scored, "pdr"))
+    })
+}
+
 /// The fused filter's smoothed walk on the held-out routes (docs/fused.md, session 15): the
 /// smoother hands each correction of the heading back to the steps before it, so the walk it
 /// redraws must be closer to the truth than the filter's own path under both protocols
@@ -167,17 +178,10 @@ fn the_fused_filter_on_the_held_out_routes() {
 /// of the first heading, scatters the early walk (fails both).
 #[test]
 fn the_smoothed_walk_on_the_held_out_routes() {
-    use inertial_nav::eval::report::Scoring;
     let Some(d) = shared::shared_data() else { return };
-    let files = held_out_files(&d);
-    let methods: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "fused").collect();
-    let p75 = |r: &inertial_nav::eval::report::EvalReport, m: &str| r.methods[m].landmarks.p75_m;
-    let (pose, position) = (report_with(&files, Protocol::StartPose, &methods, false), report_with(&files, START_POSITION, &methods, false));
-    let (spose, sposition) = (report_scored(&files, Protocol::StartPose, &methods, false, Scoring::Smoothed), report_scored(&files, START_POSITION, &methods, false, Scoring::Smoothed));
-    let (f1, s1, p1) = (p75(&pose, "fused"), p75(&spose, "fused"), p75(&pose, "pdr"));
-    let (f2, s2) = (p75(&position, "fused"), p75(&sposition, "fused"));
+    let [(f1, s1, p1, sp1), (f2, s2, _, _)] = path_and_scored(&held_out_files(&d), inertial_nav::eval::report::Scoring::Smoothed);
     println!("held-out p75, fused path / smoothed: start-pose {f1:.2} / {s1:.2} m (pdr {p1:.2}), start-position {f2:.2} / {s2:.2} m");
-    assert_eq!(p75(&spose, "pdr"), p1, "methods without a smoother are scored on their path");
+    assert_eq!(sp1, p1, "methods without a smoother are scored on their path");
     assert!(s1 < f1 && s2 < f2, "smoothed {s1:.2} / {s2:.2} against the path's {f1:.2} / {f2:.2} m");
     assert!(s1 <= 0.65 * p1, "start-pose: smoothed {s1:.2} against pdr {p1:.2} m");
 }
@@ -221,15 +225,8 @@ fn the_buildings_axis_is_one_number_for_its_routes() {
 /// (measured 6.41 against 6.39 m; pivoting on the origin, 7.25 m).
 #[test]
 fn what_fused_shows_live_follows_its_path() {
-    use inertial_nav::eval::report::Scoring;
     let Some(d) = shared::shared_data() else { return };
-    let files = held_out_files(&d);
-    let methods: Vec<Method> = default_methods().into_iter().filter(|m| m.name == "pdr" || m.name == "fused").collect();
-    let p75 = |r: &inertial_nav::eval::report::EvalReport, m: &str| r.methods[m].landmarks.p75_m;
-    let (pose, position) = (report_with(&files, Protocol::StartPose, &methods, false), report_with(&files, START_POSITION, &methods, false));
-    let (lpose, lposition) = (report_scored(&files, Protocol::StartPose, &methods, false, Scoring::Live), report_scored(&files, START_POSITION, &methods, false, Scoring::Live));
-    let (f1, l1, p1) = (p75(&pose, "fused"), p75(&lpose, "fused"), p75(&lpose, "pdr"));
-    let (f2, l2) = (p75(&position, "fused"), p75(&lposition, "fused"));
+    let [(f1, l1, _, p1), (f2, l2, _, _)] = path_and_scored(&held_out_files(&d), inertial_nav::eval::report::Scoring::Live);
     println!("held-out p75, fused path / live: start-pose {f1:.2} / {l1:.2} m (pdr live {p1:.2}), start-position {f2:.2} / {l2:.2} m");
     assert!(l1 < p1 && l1 <= 1.45 * f1, "start-pose: live {l1:.2}, path {f1:.2}, pdr live {p1:.2} m");
     assert!(l2 <= 1.05 * f2, "start-position: live {l2:.2}, path {f2:.2} m");
