@@ -1,12 +1,13 @@
 //! The fused method: the handheld pipeline's steps and attitude, and every heading aid that needs
 //! no map, weighed by their uncertainty in one extended Kalman filter.
 //!
-//! State (8): east and north position (m), `δ`, the angle from the attitude's step heading to the
-//! walking heading (rad), `b`, the gyroscope's bias about the vertical (rad/s), `k`, the
+//! State (10): east and north position (m), `δ`, the angle from the attitude's step heading to
+//! the walking heading (rad), `b`, the gyroscope's bias about the vertical (rad/s), `k`, the
 //! step-length scale (1 = the stride model's length), `β`, a learned model's relative speed
 //! bias on this walk (with a model only), `θ`, the building's dominant direction (rad,
-//! modulo 90°, once learnt), and `μ`, the indoor field's heading error where the walker is
-//! (rad; only with `mag_error_sd_deg` > 0, off by default).
+//! modulo 90°, once learnt), `μ`, the indoor field's heading error where the walker is (rad;
+//! `mag_error_sd_deg`, 0 turns it off), and a copy of the position at a reference point (for
+//! the covariance relative to it, [`FusedNav::mark_reference`]).
 //!
 //! The smoother (`nav::smoother`, [`FusedNav::smoothed`]) runs backward over the filter's kept
 //! epochs: the walk redrawn with what the whole walk says about each step's heading and scale.
@@ -59,8 +60,9 @@ use nalgebra::{SMatrix, SVector, Vector3};
 use serde::Serialize;
 
 /// States: east, north, `δ`, `b`, `k`, `β`, the learned model's relative speed bias on this
-/// walk (0 and unused without a model), and `θ`, the building's dominant direction (modulo
-/// 90°) in the navigation frame (unused until drift elimination has learnt it).
+/// walk (0 and unused without a model), `θ`, the building's dominant direction (modulo 90°) in
+/// the navigation frame (unused until drift elimination has learnt it), `μ` and the reference
+/// copy of the position (below).
 pub(super) const NS: usize = 10;
 pub(super) type StateMat = SMatrix<f64, NS, NS>;
 pub(super) type StateVec = SVector<f64, NS>;
@@ -879,12 +881,19 @@ impl FusedNav {
         self.update_scalar(&h, wrap_pi(delta_measured - self.x[D]), sd_rad * sd_rad, force)
     }
 
-    /// A quasi-static block's heading offset `z = δ + μ + v` (`v` of `sd_rad`), gated.
-    fn mag_update(&mut self, z: f64, sd_rad: f64) -> bool {
-        let mut h = SMatrix::<f64, 1, NS>::zeros();
-        h[(0, D)] = 1.0;
-        h[(0, MU)] = 1.0;
-        self.update_scalar(&h, wrap_pi(z - self.x[D] - self.x[MU]), sd_rad * sd_rad, false)
+    /// A gated update of what the whole walk's heading shares (a magnetometer block, the
+    /// building's axis): once the dominant direction is a state, what it turns `θ` by is a
+    /// correction of the walk so far, which turns with it (`mag_rotates_path`).
+    fn shared_heading_update(&mut self, h: &SMatrix<f64, 1, NS>, y: f64, r: f64) -> bool {
+        let (theta, pos) = (self.x[T], (self.x[E], self.x[N]));
+        if !self.update_scalar(h, y, r, false) {
+            return false;
+        }
+        if self.direction_known && self.settings.mag_rotates_path {
+            // The whole walk, the current position included, turns with the shared heading.
+            self.turn_walk(wrap_pi(self.x[T] - theta), pos);
+        }
+        true
     }
 
     /// The first absolute heading: a change of frame, not a measurement. `δ` is set and
@@ -942,22 +951,26 @@ impl FusedNav {
             return;
         }
         let r = rotation(angle);
-        let c = if self.reference { nalgebra::Vector2::new(self.x[CE], self.x[CN]) } else { nalgebra::Vector2::zeros() };
-        let pos = c + r * (nalgebra::Vector2::new(from.0, from.1) - c);
-        (self.x[E], self.x[N]) = (pos.x, pos.y);
-        self.trajectory.rotate_about(angle, (c.x, c.y));
+        let c = if self.reference { (self.x[CE], self.x[CN]) } else { (0.0, 0.0) };
+        let pivot = |p: (f64, f64)| {
+            let v = r * nalgebra::Vector2::new(p.0 - c.0, p.1 - c.1);
+            (c.0 + v.x, c.1 + v.y)
+        };
+        (self.x[E], self.x[N]) = pivot(from);
+        self.start_m = pivot(self.start_m);
+        (self.x[CE], self.x[CN]) = pivot((self.x[CE], self.x[CN]));
+        self.trajectory.rotate_about(angle, c);
         for cov in self.covariances.iter_mut().flat_map(|c| [&mut c.0, &mut c.1]) {
             let m = r * SMatrix::<f64, 2, 2>::new(cov.ee_m2, cov.en_m2, cov.en_m2, cov.nn_m2) * r.transpose();
             (cov.ee_m2, cov.en_m2, cov.nn_m2) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
         }
-        let st = c + r * (nalgebra::Vector2::new(self.start_m.0, self.start_m.1) - c);
-        self.start_m = (st.x, st.y);
-        let cl = c + r * (nalgebra::Vector2::new(self.x[CE], self.x[CN]) - c);
-        (self.x[CE], self.x[CN]) = (cl.x, cl.y);
         let (c, s) = ((4.0 * angle).cos(), (4.0 * angle).sin());
         (self.c4, self.s4) = (c * self.c4 - s * self.s4, s * self.c4 + c * self.s4);
-        for h in self.straight_ring.iter_mut() {
-            *h = wrap_pi(*h + angle);
+        if !self.direction_known {
+            // Read only to learn the direction: once it is a state they are left as they are.
+            for h in self.straight_ring[..self.straight_ring_n].iter_mut() {
+                *h = wrap_pi(*h + angle);
+            }
         }
     }
 
@@ -1133,12 +1146,11 @@ impl FusedNav {
             return;
         }
         self.last_mag_s = t;
-        let (theta, pos) = (self.x[T], (self.x[E], self.x[N]));
-        if self.heading_known && self.mag_update(z, sd_rad) {
-            if self.direction_known && self.settings.mag_rotates_path {
-                // The whole walk, the current position included, turns with the shared heading.
-                self.turn_walk(wrap_pi(self.x[T] - theta), pos);
-            }
+        // A quasi-static block measures `z = δ + μ + v` (`v` of `sd_rad`).
+        let mut h = SMatrix::<f64, 1, NS>::zeros();
+        h[(0, D)] = 1.0;
+        h[(0, MU)] = 1.0;
+        if self.heading_known && self.shared_heading_update(&h, wrap_pi(z - self.x[D] - self.x[MU]), sd_rad * sd_rad) {
             self.diag.mag_updates += 1;
             self.candidates_n = 0;
             return;
@@ -1209,13 +1221,7 @@ impl FusedNav {
         let y = y - (y / q).round() * q;
         let mut h = SMatrix::<f64, 1, NS>::zeros();
         h[(0, T)] = 1.0;
-        let (theta, pos) = (self.x[T], (self.x[E], self.x[N]));
-        if self.update_scalar(&h, y, self.settings.building_axis_sd_deg.to_radians().powi(2), false) {
-            self.diag.building_axis_fused = true;
-            if self.settings.mag_rotates_path {
-                self.turn_walk(wrap_pi(self.x[T] - theta), pos);
-            }
-        }
+        self.diag.building_axis_fused = self.shared_heading_update(&h, y, self.settings.building_axis_sd_deg.to_radians().powi(2));
     }
 
     /// The dominant direction's mode: from `start`, the 4θ mean of the kept straight steps
@@ -1262,9 +1268,11 @@ impl FusedNav {
         self.c4 += (4.0 * mean).cos();
         self.s4 += (4.0 * mean).sin();
         self.n4 += 1;
-        self.straight_ring[self.straight_ring_i] = mean;
-        self.straight_ring_i = (self.straight_ring_i + 1) % STRAIGHT_RING;
-        self.straight_ring_n = (self.straight_ring_n + 1).min(STRAIGHT_RING);
+        if !self.direction_known {
+            self.straight_ring[self.straight_ring_i] = mean;
+            self.straight_ring_i = (self.straight_ring_i + 1) % STRAIGHT_RING;
+            self.straight_ring_n = (self.straight_ring_n + 1).min(STRAIGHT_RING);
+        }
         let Some(learnt) = self.dominant_rad() else { return };
         if s.hde_direction_state && !self.direction_known {
             // θ = the straight headings' mean = (attitude heading + δ): correlated with
