@@ -5,6 +5,9 @@
 #   scripts/cli_outputs.sh target/release/inav out/after    # on the new tree
 #   diff -r out/before out/after
 # Needs ../shared/data beside the repository. Stderr is captured too (K values, warnings).
+# Covers: the 40 IPIN walks under both protocols, path, --live and --smoothed, with the shipped
+# learned methods; the ms-indoor walks; the foot-gcp and foot-vicon sets; replay, foot, steps,
+# attitude, calibrate and stride-eval. Runs two commands at a time (about 6 min on 2 cores).
 set -uo pipefail
 INAV=${1:?usage: cli_outputs.sh INAV OUTDIR}
 OUT=${2:?usage: cli_outputs.sh INAV OUTDIR}
@@ -15,12 +18,32 @@ TRAIN=("$D"/ipin2023/IPIN2023_T3_TrainingTrial{01,02,21,22,23}_*)
 HELD=("$D"/ipin2023/IPIN2023_T3_TrainingTrial{03,04,24,25,26}_*)
 X="$D/xio-gait"
 T01="$D/ipin2023/IPIN2023_T3_TrainingTrial01_repetition01.txt.gz"
+MS=($(find "$D/ms-indoor" -name '*.txt.gz' | sort))
+DL=(--method dl-heading --method dl-velocity --method fused-dl)
 run() { local name=$1; shift; "$INAV" "$@" >"$OUT/$name.out" 2>"$OUT/$name.err"; echo "$?" >"$OUT/$name.rc"; }
 run eval_pose        eval "${IPIN[@]}" --json --protocol start-pose --stride fixed,pendulum,weinberg --calibrate-on "${TRAIN[@]}" &
 run eval_position    eval "${IPIN[@]}" --json --protocol start-position --declination 4 --stride fixed,pendulum,weinberg --calibrate-on "${TRAIN[@]}" &
 wait
 run eval_default     eval "${IPIN[@]}" --json &
 run eval_foot_oxford eval "$X/short_walk.csv" "$X/long_walk.csv" "$D/oxford-steps" --json &
+wait
+run eval_dl_pose     eval "${IPIN[@]}" --json --protocol start-pose "${DL[@]}" &
+run eval_dl_position eval "${IPIN[@]}" --json --protocol start-position --declination 4 "${DL[@]}" &
+wait
+run eval_live_pose   eval "${IPIN[@]}" --json --protocol start-pose --live "${DL[@]}" &
+run eval_live_position eval "${IPIN[@]}" --json --protocol start-position --declination 4 --live "${DL[@]}" &
+wait
+run eval_smooth_pose eval "${IPIN[@]}" --json --protocol start-pose --smoothed "${DL[@]}" &
+run eval_smooth_position eval "${IPIN[@]}" --json --protocol start-position --declination 4 --smoothed "${DL[@]}" &
+wait
+run eval_browser_live eval "${IPIN[@]}" --json --sensors browser --live --method fused-dl &
+run eval_ablation    eval "${IPIN[@]}" --json --ablation &
+wait
+run eval_msindoor    eval "${MS[@]}" --json --method fused-dl &
+run eval_msindoor_live eval "${MS[@]}" --json --live &
+wait
+run eval_foot_gcp    eval "$D"/foot-gcp/*.csv.gz --json &
+run eval_foot_vicon  eval "$D"/foot-vicon/*.csv.gz --json &
 wait
 run eval_text        eval "$T01" "$X/short_walk.csv"
 run replay_synth     replay --synthetic --json
