@@ -308,7 +308,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       // (--sensors browser: 60 Hz, rounded, no magnetometer, the AHRS records as the heading
       // reference). The page saw the same walk on its own event clock, whose phase and jitter
       // the CLI cannot know. How much the phase alone moves a path was measured on all 40 IPIN
-      // walks' 55-115 s (cargo run --release --example browser_view, docs/browser.md): steps
+      // walks' 55-115 s (cargo run --release -p inertial-nav-research --bin browser_view, docs/browser.md): steps
       // and distance p95 3.6 %, max 8.3 %; end p95 3.9 %, max 14.1 % of the distance. The
       // driver's own ticks add jitter on top: quiet runs of this test here gave 65 to 69 steps
       // for 66 (up to +4.5 %). Bounds: the phase's worst case over the 40 walks, steps within

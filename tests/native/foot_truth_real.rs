@@ -1,7 +1,7 @@
 //! Foot-mounted tracking against real ground truth (issue 11): the held-out part of
 //! `training/foot_split.json` of `foot-gcp` (surveyed footprints) and `foot-vicon` (motion
 //! capture), read in place. The foot defaults were chosen on the tuning part only
-//! (`examples/foot_tune.rs`, docs/foot.md); every bound here comes from outside the measured
+//! (`research/src/bin/foot_tune.rs`, docs/foot.md); every bound here comes from outside the measured
 //! value: the truth's own stride count, the thesis's published foot-mounted figure, or the
 //! detector this one replaced (OpenShoe's fixed threshold, chosen before these data existed).
 #![cfg(not(target_arch = "wasm32"))]

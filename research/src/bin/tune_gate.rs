@@ -1,5 +1,5 @@
 //! Tuning record for the attitude gate: tolerances compared on the tuning routes 01, 02, 21, 22, 23
-//! only (`cargo run --release --example tune_gate -- $(ls ../shared/data/ipin2023/*rial{01,02,21,22,23}_*)`).
+//! only (`cargo run --release -p inertial-nav-research --bin tune_gate -- $(ls ../shared/data/ipin2023/*rial{01,02,21,22,23}_*)`).
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, evaluate_recording_with, Method};
 use inertial_nav::io::{read_log, ReaderSettings};

@@ -1,5 +1,5 @@
 //! Dumps a foot log's stance positions beside its truth (`stance, t, est_x, est_y, truth_x,
-//! truth_y`), for plots and checks. `cargo run --release --example foot_dump -- FILE`
+//! truth_y`), for plots and checks. `cargo run --release -p inertial-nav-research --bin foot_dump -- FILE`
 use inertial_nav::eval::foot::read_foot_log;
 use inertial_nav::eval::foot_truth::{stances, FootTruth};
 use inertial_nav::io::ReaderSettings;

@@ -4,7 +4,7 @@
 //! `inav replay --sensors browser` runs). The spread bounds how far the live page, which sees
 //! the walk on its own clock, can be from `inav replay` of the log (tests/browser/live.test.mjs).
 //!
-//! `cargo run --release --example browser_view [FROM_S TO_S]`
+//! `cargo run --release -p inertial-nav-research --bin browser_view [FROM_S TO_S]`
 use inertial_nav::io::{read_log_file, ReaderSettings};
 use inertial_nav::live::{browser_view, BrowserView};
 use inertial_nav::nav::{NavSettings, Navigate, Replay};
@@ -12,7 +12,7 @@ use inertial_nav::nav::{NavSettings, Navigate, Replay};
 fn main() {
     let args: Vec<f64> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let (from, to) = (args.first().copied().unwrap_or(55.0), args.get(1).copied().unwrap_or(115.0));
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ipin2023");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/ipin2023");
     let mut files: Vec<_> = std::fs::read_dir(&dir).expect("../shared/data/ipin2023").filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.to_string_lossy().ends_with(".txt.gz")).collect();
     files.sort();
     let (mut steps_rel, mut dist_rel, mut end_rel) = (Vec::new(), Vec::new(), Vec::new());

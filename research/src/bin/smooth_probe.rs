@@ -1,6 +1,6 @@
 //! One IPIN log through `fused`: each landmark's error on the filter's path and on its smoothed
 //! walk, start-position (declination 4°), and the walk's headings at the landmarks.
-//!   cargo run --release --example smooth_probe -- FILE [browser]
+//!   cargo run --release -p inertial-nav-research --bin smooth_probe -- FILE [browser]
 use inertial_nav::eval::landmarks::{evaluate, Protocol};
 use inertial_nav::io::{read_log_file, ReaderSettings};
 use inertial_nav::live::{browser_view, BrowserView};

@@ -3,7 +3,7 @@
 //! window and horizon, scored on one part of the split (`tune` to choose, `test` to report what the choice
 //! does on held-out walks), for footprints (`foot-gcp`: p75 error beyond 5 m as % of the distance
 //! walked, strides missed/extra) and motion capture (`foot-vicon`: p75 error, m).
-//! `cargo run --release --example foot_tune -- [tune|test] [../shared/data]`
+//! `cargo run --release -p inertial-nav-research --bin foot_tune -- [tune|test] [../shared/data]`
 //!
 //! The grid: `FRACTIONS`, `WINDOWS`, `HORIZONS` (comma-separated). Each other setting, for every
 //! grid point: `HDE=strides,tolerance°,capture°,σ°`, `EROSION` (samples), `MIN_SWING` (s),
@@ -19,7 +19,7 @@ fn main() {
     let part = std::env::args().nth(1).unwrap_or_else(|| "tune".into());
     let root = std::env::args().nth(2).unwrap_or_else(|| "../shared/data".into());
     let split: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string("training/foot_split.json").expect("training/foot_split.json")).expect("split JSON");
+        serde_json::from_str(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../training/foot_split.json")).expect("training/foot_split.json")).expect("split JSON");
     let load = |kind: &str| -> Vec<(Recording, FootTruth)> {
         let data = split[kind]["data"].as_str().expect("data");
         split[kind][&part]

@@ -1,6 +1,6 @@
 //! The fused filter's settings swept on one part of the IPIN split (routes 01, 02, 21, 22, 23
 //! tune; 03, 04, 24, 25, 26 are held out), both protocols, landmark p75 and heading p75:
-//! `cargo run --release --example fused_tune -- [tune|test] [all|browser]`.
+//! `cargo run --release -p inertial-nav-research --bin fused_tune -- [tune|test] [all|browser]`.
 //! Each setting from the environment, comma-separated values swept one at a time against the
 //! defaults: `MAG_NOISE` (°), `MAG_INTERVAL` (s), `HEADING_RW` (°/√s), `STEP_HEADING_SD` (°),
 //! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative), `MAG_AGREE` (blocks), `MAG_HEADING_SD`, `MAG_DIP_SD` (°), `MAG_NORM_SD` (relative), `HDE_CAPTURE` (°), `STRAIGHT_STEPS`, `HDE_MIN_STEPS`, `MAG_ERROR_SD` (°), `MAG_ERROR_LENGTH` (m); `STEP_LENGTH`
@@ -15,7 +15,7 @@ fn main() {
     let part = std::env::args().nth(1).unwrap_or_else(|| "tune".into());
     let browser = std::env::args().nth(2).is_some_and(|s| s == "browser");
     let routes = if part == "tune" { ["01", "02", "21", "22", "23"] } else { ["03", "04", "24", "25", "26"] };
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ipin2023");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/ipin2023");
     let mut recs = Vec::new();
     for r in routes {
         for k in 1..=4 {

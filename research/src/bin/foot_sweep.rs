@@ -3,7 +3,7 @@
 //! of `inav eval`. A measurement of how much the metric moves, not a selection: see
 //! docs/accuracy.md ("Foot-mounted") for how the defaults were fixed and why no variant seen on
 //! both files is claimed.
-//! `cargo run --release --example foot_sweep -- ../shared/data/xio-gait`
+//! `cargo run --release -p inertial-nav-research --bin foot_sweep -- ../shared/data/xio-gait`
 use inertial_nav::eval::foot::summarize;
 use inertial_nav::nav::foot::{track_log, FootMethod, FootSettings};
 use inertial_nav::io::{read_log, ReaderSettings};

@@ -3,7 +3,7 @@
 //! more than 0.4 m (1st to 99th percentile: stairs); otherwise by the median horizontal foot
 //! speed while moving (0.25 s chords faster than 0.2 m/s): `slow` under 1.0 m/s, `brisk`
 //! 1.0-1.6 m/s, `fast` (running) from 1.6 m/s. Split part from `training/foot_split.json`.
-//! `cargo run --release --example foot_groups -- [tune|test|all] [../shared/data]`
+//! `cargo run --release -p inertial-nav-research --bin foot_groups -- [tune|test|all] [../shared/data]`
 use inertial_nav::eval::foot::{foot_methods, protocol_for, read_foot_log};
 use inertial_nav::eval::foot_truth::{score, FootScoreStats, FootTruth};
 use inertial_nav::eval::stats::percentile_sorted;
@@ -42,7 +42,7 @@ fn group(truth: &inertial_nav::io::pyshoe::MocapTruth) -> &'static str {
 fn main() {
     let part = std::env::args().nth(1).unwrap_or_else(|| "test".into());
     let root = std::env::args().nth(2).unwrap_or_else(|| "../shared/data".into());
-    let split: serde_json::Value = serde_json::from_str(&std::fs::read_to_string("training/foot_split.json").expect("split")).expect("JSON");
+    let split: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../training/foot_split.json")).expect("split")).expect("JSON");
     let names: Vec<&str> = match part.as_str() {
         "all" => ["tune", "test"].iter().flat_map(|p| split["mocap"][p].as_array().expect("part")).filter_map(|n| n.as_str()).collect(),
         p => split["mocap"][p].as_array().expect("part").iter().filter_map(|n| n.as_str()).collect(),

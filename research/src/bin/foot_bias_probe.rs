@@ -1,6 +1,6 @@
 //! The foot filter's gyroscope bias about the vertical over a walk: its estimate (device bias
 //! rotated into ENU, z), its standard deviation, and the zero-angular-rate samples so far, at a
-//! few times. `cargo run --release --example foot_bias_probe -- FILE...` (`NO_HDE` to switch the
+//! few times. `cargo run --release -p inertial-nav-research --bin foot_bias_probe -- FILE...` (`NO_HDE` to switch the
 //! drift elimination off).
 use inertial_nav::eval::foot::read_foot_log;
 use inertial_nav::io::ReaderSettings;

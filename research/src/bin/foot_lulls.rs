@@ -1,7 +1,7 @@
 //! Each run of stance decisions on a foot log: its start, its length in samples and the filter's
 //! speed just before it (for telling a mid-swing lull from a real stance), and that velocity
 //! along the stride that ended there, across it and vertical.
-//! `cargo run --release --example foot_lulls -- FILE`
+//! `cargo run --release -p inertial-nav-research --bin foot_lulls -- FILE`
 use inertial_nav::eval::foot::read_foot_log;
 use inertial_nav::io::ReaderSettings;
 use inertial_nav::nav::foot::{FootSettings, FootTracker};

@@ -1,7 +1,7 @@
 //! Thesis vs windowed step detector inside the handheld pipeline on IPIN logs: the fixed step
 //! length is calibrated per detector on the tuning routes (01, 02, 21-23) and both are scored on
 //! the held-out routes (03, 04, 24-26), protocol start-position (declination +4°).
-//! `cargo run --release --example compare_detectors -- ../shared/data/ipin2023`
+//! `cargo run --release -p inertial-nav-research --bin compare_detectors -- ../shared/data/ipin2023`
 use inertial_nav::eval::distance::{path_length_m, walked_m};
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, evaluate_recording_with, Method};

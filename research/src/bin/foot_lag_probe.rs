@@ -1,7 +1,7 @@
 //! Does filtering make a gyroscope lag? A synthetic foot walk (12 straight strides of 1.4 m at
 //! 200 Hz, 60° of pitch) with first-order low-pass filters on the accelerometer and the
 //! gyroscope (together or apart), tracked with `gyro_delay_s` 0, 5 and 10 ms: the stride
-//! distance against the truth (docs/foot.md). `cargo run --release --example foot_lag_probe`
+//! distance against the truth (docs/foot.md). `cargo run --release -p inertial-nav-research --bin foot_lag_probe`
 use inertial_nav::eval::foot::summarize;
 use inertial_nav::foot::synthetic::{foot_walk, FootWalkSettings, Stride};
 use inertial_nav::nav::foot::{track_log, FootSettings};

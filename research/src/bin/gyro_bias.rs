@@ -6,7 +6,7 @@
 //! low-passed over 1 s) and averaged over the walk; the filter's estimate is its state at the end
 //! of the walk. The same walks fed the calibrated `TYPE_GYROSCOPE` are the control: there the
 //! filter should find about 0.
-//! `cargo run --release --example gyro_bias -- ../shared/data/ms-indoor/site1/*/*.txt.gz`
+//! `cargo run --release -p inertial-nav-research --bin gyro_bias -- ../shared/data/ms-indoor/site1/*/*.txt.gz`
 use inertial_nav::eval::stats::percentile_sorted;
 use inertial_nav::io::{msindoor, read_log, ReaderSettings};
 use inertial_nav::nav::{FusedSettings, NavSettings, Navigate, Navigator};
