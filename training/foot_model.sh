@@ -5,7 +5,7 @@
 # every 10 samples, validation and test every 50), then the `velocity-speed` network trained on
 # it (seed 1). Writes out/ds/foot-velocity-speed and out/models/foot-velocity-speed.*; scored by
 #   target/release/inav eval <foot logs> --foot-model out/models/foot-velocity-speed.json
-# (scripts/foot_experiments.sh does it for the split). About 11 minutes here (30 epochs).
+# (research/scripts/foot_experiments.sh does it for the split). About 11 minutes here (30 epochs).
 #   PYTHON=.venv-train/bin/python training/foot_model.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."

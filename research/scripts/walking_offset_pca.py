@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Can the offset between where the phone points and where its holder walks be measured from
-the accelerometer? (docs/fused.md, session 13). Numpy only.
+the accelerometer? (docs/fused.md). Numpy only.
 
 For every IPIN log given: the acceleration is rotated into east-north-up with the phone's own
 orientation (`AHRS` records), and on each landmark segment (3 m or longer, its ends trimmed by 15 %
@@ -10,7 +10,7 @@ with the direction the phone's y axis points: per segment, |phone − truth|, |P
 180°) and |PCA − phone|; then the phone's heading corrected by each walk's median PCA offset.
 
     D=../shared/data/ipin2023
-    python3 scripts/walking_offset_pca.py $D/IPIN2023_T3_TrainingTrial{01,02,21,22,23}_*.txt.gz
+    python3 research/scripts/walking_offset_pca.py $D/IPIN2023_T3_TrainingTrial{01,02,21,22,23}_*.txt.gz
 """
 import gzip, math, sys
 import numpy as np

@@ -7,7 +7,7 @@ run replaced by a cubic Hermite curve through the samples on either side of it, 
 there, and its footprint file beside it, so that `inav eval` can score the copy against the same
 truth:
 
-    python3 scripts/foot_gyro_saturation.py [DATA_DIR] [OUT_DIR] [THRESHOLD_RPS]
+    python3 research/scripts/foot_gyro_saturation.py [DATA_DIR] [OUT_DIR] [THRESHOLD_RPS]
     target/release/inav eval OUT_DIR/walk{32,34,36,39,40}.csv.gz     # held-out walks
 
 Defaults: ../shared/data, out/foot-gcp-desaturated, 8.6 rad/s. Standard library only.

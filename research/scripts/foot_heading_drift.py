@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""How the foot tracker's heading error grows over a walk (docs/foot.md, session 13).
+"""How the foot tracker's heading error grows over a walk (docs/foot.md).
 
 For each `foot_dump` CSV (stance positions beside the surveyed footprints), the heading offset
 of every stride (estimated minus surveyed stride direction, a 5-stride running median) is fitted
@@ -7,9 +7,9 @@ by least squares against time alone, and against time and the truth's cumulative
 gyroscope scale error grows with turning, a bias with time). Prints the rate in °/min, the scale
 in %, and the residual's standard deviation in °. Numpy only.
 
-    for w in 31 33 35 38 32 34 36 39 40; do NO_HDE=1 target/release/examples/foot_dump \\
+    for w in 31 33 35 38 32 34 36 39 40; do NO_HDE=1 target/release/foot_dump \\
         ../shared/data/foot-gcp/walk$w.csv.gz > /tmp/n$w.csv; done
-    python3 scripts/foot_heading_drift.py /tmp/n{31,33,35,38,32,34,36,39,40}.csv
+    python3 research/scripts/foot_heading_drift.py /tmp/n{31,33,35,38,32,34,36,39,40}.csv
 """
 import csv, math, sys
 import numpy as np

@@ -3,19 +3,19 @@
 # (settings tuned on 01, 02, 21, 22, 23), both protocols, `pdr`, `pdr-imu`, `dl-velocity`, `fused`
 # and `fused-dl` (each walk with the dl-velocity model of the fold that tests its route), then the
 # ablation (`inav eval --ablation`), then ms-indoor (start-pose; never tuned on), also fed the raw
-# gyroscope, with the filter's bias against Android's (`examples/gyro_bias.rs`).
+# gyroscope, with the filter's bias against Android's (`research/src/bin/gyro_bias.rs`).
 # Writes out/fused/*.json (the inav eval schema) and prints the tables' numbers.
-#   scripts/fused_experiments.sh [tune]      tune: the tuning routes instead of the held-out ones
+#   research/scripts/fused_experiments.sh [tune]      tune: the tuning routes instead of the held-out ones
 # Needs: cargo build --release --bin inav; the fold models in out/models (training/folds.sh; with
 # TARGETS=velocity-speed-var also the `-var` rows: the model's variance head).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 INAV=target/release/inav
 D=${DATA:-../shared/data}
 mkdir -p out/fused
 if [ "${1:-}" = tune ]; then W=Trial01,Trial02,Trial21,Trial22,Trial23; R='0[12]|2[123]'; name=tune; else W=Trial03,Trial04,Trial24,Trial25,Trial26; R='0[34]|2[456]'; name=held; fi
 FILES=$(ls $D/ipin2023/*.txt.gz | grep -E "Trial($R)_")
-summary() { python3 scripts/summary.py "$1"; }
+summary() { python3 research/scripts/summary.py "$1"; }
 # The building's axis, always from the tuning routes (01, 02, 21-23), never from the routes scored:
 # from their surveyed landmarks (a floor plan's axis; true north − 4° declination = the filter's
 # magnetic frame), and from their walks' own dominant directions (sensors only, no truth).
@@ -85,5 +85,5 @@ if [ "$name" = held ]; then
   $INAV eval $(find $D/ms-indoor -name '*.txt.gz' | sort) --raw-gyro --only pdr,fused,fused-no-bias --ablation --json > out/fused/ms-indoor-raw-gyro.json
   summary out/fused/ms-indoor-raw-gyro.json
   echo "== ms-indoor: the filter's vertical bias against Android's (raw rates)"
-  cargo run --release --example gyro_bias -- $(find $D/ms-indoor -name '*.txt.gz' | sort)
+  cargo run --release -p inertial-nav-research --bin gyro_bias -- $(find $D/ms-indoor -name '*.txt.gz' | sort)
 fi

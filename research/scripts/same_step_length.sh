@@ -5,16 +5,16 @@
 # the heading sources are compared at equal distance; the learned model (`dl-velocity-speed`, each
 # walk with its own fold's model) brings its own speed. Both protocols; the pooled landmark-error
 # CDFs go to docs/figures/cdf_same_step_<protocol>.svg, the reports to out/same-step/.
-#   scripts/same_step_length.sh
+#   research/scripts/same_step_length.sh
 # Needs: cargo build --release --bin inav; the fold speed models out/models/b*-velocity-speed.json
 # (training/folds.sh).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 INAV=target/release/inav
 D=${DATA:-../shared/data}
 mkdir -p out/same-step docs/figures
 TUNE=$(ls $D/ipin2023/*.txt.gz | grep -E "Trial(0[12]|2[123])_")
-summary() { python3 scripts/summary.py "$1"; }
+summary() { python3 research/scripts/summary.py "$1"; }
 K=$($INAV eval $TUNE --stride fixed --calibrate-on $TUNE --only pdr-fixed 2>&1 >/dev/null | sed -n 's/^pdr-fixed: K = //p')
 echo "K calibrated on the tuning routes: $K m"
 for proto in start-pose start-position; do

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Prototype (docs/foot.md, session 12): heuristic drift elimination outside the Kalman filter.
+"""Prototype (docs/foot.md): heuristic drift elimination outside the Kalman filter.
 
 The filter runs without drift elimination (`NO_HDE=1 foot_dump`); this rotates the stride vectors
 of its stance positions by a heading offset that a scalar Kalman filter keeps (random walk `q`
@@ -8,9 +8,9 @@ strides within 5°, the grid anchored on the first straight stretch, captured wi
 cannot teach the filter's gyroscope bias anything. Scored like `eval::foot_truth` (footprints
 beyond 5 m, rotation fitted on the first 5 m). Numpy only.
 
-    for w in 31 32 33 34 35 36 38 39 40; do NO_HDE=1 target/release/examples/foot_dump \\
+    for w in 31 32 33 34 35 36 38 39 40; do NO_HDE=1 target/release/foot_dump \\
         ../shared/data/foot-gcp/walk$w.csv.gz > /tmp/fd/n$w.csv; done
-    python3 scripts/foot_hde_outside.py Q_DEG SIGMA_DEG [DIR]     # Q < 0: no drift elimination
+    python3 research/scripts/foot_hde_outside.py Q_DEG SIGMA_DEG [DIR]     # Q < 0: no drift elimination
 """
 import numpy as np, sys
 def wrap(a): return (a+np.pi)%(2*np.pi)-np.pi

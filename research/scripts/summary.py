@@ -3,7 +3,7 @@ landmark p50 / p75 / p90, walking-heading p75, distance ratio (mean |error|), an
 a covariance the share inside 1σ / 2σ and the mean NEES. Used by fused_experiments.sh and
 same_step_length.sh.
 
-    python3 scripts/summary.py REPORT.json
+    python3 research/scripts/summary.py REPORT.json
 """
 import json
 import sys

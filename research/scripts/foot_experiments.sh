@@ -3,9 +3,9 @@
 # held-out part of training/foot_split.json (foot-gcp footprints, foot-vicon motion capture),
 # and the x-io loops (used by neither part); with out/models/foot-velocity-speed.json
 # (training/foot_model.sh), the learned foot-mounted method `dl-foot` too. JSON reports into out/foot/, the held-out CDFs into
-# docs/figures/foot/. Usage: scripts/foot_experiments.sh [DATA_DIR (default ../shared/data)]
+# docs/figures/foot/. Usage: research/scripts/foot_experiments.sh [DATA_DIR (default ../shared/data)]
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 DATA=${1:-../shared/data}
 cargo build --release --quiet --bin inav
 INAV=target/release/inav

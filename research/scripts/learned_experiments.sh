@@ -4,9 +4,9 @@
 # pdr-imu, under both landmark protocols where the data allow (ms-indoor has no true north:
 # start-pose only). Writes out/exp/<name>-<protocol>.md (the table), .json (the inav eval
 # schema) and docs/figures/cdf_<name>_<protocol>.svg.
-#   scripts/learned_experiments.sh [a b c]      default: all three
+#   research/scripts/learned_experiments.sh [a b c]      default: all three
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 INAV=target/release/inav
 mkdir -p out/exp docs/figures
 run() { # name folds protocol [extra args]
