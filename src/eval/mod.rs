@@ -3,25 +3,43 @@
 //! [`stride`]), step counts ([`steps`]), foot-mounted loop closure ([`foot`]) and the sensor
 //! calibration checks ([`calibration`]). Methods come in as [`crate::nav::NavSettings`]; the
 //! whole `inav eval` report is built here ([`report::EvalReport`]).
+//!
+//! The WebAssembly package keeps only what its replay scores ([`landmarks`]: the landmark errors
+//! under the start-pose protocol); the rest is native only (the CLI, the tests, the research).
+// cfg on the target, not a feature: no wasm export uses these, and no build needs a flag.
+#[cfg(not(target_arch = "wasm32"))]
 pub mod calibration;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod carry;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod distance;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod foot;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod foot_truth;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod heading;
 pub mod landmarks;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod report;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod stats;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod steps;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod stride;
 pub use crate::geo;
 pub use landmarks::{evaluate_start_pose, LandmarkError, LandmarkResult, ProtocolError};
+#[cfg(not(target_arch = "wasm32"))]
 pub use stats::ErrorStats;
 
+#[cfg(not(target_arch = "wasm32"))]
 use crate::io::FileError;
+#[cfg(not(target_arch = "wasm32"))]
 use crate::settings::SettingsError;
 
 /// Why an evaluation could not be done.
+#[cfg(not(target_arch = "wasm32"))]
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EvalError {
     /// A file could not be read or parsed.
@@ -60,6 +78,7 @@ pub enum EvalError {
     },
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 impl EvalError {
     /// The same error, prefixed with `context` (a file or method name).
     pub fn within(self, context: &str) -> Self {

@@ -6,6 +6,9 @@
 //! navigation method loads it ([`learned`]).
 
 pub mod arch;
+// The data-set builder and the split serve training and evaluation, natively only: no wasm
+// export uses them.
+#[cfg(not(target_arch = "wasm32"))]
 pub mod dataset;
 pub mod error;
 pub mod kernel;
@@ -13,6 +16,7 @@ pub mod learned;
 pub mod metadata;
 pub mod network;
 mod simd;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod split;
 pub mod stream;
 pub mod weights;
