@@ -7,8 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 DATA=${1:-../shared/data}
-cargo build --release --quiet --bin inav
-INAV=target/release/inav
+# INAV=path: that CLI instead of a fresh `cargo build --release --bin inav`.
+if [ -z "${INAV:-}" ]; then cargo build --release --quiet --bin inav; INAV=target/release/inav; fi
 mkdir -p out/foot docs/figures/foot
 # The learned foot-mounted method where its model has been trained (training/foot_model.sh).
 MODEL=()

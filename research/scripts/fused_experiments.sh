@@ -6,11 +6,11 @@
 # gyroscope, with the filter's bias against Android's (`research/src/bin/gyro_bias.rs`).
 # Writes out/fused/*.json (the inav eval schema) and prints the tables' numbers.
 #   research/scripts/fused_experiments.sh [tune]      tune: the tuning routes instead of the held-out ones
-# Needs: cargo build --release --bin inav; the fold models in out/models (training/folds.sh; with
+# Needs: cargo build --release --bin inav (or INAV=path); the fold models in out/models (training/folds.sh; with
 # TARGETS=velocity-speed-var also the `-var` rows: the model's variance head).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-INAV=target/release/inav
+INAV=${INAV:-target/release/inav}
 D=${DATA:-../shared/data}
 mkdir -p out/fused
 if [ "${1:-}" = tune ]; then W=Trial01,Trial02,Trial21,Trial22,Trial23; R='0[12]|2[123]'; name=tune; else W=Trial03,Trial04,Trial24,Trial25,Trial26; R='0[34]|2[456]'; name=held; fi

@@ -7,7 +7,7 @@
 #   research/scripts/learned_experiments.sh [a b c]      default: all three
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-INAV=target/release/inav
+INAV=${INAV:-target/release/inav}
 mkdir -p out/exp docs/figures
 run() { # name folds protocol [extra args]
   local name=$1 folds=$2 proto=$3; shift 3

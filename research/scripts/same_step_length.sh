@@ -6,11 +6,11 @@
 # walk with its own fold's model) brings its own speed. Both protocols; the pooled landmark-error
 # CDFs go to docs/figures/cdf_same_step_<protocol>.svg, the reports to out/same-step/.
 #   research/scripts/same_step_length.sh
-# Needs: cargo build --release --bin inav; the fold speed models out/models/b*-velocity-speed.json
+# Needs: cargo build --release --bin inav (or INAV=path); the fold speed models out/models/b*-velocity-speed.json
 # (training/folds.sh).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-INAV=target/release/inav
+INAV=${INAV:-target/release/inav}
 D=${DATA:-../shared/data}
 mkdir -p out/same-step docs/figures
 TUNE=$(ls $D/ipin2023/*.txt.gz | grep -E "Trial(0[12]|2[123])_")
