@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Prototype (docs/foot.md, session 12): heuristic drift elimination outside the Kalman filter.
+"""Prototype (docs/foot.md, commit b06fa71): heuristic drift elimination outside the Kalman filter.
 
 The filter runs without drift elimination (`NO_HDE=1 foot_dump`); this rotates the stride vectors
 of its stance positions by a heading offset that a scalar Kalman filter keeps (random walk `q`

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""How the foot tracker's heading error grows over a walk (docs/foot.md, session 13).
+"""How the foot tracker's heading error grows over a walk (docs/foot.md, commit 8c9a284).
 
 For each `foot_dump` CSV (stance positions beside the surveyed footprints), the heading offset
 of every stride (estimated minus surveyed stride direction, a 5-stride running median) is fitted

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Can the offset between where the phone points and where its holder walks be measured from
-the accelerometer? (docs/fused.md, session 13). Numpy only.
+the accelerometer? (docs/fused.md, commit 8c9a284). Numpy only.
 
 For every IPIN log given: the acceleration is rotated into east-north-up with the phone's own
 orientation (`AHRS` records), and on each landmark segment (3 m or longer, its ends trimmed by 15 %

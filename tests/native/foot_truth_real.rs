@@ -76,7 +76,7 @@ fn held_out_footprints() {
         pooled(&logs, &settings).0.error_pct.unwrap().p75_m
     };
     // Heuristic drift elimination was adopted on the tuning walks; held out it must help on
-    // most walks too. Pooled, it does not since session 12 (2.75 % against 1.68 %): on walk 40,
+    // most walks too. Pooled, it does not since commit b06fa71 (2.75 % against 1.68 %): on walk 40,
     // which curves and weaves, its first pulls teach the filter a wrong gyroscope bias and the
     // heading drifts 30° (docs/foot.md), while it helps on the other four.
     println!("held-out p75: eskf {:.2} %, eskf-no-hde {:.2} %", p75_pct("eskf"), p75_pct("eskf-no-hde"));

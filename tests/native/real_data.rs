@@ -135,7 +135,7 @@ fn held_out_routes_beat_the_phones_own_attitude() {
 /// under start-position its walking heading p75 is below `pdr`'s (14.9° against 18.5°) with a
 /// p75 within 10 % of `pdr`'s (6.37 against 6.10 m); on what a browser gives it beats `pdr`
 /// under both protocols (6.46 / 5.81 against 8.66 / 6.43 m). A filter whose drift elimination
-/// pins the absolute heading (session 13's: start-position 7.68 m, heading 28.0°) fails the
+/// pins the absolute heading (commit 8c9a284's: start-position 7.68 m, heading 28.0°) fails the
 /// second bound; one without the magnetometer (12.81 / 27.26 m) every bound.
 #[test]
 fn the_fused_filter_on_the_held_out_routes() {
@@ -168,7 +168,7 @@ fn path_and_scored(files: &[std::path::PathBuf], scoring: inertial_nav::eval::re
     })
 }
 
-/// The fused filter's smoothed walk on the held-out routes (docs/fused.md, session 15): the
+/// The fused filter's smoothed walk on the held-out routes (docs/fused.md, commit 2bfe709): the
 /// smoother hands each correction of the heading back to the steps before it, so the walk it
 /// redraws must be closer to the truth than the filter's own path under both protocols
 /// (measured p75 4.49 against 5.59 m start-pose, 4.68 against 6.37 m start-position) and its
