@@ -217,8 +217,7 @@ impl LogKind {
 
     /// How much later the gyroscope that wrote logs of this kind reports a motion than its
     /// accelerometer, s, where the format belongs to one sensor whose delay is known: the LORD
-    /// 3DM-GX5 of `foot-gcp`, 10 ms (two samples at 200 Hz; fitted on the tuning walks of
-    /// `training/foot_split.json`, docs/foot.md). `None` for formats that many sensors write.
+    /// 3DM-GX5 of `foot-gcp`, 10 ms (two samples at 200 Hz; docs/foot.md). `None` for formats that many sensors write.
     pub fn gyro_delay_s(&self) -> Option<f64> {
         match self {
             LogKind::LordCsv => Some(0.010),

@@ -25,17 +25,15 @@ pub struct MagneticReference {
 /// Settings of the gate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GatingSettings {
-    /// Largest `| |a| − g |` with which the accelerometer still corrects, m/s². Default 3.0:
-    /// above the 2-3 m/s² bounce of ordinary handheld walking, so that only shocks and swings are
-    /// gated (1.5 gated half of every gait cycle and was worse on the tuning routes 01, 02, 21-23).
+    /// Largest `| |a| − g |` with which the accelerometer still corrects, m/s², > 0 (∞: off).
+    /// Default 3.0: above the 2-3 m/s² bounce of ordinary handheld walking, so that only shocks
+    /// and swings are gated (docs/accuracy.md, "Attitude gating").
     pub accel_tolerance_mps2: f64,
     /// Gravity, m/s². Default 9.81.
     pub gravity_mps2: f64,
-    /// Whether the magnetometer is gated at all. Default false: on the tuning routes (IPIN 01,
-    /// 02, 21-23) gating at the default tolerances kept the magnetometer out 70-95 % of the time,
-    /// which helped the `start-pose` protocol (landmark p50 3.05 m vs 3.92 m) but made the
-    /// absolute heading worse (`start-position` p50 6.75 m vs 3.76 m); absolute heading is what a
-    /// user who only knows where they start needs. See `examples/tune_gate.rs`.
+    /// Whether the magnetometer is gated at all. Default false: indoors the gate keeps the
+    /// magnetometer out most of the time, which costs the absolute heading that a user who only
+    /// knows where they start needs (docs/accuracy.md, "Attitude gating").
     pub mag_gating: bool,
     /// Largest relative deviation of the field norm from the reference. Default 0.15 (indoor
     /// undisturbed fields vary by a few percent; steel structures change it by tens of percent).

@@ -11,33 +11,8 @@
 //! Calibration pools the training walks: `K` makes the summed estimated distance of all training
 //! walks equal their summed true length ([`crate::eval::stride::k_from_distances`]).
 //!
-//! # Results on IPIN 2023 (measured with this code)
-//!
-//! `K` calibrated on routes 01, 02, 21, 22, 23 only (20 walks: `train`), reported on the other
-//! routes 03, 04, 24, 25, 26 (20 walks: `held-out`, never used for any choice), then on all 40.
-//! Ratio error = distance walked between the first and last landmark / true path length − 1;
-//! landmark errors with the `start-pose` protocol (pooled over the split's landmarks).
-//!
-//! | method | K | mean abs ratio error train / held-out / all | pooled held-out | landmark p50 / p75 / p90 held-out, m | all, m |
-//! |---|---|---|---|---|---|
-//! | `pdr` (fixed 0.7 m, default) | 0.700 | 12.8 % / 14.4 % / 13.6 % | +14.3 % | 4.74 / 7.71 / 10.81 | 4.47 / 7.21 / 11.20 |
-//! | `pdr-fixed` (fitted length) | 0.624 m | 5.2 % / 5.0 % / 5.1 % | +1.9 % | 4.00 / 6.61 / 9.63 | 3.79 / 6.47 / 10.29 |
-//! | `pdr-pendulum` | 1.450 | 7.7 % / 6.2 % / 6.9 % | +3.1 % | 4.21 / 6.95 / 10.14 | 3.97 / 6.63 / 10.49 |
-//! | `pdr-weinberg` | 0.472 | 6.9 % / 6.2 % / 6.5 % | +3.2 % | 3.98 / 6.85 / 9.91 | 3.81 / 6.72 / 10.55 |
-//!
-//! Calibrating any model removes the default's 14 % over-estimate. On these walks (steady
-//! walking, one pace per person) the signal models do **not** beat a calibrated fixed length on
-//! distance: the per-walk error of the calibrated fixed length is the step detector's count error,
-//! and the per-step models add noise without capturing real pace changes. Calibrating per phone
-//! (repetitions 01-02 and 03-04 separately; the walker is not recorded) gives the same ordering
-//! (held-out mean abs ratio error 5.4 / 6.6 / 6.6 % and 4.0 / 4.9 / 4.5 % for fixed / pendulum /
-//! Weinberg). So the pipeline's default stays the fixed 0.7 m; Weinberg's fitted K (0.472) agrees
-//! with its literature default (0.47).
-//!
-//! Sensitivity, on the training routes only (mean abs ratio error after calibration): pendulum
-//! high-pass cut-off 0.15 / 0.3 / 0.5 / 0.8 Hz → 7.4 / 7.7 / 8.0 / 8.2 %; Weinberg smoothing
-//! 1 / 5 / 9 samples → 7.9 / 6.9 / 6.8 %. None approaches the fitted fixed length's 5.2 %, so the
-//! defaults (0.3 Hz, 5 samples, chosen before looking at any data) were kept.
+//! The results on IPIN 2023, and why the pipeline's default stays the fixed 0.7 m:
+//! docs/accuracy.md ("Distance walked").
 //!
 //! Reproduce (from the crate root):
 //! ```text

@@ -46,8 +46,7 @@ pub struct ZuptSettings {
     /// Detector. Default [`DetectorKind::Shoe`].
     pub kind: DetectorKind,
     /// Window length W, samples (clamped to 1..=1024). Default 8 (40 ms at 200 Hz, 20 ms at
-    /// 400 Hz; chosen with the adaptive threshold on the tuning part of
-    /// `training/foot_split.json`, docs/foot.md; pyshoe's default is 5).
+    /// 400 Hz; chosen with the adaptive threshold, docs/foot.md; pyshoe's default is 5).
     pub window: usize,
     /// SHOE: accelerometer noise standard deviation σ_a, m/s². Default 0.01 (OpenShoe).
     pub sigma_accel_mps2: f64,
@@ -68,12 +67,11 @@ pub struct ZuptSettings {
     /// the starting value. Default true.
     pub adaptive: bool,
     /// Adaptive γ: position between the stance floor (0) and the swing peak (1) of `log10 T`,
-    /// dimensionless, 0-1. Default 0.3 (fraction, window and horizon chosen together on the
-    /// tuning part of `training/foot_split.json`, docs/foot.md).
+    /// dimensionless, 0-1. Default 0.3 (fraction, window and horizon chosen together,
+    /// docs/foot.md).
     pub adaptive_fraction: f64,
     /// Adaptive γ: the horizon over which floor and peak are taken, s (0.5-30). Default 0.75
-    /// (shorter than a walking stride, so that the floor of a long stand is soon forgotten;
-    /// 1-2.5 s missed the first strides after standing).
+    /// (shorter than a walking stride, so that the floor of a long stand is soon forgotten).
     pub adaptive_horizon_s: f64,
     /// Adaptive γ: least peak-to-floor contrast, decades of T, for γ to move. Default 2.
     pub adaptive_min_contrast: f64,

@@ -47,9 +47,7 @@ pub struct EskfSettings {
     /// Apply the zero-angular-rate measurement as well when standing still (see
     /// `zaru_min_stance_s`). Default true: with zero-velocity updates alone the gyroscope bias
     /// about the vertical is unobservable (so is yaw), and the filter lets model errors steer
-    /// that bias state; standing still pins it. On the x-io walks the closure without it swings
-    /// from 0.04 to 0.96 m when one noise setting moves by ×0.5-2, with it 0.30-0.40 m
-    /// (`examples/foot_sweep.rs`; docs/accuracy.md says how this default was chosen).
+    /// that bias state; standing still pins it (docs/accuracy.md, "Foot-mounted").
     pub zaru: bool,
     /// Continuous stance after which the foot counts as standing still and zero angular rate is
     /// assumed, s (0: every stance sample). Default 1 (longer than a walking stance, in which the
@@ -60,8 +58,7 @@ pub struct EskfSettings {
     pub sigma_zaru_rps: f64,
     /// Let the zero-velocity updates of walking stances correct the gyroscope bias, as
     /// OpenShoe's filter does. Default true. False holds the bias as a consider state in walking
-    /// stances (learnt only standing still, by the zero-angular-rate updates): tried in session
-    /// 13, better on the tuning part and worse held out, so not the default (docs/foot.md).
+    /// stances (learnt only standing still, by the zero-angular-rate updates; docs/foot.md).
     pub walking_gyro_bias: bool,
     /// Estimate the accelerometer and gyroscope biases (15 states) or not (9 states). Default true.
     pub estimate_biases: bool,

@@ -20,8 +20,8 @@ pub const MAX_STRAIGHT: usize = 8;
 /// Settings of [`FootHde`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FootHdeSettings {
-    /// Apply it. Default true (chosen on the tuning part of `training/foot_split.json`,
-    /// docs/foot.md; it never acts in a room too small for three straight strides).
+    /// Apply it. Default true (docs/foot.md; it never acts in a room too small for three
+    /// straight strides).
     pub enabled: bool,
     /// Strides in a row that must agree for the walk to count as straight (2-8). Default 3.
     pub straight_strides: usize,
@@ -29,8 +29,8 @@ pub struct FootHdeSettings {
     pub straight_tolerance_rad: f64,
     /// Largest distance from a dominant direction that is pulled in, rad. Default 10°.
     pub capture_rad: f64,
-    /// Standard deviation of the yaw measurement, rad. Default 1° (tuning part: 0.5-1° pulled
-    /// hardest, 6° barely).
+    /// Standard deviation of the yaw measurement, rad, (0, π]. Default 1° (a firm pull that
+    /// still lets a curve through, docs/foot.md).
     pub sigma_rad: f64,
     /// Shortest stride that counts, m (a shorter one breaks the straight run). Default 0.5.
     pub min_stride_m: f64,

@@ -64,8 +64,7 @@ pub struct FootSettings {
     /// Shortest motion that ends a stance phase, s: the detector's stance decision flickers
     /// around heel strike and toe-off, and a shorter motion is not a swing (a human swing phase
     /// lasts about 0.35-0.45 s). Counting only: zero-velocity updates follow the detector
-    /// sample by sample. Default 0.35 (chosen on the tuning part of `training/foot_split.json`:
-    /// 0.25 counted extra strides there; docs/foot.md).
+    /// sample by sample. Default 0.35, valid [0, 10] (docs/foot.md).
     pub min_swing_s: f64,
     /// Heuristic drift elimination ([`FootMethod::Eskf`] only): straight strides pulled toward
     /// the walk's dominant directions. Default on ([`FootHdeSettings`]).
@@ -74,22 +73,20 @@ pub struct FootSettings {
     /// (0-16): the filter runs this many samples behind the detector, and a sample is taken for
     /// rest only if the detector still says stance that many samples later, so that the start
     /// of toe-off is not zeroed. Counting is unchanged; events and positions come this many
-    /// samples late. Default 0: 8 (40 ms at 200 Hz) helped on the tuning part of
-    /// `training/foot_split.json` and on the held-out motion capture, but not on the held-out
-    /// corridor walks (docs/foot.md).
+    /// samples late. Default 0 (off; docs/foot.md says why).
     pub zupt_erosion_samples: usize,
     /// Largest speed at which a stance sample is taken for rest at once, m/s. At a fast pace the
     /// foot looks still for a few samples in mid-swing (acceleration ≈ gravity while the pitch
     /// rate changes sign), moving at 2-5 m/s; zeroing its velocity there loses most of the
     /// stride. A stance sample whose predicted speed is above this gets the zero-velocity update
-    /// only once the stance has lasted `zupt_confirm_s`. Default 1.0 (a foot in a real stance was
-    /// predicted at 0.1-0.6 m/s on the tuning walks, a mid-swing lull at 0.75-4.4 m/s;
-    /// docs/foot.md). Valid (0, 100]; 100 turns the check off.
+    /// only once the stance has lasted `zupt_confirm_s`. Default 1.0 (between the predicted speed
+    /// of a real stance and of a mid-swing lull, docs/foot.md). Valid (0, 100]; 100 turns the
+    /// check off.
     pub zupt_max_speed_mps: f64,
     /// Stance duration after which the zero-velocity update applies whatever the predicted
-    /// speed, s (a mid-swing lull lasted at most 30 ms on the tuning walks, a real stance at
-    /// least 50 ms; after a swing with a saturated gyroscope a real stance can be predicted at
-    /// several m/s). Default 0.04. Valid [0, 1].
+    /// speed, s (longer than a mid-swing lull, shorter than a real stance, docs/foot.md; after a
+    /// swing with a saturated gyroscope a real stance can be predicted at several m/s). Default
+    /// 0.04. Valid [0, 1].
     pub zupt_confirm_s: f64,
     /// The gyroscope's measuring range, ±rad/s, for rebuilding clipped rates
     /// ([`crate::signal::desaturate`]): samples are held while any axis is within 1.5 % of it

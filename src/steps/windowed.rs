@@ -25,18 +25,10 @@
 //! Memory is constant: two ring buffers whose capacity is fixed at construction from
 //! `max_rate_hz`; per-sample work is bounded by the score window and allocates nothing.
 //!
-//! # Tuning (honesty note)
-//! The defaults of `lowpass_hz`, `score_window_s`, `stats_window_s`, `threshold_std` and
-//! `min_interval_s` were chosen by a grid search (576 combinations, lowest mean relative count
-//! error) on the Oxford step-counter traces whose names end in `_1` only: 22 of the 48 traces,
-//! every person, phone and position. The search is the ignored test `tune_windowed_on_split_1` in
-//! `tests/native/steps_real.rs`. The 26 traces ending in `_2`, `_3`, `_4` were not used to choose anything
-//! and are reported separately as the held-out split. The grid's upper end of `min_interval_s`
-//! and lower end of `lowpass_hz` are physical limits (running cadences must still pass), not
-//! artefacts of the search. Before the search, one run of hand-picked first settings (3 Hz,
-//! ±0.2 s, 2 s, 1.0 std, 0.25 s) was scored on all 48 traces (3.6 % tuning split, 3.4 % held-out).
-//! `min_score_mps2`, `max_rate_hz` and `max_gap_s` were not tuned. No parameter depends on the
-//! carrying position or on the trace.
+//! # Defaults
+//! The defaults marked "tuned" were chosen on the Oxford step-counter traces whose names end in
+//! `_1` (the tuning split; docs/accuracy.md, "Step counting", says how); no parameter depends on
+//! the carrying position or on the trace.
 
 use super::Step;
 use nalgebra::Vector3;
@@ -47,7 +39,7 @@ use crate::settings::{check_open_closed, check_range, SettingsError};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct WindowedStepSettings {
     /// Low-pass cutoff of each of the two cascaded first-order stages, Hz. Default 2.0 (tuned;
-    /// the grid stopped there so as to keep passing cadences of up to ~2.5 steps/s).
+    /// no lower, so that cadences of up to ~2.5 steps/s still pass).
     /// Removes heel-strike ringing and the double peaks of pocket and hand traces.
     pub lowpass_hz: f64,
     /// Half-width of the peak-score window, s. Default 0.25 (tuned; about half a step).
@@ -60,7 +52,7 @@ pub struct WindowedStepSettings {
     /// Smallest score of a peak, m/s² (absolute floor for a still phone). Default 0.2.
     pub min_score_mps2: f64,
     /// Shortest time between two steps, s; closer candidates keep the largest. Default 0.3
-    /// (tuned; the grid stopped there to keep up to 3.3 steps/s, a running cadence).
+    /// (tuned; no longer, so that up to 3.3 steps/s, a running cadence, still pass).
     pub min_interval_s: f64,
     /// Highest sample rate the buffers are sized for, Hz. Above it the windows get shorter in time
     /// (counted in [`WindowedStepDiagnostics::overflow`]). Default 1000.

@@ -10,9 +10,8 @@
 //! `highpass_hz`), streaming, one sample at a time; `h = max − min` of the filtered position
 //! between the previous step and this one. The cascade attenuates the bounce by a known factor
 //! at the step frequency (`1 / step duration`), which is divided out, so that a sinusoidal
-//! bounce of height `h` gives `h` back. (Integrating each step on its own with per-step mean
-//! removal was tried first: it is exact only when the span is exactly one gait period, and loses
-//! 15 % of `h` when the span is 3 % short, which a peak-based step detector cannot guarantee.)
+//! bounce of height `h` gives `h` back; unlike per-step mean removal it does not need the step's
+//! span to be exactly one gait period (docs/accuracy.md, "Distance walked").
 //! `h` is clamped to `[0, l]` (the largest value the geometry allows).
 //!
 //! A handheld phone does not move exactly like the centre of mass (the arm damps the bounce), so
