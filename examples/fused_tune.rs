@@ -3,7 +3,7 @@
 //! `cargo run --release --example fused_tune -- [tune|test] [all|browser]`.
 //! Each setting from the environment, comma-separated values swept one at a time against the
 //! defaults: `MAG_NOISE` (°), `MAG_INTERVAL` (s), `HEADING_RW` (°/√s), `STEP_HEADING_SD` (°),
-//! `STRAIGHT_SD` (°), `MAG_MIN_STEPS`, `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative), `MAG_AGREE` (blocks), `MAG_HEADING_SD`, `MAG_DIP_SD` (°), `MAG_NORM_SD` (relative), `HDE_CAPTURE` (°), `STRAIGHT_STEPS`, `HDE_MIN_STEPS`, `MAG_ERROR_SD` (°), `MAG_ERROR_LENGTH` (m); `STEP_LENGTH`
+//! `STRAIGHT_SD` (°), `HDE_NOISE` (°), `STEP_LENGTH_SD`, `SCALE_SD` (relative), `MAG_AGREE` (blocks), `MAG_HEADING_SD`, `MAG_DIP_SD` (°), `MAG_NORM_SD` (relative), `HDE_CAPTURE` (°), `STRAIGHT_STEPS`, `HDE_MIN_STEPS`, `MAG_ERROR_SD` (°), `MAG_ERROR_LENGTH` (m); `STEP_LENGTH`
 //! (m) for every run (default 0.7); `LIVE=1` scores the positions shown live (`inav eval --live`), `SMOOTHED=1` the smoothed walk.
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, evaluate_recording_scored, Method, Scoring};
@@ -35,26 +35,24 @@ fn main() {
     };
     let mut grid: Vec<(String, FusedSettings)> = vec![("default".into(), FusedSettings::default())];
     let knobs: &[(&str, fn(&mut FusedSettings, f64))] = &[
-        ("MAG_NOISE", |s, v| s.mag_noise_deg = v),
-        ("MAG_INTERVAL", |s, v| s.mag_min_interval_s = v),
-        ("HEADING_RW", |s, v| s.heading_rw_dps_sqrt_s = v),
-        ("STEP_HEADING_SD", |s, v| s.step_heading_sd_deg = v),
-        ("STRAIGHT_SD", |s, v| s.straight_sd_deg = v),
-        ("MAG_MIN_STEPS", |s, v| s.mag_min_steps = v as u32),
-        ("HDE_NOISE", |s, v| s.hde_noise_deg = v),
-        ("SCALE_SD", |s, v| s.initial_scale_sd = v),
-        ("MAG_AGREE", |s, v| s.mag_agree_blocks = v as usize),
-        ("MAG_HEADING_SD", |s, v| s.mag_heading_sd_deg = v),
-        ("MAG_NORM_SD", |s, v| s.mag_norm_sd = v),
-        ("MAG_DIP_SD", |s, v| s.mag_dip_sd_deg = v),
-        ("HDE_CAPTURE", |s, v| s.hde_capture_deg = v),
-        ("STRAIGHT_STEPS", |s, v| s.straight_steps = v as usize),
-        ("HDE_MIN_STEPS", |s, v| s.hde_min_steps = v as usize),
-        ("STEP_LENGTH_SD", |s, v| s.step_length_sd = v),
-        ("MAG_ERROR_SD", |s, v| s.mag_error_sd_deg = v),
-        ("MAG_ERROR_LENGTH", |s, v| s.mag_error_length_m = v),
-        ("MAG_ROTATES_PATH", |s, v| s.mag_rotates_path = v != 0.0),
-        ("BUILDING_AXIS_SD", |s, v| s.building_axis_sd_deg = v),
+        ("MAG_NOISE", |s, v| s.magnetometer.noise_deg = v),
+        ("MAG_INTERVAL", |s, v| s.magnetometer.min_interval_s = v),
+        ("HEADING_RW", |s, v| s.heading.random_walk_dps_sqrt_s = v),
+        ("STEP_HEADING_SD", |s, v| s.heading.step_sd_deg = v),
+        ("STRAIGHT_SD", |s, v| s.straight.sd_deg = v),
+        ("HDE_NOISE", |s, v| s.straight.noise_deg = v),
+        ("SCALE_SD", |s, v| s.scale.initial_sd = v),
+        ("MAG_AGREE", |s, v| s.magnetometer.agree_blocks = v as usize),
+        ("MAG_HEADING_SD", |s, v| s.magnetometer.heading_sd_deg = v),
+        ("MAG_NORM_SD", |s, v| s.magnetometer.norm_sd = v),
+        ("MAG_DIP_SD", |s, v| s.magnetometer.dip_sd_deg = v),
+        ("HDE_CAPTURE", |s, v| s.straight.capture_deg = v),
+        ("STRAIGHT_STEPS", |s, v| s.straight.steps = v as usize),
+        ("HDE_MIN_STEPS", |s, v| s.straight.min_steps = v as usize),
+        ("STEP_LENGTH_SD", |s, v| s.scale.step_sd = v),
+        ("MAG_ERROR_SD", |s, v| s.field_error.sd_deg = v),
+        ("MAG_ERROR_LENGTH", |s, v| s.field_error.length_m = v),
+        ("BUILDING_AXIS_SD", |s, v| s.building_axis.sd_deg = v),
     ];
     for &(name, set) in knobs {
         for v in env(name) {
@@ -64,11 +62,11 @@ fn main() {
         }
     }
     println!("part {part}, sensors {}, step length {step} m: landmark p75 m (heading p75°) [inside 1σ / 2σ], start-pose | start-position", if browser { "browser" } else { "all" });
-    // AXIS=DEG: every run with the building's axis (FusedSettings::building_axis_deg).
+    // AXIS=DEG: every run with the building's axis (FusedSettings::building_axis.azimuth_deg).
     let axis = env("AXIS").first().copied();
     for (name, mut s) in grid {
         s.handheld.stride.step_length_m = step;
-        s.building_axis_deg = axis.or(s.building_axis_deg);
+        s.building_axis.azimuth_deg = axis.or(s.building_axis.azimuth_deg);
         let methods = [Method { name: "fused", settings: NavSettings::Fused(s), model: None }];
         let mut line = format!("{name:24}");
         for proto in [Protocol::StartPose, Protocol::StartPosition { declination_rad: 4f64.to_radians() }] {

@@ -22,7 +22,7 @@ fn main() {
     });
     // AXIS=DEG: with the building's axis.
     let axis = std::env::var("AXIS").ok().map(|a| a.parse::<f64>().expect("AXIS"));
-    let nav = Navigator::with_model(&NavSettings::Fused(FusedSettings { building_axis_deg: axis, ..FusedSettings::default() }), model).expect("nav");
+    let nav = Navigator::with_model(&NavSettings::Fused(FusedSettings { building_axis: inertial_nav::nav::fused::BuildingAxisSettings { azimuth_deg: axis, ..Default::default() }, ..FusedSettings::default() }), model).expect("nav");
     let replay = Replay::run_navigator(&rec, nav, |_, _| {});
     let fused = replay.navigator.fused().expect("fused");
     let sm = fused.smoothed().expect("smoothed");
@@ -69,7 +69,7 @@ fn offsets() {
     for f in std::env::args().skip(1) {
         let rec = read_log_file(std::path::Path::new(&f), &ReaderSettings::default()).expect("log");
         let axis = std::env::var("AXIS").ok().map(|a| a.parse::<f64>().expect("AXIS"));
-        let nav = Navigator::new(&NavSettings::Fused(FusedSettings { building_axis_deg: axis, ..FusedSettings::default() })).expect("nav");
+        let nav = Navigator::new(&NavSettings::Fused(FusedSettings { building_axis: inertial_nav::nav::fused::BuildingAxisSettings { azimuth_deg: axis, ..Default::default() }, ..FusedSettings::default() })).expect("nav");
         let replay = Replay::run_navigator(&rec, nav, |_, _| {});
         let sm = replay.navigator.fused().and_then(|f| f.smoothed()).expect("smoothed");
         let lms = rec.landmarks();

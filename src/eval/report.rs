@@ -9,6 +9,7 @@ use crate::attitude::MadgwickVariant;
 use super::steps::OxfordReport;
 use super::EvalError;
 use crate::model::learned::LearnedModel;
+use crate::nav::fused::{GyroBiasSettings, MagnetometerSettings, StillSettings, StraightSettings};
 use crate::nav::{FusedSettings, HandheldSettings, HeadingSource, NavSettings, Navigate, Navigator, Replay};
 use std::sync::Arc;
 use crate::sample::{Recording, Sample};
@@ -240,10 +241,10 @@ pub fn ablation_methods() -> Vec<Method> {
     let base = FusedSettings::default();
     let m = |name, settings| Method { name, settings: NavSettings::Fused(settings), model: None };
     vec![
-        m("fused-no-mag", FusedSettings { magnetometer: false, ..base }),
-        m("fused-no-zaru", FusedSettings { zaru: false, ..base }),
-        m("fused-no-hde", FusedSettings { hde: false, ..base }),
-        m("fused-no-bias", FusedSettings { bias: false, ..base }),
+        m("fused-no-mag", FusedSettings { magnetometer: MagnetometerSettings { enabled: false, ..base.magnetometer }, ..base }),
+        m("fused-no-zaru", FusedSettings { still: StillSettings { enabled: false, ..base.still }, ..base }),
+        m("fused-no-hde", FusedSettings { straight: StraightSettings { enabled: false, ..base.straight }, ..base }),
+        m("fused-no-bias", FusedSettings { gyro_bias: GyroBiasSettings { enabled: false, ..base.gyro_bias }, ..base }),
     ]
 }
 

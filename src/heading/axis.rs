@@ -3,7 +3,7 @@
 //! Corridors meet at right angles in most buildings, so one number, the axis, gives every
 //! corridor's direction. The magnetometer's absolute heading indoors is off by each route's field
 //! (5-15° on the IPIN routes, `docs/fused.md`) while the building's axis is the same for all its
-//! routes: given to the fused filter ([`crate::nav::FusedSettings::building_axis_deg`]), it takes
+//! routes: given to the fused filter ([`crate::nav::fused::BuildingAxisSettings::azimuth_deg`]), it takes
 //! that offset out. It comes from a floor plan ([`landmarks_axis`]: surveyed points' segments),
 //! or from earlier walks in the building ([`axis_of`] over each walk's learnt dominant direction,
 //! [`crate::nav::fused::FusedDiagnostics::dominant_azimuth_deg`]), which averages the routes' fields

@@ -40,7 +40,6 @@ pub mod fused;
 pub mod handheld;
 pub mod learned;
 mod replay;
-mod smoother;
 
 pub use foot::{FootSettings, FootTracker};
 pub use fused::{FusedNav, FusedSettings, SmoothedPath};

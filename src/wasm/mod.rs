@@ -22,6 +22,7 @@ pub use renderer::{draw_cdf, Renderer};
 pub use replay::{parse_log, replay_log, replay_synthetic, Replay};
 
 use crate::attitude::MadgwickVariant;
+use crate::nav::fused::BuildingAxisSettings;
 use crate::nav::{FootSettings, FusedSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
 use crate::steps::StepMethod;
 use wasm_bindgen::prelude::*;
@@ -81,10 +82,10 @@ struct Options {
     /// (`FootSettings::gyro_delay_s`).
     gyro_delay_s: Option<f64>,
     /// Method "fused" only: the building's axis, degrees clockwise from the navigation frame's
-    /// north (`FusedSettings::building_axis_deg`).
+    /// north (`FusedSettings::building_axis.azimuth_deg`).
     #[serde(alias = "buildingAxisDeg")]
     building_axis_deg: Option<f64>,
-    /// Method "fused" only: its 1σ, degrees (`FusedSettings::building_axis_sd_deg`).
+    /// Method "fused" only: its 1σ, degrees (`FusedSettings::building_axis.sd_deg`).
     #[serde(alias = "buildingAxisSdDeg")]
     building_axis_sd_deg: Option<f64>,
 }
@@ -192,12 +193,11 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
                 Some(MethodName::DlVelocity) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlVelocity) }),
                 Some(MethodName::Fused) => {
                     let d = FusedSettings::default();
-                    NavSettings::Fused(FusedSettings {
-                        handheld: s,
-                        building_axis_deg: o.building_axis_deg.or(d.building_axis_deg),
-                        building_axis_sd_deg: o.building_axis_sd_deg.unwrap_or(d.building_axis_sd_deg),
-                        ..d
-                    })
+                    let building_axis = BuildingAxisSettings {
+                        azimuth_deg: o.building_axis_deg.or(d.building_axis.azimuth_deg),
+                        sd_deg: o.building_axis_sd_deg.unwrap_or(d.building_axis.sd_deg),
+                    };
+                    NavSettings::Fused(FusedSettings { handheld: s, building_axis, ..d })
                 }
             }
         }

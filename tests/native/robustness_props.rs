@@ -111,7 +111,7 @@ proptest! {
             1 => Navigator::new(&NavSettings::Foot(FootSettings::default())).unwrap(),
             2 => Navigator::with_model(&NavSettings::Learned(LearnedSettings::new(LearnedMethod::DlVelocity)), Some(dl_velocity())).unwrap(),
             // With a building's axis, so that its update is exercised too.
-            3 => Navigator::new(&NavSettings::Fused(FusedSettings { building_axis_deg: Some(33.0), ..FusedSettings::default() })).unwrap(),
+            3 => Navigator::new(&NavSettings::Fused(FusedSettings { building_axis: inertial_nav::nav::fused::BuildingAxisSettings { azimuth_deg: Some(33.0), ..Default::default() }, ..FusedSettings::default() })).unwrap(),
             // Foot-mounted with a ±2 rad/s gyroscope to rebuild and a 10 ms delay to pair across.
             5 => Navigator::new(&NavSettings::Foot(FootSettings { gyro_range_rps: 2.0, gyro_delay_s: Some(0.01), ..Default::default() })).unwrap(),
             _ => Navigator::with_model(&NavSettings::Fused(FusedSettings::default()), Some(dl_velocity())).unwrap(),

@@ -1,5 +1,5 @@
 //! `inav building-axis`: a building's axis (its walls' azimuth, modulo 90°) from logs recorded
-//! in it, for `FusedSettings::building_axis_deg` (`--building-axis`).
+//! in it, for `FusedSettings::building_axis.azimuth_deg` (`--building-axis`).
 use std::path::PathBuf;
 
 use inertial_nav::heading::axis::{axis_of, landmarks_axis, AxisEstimate};

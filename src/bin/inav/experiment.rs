@@ -51,47 +51,38 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     walks: Vec<String>,
     /// `fused-dl*`: noise of the model's speed as a measurement of the step-length scale,
-    /// relative, for a window of 2.5 m of steps (`FusedSettings::speed_noise`; default 0.25).
+    /// relative, for a window of 2.5 m of steps (`FusedSettings::speed.noise`; default 0.25).
     #[arg(long, value_name = "REL")]
     speed_noise: Option<f64>,
     /// `fused-dl*`: the model's speed bias on one walk as a state, 1σ relative
-    /// (`FusedSettings::speed_bias_sd`; 0 fuses every window as independent).
+    /// (`FusedSettings::speed.bias_sd`; 0 fuses every window as independent).
     #[arg(long, value_name = "REL")]
     speed_bias_sd: Option<f64>,
     /// `fused-dl*`: the step-length scale's initial uncertainty, 1σ relative
-    /// (`FusedSettings::initial_scale_sd`; default 0.1).
+    /// (`FusedSettings::scale.initial_sd`; default 0.1).
     #[arg(long, value_name = "REL")]
     initial_scale_sd: Option<f64>,
-    /// `fused-dl*`: redraw the walk so far when the learned speed corrects the scale (`true`,
-    /// the default) or keep the steps drawn at their old scale (`false`;
-    /// `FusedSettings::speed_rescales_path`).
-    #[arg(long, value_name = "BOOL")]
-    speed_rescales_path: Option<bool>,
-    /// `fused-dl-speed-var`: weigh each window by the model's predicted variance (`true`, the
-    /// default) or by `--speed-noise` as for a model without a variance head (`false`).
-    #[arg(long, value_name = "BOOL")]
-    speed_model_variance: Option<bool>,
     /// `fused-dl*`: the indoor field's heading error as a state, 1σ degrees
-    /// (`FusedSettings::mag_error_sd_deg`; 0, the default, fuses every block as independent).
+    /// (`FusedSettings::field_error.sd_deg`; 0, the default, fuses every block as independent).
     #[arg(long, value_name = "DEG")]
     mag_error_sd: Option<f64>,
     /// `fused-dl*`: the distance over which that error decorrelates, m
-    /// (`FusedSettings::mag_error_length_m`).
+    /// (`FusedSettings::field_error.length_m`).
     #[arg(long, value_name = "M")]
     mag_error_length: Option<f64>,
     /// `fused-dl*`: a quasi-static block's own heading noise, 1σ degrees
-    /// (`FusedSettings::mag_noise_deg`).
+    /// (`FusedSettings::magnetometer.noise_deg`).
     #[arg(long, value_name = "DEG")]
     mag_noise: Option<f64>,
     /// `fused-dl*`: least time between magnetometer updates, s
-    /// (`FusedSettings::mag_min_interval_s`).
+    /// (`FusedSettings::magnetometer.min_interval_s`).
     #[arg(long, value_name = "S")]
     mag_interval: Option<f64>,
-    /// `fused-dl*`: the per-step length scatter, relative 1σ (`FusedSettings::step_length_sd`).
+    /// `fused-dl*`: the per-step length scatter, relative 1σ (`FusedSettings::scale.step_sd`).
     #[arg(long, value_name = "REL")]
     step_length_sd: Option<f64>,
     /// `fused-dl*`: the per-step heading scatter, 1σ degrees
-    /// (`FusedSettings::step_heading_sd_deg`).
+    /// (`FusedSettings::heading.step_sd_deg`).
     #[arg(long, value_name = "DEG")]
     step_heading_sd: Option<f64>,
     /// The fixed step length of every step method (`pdr`, `pdr-phone-ahrs`, `pdr-imu`, `fused`,
@@ -100,11 +91,11 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "M")]
     step_length: Option<f64>,
     /// `fused` and `fused-dl*`: the building's axis, an azimuth in degrees clockwise from the navigation
-    /// frame's north (`FusedSettings::building_axis_deg`; `inav building-axis` gives the
+    /// frame's north (`FusedSettings::building_axis.azimuth_deg`; `inav building-axis` gives the
     /// consensus of walks' dominant directions).
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     building_axis: Option<f64>,
-    /// `fused` and `fused-dl*`: its 1σ, degrees (`FusedSettings::building_axis_sd_deg`).
+    /// `fused` and `fused-dl*`: its 1σ, degrees (`FusedSettings::building_axis.sd_deg`).
     #[arg(long, value_name = "DEG")]
     building_axis_sd: Option<f64>,
     /// Score every method on `all` the log's sensors, or on what a web page would have got
@@ -124,22 +115,18 @@ impl ExperimentArgs {
     /// The settings of every `fused-dl*` method: the defaults with the options given.
     fn fused_dl_settings(&self) -> Result<FusedSettings, String> {
         let d = FusedSettings::default();
-        let s = FusedSettings {
-            speed_noise: self.speed_noise.unwrap_or(d.speed_noise),
-            speed_bias_sd: self.speed_bias_sd.unwrap_or(d.speed_bias_sd),
-            initial_scale_sd: self.initial_scale_sd.unwrap_or(d.initial_scale_sd),
-            speed_rescales_path: self.speed_rescales_path.unwrap_or(d.speed_rescales_path),
-            speed_model_variance: self.speed_model_variance.unwrap_or(d.speed_model_variance),
-            mag_error_sd_deg: self.mag_error_sd.unwrap_or(d.mag_error_sd_deg),
-            mag_error_length_m: self.mag_error_length.unwrap_or(d.mag_error_length_m),
-            mag_noise_deg: self.mag_noise.unwrap_or(d.mag_noise_deg),
-            mag_min_interval_s: self.mag_interval.unwrap_or(d.mag_min_interval_s),
-            step_length_sd: self.step_length_sd.unwrap_or(d.step_length_sd),
-            step_heading_sd_deg: self.step_heading_sd.unwrap_or(d.step_heading_sd_deg),
-            building_axis_deg: self.building_axis.or(d.building_axis_deg),
-            building_axis_sd_deg: self.building_axis_sd.unwrap_or(d.building_axis_sd_deg),
-            ..d
-        };
+        let mut s = d;
+        s.speed.noise = self.speed_noise.unwrap_or(d.speed.noise);
+        s.speed.bias_sd = self.speed_bias_sd.unwrap_or(d.speed.bias_sd);
+        s.scale.initial_sd = self.initial_scale_sd.unwrap_or(d.scale.initial_sd);
+        s.field_error.sd_deg = self.mag_error_sd.unwrap_or(d.field_error.sd_deg);
+        s.field_error.length_m = self.mag_error_length.unwrap_or(d.field_error.length_m);
+        s.magnetometer.noise_deg = self.mag_noise.unwrap_or(d.magnetometer.noise_deg);
+        s.magnetometer.min_interval_s = self.mag_interval.unwrap_or(d.magnetometer.min_interval_s);
+        s.scale.step_sd = self.step_length_sd.unwrap_or(d.scale.step_sd);
+        s.heading.step_sd_deg = self.step_heading_sd.unwrap_or(d.heading.step_sd_deg);
+        s.building_axis.azimuth_deg = self.building_axis.or(d.building_axis.azimuth_deg);
+        s.building_axis.sd_deg = self.building_axis_sd.unwrap_or(d.building_axis.sd_deg);
         s.validate().map_err(|e| format!("the fused-dl options: {e}"))?;
         Ok(s)
     }
@@ -156,7 +143,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     // The building's axis is the building's, not the model's: `fused` gets it too.
     for m in base.iter_mut() {
         if let NavSettings::Fused(s) = &mut m.settings {
-            (s.building_axis_deg, s.building_axis_sd_deg) = (fused_dl.building_axis_deg, fused_dl.building_axis_sd_deg);
+            s.building_axis = fused_dl.building_axis;
         }
     }
     let scoring = super::eval::scoring_of(args.live, args.smoothed);

@@ -17,12 +17,14 @@
 
 use std::collections::VecDeque;
 
-use super::fused::{frame_turn, step_model, time_model, FusedSettings, PositionCovariance, StateMat, StateVec, B, D, E, K, N, NS, T};
+use super::config::FusedSettings;
+use super::layout::{PositionCovariance, StateMat, StateVec, AXIS, FIELD_ERROR, GYRO_BIAS, HEADING, NS, POS_E, POS_N, SCALE, SPEED_BIAS};
+use super::predict::{frame_turn, step_model, time_model};
 use crate::heading::wrap_pi;
 use nalgebra::SMatrix;
 
 /// The states the backward pass of the mean runs on (all but the position).
-const SUB: [usize; 6] = [D, B, K, super::fused::M, T, super::fused::MU];
+const SUB: [usize; 6] = [HEADING, GYRO_BIAS, SCALE, SPEED_BIAS, AXIS, FIELD_ERROR];
 const NSUB: usize = SUB.len();
 type SubMat = SMatrix<f64, NSUB, NSUB>;
 
@@ -154,10 +156,10 @@ impl History {
         let r = frame_turn(angle);
         let (c, s) = (angle.cos(), angle.sin());
         for e in self.epochs.iter_mut() {
-            e.x[D] = wrap_pi(e.x[D] + angle);
-            e.x[T] = wrap_pi(e.x[T] + angle);
-            let (x, y) = (e.x[E], e.x[N]);
-            (e.x[E], e.x[N]) = (c * x - s * y, s * x + c * y);
+            e.x[HEADING] = wrap_pi(e.x[HEADING] + angle);
+            e.x[AXIS] = wrap_pi(e.x[AXIS] + angle);
+            let (x, y) = (e.x[POS_E], e.x[POS_N]);
+            (e.x[POS_E], e.x[POS_N]) = (c * x - s * y, s * x + c * y);
             e.p = pack(&(r * unpack(&e.p) * r.transpose()));
         }
     }
@@ -178,9 +180,9 @@ impl History {
                     let (xm, f, q, _) = step_model(s, &e.x, length_m, heading_att_rad);
                     out.push(SmoothedStep {
                         t_s: e.t_s,
-                        length_m: xs[K] * length_m,
-                        heading_rad: wrap_pi(heading_att_rad + xs[D]),
-                        covariance: PositionCovariance { t_s: e.t_s, ee_m2: ps[(E, E)], en_m2: ps[(E, N)], nn_m2: ps[(N, N)] },
+                        length_m: xs[SCALE] * length_m,
+                        heading_rad: wrap_pi(heading_att_rad + xs[HEADING]),
+                        covariance: PositionCovariance::of(e.t_s, &ps),
                     });
                     (xm, f, q)
                 }
@@ -210,7 +212,7 @@ impl History {
                     let c = psub * fsub.transpose() * pmi;
                     let diff = nalgebra::SVector::<f64, NSUB>::from_fn(|i, _| {
                         let d = xs[SUB[i]] - xm[SUB[i]];
-                        if SUB[i] == D || SUB[i] == T {
+                        if SUB[i] == HEADING || SUB[i] == AXIS {
                             wrap_pi(d)
                         } else {
                             d
@@ -220,8 +222,8 @@ impl History {
                     for (i, &k) in SUB.iter().enumerate() {
                         next[k] += corr[i];
                     }
-                    next[D] = wrap_pi(next[D]);
-                    next[T] = wrap_pi(next[T]);
+                    next[HEADING] = wrap_pi(next[HEADING]);
+                    next[AXIS] = wrap_pi(next[AXIS]);
                 }
                 xs = if next.iter().all(|v| v.is_finite()) { next } else { e.x };
             }
@@ -276,15 +278,15 @@ impl Gains {
             return None;
         }
         let mut r = SMatrix::<f64, 2, NS>::zeros();
-        r[(0, E)] = 1.0;
-        r[(1, N)] = 1.0;
+        r[(0, POS_E)] = 1.0;
+        r[(1, POS_N)] = 1.0;
         for e in &self.epochs[a..b] {
             r *= e.gain;
         }
         let pb = self.ps(b);
-        let x = r * pb.fixed_view::<NS, 2>(0, E);
-        let pa = self.ps(a).fixed_view::<2, 2>(E, E).into_owned();
-        let rel = pa + pb.fixed_view::<2, 2>(E, E) - x - x.transpose();
+        let x = r * pb.fixed_view::<NS, 2>(0, POS_E);
+        let pa = self.ps(a).fixed_view::<2, 2>(POS_E, POS_E).into_owned();
+        let rel = pa + pb.fixed_view::<2, 2>(POS_E, POS_E) - x - x.transpose();
         let ok = rel[(0, 0)] > 0.0 && rel[(1, 1)] > 0.0 && rel.determinant() > 0.0 && rel.iter().all(|v| v.is_finite());
         ok.then(|| PositionCovariance { t_s, ee_m2: rel[(0, 0)], en_m2: 0.5 * (rel[(0, 1)] + rel[(1, 0)]), nn_m2: rel[(1, 1)] })
     }

@@ -1,0 +1,121 @@
+//! The learned model's speed as a measurement of the step-length scale (`fused-dl`): for every
+//! model window, the distance the model walked (`speed·T`) against the distance the unscaled
+//! steps covered in the same window, `speed·T = k·(1+β)·ΣL`. The steps and the model read the
+//! same accelerometer; the model informs only the scale (the steps carry a count, not a
+//! length), so nothing is counted twice.
+
+use std::sync::Arc;
+
+use super::config::{SpeedSettings, SPEED_NOISE_REFERENCE_M};
+use crate::model::learned::{LearnedModel, ModelWindows};
+use crate::model::metadata::OutputSemantics;
+use crate::nav::learned::with_speed;
+use crate::sample::Sample;
+use crate::settings::SettingsError;
+
+/// Steps kept for the speed measurement (the last window's worth and more).
+const STEP_RING: usize = 64;
+
+/// One window's measurement of the scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct SpeedMeasurement {
+    /// The window's last sample, s.
+    pub end_s: f64,
+    /// The model's distance over the window (speed × duration), m.
+    pub distance_m: f64,
+    /// The unscaled steps' distance over the window, m.
+    pub steps_m: f64,
+    /// The measurement's variance, m².
+    pub variance_m2: f64,
+}
+
+/// What one model window gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum SpeedWindow {
+    /// A measurement to apply.
+    Measured(SpeedMeasurement),
+    /// Skipped: too little walking, a speed that is not finite, or a model error.
+    Skipped,
+}
+
+/// The model's window stream and the recent steps.
+#[derive(Debug, Clone)]
+pub(super) struct SpeedWindows {
+    model: Option<ModelWindows>,
+    steps: [(f64, f64); STEP_RING],
+    steps_i: usize,
+}
+
+impl Default for SpeedWindows {
+    fn default() -> Self {
+        Self { model: None, steps: [(f64::NEG_INFINITY, 0.0); STEP_RING], steps_i: 0 }
+    }
+}
+
+impl SpeedWindows {
+    /// With `model` (a `dl-velocity` model): its windows measure the scale.
+    pub(super) fn with_model(model: Arc<LearnedModel>) -> Result<Self, SettingsError> {
+        Ok(Self { model: Some(ModelWindows::new(model)?), ..Self::default() })
+    }
+
+    /// A step at `t_s` of unscaled length `length_m`.
+    pub(super) fn on_step(&mut self, t_s: f64, length_m: f64) {
+        self.steps[self.steps_i] = (t_s, length_m);
+        self.steps_i = (self.steps_i + 1) % STEP_RING;
+    }
+
+    /// Feeds the model; true when a window may be ready ([`Self::next_window`]).
+    pub(super) fn push(&mut self, sample: &Sample) -> bool {
+        self.model.as_mut().is_some_and(|m| m.push(sample))
+    }
+
+    /// The next window ready, if any.
+    pub(super) fn next_window(&mut self, s: &SpeedSettings) -> Option<SpeedWindow> {
+        let m = self.model.as_mut()?;
+        let (rate_hz, semantics) = (m.model().metadata().rate_hz, m.model().semantics());
+        let Ok((span, out)) = m.next_window(f64::NAN)? else {
+            return Some(SpeedWindow::Skipped);
+        };
+        let (vf, vl) = with_speed(semantics, f64::from(out[0]), f64::from(out[1]), f64::from(out[2]));
+        let speed = vf.hypot(vl);
+        let window_s = span.end_s - span.start_s + 1.0 / rate_hz;
+        let steps_m = self.steps_between(span.start_s, span.end_s);
+        if steps_m < s.min_distance_m.max(1e-3) || !speed.is_finite() {
+            return Some(SpeedWindow::Skipped);
+        }
+        let z = speed * window_s;
+        let predicted_var = (semantics == OutputSemantics::VelocitySpeedVarYawFrame).then(|| f64::from(out[3]).clamp(-12.0, 4.0).exp() * window_s * window_s);
+        // Without a variance head the noise must not depend on `z` or `k` (weights that grow
+        // as the speed falls bias the scale low), and its variance grows with the steps'
+        // distance, not its square: the estimate is then Σz / ΣL, the distance the model
+        // walked over the distance the steps walked (docs/fused.md). With one, the model says
+        // which of its windows to trust (a turn, a stumble).
+        let variance_m2 = predicted_var.unwrap_or(s.noise.powi(2) * steps_m * SPEED_NOISE_REFERENCE_M);
+        Some(SpeedWindow::Measured(SpeedMeasurement { end_s: span.end_s, distance_m: z, steps_m, variance_m2 }))
+    }
+
+    /// The unscaled steps' distance in (`start_s`, `end_s`], m.
+    fn steps_between(&self, start_s: f64, end_s: f64) -> f64 {
+        self.steps.iter().filter(|(t, _)| *t > start_s && *t <= end_s).map(|(_, l)| l).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn without_a_model_nothing_is_measured_and_the_steps_sum_per_window() {
+        let mut w = SpeedWindows::default();
+        assert!(w.model.is_none());
+        for i in 0..100 {
+            w.on_step(i as f64 * 0.5, 0.7);
+        }
+        let s = Sample::Gyro(crate::sample::GyroSample { t_s: 1.0, gyro_rps: nalgebra::Vector3::zeros() });
+        assert!(!w.push(&s));
+        assert_eq!(w.next_window(&SpeedSettings::default()), None);
+        // The ring keeps the last 64 steps: 2 s of them are 4 steps.
+        assert!((w.steps_between(46.0, 48.0) - 2.8).abs() < 1e-12);
+        assert_eq!(w.steps_between(0.0, 10.0), 0.0);
+    }
+}
