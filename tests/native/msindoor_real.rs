@@ -131,7 +131,12 @@ fn the_bias_state_agrees_with_androids_within_its_uncertainty() {
     use inertial_nav::io::msindoor::{android_gyro_bias, android_vertical_bias_rps};
     use inertial_nav::nav::{FusedSettings, Navigator};
     let Some(d) = shared::shared_data() else { return };
-    let mut files: Vec<_> = std::fs::read_dir(d.join("ms-indoor/site1/F1")).unwrap().map(|e| e.unwrap().path()).collect();
+    // The floor's walks; its plan (geojson_map.json, floor_info.json, floor_image.png) lies beside them.
+    let mut files: Vec<_> = std::fs::read_dir(d.join("ms-indoor/site1/F1"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with(".txt.gz"))
+        .collect();
     files.sort();
     assert!(files.len() > 100, "{}", files.len());
     let raw = ReaderSettings { raw_gyro: true, ..Default::default() };
