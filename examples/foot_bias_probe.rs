@@ -2,9 +2,9 @@
 //! rotated into ENU, z), its standard deviation, and the zero-angular-rate samples so far, at a
 //! few times. `cargo run --release --example foot_bias_probe -- FILE...` (`NO_HDE` to switch the
 //! drift elimination off).
-use inertial_nav::eval::foot::read_foot_log;
+use inertial_nav::eval::foot_trials::read_foot_log;
 use inertial_nav::io::ReaderSettings;
-use inertial_nav::nav::foot::{FootSettings, FootTracker};
+use inertial_nav::nav::foot_tracker::{FootSettings, FootTracker};
 
 fn main() {
     for path in std::env::args().skip(1) {

@@ -4,7 +4,7 @@
 //! (samples the sensor itself clipped are left out). Prints per log: clipped samples, RMS
 //! error of the clipped rates as measured and as rebuilt (rad/s), and the angle lost per run
 //! (median, p90, degrees). `cargo run --release --example foot_clip_probe -- FILE...`
-use inertial_nav::eval::foot::read_foot_log;
+use inertial_nav::eval::foot_trials::read_foot_log;
 use inertial_nav::io::ReaderSettings;
 use inertial_nav::sample::Sample;
 use inertial_nav::signal::desaturate::{GyroDesaturator, ImuSample};

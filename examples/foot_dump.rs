@@ -1,9 +1,9 @@
 //! Dumps a foot log's stance positions beside its truth (`stance, t, est_x, est_y, truth_x,
 //! truth_y`), for plots and checks. `cargo run --release --example foot_dump -- FILE`
-use inertial_nav::eval::foot::read_foot_log;
+use inertial_nav::eval::foot_trials::read_foot_log;
 use inertial_nav::eval::foot_truth::{stances, FootTruth};
 use inertial_nav::io::ReaderSettings;
-use inertial_nav::nav::foot::{track_log, FootSettings};
+use inertial_nav::nav::foot_tracker::{track_log, FootSettings};
 
 fn main() {
     let path = std::env::args().nth(1).expect("FILE");
@@ -51,7 +51,7 @@ fn main() {
     if let Ok(span) = std::env::var("TRACE") {
         let v: Vec<f64> = span.split(',').map(|x| x.parse().expect("number")).collect();
         // The same tracker as the run above, sample by sample.
-        let mut tr = inertial_nav::nav::foot::FootTracker::new(settings.with_sensor_of(rec.kind)).expect("settings");
+        let mut tr = inertial_nav::nav::foot_tracker::FootTracker::new(settings.with_sensor_of(rec.kind)).expect("settings");
         for s in &rec.samples {
             let _ = tr.update(s);
             if let inertial_nav::sample::Sample::Gyro(g) = s {

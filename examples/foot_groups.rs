@@ -4,11 +4,11 @@
 //! speed while moving (0.25 s chords faster than 0.2 m/s): `slow` under 1.0 m/s, `brisk`
 //! 1.0-1.6 m/s, `fast` (running) from 1.6 m/s. Split part from `training/foot_split.json`.
 //! `cargo run --release --example foot_groups -- [tune|test|all] [../shared/data]`
-use inertial_nav::eval::foot::{foot_methods, protocol_for, read_foot_log};
+use inertial_nav::eval::foot_trials::{foot_methods, protocol_for, read_foot_log};
 use inertial_nav::eval::foot_truth::{score, FootScoreStats, FootTruth};
 use inertial_nav::eval::stats::percentile_sorted;
 use inertial_nav::io::ReaderSettings;
-use inertial_nav::nav::foot::track_log;
+use inertial_nav::nav::foot_tracker::track_log;
 use std::collections::BTreeMap;
 
 fn group(truth: &inertial_nav::io::pyshoe::MocapTruth) -> &'static str {

@@ -2,9 +2,9 @@
 //! 200 Hz, 60° of pitch) with first-order low-pass filters on the accelerometer and the
 //! gyroscope (together or apart), tracked with `gyro_delay_s` 0, 5 and 10 ms: the stride
 //! distance against the truth (docs/foot.md). `cargo run --release --example foot_lag_probe`
-use inertial_nav::eval::foot::summarize;
-use inertial_nav::foot::synthetic::{foot_walk, FootWalkSettings, Stride};
-use inertial_nav::nav::foot::{track_log, FootSettings};
+use inertial_nav::eval::foot_trials::summarize;
+use inertial_nav::foot::synthetic_walk::{foot_walk, FootWalkSettings, Stride};
+use inertial_nav::nav::foot_tracker::{track_log, FootSettings};
 use inertial_nav::sample::Sample;
 use nalgebra::Vector3;
 fn main() {

@@ -2,9 +2,9 @@
 //! speed just before it (for telling a mid-swing lull from a real stance), and that velocity
 //! along the stride that ended there, across it and vertical.
 //! `cargo run --release --example foot_lulls -- FILE`
-use inertial_nav::eval::foot::read_foot_log;
+use inertial_nav::eval::foot_trials::read_foot_log;
 use inertial_nav::io::ReaderSettings;
-use inertial_nav::nav::foot::{FootSettings, FootTracker};
+use inertial_nav::nav::foot_tracker::{FootSettings, FootTracker};
 use inertial_nav::sample::Sample;
 
 fn main() {

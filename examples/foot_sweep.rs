@@ -4,8 +4,8 @@
 //! docs/accuracy.md ("Foot-mounted") for how the defaults were fixed and why no variant seen on
 //! both files is claimed.
 //! `cargo run --release --example foot_sweep -- ../shared/data/xio-gait`
-use inertial_nav::eval::foot::summarize;
-use inertial_nav::nav::foot::{track_log, FootMethod, FootSettings};
+use inertial_nav::eval::foot_trials::summarize;
+use inertial_nav::nav::foot_tracker::{track_log, FootMethod, FootSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 
 type Tweak = fn(&mut FootSettings, f64);

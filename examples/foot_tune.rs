@@ -9,10 +9,10 @@
 //! grid point: `HDE=strides,tolerance°,capture°,σ°`, `EROSION` (samples), `MIN_SWING` (s),
 //! `GYRO_DELAY` (s, every log), `SIGMA_ZUPT` (m/s), `ZUPT_MAX_SPEED` (m/s), `ZUPT_CONFIRM` (s),
 //! `ZARU_MIN_STANCE` (s), `CONSIDER_GYRO_BIAS` (set: the gyroscope bias held in walking stances); `PER_WALK` prints each footprint walk's p75.
-use inertial_nav::eval::foot::{protocol_for, read_foot_log};
+use inertial_nav::eval::foot_trials::{protocol_for, read_foot_log};
 use inertial_nav::eval::foot_truth::{score, FootScoreStats, FootTruth};
 use inertial_nav::io::ReaderSettings;
-use inertial_nav::nav::foot::{track_log, FootSettings};
+use inertial_nav::nav::foot_tracker::{track_log, FootSettings};
 use inertial_nav::sample::Recording;
 
 fn main() {

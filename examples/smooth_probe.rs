@@ -18,7 +18,7 @@ fn main() {
     let model = std::env::var("MODEL").ok().map(|m| {
         let json = std::fs::read_to_string(&m).expect("model json");
         let w = std::fs::read(m.replace(".json", ".safetensors")).expect("weights");
-        std::sync::Arc::new(inertial_nav::model::learned::LearnedModel::load(&w, &json).expect("model"))
+        std::sync::Arc::new(inertial_nav::model::learned_model::LearnedModel::load(&w, &json).expect("model"))
     });
     // AXIS=DEG: with the building's axis.
     let axis = std::env::var("AXIS").ok().map(|a| a.parse::<f64>().expect("AXIS"));

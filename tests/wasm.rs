@@ -93,7 +93,7 @@ fn navigator_foot_mode_goes_through_the_same_contract() {
     use inertial_nav::wasm::Navigator;
     let opts = |json: &str| js_sys::JSON::parse(json).unwrap();
     let mut nav = Navigator::with_options(Some(opts(r#"{"mode": "foot"}"#))).unwrap();
-    let walk = inertial_nav::foot::synthetic::foot_walk(&Default::default());
+    let walk = inertial_nav::foot::synthetic_walk::foot_walk(&Default::default());
     for s in &walk.recording.samples {
         match s {
             inertial_nav::sample::Sample::Accel(a) => {

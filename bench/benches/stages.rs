@@ -3,7 +3,7 @@
 //! `cargo bench --manifest-path bench/Cargo.toml`
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use inertial_nav::attitude::madgwick::{InitialAttitude, Madgwick, MadgwickSettings};
-use inertial_nav::model::learned::LearnedModel;
+use inertial_nav::model::learned_model::LearnedModel;
 use inertial_nav::nav::{NavSettings, Navigate, Navigator};
 use inertial_nav::sample::{AccelSample, GyroSample, Sample};
 use inertial_nav::steps::{StepDetector, StepDetectorSettings};

@@ -5,7 +5,7 @@
 //! `cargo run --release --manifest-path bench/Cargo.toml -- [IPIN_LOG]`
 use inertial_nav::attitude::madgwick::{InitialAttitude, Madgwick, MadgwickSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
-use inertial_nav::model::learned::LearnedModel;
+use inertial_nav::model::learned_model::LearnedModel;
 use inertial_nav::model::network::{Engine, Network};
 use inertial_nav::model::weights::Weights;
 use inertial_nav::nav::{FusedSettings, LearnedMethod, LearnedSettings, NavSettings, Navigator, Replay};

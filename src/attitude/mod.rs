@@ -2,6 +2,9 @@
 pub mod gating;
 pub mod madgwick;
 pub use gating::{Gating, GatingSettings};
-pub mod replay;
+pub mod stepper;
+/// Transitional alias of [`stepper`] for `nav/fused` until it names the new path (remove then).
+#[doc(hidden)]
+pub use stepper as replay;
 pub use madgwick::{Madgwick, MadgwickSettings, MadgwickVariant};
-pub use replay::{AttitudeReplay, AttitudeStepper};
+pub use stepper::{AttitudeReplay, AttitudeStepper};

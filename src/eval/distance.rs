@@ -9,7 +9,7 @@
 //! of the `start-pose` protocol ([`super::evaluate_start_pose`]) are reported alongside.
 //!
 //! Calibration pools the training walks: `K` makes the summed estimated distance of all training
-//! walks equal their summed true length ([`crate::eval::stride::k_from_distances`]).
+//! walks equal their summed true length ([`crate::eval::stride_calibration::k_from_distances`]).
 //!
 //! # Results on IPIN 2023 (measured with this code)
 //!
@@ -49,7 +49,7 @@
 //! ```
 use super::landmarks::{evaluate_start_pose, local_en};
 use super::stats::ErrorStats;
-use super::stride::k_from_distances;
+use super::stride_calibration::k_from_distances;
 use super::EvalError;
 use crate::nav::{HandheldSettings, NavSettings, Navigate, Replay};
 use crate::sample::{Landmark, Recording};

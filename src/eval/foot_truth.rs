@@ -19,7 +19,7 @@
 use super::stats::ErrorStats;
 use crate::io::footprints::Footprint;
 use crate::io::pyshoe::MocapTruth;
-use crate::nav::foot::FootRun;
+use crate::nav::foot_tracker::FootRun;
 use crate::nav::NavEvent;
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
@@ -305,8 +305,8 @@ impl FootScoreStats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::foot::synthetic::{foot_walk, FootWalkSettings};
-    use crate::nav::foot::{track_log, FootSettings};
+    use crate::foot::synthetic_walk::{foot_walk, FootWalkSettings};
+    use crate::nav::foot_tracker::{track_log, FootSettings};
 
     fn footprints(points: &[(f64, f64)]) -> Vec<Footprint> {
         points.iter().enumerate().map(|(i, &(x, y))| Footprint { stride: i, t_s: None, x_m: x, y_m: y }).collect()

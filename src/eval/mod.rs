@@ -4,16 +4,16 @@
 //! calibration checks ([`calibration`]). Methods come in as [`crate::nav::NavSettings`]; the
 //! whole `inav eval` report is built here ([`report::EvalReport`]).
 pub mod calibration;
-pub mod carry;
+pub mod carry_recognition;
 pub mod distance;
-pub mod foot;
+pub mod foot_trials;
 pub mod foot_truth;
 pub mod heading;
 pub mod landmarks;
 pub mod report;
 pub mod stats;
-pub mod steps;
-pub mod stride;
+pub mod step_count;
+pub mod stride_calibration;
 pub use crate::geo;
 pub use landmarks::{evaluate_start_pose, LandmarkError, LandmarkResult, ProtocolError};
 pub use stats::ErrorStats;
@@ -35,7 +35,7 @@ pub enum EvalError {
     Protocol(#[from] ProtocolError),
     /// The step-length scale could not be calibrated.
     #[error(transparent)]
-    Stride(#[from] stride::StrideCalibrationError),
+    Stride(#[from] stride_calibration::StrideCalibrationError),
     /// Too few landmarks for the measure.
     #[error("need at least {need} distinct landmarks, the log has {have}")]
     TooFewLandmarks {

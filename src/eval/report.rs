@@ -1,14 +1,14 @@
 //! The evaluation report printed by `inav eval --json` (a stable interface: extend, don't break).
-use super::foot::FootTrial;
+use super::foot_trials::FootTrial;
 use super::foot_truth::FootScoreStats;
 use super::heading::{rms, segment_heading_errors_deg, HeadingStats, OffsetFreeDifference, SegmentSettings};
 use super::landmarks::{evaluate, LandmarkResult, Protocol};
 use super::stats::ErrorStats;
 use crate::attitude::madgwick::forward_heading_rad;
 use crate::attitude::MadgwickVariant;
-use super::steps::OxfordReport;
+use super::step_count::OxfordReport;
 use super::EvalError;
-use crate::model::learned::LearnedModel;
+use crate::model::learned_model::LearnedModel;
 use crate::nav::{FusedSettings, HandheldSettings, HeadingSource, NavSettings, Navigate, Navigator, Replay};
 use std::sync::Arc;
 use crate::sample::{Recording, Sample};

@@ -9,7 +9,7 @@
 //!   directions (a yaw measurement for the filter);
 //! * [`synthetic`]: a generated stride walk with exact truth.
 //!
-//! The stages are wired into a navigation method by [`crate::nav::foot::FootTracker`].
+//! The stages are wired into a navigation method by [`crate::nav::foot_tracker::FootTracker`].
 //!
 //! Frames: the IMU's own frame (whatever the logger uses) and ENU with an arbitrary yaw: without
 //! a magnetometer the initial heading is unknown, so the first attitude only levels the IMU
@@ -19,7 +19,7 @@ pub mod detector;
 pub mod eskf;
 pub mod hde;
 pub mod strapdown;
-pub mod synthetic;
+pub mod synthetic_walk;
 
 pub use detector::{DetectorKind, ZuptDetector, ZuptSettings};
 pub use eskf::{Eskf, EskfSettings};

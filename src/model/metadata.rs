@@ -60,7 +60,7 @@ pub enum OutputSemantics {
 impl OutputSemantics {
     /// How many outputs the network must give for this meaning (`None`: any).
     pub fn count(self) -> Option<usize> {
-        // (Keep `model::learned::MAX_OUTPUTS` the largest of these.)
+        // (Keep `model::learned_model::MAX_OUTPUTS` the largest of these.)
         match self {
             OutputSemantics::HeadingCosSin | OutputSemantics::VelocityYawFrame => Some(2),
             OutputSemantics::VelocitySpeedYawFrame => Some(3),

@@ -9,7 +9,10 @@ pub mod arch;
 pub mod dataset;
 pub mod error;
 pub mod kernel;
-pub mod learned;
+pub mod learned_model;
+/// Transitional alias of [`learned_model`] for `nav/fused` until it names the new path (remove then).
+#[doc(hidden)]
+pub use learned_model as learned;
 pub mod metadata;
 pub mod network;
 mod simd;

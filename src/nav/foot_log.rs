@@ -1,8 +1,8 @@
 //! Whole foot-mounted logs: run the [`FootTracker`] over a recording and keep the per-sample
 //! path, smoothed backwards (RTS) when the settings ask for it. The loop-closure metrics of such
-//! a run are computed in [`crate::eval::foot`].
+//! a run are computed in [`crate::eval::foot_trials`].
 
-use super::foot::{FootDiagnostics, FootMethod, FootSettings, FootTracker};
+use super::foot_tracker::{FootDiagnostics, FootMethod, FootSettings, FootTracker};
 use super::{NavEvent, NavState, Navigate};
 use crate::foot::eskf::{rts_smooth, SmootherRecord};
 use crate::sample::{Recording, Sample};

@@ -9,7 +9,7 @@
 //! decided by [`crate::hygiene`] (through the attitude stepper, which sees every sample first).
 
 use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
-use crate::attitude::replay::AttitudeStepper;
+use crate::attitude::stepper::AttitudeStepper;
 use crate::hygiene::Rejection;
 use crate::settings::SettingsError;
 use crate::attitude::{Gating, GatingSettings, Madgwick, MadgwickSettings};
@@ -56,7 +56,7 @@ pub struct HandheldSettings {
     pub heading_source: HeadingSource,
     /// Orientation samples (W3C `deviceorientationabsolute`, a log's `AHRS` records) are the
     /// attitude filter's heading reference while the stream has no magnetometer (see
-    /// [`crate::attitude::replay::AttitudeStepper::with_orientation_reference`]): the browser's
+    /// [`crate::attitude::stepper::AttitudeStepper::with_orientation_reference`]): the browser's
     /// way to an absolute heading. Default true; a stream with a magnetometer is unaffected
     /// from its first magnetometer sample on.
     pub orientation_reference: bool,

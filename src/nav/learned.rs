@@ -22,7 +22,7 @@ use std::sync::Arc;
 use super::handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 use super::{MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
 use crate::hygiene::Rejection;
-use crate::model::learned::{LearnedModel, ModelWindows};
+use crate::model::learned_model::{LearnedModel, ModelWindows};
 use crate::model::metadata::OutputSemantics;
 use crate::model::stream::WindowDiagnostics;
 use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};

@@ -34,7 +34,7 @@
 //! assert!(nav.state().steps > 0);
 //! ```
 
-pub mod foot;
+pub mod foot_tracker;
 mod foot_log;
 pub mod fused;
 pub mod handheld;
@@ -42,14 +42,14 @@ pub mod learned;
 mod replay;
 mod smoother;
 
-pub use foot::{FootSettings, FootTracker};
+pub use foot_tracker::{FootSettings, FootTracker};
 pub use fused::{FusedNav, FusedSettings, SmoothedPath};
 pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
 pub use replay::{Replay, ReplaySummary};
 
 pub use crate::hygiene::{Rejection, RejectionCounts};
-use crate::model::learned::LearnedModel;
+use crate::model::learned_model::LearnedModel;
 use crate::position::{GapLog, Trajectory, TrajectoryGap};
 use crate::sample::Sample;
 use std::sync::Arc;
@@ -394,7 +394,7 @@ mod tests {
     #[test]
     fn every_method_is_driven_through_the_same_contract() {
         let hand = crate::synthetic::default_walk();
-        let foot = crate::foot::synthetic::foot_walk(&Default::default());
+        let foot = crate::foot::synthetic_walk::foot_walk(&Default::default());
         for (settings, rec, steps) in [
             (NavSettings::default(), &hand.recording, hand.true_steps),
             (NavSettings::Foot(FootSettings::default()), &foot.recording, 13),

@@ -8,7 +8,7 @@
 //! the signal keep a fixed-size history ([`window::SampleWindow`], allocated once) and evaluate the
 //! samples between the previous step and this one, so per-sample work is constant and allocation-free.
 //!
-//! Both signal models are linear in their scale `K`: [`crate::eval::stride`] finds the `K` that makes the
+//! Both signal models are linear in their scale `K`: [`crate::eval::stride_calibration`] finds the `K` that makes the
 //! step lengths of one walk of known length add up to that length.
 //!
 //! Evaluation on the IPIN walks (K calibrated on routes 01, 02, 21, 22, 23, reported on 03, 04,

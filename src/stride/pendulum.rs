@@ -17,7 +17,7 @@
 //!
 //! A handheld phone does not move exactly like the centre of mass (the arm damps the bounce), so
 //! `K` absorbs the difference: default 1 (the bare model); calibrate it per user with
-//! [`crate::eval::stride::calibrate_k`].
+//! [`crate::eval::stride_calibration::calibrate_k`].
 use super::window::{SampleWindow, StepClock, StepSpan};
 use super::{sanitize_positive, StepLength};
 use serde::Serialize;

@@ -16,7 +16,7 @@ use serde::Serialize;
 pub struct WeinbergSettings {
     /// Scale `K`, m / (m/s²)^(1/4). Default 0.47: the middle of the values published for a
     /// hand-held or waist-worn phone with acceleration in m/s² (about 0.41-0.53); it is a person
-    /// and device constant, so calibrate it with [`crate::eval::stride::calibrate_k`].
+    /// and device constant, so calibrate it with [`crate::eval::stride_calibration::calibrate_k`].
     pub k: f64,
     /// Moving-average length applied to the signal, samples. Default 5 (0.1 s at 50 Hz, as the
     /// step detector).

@@ -4,7 +4,7 @@
 //! no navigation logic lives here.
 //!
 //! * [`Navigator`] (`navigator.rs`): live navigation from sensor samples and W3C events;
-//! * [`Replay`], [`replay_synthetic`], [`replay_log`] (`replay.rs`): whole logs;
+//! * [`Replay`], [`replay_synthetic`], [`replay_log`] (`replay_binding.rs`): whole logs;
 //! * [`Model`] (`model.rs`): the thesis network, loaded from a weight file and run on a window;
 //! * `renderer.rs`: trajectory drawing on a `<canvas>` through web-sys.
 
@@ -12,14 +12,14 @@ mod attitude;
 mod model;
 mod navigator;
 mod renderer;
-mod replay;
+mod replay_binding;
 mod types;
 
 pub use attitude::AttitudeFilter;
 pub use model::Model;
 pub use navigator::Navigator;
 pub use renderer::{draw_cdf, Renderer};
-pub use replay::{parse_log, replay_log, replay_synthetic, Replay};
+pub use replay_binding::{parse_log, replay_log, replay_synthetic, Replay};
 
 use crate::attitude::MadgwickVariant;
 use crate::nav::{FootSettings, FusedSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
@@ -214,7 +214,7 @@ fn to_js<T: serde::Serialize>(v: &T) -> JsValue {
 /// A core navigator running the learned method of the model `weights` + `metadata`, with
 /// `options` (`method` defaults to the model's and must agree with it).
 fn learned_navigator(options: JsValue, weights: &[u8], metadata: &str) -> Result<crate::nav::Navigator, JsError> {
-    use crate::model::learned::LearnedModel;
+    use crate::model::learned_model::LearnedModel;
     let model = LearnedModel::load(weights, metadata).map_err(|e| JsError::new(&e.to_string()))?;
     let method = LearnedMethod::for_output(model.semantics())
         .ok_or_else(|| JsError::new("model: its output has no navigation meaning (output.semantics)"))?;

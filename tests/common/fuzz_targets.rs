@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use inertial_nav::io::{detect_kind, footprints, pyshoe, read_log, ReaderSettings};
-use inertial_nav::model::learned::LearnedModel;
+use inertial_nav::model::learned_model::LearnedModel;
 use inertial_nav::model::weights::Weights;
 use inertial_nav::nav::{FootSettings, FusedSettings, NavSettings, Navigate, Navigator};
 use inertial_nav::sample::{AccelSample, GyroSample, MagSample, Sample};

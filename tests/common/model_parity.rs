@@ -96,7 +96,7 @@ pub fn model_parity() -> f32 {
 
 /// The trained models load as navigation methods; their metadata must match them.
 pub fn shipped_models_load() {
-    use inertial_nav::model::learned::LearnedModel;
+    use inertial_nav::model::learned_model::LearnedModel;
     use inertial_nav::model::metadata::OutputSemantics;
     let velocity = LearnedModel::load(MODELS[1].1, MODELS[1].2).unwrap();
     assert_eq!(velocity.semantics(), OutputSemantics::VelocitySpeedVarYawFrame);

@@ -7,7 +7,7 @@
 use inertial_nav::attitude::madgwick::{
     InitialAttitude, Madgwick, MadgwickDiagnostics, MadgwickSettings, MadgwickVariant, UpdateRejected,
 };
-use inertial_nav::attitude::replay::AttitudeStepper;
+use inertial_nav::attitude::stepper::AttitudeStepper;
 use inertial_nav::hygiene::{Rejection, RejectionCounts};
 use inertial_nav::sample::{AccelSample, GyroSample, MagSample, Sample};
 use nalgebra::Vector3;

@@ -13,8 +13,8 @@
 #![cfg(not(target_arch = "wasm32"))]
 use crate::shared;
 
-use inertial_nav::eval::foot::{summarize, FootSummary};
-use inertial_nav::nav::foot::{track_log, FootMethod, FootRun, FootSettings};
+use inertial_nav::eval::foot_trials::{summarize, FootSummary};
+use inertial_nav::nav::foot_tracker::{track_log, FootMethod, FootRun, FootSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::sample::Recording;
 

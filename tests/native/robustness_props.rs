@@ -4,13 +4,13 @@ use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::nav::{FootSettings, FusedSettings, HandheldPdr, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator};
 
 /// The shipped learned model, loaded once for every case.
-fn dl_velocity() -> std::sync::Arc<inertial_nav::model::learned::LearnedModel> {
-    static MODEL: std::sync::OnceLock<std::sync::Arc<inertial_nav::model::learned::LearnedModel>> = std::sync::OnceLock::new();
+fn dl_velocity() -> std::sync::Arc<inertial_nav::model::learned_model::LearnedModel> {
+    static MODEL: std::sync::OnceLock<std::sync::Arc<inertial_nav::model::learned_model::LearnedModel>> = std::sync::OnceLock::new();
     MODEL
         .get_or_init(|| {
             let w = include_bytes!("../../models/dl-velocity.safetensors");
             let m = include_str!("../../models/dl-velocity.json");
-            std::sync::Arc::new(inertial_nav::model::learned::LearnedModel::load(w, m).unwrap())
+            std::sync::Arc::new(inertial_nav::model::learned_model::LearnedModel::load(w, m).unwrap())
         })
         .clone()
 }

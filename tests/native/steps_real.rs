@@ -5,7 +5,7 @@ use crate::shared;
 
 use inertial_nav::io::accel_csv::{read_with_info, AccelCsvLayout, TimeUnit};
 use inertial_nav::nav::HandheldSettings;
-use inertial_nav::eval::steps::{eval_oxford, read_stats, Split};
+use inertial_nav::eval::step_count::{eval_oxford, read_stats, Split};
 use inertial_nav::steps::{WindowedStepDetector, WindowedStepSettings};
 use inertial_nav::sample::Sample;
 use nalgebra::Vector3;
@@ -34,7 +34,7 @@ fn oxford_step_counts() {
         let e = |m: &str| 100.0 * g.mean_rel_error[m];
         eprintln!("{name:<36} {:>6} {:>7.2} {:>8.2} {:>6.2}", g.traces, e("thesis"), e("windowed"), e("auto"));
     }
-    let w = |g: &inertial_nav::eval::steps::GroupError| g.mean_rel_error["windowed"];
+    let w = |g: &inertial_nav::eval::step_count::GroupError| g.mean_rel_error["windowed"];
     // The target of issue 4: the published optimised Oxford algorithm reaches 95 % average accuracy
     // on these traces, i.e. a 5 % mean relative count error; the windowed detector must do at least
     // as well, on all traces and on the held-out split it was not tuned on.
@@ -126,7 +126,7 @@ fn tune_windowed_on_split_1() {
         .iter()
         .filter(|t| Split::of(&t.trace) == Split::Tuning)
         .map(|t| {
-            let rec = inertial_nav::eval::steps::read_trace(&d.join(&t.trace)).unwrap();
+            let rec = inertial_nav::eval::step_count::read_trace(&d.join(&t.trace)).unwrap();
             let xs = rec.samples.iter().filter_map(|s| if let Sample::Accel(a) = s { Some((a.t_s, a.accel_mps2)) } else { None }).collect();
             (t.trace.clone(), t.steps, xs)
         })
@@ -170,7 +170,7 @@ fn tune_windowed_on_split_1() {
 /// person out), and the shipped model refitted from the data.
 #[test]
 fn carrying_positions_are_recognised_on_people_not_fitted_on() {
-    use inertial_nav::eval::carry::{evaluate, ipin_sources, oxford_sources};
+    use inertial_nav::eval::carry_recognition::{evaluate, ipin_sources, oxford_sources};
     use inertial_nav::steps::{CarryModel, CarrySettings};
     let Some(d) = shared::shared_data() else { return };
     let settings = CarrySettings::default();

@@ -34,7 +34,7 @@ fn calibrated_models_transfer_to_held_out_routes() {
     let lm = |m: &str, split: &str| r.summary[m][split].landmarks.unwrap();
     for m in ["pdr-fixed", "pdr-pendulum", "pdr-weinberg"] {
         // (No check on the training routes: K is fitted to their pooled distance, so its error
-        // there is zero by construction; `eval::stride`'s unit tests cover that arithmetic.)
+        // there is zero by construction; `eval::stride_calibration`'s unit tests cover that arithmetic.)
         let _ = dist(m, "train");
         // The uncalibrated default (fixed 0.7 m) is 14.3 % long on the held-out routes (pooled),
         // 14.4 % mean |error|. K from other routes must transfer: pooled held-out error within 5 %

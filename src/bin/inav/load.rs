@@ -35,7 +35,7 @@ pub fn load_unprefixed(path: &Path, rate: Option<f64>) -> Result<Recording, Stri
 /// Reads an Oxford step-counter trace folder (its accelerometer file; the traces have a time
 /// column, so no rate).
 pub fn load_oxford_trace(dir: &Path) -> Result<Recording, FileError> {
-    inertial_nav::eval::steps::read_trace(dir)
+    inertial_nav::eval::step_count::read_trace(dir)
 }
 
 /// The kind of log at `path`, or `None` when it is not recognised; only a read error is an error.

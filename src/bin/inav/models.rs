@@ -1,6 +1,6 @@
 //! The learned methods' models: the shipped ones (embedded in the binary from `models/`) and
 //! model files given with `--model FILE.json` (the metadata; its weight file beside it).
-use inertial_nav::model::learned::LearnedModel;
+use inertial_nav::model::learned_model::LearnedModel;
 use inertial_nav::model::metadata::Metadata;
 use inertial_nav::nav::LearnedMethod;
 use std::path::Path;

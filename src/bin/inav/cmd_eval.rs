@@ -3,12 +3,12 @@
 //! step counts.
 use crate::load::{load_with, log_kind};
 use crate::output::{create_dir, json, write_cdf_svg, write_trajectory_svg};
-use crate::stride::{eval_methods, EvalStrideArgs};
+use crate::stride_args::{eval_methods, EvalStrideArgs};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::landmarks::Protocol;
-use inertial_nav::eval::foot::{foot_methods, foot_trial_with_model, read_foot_log};
+use inertial_nav::eval::foot_trials::{foot_methods, foot_trial_with_model, read_foot_log};
 use inertial_nav::eval::report::{ablation_methods, build_report, default_methods, evaluate_recording_scored, EvalReport, Method, MethodOutcome, Scoring, StepCounts};
-use inertial_nav::eval::steps::eval_oxford;
+use inertial_nav::eval::step_count::eval_oxford;
 use inertial_nav::eval::EvalError;
 use crate::models;
 use inertial_nav::nav::{FusedSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
@@ -330,7 +330,7 @@ fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scori
 
 /// The foot logs' error CDFs per truth kind and method (the scored stances): metres and % of the
 /// distance walked, `cdf_foot_<kind>_m.svg` and `cdf_foot_<kind>_pct.svg` in `dir`.
-fn write_foot_cdfs(dir: &Path, foot: &[inertial_nav::eval::foot::FootTrial]) -> Result<(), String> {
+fn write_foot_cdfs(dir: &Path, foot: &[inertial_nav::eval::foot_trials::FootTrial]) -> Result<(), String> {
     for kind in ["footprints", "mocap"] {
         let trials: Vec<_> = foot.iter().filter(|t| t.truth == Some(kind)).collect();
         if trials.is_empty() {

@@ -3,16 +3,16 @@
 //! [`Navigate`] contract) and whole logs with optional RTS smoothing ([`track_log`]).
 //!
 //! ```
-//! use inertial_nav::foot::synthetic;
-//! use inertial_nav::nav::{foot::{track_log, FootSettings, FootTracker}, Navigate};
-//! let walk = synthetic::foot_walk(&synthetic::FootWalkSettings::default());
+//! use inertial_nav::foot::synthetic_walk;
+//! use inertial_nav::nav::{foot_tracker::{track_log, FootSettings, FootTracker}, Navigate};
+//! let walk = synthetic_walk::foot_walk(&synthetic_walk::FootWalkSettings::default());
 //! // Streaming: one sample at a time, a step event at every new stance phase.
 //! let mut tracker = FootTracker::new(FootSettings::default()).unwrap();
 //! for s in &walk.recording.samples {
 //!     let _event = tracker.push(s);
 //! }
 //! assert_eq!(tracker.state().steps, 13); // 12 strides and the initial stance
-//! // Whole log: the per-sample path, for loop closure (crate::eval::foot).
+//! // Whole log: the per-sample path, for loop closure (crate::eval::foot_trials).
 //! let run = track_log(&walk.recording, &FootSettings::default()).unwrap();
 //! assert_eq!(run.state.steps, 13);
 //! ```
@@ -656,8 +656,8 @@ impl Navigate for FootTracker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eval::foot::summarize;
-    use crate::foot::synthetic::{foot_walk, FootWalkSettings};
+    use crate::eval::foot_trials::summarize;
+    use crate::foot::synthetic_walk::{foot_walk, FootWalkSettings};
     use crate::foot::DetectorKind;
     use crate::sample::{AccelSample, GyroSample};
 
@@ -817,7 +817,7 @@ mod tests {
     fn a_clipped_gyroscope_is_rebuilt_given_its_range() {
         // Ten straight strides whose swing pitches at up to 2.74 rad/s; a ±2 rad/s gyroscope
         // clips it for about 150 ms (59 samples at 400 Hz) of every stride.
-        let strides = vec![crate::foot::synthetic::Stride { length_m: 1.2, turn_deg: 0.0 }; 10];
+        let strides = vec![crate::foot::synthetic_walk::Stride { length_m: 1.2, turn_deg: 0.0 }; 10];
         let mut walk = foot_walk(&FootWalkSettings { strides, ..Default::default() });
         let range = 2.0;
         for s in walk.recording.samples.iter_mut() {
@@ -836,7 +836,7 @@ mod tests {
         // The plateau loses pitch in every swing: the attitude tilts between stances and the
         // foot's 3-D path (lift included) comes out long. Rebuilt, it is close to the path from
         // the unclipped rates.
-        let truth = summarize(&track_log(&foot_walk(&FootWalkSettings { strides: vec![crate::foot::synthetic::Stride { length_m: 1.2, turn_deg: 0.0 }; 10], ..Default::default() }).recording, &FootSettings::default()).unwrap());
+        let truth = summarize(&track_log(&foot_walk(&FootWalkSettings { strides: vec![crate::foot::synthetic_walk::Stride { length_m: 1.2, turn_deg: 0.0 }; 10], ..Default::default() }).recording, &FootSettings::default()).unwrap());
         println!("3-D path: unclipped {:.3} m, clipped {:.3} m, rebuilt {:.3} m", truth.path_m, c.path_m, r.path_m);
         assert!((c.path_m - truth.path_m).abs() > 0.1, "{c:?}");
         assert!((r.path_m - truth.path_m).abs() < 0.3 * (c.path_m - truth.path_m).abs(), "{r:?} {truth:?}");
@@ -874,7 +874,7 @@ mod tests {
 
     #[test]
     fn erosion_delays_the_filter_but_counts_the_same_stances() {
-        let walk = crate::foot::synthetic::foot_walk(&crate::foot::synthetic::FootWalkSettings::default());
+        let walk = crate::foot::synthetic_walk::foot_walk(&crate::foot::synthetic_walk::FootWalkSettings::default());
         let plain = track_log(&walk.recording, &FootSettings::default()).unwrap();
         let eroded = track_log(&walk.recording, &FootSettings { zupt_erosion_samples: 8, ..Default::default() }).unwrap();
         assert_eq!(eroded.state.steps, plain.state.steps);

@@ -8,7 +8,7 @@
 use crate::load::{load, load_split};
 use crate::models;
 use crate::output::write_cdf_svg;
-use crate::eval::{pool_errors, set_step_length, ProtocolName, SensorsArg};
+use crate::cmd_eval::{pool_errors, set_step_length, ProtocolName, SensorsArg};
 use clap::Args;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_scored, Method};
 use inertial_nav::eval::EvalError;
@@ -159,7 +159,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             (s.building_axis_deg, s.building_axis_sd_deg) = (fused_dl.building_axis_deg, fused_dl.building_axis_sd_deg);
         }
     }
-    let scoring = super::eval::scoring_of(args.live, args.smoothed);
+    let scoring = super::cmd_eval::scoring_of(args.live, args.smoothed);
     let mut trials = Vec::new();
     for fold in &args.folds {
         let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;

@@ -4,7 +4,7 @@ use crate::load::load;
 use clap::Args;
 use inertial_nav::eval::distance::{calibrate_methods, method_name, StrideMethod};
 use inertial_nav::eval::report::Method;
-use inertial_nav::eval::stride::calibrate_k;
+use inertial_nav::eval::stride_calibration::calibrate_k;
 use inertial_nav::nav::{HandheldSettings, NavSettings};
 use inertial_nav::sample::Recording;
 use inertial_nav::stride::{StrideModel, StrideSettings};

@@ -6,8 +6,8 @@ use super::foot_truth::{score, FootProtocol, FootScore, FootTruth};
 use crate::io::footprints::{self, Footprint};
 use crate::io::{pyshoe, read_file, read_log, FileError, ReaderSettings};
 use crate::attitude::madgwick::MadgwickVariant;
-use crate::model::learned::LearnedModel;
-use crate::nav::foot::{track_log, FootMethod, FootRun, FootSettings};
+use crate::model::learned_model::LearnedModel;
+use crate::nav::foot_tracker::{track_log, FootMethod, FootRun, FootSettings};
 use crate::nav::{LearnedMethod, LearnedSettings, NavSettings, Navigate, Navigator, Replay};
 use crate::sample::{LogKind, Recording};
 use crate::settings::SettingsError;
@@ -244,7 +244,7 @@ pub fn foot_trial_with_model(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::foot::synthetic::{foot_walk, FootWalkSettings};
+    use crate::foot::synthetic_walk::{foot_walk, FootWalkSettings};
 
     /// The learned method is scored at the default filter's stances: same stance count and
     /// times, positions (points, stride events, distance) from the learned path. A handheld model

@@ -10,7 +10,7 @@
 //! [`StepMethod::Auto`] are scored the same way: each person's traces with the model that never
 //! saw that person.
 
-use super::steps::{count_steps, read_stats, read_trace};
+use super::step_count::{count_steps, read_stats, read_trace};
 use super::EvalError;
 use crate::io::{read_log_file, FileError, ReaderSettings};
 use crate::nav::HandheldSettings;

@@ -2,9 +2,9 @@
 use crate::load::load;
 use crate::output::{json, write_trajectory_svg};
 use clap::{Args, ValueEnum};
-use inertial_nav::eval::foot::summarize;
+use inertial_nav::eval::foot_trials::summarize;
 use inertial_nav::foot::DetectorKind;
-use inertial_nav::nav::foot::{track_log, FootMethod, FootSettings};
+use inertial_nav::nav::foot_tracker::{track_log, FootMethod, FootSettings};
 use inertial_nav::svg::TrajectoryFigure;
 use std::path::PathBuf;
 

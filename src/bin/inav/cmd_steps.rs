@@ -3,8 +3,8 @@
 use crate::load::{load, load_oxford_trace};
 use crate::output::json_pretty;
 use inertial_nav::nav::{HandheldSettings, NavSettings, Replay};
-use inertial_nav::eval::carry::{self, CarryReport};
-use inertial_nav::eval::steps::{self as oxford, OxfordReport};
+use inertial_nav::eval::carry_recognition::{self, CarryReport};
+use inertial_nav::eval::step_count::{self as oxford, OxfordReport};
 use inertial_nav::steps::{CarrySettings, StepMethod};
 use std::path::{Path, PathBuf};
 
@@ -63,22 +63,22 @@ fn eval_oxford(dir: &Path) -> Result<OxfordReport, String> {
 /// The carrying-position report on the Oxford folder `oxford` and the IPIN folder `ipin`.
 fn carry_report(oxford: &Path, ipin: &Path) -> Result<CarryReport, String> {
     let settings = CarrySettings::default();
-    let sources = carry::oxford_sources(oxford, &settings).map_err(|e| e.to_string())?;
+    let sources = carry_recognition::oxford_sources(oxford, &settings).map_err(|e| e.to_string())?;
     let mut files: Vec<PathBuf> = std::fs::read_dir(ipin)
         .map_err(|e| format!("{}: {e}", ipin.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().ends_with(".txt.gz")))
         .collect();
     files.sort();
-    let ipin = carry::ipin_sources(&files, &settings).map_err(|e| e.to_string())?;
-    carry::evaluate(&sources, &ipin, &settings, &HandheldSettings::default()).map_err(|e| e.to_string())
+    let ipin = carry_recognition::ipin_sources(&files, &settings).map_err(|e| e.to_string())?;
+    carry_recognition::evaluate(&sources, &ipin, &settings, &HandheldSettings::default()).map_err(|e| e.to_string())
 }
 
 /// The carrying-position report as tables.
 fn print_carry(r: &CarryReport) {
     println!("carrying position, leave one Oxford person out (windows of 4 s while walking)");
     println!("{:<22} {:>6} {:>7} {:>8} {:>12}  recognised as", "group", "traces", "windows", "right %", "traces right");
-    let row = |name: &str, g: &carry::Recognition| {
+    let row = |name: &str, g: &carry_recognition::Recognition| {
         let as_: Vec<String> = g.recognised_as.iter().map(|(p, n)| format!("{p} {n}")).collect();
         println!("{:<22} {:>6} {:>7} {:>8.1} {:>12}  {}", name, g.traces, g.windows, 100.0 * g.accuracy, g.traces_right, as_.join(", "));
     };

@@ -2,7 +2,7 @@
 //! JSON, optionally drawn as SVG.
 use crate::load::load_with;
 use crate::output::{json, write_trajectory_svg};
-use crate::stride::{apply_replay, ReplayStrideArgs};
+use crate::stride_args::{apply_replay, ReplayStrideArgs};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::evaluate_start_pose;
 use crate::models;

@@ -2,7 +2,7 @@
 //! distance and landmark errors on the training and held-out logs.
 use crate::load::load;
 use crate::output::json_pretty;
-use crate::stride::defaults;
+use crate::stride_args::defaults;
 use clap::Args;
 use inertial_nav::eval::distance::{stride_methods, stride_report};
 use inertial_nav::stride::StrideModel;
