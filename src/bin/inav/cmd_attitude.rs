@@ -1,4 +1,5 @@
 //! `inav attitude`: the Madgwick filter alone over a log, as CSV quaternions or a summary.
+use crate::args::RateArg;
 use clap::{Args, ValueEnum};
 use inertial_nav::attitude::madgwick::{forward_heading_rad, InitialAttitude, MadgwickSettings, MadgwickVariant};
 use inertial_nav::attitude::AttitudeReplay;
@@ -21,9 +22,9 @@ pub struct AttitudeArgs {
     /// Sensors used: imu (accelerometer + gyroscope) or marg (+ magnetometer).
     #[arg(long, value_enum, default_value_t = Variant::Marg)]
     variant: Variant,
-    /// Sample rate for logs with no time column, Hz.
-    #[arg(long, value_name = "HZ")]
-    rate: Option<f64>,
+    /// `--rate`.
+    #[command(flatten)]
+    rate: RateArg,
     /// Frame of the printed attitude: enu (device → east-north-up) or nwu (Madgwick's raw frame).
     #[arg(long, value_enum, default_value_t = Frame::Enu)]
     frame: Frame,
@@ -61,7 +62,7 @@ enum Frame {
 
 /// Runs the command.
 pub fn run(args: AttitudeArgs) -> Result<(), String> {
-    let rec = load(&args.file, args.rate).map_err(|e| e.to_string())?;
+    let rec = load(&args.file, args.rate.hz).map_err(|e| e.to_string())?;
     let mut settings = MadgwickSettings {
         variant: match args.variant {
             Variant::Imu => MadgwickVariant::Imu,

@@ -6,7 +6,7 @@ use inertial_nav::heading::axis::{axis_of, landmarks_axis, AxisEstimate};
 use inertial_nav::nav::{FusedSettings, NavSettings, Navigator, Replay};
 use serde::Serialize;
 
-use crate::cmd_eval::SensorsArg;
+use crate::args::SensorsArg;
 use crate::load::load;
 use crate::output::json_pretty;
 

@@ -1,6 +1,7 @@
 //! `inav calibrate FILE... [--json]`: fits the calibrations on each trial's calibration phase
 //! (before the first landmark) and reports how much they help (see
 //! `inertial_nav::calibration::evaluate`).
+use crate::args::RateArg;
 use inertial_nav::eval::calibration::{evaluate_trial, summarise, EvaluateSettings, TrialCheck};
 use crate::load::load_unprefixed;
 use crate::output::json_pretty;
@@ -17,9 +18,9 @@ pub struct CalibrateArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-    /// Sample rate for logs with no time column, Hz (as in every subcommand).
-    #[arg(long, value_name = "HZ")]
-    rate: Option<f64>,
+    /// `--rate`.
+    #[command(flatten)]
+    rate: RateArg,
 }
 
 /// One log's result: the check, or why there is none.
@@ -57,7 +58,7 @@ pub fn run(args: CalibrateArgs) -> Result<(), String> {
         .iter()
         .map(|f| {
             // The report gives the file beside the error, so the error does not repeat it.
-            let res = load_unprefixed(f, args.rate).and_then(|rec| evaluate_trial(&rec, &settings).map_err(|e| e.to_string()));
+            let res = load_unprefixed(f, args.rate.hz).and_then(|rec| evaluate_trial(&rec, &settings).map_err(|e| e.to_string()));
             let file = f.display().to_string();
             match res {
                 Ok(c) => Trial { file, error: None, check: Some(c) },

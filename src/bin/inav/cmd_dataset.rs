@@ -1,6 +1,7 @@
 //! `inav dataset`: windows with labels for one experiment of the split file, written as
 //! `train`/`val`/`test` `.npy` files and `manifest.json` (standardisation from train only).
-use crate::load::{load, load_split};
+use crate::args::SplitArgs;
+use crate::load::load;
 use crate::output::create_dir;
 use clap::{Args, ValueEnum};
 use inertial_nav::model::dataset::{build_windows, with_mocap_landmarks, write_dataset, Channels, DatasetSettings, Target, WindowSet};
@@ -10,9 +11,9 @@ use std::time::Instant;
 /// Arguments of `inav dataset`.
 #[derive(Args)]
 pub struct DatasetArgs {
-    /// The split file (training/split.json).
-    #[arg(long, value_name = "FILE")]
-    split: PathBuf,
+    /// `--split`, `--data`.
+    #[command(flatten)]
+    split: SplitArgs,
     /// Experiment of the split file.
     #[arg(long, value_enum)]
     experiment: Experiment,
@@ -22,9 +23,6 @@ pub struct DatasetArgs {
     /// Input channels: 9 (accelerometer, gyroscope, magnetometer) or 6 (no magnetometer).
     #[arg(long, value_enum, default_value_t = ChannelsArg::Nine)]
     channels: ChannelsArg,
-    /// Folder the split's file names are relative to (default: the split file's `root`).
-    #[arg(long, value_name = "DIR")]
-    data: Option<PathBuf>,
     /// Steps between training windows (the `train` part only; validation and test windows, and
     /// the manifest's `stride`, the model's run-time cadence, stay at 100 = 1 s). Smaller:
     /// more, overlapping training windows.
@@ -76,7 +74,7 @@ enum ChannelsArg {
 /// Runs the command.
 pub fn run(args: DatasetArgs) -> Result<(), String> {
     let started = Instant::now();
-    let split = load_split(&args.split)?;
+    let (split, root) = args.split.load()?;
     let name = args.experiment.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
     let experiment = split.experiment(&name).map_err(|e| e.to_string())?;
     let settings = DatasetSettings {
@@ -97,7 +95,6 @@ pub fn run(args: DatasetArgs) -> Result<(), String> {
         ..settings
     };
     settings.validate().map_err(|e| e.to_string())?;
-    let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
     let mut parts = Vec::new();
     let train_settings = DatasetSettings { stride: args.train_stride.unwrap_or(settings.stride), ..settings };
     train_settings.validate().map_err(|e| e.to_string())?;

@@ -1,6 +1,7 @@
 //! `inav eval`: scores logs against their ground truth: IPIN logs and ms-indoor walks by landmark
 //! errors (every method of the table), foot-mounted x-io CSVs by loop closure, Oxford folders by
 //! step counts.
+use crate::args::{ProtocolArgs, ReadArgs, ScoringArgs};
 use crate::load::{load_with, log_kind};
 use crate::output::{create_dir, json, write_cdf_svg, write_trajectory_svg};
 use crate::stride_args::{eval_methods, EvalStrideArgs};
@@ -31,43 +32,18 @@ pub struct EvalArgs {
     /// Print one JSON object (the stable interface).
     #[arg(long)]
     json: bool,
-    /// Landmark protocol: `start-pose` (start position and first bearing given) or
-    /// `start-position` (start position only; heading from the magnetometer).
-    #[arg(long, value_enum, default_value_t = ProtocolName::StartPose)]
-    protocol: ProtocolName,
-    /// Magnetic declination at the site, degrees east (IPIN 2023 site: +4.0), for `start-position`.
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_negative_numbers = true)]
-    declination: f64,
+    /// `--protocol`, `--declination`.
+    #[command(flatten)]
+    protocol: ProtocolArgs,
     /// Write one SVG per trial (estimate over landmarks) into this folder.
     #[arg(long, value_name = "DIR")]
     svg: Option<PathBuf>,
-    /// Sample rate for logs with no time column, Hz.
-    #[arg(long, value_name = "HZ")]
-    rate: Option<f64>,
-    /// Skip and count malformed lines (a CSV row whole) instead of stopping at the first with
-    /// its line number.
-    #[arg(long)]
-    skip_bad_lines: bool,
-    /// ms-indoor walks: the raw gyroscope (`TYPE_GYROSCOPE_UNCALIBRATED`, Android's bias not
-    /// removed) instead of the calibrated one.
-    #[arg(long)]
-    raw_gyro: bool,
-    /// Landmark logs: score every method on `all` the log's sensors, or on what a web page
-    /// would have got (`browser`: accelerometer and gyroscope at 60 Hz, rounded to 0.1 m/s² and
-    /// 0.1 °/s, the log's `AHRS` records as the absolute orientation events, no magnetometer;
-    /// docs/browser.md): the method a phone runs live.
-    #[arg(long, value_enum, default_value_t = SensorsArg::All)]
-    sensors: SensorsArg,
-    /// Landmark logs: score the position each method showed at each landmark's time, as a live
-    /// page drew it, instead of its final path there (which a method that turns its past, as
-    /// `fused` at its first absolute heading, has rewritten).
-    #[arg(long)]
-    live: bool,
-    /// Landmark logs: score the fused methods on their smoothed walk (each step's heading and
-    /// scale as the whole walk tells them, `FusedNav::smoothed`) with its smoothed covariance;
-    /// other methods on their path.
-    #[arg(long, conflicts_with = "live")]
-    smoothed: bool,
+    /// `--rate`, `--skip-bad-lines`, `--raw-gyro`.
+    #[command(flatten)]
+    read: ReadArgs,
+    /// `--sensors`, `--live`, `--smoothed`.
+    #[command(flatten)]
+    scoring: ScoringArgs,
     /// Add a learned method with its shipped model: `dl-heading` (the thesis's model, trained
     /// on all 40 IPIN walks), `dl-velocity` (the generalising model), `fused-dl` (`fused` with
     /// the shipped `dl-velocity` model's speed measuring the step-length scale). Repeatable.
@@ -127,24 +103,6 @@ enum Kind {
     OxfordSteps,
 }
 
-/// `--protocol`: the landmark protocol, `start-pose` or `start-position` (see
-/// `inertial_nav::eval::landmarks::Protocol`).
-#[derive(Clone, Copy, ValueEnum)]
-pub enum ProtocolName {
-    StartPose,
-    StartPosition,
-}
-
-impl ProtocolName {
-    /// The protocol, with the site's magnetic declination (degrees east) for `start-position`.
-    pub fn protocol(self, declination_deg: f64) -> Protocol {
-        match self {
-            ProtocolName::StartPose => Protocol::StartPose,
-            ProtocolName::StartPosition => Protocol::StartPosition { declination_rad: declination_deg.to_radians() },
-        }
-    }
-}
-
 /// `--step-length`: the fixed step length `l` (m) of every step method but those named in `keep`
 /// (checked with the other settings when each method is built: StrideSettings::validate).
 pub fn set_step_length(methods: &mut [Method], l: f64, keep: &[&str]) {
@@ -191,9 +149,9 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             InputKind::OxfordSteps => oxford_dirs.push(f),
         }
     }
-    let proto = args.protocol.protocol(args.declination);
+    let proto = args.protocol.protocol();
     let mut methods = default_methods();
-    let stride_methods = eval_methods(&args.stride, args.rate)?;
+    let stride_methods = eval_methods(&args.stride, args.read.rate.hz)?;
     let stride_names: Vec<&'static str> = stride_methods.iter().map(|m| m.name).collect();
     methods.extend(stride_methods);
     if args.ablation {
@@ -232,8 +190,8 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         }
         methods.retain(|m| args.only.iter().any(|n| n == m.name));
     }
-    let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro };
-    let trials = landmark_trials(&landmark_files, &methods, proto, scoring_of(args.live, args.smoothed), args.svg.as_deref(), &reader, args.sensors == SensorsArg::Browser)?;
+    let reader = args.read.reader();
+    let trials = landmark_trials(&landmark_files, &methods, proto, args.scoring.scoring(), args.svg.as_deref(), &reader, args.scoring.browser())?;
     let foot_model = match &args.foot_model {
         Some(p) => Some(crate::models::load(p)?.1),
         None => None,
@@ -254,7 +212,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         .map(|d| eval_oxford(d, &HandheldSettings::default()))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    let name = scoring_of(args.live, args.smoothed).report_name(proto.name());
+    let name = args.scoring.scoring().report_name(proto.name());
     let report = build_report(&name, trials, foot, steps);
     if args.json {
         println!("{}", report.to_json_pretty());
@@ -268,13 +226,6 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         return Err(format!("nothing was scored (the first reason: {why})"));
     }
     Ok(())
-}
-
-/// `--sensors`.
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum SensorsArg {
-    All,
-    Browser,
 }
 
 /// Resolves `--kind` for one input; `auto` reads the file to detect its kind.
@@ -415,13 +366,4 @@ fn print_text(report: &EvalReport) -> Result<(), String> {
         println!();
     }
     Ok(())
-}
-
-/// The scoring the flags ask for (`--live` and `--smoothed` exclude each other).
-pub(crate) fn scoring_of(live: bool, smoothed: bool) -> Scoring {
-    match (live, smoothed) {
-        (true, _) => Scoring::Live,
-        (_, true) => Scoring::Smoothed,
-        _ => Scoring::Path,
-    }
 }

@@ -5,10 +5,11 @@
 //! without the step gate; `fused` and `fused-dl` (the fold's `dl-velocity` model measuring the
 //! step-length scale); the same four for a fold's speed model (`dl-velocity-speed...`) and for
 //! one that also predicts its speed's variance (`dl-velocity-speed-var...`).
-use crate::load::{load, load_split};
+use crate::load::load;
 use crate::models;
 use crate::output::write_cdf_svg;
-use crate::cmd_eval::{pool_errors, set_step_length, ProtocolName, SensorsArg};
+use crate::args::{ProtocolArgs, ScoringArgs, SplitArgs};
+use crate::cmd_eval::{pool_errors, set_step_length};
 use clap::Args;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_scored, Method};
 use inertial_nav::eval::EvalError;
@@ -19,9 +20,9 @@ use std::path::PathBuf;
 /// Arguments of `inav experiment`.
 #[derive(Args)]
 pub struct ExperimentArgs {
-    /// The split file (training/split.json).
-    #[arg(long, value_name = "FILE")]
-    split: PathBuf,
+    /// `--split`, `--data`.
+    #[command(flatten)]
+    split: SplitArgs,
     /// Experiments (folds) to pool, comma-separated: e.g. `b1,b2,b3,b4,b5` (held-out routes),
     /// `a`, `c`.
     #[arg(long, value_name = "NAMES", value_delimiter = ',', required = true)]
@@ -31,15 +32,9 @@ pub struct ExperimentArgs {
     /// `<fold>-velocity-speed-var.json` (`dl-velocity-speed-var`; training/folds.sh writes them).
     #[arg(long, value_name = "DIR")]
     models: PathBuf,
-    /// Folder the split's file names are relative to (default: the split file's `root`).
-    #[arg(long, value_name = "DIR")]
-    data: Option<PathBuf>,
-    /// Landmark protocol.
-    #[arg(long, value_enum, default_value_t = ProtocolName::StartPose)]
-    protocol: ProtocolName,
-    /// Magnetic declination at the site, degrees east (IPIN 2023: +4.0), for `start-position`.
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_negative_numbers = true)]
-    declination: f64,
+    /// `--protocol`, `--declination`.
+    #[command(flatten)]
+    protocol: ProtocolArgs,
     /// Write the pooled landmark-error CDF as SVG to this file.
     #[arg(long, value_name = "OUT.svg")]
     svg: Option<PathBuf>,
@@ -107,17 +102,9 @@ pub struct ExperimentArgs {
     /// `fused` and `fused-dl*`: its 1σ, degrees (`FusedSettings::building_axis_sd_deg`).
     #[arg(long, value_name = "DEG")]
     building_axis_sd: Option<f64>,
-    /// Score every method on `all` the log's sensors, or on what a web page would have got
-    /// (`browser`, as `inav eval --sensors browser`).
-    #[arg(long, value_enum, default_value_t = SensorsArg::All)]
-    sensors: SensorsArg,
-    /// Score the position each method showed at each landmark's time, as a live page drew it,
-    /// instead of its final path there (as `inav eval --live`).
-    #[arg(long)]
-    live: bool,
-    /// Score the fused methods on their smoothed walk (as `inav eval --smoothed`).
-    #[arg(long, conflicts_with = "live")]
-    smoothed: bool,
+    /// `--sensors`, `--live`, `--smoothed`.
+    #[command(flatten)]
+    scoring: ScoringArgs,
 }
 
 impl ExperimentArgs {
@@ -147,9 +134,8 @@ impl ExperimentArgs {
 
 /// Runs `inav experiment`.
 pub fn run(args: ExperimentArgs) -> Result<(), String> {
-    let split = load_split(&args.split)?;
-    let root = args.data.clone().unwrap_or_else(|| PathBuf::from(&split.root));
-    let proto = args.protocol.protocol(args.declination);
+    let (split, root) = args.split.load()?;
+    let proto = args.protocol.protocol();
     let fused_dl = args.fused_dl_settings()?;
     let mut base: Vec<Method> =
         default_methods().into_iter().filter(|m| ["pdr", "pdr-phone-ahrs", "pdr-imu", "fused"].contains(&m.name)).collect();
@@ -159,10 +145,10 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             (s.building_axis_deg, s.building_axis_sd_deg) = (fused_dl.building_axis_deg, fused_dl.building_axis_sd_deg);
         }
     }
-    let scoring = super::cmd_eval::scoring_of(args.live, args.smoothed);
+    let scoring = args.scoring.scoring();
     let mut trials = Vec::new();
     for fold in &args.folds {
-        let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.display()))?;
+        let exp = split.experiment(fold).map_err(|e| format!("{}: {e}", args.split.split.display()))?;
         let mut methods = base.clone();
         let mut found = 0;
         for target in ["heading", "velocity", "velocity-speed", "velocity-speed-var"] {
@@ -201,7 +187,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
         }
         for f in exp.test.iter().filter(|f| args.walks.is_empty() || args.walks.iter().any(|w| f.contains(w.as_str()))) {
             let path = root.join(f);
-            let browser = args.sensors == SensorsArg::Browser;
+            let browser = args.scoring.browser();
             let view = |rec| if browser { inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default()) } else { rec };
             let res = load(&path, None).map_err(EvalError::from).and_then(|rec| evaluate_recording_scored(&view(rec), &methods, proto, scoring));
             eprintln!("{fold}: {f}{}", if res.is_ok() { "" } else { " (not scored)" });
@@ -221,7 +207,7 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
     }
     if let Some(out) = &args.svg {
         let step = args.step_length.map_or(String::new(), |l| format!(", step length {l} m"));
-        let sensors = if args.sensors == SensorsArg::Browser { ", browser sensors" } else { "" };
+        let sensors = if args.scoring.browser() { ", browser sensors" } else { "" };
         let title = format!("landmark error CDF, experiment {}, protocol {}{step}{sensors}", args.folds.join("+"), proto.name());
         write_cdf_svg(out, &title, &cdf)?;
     }

@@ -1,4 +1,5 @@
 //! `inav foot`: foot-mounted IMU dead reckoning over a log, with loop-closure metrics.
+use crate::args::RateArg;
 use crate::load::load;
 use crate::output::{json, write_trajectory_svg};
 use clap::{Args, ValueEnum};
@@ -19,9 +20,9 @@ pub struct FootArgs {
     /// Integration method.
     #[arg(long, value_enum, default_value_t = Method::Eskf)]
     method: Method,
-    /// Sample rate for logs with no time column, Hz.
-    #[arg(long, value_name = "HZ")]
-    rate: Option<f64>,
+    /// `--rate`.
+    #[command(flatten)]
+    rate: RateArg,
     /// Write the horizontal trajectory as SVG.
     #[arg(long, value_name = "OUT.svg")]
     svg: Option<PathBuf>,
@@ -75,7 +76,7 @@ enum Detector {
 
 /// Runs `inav foot`.
 pub fn run(a: FootArgs) -> Result<(), String> {
-    let rec = load(&a.file, a.rate).map_err(|e| e.to_string())?;
+    let rec = load(&a.file, a.rate.hz).map_err(|e| e.to_string())?;
     let mut s = FootSettings::default();
     (s.method, s.smooth) = match a.method {
         Method::Zupt => (FootMethod::ZuptReset, false),

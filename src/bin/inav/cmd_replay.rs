@@ -1,5 +1,6 @@
 //! `inav replay`: a navigation method over one log (or the synthetic walk), as a summary or
 //! JSON, optionally drawn as SVG.
+use crate::args::{ReadArgs, SensorsArg};
 use crate::load::load_with;
 use crate::output::{json, write_trajectory_svg};
 use crate::stride_args::{apply_replay, ReplayStrideArgs};
@@ -25,17 +26,9 @@ pub struct ReplayArgs {
     /// Write the trajectory (with landmarks) as SVG.
     #[arg(long, value_name = "OUT.svg")]
     svg: Option<PathBuf>,
-    /// Sample rate for logs with no time column, Hz.
-    #[arg(long, value_name = "HZ")]
-    rate: Option<f64>,
-    /// Skip and count malformed lines (a CSV row whole) instead of stopping at the first with
-    /// its line number.
-    #[arg(long)]
-    skip_bad_lines: bool,
-    /// ms-indoor walks: the raw gyroscope (`TYPE_GYROSCOPE_UNCALIBRATED`, Android's bias not
-    /// removed) instead of the calibrated one.
-    #[arg(long)]
-    raw_gyro: bool,
+    /// `--rate`, `--skip-bad-lines`, `--raw-gyro`.
+    #[command(flatten)]
+    read: ReadArgs,
     /// Step length, m.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     step_length: Option<f64>,
@@ -63,8 +56,8 @@ pub struct ReplayArgs {
     /// Which of the log's sensors to use: `all`, or `browser`: what a web page would have got
     /// (accelerometer and gyroscope at 60 Hz, rounded to 0.1 m/s² and 0.1 °/s; the device's
     /// orientation, e.g. a log's `AHRS` records, as the heading reference; no magnetometer).
-    #[arg(long, value_enum, default_value_t = Sensors::All)]
-    sensors: Sensors,
+    #[arg(long, value_enum, default_value_t = SensorsArg::All)]
+    sensors: SensorsArg,
     /// With --json: add the trajectory as `"trajectory": [[t_s, x_m, y_m], …]`.
     #[arg(long)]
     trajectory: bool,
@@ -88,13 +81,6 @@ enum MethodArg {
     FusedDl,
 }
 
-/// `--sensors`.
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Sensors {
-    All,
-    Browser,
-}
-
 /// `--mode`.
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Mode {
@@ -112,8 +98,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             (w.recording, truth)
         }
         (Some(f), false) => {
-            let reader = inertial_nav::io::ReaderSettings { rate_hz: args.rate, skip_bad_lines: args.skip_bad_lines, raw_gyro: args.raw_gyro };
-            (load_with(f, &reader).map_err(|e| e.to_string())?, Vec::new())
+            (load_with(f, &args.read.reader()).map_err(|e| e.to_string())?, Vec::new())
         }
         _ => return Err("give either a FILE or --synthetic".into()),
     };
@@ -135,7 +120,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         let t = s.t_s();
         args.from.is_none_or(|a| t >= a) && args.to.is_none_or(|b| t <= b)
     });
-    if args.sensors == Sensors::Browser {
+    if args.sensors == SensorsArg::Browser {
         rec = inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default());
     }
     let settings = match args.mode {

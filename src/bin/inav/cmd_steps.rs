@@ -1,5 +1,6 @@
 //! `inav steps`: count steps in any accelerometer log, or score both detectors on the Oxford
 //! step-counter folder.
+use crate::args::RateArg;
 use crate::load::{load, load_oxford_trace};
 use crate::output::json_pretty;
 use inertial_nav::nav::{HandheldSettings, NavSettings, Replay};
@@ -29,9 +30,9 @@ pub struct StepsArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-    /// Sample rate for logs with no time column, Hz.
-    #[arg(long, value_name = "HZ")]
-    rate: Option<f64>,
+    /// `--rate`.
+    #[command(flatten)]
+    rate: RateArg,
 }
 
 // The value enum's variants have no doc comments: clap would print them as per-value help and
@@ -122,7 +123,7 @@ pub fn run(args: StepsArgs) -> Result<(), String> {
     if let Some(d) = args.detector {
         settings.step_method = d.into();
     }
-    let rec = if path.is_dir() { load_oxford_trace(&path) } else { load(&path, args.rate) }.map_err(|e| e.to_string())?;
+    let rec = if path.is_dir() { load_oxford_trace(&path) } else { load(&path, args.rate.hz) }.map_err(|e| e.to_string())?;
     let replay = Replay::run(&rec, &NavSettings::Handheld(settings)).map_err(|e| e.to_string())?;
     let steps = replay.summary().steps;
     if args.json {

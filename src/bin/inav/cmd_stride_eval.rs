@@ -1,5 +1,6 @@
 //! `inav stride-eval`: the step-length models with K calibrated on training logs, scored by
 //! distance and landmark errors on the training and held-out logs.
+use crate::args::RateArg;
 use crate::load::load;
 use crate::output::json_pretty;
 use crate::stride_args::defaults;
@@ -23,16 +24,16 @@ pub struct StrideEvalArgs {
     /// Walker's body height, m (pendulum leg length 0.53 × height).
     #[arg(long, value_name = "M")]
     pub body_height: Option<f64>,
-    /// Sample rate for logs with no time column, Hz.
-    #[arg(long, value_name = "HZ")]
-    pub rate: Option<f64>,
+    /// `--rate`.
+    #[command(flatten)]
+    pub rate: RateArg,
 }
 
 /// Runs `inav stride-eval`.
 pub fn run(args: StrideEvalArgs) -> Result<(), String> {
     let names = |v: &[PathBuf]| v.iter().map(|p| p.display().to_string()).collect::<Vec<_>>();
     let methods = stride_methods(defaults(StrideModel::Fixed, args.body_height)?);
-    let report = stride_report(&methods, &names(&args.train), &names(&args.held_out), |n| Ok(load(Path::new(n), args.rate)?)).map_err(|e| e.to_string())?;
+    let report = stride_report(&methods, &names(&args.train), &names(&args.held_out), |n| Ok(load(Path::new(n), args.rate.hz)?)).map_err(|e| e.to_string())?;
     if args.json {
         println!("{}", json_pretty(&report)?);
         return Ok(());

@@ -3,6 +3,8 @@
 //! the argument groups several share are in `args` and `stride_args`, inputs are read through `load`
 //! and outputs written through `output`.
 #[cfg(not(target_arch = "wasm32"))]
+mod args;
+#[cfg(not(target_arch = "wasm32"))]
 mod cmd_attitude;
 #[cfg(not(target_arch = "wasm32"))]
 mod cmd_building_axis;
