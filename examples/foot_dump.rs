@@ -3,7 +3,8 @@
 use inertial_nav::eval::foot_trials::read_foot_log;
 use inertial_nav::eval::foot_truth::{stances, FootTruth};
 use inertial_nav::io::ReaderSettings;
-use inertial_nav::nav::foot_tracker::{track_log, FootSettings};
+use inertial_nav::nav::foot_log::track_log;
+use inertial_nav::nav::foot_tracker::FootSettings;
 
 fn main() {
     let path = std::env::args().nth(1).expect("FILE");

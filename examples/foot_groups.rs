@@ -8,7 +8,7 @@ use inertial_nav::eval::foot_trials::{foot_methods, protocol_for, read_foot_log}
 use inertial_nav::eval::foot_truth::{score, FootScoreStats, FootTruth};
 use inertial_nav::eval::stats::percentile_sorted;
 use inertial_nav::io::ReaderSettings;
-use inertial_nav::nav::foot_tracker::track_log;
+use inertial_nav::nav::foot_log::track_log;
 use std::collections::BTreeMap;
 
 fn group(truth: &inertial_nav::io::pyshoe::MocapTruth) -> &'static str {

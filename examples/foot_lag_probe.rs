@@ -4,7 +4,8 @@
 //! distance against the truth (docs/foot.md). `cargo run --release --example foot_lag_probe`
 use inertial_nav::eval::foot_trials::summarize;
 use inertial_nav::foot::synthetic_walk::{foot_walk, FootWalkSettings, Stride};
-use inertial_nav::nav::foot_tracker::{track_log, FootSettings};
+use inertial_nav::nav::foot_log::track_log;
+use inertial_nav::nav::foot_tracker::FootSettings;
 use inertial_nav::sample::Sample;
 use nalgebra::Vector3;
 fn main() {

@@ -5,7 +5,8 @@
 //! both files is claimed.
 //! `cargo run --release --example foot_sweep -- ../shared/data/xio-gait`
 use inertial_nav::eval::foot_trials::summarize;
-use inertial_nav::nav::foot_tracker::{track_log, FootMethod, FootSettings};
+use inertial_nav::nav::foot_log::track_log;
+use inertial_nav::nav::foot_tracker::{FootMethod, FootSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 
 type Tweak = fn(&mut FootSettings, f64);

@@ -12,7 +12,8 @@
 use inertial_nav::eval::foot_trials::{protocol_for, read_foot_log};
 use inertial_nav::eval::foot_truth::{score, FootScoreStats, FootTruth};
 use inertial_nav::io::ReaderSettings;
-use inertial_nav::nav::foot_tracker::{track_log, FootSettings};
+use inertial_nav::nav::foot_log::track_log;
+use inertial_nav::nav::foot_tracker::FootSettings;
 use inertial_nav::sample::Recording;
 
 fn main() {

@@ -19,7 +19,7 @@
 use super::stats::ErrorStats;
 use crate::io::footprints::Footprint;
 use crate::io::pyshoe::MocapTruth;
-use crate::nav::foot_tracker::FootRun;
+use crate::nav::foot_log::FootRun;
 use crate::nav::NavEvent;
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
@@ -306,7 +306,8 @@ impl FootScoreStats {
 mod tests {
     use super::*;
     use crate::foot::synthetic_walk::{foot_walk, FootWalkSettings};
-    use crate::nav::foot_tracker::{track_log, FootSettings};
+    use crate::nav::foot_log::track_log;
+    use crate::nav::foot_tracker::FootSettings;
 
     fn footprints(points: &[(f64, f64)]) -> Vec<Footprint> {
         points.iter().enumerate().map(|(i, &(x, y))| Footprint { stride: i, t_s: None, x_m: x, y_m: y }).collect()

@@ -4,7 +4,7 @@
 //!
 //! ```
 //! use inertial_nav::foot::synthetic_walk;
-//! use inertial_nav::nav::{foot_tracker::{track_log, FootSettings, FootTracker}, Navigate};
+//! use inertial_nav::nav::{foot_log::track_log, foot_tracker::{FootSettings, FootTracker}, Navigate};
 //! let walk = synthetic_walk::foot_walk(&synthetic_walk::FootWalkSettings::default());
 //! // Streaming: one sample at a time, a step event at every new stance phase.
 //! let mut tracker = FootTracker::new(FootSettings::default()).unwrap();
@@ -26,8 +26,6 @@ use crate::settings::{check_open_closed, SettingsError};
 use crate::signal::desaturate::{GyroDesaturator, ImuSample};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
-
-pub use super::foot_log::{track_log, FootPoint, FootRun};
 
 /// How the foot's motion is integrated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]

@@ -35,7 +35,7 @@
 //! ```
 
 pub mod foot_tracker;
-mod foot_log;
+pub mod foot_log;
 pub mod fused;
 pub mod handheld;
 pub mod learned;

@@ -14,7 +14,8 @@
 use crate::shared;
 
 use inertial_nav::eval::foot_trials::{summarize, FootSummary};
-use inertial_nav::nav::foot_tracker::{track_log, FootMethod, FootRun, FootSettings};
+use inertial_nav::nav::foot_log::{track_log, FootRun};
+use inertial_nav::nav::foot_tracker::{FootMethod, FootSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::sample::Recording;
 

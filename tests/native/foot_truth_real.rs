@@ -11,7 +11,8 @@ use inertial_nav::eval::foot_trials::{foot_methods, protocol_for, read_foot_log}
 use inertial_nav::eval::foot_truth::{score, stances, FootScoreStats, FootTruth};
 use inertial_nav::eval::stats::percentile_sorted;
 use inertial_nav::io::ReaderSettings;
-use inertial_nav::nav::foot_tracker::{track_log, FootSettings};
+use inertial_nav::nav::foot_log::track_log;
+use inertial_nav::nav::foot_tracker::FootSettings;
 use inertial_nav::sample::{Recording, Sample};
 
 /// The held-out logs of one truth kind, read with their truth.

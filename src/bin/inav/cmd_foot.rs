@@ -5,7 +5,8 @@ use crate::output::{json, write_trajectory_svg};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::foot_trials::summarize;
 use inertial_nav::foot::DetectorKind;
-use inertial_nav::nav::foot_tracker::{track_log, FootMethod, FootSettings};
+use inertial_nav::nav::foot_log::track_log;
+use inertial_nav::nav::foot_tracker::{FootMethod, FootSettings};
 use inertial_nav::svg::TrajectoryFigure;
 use std::path::PathBuf;
 
