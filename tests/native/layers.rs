@@ -113,6 +113,26 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
     // pipeline and, until it becomes the folder nav/fused/, its smoother beside it); the
     // whole-recording replay of any method.
     ("nav", &[("handheld", 0), ("foot_tracker", 0), ("smoother", 0), ("foot_log", 1), ("learned", 1), ("fused", 2), ("replay", 3)]),
+    // The fused filter as a folder of stages (src/nav/fused/, from the branch that splits
+    // fused.rs): its settings and state layout; the prediction models and the aids, each a small
+    // accumulator; the smoother; the filter and the path; the method that routes samples.
+    (
+        "nav::fused",
+        &[
+            ("config", 0),
+            ("layout", 0),
+            ("predict", 1),
+            ("building", 1),
+            ("mag_block", 1),
+            ("speed_window", 1),
+            ("still", 1),
+            ("straight", 1),
+            ("smoother", 2),
+            ("ekf", 3),
+            ("path", 3),
+            ("fused_nav", 4),
+        ],
+    ),
     // The step clock and sample window; the models that use them.
     ("stride", &[("window", 0), ("pendulum", 1), ("weinberg", 1)]),
     // Drawing and the JS types; the exported classes.
