@@ -656,6 +656,7 @@ mod tests {
     use super::*;
     use crate::eval::foot_trials::summarize;
     use crate::foot::synthetic_walk::{foot_walk, FootWalkSettings};
+    use crate::nav::foot_log::track_log;
     use crate::foot::DetectorKind;
     use crate::sample::{AccelSample, GyroSample};
 
