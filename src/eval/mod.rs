@@ -1,6 +1,6 @@
 //! Evaluation, all of it: landmark protocols and their statistics ([`landmarks`], [`report`]),
 //! walking heading ([`heading`]), distance and step-length calibration ([`distance`],
-//! [`stride`]), step counts ([`steps`]), foot-mounted loop closure ([`foot`]) and the sensor
+//! [`stride_calibration`]), step counts ([`step_count`]), foot-mounted loop closure ([`foot_trials`]) and the sensor
 //! calibration checks ([`calibration`]). Methods come in as [`crate::nav::NavSettings`]; the
 //! whole `inav eval` report is built here ([`report::EvalReport`]).
 pub mod calibration;

@@ -7,7 +7,7 @@
 //!   also corrects attitude and sensor biases, with RTS smoothing for whole logs;
 //! * [`hde`]: heuristic drift elimination: straight strides pulled toward the walk's dominant
 //!   directions (a yaw measurement for the filter);
-//! * [`synthetic`]: a generated stride walk with exact truth.
+//! * [`synthetic_walk`]: a generated stride walk with exact truth.
 //!
 //! The stages are wired into a navigation method by [`crate::nav::foot_tracker::FootTracker`].
 //!

@@ -3,7 +3,7 @@
 //! train/validate/test split ([`split`]), and the thesis's CNN-LSTM network: its architecture
 //! ([`arch`]), the weight file and its metadata ([`weights`], [`metadata`]), and the forward
 //! pass ([`network`]: the hand-fused [`kernel`] by default, tract-core's graph as the reference); the streaming window ([`stream`]) and a model as a
-//! navigation method loads it ([`learned`]).
+//! navigation method loads it ([`learned_model`]).
 
 pub mod arch;
 pub mod dataset;

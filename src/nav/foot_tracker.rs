@@ -1,6 +1,6 @@
 //! The foot-mounted method: an IMU on the shoe, integrated between zero-velocity (stance)
 //! phases by the stages of [`crate::foot`]. Streaming ([`FootTracker`], behind the
-//! [`Navigate`] contract) and whole logs with optional RTS smoothing ([`track_log`]).
+//! [`Navigate`] contract) and whole logs with optional RTS smoothing ([`track_log`](super::foot_log::track_log)).
 //!
 //! ```
 //! use inertial_nav::foot::synthetic_walk;
@@ -49,7 +49,7 @@ pub struct FootSettings {
     pub strapdown: StrapdownSettings,
     /// Settings of [`FootMethod::Eskf`].
     pub eskf: EskfSettings,
-    /// Smooth the filter run backwards (RTS) in [`track_log`] ([`FootMethod::Eskf`] only; the
+    /// Smooth the filter run backwards (RTS) in [`track_log`](super::foot_log::track_log) ([`FootMethod::Eskf`] only; the
     /// streaming tracker ignores it). Default false.
     pub smooth: bool,
     /// Largest accepted interval between IMU samples, s: a longer gap is rejected (not
@@ -92,7 +92,7 @@ pub struct FootSettings {
     /// The gyroscope's measuring range, ±rad/s, for rebuilding clipped rates
     /// ([`crate::signal::desaturate`]): samples are held while any axis is within 1.5 % of it
     /// and released rebuilt when the rate comes back (at most 65 samples late). 0: unknown, no
-    /// rebuilding; [`track_log`] then takes the range of the recording's sensor where it is known
+    /// rebuilding; [`track_log`](super::foot_log::track_log) then takes the range of the recording's sensor where it is known
     /// ([`LogKind::gyro_range_rps`](crate::sample::LogKind::gyro_range_rps): the LORD
     /// 3DM-GX5's ±500 °/s). Default 0. Valid 0 or [1, 100].
     pub gyro_range_rps: f64,
@@ -100,7 +100,7 @@ pub struct FootSettings {
     /// on-board filters): each gyroscope sample is paired with the accelerometer interpolated
     /// this much earlier, and the IMU sample is taken at that time. Zeroing the velocity then
     /// no longer misreads the tilt error of fast swings as a velocity: with the LORD 3DM-GX5 the
-    /// strides came out 2-4 % short without it. `None`: unknown; [`track_log`] then takes the
+    /// strides came out 2-4 % short without it. `None`: unknown; [`track_log`](super::foot_log::track_log) then takes the
     /// delay of the recording's sensor where it is known
     /// ([`LogKind::gyro_delay_s`](crate::sample::LogKind::gyro_delay_s)), the streaming
     /// tracker 0. Default `None`. Valid [0, 0.05] s.
@@ -177,7 +177,7 @@ impl FootSettings {
     /// These settings with the sensor facts left unknown (`gyro_range_rps` 0, `gyro_delay_s`
     /// `None`) taken from the sensor that wrote logs of `kind`, where it is known
     /// ([`LogKind::gyro_range_rps`], [`LogKind::gyro_delay_s`]); what the caller set is kept.
-    /// Every replay of a log goes through it ([`track_log`], [`super::Replay`], `inav replay`,
+    /// Every replay of a log goes through it ([`track_log`](super::foot_log::track_log), [`super::Replay`], `inav replay`,
     /// the page's `replayLog`), so one log gives one path whatever runs it.
     pub fn with_sensor_of(mut self, kind: LogKind) -> Self {
         if self.gyro_range_rps == 0.0 {

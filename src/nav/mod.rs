@@ -17,7 +17,7 @@
 //! once, when the method is built ([`NavSettings::validate`]); the command line, the WebAssembly
 //! options and the Rust API all build methods this way.
 //!
-//! Methods: [`handheld`] (step detection, step length, heading, Rho-Theta), [`foot`]
+//! Methods: [`handheld`] (step detection, step length, heading, Rho-Theta), [`foot_tracker`]
 //! (zero-velocity-aided integration of a shoe-mounted IMU) and [`learned`] (a trained model
 //! run per window: `dl-heading`, `dl-velocity`; built with [`Navigator::with_model`]) and
 //! [`fused`] (the handheld steps and every map-free heading aid in one Kalman filter, with a
@@ -169,7 +169,7 @@ pub struct NavDiagnostics {
 pub enum NavSettings {
     /// Phone carried by hand: [`handheld`].
     Handheld(HandheldSettings),
-    /// IMU on the shoe: [`foot`].
+    /// IMU on the shoe: [`foot_tracker`].
     Foot(FootSettings),
     /// Phone carried by hand, a trained model per window: [`learned`] (needs the model:
     /// [`Navigator::with_model`]).
