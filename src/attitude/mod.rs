@@ -2,6 +2,6 @@
 pub mod gating;
 pub mod madgwick;
 pub use gating::{Gating, GatingSettings};
-pub mod replay;
+pub mod stepper;
 pub use madgwick::{Madgwick, MadgwickSettings, MadgwickVariant};
-pub use replay::{AttitudeReplay, AttitudeStepper};
+pub use stepper::{AttitudeReplay, AttitudeStepper};

@@ -1,6 +1,6 @@
 //! Evaluation, all of it: landmark protocols and their statistics ([`landmarks`], [`report`]),
 //! walking heading ([`heading`]), distance and step-length calibration ([`distance`],
-//! [`stride`]), step counts ([`steps`]), foot-mounted loop closure ([`foot`]) and the sensor
+//! [`stride_calibration`]), step counts ([`step_count`]), foot-mounted loop closure ([`foot_trials`]) and the sensor
 //! calibration checks ([`calibration`]). Methods come in as [`crate::nav::NavSettings`]; the
 //! whole `inav eval` report is built here ([`report::EvalReport`]).
 //!
@@ -10,11 +10,11 @@
 #[cfg(not(target_arch = "wasm32"))]
 pub mod calibration;
 #[cfg(not(target_arch = "wasm32"))]
-pub mod carry;
+pub mod carry_recognition;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod distance;
 #[cfg(not(target_arch = "wasm32"))]
-pub mod foot;
+pub mod foot_trials;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod foot_truth;
 #[cfg(not(target_arch = "wasm32"))]
@@ -25,9 +25,9 @@ pub mod report;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod stats;
 #[cfg(not(target_arch = "wasm32"))]
-pub mod steps;
+pub mod step_count;
 #[cfg(not(target_arch = "wasm32"))]
-pub mod stride;
+pub mod stride_calibration;
 pub use crate::geo;
 pub use landmarks::{evaluate_start_pose, LandmarkError, LandmarkResult, ProtocolError};
 #[cfg(not(target_arch = "wasm32"))]
@@ -53,7 +53,7 @@ pub enum EvalError {
     Protocol(#[from] ProtocolError),
     /// The step-length scale could not be calibrated.
     #[error(transparent)]
-    Stride(#[from] stride::StrideCalibrationError),
+    Stride(#[from] stride_calibration::StrideCalibrationError),
     /// Too few landmarks for the measure.
     #[error("need at least {need} distinct landmarks, the log has {have}")]
     TooFewLandmarks {

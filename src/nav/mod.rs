@@ -17,7 +17,7 @@
 //! once, when the method is built ([`NavSettings::validate`]); the command line, the WebAssembly
 //! options and the Rust API all build methods this way.
 //!
-//! Methods: [`handheld`] (step detection, step length, heading, Rho-Theta), [`foot`]
+//! Methods: [`handheld`] (step detection, step length, heading, Rho-Theta), [`foot_tracker`]
 //! (zero-velocity-aided integration of a shoe-mounted IMU) and [`learned`] (a trained model
 //! run per window: `dl-heading`, `dl-velocity`; built with [`Navigator::with_model`]) and
 //! [`fused`] (the handheld steps and every map-free heading aid in one Kalman filter, with a
@@ -34,21 +34,21 @@
 //! assert!(nav.state().steps > 0);
 //! ```
 
-pub mod foot;
-mod foot_log;
+pub mod foot_tracker;
+pub mod foot_log;
 pub mod fused;
 pub mod handheld;
 pub mod learned;
 mod replay;
 
-pub use foot::{FootSettings, FootTracker};
+pub use foot_tracker::{FootSettings, FootTracker};
 pub use fused::{FusedNav, FusedSettings, SmoothedPath};
 pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
 pub use replay::{Replay, ReplaySummary};
 
 pub use crate::hygiene::{Rejection, RejectionCounts};
-use crate::model::learned::LearnedModel;
+use crate::model::learned_model::LearnedModel;
 use crate::position::{GapLog, Trajectory, TrajectoryGap};
 use crate::sample::Sample;
 use std::sync::Arc;
@@ -168,7 +168,7 @@ pub struct NavDiagnostics {
 pub enum NavSettings {
     /// Phone carried by hand: [`handheld`].
     Handheld(HandheldSettings),
-    /// IMU on the shoe: [`foot`].
+    /// IMU on the shoe: [`foot_tracker`].
     Foot(FootSettings),
     /// Phone carried by hand, a trained model per window: [`learned`] (needs the model:
     /// [`Navigator::with_model`]).
@@ -393,7 +393,7 @@ mod tests {
     #[test]
     fn every_method_is_driven_through_the_same_contract() {
         let hand = crate::synthetic::default_walk();
-        let foot = crate::foot::synthetic::foot_walk(&Default::default());
+        let foot = crate::foot::synthetic_walk::foot_walk(&Default::default());
         for (settings, rec, steps) in [
             (NavSettings::default(), &hand.recording, hand.true_steps),
             (NavSettings::Foot(FootSettings::default()), &foot.recording, 13),

@@ -4,8 +4,9 @@
 //! docs/accuracy.md ("Foot-mounted") for how the defaults were fixed and why no variant seen on
 //! both files is claimed.
 //! `cargo run --release -p inertial-nav-research --bin foot_sweep -- ../shared/data/xio-gait`
-use inertial_nav::eval::foot::summarize;
-use inertial_nav::nav::foot::{track_log, FootMethod, FootSettings};
+use inertial_nav::eval::foot_trials::summarize;
+use inertial_nav::nav::foot_log::track_log;
+use inertial_nav::nav::foot_tracker::{FootMethod, FootSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 
 type Tweak = fn(&mut FootSettings, f64);

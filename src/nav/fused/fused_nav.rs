@@ -17,7 +17,7 @@ use super::straight::StraightStretches;
 use crate::attitude::madgwick::MadgwickVariant;
 use crate::heading::wrap_pi;
 use crate::hygiene::Rejection;
-use crate::model::learned::LearnedModel;
+use crate::model::learned_model::LearnedModel;
 use crate::nav::handheld::HandheldPdr;
 use crate::nav::{LearnedMethod, MotionMode, NavDiagnostics, NavEvent, NavState, Navigate, StepEvent};
 use crate::position::Trajectory;
@@ -377,7 +377,7 @@ impl Navigate for FusedNav {
             // No magnetometer in the stream (a browser): the device's absolute orientation is the
             // field's stand-in, through the same quasi-static checks.
             Sample::Orientation(o) if self.pdr.attitude_stepper().orientation_is_reference() => {
-                self.on_mag(t, &crate::attitude::replay::north_reference_ut(&o.device_to_enu));
+                self.on_mag(t, &crate::attitude::stepper::north_reference_ut(&o.device_to_enu));
             }
             _ => {}
         }

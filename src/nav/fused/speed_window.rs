@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use super::config::{SpeedSettings, SPEED_NOISE_REFERENCE_M};
-use crate::model::learned::{LearnedModel, ModelWindows};
+use crate::model::learned_model::{LearnedModel, ModelWindows};
 use crate::model::metadata::OutputSemantics;
 use crate::nav::learned::with_speed;
 use crate::sample::Sample;

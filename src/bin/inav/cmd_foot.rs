@@ -1,10 +1,12 @@
 //! `inav foot`: foot-mounted IMU dead reckoning over a log, with loop-closure metrics.
+use crate::args::RateArg;
 use crate::load::load;
 use crate::output::{json, write_trajectory_svg};
 use clap::{Args, ValueEnum};
-use inertial_nav::eval::foot::summarize;
+use inertial_nav::eval::foot_trials::summarize;
 use inertial_nav::foot::DetectorKind;
-use inertial_nav::nav::foot::{track_log, FootMethod, FootSettings};
+use inertial_nav::nav::foot_log::track_log;
+use inertial_nav::nav::foot_tracker::{FootMethod, FootSettings};
 use inertial_nav::svg::TrajectoryFigure;
 use std::path::PathBuf;
 
@@ -19,9 +21,9 @@ pub struct FootArgs {
     /// Integration method.
     #[arg(long, value_enum, default_value_t = Method::Eskf)]
     method: Method,
-    /// Sample rate for logs with no time column, Hz.
-    #[arg(long, value_name = "HZ")]
-    rate: Option<f64>,
+    /// `--rate`.
+    #[command(flatten)]
+    rate: RateArg,
     /// Write the horizontal trajectory as SVG.
     #[arg(long, value_name = "OUT.svg")]
     svg: Option<PathBuf>,
@@ -75,7 +77,7 @@ enum Detector {
 
 /// Runs `inav foot`.
 pub fn run(a: FootArgs) -> Result<(), String> {
-    let rec = load(&a.file, a.rate).map_err(|e| e.to_string())?;
+    let rec = load(&a.file, a.rate.hz).map_err(|e| e.to_string())?;
     let mut s = FootSettings::default();
     (s.method, s.smooth) = match a.method {
         Method::Zupt => (FootMethod::ZuptReset, false),

@@ -1,18 +1,18 @@
 //! The foot-mounted method: an IMU on the shoe, integrated between zero-velocity (stance)
 //! phases by the stages of [`crate::foot`]. Streaming ([`FootTracker`], behind the
-//! [`Navigate`] contract) and whole logs with optional RTS smoothing ([`track_log`]).
+//! [`Navigate`] contract) and whole logs with optional RTS smoothing ([`track_log`](super::foot_log::track_log)).
 //!
 //! ```
-//! use inertial_nav::foot::synthetic;
-//! use inertial_nav::nav::{foot::{track_log, FootSettings, FootTracker}, Navigate};
-//! let walk = synthetic::foot_walk(&synthetic::FootWalkSettings::default());
+//! use inertial_nav::foot::synthetic_walk;
+//! use inertial_nav::nav::{foot_log::track_log, foot_tracker::{FootSettings, FootTracker}, Navigate};
+//! let walk = synthetic_walk::foot_walk(&synthetic_walk::FootWalkSettings::default());
 //! // Streaming: one sample at a time, a step event at every new stance phase.
 //! let mut tracker = FootTracker::new(FootSettings::default()).unwrap();
 //! for s in &walk.recording.samples {
 //!     let _event = tracker.push(s);
 //! }
 //! assert_eq!(tracker.state().steps, 13); // 12 strides and the initial stance
-//! // Whole log: the per-sample path, for loop closure (crate::eval::foot).
+//! // Whole log: the per-sample path, for loop closure (crate::eval::foot_trials).
 //! let run = track_log(&walk.recording, &FootSettings::default()).unwrap();
 //! assert_eq!(run.state.steps, 13);
 //! ```
@@ -26,8 +26,6 @@ use crate::settings::{check_open_closed, SettingsError};
 use crate::signal::desaturate::{GyroDesaturator, ImuSample};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
-
-pub use super::foot_log::{track_log, FootPoint, FootRun};
 
 /// How the foot's motion is integrated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -51,7 +49,7 @@ pub struct FootSettings {
     pub strapdown: StrapdownSettings,
     /// Settings of [`FootMethod::Eskf`].
     pub eskf: EskfSettings,
-    /// Smooth the filter run backwards (RTS) in [`track_log`] ([`FootMethod::Eskf`] only; the
+    /// Smooth the filter run backwards (RTS) in [`track_log`](super::foot_log::track_log) ([`FootMethod::Eskf`] only; the
     /// streaming tracker ignores it). Default false.
     pub smooth: bool,
     /// Largest accepted interval between IMU samples, s: a longer gap is rejected (not
@@ -91,7 +89,7 @@ pub struct FootSettings {
     /// The gyroscope's measuring range, ±rad/s, for rebuilding clipped rates
     /// ([`crate::signal::desaturate`]): samples are held while any axis is within 1.5 % of it
     /// and released rebuilt when the rate comes back (at most 65 samples late). 0: unknown, no
-    /// rebuilding; [`track_log`] then takes the range of the recording's sensor where it is known
+    /// rebuilding; [`track_log`](super::foot_log::track_log) then takes the range of the recording's sensor where it is known
     /// ([`LogKind::gyro_range_rps`](crate::sample::LogKind::gyro_range_rps): the LORD
     /// 3DM-GX5's ±500 °/s). Default 0. Valid 0 or [1, 100].
     pub gyro_range_rps: f64,
@@ -99,7 +97,7 @@ pub struct FootSettings {
     /// on-board filters): each gyroscope sample is paired with the accelerometer interpolated
     /// this much earlier, and the IMU sample is taken at that time. Zeroing the velocity then
     /// no longer misreads the tilt error of fast swings as a velocity: with the LORD 3DM-GX5 the
-    /// strides came out 2-4 % short without it. `None`: unknown; [`track_log`] then takes the
+    /// strides came out 2-4 % short without it. `None`: unknown; [`track_log`](super::foot_log::track_log) then takes the
     /// delay of the recording's sensor where it is known
     /// ([`LogKind::gyro_delay_s`](crate::sample::LogKind::gyro_delay_s)), the streaming
     /// tracker 0. Default `None`. Valid [0, 0.05] s.
@@ -176,7 +174,7 @@ impl FootSettings {
     /// These settings with the sensor facts left unknown (`gyro_range_rps` 0, `gyro_delay_s`
     /// `None`) taken from the sensor that wrote logs of `kind`, where it is known
     /// ([`LogKind::gyro_range_rps`], [`LogKind::gyro_delay_s`]); what the caller set is kept.
-    /// Every replay of a log goes through it ([`track_log`], [`super::Replay`], `inav replay`,
+    /// Every replay of a log goes through it ([`track_log`](super::foot_log::track_log), [`super::Replay`], `inav replay`,
     /// the page's `replayLog`), so one log gives one path whatever runs it.
     pub fn with_sensor_of(mut self, kind: LogKind) -> Self {
         if self.gyro_range_rps == 0.0 {
@@ -653,8 +651,9 @@ impl Navigate for FootTracker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eval::foot::summarize;
-    use crate::foot::synthetic::{foot_walk, FootWalkSettings};
+    use crate::eval::foot_trials::summarize;
+    use crate::foot::synthetic_walk::{foot_walk, FootWalkSettings};
+    use crate::nav::foot_log::track_log;
     use crate::foot::DetectorKind;
     use crate::sample::{AccelSample, GyroSample};
 
@@ -814,7 +813,7 @@ mod tests {
     fn a_clipped_gyroscope_is_rebuilt_given_its_range() {
         // Ten straight strides whose swing pitches at up to 2.74 rad/s; a ±2 rad/s gyroscope
         // clips it for about 150 ms (59 samples at 400 Hz) of every stride.
-        let strides = vec![crate::foot::synthetic::Stride { length_m: 1.2, turn_deg: 0.0 }; 10];
+        let strides = vec![crate::foot::synthetic_walk::Stride { length_m: 1.2, turn_deg: 0.0 }; 10];
         let mut walk = foot_walk(&FootWalkSettings { strides, ..Default::default() });
         let range = 2.0;
         for s in walk.recording.samples.iter_mut() {
@@ -833,7 +832,7 @@ mod tests {
         // The plateau loses pitch in every swing: the attitude tilts between stances and the
         // foot's 3-D path (lift included) comes out long. Rebuilt, it is close to the path from
         // the unclipped rates.
-        let truth = summarize(&track_log(&foot_walk(&FootWalkSettings { strides: vec![crate::foot::synthetic::Stride { length_m: 1.2, turn_deg: 0.0 }; 10], ..Default::default() }).recording, &FootSettings::default()).unwrap());
+        let truth = summarize(&track_log(&foot_walk(&FootWalkSettings { strides: vec![crate::foot::synthetic_walk::Stride { length_m: 1.2, turn_deg: 0.0 }; 10], ..Default::default() }).recording, &FootSettings::default()).unwrap());
         println!("3-D path: unclipped {:.3} m, clipped {:.3} m, rebuilt {:.3} m", truth.path_m, c.path_m, r.path_m);
         assert!((c.path_m - truth.path_m).abs() > 0.1, "{c:?}");
         assert!((r.path_m - truth.path_m).abs() < 0.3 * (c.path_m - truth.path_m).abs(), "{r:?} {truth:?}");
@@ -871,7 +870,7 @@ mod tests {
 
     #[test]
     fn erosion_delays_the_filter_but_counts_the_same_stances() {
-        let walk = crate::foot::synthetic::foot_walk(&crate::foot::synthetic::FootWalkSettings::default());
+        let walk = crate::foot::synthetic_walk::foot_walk(&crate::foot::synthetic_walk::FootWalkSettings::default());
         let plain = track_log(&walk.recording, &FootSettings::default()).unwrap();
         let eroded = track_log(&walk.recording, &FootSettings { zupt_erosion_samples: 8, ..Default::default() }).unwrap();
         assert_eq!(eroded.state.steps, plain.state.steps);
