@@ -58,7 +58,7 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "REL")]
     initial_scale_sd: Option<f64>,
     /// `fused-dl*`: the indoor field's heading error as a state, 1σ degrees
-    /// (`FusedSettings::field_error.sd_deg`; 0, the default, fuses every block as independent).
+    /// (`FusedSettings::field_error.sd_deg`, default 10; 0 fuses every block as independent).
     #[arg(long, value_name = "DEG")]
     mag_error_sd: Option<f64>,
     /// `fused-dl*`: the distance over which that error decorrelates, m
