@@ -20,6 +20,8 @@
 //!   one layer: its files import nothing from each other.
 //! * Circles: in every folder of the library and of the command line (`src/bin/inav`), the edges
 //!   form no cycle.
+//! * Size: no file of `src/` holds more than 700 lines of code (non-blank, non-comment lines
+//!   before its test module); a file that grows past it becomes a folder of stages.
 #![cfg(not(target_arch = "wasm32"))]
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -814,3 +816,39 @@ fn the_checks_see_a_planted_violation_and_a_planted_circle() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+
+/// Lines of code of a source file as the size rule counts them: non-blank lines that are not
+/// only a comment, before its test module (a `#[cfg(test)]` followed by `mod NAME {`).
+fn lines_of_code(text: &str) -> usize {
+    let lines: Vec<&str> = text.lines().map(str::trim).collect();
+    let test_module = (0..lines.len()).find(|&i| {
+        lines[i].starts_with("#[cfg(test)]") && lines[i + 1..].iter().find(|l| !l.is_empty()).is_some_and(|l| l.starts_with("mod ") || l.starts_with("pub mod "))
+    });
+    lines[..test_module.unwrap_or(lines.len())].iter().filter(|l| !l.is_empty() && !l.starts_with("//")).count()
+}
+
+/// The most lines of code a file of the product may hold: a file past it is a folder of stages.
+const MAX_LINES_OF_CODE: usize = 700;
+
+#[test]
+fn no_product_file_over_700_lines_of_code() {
+    fn walk(dir: &Path, out: &mut Vec<(PathBuf, usize)>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push((p.clone(), lines_of_code(&std::fs::read_to_string(&p).unwrap())));
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(&src(), &mut files);
+    assert!(files.len() > 80, "only {} files under src/", files.len());
+    let over: Vec<String> = files.iter().filter(|(_, n)| *n > MAX_LINES_OF_CODE).map(|(p, n)| format!("{}: {n}", p.display())).collect();
+    assert!(over.is_empty(), "files over {MAX_LINES_OF_CODE} lines of code:\n{}", over.join("\n"));
+    // The rule's own check: a test module and comments do not count, a `#[cfg(test)]` on an
+    // import does not end the count, and 701 lines of code are one too many.
+    let planted = format!("//! doc\n#[cfg(test)]\nuse std::fmt;\n\n{}#[cfg(test)]\nmod tests {{\n    fn t() {{}}\n}}\n", "let x = 1;\n".repeat(701));
+    assert_eq!(lines_of_code(&planted), 703);
+}
