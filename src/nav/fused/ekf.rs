@@ -193,6 +193,22 @@ impl Filter {
         shift
     }
 
+    /// Before the first absolute heading: `δ` set to `delta` (the field's direction in one
+    /// sample, rad) so that the walk is drawn in the magnetic frame from its first step, not
+    /// in the attitude's arbitrary start yaw. Not a measurement: the covariance keeps the
+    /// prior ([`super::HeadingSettings::initial_sd_deg`]), so the first agreed blocks
+    /// ([`Self::reset_heading`]) still set the heading, turning the walk by only what one
+    /// sample got wrong. The kept epochs turn with the frame. Returns the angle turned by.
+    pub(super) fn provisional_heading(&mut self, delta: f64) -> f64 {
+        let shift = wrap_pi(delta - self.x[FIELD_ERROR] - self.x[HEADING]);
+        if !shift.is_finite() {
+            return 0.0;
+        }
+        self.x[HEADING] = wrap_pi(self.x[HEADING] + shift);
+        self.history.turn(shift);
+        shift
+    }
+
     /// The dominant direction becomes a state at `theta`: the straight headings' mean, i.e.
     /// attitude heading + `δ`, correlated with everything `δ` is, plus `sd_rad` of spread.
     pub(super) fn init_axis(&mut self, theta: f64, sd_rad: f64) {

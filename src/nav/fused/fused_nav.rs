@@ -8,7 +8,7 @@ use super::building::axis_measurement;
 use super::config::FusedSettings;
 use super::ekf::Filter;
 use super::layout::{PositionCovariance, AXIS, GYRO_BIAS, HEADING, POS_E, POS_N, SCALE, SPEED_BIAS};
-use super::mag_block::{MagBlocks, MagMeasurement};
+use super::mag_block::{field_offset_rad, MagBlocks, MagMeasurement};
 use super::path::{pivot, Path, SmoothedPath};
 use super::predict::rotation;
 use super::speed_window::{SpeedMeasurement, SpeedWindow, SpeedWindows};
@@ -92,6 +92,9 @@ pub struct FusedNav {
     speed: SpeedWindows,
     steps: u64,
     last_step: Option<StepEvent>,
+    /// Whether the frame was put on magnetic north by the first field sample
+    /// ([`Self::provisional_frame`]).
+    provisional: bool,
     diag: FusedDiagnostics,
 }
 
@@ -113,6 +116,7 @@ impl FusedNav {
             speed: SpeedWindows::default(),
             steps: 0,
             last_step: None,
+            provisional: false,
             diag: FusedDiagnostics { scale: 1.0, ..Default::default() },
         })
     }
@@ -287,10 +291,27 @@ impl FusedNav {
         }
         let w = self.pdr.attitude().device_to_enu() * mag_ut;
         let declination = self.pdr.settings().heading.offset_rad;
+        if !self.provisional {
+            self.provisional_frame(&w, declination);
+        }
         if let Some(m) = self.mag.push(&self.settings.magnetometer, t_s, &w, declination) {
             self.filter.propagate(&self.settings, t_s);
             self.mag_measurement(&m);
         }
+    }
+
+    /// The first usable field sample puts the frame on magnetic north (what a MARG attitude
+    /// does on its first sample): what is shown before the first agreed blocks is then drawn in
+    /// about the frame they fix, instead of the attitude's arbitrary start yaw, which they would
+    /// turn by any angle (a page that placed the walk on the map meanwhile would see it jump).
+    fn provisional_frame(&mut self, w: &Vector3<f64>, declination_rad: f64) {
+        if self.filter.heading_known || w.x.hypot(w.y) <= 1e-6 || !w.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        self.provisional = true;
+        let shift = self.filter.provisional_heading(field_offset_rad(w, declination_rad));
+        self.turn_walk(shift, self.filter.position());
+        self.straight.turn_recent(shift);
     }
 
     /// One quasi-static block. The heading is first set by blocks that agree (one block in a

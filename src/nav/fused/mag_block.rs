@@ -49,6 +49,13 @@ impl Default for MagBlocks {
     }
 }
 
+/// The angle from the attitude's frame to magnetic north (`declination_rad` added) that one
+/// field sample `w` (attitude east-north-up, µT) gives, rad: the offset a block averages.
+pub(super) fn field_offset_rad(w: &Vector3<f64>, declination_rad: f64) -> f64 {
+    // Magnetic north lies along +y of ENU: the attitude frame is off by π/2 − (field azimuth).
+    std::f64::consts::FRAC_PI_2 - w.y.atan2(w.x) + declination_rad
+}
+
 impl MagBlocks {
     /// One field sample at `t_s` in the attitude's east-north-up frame, µT (`declination_rad`
     /// added to its heading): a measurement when it completes a quasi-static block.
@@ -58,8 +65,7 @@ impl MagBlocks {
         if horiz.is_nan() || horiz <= 1e-6 || !norm.is_finite() {
             return None;
         }
-        // Magnetic north lies along +y of ENU: the attitude frame is off by π/2 − (field azimuth).
-        let offset = std::f64::consts::FRAC_PI_2 - w.y.atan2(w.x) + declination_rad;
+        let offset = field_offset_rad(w, declination_rad);
         let dip = (-w.z).atan2(horiz);
         let m = &mut self.block;
         if !m.t0.is_finite() {
