@@ -349,9 +349,11 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                 Scoring::Path | Scoring::Smoothed => evaluate(path, &landmarks, protocol)?,
                 Scoring::Live => evaluate(&live, &landmarks, protocol)?,
             };
-            // `fused` turns its whole path once, when its first absolute heading arrives; the step
-            // events already emitted keep the old frame, so its steps are read off the path.
-            let steps = if replay.navigator.fused().is_some() { steps_from_path(path) } else { replay.steps.clone() };
+            // Live: the step events as they were emitted, each heading in the frame it was shown
+            // in, turned by the live alignment. Otherwise `fused`'s steps are read off its path:
+            // it turns the walk so far at an absolute heading correction, and the events already
+            // emitted keep the old frame.
+            let steps = if scoring != Scoring::Live && replay.navigator.fused().is_some() { steps_from_path(path) } else { replay.steps.clone() };
             let heading_errors_deg = segment_heading_errors_deg(&steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
             let distance_ratio = distance_ratio(path, &lm.landmarks_en);
             let nees = match &smoothed {
