@@ -162,3 +162,32 @@ fn the_bias_state_agrees_with_androids_within_its_uncertainty() {
     let pct = inside as f64 / n as f64 * 100.0;
     assert!(pct >= 75.0, "{inside} of {n} walks inside 2σ ({pct:.0} %)");
 }
+
+/// Walks that set off at their first waypoint (waypoint 2 within 2 and 6 s, the first agreed
+/// magnetometer blocks only 9-11 s in): what `fused` showed at each waypoint, placed on the
+/// plan as a page would (the rotation fixed from the first two waypoints, docs/live.md), stays
+/// near its own final path, and so does the walking heading read off what it showed. Measured
+/// live / path p75: 5.1 / 8.3 m and 8.6 / 7.9 m, heading 25.6 / 25.5° and 18.6 / 18.4°. When
+/// the filter drew its first seconds in the attitude's arbitrary start yaw and turned them at
+/// the first agreed blocks, the page's rotation no longer fit what came after: 155.7 m and
+/// 140.5 m live, heading 159.5° and 173.3°.
+#[test]
+fn what_fused_shows_from_the_first_step_is_drawn_in_one_frame() {
+    use inertial_nav::eval::heading::HeadingStats;
+    use inertial_nav::eval::report::{evaluate_recording_scored, Scoring};
+    use inertial_nav::eval::stats::ErrorStats;
+    let Some(d) = shared::shared_data() else { return };
+    let fused: Vec<_> = default_methods().into_iter().filter(|m| m.name == "fused").collect();
+    for name in ["F1/5dd9ef829191710006b5707a.txt.gz", "F4/5ddb6558c5b77e0006b17918.txt.gz"] {
+        let rec = walk(&d, name);
+        let score = |scoring| {
+            let m = evaluate_recording_scored(&rec, &fused, Protocol::StartPose, scoring).unwrap().remove(0);
+            let errs: Vec<f64> = m.landmarks.errors.iter().map(|e| e.error_m).collect();
+            (ErrorStats::from_errors(&errs).unwrap().p75_m, HeadingStats::from_errors_deg(&m.heading_errors_deg).unwrap().p75)
+        };
+        let ((path_m, path_deg), (live_m, live_deg)) = (score(Scoring::Path), score(Scoring::Live));
+        println!("{name}: fused p75 path {path_m:.1} m, live {live_m:.1} m; heading path {path_deg:.1}°, live {live_deg:.1}°");
+        assert!(live_m <= 1.25 * path_m, "{name}: live {live_m:.1} m, path {path_m:.1} m");
+        assert!((live_deg - path_deg).abs() <= 3.0, "{name}: live {live_deg:.1}°, path {path_deg:.1}°");
+    }
+}
