@@ -260,6 +260,13 @@ fn steps_from_path(trajectory: &crate::position::Trajectory) -> Vec<crate::nav::
         .collect()
 }
 
+/// `p` turned about `c` by `angle_rad` (counter-clockwise).
+fn turn_about(c: (f64, f64), p: (f64, f64), angle_rad: f64) -> (f64, f64) {
+    let (cs, sn) = (angle_rad.cos(), angle_rad.sin());
+    let (dx, dy) = (p.0 - c.0, p.1 - c.1);
+    (c.0 + cs * dx - sn * dy, c.1 + sn * dx + cs * dy)
+}
+
 /// What one method gave on one recording.
 #[derive(Debug, Clone)]
 pub struct MethodOutcome {
@@ -324,10 +331,35 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
             let mut phone = OffsetFreeDifference::new();
             let mut live = crate::position::Trajectory::with_capacity(if scoring == Scoring::Live { landmarks.len() + 1 } else { 8 });
             let navigator = Navigator::with_model(&m.settings, m.model.clone())?;
+            // Live under start-pose, the page's placement (a rotation fixed at the second
+            // landmark from what was shown at the first two) is kept on the walk as the method
+            // turns it: each shown position and step heading turned back by the frame turn
+            // since the second landmark (`docs/live.md`). The frame turn when each step was shown:
+            let keep_placed = scoring == Scoring::Live && protocol == Protocol::StartPose;
+            let mut step_turn: Vec<f64> = Vec::new();
+            let mut turn_at_second = 0.0;
             let replay = Replay::run_navigator_mut(rec, navigator, |nav, s| {
+                let turned = nav.fused().map_or(0.0, |f| f.frame_turned_rad());
+                if keep_placed {
+                    let steps = usize::try_from(nav.state().steps).unwrap_or(usize::MAX);
+                    while step_turn.len() < steps {
+                        step_turn.push(turned);
+                    }
+                }
                 if let (Sample::Landmark(l), Scoring::Live) = (s, scoring) {
                     let st = nav.state();
-                    live.push(crate::position::TrajectoryPoint { t_s: l.t_s, x_m: st.x_m, y_m: st.y_m });
+                    let (mut x_m, mut y_m) = (st.x_m, st.y_m);
+                    if keep_placed {
+                        if live.len() == 1 {
+                            turn_at_second = turned;
+                        }
+                        // About the first landmark's shown position: the walk's turns pivot on
+                        // it once it is marked (below).
+                        if let Some(p1) = live.points().next() {
+                            (x_m, y_m) = turn_about((p1.x_m, p1.y_m), (x_m, y_m), turn_at_second - turned);
+                        }
+                    }
+                    live.push(crate::position::TrajectoryPoint { t_s: l.t_s, x_m, y_m });
                 }
                 // Both protocols put the walk on the first landmark: the filter's covariance
                 // relative to its position there is what the landmark errors are compared with.
@@ -353,7 +385,12 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
             // in, turned by the live alignment. Otherwise `fused`'s steps are read off its path:
             // it turns the walk so far at an absolute heading correction, and the events already
             // emitted keep the old frame.
-            let steps = if scoring != Scoring::Live && replay.navigator.fused().is_some() { steps_from_path(path) } else { replay.steps.clone() };
+            let mut steps = if scoring != Scoring::Live && replay.navigator.fused().is_some() { steps_from_path(path) } else { replay.steps.clone() };
+            if keep_placed {
+                for (st, turned) in steps.iter_mut().zip(&step_turn) {
+                    st.heading_rad = crate::heading::wrap_pi(st.heading_rad + turn_at_second - turned);
+                }
+            }
             let heading_errors_deg = segment_heading_errors_deg(&steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());
             let distance_ratio = distance_ratio(path, &lm.landmarks_en);
             let nees = match &smoothed {

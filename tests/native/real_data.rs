@@ -220,14 +220,15 @@ fn the_buildings_axis_is_one_number_for_its_routes() {
 
 /// What `fused` shows live, held out, with the walk pinned at the first landmark (the
 /// evaluation marks it there; the filter's later turns pivot on it): under start-pose below
-/// `pdr`'s live p75 and within 1.45× its own path (measured 7.59 against 8.33 and 5.63 m; when
-/// the turns pivoted on the origin, 9.06 m: 1.61×), under start-position within 1.05× its path
-/// (measured 6.41 against 6.39 m; pivoting on the origin, 7.25 m).
+/// `pdr`'s live p75 and within 1.2× its own path (measured 6.18 against 8.33 and 5.63 m; when
+/// the page's rotation was not kept on the walk as the filter turned it, 7.59 m: 1.35×; when
+/// the turns also pivoted on the origin, 9.06 m: 1.61×), under start-position within 1.05× its
+/// path (measured 6.41 against 6.39 m; pivoting on the origin, 7.25 m). `docs/live.md`.
 #[test]
 fn what_fused_shows_live_follows_its_path() {
     let Some(d) = shared::shared_data() else { return };
     let [(f1, l1, _, p1), (f2, l2, _, _)] = path_and_scored(&held_out_files(&d), inertial_nav::eval::report::Scoring::Live);
     println!("held-out p75, fused path / live: start-pose {f1:.2} / {l1:.2} m (pdr live {p1:.2}), start-position {f2:.2} / {l2:.2} m");
-    assert!(l1 < p1 && l1 <= 1.45 * f1, "start-pose: live {l1:.2}, path {f1:.2}, pdr live {p1:.2} m");
+    assert!(l1 < p1 && l1 <= 1.2 * f1, "start-pose: live {l1:.2}, path {f1:.2}, pdr live {p1:.2} m");
     assert!(l2 <= 1.05 * f2, "start-position: live {l2:.2}, path {f2:.2} m");
 }

@@ -95,6 +95,8 @@ pub struct FusedNav {
     /// Whether the frame was put on magnetic north by the first field sample
     /// ([`Self::provisional_frame`]).
     provisional: bool,
+    /// The angle the walk so far has been turned by, in all ([`Self::frame_turned_rad`]), rad.
+    turned_rad: f64,
     diag: FusedDiagnostics,
 }
 
@@ -117,6 +119,7 @@ impl FusedNav {
             steps: 0,
             last_step: None,
             provisional: false,
+            turned_rad: 0.0,
             diag: FusedDiagnostics { scale: 1.0, ..Default::default() },
         })
     }
@@ -186,6 +189,16 @@ impl FusedNav {
         self.filter.mark_reference();
     }
 
+    /// The angle the walk so far has been turned by since the start, rad, counter-clockwise,
+    /// wrapped to (−π, π]: the sum of every change of frame (the first field sample, the first
+    /// agreed magnetometer blocks, later corrections of the heading the whole walk shares),
+    /// each about the reference point once one is marked. A page that placed the walk on the
+    /// map by a rotation of its own (a known start bearing, `docs/live.md`) turns that rotation
+    /// back by what this grew since, so that the walk stays placed as it was.
+    pub fn frame_turned_rad(&self) -> f64 {
+        self.turned_rad
+    }
+
     /// The covariance of the current position relative to the reference point
     /// ([`Self::mark_reference`]), or `None` before one is marked.
     pub fn relative_position_covariance(&self) -> Option<PositionCovariance> {
@@ -237,6 +250,7 @@ impl FusedNav {
         if angle == 0.0 || !angle.is_finite() {
             return;
         }
+        self.turned_rad = wrap_pi(self.turned_rad + angle);
         let (r, c) = (rotation(angle), self.filter.pivot());
         self.filter.turn_position(from, |p| pivot(&r, c, p));
         self.path.turn(angle, c);
