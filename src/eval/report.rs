@@ -355,7 +355,7 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                         }
                         // About the first landmark's shown position: the walk's turns pivot on
                         // it once it is marked (below).
-                        if let Some(p1) = live.points().next() {
+                        if let Some(p1) = live.points().next().filter(|_| turn_at_second != turned) {
                             (x_m, y_m) = turn_about((p1.x_m, p1.y_m), (x_m, y_m), turn_at_second - turned);
                         }
                     }
@@ -388,7 +388,11 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
             let mut steps = if scoring != Scoring::Live && replay.navigator.fused().is_some() { steps_from_path(path) } else { replay.steps.clone() };
             if keep_placed {
                 for (st, turned) in steps.iter_mut().zip(&step_turn) {
-                    st.heading_rad = crate::heading::wrap_pi(st.heading_rad + turn_at_second - turned);
+                    // Untouched where nothing turned (every method but the fused ones).
+                    let back = turn_at_second - turned;
+                    if back != 0.0 {
+                        st.heading_rad = crate::heading::wrap_pi(st.heading_rad + back);
+                    }
                 }
             }
             let heading_errors_deg = segment_heading_errors_deg(&steps, lm.rotation_rad, &lm.landmarks_en, &SegmentSettings::default());

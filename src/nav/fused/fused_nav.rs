@@ -895,6 +895,31 @@ mod synthetic_tests {
         assert!((r.0 - nav.filter.x[POS_E]).abs() < 1e-9 && (r.1 - nav.filter.x[POS_N]).abs() < 1e-9);
     }
 
+    /// A walk that sets off at once, 30° off east: the first field sample puts the frame on
+    /// magnetic north, so that the first agreed blocks, seconds into the walk, turn what was
+    /// shown by a few degrees, not by the attitude's start yaw (without it: by 149.6°).
+    #[test]
+    fn the_frame_is_magnetic_from_the_first_field_sample() {
+        let s = SyntheticSettings { still_before_s: 1.0, start_heading_deg: 30.0, route: vec![Leg { length_m: 40.0, turn_deg: 0.0 }], ..SyntheticSettings::default() };
+        let w = generate(&s);
+        let mut nav = FusedNav::new(FusedSettings::default()).unwrap();
+        let (mut first, mut at_blocks) = (None, None);
+        for smp in &w.recording.samples {
+            let turned = nav.frame_turned_rad();
+            let _ = nav.push(smp);
+            if first.is_none() && nav.provisional {
+                first = Some(nav.frame_turned_rad());
+            }
+            if at_blocks.is_none() && nav.diag.mag_updates > 0 {
+                at_blocks = Some((wrap_pi(nav.frame_turned_rad() - turned), nav.steps));
+            }
+        }
+        let (first, (turn, steps)) = (first.unwrap(), at_blocks.unwrap());
+        assert!(first.abs() > 10f64.to_radians(), "the start yaw was {:.1}° off", first.to_degrees());
+        assert!(steps > 0, "the blocks agreed before the walk set off");
+        assert!(turn.abs() < 3f64.to_radians(), "the first agreed blocks turned the walk by {:.1}°", turn.to_degrees());
+    }
+
     /// Without the bias state the bias stays exactly 0 with no uncertainty, and the walk's end
     /// moves away from the truth (the 0.5°/s bias is then integrated into the heading between
     /// magnetometer updates).
