@@ -170,7 +170,7 @@ fn the_bias_state_agrees_with_androids_within_its_uncertainty() {
 /// near its own final path, and so does the walking heading read off what it showed. Measured
 /// live / path p75: 8.8 / 8.3 m and 7.0 / 7.9 m, heading 29.9 / 25.5° and 17.8 / 18.4°. The first agreed blocks turn the position shown by 2.2° and 1.4°.
 /// When the filter drew its first seconds in the attitude's arbitrary start yaw, they turned it
-/// by 217.9° and 162.7°, and live scoring, which kept the page's rotation fixed as the walk
+/// by 142.1° and 162.7°, and live scoring, which kept the page's rotation fixed as the walk
 /// turned, scored 155.7 m and 140.5 m live, heading 159.5° and 173.3°.
 #[test]
 fn what_fused_shows_from_the_first_step_is_drawn_in_one_frame() {
