@@ -174,6 +174,13 @@ fn fused_runs_in_wasm() {
     assert!(!nav.covariance().is_null());
     assert_eq!(field(&nav.covariance(), "ee_m2"), 0.0);
     assert!(inertial_nav::wasm::Navigator::new().covariance().is_null());
+    // Its diagnostics: no absolute heading yet, nothing turned (null and 0 for pdr).
+    let d = nav.fused_diagnostics();
+    let heading_fixed = js_sys::Reflect::get(&d, &"heading_fixed".into()).unwrap();
+    assert_eq!(heading_fixed.as_bool(), Some(false));
+    assert_eq!(field(&d, "frame_turned_deg"), 0.0);
+    assert_eq!(nav.frame_turned_rad(), 0.0);
+    assert!(inertial_nav::wasm::Navigator::new().fused_diagnostics().is_null() && inertial_nav::wasm::Navigator::new().frame_turned_rad() == 0.0);
     // No walk yet, or a method without a smoother: an empty smoothed walk, not a throw.
     assert!(nav.smoothed_trajectory().is_empty() && inertial_nav::wasm::Navigator::new().smoothed_trajectory().is_empty());
     // A reference point: the relative covariance from then on (null before, and for pdr).

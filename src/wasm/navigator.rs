@@ -309,6 +309,24 @@ impl Navigator {
         self.live.navigator().fused().and_then(|f| f.relative_position_covariance()).map_or(JsValue::NULL, |c| to_js(&c))
     }
 
+    /// Method `fused`: what the filter did and how sure it is, `FusedDiagnostics`
+    /// (`{ heading_fixed, frame_turned_deg, heading_sd_deg, scale, bias_dps, mag_updates, ... }`);
+    /// `heading_fixed` says whether the absolute heading has been fixed. `null` for a method
+    /// without a filter.
+    #[wasm_bindgen(js_name = fusedDiagnostics, unchecked_return_type = "FusedDiagnostics | null")]
+    pub fn fused_diagnostics(&self) -> JsValue {
+        self.live.navigator().fused().map_or(JsValue::NULL, |f| to_js(&f.fused_diagnostics()))
+    }
+
+    /// Method `fused`: the angle the walk so far has been turned by since the start, radians
+    /// counter-clockwise (each absolute heading correction the whole walk shares). A page that
+    /// placed the walk on its map by a rotation of its own turns that rotation back by what this
+    /// grew since, so the walk stays placed (docs/live.md). 0 for a method that never turns it.
+    #[wasm_bindgen(js_name = frameTurnedRad)]
+    pub fn frame_turned_rad(&self) -> f64 {
+        self.live.navigator().fused().map_or(0.0, |f| f.frame_turned_rad())
+    }
+
     /// Draws the trajectory so far on `canvas`, scaled to fit (method `fused`: with the current
     /// 1σ position ellipse).
     pub fn draw(&self, canvas: &HtmlCanvasElement) -> Result<(), JsError> {

@@ -137,6 +137,40 @@ export interface PositionCovariance {
   nn_m2: number;
 }
 
+/** What the fused filter did and how sure it is (`Navigator.fusedDiagnostics()`). */
+export interface FusedDiagnostics {
+  /** Whether the absolute heading has been fixed (agreeing magnetometer blocks or the device's absolute orientation). */
+  heading_fixed: boolean;
+  /** The angle the walk so far has been turned by since the start, degrees counter-clockwise. */
+  frame_turned_deg: number;
+  /** Walking-heading uncertainty (1σ), degrees. */
+  heading_sd_deg: number;
+  /** Step-length scale estimate (1 = the stride model's length). */
+  scale: number;
+  /** Vertical gyroscope bias estimate and its 1σ, deg/s. */
+  bias_dps: number;
+  bias_sd_dps: number;
+  /** The learned model's relative speed bias on this walk and its 1σ (0 without a model). */
+  speed_bias: number;
+  speed_bias_sd: number;
+  /** Learnt dominant direction (modulo 90°), degrees counter-clockwise from east, and its 1σ, or null. */
+  dominant_deg: number | null;
+  dominant_sd_deg: number | null;
+  /** Whether the building's axis option was fused. */
+  building_axis_fused: boolean;
+  /** Magnetometer blocks fused, refused as disturbed, refused by the gate. */
+  mag_updates: number;
+  mag_disturbed_blocks: number;
+  mag_gated: number;
+  /** Learned-speed updates applied and windows skipped. */
+  speed_updates: number;
+  speed_skipped: number;
+  /** Zero-angular-rate and drift-elimination updates, and straight-stretch steps seen. */
+  zaru_updates: number;
+  hde_updates: number;
+  straight_steps: number;
+}
+
 /** A whole replay (`Replay.summary()`). */
 export interface ReplaySummary {
   duration_s: number;

@@ -68,6 +68,14 @@ pub struct FusedDiagnostics {
     pub speed_bias_sd: f64,
     /// Walking-heading uncertainty (1σ), degrees.
     pub heading_sd_deg: f64,
+    /// Whether the absolute heading has been fixed (by agreeing quasi-static magnetometer blocks
+    /// or the device's absolute orientation): before it, the walk's direction on a map is the
+    /// provisional one of the first field sample, or the attitude's start yaw without one.
+    pub heading_fixed: bool,
+    /// The angle the walk so far has been turned by since the start, degrees counter-clockwise
+    /// ([`FusedNav::frame_turned_rad`]): what a page that placed the walk by a rotation of its own
+    /// turns that rotation back by (docs/live.md).
+    pub frame_turned_deg: f64,
 }
 
 impl FusedDiagnostics {
@@ -164,6 +172,8 @@ impl FusedNav {
             heading_sd_deg: p[(HEADING, HEADING)].max(0.0).sqrt().to_degrees(),
             dominant_deg: if known { Some(x[AXIS].to_degrees()) } else { self.straight.dominant_rad(&self.settings.straight).map(f64::to_degrees) },
             dominant_sd_deg: known.then(|| p[(AXIS, AXIS)].max(0.0).sqrt().to_degrees()),
+            heading_fixed: self.filter.heading_known,
+            frame_turned_deg: self.turned_rad.to_degrees(),
             ..self.diag
         }
     }
@@ -909,12 +919,15 @@ mod synthetic_tests {
             let _ = nav.push(smp);
             if first.is_none() && nav.provisional {
                 first = Some(nav.frame_turned_rad());
+                assert!(!nav.fused_diagnostics().heading_fixed, "one field sample does not fix the heading");
             }
             if at_blocks.is_none() && nav.diag.mag_updates > 0 {
                 at_blocks = Some((wrap_pi(nav.frame_turned_rad() - turned), nav.steps));
             }
         }
         let (first, (turn, steps)) = (first.unwrap(), at_blocks.unwrap());
+        let d = nav.fused_diagnostics();
+        assert!(d.heading_fixed && (d.frame_turned_deg - nav.frame_turned_rad().to_degrees()).abs() < 1e-12);
         assert!(first.abs() > 10f64.to_radians(), "the start yaw was {:.1}° off", first.to_degrees());
         assert!(steps > 0, "the blocks agreed before the walk set off");
         assert!(turn.abs() < 3f64.to_radians(), "the first agreed blocks turned the walk by {:.1}°", turn.to_degrees());
