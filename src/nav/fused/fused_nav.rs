@@ -334,6 +334,12 @@ impl FusedNav {
         }
         self.provisional = true;
         let shift = self.filter.provisional_heading(field_offset_rad(w, declination_rad));
+        self.change_frame(shift);
+    }
+
+    /// Before the first absolute heading, the frame the walk was drawn in turned by `shift`
+    /// (rad): the walk so far, the current position and the recent step headings turn with it.
+    fn change_frame(&mut self, shift: f64) {
         self.turn_walk(shift, self.filter.position());
         self.straight.turn_recent(shift);
     }
@@ -358,8 +364,7 @@ impl FusedNav {
         if let Some(mean) = self.mag.agree(&s, m.offset_rad) {
             let shift = self.filter.reset_heading(mean, m.sd_rad / (s.agree_blocks as f64).sqrt());
             // The walk so far was dead-reckoned in the old frame: it turns with it.
-            self.turn_walk(shift, self.filter.position());
-            self.straight.turn_recent(shift);
+            self.change_frame(shift);
             self.diag.mag_updates += 1;
         }
     }
