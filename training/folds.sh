@@ -8,12 +8,12 @@
 #     (also velocity-speed-var: the velocity-speed data set, a model that predicts its speed's variance)
 #   TRAIN_STRIDE [the data set's stride]: training windows every N samples (validation and test
 #     keep the 1 s stride), e.g. 25 for four times the training windows
-#   EPOCHS_VELOCITY [40]  EPOCHS_THESIS [20]
+#   EPOCHS_VELOCITY [40]  EPOCHS_THESIS [20]  INAV [target/release/inav]
 # Needs: cargo build --release --bin inav; a Python with training/requirements.txt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
-INAV=target/release/inav
+INAV=${INAV:-target/release/inav}
 EXPS=${*:-c b1 b2 b3 b4 b5 a}
 MODELS=${MODELS:-out/models}
 DS=${DS:-out/ds}
