@@ -10,7 +10,9 @@
 //   3. whole-method replay throughput in wasm on a real IPIN trial, parsing timed apart;
 //   4. size of the package's .wasm against onnxruntime-web's; cold start (instantiate → first
 //      position) in Node and in headless Chromium;
-//   5. wasm linear memory after an hour of replay.
+//   5. wasm linear memory after an hour of replay;
+//   6. one frame of the fused method's trail (`Navigator.trail()`) at 10 minutes and at 8 hours
+//      of walking, against the copy of its trajectory (`trajectory()`) at the same moment.
 //
 // It installs its own dependencies (bench/package.json: ahrs, onnxruntime-web) into
 // bench/node_modules, builds pkg/ and the native timer, and needs ../shared/data for item 3.
@@ -190,6 +192,30 @@ for (let i = 0; i < 360_000; i++) {
 const memAfter = exports.memory.buffer.byteLength;
 const hourSteps = hour.state().steps;
 
+// ---- 6. The trail a page draws each frame, at 10 min and at 8 h of walking (fused, 100 Hz)
+const walker = pkg.Navigator.withOptions({ method: 'fused' });
+const trailAt = [];
+const memTrail0 = exports.memory.buffer.byteLength;
+let ti = 0;
+for (const until of [600, 8 * 3600]) {
+  for (; ti < until * 100; ti++) {
+    const t = ti / 100;
+    walker.pushAccel(t, 0.2 * Math.sin(Math.PI * 1.8 * t), 5.6 + 2.5 * Math.sin(2 * Math.PI * 1.8 * t), 8.0);
+    walker.pushGyro(t, 0.01, 0.02, 0.2 * Math.sin(0.05 * t));
+  }
+  const time = (fn) => {
+    const ms = [];
+    for (let k = 0; k < 41; k++) {
+      const w0 = performance.now();
+      sink += fn().length;
+      ms.push(performance.now() - w0);
+    }
+    return ms.sort((a, b) => a - b)[20];
+  };
+  trailAt.push({ s: until, trailMs: time(() => walker.trail()), copyMs: time(() => walker.trajectory()), points: walker.trajectory().length / 3, mem: exports.memory.buffer.byteLength });
+}
+const [t10, t8h] = trailAt;
+
 // ---- the table
 const f = (v, d = 1) => (Number.isFinite(v) ? v.toFixed(d) : '–');
 const rows = [
@@ -203,6 +229,8 @@ const rows = [
   ['cold start, instantiate → first position, headless Chromium', `${f(coldChromeMs, 0)} ms`, '< 300 ms', 'median of 5 page loads (module fetch and compile included)'],
   ['cold start in Node (initSync → first position)', `${f(coldNodeMs, 0)} ms`, '–', ''],
   ['wasm linear memory after an hour of replay (100 Hz)', `${(memAfter / 1048576).toFixed(1)} MiB`, 'bounded', `${(memBefore / 1048576).toFixed(1)} MiB before; ${hourSteps} steps`],
+  ['`fused` trail, one frame (`Navigator.trail()`: the smoother\'s ring smoothed again and the trail copied out) at 8 h of walking / at 10 min', f(t8h.trailMs / t10.trailMs, 2), 'bounded',
+    `8 h: ${f(t8h.trailMs, 2)} ms for ${t8h.points} points, of which copying the same number of points out (\`trajectory()\`) ${f(t8h.copyMs, 2)} ms; 10 min: ${f(t10.trailMs, 2)} ms, ${t10.points} points (copy ${f(t10.copyMs, 2)} ms); linear memory ${(memTrail0 / 1048576).toFixed(1)} → ${(t10.mem / 1048576).toFixed(1)} → ${(t8h.mem / 1048576).toFixed(1)} MiB`],
 ];
 console.log(`| measure | result | goal | details |\n|---|---|---|---|\n${rows.map((r) => `| ${r.join(' | ')} |`).join('\n')}`);
 console.log(`\n(${process.version}, ${new Date().toISOString()}; sink ${sink.toFixed(3)})`);

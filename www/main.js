@@ -30,6 +30,8 @@ const ui = {
   heading: $('heading'),
   position: $('position'),
   carry: $('carry'),
+  north: $('north'),
+  uncertainty: $('uncertainty'),
   status: $('status'),
   error: $('error'),
   startLive: $('start-live'),
@@ -87,6 +89,21 @@ function showState(s) {
     ? `${s.x_m.toFixed(1)}, ${s.y_m.toFixed(1)} m` : '–';
   // Recognised from the last 4 s of walking (the default step detector picks its detector by it).
   ui.carry.textContent = s.carry_position ?? '–';
+}
+
+/** How sure the live estimate is (method fused): whether the absolute heading has been fixed
+ * (before it, the map direction is the first field sample's) and the position's 1σ (the larger
+ * semi-axis of the ellipse drawn at the dot). */
+function showCertainty(diag, cov) {
+  ui.north.textContent = diag ? (diag.heading_fixed ? 'fixed' : 'provisional') : '–';
+  ui.north.dataset.fixed = diag ? String(Boolean(diag.heading_fixed)) : '';
+  if (cov && Number.isFinite(cov.ee_m2) && Number.isFinite(cov.nn_m2)) {
+    const m = (cov.ee_m2 + cov.nn_m2) / 2;
+    const d = Math.sqrt(((cov.ee_m2 - cov.nn_m2) / 2) ** 2 + (cov.en_m2 ?? 0) ** 2);
+    ui.uncertainty.textContent = fmt(Math.sqrt(Math.max(m + d, 0)), 1, ' m');
+  } else {
+    ui.uncertainty.textContent = '–';
+  }
 }
 
 /** serde-wasm-bindgen turns some Rust structs into a JS Map; the page wants
@@ -585,12 +602,17 @@ async function startLive() {
   ui.progress.value = 0;
   const trackName = selectedMode() === 'foot' ? 'foot-mounted (live)' : `${METHOD_LABELS[method]} (live)`;
   redraw = () => {
-    renderer.setTrack(trackName, nav.trajectory());
+    // Behind the walker, the trail (method fused: the walk as everything so far tells it); the
+    // dot is the filter's current position, with its 1σ ellipse.
+    const trail = nav.trail();
+    renderer.setTrack(trackName, trail);
     renderer.setGaps(nav.gaps());
     const st = plain(nav.state());
     const cov = plain(nav.covariance());
     renderer.setPose(st.x_m, st.y_m, (st.heading_deg * Math.PI) / 180, cov?.ee_m2, cov?.en_m2, cov?.nn_m2);
     renderer.draw();
+    showCertainty(plain(nav.fusedDiagnostics()), cov);
+    window.inavTrailPoints = trail.length / 3;
   };
   const frame = () => {
     if (gen !== generation) return;

@@ -290,7 +290,7 @@ pub fn evaluate_recording(rec: &Recording, methods: &[Method]) -> Result<Vec<Met
 }
 
 /// Which positions are scored at the landmarks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scoring {
     /// The final trajectory at each landmark's time (a method that turns its past, as `fused`
@@ -303,6 +303,14 @@ pub enum Scoring {
     /// heading and scale as the whole walk tells them) with its smoothed covariance; other
     /// methods as [`Scoring::Path`].
     Smoothed,
+    /// The trail a live page drew behind the walker ([`crate::nav::Navigator::trail`]): for a
+    /// landmark at `t`, the trail's position for `t` as shown `after_s` seconds later (or at the
+    /// walk's end, if sooner), placed as [`Scoring::Live`] places what was shown. The walking
+    /// heading and the distance are the final trail's.
+    ShownAfter {
+        /// Seconds after the landmark's time at which the trail is read.
+        after_s: f64,
+    },
 }
 
 impl Scoring {
@@ -312,6 +320,7 @@ impl Scoring {
             Scoring::Path => protocol.to_string(),
             Scoring::Live => format!("{protocol}, live"),
             Scoring::Smoothed => format!("{protocol}, smoothed"),
+            Scoring::ShownAfter { after_s } => format!("{protocol}, trail shown after {after_s} s"),
         }
     }
 }
@@ -329,16 +338,49 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
         .iter()
         .map(|m| {
             let mut phone = OffsetFreeDifference::new();
-            let mut live = crate::position::Trajectory::with_capacity(if scoring == Scoring::Live { landmarks.len() + 1 } else { 8 });
+            let shown_after = match scoring {
+                Scoring::Live => Some(0.0),
+                Scoring::ShownAfter { after_s } => Some(if after_s.is_finite() { after_s.max(0.0) } else { f64::INFINITY }),
+                _ => None,
+            };
+            let mut live = crate::position::Trajectory::with_capacity(if shown_after.is_some() { landmarks.len() + 1 } else { 8 });
             let navigator = Navigator::with_model(&m.settings, m.model.clone())?;
             // Live under start-pose, the page's placement (a rotation fixed at the second
             // landmark from what was shown at the first two) is kept on the walk as the method
             // turns it: each shown position and step heading turned back by the frame turn
             // since the second landmark (`docs/live.md`). The frame turn when each step was shown:
-            let keep_placed = scoring == Scoring::Live && protocol == Protocol::StartPose;
+            let keep_placed = shown_after.is_some() && protocol == Protocol::StartPose;
             let mut step_turn: Vec<f64> = Vec::new();
             let mut turn_at_second = 0.0;
-            let replay = Replay::run_navigator_mut(rec, navigator, |nav, s| {
+            // What was shown for time `t_s` (at `(x_m, y_m)`, the frame turned by `turned`), placed.
+            let mut place = |live: &mut crate::position::Trajectory, t_s: f64, (mut x_m, mut y_m): (f64, f64), turned: f64| {
+                if keep_placed {
+                    if live.len() == 1 {
+                        turn_at_second = turned;
+                    }
+                    // About the first landmark's shown position: the walk's turns pivot on
+                    // it once it is marked (below).
+                    if let Some(p1) = live.points().next().filter(|_| turn_at_second != turned) {
+                        (x_m, y_m) = turn_about((p1.x_m, p1.y_m), (x_m, y_m), turn_at_second - turned);
+                    }
+                }
+                live.push(crate::position::TrajectoryPoint { t_s, x_m, y_m });
+            };
+            // Landmark times whose trail is still to be read (`--shown-after`).
+            let mut pending = landmarks.iter().map(|l| l.t_s).collect::<std::collections::VecDeque<f64>>();
+            let trail_after = match scoring {
+                Scoring::ShownAfter { .. } => shown_after,
+                _ => None,
+            };
+            let mut replay = Replay::run_navigator_mut(rec, navigator, |nav, s| {
+                // Both protocols put the walk on the first landmark: the filter's covariance
+                // relative to its position there is what the landmark errors are compared with
+                // (and the trail is pinned there before it is read).
+                if let (Sample::Landmark(l), Some(f)) = (s, nav.fused_mut()) {
+                    if l.t_s == t_first {
+                        f.mark_reference();
+                    }
+                }
                 let turned = nav.fused().map_or(0.0, |f| f.frame_turned_rad());
                 if keep_placed {
                     let steps = usize::try_from(nav.state().steps).unwrap_or(usize::MAX);
@@ -348,24 +390,15 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                 }
                 if let (Sample::Landmark(l), Scoring::Live) = (s, scoring) {
                     let st = nav.state();
-                    let (mut x_m, mut y_m) = (st.x_m, st.y_m);
-                    if keep_placed {
-                        if live.len() == 1 {
-                            turn_at_second = turned;
-                        }
-                        // About the first landmark's shown position: the walk's turns pivot on
-                        // it once it is marked (below).
-                        if let Some(p1) = live.points().next().filter(|_| turn_at_second != turned) {
-                            (x_m, y_m) = turn_about((p1.x_m, p1.y_m), (x_m, y_m), turn_at_second - turned);
-                        }
-                    }
-                    live.push(crate::position::TrajectoryPoint { t_s: l.t_s, x_m, y_m });
+                    place(&mut live, l.t_s, (st.x_m, st.y_m), turned);
                 }
-                // Both protocols put the walk on the first landmark: the filter's covariance
-                // relative to its position there is what the landmark errors are compared with.
-                if let (Sample::Landmark(l), Some(f)) = (s, nav.fused_mut()) {
-                    if l.t_s == t_first {
-                        f.mark_reference();
+                if let Some(after_s) = trail_after {
+                    let t = s.t_s();
+                    while pending.front().is_some_and(|&tl| tl + after_s <= t) {
+                        let Some(tl) = pending.pop_front() else { break };
+                        if let Some(p) = nav.trail().position_at(tl) {
+                            place(&mut live, tl, p, turned);
+                        }
                     }
                 }
                 // The attitude's agreement with the phone's own (handheld methods only).
@@ -375,18 +408,43 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                     }
                 }
             });
+            // The trail at the walk's end: the landmarks read after it, and the final trail.
+            let (mut final_trail, mut final_turned) = (None, 0.0);
+            if trail_after.is_some() {
+                let turned = replay.navigator.fused().map_or(0.0, |f| f.frame_turned_rad());
+                final_turned = turned;
+                let trail = replay.navigator.trail();
+                for tl in pending.drain(..) {
+                    if let Some(p) = trail.position_at(tl) {
+                        place(&mut live, tl, p, turned);
+                    }
+                }
+                let mut t = crate::position::Trajectory::with_capacity(trail.len() + 1);
+                for p in trail.points() {
+                    t.push(p);
+                }
+                final_trail = Some(t);
+            }
             let smoothed = if scoring == Scoring::Smoothed { replay.navigator.fused().and_then(|f| f.smoothed()) } else { None };
-            let path = smoothed.as_ref().map_or(replay.navigator.trajectory(), |s| &s.trajectory);
+            let path = final_trail.as_ref().or(smoothed.as_ref().map(|s| &s.trajectory)).unwrap_or(replay.navigator.trajectory());
             let lm = match scoring {
                 Scoring::Path | Scoring::Smoothed => evaluate(path, &landmarks, protocol)?,
-                Scoring::Live => evaluate(&live, &landmarks, protocol)?,
+                Scoring::Live | Scoring::ShownAfter { .. } => evaluate(&live, &landmarks, protocol)?,
             };
             // Live: the step events as they were emitted, each heading in the frame it was shown
-            // in, turned by the live alignment. Otherwise `fused`'s steps are read off its path:
-            // it turns the walk so far at an absolute heading correction, and the events already
-            // emitted keep the old frame.
+            // in, turned by the live alignment. Otherwise `fused`'s steps are read off its path
+            // (the final trail's for the trail): it turns the walk so far at an absolute heading
+            // correction, and the events already emitted keep the old frame.
             let mut steps = if scoring != Scoring::Live && replay.navigator.fused().is_some() { steps_from_path(path) } else { replay.steps.clone() };
-            if keep_placed {
+            if keep_placed && final_trail.is_some() {
+                // The final trail is drawn in the final frame: turned back to the placement's.
+                let back = turn_at_second - final_turned;
+                if back != 0.0 {
+                    for st in &mut steps {
+                        st.heading_rad = crate::heading::wrap_pi(st.heading_rad + back);
+                    }
+                }
+            } else if keep_placed {
                 for (st, turned) in steps.iter_mut().zip(&step_turn) {
                     // Untouched where nothing turned (every method but the fused ones).
                     let back = turn_at_second - turned;

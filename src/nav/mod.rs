@@ -42,7 +42,7 @@ pub mod learned;
 mod replay;
 
 pub use foot_tracker::{FootSettings, FootTracker};
-pub use fused::{FusedNav, FusedSettings, SmoothedPath};
+pub use fused::{FusedNav, FusedSettings, SmoothedPath, TrailView};
 pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
 pub use replay::{Replay, ReplaySummary};
@@ -307,6 +307,18 @@ impl Navigator {
         match &mut self.method {
             Method::Fused(f) => Some(f),
             _ => None,
+        }
+    }
+
+    /// The trail a page draws behind the walker: for the fused method its walk as everything so
+    /// far tells it ([`FusedNav::trail`]: bounded cost per call, nothing allocated); for the
+    /// others their trajectory.
+    pub fn trail(&mut self) -> fused::TrailView<'_> {
+        match &mut self.method {
+            Method::Fused(f) => f.trail(),
+            Method::Handheld(h) => fused::TrailView::of(h.trajectory()),
+            Method::Foot(f) => fused::TrailView::of(f.trajectory()),
+            Method::Learned(l) => fused::TrailView::of(l.trajectory()),
         }
     }
 

@@ -270,6 +270,22 @@ impl Navigator {
         self.live.navigator().trajectory().points().flat_map(|p| [p.t_s, p.x_m, p.y_m]).collect()
     }
 
+    /// The trail to draw behind the walker, as `[t, x, y, …]` like [`Self::trajectory`]: for
+    /// method `fused` the walk as everything so far tells it, brought up to now (the steps in the
+    /// smoother's ring smoothed again, older ones as last shown; drawn through the reference
+    /// point once one is marked), for the others their trajectory. Meant for every animation
+    /// frame: the update costs one pass over the smoother's ring (at most 4096 epochs by
+    /// default) however long the walk, with nothing allocated but the returned array. The dot
+    /// is [`Self::state`]'s position.
+    pub fn trail(&mut self) -> Vec<f64> {
+        let trail = self.live.navigator_mut().trail();
+        let mut out = Vec::with_capacity(3 * trail.len());
+        for p in trail.points() {
+            out.extend_from_slice(&[p.t_s, p.x_m, p.y_m]);
+        }
+        out
+    }
+
     /// Method `fused`: the walk so far smoothed, as `[t, x, y, …]` like [`Self::trajectory`]
     /// (each step's heading and scale as the whole walk so far tells them; the live position is
     /// unchanged). Empty for other methods or with the smoother off. Allocates and costs a pass

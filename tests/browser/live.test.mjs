@@ -132,6 +132,25 @@ function ipinSegment(file, t0, t1) {
   return out.sort((a, b) => a.t - b.t);
 }
 
+/** Replays a log segment in real time as the emulated sensors: every ~3 ms the readings become
+ * the latest record of each sensor at the log time reached (from `t0`); Chromium samples them at
+ * its own pace (16 ms). */
+async function feedSegment(reading, seg, state, t0) {
+  const wall0 = performance.now();
+  let i = 0;
+  while (i < seg.length) {
+    const tLog = t0 + (performance.now() - wall0) / 1000;
+    let changed = false;
+    while (i < seg.length && seg[i].t <= tLog) {
+      state[seg[i].kind] = seg[i].v;
+      i += 1;
+      changed = true;
+    }
+    if (changed) await reading(state);
+    await new Promise((r) => setTimeout(r, 3));
+  }
+}
+
 describe('live start-up', { concurrency: true, timeout: 120_000 }, () => {
   it('a devicemotion event with a null rotationRate: steps on the accelerometer alone, the gyroscope reported missing', async () => {
     const { page, errors, close } = await openPage('?anim_s=0');
@@ -272,21 +291,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       await reading({ ...state, gyro: [0, 0, 0] });
       await startLive(page);
       await page.waitForTimeout(1500);
-      // Replay the log in real time: every ~3 ms the readings become the latest record of each
-      // sensor at the log time reached; Chromium samples them at its own pace (16 ms).
-      const wall0 = performance.now();
-      let i = 0;
-      while (i < seg.length) {
-        const tLog = T0 + (performance.now() - wall0) / 1000;
-        let changed = false;
-        while (i < seg.length && seg[i].t <= tLog) {
-          state[seg[i].kind] = seg[i].v;
-          i += 1;
-          changed = true;
-        }
-        if (changed) await reading(state);
-        await new Promise((r) => setTimeout(r, 3));
-      }
+      await feedSegment(reading, seg, state, T0);
       await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
       const text = await stopLive(page);
       const caps = await page.evaluate(() => window.inavLive.capabilities());
@@ -327,6 +332,67 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       assert.ok(Math.abs(liveSteps - ref.steps) <= 0.08 * ref.steps + 1, `steps: live ${liveSteps} vs log ${ref.steps}`);
       assert.ok(Math.abs(liveDist - ref.distance_m) <= 0.08 * ref.distance_m, `distance: live ${liveDist} vs log ${ref.distance_m}`);
       assert.ok(endErr <= 0.15 * ref.distance_m, `end: live (${last[1]}, ${last[2]}) vs log (${ref.final_x_m}, ${ref.final_y_m}): ${endErr} m`);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it(`the fused method live on the IPIN walk (${T1 - T0} s) as the browser's own sensors: the page draws the trail, the dot's 1σ ellipse and whether north is fixed`, {
+    skip: !HAVE_SHARED && !CI && `${IPIN_LOG} not found (fails instead when CI=true)`,
+  }, async () => {
+    assert.ok(HAVE_SHARED, `${IPIN_LOG} is missing`);
+    const seg = ipinSegment(IPIN_LOG, T0, T1);
+    const { page, errors, close } = await openPage('?anim_s=0');
+    try {
+      const { reading } = await emulate(page);
+      const state = { accel: seg.find((r) => r.kind === 'accel').v, gyro: seg.find((r) => r.kind === 'gyro').v, q: seg.find((r) => r.kind === 'q').v };
+      await reading({ ...state, gyro: [0, 0, 0] });
+      await page.waitForFunction(() => !document.getElementById('method').disabled, null, { timeout: WAIT_MS });
+      await page.selectOption('#method', 'fused');
+      await startLive(page);
+      await page.waitForTimeout(1500);
+      await feedSegment(reading, seg, state, T0);
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      const shown = await page.evaluate(() => ({
+        north: document.getElementById('north').textContent,
+        sigma: document.getElementById('uncertainty').textContent,
+        trailPoints: window.inavTrailPoints,
+      }));
+      mkdirSync(path.join(repoRoot, 'out', 'browser'), { recursive: true });
+      await page.locator('#track').screenshot({ path: path.join(repoRoot, 'out', 'browser', 'live-fused-trail.png') });
+      await page.click('#start-live');
+      // Stopped: nothing reaches the navigator any more, so what follows reads one state.
+      const got = await page.evaluate(() => {
+        const nav = window.inavLive;
+        const diag = nav.fusedDiagnostics();
+        return {
+          trail: Array.from(nav.trail()),
+          smoothed: Array.from(nav.smoothedTrajectory()),
+          trajectory: Array.from(nav.trajectory()),
+          diag: diag instanceof Map ? Object.fromEntries(diag) : diag,
+          cov: nav.covariance(),
+        };
+      });
+      const steps = got.trajectory.length / 3 - 1;
+      let moved = 0;
+      for (let k = 0; k < got.trail.length; k += 3) {
+        moved = Math.max(moved, Math.hypot(got.trail[k + 1] - got.trajectory[k + 1], got.trail[k + 2] - got.trajectory[k + 2]));
+      }
+      console.log(`# fused live: ${steps} steps, trail ${got.trail.length / 3} points (${shown.trailPoints} drawn in the last frame), at most ${moved.toFixed(2)} m from the path; north ${shown.north}, 1σ ${shown.sigma}; heading sd ${got.diag.heading_sd_deg.toFixed(1)}°`);
+      assert.ok(steps > 40, `${steps} steps`);
+      // The trail is the walk as everything so far tells it: the smoothed walk, a point per step.
+      assert.equal(got.trail.length, got.trajectory.length);
+      assert.equal(got.trail.length, got.smoothed.length);
+      assert.ok(got.trail.every((v, k) => Math.abs(v - got.smoothed[k]) <= 1e-9), 'the trail is the smoothed walk');
+      assert.ok(moved > 0.05, `the trail is not the path redrawn (${moved} m at most apart)`);
+      assert.ok(shown.trailPoints >= steps - 5, `${shown.trailPoints} trail points drawn for ${steps} steps`);
+      // How sure it is: the absolute orientation fixed north; the 1σ shown is the ellipse's.
+      assert.equal(got.diag.heading_fixed, true);
+      assert.equal(shown.north, 'fixed');
+      const sigma = Math.sqrt((got.cov.ee_m2 + got.cov.nn_m2) / 2 + Math.hypot((got.cov.ee_m2 - got.cov.nn_m2) / 2, got.cov.en_m2));
+      const shownSigma = Number(shown.sigma.replace(' m', ''));
+      assert.ok(Number.isFinite(shownSigma) && shownSigma > 0 && Math.abs(shownSigma - sigma) <= 0.1 + 0.05 * sigma, `1σ shown ${shown.sigma}, filter ${sigma.toFixed(2)} m`);
       assert.deepEqual(errors, []);
     } finally {
       await close();

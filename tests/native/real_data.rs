@@ -232,3 +232,26 @@ fn what_fused_shows_live_follows_its_path() {
     assert!(l1 < p1 && l1 <= 1.2 * f1, "start-pose: live {l1:.2}, path {f1:.2}, pdr live {p1:.2} m");
     assert!(l2 <= 1.05 * f2, "start-position: live {l2:.2}, path {f2:.2} m");
 }
+
+/// The trail a live page draws (`Navigator::trail`: the fused filter's walk as everything so
+/// far tells it, pinned at the first landmark) read 10 s after each landmark, held out: within
+/// 1.2× the smoothed walk's p75 under both protocols (measured 5.23 against 4.49 m start-pose,
+/// 5.37 against 4.68 m start-position), and read after the walk's end it is the smoothed walk.
+/// Unpinned (dead-reckoned from the origin, the pinned landmark moving as the smoother redraws
+/// the walk before it) the trail read 10 s after scored 7.35 and 7.43 m. `docs/live.md`.
+#[test]
+fn the_trail_ten_seconds_after_is_near_the_smoothed_walk() {
+    use inertial_nav::eval::report::Scoring;
+    let Some(d) = shared::shared_data() else {
+        return;
+    };
+    let files = held_out_files(&d);
+    let [(_, s1, _, _), (_, s2, _, _)] = path_and_scored(&files, Scoring::Smoothed);
+    let [(_, t1, p1, tp1), (_, t2, _, _)] = path_and_scored(&files, Scoring::ShownAfter { after_s: 10.0 });
+    let [(_, e1, _, _), (_, e2, _, _)] = path_and_scored(&files, Scoring::ShownAfter { after_s: 1e9 });
+    println!("held-out p75, fused smoothed / trail 10 s after: start-pose {s1:.2} / {t1:.2} m, start-position {s2:.2} / {t2:.2} m");
+    assert_eq!(tp1, p1, "a method without a smoother shows its path as its trail");
+    assert!(t1 <= 1.2 * s1, "start-pose: trail {t1:.2} against smoothed {s1:.2} m");
+    assert!(t2 <= 1.2 * s2, "start-position: trail {t2:.2} against smoothed {s2:.2} m");
+    assert!((e1 - s1).abs() < 1e-9 && (e2 - s2).abs() < 1e-9, "after the end: {e1} / {e2} against {s1} / {s2}");
+}

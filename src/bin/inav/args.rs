@@ -99,11 +99,28 @@ pub struct ScoringArgs {
     /// other methods on their path.
     #[arg(long, conflicts_with = "live")]
     pub smoothed: bool,
+    /// Landmark logs: score the trail a live page drew behind the walker (the fused methods'
+    /// walk as everything so far tells it, `Navigator::trail`; the others' path): for a landmark
+    /// at time t, the trail's position for t as shown S seconds later, placed as `--live`
+    /// places what was shown (docs/live.md).
+    #[arg(long, value_name = "S", conflicts_with_all = ["live", "smoothed"], value_parser = non_negative_seconds)]
+    pub shown_after: Option<f64>,
+}
+
+/// `--shown-after`: seconds, finite and at least 0.
+fn non_negative_seconds(v: &str) -> Result<f64, String> {
+    match v.parse::<f64>() {
+        Ok(s) if s.is_finite() && s >= 0.0 => Ok(s),
+        _ => Err(format!("{v:?} is not a number of seconds (0 or more)")),
+    }
 }
 
 impl ScoringArgs {
-    /// The scoring the flags ask for (`--live` and `--smoothed` exclude each other).
+    /// The scoring the flags ask for (`--live`, `--smoothed` and `--shown-after` exclude each other).
     pub fn scoring(&self) -> Scoring {
+        if let Some(after_s) = self.shown_after {
+            return Scoring::ShownAfter { after_s };
+        }
         match (self.live, self.smoothed) {
             (true, _) => Scoring::Live,
             (_, true) => Scoring::Smoothed,

@@ -7,11 +7,12 @@ use std::sync::Arc;
 use super::building::axis_measurement;
 use super::config::FusedSettings;
 use super::ekf::Filter;
-use super::layout::{PositionCovariance, AXIS, GYRO_BIAS, HEADING, POS_E, POS_N, SCALE, SPEED_BIAS};
+use super::layout::{PositionCovariance, AXIS, GYRO_BIAS, HEADING, POS_E, POS_N, REF_E, REF_N, SCALE, SPEED_BIAS};
 use super::mag_block::{field_offset_rad, MagBlocks, MagMeasurement};
 use super::path::{pivot, Path, SmoothedPath};
 use super::predict::rotation;
 use super::speed_window::{SpeedMeasurement, SpeedWindow, SpeedWindows};
+use super::trail::TrailView;
 use super::still::StillBlocks;
 use super::straight::StraightStretches;
 use crate::attitude::madgwick::MadgwickVariant;
@@ -197,6 +198,9 @@ impl FusedNav {
     /// same, only its place. A later call moves the reference.
     pub fn mark_reference(&mut self) {
         self.filter.mark_reference();
+        // The trail is drawn through the point the filter's position is at (its last step).
+        let t = self.last_step.map_or_else(|| self.path.trajectory.points().next().map_or(f64::NAN, |p| p.t_s), |s| s.t_s);
+        self.filter.history.trail.pin(t);
     }
 
     /// The angle the walk so far has been turned by since the start, rad, counter-clockwise,
@@ -235,6 +239,21 @@ impl FusedNav {
         self.path.smoothed(&self.settings, &self.filter.history, &self.filter.x, &self.filter.p)
     }
 
+    /// The trail: the walk as everything so far tells it, brought up to now (the steps in the
+    /// smoother's ring smoothed again, the older ones as the trail last showed them; drawn
+    /// through the reference point once one is marked), for a page to draw behind the walker
+    /// while the dot is the current position ([`Navigate::state`]). Cost per call: one pass
+    /// over at most [`FusedSettings::smoother_epochs`] epochs, whatever the walk's length;
+    /// memory fixed at construction; nothing allocated. With the smoother off, the path.
+    pub fn trail(&mut self) -> TrailView<'_> {
+        if self.settings.smoother_epochs == 0 {
+            return TrailView::of(&self.path.trajectory);
+        }
+        let reference = (self.filter.x[REF_E], self.filter.x[REF_N]);
+        self.filter.history.update_trail(&self.filter.x, reference);
+        self.filter.history.trail.view()
+    }
+
     /// A gated update of what the whole walk's heading shares (a magnetometer block, the
     /// building's axis): once the dominant direction is a state, what it turns `θ` by is a
     /// correction of the walk so far, which turns with it.
@@ -264,6 +283,7 @@ impl FusedNav {
         let (r, c) = (rotation(angle), self.filter.pivot());
         self.filter.turn_position(from, |p| pivot(&r, c, p));
         self.path.turn(angle, c);
+        self.filter.history.trail.turn(angle, c);
         self.straight.turn(angle, !self.filter.axis_known);
     }
 
@@ -305,6 +325,7 @@ impl FusedNav {
         let Some(factor) = self.filter.speed_update(m) else { return false };
         if factor.is_finite() && factor > 0.0 {
             self.path.rescale(factor);
+            self.filter.history.trail.rescale(factor, self.path.start());
         }
         true
     }
@@ -418,6 +439,7 @@ impl Navigate for FusedNav {
         if self.path.trajectory.is_empty() && !self.pdr.trajectory().is_empty() {
             self.filter.propagate(&self.settings, t);
             self.path.record_point(t, &self.filter.x, &self.filter.p, self.filter.reference);
+            self.filter.history.trail.start(t, self.filter.position());
         }
         self.on_speed_sample(sample);
         match sample {
@@ -577,6 +599,7 @@ mod synthetic_tests {
     use super::super::config::{BuildingAxisSettings, FieldErrorSettings, GyroBiasSettings, MagnetometerSettings, MAX_SMOOTHER_EPOCHS};
     use super::*;
     use crate::nav::{NavSettings, Navigator, Replay};
+    use crate::position::TrajectoryPoint;
     use crate::sample::Recording;
     use crate::synthetic::{generate, Leg, SyntheticSettings};
     use nalgebra::{Rotation3, Vector3};
@@ -717,14 +740,43 @@ mod synthetic_tests {
         // filter allows 8 % and 4° per step, so the walk is well inside it (measured mean 0.05,
         // max 0.61; a cross-covariance with the wrong sign or gain gives NEES in the hundreds).
         assert!(nees.len() + 3 >= sm.trajectory.len() && mean < 1.0 && mean > 0.0, "{} points, mean {mean}", nees.len());
-        let small = FusedSettings { smoother_epochs: 40, ..FusedSettings::default() };
-        let r = Replay::run(&w.recording, &NavSettings::Fused(small)).unwrap();
-        let f = r.navigator.fused().unwrap();
-        let sm = f.smoothed().unwrap();
-        assert!(sm.steps < f.steps as usize);
-        let kept = f.trajectory().points().count() - sm.steps;
-        assert!(f.trajectory().points().take(kept).eq(sm.trajectory.points().take(kept)));
-        assert!(sm.trajectory.points().all(|p| p.x_m.is_finite() && p.y_m.is_finite()));
+        // The trail drawn every half second: at the end it is the smoothed walk, with the ring
+        // large enough for the walk and with one too small for it (the steps that fell out keep
+        // what the trail last showed for them).
+        for epochs in [FusedSettings::default().smoother_epochs, 40] {
+            let settings = FusedSettings { smoother_epochs: epochs, ..FusedSettings::default() };
+            let mut next_s = f64::NEG_INFINITY;
+            let mut longest_recent = 0;
+            let mut r = Replay::run_navigator_mut(&w.recording, Navigator::new(&NavSettings::Fused(settings)).unwrap(), |nav, s| {
+                if s.t_s() >= next_s {
+                    next_s = s.t_s() + 0.5;
+                    let t = nav.trail();
+                    longest_recent = longest_recent.max(t.len() - t.fixed_len());
+                }
+            });
+            let f = r.navigator.fused_mut().unwrap();
+            let sm = f.smoothed().unwrap();
+            let steps = f.steps as usize;
+            let path = f.trajectory().clone();
+            let trail: Vec<TrajectoryPoint> = f.trail().points().collect();
+            assert_eq!(trail.len(), path.len(), "one point per step and the start");
+            assert!(trail.iter().zip(sm.trajectory.points()).all(|(a, b)| a == b), "the trail at the end is the smoothed walk");
+            if epochs == 40 {
+                assert!(sm.steps < steps && longest_recent <= 40, "{} steps smoothed of {steps}, {longest_recent} recent", sm.steps);
+                assert!(f.trail().fixed_len() > steps / 2);
+            } else {
+                assert_eq!(f.trail().fixed_len(), 1, "only the start is fixed while the ring holds the walk");
+            }
+            let mut t = Trajectory::with_capacity(trail.len());
+            trail.iter().for_each(|p| t.push(*p));
+            let (a, b) = (rms(&path), rms(&t));
+            println!("ring of {epochs} epochs: RMS to the truth, path {a:.2} m, trail {b:.2} m");
+            // A ring of 40 epochs (about 15 s here) freezes the first leg's steps before the
+            // heading is learnt, and the trail has no position correction to undo them: measured
+            // 0.50 m against the path's 0.43 (docs/live.md). The default ring holds the walk.
+            assert!(epochs == 40 || b < 0.9 * a, "trail {b:.2} against the path's {a:.2} m");
+            assert!(t.points().all(|p| p.x_m.is_finite() && p.y_m.is_finite()));
+        }
 
         let off = FusedSettings { smoother_epochs: 0, ..FusedSettings::default() };
         let r = Replay::run(&w.recording, &NavSettings::Fused(off)).unwrap();

@@ -31,7 +31,8 @@
 //! Stages (each imports only those above it): `layout` (state indices) → `config`
 //! (settings) → `predict` (the models the filter and the smoother share) → the aids
 //! (`mag_block`, `still`, `straight`, `speed_window`, `building`: each proposes a
-//! measurement) and `smoother` (the epochs kept, the backward pass) → `ekf` (the state and
+//! measurement), `trail` (what a page draws behind the walker) and `smoother` (the epochs
+//! kept, the backward pass, the trail kept up to date) → `ekf` (the state and
 //! covariance; applies the measurements) → `path` (the drawn walk, its covariances, the
 //! smoothed walk) → `fused_nav` ([`FusedNav`]: routes samples and measurements).
 //!
@@ -50,6 +51,7 @@ mod smoother;
 mod speed_window;
 mod still;
 mod straight;
+mod trail;
 
 pub use config::{
     BuildingAxisSettings, FieldErrorSettings, FusedSettings, GyroBiasSettings, HeadingSettings, MagnetometerSettings, ScaleSettings, SpeedSettings, StillSettings,
@@ -58,3 +60,4 @@ pub use config::{
 pub use fused_nav::{FusedDiagnostics, FusedNav};
 pub use layout::PositionCovariance;
 pub use path::SmoothedPath;
+pub use trail::TrailView;

@@ -156,6 +156,11 @@ impl Path {
         }
     }
 
+    /// Where the walk started, in the navigation frame (m).
+    pub(super) fn start(&self) -> (f64, f64) {
+        self.start_m
+    }
+
     /// The walk so far redrawn at `factor` times its scale, about the start (every point is a
     /// sum of steps from it).
     pub(super) fn rescale(&mut self, factor: f64) {
@@ -173,15 +178,19 @@ impl Path {
         let (steps, gains) = history.smooth(s, x, p);
         let mut trajectory = Trajectory::with_capacity(self.trajectory.capacity());
         let mut covariances = Vec::with_capacity(steps.len() + 1);
-        // Steps that fell out of the ring keep the path drawn for them.
-        let from_s = if history.dropped() > 0 { history.first_step_s().unwrap_or(f64::INFINITY) } else { f64::NEG_INFINITY };
+        // The start and the steps that fell out of the ring: the trail's fixed part.
         let (mut x, mut y) = (first.x_m, first.y_m);
-        for p in self.trajectory.points().take_while(|p| p.t_s < from_s || p.t_s == first.t_s) {
+        if history.trail.frozen().is_empty() {
+            trajectory.push(first);
+            covariances.push(self.covariance_at(first.t_s).unwrap_or_default());
+        }
+        for p in history.trail.frozen().points() {
             trajectory.push(*p);
             covariances.push(self.covariance_at(p.t_s).unwrap_or_default());
             (x, y) = (p.x_m, p.y_m);
         }
-        for st in steps.iter().filter(|st| st.t_s >= from_s) {
+        let from_s = history.trail.frozen().points().last().map_or(first.t_s, |p| p.t_s);
+        for st in steps.iter().filter(|st| st.t_s > from_s) {
             x += st.length_m * st.heading_rad.cos();
             y += st.length_m * st.heading_rad.sin();
             trajectory.push(TrajectoryPoint { t_s: st.t_s, x_m: x, y_m: y });

@@ -20,6 +20,7 @@ use std::collections::VecDeque;
 use super::config::FusedSettings;
 use super::layout::{PositionCovariance, StateMat, StateVec, AXIS, FIELD_ERROR, GYRO_BIAS, HEADING, NS, POS_E, POS_N, SCALE, SPEED_BIAS};
 use super::predict::{frame_turn, step_model, time_model};
+use super::trail::Trail;
 use crate::heading::wrap_pi;
 use nalgebra::SMatrix;
 
@@ -54,6 +55,51 @@ struct Epoch {
     op: Op,
     x: StateVec,
     p: [f64; PACKED],
+    /// The prediction of the sub-state from `x` (what the next epoch's measurements corrected).
+    xm_sub: [f64; NSUB],
+    /// The backward pass's gain on the sub-state, `C = P Fᵀ Pm⁻¹` (from the filter's
+    /// covariances only, so fixed once recorded); `None` where `Pm` has no inverse.
+    gain_sub: Option<SubMat>,
+    /// A step's length (m) and walking heading (rad) as the trail last showed them; what the
+    /// step keeps when it falls out of the ring.
+    shown: Option<(f64, f64)>,
+}
+
+impl Epoch {
+    /// A step's length (m) and walking heading (rad) at the scale and heading of `x`, the state
+    /// after it (smoothed or not).
+    fn step_at(&self, x: &StateVec) -> Option<(f64, f64)> {
+        match self.op {
+            Op::Step { length_m, heading_att_rad } => Some((x[SCALE] * length_m, wrap_pi(heading_att_rad + x[HEADING]))),
+            Op::Time { .. } => None,
+        }
+    }
+
+    /// The smoothed state here from the smoothed state `next` of the epoch after (the mean's
+    /// backward step, on the states the position does not feed back into).
+    fn smooth_back(&self, next: &StateVec) -> StateVec {
+        let Some(c) = self.gain_sub else { return self.x };
+        let diff = nalgebra::SVector::<f64, NSUB>::from_fn(|i, _| {
+            let d = next[SUB[i]] - self.xm_sub[i];
+            if SUB[i] == HEADING || SUB[i] == AXIS {
+                wrap_pi(d)
+            } else {
+                d
+            }
+        });
+        let corr = c * diff;
+        let mut out = self.x;
+        for (i, &k) in SUB.iter().enumerate() {
+            out[k] += corr[i];
+        }
+        out[HEADING] = wrap_pi(out[HEADING]);
+        out[AXIS] = wrap_pi(out[AXIS]);
+        if out.iter().all(|v| v.is_finite()) {
+            out
+        } else {
+            self.x
+        }
+    }
 }
 
 fn pack(p: &StateMat) -> [f64; PACKED] {
@@ -111,40 +157,77 @@ pub(super) struct SmoothedStep {
     pub covariance: PositionCovariance,
 }
 
-/// The filter's epochs kept for smoothing (a preallocated ring; nothing grows).
+/// The filter's epochs kept for smoothing (a preallocated ring; nothing grows), and the trail:
+/// the steps that fell out of the ring as last smoothed ([`Trail`]).
 #[derive(Debug, Clone)]
 pub(super) struct History {
     epochs: VecDeque<Epoch>,
     capacity: usize,
     dropped: u64,
+    /// The trail: its fixed part and the ring's steps as last smoothed.
+    pub(super) trail: Trail,
 }
 
 impl History {
-    /// Room for `capacity` epochs (0: nothing is kept).
-    pub(super) fn new(capacity: usize) -> Self {
-        Self { epochs: VecDeque::with_capacity(capacity), capacity, dropped: 0 }
+    /// Room for `capacity` epochs (0: nothing is kept) and a trail of `trail_capacity` points.
+    pub(super) fn new(capacity: usize, trail_capacity: usize) -> Self {
+        Self { epochs: VecDeque::with_capacity(capacity), capacity, dropped: 0, trail: Trail::new(if capacity == 0 { 0 } else { trail_capacity }, capacity) }
     }
 
-    /// Epochs that fell out of the ring.
-    pub(super) fn dropped(&self) -> u64 {
-        self.dropped
-    }
-
-    /// Time of the first step kept, if any.
-    pub(super) fn first_step_s(&self) -> Option<f64> {
-        self.epochs.iter().find(|e| matches!(e.op, Op::Step { .. })).map(|e| e.t_s)
-    }
-
-    /// Keeps the posterior `x`, `p` from before the prediction `op` at `t_s`.
-    pub(super) fn record(&mut self, t_s: f64, op: Op, x: &StateVec, p: &StateMat) {
+    /// Keeps the posterior `x`, `p` from before the prediction `op` at `t_s`, with the
+    /// prediction's `F`, `Q` and predicted state `xm` (for the backward pass's gain). An epoch
+    /// that falls out of the ring leaves its step on the trail's fixed part, as the trail last
+    /// showed it (as the filter took it if the trail was never drawn since).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn record(&mut self, t_s: f64, op: Op, x: &StateVec, p: &StateMat, xm: &StateVec, f: &StateMat, q: &StateMat) {
         if self.capacity == 0 {
             return;
         }
         if self.epochs.len() >= self.capacity {
-            self.epochs.pop_front();
+            if let Some(old) = self.epochs.pop_front() {
+                if let Some((length_m, heading_rad)) = old.shown.or_else(|| old.step_at(&old.x)) {
+                    self.trail.freeze(old.t_s, length_m, heading_rad);
+                }
+            }
             self.dropped += 1;
         }
-        self.epochs.push_back(Epoch { t_s, op, x: *x, p: pack(p) });
+        let pm = f * p * f.transpose() + q;
+        let sub = |m: &StateMat| SubMat::from_fn(|i, j| m[(SUB[i], SUB[j])]);
+        let gain_sub = pinv_sub(&sub(&pm)).map(|pmi| sub(p) * sub(f).transpose() * pmi);
+        let xm_sub = std::array::from_fn(|i| xm[SUB[i]]);
+        self.epochs.push_back(Epoch { t_s, op, x: *x, p: pack(p), xm_sub, gain_sub, shown: None });
+    }
+
+    /// The backward pass of the mean from the filter's current state `x_now`: `visit(i, t_s,
+    /// length_m, heading_rad)` for every step kept (ring index `i`), newest first, at its
+    /// smoothed scale and heading. Constant work per epoch (one 6×6 product), no allocation.
+    fn smooth_mean(&self, x_now: &StateVec, mut visit: impl FnMut(usize, f64, f64, f64)) {
+        let mut xs = *x_now;
+        for (i, e) in self.epochs.iter().enumerate().rev() {
+            if let Some((length_m, heading_rad)) = e.step_at(&xs) {
+                visit(i, e.t_s, length_m, heading_rad);
+            }
+            xs = e.smooth_back(&xs);
+        }
+    }
+
+    /// The trail brought up to the filter's current state `x_now`: every step in the ring
+    /// smoothed again and dead-reckoned on from the trail's fixed part, its pinned point (if
+    /// any) put on `reference_m`, the filter's reference point. Cost: one pass over the ring
+    /// (at most `smoother_epochs`), whatever the walk's length; no allocation.
+    pub(super) fn update_trail(&mut self, x_now: &StateVec, reference_m: (f64, f64)) {
+        if self.capacity == 0 {
+            return;
+        }
+        let mut steps = std::mem::take(&mut self.trail.scratch);
+        steps.clear();
+        self.smooth_mean(x_now, |i, t_s, l, h| steps.push((i, t_s, l, h)));
+        for &(i, _, l, h) in &steps {
+            self.epochs[i].shown = Some((l, h));
+        }
+        self.trail.redraw(steps.iter().rev().map(|&(_, t, l, h)| (t, l, h)));
+        self.trail.scratch = steps;
+        self.trail.place(reference_m);
     }
 
     /// The navigation frame turned by `angle` (the first absolute heading): what was kept turns
@@ -161,6 +244,15 @@ impl History {
             let (x, y) = (e.x[POS_E], e.x[POS_N]);
             (e.x[POS_E], e.x[POS_N]) = (c * x - s * y, s * x + c * y);
             e.p = pack(&(r * unpack(&e.p) * r.transpose()));
+            // The sub-state's covariance and gain do not involve the position: unchanged.
+            for (i, &k) in SUB.iter().enumerate() {
+                if k == HEADING || k == AXIS {
+                    e.xm_sub[i] = wrap_pi(e.xm_sub[i] + angle);
+                }
+            }
+            if let Some((l, h)) = e.shown {
+                e.shown = Some((l, wrap_pi(h + angle)));
+            }
         }
     }
 
@@ -169,26 +261,29 @@ impl History {
     /// entry per step); not a per-sample call.
     pub(super) fn smooth(&self, s: &FusedSettings, x_now: &StateVec, p_now: &StateMat) -> (Vec<SmoothedStep>, Gains) {
         let mut out = Vec::with_capacity(self.epochs.iter().filter(|e| matches!(e.op, Op::Step { .. })).count());
+        // The mean (newest first), then the covariance on the full state.
+        let nan = PositionCovariance { t_s: f64::NAN, ee_m2: f64::NAN, en_m2: f64::NAN, nn_m2: f64::NAN };
+        self.smooth_mean(x_now, |_, t_s, length_m, heading_rad| out.push(SmoothedStep { t_s, length_m, heading_rad, covariance: nan }));
         let first_s = if self.dropped > 0 { self.epochs.front().map_or(f64::INFINITY, |e| e.t_s) } else { f64::NEG_INFINITY };
         let mut gains = Gains { epochs: Vec::with_capacity(self.epochs.len()), p_final: *p_now, first_s };
-        let (mut xs, mut ps) = (*x_now, *p_now);
+        let mut ps = *p_now;
+        let mut steps = out.iter_mut();
         for e in self.epochs.iter().rev() {
             let p = unpack(&e.p);
-            let (xm, f, q) = match e.op {
-                Op::Time { dt_s } => time_model(s, &e.x, dt_s),
+            let (f, q) = match e.op {
+                Op::Time { dt_s } => {
+                    let (_, f, q) = time_model(s, &e.x, dt_s);
+                    (f, q)
+                }
                 Op::Step { length_m, heading_att_rad } => {
-                    let (xm, f, q, _) = step_model(s, &e.x, length_m, heading_att_rad);
-                    out.push(SmoothedStep {
-                        t_s: e.t_s,
-                        length_m: xs[SCALE] * length_m,
-                        heading_rad: wrap_pi(heading_att_rad + xs[HEADING]),
-                        covariance: PositionCovariance::of(e.t_s, &ps),
-                    });
-                    (xm, f, q)
+                    if let Some(st) = steps.next() {
+                        st.covariance = PositionCovariance::of(e.t_s, &ps);
+                    }
+                    let (_, f, q, _) = step_model(s, &e.x, length_m, heading_att_rad);
+                    (f, q)
                 }
             };
             let pm = f * p * f.transpose() + q;
-            // The covariance, on the full state.
             let mut gain = StateMat::zeros();
             if let Some(pmi) = pinv_full(&pm) {
                 let c = p * f.transpose() * pmi;
@@ -203,30 +298,6 @@ impl History {
                 ps = p;
             }
             gains.epochs.push(GainEpoch { t_s: e.t_s, step: matches!(e.op, Op::Step { .. }), gain, ps });
-            // The mean, on the states the position does not feed back into.
-            {
-                let sub = |m: &StateMat| SubMat::from_fn(|i, j| m[(SUB[i], SUB[j])]);
-                let (psub, pmsub, fsub) = (sub(&p), sub(&pm), sub(&f));
-                let mut next = e.x;
-                if let Some(pmi) = pinv_sub(&pmsub) {
-                    let c = psub * fsub.transpose() * pmi;
-                    let diff = nalgebra::SVector::<f64, NSUB>::from_fn(|i, _| {
-                        let d = xs[SUB[i]] - xm[SUB[i]];
-                        if SUB[i] == HEADING || SUB[i] == AXIS {
-                            wrap_pi(d)
-                        } else {
-                            d
-                        }
-                    });
-                    let corr = c * diff;
-                    for (i, &k) in SUB.iter().enumerate() {
-                        next[k] += corr[i];
-                    }
-                    next[HEADING] = wrap_pi(next[HEADING]);
-                    next[AXIS] = wrap_pi(next[AXIS]);
-                }
-                xs = if next.iter().all(|v| v.is_finite()) { next } else { e.x };
-            }
         }
         out.reverse();
         gains.epochs.reverse();
