@@ -11,7 +11,7 @@
 // Replay summary at the end of an animation), window.inavSource (what is
 // being replayed), window.inavError (last error message), window.inavLive
 // (the live Navigator), window.inavWasm (the module, for tests),
-// window.inavMethod (the method selected in #method: 'pdr', 'fused', 'dl-velocity' or
+// window.inavMethod (the method selected in #method: 'fused-dl' (the default), 'pdr', 'fused', 'dl-velocity' or
 // 'dl-heading'; changing it resets inavDone and, unless live navigation runs,
 // replays the demo walk with that method).
 // window.inavCapabilities (what the live browser delivers: sensors, rates),
@@ -52,7 +52,9 @@ const ui = {
 };
 
 /** The methods of #method, as the page names them in its status line. */
-const METHOD_LABELS = { pdr: 'PDR', fused: 'fused filter', 'dl-velocity': 'learned velocity', 'dl-heading': 'thesis heading model' };
+const METHOD_LABELS = { 'fused-dl': 'fused filter + learned speed', pdr: 'PDR', fused: 'fused filter', 'dl-velocity': 'learned velocity', 'dl-heading': 'thesis heading model' };
+/** The model file each method needs (none for the others). */
+const MODEL_OF = { 'fused-dl': 'dl-velocity', 'dl-velocity': 'dl-velocity', 'dl-heading': 'dl-heading' };
 
 const params = new URLSearchParams(location.search);
 const ANIM_S = params.has('anim_s') ? Math.max(0, Math.min(120, Number(params.get('anim_s')) || 0)) : 4;
@@ -149,7 +151,13 @@ function selectedMode() {
 /** Options for the methods that need no model (`undefined`: the default, pdr). */
 function methodOptions(method) {
   if (selectedMode() === 'foot') return { mode: 'foot' };
-  return method === 'fused' ? { method: 'fused' } : undefined;
+  return method === 'fused' || method === 'fused-dl' ? { method: 'fused' } : { method: 'pdr' };
+}
+
+/** The options beside a model: `fused-dl` is the fused filter given the dl-velocity model; the
+ * learned methods take the model's own. */
+function modelOptions(method) {
+  return method === 'fused-dl' ? { method: 'fused' } : {};
 }
 
 /** The model-free methods replayed beside the selected one when #compare is on. */
@@ -160,7 +168,7 @@ function comparedMethods(method) {
 
 function selectedMethod() {
   const m = ui.method ? ui.method.value : 'pdr';
-  return Object.hasOwn(METHOD_LABELS, m) ? m : 'pdr';
+  return Object.hasOwn(METHOD_LABELS, m) ? m : 'fused-dl';
 }
 
 async function fetchOk(url) {
@@ -177,19 +185,27 @@ async function fetchOk(url) {
 /** The learned model of `method`, fetched from /models/ once (a failed fetch
  * is retried next time); null for PDR, which needs none. */
 function loadModel(method) {
-  if (method === 'pdr' || method === 'fused' || selectedMode() === 'foot') return Promise.resolve(null);
-  let p = models.get(method);
+  const file = MODEL_OF[method];
+  if (!file || selectedMode() === 'foot') return Promise.resolve(null);
+  let p = models.get(file);
   if (!p) {
     p = (async () => {
       const [w, m] = await Promise.all([
-        fetchOk(`/models/${method}.safetensors`),
-        fetchOk(`/models/${method}.json`),
+        fetchOk(`/models/${file}.safetensors`),
+        fetchOk(`/models/${file}.json`),
       ]);
       return { weights: new Uint8Array(await w.arrayBuffer()), metadata: await m.text() };
     })();
-    models.set(method, p);
+    models.set(file, p);
     p.catch(() => {
-      if (models.get(method) === p) models.delete(method);
+      if (models.get(file) === p) models.delete(file);
+    });
+  }
+  // The default method without its model is `fused` (a clear fallback, said in the status).
+  if (method === 'fused-dl') {
+    return p.catch((err) => {
+      setStatus(`The learned speed model could not be loaded (${errorMessage(err)}): the fused filter runs without it`);
+      return null;
     });
   }
   return p;
@@ -274,12 +290,16 @@ function playReplay(r, source, gen, method, extras = []) {
       t = f >= 1 ? t1 : t0 + (t1 - t0) * f;
       ui.progress.value = f;
       redraw();
-      showState(plain(r.stateAt(t)));
+      const st = plain(r.stateAt(t));
       if (f < 1) {
+        showState(st);
         requestAnimationFrame(frame);
         return;
       }
       const final = plain(r.summary());
+      // At the end, the walk as the method finally tells it (the fused methods rescale the
+      // distance walked so far as they learn the step length).
+      showState({ ...st, distance_m: final.distance_m, x_m: final.final_x_m, y_m: final.final_y_m });
       showCdf([{ r, label }, ...extras]);
       window.inavFinal = final;
       window.inavDone = true;
@@ -305,7 +325,7 @@ async function replayDemo() {
     const model = await loadModel(method);
     if (gen !== generation) return;
     const r = model
-      ? inav.replaySynthetic(undefined, model.weights, model.metadata)
+      ? inav.replaySynthetic(modelOptions(method), model.weights, model.metadata)
       : inav.replaySynthetic(methodOptions(method));
     const extras = comparedMethods(method).map((m) => ({ label: METHOD_LABELS[m], r: inav.replaySynthetic(methodOptions(m)) }));
     playReplay(r, 'synthetic', gen, method, extras);
@@ -331,7 +351,7 @@ async function loadFile(file) {
     const reader = ui.skipBad?.checked ? { skip_bad_lines: true } : {};
     const opts = (m) => ({ ...(methodOptions(m) ?? {}), ...reader });
     const r = model
-      ? inav.replayLog(bytes, file.name, reader, model.weights, model.metadata)
+      ? inav.replayLog(bytes, file.name, { ...modelOptions(method), ...reader }, model.weights, model.metadata)
       : inav.replayLog(bytes, file.name, opts(method));
     const extras = comparedMethods(method).map((m) => ({ label: METHOD_LABELS[m], r: inav.replayLog(bytes, file.name, opts(m)) }));
     playReplay(r, file.name, gen, method, extras);
@@ -559,7 +579,7 @@ async function startLive() {
     if (gen !== generation) return; // another action started meanwhile
     const options = { ...(methodOptions(method) ?? {}), accel_sign: accelSign };
     nav = model
-      ? inav.Navigator.withModel({ accel_sign: accelSign }, model.weights, model.metadata)
+      ? inav.Navigator.withModel({ ...modelOptions(method), accel_sign: accelSign }, model.weights, model.metadata)
       : inav.Navigator.withOptions(options);
   } catch (err) {
     if (gen !== generation) return;
@@ -595,12 +615,14 @@ async function startLive() {
     : 'Live: this page is not a secure context (https), the browser may send no motion events');
 
   renderer.clearTracks();
+  // A log's landmarks belong to that log, not to this walk.
+  renderer.setLandmarks(new Float64Array(0));
   renderer.fit();
   renderer.setTime(NaN);
   renderer.setFollow(Boolean(ui.follow?.checked));
   ui.cdf.hidden = true;
   ui.progress.value = 0;
-  const trackName = selectedMode() === 'foot' ? 'foot-mounted (live)' : `${METHOD_LABELS[method]} (live)`;
+  const trackName = selectedMode() === 'foot' ? 'foot-mounted (live)' : `${METHOD_LABELS[method]} (live${method.startsWith('fused') ? ', smoothed trail' : ''})`;
   redraw = () => {
     // Behind the walker, the trail (method fused: the walk as everything so far tells it); the
     // dot is the filter's current position, with its 1σ ellipse.

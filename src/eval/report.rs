@@ -167,6 +167,9 @@ pub struct TrialReport {
 pub struct EvalReport {
     /// Protocol name, e.g. `start-pose`.
     pub protocol: String,
+    /// The method the CLI, the page and the `Navigator` run by default
+    /// ([`crate::nav::DEFAULT_METHOD`]).
+    pub default_method: &'static str,
     /// Statistics per method over all landmarks (segments, samples) of all scored trials.
     pub methods: BTreeMap<String, MethodReport>,
     /// One entry per landmark log.
@@ -544,7 +547,7 @@ pub fn build_report(
             foot_scores.entry(kind.to_string()).or_default().insert(name.clone(), pooled);
         }
     }
-    EvalReport { protocol: protocol.to_string(), methods, trials: out, foot, foot_scores, step_counts }
+    EvalReport { protocol: protocol.to_string(), default_method: crate::nav::DEFAULT_METHOD, methods, trials: out, foot, foot_scores, step_counts }
 }
 
 #[cfg(test)]

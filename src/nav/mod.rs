@@ -48,6 +48,18 @@ pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
 pub use replay::{Replay, ReplaySummary};
 
 pub use crate::hygiene::{Rejection, RejectionCounts};
+
+/// The method a page, the JavaScript `Navigator` and `inav replay` run unless told otherwise:
+/// `fused-dl`, the fused filter ([`FusedNav`]) with the package's `dl-velocity` model measuring its
+/// step-length scale. Chosen by its live p75 on the tuning parts of both buildings, both
+/// protocols, all sensors and browser sensors, with cross-validation fold models where the model
+/// had seen the walks (`docs/live.md`, "The default"). Without the model it is
+/// [`DEFAULT_METHOD_WITHOUT_MODEL`].
+pub const DEFAULT_METHOD: &str = "fused-dl";
+
+/// The default method when the model cannot be had (not shipped, not fetched, not readable):
+/// `fused`, the same filter without the learned speed (the next best in every cell measured).
+pub const DEFAULT_METHOD_WITHOUT_MODEL: &str = "fused";
 use crate::model::learned_model::LearnedModel;
 use crate::position::{GapLog, Trajectory, TrajectoryGap};
 use crate::sample::Sample;

@@ -182,16 +182,17 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
             if let Some(d) = o.step_detector {
                 s.step_method = d;
             }
-            if !matches!(o.method, Some(MethodName::Fused)) {
+            // No method: the default without a model, `fused` (`nav::DEFAULT_METHOD_WITHOUT_MODEL`).
+            if !matches!(o.method, None | Some(MethodName::Fused)) {
                 if let Some((name, _)) = [("building_axis_deg", o.building_axis_deg.is_some()), ("building_axis_sd_deg", o.building_axis_sd_deg.is_some())].iter().find(|(_, given)| *given) {
                     return Err(JsError::new(&format!("options: {name} applies to method 'fused'")));
                 }
             }
             match o.method {
-                None | Some(MethodName::Pdr) => NavSettings::Handheld(s),
+                Some(MethodName::Pdr) => NavSettings::Handheld(s),
                 Some(MethodName::DlHeading) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlHeading) }),
                 Some(MethodName::DlVelocity) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlVelocity) }),
-                Some(MethodName::Fused) => {
+                None | Some(MethodName::Fused) => {
                     let d = FusedSettings::default();
                     let building_axis = BuildingAxisSettings {
                         azimuth_deg: o.building_axis_deg.or(d.building_axis.azimuth_deg),
@@ -218,7 +219,10 @@ fn learned_navigator(options: JsValue, weights: &[u8], metadata: &str) -> Result
     let model = LearnedModel::load(weights, metadata).map_err(|e| JsError::new(&e.to_string()))?;
     let method = LearnedMethod::for_output(model.semantics())
         .ok_or_else(|| JsError::new("model: its output has no navigation meaning (output.semantics)"))?;
+    // No method given: the model's own (`fused` takes a `dl-velocity` model when asked for).
+    let method_given = options_json(&options)?.get("method").is_some_and(|m| !m.is_null());
     let settings = match nav_settings(options)? {
+        NavSettings::Fused(f) if !method_given => LearnedSettings { handheld: f.handheld, ..LearnedSettings::new(method) },
         // `fused` with a dl-velocity model: its speed measures the step-length scale.
         f @ NavSettings::Fused(_) => {
             return crate::nav::Navigator::with_model(&f, Some(std::sync::Arc::new(model))).map_err(|e| JsError::new(&format!("options: {e}")));

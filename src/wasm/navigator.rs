@@ -40,15 +40,19 @@ impl Default for Navigator {
 
 #[wasm_bindgen]
 impl Navigator {
-    /// A navigator with default settings (handheld), at the origin.
+    /// A navigator with default settings, at the origin: method `fused`, the default without the
+    /// model (the default method, `fused-dl`, is `fused` with the package's `dl-velocity` model:
+    /// `Navigator.withModel({ method: 'fused' }, weights, metadata)`, or `defaultNavigator()`,
+    /// which fetches the model and falls back to this).
     #[wasm_bindgen(constructor)]
     pub fn new() -> Navigator {
-        let live = LiveNavigator::new(CoreNavigator::default(), LiveSettings::default()).expect("default live settings are valid");
+        let nav = CoreNavigator::new(&crate::nav::NavSettings::Fused(crate::nav::FusedSettings::default())).expect("default settings are valid");
+        let live = LiveNavigator::new(nav, LiveSettings::default()).expect("default live settings are valid");
         Navigator { live, on_step: None, options: serde_json::Value::Null }
     }
 
     /// A navigator with options (`NavOptions`, all optional; unknown keys are an error):
-    /// `{ mode: "handheld" | "foot", method: "pdr" | "fused" | "dl-velocity" | "dl-heading",
+    /// `{ mode: "handheld" | "foot", method: "fused" (the default) | "pdr" | "dl-velocity" | "dl-heading",
     /// step_length_m: 0.68, variant: "marg" | "imu", beta: 0.1, step_detector: "thesis" |
     /// "windowed" | "auto", accel_sign: "spec" | "inverted" }` (`method` to `step_detector` for `handheld`
     /// only; a learned `method` needs its model: [`Self::with_model`]; `accel_sign` is the

@@ -11,7 +11,7 @@ const TYPES: &'static str = r#"
 export interface NavOptions {
   /** How the device is carried. Default "handheld". */
   mode?: "handheld" | "foot";
-  /** Handheld method. Default "pdr"; the learned ones need their model (`withModel`). */
+  /** Handheld method. Default "fused" (the default method `fused-dl` is "fused" given the package's dl-velocity model: `withModel({ method: "fused" }, …)` or `defaultNavigator()`); the learned ones need their model (`withModel`). */
   method?: "pdr" | "fused" | "dl-velocity" | "dl-heading";
   /** Fixed step length, m, in (0, 3]. Default 0.7. (Alias: stepLengthM.) */
   step_length_m?: number;

@@ -32,7 +32,7 @@ describe('demo page', { timeout: 180_000 }, () => {
     assert.equal((await fetch(`${env.baseUrl}/models/%2e%2e/Cargo.toml`)).status, 404);
   });
 
-  it('replays the synthetic walk like the native CLI', async () => {
+  it('replays the synthetic walk with the default method (fused-dl, the model fetched) like the native CLI', async () => {
     const ref = cli('replay', '--synthetic', '--json');
     const { page, errors, close } = await openPage();
     try {
@@ -78,7 +78,7 @@ describe('demo page', { timeout: 180_000 }, () => {
     const { page, errors, close } = await openPage();
     try {
       await waitDone(page, 'synthetic');
-      assert.equal(await page.evaluate(() => window.inavMethod), 'pdr');
+      assert.equal(await page.evaluate(() => window.inavMethod), 'fused-dl');
       await page.selectOption('#method', 'dl-velocity');
       await page.waitForFunction(
         () => (window.inavDone === true && window.inavSource === 'synthetic' && window.inavMethod === 'dl-velocity') || window.inavError,

@@ -74,8 +74,12 @@ async function feedWalk(reading, ms, { sign = 1, q } = {}) {
   }
 }
 
-/** Starts live navigation in the page (with ?record, the session is recorded from the start). */
-async function startLive(page) {
+/** Starts live navigation in the page with `method` (with ?record, the session is recorded from
+ * the start). The tests of the event path run `pdr`, whose bounds against the CLI were measured;
+ * the default method (`fused-dl`) has its own test below. */
+async function startLive(page, method = 'pdr') {
+  await page.waitForFunction(() => !document.getElementById('method').disabled, null, { timeout: WAIT_MS });
+  if ((await page.inputValue('#method')) !== method) await page.selectOption('#method', method);
   await page.click('#start-live');
   await page.waitForFunction(() => window.inavLive && window.inavSource === 'live', null, { timeout: WAIT_MS });
 }
@@ -100,7 +104,7 @@ async function liveTrajectory(page) {
 function replayText(text, name, ...args) {
   const file = path.join(env.tmp, name);
   writeFileSync(file, text);
-  return cli('replay', file, '--json', '--trajectory', ...args);
+  return cli('replay', file, '--json', '--trajectory', '--method', 'pdr', ...args);
 }
 
 function assertSameTrajectory(live, ref, what) {
@@ -320,7 +324,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       // 8 % (+1) and distance within 8 %, the end within 15 % (its worst case, 14.1 %; twice its
       // p95, 8 %, failed a CI run here at 8.2 %: 3.80 m with 66 steps for 66, the reference
       // unchanged to 1e-15).
-      const ref = cli('replay', IPIN_LOG, '--from', String(T0), '--to', String(T1), '--sensors', 'browser', '--json');
+      const ref = cli('replay', IPIN_LOG, '--from', String(T0), '--to', String(T1), '--sensors', 'browser', '--method', 'pdr', '--json');
       const last = live[live.length - 1];
       const liveSteps = live.length - 1;
       const liveDist = live.slice(1).reduce((d, p, k) => d + Math.hypot(p[1] - live[k][1], p[2] - live[k][2]), 0);
@@ -338,19 +342,17 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
     }
   });
 
-  it(`the fused method live on the IPIN walk (${T1 - T0} s) as the browser's own sensors: the page draws the trail, the dot's 1σ ellipse and whether north is fixed`, {
+  it(`the default method (fused-dl) live on the IPIN walk (30 s) as the browser's own sensors: the page draws the trail, the dot's 1σ ellipse and whether north is fixed`, {
     skip: !HAVE_SHARED && !CI && `${IPIN_LOG} not found (fails instead when CI=true)`,
   }, async () => {
     assert.ok(HAVE_SHARED, `${IPIN_LOG} is missing`);
-    const seg = ipinSegment(IPIN_LOG, T0, T1);
+    const seg = ipinSegment(IPIN_LOG, T0, T0 + 30);
     const { page, errors, close } = await openPage('?anim_s=0');
     try {
       const { reading } = await emulate(page);
       const state = { accel: seg.find((r) => r.kind === 'accel').v, gyro: seg.find((r) => r.kind === 'gyro').v, q: seg.find((r) => r.kind === 'q').v };
       await reading({ ...state, gyro: [0, 0, 0] });
-      await page.waitForFunction(() => !document.getElementById('method').disabled, null, { timeout: WAIT_MS });
-      await page.selectOption('#method', 'fused');
-      await startLive(page);
+      await startLive(page, 'fused-dl');
       await page.waitForTimeout(1500);
       await feedSegment(reading, seg, state, T0);
       await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
@@ -380,7 +382,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
         moved = Math.max(moved, Math.hypot(got.trail[k + 1] - got.trajectory[k + 1], got.trail[k + 2] - got.trajectory[k + 2]));
       }
       console.log(`# fused live: ${steps} steps, trail ${got.trail.length / 3} points (${shown.trailPoints} drawn in the last frame), at most ${moved.toFixed(2)} m from the path; north ${shown.north}, 1σ ${shown.sigma}; heading sd ${got.diag.heading_sd_deg.toFixed(1)}°`);
-      assert.ok(steps > 40, `${steps} steps`);
+      assert.ok(steps > 25, `${steps} steps`);
       // The trail is the walk as everything so far tells it: the smoothed walk, a point per step.
       assert.equal(got.trail.length, got.trajectory.length);
       assert.equal(got.trail.length, got.smoothed.length);

@@ -12,7 +12,7 @@ import { useBrowser, env, cli, WAIT_MS } from './harness.mjs';
 
 useBrowser();
 
-const APP_JS = `import init, { Navigator, replaySynthetic } from 'inertial-nav';
+const APP_JS = `import init, { Navigator, replaySynthetic, defaultNavigator } from 'inertial-nav';
 import weightsUrl from 'inertial-nav/models/dl-velocity.safetensors?url';
 import metadataUrl from 'inertial-nav/models/dl-velocity.json?url';
 
@@ -20,12 +20,14 @@ import metadataUrl from 'inertial-nav/models/dl-velocity.json?url';
 (async () => {
 try {
   await init();
-  const pdr = replaySynthetic().summary();
+  const pdr = replaySynthetic({ method: 'pdr' }).summary();
   const weights = new Uint8Array(await (await fetch(weightsUrl)).arrayBuffer());
   const metadata = await (await fetch(metadataUrl)).text();
   const learned = replaySynthetic(undefined, weights, metadata).summary();
   const nav = Navigator.withOptions({ step_length_m: 0.65 });
-  window.result = { pdr, learned, state: nav.state() };
+  // The default method in one line (the model read from the package, beside its module).
+  const { method, fallback } = await defaultNavigator();
+  window.result = { pdr, learned, state: nav.state(), method, fallback };
 } catch (err) {
   window.result = { error: String(err && err.stack || err) };
 }
@@ -54,7 +56,7 @@ describe('the npm package in a browser', { timeout: 180_000 }, () => {
   let ref;
   let refLearned;
   before(() => {
-    ref = cli('replay', '--synthetic', '--json');
+    ref = cli('replay', '--synthetic', '--method', 'pdr', '--json');
     refLearned = cli('replay', '--synthetic', '--json', '--method', 'dl-velocity');
   });
 
@@ -63,6 +65,7 @@ describe('the npm package in a browser', { timeout: 180_000 }, () => {
     assert.ok(Math.abs(r.pdr.final_x_m - ref.final_x_m) < 1e-3 && Math.abs(r.pdr.final_y_m - ref.final_y_m) < 1e-3, `${what}: pdr end`);
     assert.ok(Math.abs(r.learned.distance_m - refLearned.distance_m) < 1e-3, `${what}: dl-velocity ${r.learned.distance_m} vs CLI ${refLearned.distance_m}`);
     assert.equal(r.state.steps, 0);
+    assert.equal(r.method, 'fused-dl', `${what}: defaultNavigator() ran ${r.method} (${r.fallback})`);
   }
 
   it('a plain <script type="module">, by path and by the package name through an import map', async () => {
@@ -77,8 +80,8 @@ ${APP_JS.replace("from 'inertial-nav';", `from '${specifier}';`)
     const context = await env.browser.newContext();
     try {
       for (const [name, html] of [
-        ['by-path.html', page(null, '/pkg/inertial_nav.js')],
-        ['import-map.html', page({ 'inertial-nav': '/pkg/inertial_nav.js' }, 'inertial-nav')],
+        ['by-path.html', page(null, '/pkg/index.js')],
+        ['import-map.html', page({ 'inertial-nav': '/pkg/index.js' }, 'inertial-nav')],
       ]) {
         const p = await context.newPage();
         const errors = [];

@@ -135,7 +135,8 @@ describe('the canvas renderer', { timeout: 120_000 }, () => {
       await waitDone(page, 'synthetic');
       const cdf = await page.evaluate(() => ({ hidden: document.getElementById('cdf').hidden, errors: window.inavCdf }));
       assert.equal(cdf.hidden, false);
-      assert.deepEqual(Object.keys(cdf.errors), ['PDR', 'fused filter']);
+      // The selected method (the default, fused-dl) and the two compared beside it.
+      assert.deepEqual(Object.keys(cdf.errors), ['fused filter + learned speed', 'PDR', 'fused filter']);
       assert.ok(cdf.errors.PDR.length >= 3 && cdf.errors.PDR.every((e) => e >= 0 && e < 20), JSON.stringify(cdf.errors));
       const px = await page.evaluate(() => {
         const c = document.getElementById('cdf');

@@ -49,8 +49,12 @@ fn replay_writes_the_smoothed_walk() {
     let (a, b) = (path.last().unwrap(), smoothed.last().unwrap());
     assert!((a[1] - b[1]).hypot(a[2] - b[2]) < 1.0, "{a:?} against {b:?}");
     assert!(path.iter().zip(&smoothed).any(|(p, q)| (p[1] - q[1]).hypot(p[2] - q[2]) > 0.01));
-    let pdr = traj(&["replay", "--synthetic", "--json", "--trajectory"]);
-    assert_eq!(pdr, traj(&["replay", "--synthetic", "--json", "--trajectory", "--smoothed"]));
+    let pdr = traj(&["replay", "--synthetic", "--method", "pdr", "--json", "--trajectory"]);
+    assert_eq!(pdr, traj(&["replay", "--synthetic", "--method", "pdr", "--json", "--trajectory", "--smoothed"]));
+    // The default method is the fused filter with the learned speed: its smoothed walk differs.
+    let default = traj(&["replay", "--synthetic", "--json", "--trajectory"]);
+    assert_eq!(default, traj(&["replay", "--synthetic", "--method", "fused-dl", "--json", "--trajectory"]));
+    assert_ne!(default, traj(&["replay", "--synthetic", "--json", "--trajectory", "--smoothed"]));
 }
 
 #[test]
@@ -114,6 +118,9 @@ fn eval_prints_the_schema() {
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["protocol"], "start-pose");
+    // The default method is named, and scored.
+    assert_eq!(v["default_method"], "fused-dl");
+    assert!(v["methods"]["fused-dl"]["p75_m"].is_number());
     for m in [&v["methods"]["pdr"], &v["trials"][0]["methods"]["pdr"]] {
         for k in ["n", "mean_m", "p50_m", "p75_m", "p90_m", "max_m"] {
             assert!(m[k].is_number(), "{k} in {m}");

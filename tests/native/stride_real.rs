@@ -73,7 +73,7 @@ fn inav(args: &[&str]) -> (i32, String, String) {
 fn replay_calibrate_distance_prints_k_and_fits_the_walk() {
     // Runs on the embedded synthetic walk: no data needed.
     for model in ["fixed", "pendulum", "weinberg"] {
-        let (code, out, err) = inav(&["replay", "--synthetic", "--stride", model, "--calibrate-distance", "42.0"]);
+        let (code, out, err) = inav(&["replay", "--synthetic", "--method", "pdr", "--stride", model, "--calibrate-distance", "42.0"]);
         assert_eq!(code, 0, "{err}");
         let k_line = out.lines().find(|l| l.starts_with("k ")).unwrap_or_else(|| panic!("no K line in {out}"));
         let k: f64 = k_line.split_whitespace().nth(1).unwrap().parse().unwrap();

@@ -71,7 +71,8 @@ describe('Navigator in Node', () => {
     const cliErr = (() => {
       try { execFileSync(INAV, ['replay', '--synthetic', '--json', '--step-length=-1'], { encoding: 'utf8', stdio: 'pipe' }); return ''; } catch (e) { return e.stderr; }
     })();
-    const rule = 'setting stride.step_length_m = -1: must be a step length in (0, 3] m';
+    // The default method is the fused filter: its handheld pipeline's stride, in the CLI and in JS.
+    const rule = 'setting handheld.stride.step_length_m = -1: must be a step length in (0, 3] m';
     assert.ok(cliErr.includes(rule), cliErr);
     assert.equal(msg({ step_length_m: -1 }), `options: ${rule}`);
     assert.match(msg({ mode: 'foot', step_length_m: 0.7 }), /applies to mode 'handheld'/);
@@ -113,7 +114,7 @@ describe('learned models in the package', () => {
     for (const f of ['models/dl-velocity.safetensors', 'models/dl-velocity.json', 'models/dl-heading.safetensors', 'models/dl-heading.json', 'models/README.md']) {
       assert.ok(files.includes(f), `${f} is not in the package: ${files.join(', ')}`);
     }
-    for (const f of ['pkg/inertial_nav.js', 'pkg/inertial_nav_bg.wasm']) assert.ok(files.includes(f), `${f} is not in the package`);
+    for (const f of ['pkg/inertial_nav.js', 'pkg/inertial_nav_bg.wasm', 'pkg/index.js', 'pkg/index.d.ts', 'pkg/node.js']) assert.ok(files.includes(f), `${f} is not in the package`);
   });
 
   it('replaySynthetic with the packaged dl-velocity model matches inav replay --method dl-velocity', () => {
@@ -133,7 +134,7 @@ describe('learned models in the package', () => {
     }
     assert.ok(s.distance_m > 10, `the learned model walked only ${s.distance_m} m`);
     // The learned method, not PDR: PDR on the same walk goes elsewhere.
-    const pdr = pkg.replaySynthetic();
+    const pdr = pkg.replaySynthetic({ method: 'pdr' });
     try {
       const p = pdr.summary();
       assert.ok(Math.hypot(p.final_x_m - s.final_x_m, p.final_y_m - s.final_y_m) > 0.1, 'same end point as PDR');
@@ -255,6 +256,39 @@ describe('long sessions', () => {
     assert.ok(Math.abs(s.steps - trueSteps) <= 2, `${s.steps} steps, truth ${trueSteps}`);
     assert.ok(Math.abs(dist - s.distance_m) < 1e-6 * s.distance_m, `${dist} m from the start after ${s.distance_m} m walked`);
     assert.ok(start.steps > 0 && s.steps > start.steps);
+  });
+});
+
+describe('the default method', () => {
+  // Issue 30: the default is `fused-dl` (docs/live.md); the package's entry loads its model in one
+  // call, and falls back to `fused` with the reason when the model cannot be read.
+  it('defaultNavigator() runs fused-dl with the packaged model, like inav replay by default', async () => {
+    const entry = await import(path.join(repoRoot, 'pkg', 'node.js'));
+    const { navigator, method, fallback } = await entry.defaultNavigator();
+    assert.equal(method, 'fused-dl');
+    assert.equal(fallback, null);
+    const ref = JSON.parse(execFileSync(INAV, ['replay', '--synthetic', '--json'], { encoding: 'utf8' }));
+    const { weights, metadata } = packagedModel('dl-velocity');
+    const r = pkg.replaySynthetic({ method: 'fused' }, weights, metadata);
+    try {
+      const s = r.summary();
+      assert.equal(s.steps, ref.steps);
+      for (const k of ['distance_m', 'final_x_m', 'final_y_m']) assert.ok(Math.abs(s[k] - ref[k]) <= 1e-3, `${k} ${s[k]} in wasm vs ${ref[k]} from inav replay`);
+    } finally {
+      r.free();
+    }
+    assert.ok(navigator.fusedDiagnostics() !== null, 'the default navigator is the fused filter');
+    navigator.free();
+    // Without the model: fused, and why.
+    const missing = await entry.defaultNavigator({}, { weights: new URL('file:///nonexistent/w.safetensors'), metadata: new URL('file:///nonexistent/m.json') });
+    assert.equal(missing.method, 'fused');
+    assert.match(missing.fallback, /could not be loaded/);
+    assert.ok(missing.navigator.fusedDiagnostics() !== null);
+    missing.navigator.free();
+    // new Navigator() and withOptions({}) are the default without the model.
+    const plain = new pkg.Navigator();
+    assert.ok(plain.fusedDiagnostics() !== null);
+    plain.free();
   });
 });
 

@@ -173,6 +173,11 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     for path in &args.model {
         learned.push(models::load(path)?);
     }
+    // The default method is always scored (docs/live.md, "The default").
+    if !methods.iter().any(|m| m.name == inertial_nav::nav::DEFAULT_METHOD) {
+        let model = models::shipped(LearnedMethod::DlVelocity)?;
+        methods.push(Method { name: "fused-dl", settings: NavSettings::Fused(FusedSettings::default()), model: Some(model) });
+    }
     for (method, model) in learned {
         if methods.iter().any(|m| m.name == method.name()) {
             return Err(format!("{} given twice (one model per learned method and run)", method.name()));

@@ -40,9 +40,10 @@ pub struct ReplayArgs {
     /// the heading per window, PDR step lengths; needs the magnetometer) or `dl-velocity` (the
     /// generalising model: the walking velocity per window), `fused` (the steps and every
     /// map-free heading aid in one Kalman filter) or `fused-dl` (`fused` with the `dl-velocity`
-    /// model's speed measuring the step-length scale; `--model` for another one).
-    #[arg(long, value_enum, default_value_t = MethodArg::Pdr)]
-    method: MethodArg,
+    /// model's speed measuring the step-length scale; `--model` for another one). Default
+    /// `fused-dl`, the default everywhere (docs/live.md); with `--mode foot` none applies.
+    #[arg(long, value_enum)]
+    method: Option<MethodArg>,
     /// Model file (metadata JSON, its weight file beside it) for the learned method, instead of
     /// the shipped one; its output decides the method.
     #[arg(long, value_name = "FILE.json")]
@@ -138,7 +139,12 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             NavSettings::Handheld(settings)
         }
     };
-    let learned = match (args.mode, args.method, &args.model) {
+    // Unless told: the default method, or with `--model` the model's own method.
+    let method = args.method.unwrap_or(match args.mode {
+        Mode::Handheld if args.model.is_none() => MethodArg::FusedDl,
+        _ => MethodArg::Pdr,
+    });
+    let learned = match (args.mode, method, &args.model) {
         (Mode::Foot, MethodArg::Pdr, None) => None,
         (Mode::Foot, _, _) => return Err("--method and --model are handheld methods (not with --mode foot)".into()),
         (_, _, Some(path)) => Some(models::load(path)?),
@@ -148,7 +154,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             Some((LearnedMethod::DlVelocity, models::shipped(LearnedMethod::DlVelocity)?))
         }
     };
-    let fused = matches!(args.method, MethodArg::Fused | MethodArg::FusedDl);
+    let fused = matches!(method, MethodArg::Fused | MethodArg::FusedDl);
     let (settings, model) = match (settings, learned) {
         (NavSettings::Handheld(h), learned) if fused => {
             (NavSettings::Fused(FusedSettings { handheld: h, ..FusedSettings::default() }), learned.map(|l| l.1))
