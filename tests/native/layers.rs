@@ -128,6 +128,7 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
             ("speed_window", 1),
             ("still", 1),
             ("straight", 1),
+            ("trail", 1),
             ("smoother", 2),
             ("ekf", 3),
             ("path", 3),
