@@ -48,7 +48,8 @@ fn navigator_heading_turns_with_a_gamma_rate_about_z() {
     for i in 0..=100 {
         let t_ms = 1000.0 + 10.0 * i as f64;
         assert!(nav.push_device_motion(Some(t_ms), Some(0.0), Some(0.0), Some(9.81), Some(0.0), Some(0.0), Some(90.0), None));
-        first = first.or(Some(field(&nav.state(), "heading_deg")));
+        // The first heading once the attitude has one (the default, fused, has none before).
+        first = first.or(Some(field(&nav.state(), "heading_deg")).filter(|h| h.is_finite()));
     }
     let turn = (field(&nav.state(), "heading_deg") - first.unwrap() + 540.0).rem_euclid(360.0) - 180.0;
     assert!((turn - 90.0).abs() < 2.0, "heading turned by {turn}°");
@@ -59,7 +60,8 @@ fn navigator_heading_turns_with_a_gamma_rate_about_z() {
     for i in 0..=100 {
         let t_ms = 1000.0 + 10.0 * i as f64;
         assert!(nav.push_device_motion(Some(t_ms), Some(0.0), Some(0.0), Some(9.81), Some(90.0), Some(0.0), Some(0.0), None));
-        first = first.or(Some(field(&nav.state(), "heading_deg")));
+        // The first heading once the attitude has one (the default, fused, has none before).
+        first = first.or(Some(field(&nav.state(), "heading_deg")).filter(|h| h.is_finite()));
     }
     let turn = (field(&nav.state(), "heading_deg") - first.unwrap() + 540.0).rem_euclid(360.0) - 180.0;
     assert!(turn.abs() < 2.0, "alpha turned the heading by {turn}°");
@@ -162,6 +164,7 @@ fn model_glue_throws_on_a_truncated_file() {
 fn fused_runs_in_wasm() {
     use inertial_nav::wasm::replay_synthetic;
     let opts = || js_sys::JSON::parse(r#"{"method": "fused"}"#).unwrap();
+    let pdr_nav = || inertial_nav::wasm::Navigator::with_options(Some(js_sys::JSON::parse(r#"{"method": "pdr"}"#).unwrap())).ok().expect("pdr navigator");
     let plain = replay_synthetic(Some(opts()), None, None).ok().expect("fused replays");
     let pdr = replay_synthetic(None, None, None).ok().expect("pdr replays");
     // Same steps and step lengths until a model measures the scale.
@@ -173,25 +176,28 @@ fn fused_runs_in_wasm() {
     let nav = inertial_nav::wasm::Navigator::with_options(Some(opts())).ok().expect("fused navigator");
     assert!(!nav.covariance().is_null());
     assert_eq!(field(&nav.covariance(), "ee_m2"), 0.0);
-    assert!(inertial_nav::wasm::Navigator::new().covariance().is_null());
+    assert!(pdr_nav().covariance().is_null());
     // Its diagnostics: no absolute heading yet, nothing turned (null and 0 for pdr).
     let d = nav.fused_diagnostics();
     let heading_fixed = js_sys::Reflect::get(&d, &"heading_fixed".into()).unwrap();
     assert_eq!(heading_fixed.as_bool(), Some(false));
     assert_eq!(field(&d, "frame_turned_deg"), 0.0);
     assert_eq!(nav.frame_turned_rad(), 0.0);
-    assert!(inertial_nav::wasm::Navigator::new().fused_diagnostics().is_null() && inertial_nav::wasm::Navigator::new().frame_turned_rad() == 0.0);
+    assert!(pdr_nav().fused_diagnostics().is_null() && pdr_nav().frame_turned_rad() == 0.0);
     // No walk yet, or a method without a smoother: an empty smoothed walk, not a throw.
-    assert!(nav.smoothed_trajectory().is_empty() && inertial_nav::wasm::Navigator::new().smoothed_trajectory().is_empty());
+    assert!(nav.smoothed_trajectory().is_empty() && pdr_nav().smoothed_trajectory().is_empty());
     // A reference point: the relative covariance from then on (null before, and for pdr).
     let mut nav = nav;
     assert!(nav.relative_covariance().is_null());
     assert!(nav.mark_reference());
     assert_eq!(field(&nav.relative_covariance(), "ee_m2"), 0.0);
-    assert!(!inertial_nav::wasm::Navigator::new().mark_reference() && inertial_nav::wasm::Navigator::new().relative_covariance().is_null());
+    assert!(!pdr_nav().mark_reference() && pdr_nav().relative_covariance().is_null());
     // The building's axis is a fused option: refused out of range or for another method.
     let with = |o: &str| inertial_nav::wasm::Navigator::with_options(Some(js_sys::JSON::parse(o).unwrap())).is_ok();
     assert!(with(r#"{"method": "fused", "building_axis_deg": 66.3, "buildingAxisSdDeg": 2}"#));
     assert!(!with(r#"{"method": "fused", "building_axis_deg": 1000}"#) && !with(r#"{"method": "fused", "building_axis_sd_deg": 0}"#));
-    assert!(!with(r#"{"building_axis_deg": 10}"#) && !with(r#"{"mode": "foot", "building_axis_deg": 10}"#));
+    assert!(!with(r#"{"method": "pdr", "building_axis_deg": 10}"#) && !with(r#"{"mode": "foot", "building_axis_deg": 10}"#));
+    // Without a method, the default without the model: fused (the option applies; a covariance).
+    assert!(with(r#"{"building_axis_deg": 10}"#));
+    assert!(!inertial_nav::wasm::Navigator::new().covariance().is_null() && !inertial_nav::wasm::Navigator::new().fused_diagnostics().is_null());
 }
