@@ -128,7 +128,7 @@ if (existsSync(IPIN)) {
   const w = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.safetensors'));
   const m = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8');
   for (const [name, run] of [
-    ['pdr', () => pkg.replayLog(bytes, 'log')],
+    ['pdr', () => pkg.replayLog(bytes, 'log', { method: 'pdr' })],
     ['fused', () => pkg.replayLog(bytes, 'log', { method: 'fused' })],
     ['dl-velocity', () => pkg.replayLog(bytes, 'log', undefined, w, m)],
   ]) {
@@ -183,7 +183,7 @@ try {
 
 // ---- 5. Memory after an hour of replay at 100 Hz
 const memBefore = exports.memory.buffer.byteLength;
-const hour = new pkg.Navigator();
+const hour = pkg.Navigator.withOptions({ method: 'pdr' });
 for (let i = 0; i < 360_000; i++) {
   const t = i / 100;
   hour.pushAccel(t, 0.2 * Math.sin(Math.PI * 1.8 * t), 5.6 + 2.5 * Math.sin(2 * Math.PI * 1.8 * t), 8.0);
@@ -197,7 +197,7 @@ const walker = pkg.Navigator.withOptions({ method: 'fused' });
 const trailAt = [];
 const memTrail0 = exports.memory.buffer.byteLength;
 let ti = 0;
-for (const until of [600, 8 * 3600]) {
+for (const until of [3600, 8 * 3600]) {
   for (; ti < until * 100; ti++) {
     const t = ti / 100;
     walker.pushAccel(t, 0.2 * Math.sin(Math.PI * 1.8 * t), 5.6 + 2.5 * Math.sin(2 * Math.PI * 1.8 * t), 8.0);
@@ -214,7 +214,7 @@ for (const until of [600, 8 * 3600]) {
   };
   trailAt.push({ s: until, trailMs: time(() => walker.trail()), copyMs: time(() => walker.trajectory()), points: walker.trajectory().length / 3, mem: exports.memory.buffer.byteLength });
 }
-const [t10, t8h] = trailAt;
+const [t1h, t8h] = trailAt;
 
 // ---- the table
 const f = (v, d = 1) => (Number.isFinite(v) ? v.toFixed(d) : '–');
@@ -229,8 +229,8 @@ const rows = [
   ['cold start, instantiate → first position, headless Chromium', `${f(coldChromeMs, 0)} ms`, '< 300 ms', 'median of 5 page loads (module fetch and compile included)'],
   ['cold start in Node (initSync → first position)', `${f(coldNodeMs, 0)} ms`, '–', ''],
   ['wasm linear memory after an hour of replay (100 Hz)', `${(memAfter / 1048576).toFixed(1)} MiB`, 'bounded', `${(memBefore / 1048576).toFixed(1)} MiB before; ${hourSteps} steps`],
-  ['`fused` trail, one frame (`Navigator.trail()`: the smoother\'s ring smoothed again and the trail copied out) at 8 h of walking / at 10 min', f(t8h.trailMs / t10.trailMs, 2), 'bounded',
-    `8 h: ${f(t8h.trailMs, 2)} ms for ${t8h.points} points, of which copying the same number of points out (\`trajectory()\`) ${f(t8h.copyMs, 2)} ms; 10 min: ${f(t10.trailMs, 2)} ms, ${t10.points} points (copy ${f(t10.copyMs, 2)} ms); linear memory ${(memTrail0 / 1048576).toFixed(1)} → ${(t10.mem / 1048576).toFixed(1)} → ${(t8h.mem / 1048576).toFixed(1)} MiB`],
+  ['`fused` trail, one frame (`Navigator.trail()`: the smoother\'s ring smoothed again, the trail copied out) at 8 h of walking / at 1 h', f(t8h.trailMs / t1h.trailMs, 2), 'bounded',
+    `8 h: ${f(t8h.trailMs, 2)} ms for ${t8h.points} points, of which copying as many points out (\`trajectory()\`) ${f(t8h.copyMs, 2)} ms; 1 h: ${f(t1h.trailMs, 2)} ms, ${t1h.points} points (copy ${f(t1h.copyMs, 2)} ms); ring pass alone (trail − copy) ${f(t8h.trailMs - t8h.copyMs, 2)} / ${f(t1h.trailMs - t1h.copyMs, 2)} ms; linear memory ${(memTrail0 / 1048576).toFixed(1)} → ${(t1h.mem / 1048576).toFixed(1)} → ${(t8h.mem / 1048576).toFixed(1)} MiB`],
 ];
 console.log(`| measure | result | goal | details |\n|---|---|---|---|\n${rows.map((r) => `| ${r.join(' | ')} |`).join('\n')}`);
 console.log(`\n(${process.version}, ${new Date().toISOString()}; sink ${sink.toFixed(3)})`);

@@ -74,8 +74,8 @@ impl Filter {
         }
         let dt = dt.min(MAX_TIME_UPDATE_S);
         self.t_prop = t_s;
+        self.history.record(t_s, Op::Time { dt_s: dt }, &self.x, &self.p);
         let (x, f, q) = time_model(s, &self.x, dt);
-        self.history.record(t_s, Op::Time { dt_s: dt }, &self.x, &self.p, &x, &f, &q);
         self.x = x;
         self.p = f * self.p * f.transpose() + q;
         self.symmetrise();
@@ -84,8 +84,8 @@ impl Filter {
     /// A step at `t_s` of unscaled length `l`, attitude heading `psi_att`: returns the walking
     /// heading `ψ` it was taken at.
     pub(super) fn predict_step(&mut self, s: &FusedSettings, t_s: f64, l: f64, psi_att: f64) -> f64 {
+        self.history.record(t_s, Op::Step { length_m: l, heading_att_rad: psi_att }, &self.x, &self.p);
         let (x, f, q, psi) = step_model(s, &self.x, l, psi_att);
-        self.history.record(t_s, Op::Step { length_m: l, heading_att_rad: psi_att }, &self.x, &self.p, &x, &f, &q);
         self.x = x;
         self.p = f * self.p * f.transpose() + q;
         self.symmetrise();

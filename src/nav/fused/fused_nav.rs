@@ -250,7 +250,7 @@ impl FusedNav {
             return TrailView::of(&self.path.trajectory);
         }
         let reference = (self.filter.x[REF_E], self.filter.x[REF_N]);
-        self.filter.history.update_trail(&self.filter.x, reference);
+        self.filter.history.update_trail(&self.settings, &self.filter.x, reference);
         self.filter.history.trail.view()
     }
 

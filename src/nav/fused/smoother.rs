@@ -55,14 +55,22 @@ struct Epoch {
     op: Op,
     x: StateVec,
     p: [f64; PACKED],
-    /// The prediction of the sub-state from `x` (what the next epoch's measurements corrected).
-    xm_sub: [f64; NSUB],
-    /// The backward pass's gain on the sub-state, `C = P Fᵀ Pm⁻¹` (from the filter's
-    /// covariances only, so fixed once recorded); `None` where `Pm` has no inverse.
-    gain_sub: Option<SubMat>,
+    /// The backward pass's model of this epoch, once the trail needed it (computed once: it
+    /// depends on the filter's covariances only).
+    sub: Option<SubModel>,
     /// A step's length (m) and walking heading (rad) as the trail last showed them; what the
     /// step keeps when it falls out of the ring.
     shown: Option<(f64, f64)>,
+}
+
+/// The backward pass's model of one epoch on the sub-state.
+#[derive(Debug, Clone, Copy)]
+struct SubModel {
+    /// The prediction of the sub-state from the epoch's state (what the next epoch's
+    /// measurements corrected).
+    xm: [f64; NSUB],
+    /// The gain `C = P Fᵀ Pm⁻¹`; `None` where `Pm` has no inverse.
+    gain: Option<SubMat>,
 }
 
 impl Epoch {
@@ -75,12 +83,29 @@ impl Epoch {
         }
     }
 
+    /// The backward pass's model here: the prediction from the state and the gain.
+    fn sub_model(&self, s: &FusedSettings) -> SubModel {
+        let (xm, f, q) = match self.op {
+            Op::Time { dt_s } => time_model(s, &self.x, dt_s),
+            Op::Step { length_m, heading_att_rad } => {
+                let (xm, f, q, _) = step_model(s, &self.x, length_m, heading_att_rad);
+                (xm, f, q)
+            }
+        };
+        let p = unpack(&self.p);
+        let pm = f * p * f.transpose() + q;
+        let sub = |m: &StateMat| SubMat::from_fn(|i, j| m[(SUB[i], SUB[j])]);
+        let gain = pinv_sub(&sub(&pm)).map(|pmi| sub(&p) * sub(&f).transpose() * pmi);
+        SubModel { xm: std::array::from_fn(|i| xm[SUB[i]]), gain }
+    }
+
     /// The smoothed state here from the smoothed state `next` of the epoch after (the mean's
-    /// backward step, on the states the position does not feed back into).
-    fn smooth_back(&self, next: &StateVec) -> StateVec {
-        let Some(c) = self.gain_sub else { return self.x };
+    /// backward step, on the states the position does not feed back into), with this epoch's
+    /// model `m`.
+    fn smooth_back(&self, m: &SubModel, next: &StateVec) -> StateVec {
+        let Some(c) = m.gain else { return self.x };
         let diff = nalgebra::SVector::<f64, NSUB>::from_fn(|i, _| {
-            let d = next[SUB[i]] - self.xm_sub[i];
+            let d = next[SUB[i]] - m.xm[i];
             if SUB[i] == HEADING || SUB[i] == AXIS {
                 wrap_pi(d)
             } else {
@@ -174,12 +199,10 @@ impl History {
         Self { epochs: VecDeque::with_capacity(capacity), capacity, dropped: 0, trail: Trail::new(if capacity == 0 { 0 } else { trail_capacity }, capacity) }
     }
 
-    /// Keeps the posterior `x`, `p` from before the prediction `op` at `t_s`, with the
-    /// prediction's `F`, `Q` and predicted state `xm` (for the backward pass's gain). An epoch
-    /// that falls out of the ring leaves its step on the trail's fixed part, as the trail last
-    /// showed it (as the filter took it if the trail was never drawn since).
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn record(&mut self, t_s: f64, op: Op, x: &StateVec, p: &StateMat, xm: &StateVec, f: &StateMat, q: &StateMat) {
+    /// Keeps the posterior `x`, `p` from before the prediction `op` at `t_s`. An epoch that
+    /// falls out of the ring leaves its step on the trail's fixed part, as the trail last showed
+    /// it (as the filter took it if the trail was never drawn since).
+    pub(super) fn record(&mut self, t_s: f64, op: Op, x: &StateVec, p: &StateMat) {
         if self.capacity == 0 {
             return;
         }
@@ -191,37 +214,40 @@ impl History {
             }
             self.dropped += 1;
         }
-        let pm = f * p * f.transpose() + q;
-        let sub = |m: &StateMat| SubMat::from_fn(|i, j| m[(SUB[i], SUB[j])]);
-        let gain_sub = pinv_sub(&sub(&pm)).map(|pmi| sub(p) * sub(f).transpose() * pmi);
-        let xm_sub = std::array::from_fn(|i| xm[SUB[i]]);
-        self.epochs.push_back(Epoch { t_s, op, x: *x, p: pack(p), xm_sub, gain_sub, shown: None });
+        self.epochs.push_back(Epoch { t_s, op, x: *x, p: pack(p), sub: None, shown: None });
     }
 
     /// The backward pass of the mean from the filter's current state `x_now`: `visit(i, t_s,
     /// length_m, heading_rad)` for every step kept (ring index `i`), newest first, at its
-    /// smoothed scale and heading. Constant work per epoch (one 6×6 product), no allocation.
-    fn smooth_mean(&self, x_now: &StateVec, mut visit: impl FnMut(usize, f64, f64, f64)) {
+    /// smoothed scale and heading. No allocation; an epoch whose model is kept costs one 6×6
+    /// product.
+    fn smooth_mean(&self, s: &FusedSettings, x_now: &StateVec, mut visit: impl FnMut(usize, f64, f64, f64)) {
         let mut xs = *x_now;
         for (i, e) in self.epochs.iter().enumerate().rev() {
             if let Some((length_m, heading_rad)) = e.step_at(&xs) {
                 visit(i, e.t_s, length_m, heading_rad);
             }
-            xs = e.smooth_back(&xs);
+            let m = e.sub.unwrap_or_else(|| e.sub_model(s));
+            xs = e.smooth_back(&m, &xs);
         }
     }
 
     /// The trail brought up to the filter's current state `x_now`: every step in the ring
     /// smoothed again and dead-reckoned on from the trail's fixed part, its pinned point (if
     /// any) put on `reference_m`, the filter's reference point. Cost: one pass over the ring
-    /// (at most `smoother_epochs`), whatever the walk's length; no allocation.
-    pub(super) fn update_trail(&mut self, x_now: &StateVec, reference_m: (f64, f64)) {
+    /// (at most `smoother_epochs`), whatever the walk's length, and the backward model (a 6×6
+    /// pseudo-inverse) of each epoch recorded since the last call, kept; no allocation.
+    pub(super) fn update_trail(&mut self, s: &FusedSettings, x_now: &StateVec, reference_m: (f64, f64)) {
         if self.capacity == 0 {
             return;
         }
+        // The epochs recorded since the last call are the newest without a model.
+        for e in self.epochs.iter_mut().rev().take_while(|e| e.sub.is_none()) {
+            e.sub = Some(e.sub_model(s));
+        }
         let mut steps = std::mem::take(&mut self.trail.scratch);
         steps.clear();
-        self.smooth_mean(x_now, |i, t_s, l, h| steps.push((i, t_s, l, h)));
+        self.smooth_mean(s, x_now, |i, t_s, l, h| steps.push((i, t_s, l, h)));
         for &(i, _, l, h) in &steps {
             self.epochs[i].shown = Some((l, h));
         }
@@ -245,9 +271,11 @@ impl History {
             (e.x[POS_E], e.x[POS_N]) = (c * x - s * y, s * x + c * y);
             e.p = pack(&(r * unpack(&e.p) * r.transpose()));
             // The sub-state's covariance and gain do not involve the position: unchanged.
-            for (i, &k) in SUB.iter().enumerate() {
-                if k == HEADING || k == AXIS {
-                    e.xm_sub[i] = wrap_pi(e.xm_sub[i] + angle);
+            if let Some(m) = e.sub.as_mut() {
+                for (i, &k) in SUB.iter().enumerate() {
+                    if k == HEADING || k == AXIS {
+                        m.xm[i] = wrap_pi(m.xm[i] + angle);
+                    }
                 }
             }
             if let Some((l, h)) = e.shown {
@@ -263,7 +291,7 @@ impl History {
         let mut out = Vec::with_capacity(self.epochs.iter().filter(|e| matches!(e.op, Op::Step { .. })).count());
         // The mean (newest first), then the covariance on the full state.
         let nan = PositionCovariance { t_s: f64::NAN, ee_m2: f64::NAN, en_m2: f64::NAN, nn_m2: f64::NAN };
-        self.smooth_mean(x_now, |_, t_s, length_m, heading_rad| out.push(SmoothedStep { t_s, length_m, heading_rad, covariance: nan }));
+        self.smooth_mean(s, x_now, |_, t_s, length_m, heading_rad| out.push(SmoothedStep { t_s, length_m, heading_rad, covariance: nan }));
         let first_s = if self.dropped > 0 { self.epochs.front().map_or(f64::INFINITY, |e| e.t_s) } else { f64::NEG_INFINITY };
         let mut gains = Gains { epochs: Vec::with_capacity(self.epochs.len()), p_final: *p_now, first_s };
         let mut ps = *p_now;
