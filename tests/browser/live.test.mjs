@@ -384,7 +384,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       console.log(`# fused live: ${steps} steps, trail ${got.trail.length / 3} points (${shown.trailPoints} drawn in the last frame), at most ${moved.toFixed(2)} m from the path; north ${shown.north}, 1σ ${shown.sigma}; heading sd ${got.diag.heading_sd_deg.toFixed(1)}°`);
       // A walk was shown (the log has 27 steps in these 30 s as a browser delivers them, `inav
       // replay --from 55 --to 85 --sensors browser`; the page's clock and start-up cost a few:
-      // 23 in a busy run here). The step count itself is the event-path test's business.
+      // 22 and 23 in two runs here). The step count itself is the event-path test's business.
       assert.ok(steps >= 15, `${steps} steps`);
       // The trail is the walk as everything so far tells it: the smoothed walk, a point per step.
       assert.equal(got.trail.length, got.trajectory.length);
