@@ -341,18 +341,19 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
         .iter()
         .map(|m| {
             let mut phone = OffsetFreeDifference::new();
-            let shown_after = match scoring {
-                Scoring::Live => Some(0.0),
+            // What was shown is scored (live, or the trail read `trail_after` s later).
+            let shown = matches!(scoring, Scoring::Live | Scoring::ShownAfter { .. });
+            let trail_after = match scoring {
                 Scoring::ShownAfter { after_s } => Some(if after_s.is_finite() { after_s.max(0.0) } else { f64::INFINITY }),
                 _ => None,
             };
-            let mut live = crate::position::Trajectory::with_capacity(if shown_after.is_some() { landmarks.len() + 1 } else { 8 });
+            let mut live = crate::position::Trajectory::with_capacity(if shown { landmarks.len() + 1 } else { 8 });
             let navigator = Navigator::with_model(&m.settings, m.model.clone())?;
             // Live under start-pose, the page's placement (a rotation fixed at the second
             // landmark from what was shown at the first two) is kept on the walk as the method
             // turns it: each shown position and step heading turned back by the frame turn
             // since the second landmark (`docs/live.md`). The frame turn when each step was shown:
-            let keep_placed = shown_after.is_some() && protocol == Protocol::StartPose;
+            let keep_placed = shown && protocol == Protocol::StartPose;
             let mut step_turn: Vec<f64> = Vec::new();
             let mut turn_at_second = 0.0;
             // What was shown for time `t_s` (at `(x_m, y_m)`, the frame turned by `turned`), placed.
@@ -371,10 +372,6 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
             };
             // Landmark times whose trail is still to be read (`--shown-after`).
             let mut pending = landmarks.iter().map(|l| l.t_s).collect::<std::collections::VecDeque<f64>>();
-            let trail_after = match scoring {
-                Scoring::ShownAfter { .. } => shown_after,
-                _ => None,
-            };
             let mut replay = Replay::run_navigator_mut(rec, navigator, |nav, s| {
                 // Both protocols put the walk on the first landmark: the filter's covariance
                 // relative to its position there is what the landmark errors are compared with

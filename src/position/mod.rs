@@ -77,6 +77,11 @@ impl Trajectory {
         let capacity = capacity.max(8);
         Self { points: std::collections::VecDeque::with_capacity(capacity), capacity, dropped: 0, spacing_m: 0.0, thinned: 0 }
     }
+    /// Removes every point, keeping the capacity (nothing is freed or allocated).
+    pub fn clear(&mut self) {
+        self.points.clear();
+        (self.dropped, self.spacing_m, self.thinned) = (0, 0.0, 0);
+    }
     /// Appends a point; when full, the older part is decimated first.
     pub fn push(&mut self, p: TrajectoryPoint) {
         if self.points.len() == self.capacity {

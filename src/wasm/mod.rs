@@ -220,8 +220,9 @@ fn learned_navigator(options: JsValue, weights: &[u8], metadata: &str) -> Result
     let method = LearnedMethod::for_output(model.semantics())
         .ok_or_else(|| JsError::new("model: its output has no navigation meaning (output.semantics)"))?;
     // No method given: the model's own (`fused` takes a `dl-velocity` model when asked for).
-    let method_given = options_json(&options)?.get("method").is_some_and(|m| !m.is_null());
-    let settings = match nav_settings(options)? {
+    let json = options_json(&options)?;
+    let method_given = json.get("method").is_some_and(|m| !m.is_null());
+    let settings = match settings_of(&json)?.0 {
         NavSettings::Fused(f) if !method_given => LearnedSettings { handheld: f.handheld, ..LearnedSettings::new(method) },
         // `fused` with a dl-velocity model: its speed measures the step-length scale.
         f @ NavSettings::Fused(_) => {

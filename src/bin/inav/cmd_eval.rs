@@ -137,6 +137,11 @@ enum InputKind {
 }
 
 /// Runs `inav eval`.
+/// `fused-dl`: the fused filter with the shipped `dl-velocity` model (the default method).
+fn fused_dl() -> Result<Method, String> {
+    Ok(Method { name: "fused-dl", settings: NavSettings::Fused(FusedSettings::default()), model: Some(models::shipped(LearnedMethod::DlVelocity)?) })
+}
+
 pub fn run(args: EvalArgs) -> Result<(), String> {
     // Split the inputs by kind: landmark logs go through the method table.
     let mut foot_files = Vec::new();
@@ -163,8 +168,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             LearnedArg::DlHeading => LearnedMethod::DlHeading,
             LearnedArg::DlVelocity => LearnedMethod::DlVelocity,
             LearnedArg::FusedDl => {
-                let model = models::shipped(LearnedMethod::DlVelocity)?;
-                methods.push(Method { name: "fused-dl", settings: NavSettings::Fused(FusedSettings::default()), model: Some(model) });
+                methods.push(fused_dl()?);
                 continue;
             }
         };
@@ -175,8 +179,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     }
     // The default method is always scored (docs/live.md, "The default").
     if !methods.iter().any(|m| m.name == inertial_nav::nav::DEFAULT_METHOD) {
-        let model = models::shipped(LearnedMethod::DlVelocity)?;
-        methods.push(Method { name: "fused-dl", settings: NavSettings::Fused(FusedSettings::default()), model: Some(model) });
+        methods.push(fused_dl()?);
     }
     for (method, model) in learned {
         if methods.iter().any(|m| m.name == method.name()) {

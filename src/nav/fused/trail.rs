@@ -17,7 +17,9 @@ pub(super) struct Trail {
     /// The start and the steps that fell out of the ring, dead-reckoned.
     frozen: Trajectory,
     /// The ring's steps as last smoothed, dead-reckoned on from the fixed part's end.
-    recent: Vec<TrajectoryPoint>,
+    recent: Trajectory,
+    /// The most points of the recent part: the ring's epochs.
+    room: usize,
     /// The backward pass's steps (ring index, t, length, heading), newest first; preallocated.
     pub(super) scratch: Vec<(usize, f64, f64, f64)>,
     /// The time of the point pinned to the reference ([`super::FusedNav::mark_reference`]), s.
@@ -29,13 +31,7 @@ pub(super) struct Trail {
 impl Trail {
     /// A fixed part of `capacity` points, room for a ring of `ring` epochs.
     pub(super) fn new(capacity: usize, ring: usize) -> Self {
-        Self {
-            frozen: Trajectory::with_capacity(capacity),
-            recent: Vec::with_capacity(ring),
-            scratch: Vec::with_capacity(ring),
-            pin_t_s: None,
-            offset_m: (0.0, 0.0),
-        }
+        Self { frozen: Trajectory::with_capacity(capacity), recent: Trajectory::with_capacity(ring), room: ring, scratch: Vec::with_capacity(ring), pin_t_s: None, offset_m: (0.0, 0.0) }
     }
 
     /// The trail's point at `t_s` is the reference point from now on (a page put the walk
@@ -64,19 +60,13 @@ impl Trail {
     }
 
     fn end(&self) -> (f64, f64) {
-        self.frozen
-            .points()
-            .last()
-            .map_or((0.0, 0.0), |p| (p.x_m, p.y_m))
+        self.frozen.points().last().map_or((0.0, 0.0), |p| (p.x_m, p.y_m))
     }
 
     /// A step that fell out of the ring: `length_m` along `heading_rad` from the fixed part's end.
     pub(super) fn freeze(&mut self, t_s: f64, length_m: f64, heading_rad: f64) {
         let (x, y) = self.end();
-        let (x_m, y_m) = (
-            x + length_m * heading_rad.cos(),
-            y + length_m * heading_rad.sin(),
-        );
+        let (x_m, y_m) = (x + length_m * heading_rad.cos(), y + length_m * heading_rad.sin());
         if x_m.is_finite() && y_m.is_finite() {
             self.frozen.push(TrajectoryPoint { t_s, x_m, y_m });
         }
@@ -86,38 +76,25 @@ impl Trail {
     pub(super) fn redraw(&mut self, steps: impl Iterator<Item = (f64, f64, f64)>) {
         self.recent.clear();
         let (mut x, mut y) = self.end();
-        for (t_s, l, h) in steps {
-            if self.recent.len() == self.recent.capacity() {
-                break;
-            }
+        for (t_s, l, h) in steps.take(self.room) {
             let (nx, ny) = (x + l * h.cos(), y + l * h.sin());
             if nx.is_finite() && ny.is_finite() {
                 (x, y) = (nx, ny);
             }
-            self.recent.push(TrajectoryPoint {
-                t_s,
-                x_m: x,
-                y_m: y,
-            });
+            self.recent.push(TrajectoryPoint { t_s, x_m: x, y_m: y });
         }
     }
 
     /// Both parts turned by `angle` (rad, counter-clockwise) about `c`.
     pub(super) fn turn(&mut self, angle: f64, c: (f64, f64)) {
         self.frozen.rotate_about(angle, c);
-        let (cs, sn) = (angle.cos(), angle.sin());
-        for p in &mut self.recent {
-            let (dx, dy) = (p.x_m - c.0, p.y_m - c.1);
-            (p.x_m, p.y_m) = (c.0 + cs * dx - sn * dy, c.1 + sn * dx + cs * dy);
-        }
+        self.recent.rotate_about(angle, c);
     }
 
     /// Both parts redrawn at `factor` times their scale about `c` (the start).
     pub(super) fn rescale(&mut self, factor: f64, c: (f64, f64)) {
         self.frozen.scale_about(factor, c);
-        for p in &mut self.recent {
-            (p.x_m, p.y_m) = (c.0 + factor * (p.x_m - c.0), c.1 + factor * (p.y_m - c.1));
-        }
+        self.recent.scale_about(factor, c);
     }
 
     /// The fixed part.
@@ -127,11 +104,7 @@ impl Trail {
 
     /// The trail as last redrawn.
     pub(super) fn view(&self) -> TrailView<'_> {
-        TrailView {
-            frozen: &self.frozen,
-            recent: &self.recent,
-            offset_m: self.offset_m,
-        }
+        TrailView { frozen: &self.frozen, recent: Some(&self.recent), offset_m: self.offset_m }
     }
 }
 
@@ -140,36 +113,25 @@ impl Trail {
 #[derive(Debug, Clone, Copy)]
 pub struct TrailView<'a> {
     frozen: &'a Trajectory,
-    recent: &'a [TrajectoryPoint],
+    recent: Option<&'a Trajectory>,
     offset_m: (f64, f64),
 }
 
 impl<'a> TrailView<'a> {
     /// A trail that is only `trajectory` (a method without a smoother: what it drew).
     pub fn of(trajectory: &'a Trajectory) -> Self {
-        Self {
-            frozen: trajectory,
-            recent: &[],
-            offset_m: (0.0, 0.0),
-        }
+        Self { frozen: trajectory, recent: None, offset_m: (0.0, 0.0) }
     }
 
     /// The points in time order.
     pub fn points(&self) -> impl Iterator<Item = TrajectoryPoint> + 'a {
         let (dx, dy) = self.offset_m;
-        self.frozen
-            .points()
-            .chain(self.recent.iter())
-            .map(move |p| TrajectoryPoint {
-                t_s: p.t_s,
-                x_m: p.x_m + dx,
-                y_m: p.y_m + dy,
-            })
+        self.frozen.points().chain(self.recent.into_iter().flat_map(|r| r.points())).map(move |p| TrajectoryPoint { t_s: p.t_s, x_m: p.x_m + dx, y_m: p.y_m + dy })
     }
 
     /// Number of points.
     pub fn len(&self) -> usize {
-        self.frozen.len() + self.recent.len()
+        self.frozen.len() + self.recent.map_or(0, |r| r.len())
     }
 
     /// Whether the trail has no point yet.
@@ -187,41 +149,17 @@ impl<'a> TrailView<'a> {
     /// [`Trajectory::position_at`]).
     pub fn position_at(&self, t_s: f64) -> Option<(f64, f64)> {
         let (dx, dy) = self.offset_m;
-        self.position_at_unmoved(t_s).map(|(x, y)| (x + dx, y + dy))
-    }
-
-    fn position_at_unmoved(&self, t_s: f64) -> Option<(f64, f64)> {
-        let in_recent = self.recent.first().is_some_and(|p| t_s > p.t_s);
-        if !in_recent {
-            let Some(last) = self.frozen.points().last() else {
-                return self.recent.first().map(|p| (p.x_m, p.y_m));
-            };
-            if t_s <= last.t_s || self.recent.is_empty() {
-                return self.frozen.position_at(t_s);
+        let (last, first) = (self.frozen.points().last(), self.recent.and_then(|r| r.points().next()));
+        let p = match (last, first, self.recent) {
+            // Between the fixed part's end and the recent part's start.
+            (Some(a), Some(b), _) if t_s > a.t_s && t_s < b.t_s => {
+                let u = (t_s - a.t_s) / (b.t_s - a.t_s);
+                Some((a.x_m + u * (b.x_m - a.x_m), a.y_m + u * (b.y_m - a.y_m)))
             }
-            // Between the fixed part's end and the first recent point.
-            let b = self.recent[0];
-            let u = if b.t_s > last.t_s {
-                (t_s - last.t_s) / (b.t_s - last.t_s)
-            } else {
-                1.0
-            };
-            return Some((
-                last.x_m + u * (b.x_m - last.x_m),
-                last.y_m + u * (b.y_m - last.y_m),
-            ));
-        }
-        let i = self.recent.partition_point(|p| p.t_s <= t_s);
-        if i >= self.recent.len() {
-            return self.recent.last().map(|p| (p.x_m, p.y_m));
-        }
-        let (a, b) = (self.recent[i - 1], self.recent[i]);
-        let u = if b.t_s > a.t_s {
-            (t_s - a.t_s) / (b.t_s - a.t_s)
-        } else {
-            1.0
+            (_, Some(b), Some(recent)) if last.is_none() || t_s >= b.t_s => recent.position_at(t_s),
+            _ => self.frozen.position_at(t_s),
         };
-        Some((a.x_m + u * (b.x_m - a.x_m), a.y_m + u * (b.y_m - a.y_m)))
+        p.map(|(x, y)| (x + dx, y + dy))
     }
 }
 
@@ -239,10 +177,7 @@ mod tests {
         let want = [(1.0, 0.0), (2.0, 0.0), (2.0, 1.0), (4.0, 1.0)];
         assert_eq!(pts.len(), 4);
         for (a, b) in pts.iter().zip(want) {
-            assert!(
-                (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12,
-                "{a:?} against {b:?}"
-            );
+            assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12, "{a:?} against {b:?}");
         }
         let v = t.view();
         assert_eq!(v.fixed_len(), 2);
@@ -256,19 +191,13 @@ mod tests {
         t.turn(std::f64::consts::PI, (1.0, 0.0));
         t.rescale(2.0, (1.0, 0.0));
         let last = t.view().points().last().unwrap();
-        assert!(
-            (last.x_m + 3.0).abs() < 1e-9 && last.y_m.abs() < 1e-9,
-            "{last:?}"
-        );
+        assert!((last.x_m + 3.0).abs() < 1e-9 && last.y_m.abs() < 1e-9, "{last:?}");
         // Pinned: the trail moves so that its point at the pinned time is the reference.
         t.pin(1.0);
         t.place((10.0, 10.0));
         assert_eq!(t.view().position_at(1.0), Some((10.0, 10.0)));
         let first = t.view().points().next().unwrap();
-        assert!(
-            (first.x_m - 12.0).abs() < 1e-9 && (first.y_m - 10.0).abs() < 1e-9,
-            "{first:?}"
-        );
+        assert!((first.x_m - 12.0).abs() < 1e-9 && (first.y_m - 10.0).abs() < 1e-9, "{first:?}");
     }
 
     #[test]
@@ -278,10 +207,6 @@ mod tests {
         t.redraw((0..10).map(|i| (f64::from(i), 1.0, 0.0)));
         assert_eq!(t.view().len(), 3);
         t.freeze(1.0, f64::NAN, 0.0);
-        assert_eq!(
-            t.frozen().len(),
-            1,
-            "a step that is not finite is not frozen"
-        );
+        assert_eq!(t.frozen().len(), 1, "a step that is not finite is not frozen");
     }
 }
