@@ -17,6 +17,7 @@
 //! * [`position`]: Rho-Theta dead reckoning and the trajectory;
 //! * [`foot`]: foot-mounted stages: zero-velocity detection, strapdown, Kalman filter;
 //! * [`synthetic`]: a generated walk with exact ground truth;
+//! * [`map`]: floor plans (GeoJSON) and the index a map-aided method asks per step;
 //! * [`model`]: learning data: windows with labels from the ground truth, the split;
 //! * [`nav`]: the navigation layer: every method (handheld, foot-mounted) behind one streaming
 //!   contract, [`nav::Navigate`], built from one settings enum, [`nav::NavSettings`];
@@ -50,6 +51,7 @@ pub mod heading;
 pub mod hygiene;
 pub mod io;
 pub mod live;
+pub mod map;
 pub mod model;
 pub mod nav;
 pub mod position;

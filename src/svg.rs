@@ -23,6 +23,9 @@ pub struct TrajectoryFigure<'a> {
     pub truth: &'a [(f64, f64)],
     /// Landmarks `(east, north)`, numbered from 1 in the figure.
     pub landmarks: &'a [(f64, f64)],
+    /// A floor plan drawn under the tracks (walkable ground white, obstacles blue), moved by
+    /// the offset (m) into the figure's frame.
+    pub plan: Option<(&'a crate::map::FloorPlan, (f64, f64))>,
 }
 
 /// Renders the figure to an SVG document (equal scale on both axes, metre grid).
@@ -53,6 +56,24 @@ pub fn trajectory_svg(fig: &TrajectoryFigure<'_>) -> Result<String, SvgError> {
             .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))
             .map_err(SvgError::new)?;
         chart.configure_mesh().x_desc("east (m)").y_desc("north (m)").light_line_style(WHITE.mix(0.0)).draw().map_err(SvgError::new)?;
+        if let Some((plan, (dx, dy))) = fig.plan {
+            let (vx0, vx1, vy0, vy1) = (cx - half, cx + half, cy - half, cy + half);
+            let visible = |r: &[(f64, f64)]| r.iter().any(|&(x, y)| x + dx >= vx0 - 50.0 && x + dx <= vx1 + 50.0 && y + dy >= vy0 - 50.0 && y + dy <= vy1 + 50.0);
+            let ring = |r: &[(f64, f64)]| r.iter().map(|&(x, y)| (x + dx, y + dy)).collect::<Vec<_>>();
+            for p in plan.walkable() {
+                chart.draw_series(std::iter::once(Polygon::new(ring(&p.outer), RGBColor(250, 250, 250).filled()))).map_err(SvgError::new)?;
+                let mut closed = ring(&p.outer);
+                closed.extend(closed.first().copied());
+                chart.draw_series(std::iter::once(PathElement::new(closed, BLACK.stroke_width(1)))).map_err(SvgError::new)?;
+            }
+            for a in plan.areas().iter().filter(|a| visible(&a.polygon.outer)) {
+                let fill = if a.blocks { RGBColor(196, 226, 240) } else { RGBColor(226, 240, 210) };
+                chart.draw_series(std::iter::once(Polygon::new(ring(&a.polygon.outer), fill.filled()))).map_err(SvgError::new)?;
+                let mut closed = ring(&a.polygon.outer);
+                closed.extend(closed.first().copied());
+                chart.draw_series(std::iter::once(PathElement::new(closed, RGBColor(130, 170, 200).stroke_width(1)))).map_err(SvgError::new)?;
+            }
+        }
         if !fig.truth.is_empty() {
             chart
                 .draw_series(LineSeries::new(fig.truth.iter().copied(), RGBColor(120, 120, 120).stroke_width(2)))
@@ -143,7 +164,7 @@ mod tests {
     use super::*;
     #[test]
     fn renders_an_svg() {
-        let svg = trajectory_svg(&TrajectoryFigure { title: "t", estimate: &[(0.0, 0.0), (3.0, 4.0)], truth: &[], landmarks: &[(0.0, 0.0)] }).unwrap();
+        let svg = trajectory_svg(&TrajectoryFigure { title: "t", estimate: &[(0.0, 0.0), (3.0, 4.0)], truth: &[], landmarks: &[(0.0, 0.0)], plan: None }).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("polyline"));
         assert!(trajectory_svg(&TrajectoryFigure::default()).is_ok());
     }

@@ -99,6 +99,15 @@ pub fn evaluate_start_pose(trajectory: &Trajectory, landmarks: &[Landmark]) -> R
 
 /// Scores `trajectory` against `landmarks` with `protocol`.
 pub fn evaluate(trajectory: &Trajectory, landmarks: &[Landmark], protocol: Protocol) -> Result<LandmarkResult, ProtocolError> {
+    if matches!(protocol, Protocol::StartPosition { .. }) && landmarks.first().is_some_and(|l| matches!(l.position, LandmarkPosition::PlanM { .. })) {
+        return Err(ProtocolError::NoTrueNorth);
+    }
+    evaluate_north_up(trajectory, landmarks, protocol)
+}
+
+/// [`evaluate`] where floor-plan landmarks are known to be on a north-up plan (x east, y north:
+/// a plan was given, as ms-indoor's are drawn), so that `start-position` applies to them too.
+pub fn evaluate_north_up(trajectory: &Trajectory, landmarks: &[Landmark], protocol: Protocol) -> Result<LandmarkResult, ProtocolError> {
     let min = match protocol {
         Protocol::StartPose => 3,
         Protocol::StartPosition { .. } => 2,
@@ -108,9 +117,6 @@ pub fn evaluate(trajectory: &Trajectory, landmarks: &[Landmark], protocol: Proto
     }
     let l1 = landmarks[0];
     let en = local_en(landmarks)?;
-    if matches!(protocol, Protocol::StartPosition { .. }) && matches!(l1.position, LandmarkPosition::PlanM { .. }) {
-        return Err(ProtocolError::NoTrueNorth);
-    }
     let p1 = trajectory.position_at(l1.t_s).ok_or(ProtocolError::EmptyTrajectory)?;
     let (rotation_rad, skip) = match protocol {
         Protocol::StartPose => {
@@ -148,6 +154,40 @@ pub fn evaluate(trajectory: &Trajectory, landmarks: &[Landmark], protocol: Proto
         .collect();
     let landmarks_en = landmarks.iter().zip(&en).map(|(l, &(e, n))| (l.t_s, e, n)).collect();
     Ok(LandmarkResult { errors, rotation_rad, aligned_path, landmarks_en })
+}
+
+/// Scores a trajectory drawn on the plan itself (a method started at landmark 1's plan position,
+/// [`crate::nav::MapNav::start`]): nothing is moved or turned; errors at landmarks 2..N. Needs
+/// floor-plan landmarks, or WGS-84 ones with `to_plan` converting (longitude, latitude) to the
+/// plan's metres.
+pub fn evaluate_on_plan(trajectory: &Trajectory, landmarks: &[Landmark], to_plan: impl Fn(f64, f64) -> Option<(f64, f64)>) -> Result<LandmarkResult, ProtocolError> {
+    if landmarks.len() < 2 {
+        return Err(ProtocolError::TooFewLandmarks(landmarks.len()));
+    }
+    let plan: Vec<(f64, f64)> = landmarks
+        .iter()
+        .map(|l| match l.position {
+            LandmarkPosition::PlanM { x_m, y_m } => Some((x_m, y_m)),
+            LandmarkPosition::Wgs84 { lat_deg, lon_deg } => to_plan(lon_deg, lat_deg),
+        })
+        .collect::<Option<_>>()
+        .ok_or(ProtocolError::NoTrueNorth)?;
+    let o = plan[0];
+    let _ = trajectory.position_at(landmarks[0].t_s).ok_or(ProtocolError::EmptyTrajectory)?;
+    let rel = |p: (f64, f64)| (p.0 - o.0, p.1 - o.1);
+    let errors = landmarks
+        .iter()
+        .zip(&plan)
+        .skip(1)
+        .map(|(l, &t)| {
+            let e = rel(trajectory.position_at(l.t_s).unwrap_or(o));
+            let t = rel(t);
+            LandmarkError { index: l.index, t_s: l.t_s, true_en_m: t, est_en_m: e, error_m: (e.0 - t.0).hypot(e.1 - t.1) }
+        })
+        .collect();
+    let aligned_path = trajectory.points().filter(|p| p.t_s >= landmarks[0].t_s).map(|p| (p.t_s, p.x_m - o.0, p.y_m - o.1)).collect();
+    let landmarks_en = landmarks.iter().zip(&plan).map(|(l, &p)| (l.t_s, p.0 - o.0, p.1 - o.1)).collect();
+    Ok(LandmarkResult { errors, rotation_rad: 0.0, aligned_path, landmarks_en })
 }
 
 #[cfg(test)]

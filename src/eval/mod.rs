@@ -51,6 +51,9 @@ pub enum EvalError {
     /// The landmark protocol cannot score the trial.
     #[error(transparent)]
     Protocol(#[from] ProtocolError),
+    /// The floor plan cannot be used.
+    #[error("floor plan: {0}")]
+    Plan(#[from] crate::map::PlanError),
     /// The step-length scale could not be calibrated.
     #[error(transparent)]
     Stride(#[from] stride_calibration::StrideCalibrationError),

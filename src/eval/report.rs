@@ -2,7 +2,7 @@
 use super::foot_trials::FootTrial;
 use super::foot_truth::FootScoreStats;
 use super::heading::{rms, segment_heading_errors_deg, HeadingStats, OffsetFreeDifference, SegmentSettings};
-use super::landmarks::{evaluate, LandmarkResult, Protocol};
+use super::landmarks::{evaluate, evaluate_north_up, evaluate_on_plan, local_en, LandmarkResult, Protocol};
 use super::stats::ErrorStats;
 use crate::attitude::madgwick::forward_heading_rad;
 use crate::attitude::MadgwickVariant;
@@ -157,6 +157,12 @@ pub struct TrialReport {
     pub file: String,
     /// Statistics per method.
     pub methods: BTreeMap<String, MethodReport>,
+    /// Every scored landmark's error per method, m, in landmark order (for per-walk analyses).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub errors_m: BTreeMap<String, Vec<f64>>,
+    /// What the plan did, per map-aided method.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub map: BTreeMap<String, crate::nav::map_aided::MapDiagnostics>,
     /// Why the trial could not be scored, if so.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
@@ -285,6 +291,8 @@ pub struct MethodOutcome {
     pub distance_ratio: Option<f64>,
     /// NEES per scored landmark (methods with a position covariance only).
     pub nees: Vec<f64>,
+    /// What the plan did (map-aided methods only).
+    pub map: Option<crate::nav::map_aided::MapDiagnostics>,
 }
 
 /// Scores one recording with every method (protocol `start-pose`).
@@ -335,11 +343,28 @@ pub fn evaluate_recording_with(rec: &Recording, methods: &[Method], protocol: Pr
 
 /// Scores one recording with every method under `protocol`, on the positions `scoring` names.
 pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: Protocol, scoring: Scoring) -> Result<Vec<MethodOutcome>, EvalError> {
+    evaluate_recording_on_plan(rec, methods, protocol, scoring, None)
+}
+
+/// [`evaluate_recording_scored`] with the walk's floor plan: the map-aided methods run on it,
+/// started at landmark 1's plan position as it goes by (with the magnetic heading under
+/// `start-position`, the bearing to landmark 2 under `start-pose`) and, under `start-position`,
+/// scored on the plan as drawn ([`evaluate_on_plan`]: nothing moved or turned afterwards); the
+/// plan being north-up, `start-position` scores floor-plan landmarks for every method.
+pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol: Protocol, scoring: Scoring, plan: Option<&Arc<crate::map::FloorPlan>>) -> Result<Vec<MethodOutcome>, EvalError> {
     let landmarks = rec.landmarks();
     let t_first = landmarks.first().map_or(f64::NEG_INFINITY, |l| l.t_s);
+    // Where landmark 1 is on the plan, and the bearing from it to landmark 2.
+    let to_plan = |lon: f64, lat: f64| plan.and_then(|p| p.from_lonlat(lon, lat));
+    let start_on_plan = landmarks.first().and_then(|l| match l.position {
+        crate::sample::LandmarkPosition::PlanM { x_m, y_m } => Some((x_m, y_m)),
+        crate::sample::LandmarkPosition::Wgs84 { lat_deg, lon_deg } => to_plan(lon_deg, lat_deg),
+    });
+    let first_bearing = local_en(&landmarks).ok().filter(|en| en.len() >= 2).map(|en| (en[1].1 - en[0].1).atan2(en[1].0 - en[0].0));
     methods
         .iter()
         .map(|m| {
+            let is_map = matches!(m.settings, NavSettings::Map(_));
             let mut phone = OffsetFreeDifference::new();
             // What was shown is scored (live, or the trail read `trail_after` s later).
             let shown = matches!(scoring, Scoring::Live | Scoring::ShownAfter { .. });
@@ -348,7 +373,11 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                 _ => None,
             };
             let mut live = crate::position::Trajectory::with_capacity(if shown { landmarks.len() + 1 } else { 8 });
-            let navigator = Navigator::with_model(&m.settings, m.model.clone())?;
+            let navigator = match (is_map, plan) {
+                (true, Some(p)) => Navigator::with_map(&m.settings, m.model.clone(), p.clone())?,
+                (true, None) => return Err(EvalError::Settings(crate::settings::SettingsError::new("plan", "none", "a map-aided method is scored on a walk with its floor plan (--map)"))),
+                _ => Navigator::with_model(&m.settings, m.model.clone())?,
+            };
             // Live under start-pose, the page's placement (a rotation fixed at the second
             // landmark from what was shown at the first two) is kept on the walk as the method
             // turns it: each shown position and step heading turned back by the frame turn
@@ -379,6 +408,18 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                 if let (Sample::Landmark(l), Some(f)) = (s, nav.fused_mut()) {
                     if l.t_s == t_first {
                         f.mark_reference();
+                    }
+                }
+                // The map-aided methods start on the plan at the first landmark.
+                if let (Sample::Landmark(l), Some(mp), Some((x_m, y_m))) = (s, nav.map_mut(), start_on_plan) {
+                    if l.t_s == t_first {
+                        let heading = match (protocol, first_bearing) {
+                            (Protocol::StartPosition { declination_rad }, _) => crate::nav::StartHeading::Magnetic { declination_rad },
+                            (Protocol::StartPose, Some(b)) => crate::nav::StartHeading::Known { heading_rad: b, sd_rad: 5f64.to_radians() },
+                            (Protocol::StartPose, None) => crate::nav::StartHeading::Unknown,
+                        };
+                        // A start off the plan leaves the method unstarted: scored as its motion model.
+                        let _ = mp.start(crate::nav::MapStart { x_m, y_m, heading });
                     }
                 }
                 let turned = nav.fused().map_or(0.0, |f| f.frame_turned_rad());
@@ -426,16 +467,25 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                 final_trail = Some(t);
             }
             let smoothed = if scoring == Scoring::Smoothed { replay.navigator.fused().and_then(|f| f.smoothed()) } else { None };
-            let path = final_trail.as_ref().or(smoothed.as_ref().map(|s| &s.trajectory)).unwrap_or(replay.navigator.trajectory());
-            let lm = match scoring {
-                Scoring::Path | Scoring::Smoothed => evaluate(path, &landmarks, protocol)?,
-                Scoring::Live | Scoring::ShownAfter { .. } => evaluate(&live, &landmarks, protocol)?,
+            let map_smoothed = if scoring == Scoring::Smoothed { replay.navigator.map_mut().filter(|m| m.started()).map(|m| m.smoothed()) } else { None };
+            let path = final_trail.as_ref().or(smoothed.as_ref().map(|s| &s.trajectory)).or(map_smoothed.as_ref()).unwrap_or(replay.navigator.trajectory());
+            let scored = match scoring {
+                Scoring::Path | Scoring::Smoothed => path,
+                Scoring::Live | Scoring::ShownAfter { .. } => &live,
+            };
+            let on_plan = replay.navigator.map().is_some_and(|m| m.started()) && matches!(protocol, Protocol::StartPosition { .. });
+            let lm = if on_plan {
+                evaluate_on_plan(scored, &landmarks, to_plan)?
+            } else if plan.is_some() {
+                evaluate_north_up(scored, &landmarks, protocol)?
+            } else {
+                evaluate(scored, &landmarks, protocol)?
             };
             // Live: the step events as they were emitted, each heading in the frame it was shown
             // in, turned by the live alignment. Otherwise `fused`'s steps are read off its path
             // (the final trail's for the trail): it turns the walk so far at an absolute heading
             // correction, and the events already emitted keep the old frame.
-            let mut steps = if scoring != Scoring::Live && replay.navigator.fused().is_some() { steps_from_path(path) } else { replay.steps.clone() };
+            let mut steps = if (scoring != Scoring::Live && replay.navigator.fused().is_some()) || replay.navigator.map().is_some() { steps_from_path(path) } else { replay.steps.clone() };
             if keep_placed && final_trail.is_some() {
                 // The final trail is drawn in the final frame: turned back to the placement's.
                 let back = turn_at_second - final_turned;
@@ -466,7 +516,8 @@ pub fn evaluate_recording_scored(rec: &Recording, methods: &[Method], protocol: 
                 // marked as the landmark went by).
                 None => replay.navigator.fused().map_or_else(Vec::new, |f| landmark_nees(|t| f.relative_covariance_at(t), &lm)),
             };
-            Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees })
+            let map = replay.navigator.map().map(|m| m.map_diagnostics());
+            Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees, map })
         })
         .collect()
 }
@@ -506,7 +557,13 @@ pub fn build_report(
         match res {
             Ok(results) => {
                 let mut methods = BTreeMap::new();
+                let mut errors_m = BTreeMap::new();
+                let mut map = BTreeMap::new();
                 for r in results {
+                    if let Some(d) = r.map {
+                        map.insert(r.name.to_string(), d);
+                    }
+                    errors_m.insert(r.name.to_string(), r.landmarks.errors.iter().map(|e| e.error_m).collect());
                     let trial = Pool {
                         landmark_m: r.landmarks.errors.iter().map(|e| e.error_m).collect(),
                         heading_deg: r.heading_errors_deg,
@@ -524,9 +581,9 @@ pub fn build_report(
                         methods.insert(r.name.to_string(), s);
                     }
                 }
-                out.push(TrialReport { file, methods, error: None });
+                out.push(TrialReport { file, methods, errors_m, map, error: None });
             }
-            Err(e) => out.push(TrialReport { file, methods: BTreeMap::new(), error: Some(e.to_string()) }),
+            Err(e) => out.push(TrialReport { file, methods: BTreeMap::new(), errors_m: BTreeMap::new(), map: BTreeMap::new(), error: Some(e.to_string()) }),
         }
     }
     let methods = pooled.into_iter().filter_map(|(k, v)| v.report().map(|s| (k, s))).collect();

@@ -39,12 +39,14 @@ pub mod foot_log;
 pub mod fused;
 pub mod handheld;
 pub mod learned;
+pub mod map_aided;
 mod replay;
 
 pub use foot_tracker::{FootSettings, FootTracker};
 pub use fused::{FusedNav, FusedSettings, SmoothedPath, TrailView};
 pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
+pub use map_aided::{MapNav, MapSettings, MapStart, StartHeading};
 pub use replay::{Replay, ReplaySummary};
 
 pub use crate::hygiene::{Rejection, RejectionCounts};
@@ -187,6 +189,9 @@ pub enum NavSettings {
     Learned(LearnedSettings),
     /// Phone carried by hand, steps and every map-free heading aid in one filter: [`fused`].
     Fused(FusedSettings),
+    /// A motion model's steps matched to a floor plan by a particle filter: [`map_aided`] (needs
+    /// the plan: [`Navigator::with_map`]).
+    Map(MapSettings),
 }
 
 impl Default for NavSettings {
@@ -212,13 +217,14 @@ impl NavSettings {
             NavSettings::Foot(s) => s.validate(),
             NavSettings::Learned(s) => s.validate(),
             NavSettings::Fused(s) => s.validate(),
+            NavSettings::Map(s) => s.validate(),
         }
     }
 
     /// Motion mode of the method.
     pub fn motion_mode(&self) -> MotionMode {
         match self {
-            NavSettings::Handheld(_) | NavSettings::Learned(_) | NavSettings::Fused(_) => MotionMode::Handheld,
+            NavSettings::Handheld(_) | NavSettings::Learned(_) | NavSettings::Fused(_) | NavSettings::Map(_) => MotionMode::Handheld,
             NavSettings::Foot(_) => MotionMode::FootMounted,
         }
     }
@@ -241,6 +247,7 @@ enum Method {
     Foot(Box<FootTracker>),
     Learned(Box<LearnedNav>),
     Fused(Box<FusedNav>),
+    Map(Box<MapNav>),
 }
 
 /// A navigation method built from [`NavSettings`]: the one type clients drive (the CLI, the
@@ -264,6 +271,10 @@ impl Navigator {
                 s.validate()?;
                 return Err(SettingsError::new("model", "none", "a learned method needs its model (Navigator::with_model)"));
             }
+            NavSettings::Map(s) => {
+                s.validate()?;
+                return Err(SettingsError::new("plan", "none", "the map-aided method needs a floor plan (Navigator::with_map)"));
+            }
         };
         Ok(Self { settings: *settings, method, gaps: GapLog::new(GapLog::DEFAULT_GAP_S) })
     }
@@ -276,6 +287,31 @@ impl Navigator {
             (NavSettings::Learned(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Learned(Box::new(LearnedNav::new(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S) }),
             (NavSettings::Fused(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Fused(Box::new(FusedNav::with_model(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S) }),
             _ => Self::new(settings),
+        }
+    }
+
+    /// Builds the map-aided method on `plan` (with `model` for its fused motion model's learned
+    /// speed); any other method is built as [`Self::with_model`] builds it and ignores the plan.
+    pub fn with_map(settings: &NavSettings, model: Option<Arc<LearnedModel>>, plan: Arc<crate::map::FloorPlan>) -> Result<Self, SettingsError> {
+        match settings {
+            NavSettings::Map(s) => Ok(Self { settings: *settings, method: Method::Map(Box::new(MapNav::new(*s, model, plan)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S) }),
+            _ => Self::with_model(settings, model),
+        }
+    }
+
+    /// The map-aided method, when this is one.
+    pub fn map(&self) -> Option<&MapNav> {
+        match &self.method {
+            Method::Map(m) => Some(m),
+            _ => None,
+        }
+    }
+
+    /// The map-aided method, mutable (to start it on the plan: [`MapNav::start`]).
+    pub fn map_mut(&mut self) -> Option<&mut MapNav> {
+        match &mut self.method {
+            Method::Map(m) => Some(m),
+            _ => None,
         }
     }
 
@@ -328,6 +364,7 @@ impl Navigator {
     pub fn trail(&mut self) -> fused::TrailView<'_> {
         match &mut self.method {
             Method::Fused(f) => f.trail(),
+            Method::Map(m) => m.trail(),
             Method::Handheld(h) => fused::TrailView::of(h.trajectory()),
             Method::Foot(f) => fused::TrailView::of(f.trajectory()),
             Method::Learned(l) => fused::TrailView::of(l.trajectory()),
@@ -346,6 +383,7 @@ impl Navigator {
             Method::Handheld(h) => Some(h),
             Method::Learned(l) => Some(l.handheld()),
             Method::Fused(f) => Some(f.handheld()),
+            Method::Map(m) => Some(m.handheld()),
             Method::Foot(_) => None,
         }
     }
@@ -370,6 +408,7 @@ impl Navigator {
             Method::Foot(f) => f.as_ref(),
             Method::Learned(l) => l.as_ref(),
             Method::Fused(f) => f.as_ref(),
+            Method::Map(m) => m.as_ref(),
         }
     }
 }
@@ -389,6 +428,7 @@ impl Navigate for Navigator {
             Method::Foot(f) => f.push(sample),
             Method::Learned(l) => l.push(sample),
             Method::Fused(f) => f.push(sample),
+            Method::Map(m) => m.push(sample),
         };
         // A gap rejection restarts the integration at this sample: the pause is a gap too.
         if matches!(r, Ok(_) | Err(Rejection::Gap)) {

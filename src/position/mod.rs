@@ -213,6 +213,10 @@ impl Trajectory {
             return Some((first.x_m, first.y_m));
         }
         let i = self.points.partition_point(|p| p.t_s <= t_s);
+        if i == 0 {
+            // Only where a point's time is not a number (nothing orders it).
+            return Some((first.x_m, first.y_m));
+        }
         if i >= self.points.len() {
             let l = self.points.back()?;
             return Some((l.x_m, l.y_m));

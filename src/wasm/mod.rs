@@ -232,6 +232,8 @@ fn learned_navigator(options: JsValue, weights: &[u8], metadata: &str) -> Result
         NavSettings::Learned(l) if l.method == method => l,
         NavSettings::Learned(l) => return Err(JsError::new(&format!("options: method {} but the model is for {}", l.method.name(), method.name()))),
         NavSettings::Foot(_) => return Err(JsError::new("options: a learned method is handheld, not mode 'foot'")),
+        // The JavaScript options do not build the map-aided method yet (docs/map.md).
+        NavSettings::Map(_) => return Err(JsError::new("options: the map-aided method needs a floor plan, not yet available from JavaScript")),
     };
     crate::nav::Navigator::with_model(&NavSettings::Learned(settings), Some(std::sync::Arc::new(model))).map_err(|e| JsError::new(&format!("options: {e}")))
 }

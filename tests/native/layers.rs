@@ -45,6 +45,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("foot", 4),
     ("synthetic", 5),
     ("model", 5),
+    ("map", 5),
     ("nav", 6),
     ("eval", 7),
     ("live", 7),
@@ -57,6 +58,8 @@ const LAYERS: &[(&str, u32)] = &[
 const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
     // The Madgwick filter and the gating of its corrections; the stepper pairs samples into updates.
     ("attitude", &[("madgwick", 0), ("gating", 0), ("stepper", 1)]),
+    // The plan's indexes; the GeoJSON reader building plans on them; the generated plan.
+    ("map", &[("index", 0), ("geojson", 1), ("synthetic", 2)]),
     // Statistics and the landmark protocols; the scores built on them; the foot-mounted trials;
     // the report over every method.
     (
@@ -113,7 +116,7 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
     // The methods: the handheld pipeline and the foot-mounted tracker; what runs beside or over
     // them (the whole foot log, the learned methods); the fused filter (which runs the handheld
     // pipeline); the whole-recording replay of any method.
-    ("nav", &[("handheld", 0), ("foot_tracker", 0), ("foot_log", 1), ("learned", 1), ("fused", 2), ("replay", 3)]),
+    ("nav", &[("handheld", 0), ("foot_tracker", 0), ("foot_log", 1), ("learned", 1), ("fused", 2), ("map_aided", 3), ("replay", 3)]),
     // The fused filter as a folder of stages (src/nav/fused/): its settings and state layout;
     // the prediction models and the aids, each a small
     // accumulator; the smoother; the filter and the path; the method that routes samples.

@@ -17,6 +17,7 @@ mod foot_real;
 mod foot_truth_real;
 mod fuzz_corpus;
 mod layers;
+mod map_real;
 mod model_parity;
 mod msindoor_real;
 mod real_data;

@@ -8,7 +8,9 @@ use crate::stride_args::{eval_methods, EvalStrideArgs};
 use clap::{Args, ValueEnum};
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::foot_trials::{foot_methods, foot_trial_with_model, read_foot_log};
-use inertial_nav::eval::report::{ablation_methods, build_report, default_methods, evaluate_recording_scored, EvalReport, Method, MethodOutcome, Scoring, StepCounts};
+use inertial_nav::eval::report::{ablation_methods, build_report, default_methods, evaluate_recording_on_plan, EvalReport, Method, MethodOutcome, Scoring, StepCounts};
+use inertial_nav::map::FloorPlan;
+use std::sync::Arc;
 use inertial_nav::eval::step_count::eval_oxford;
 use inertial_nav::eval::EvalError;
 use crate::models;
@@ -78,6 +80,51 @@ pub struct EvalArgs {
     /// `--stride`, `--calibrate-on`, `--body-height`.
     #[command(flatten)]
     stride: EvalStrideArgs,
+    /// Landmark logs: the floor plan, `auto` (each walk's folder's `geojson_map.json`, as
+    /// ms-indoor has it) or a GeoJSON file. Adds the map-aided methods (`map-fused-dl`, the
+    /// default with a plan, `map-fused`, `map-pdr`), started at landmark 1; and, the plan being
+    /// north-up, lets `--protocol start-position` score floor-plan waypoints.
+    #[arg(long, value_name = "auto|FILE")]
+    map: Option<String>,
+    /// Particles of the map-aided methods (10 to 20000). Default 1000.
+    #[arg(long, value_name = "N")]
+    particles: Option<usize>,
+    /// The map-aided methods' particle settings as JSON, any subset of their fields
+    /// (docs/settings.md, "Map-aided"), e.g. `{"wall_weight":0.001}`: for tuning sweeps.
+    #[arg(long, value_name = "JSON")]
+    particle_settings: Option<String>,
+}
+
+/// The map-aided methods: `map-fused-dl` (the fused filter with the shipped model's speed, the
+/// default with a plan), `map-fused` and `map-pdr`.
+pub fn map_methods(particles: Option<usize>, json: Option<&str>, declination_deg: f64) -> Result<Vec<Method>, String> {
+    use inertial_nav::nav::map_aided::{MapMotion, MapSettings, ParticleSettings};
+    let base: ParticleSettings = match json {
+        Some(j) => serde_json::from_str(j).map_err(|e| format!("--particle-settings: {e}"))?,
+        None => ParticleSettings { history_steps: 4096, ..ParticleSettings::default() },
+    };
+    let p = ParticleSettings { particles: particles.unwrap_or(base.particles), ..base };
+    let fused = MapSettings { motion: MapMotion::Fused(FusedSettings::default()), particles: p, declination_deg, ..MapSettings::default() };
+    let pdr = MapSettings { motion: MapMotion::Handheld(HandheldSettings::default()), ..fused };
+    Ok(vec![
+        Method { name: "map-fused-dl", settings: NavSettings::Map(fused), model: Some(models::shipped(LearnedMethod::DlVelocity)?) },
+        Method { name: "map-fused", settings: NavSettings::Map(fused), model: None },
+        Method { name: "map-pdr", settings: NavSettings::Map(pdr), model: None },
+    ])
+}
+
+/// The plan of landmark log `f` under `--map` (`auto`: its folder's `geojson_map.json`), read
+/// once per file.
+fn plan_for(f: &Path, map: Option<&str>, cache: &mut std::collections::HashMap<PathBuf, Arc<FloorPlan>>) -> Result<Option<Arc<FloorPlan>>, EvalError> {
+    let Some(map) = map else { return Ok(None) };
+    let path = if map == "auto" { f.parent().unwrap_or(Path::new(".")).join("geojson_map.json") } else { PathBuf::from(map) };
+    if let Some(p) = cache.get(&path) {
+        return Ok(Some(p.clone()));
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| EvalError::Plan(inertial_nav::map::PlanError::NotGeoJson(format!("{}: {e}", path.display()))))?;
+    let plan = Arc::new(FloorPlan::from_geojson(&text, &Default::default())?);
+    cache.insert(path, plan.clone());
+    Ok(Some(plan))
 }
 
 /// `--method`: a learned method.
@@ -110,6 +157,10 @@ pub fn set_step_length(methods: &mut [Method], l: f64, keep: &[&str]) {
         match &mut m.settings {
             NavSettings::Handheld(h) => h.stride.step_length_m = l,
             NavSettings::Fused(f) => f.handheld.stride.step_length_m = l,
+            NavSettings::Map(s) => match &mut s.motion {
+                inertial_nav::nav::map_aided::MapMotion::Fused(f) => f.handheld.stride.step_length_m = l,
+                inertial_nav::nav::map_aided::MapMotion::Handheld(h) => h.stride.step_length_m = l,
+            },
             NavSettings::Learned(_) | NavSettings::Foot(_) => {}
         }
     }
@@ -188,6 +239,13 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         let settings = LearnedSettings { step_gate: !args.no_step_gate, ..LearnedSettings::new(method) };
         methods.push(Method { name: method.name(), settings: NavSettings::Learned(settings), model: Some(model) });
     }
+    if args.map.is_some() {
+        let declination_deg = match proto {
+            Protocol::StartPosition { declination_rad } => declination_rad.to_degrees(),
+            Protocol::StartPose => 0.0,
+        };
+        methods.extend(map_methods(args.particles, args.particle_settings.as_deref(), declination_deg)?);
+    }
     if let Some(l) = args.step_length {
         set_step_length(&mut methods, l, &stride_names);
     }
@@ -199,7 +257,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         methods.retain(|m| args.only.iter().any(|n| n == m.name));
     }
     let reader = args.read.reader();
-    let trials = landmark_trials(&landmark_files, &methods, proto, args.scoring.scoring(), args.svg.as_deref(), &reader, args.scoring.browser())?;
+    let trials = landmark_trials(&landmark_files, &methods, proto, args.scoring.scoring(), args.svg.as_deref(), &reader, args.scoring.browser(), args.map.as_deref())?;
     let foot_model = match &args.foot_model {
         Some(p) => Some(crate::models::load(p)?.1),
         None => None,
@@ -256,7 +314,9 @@ type Trial = (String, Result<Vec<MethodOutcome>, EvalError>);
 /// Scores every landmark log with every method; with `svg`, draws each (log, method) and the
 /// pooled error CDF into that folder. A log that fails to load or score is a failed trial in the
 /// report, not an error.
-fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scoring: Scoring, svg: Option<&Path>, reader: &inertial_nav::io::ReaderSettings, browser: bool) -> Result<Vec<Trial>, String> {
+#[allow(clippy::too_many_arguments)]
+fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scoring: Scoring, svg: Option<&Path>, reader: &inertial_nav::io::ReaderSettings, browser: bool, map: Option<&str>) -> Result<Vec<Trial>, String> {
+    let mut plans = std::collections::HashMap::new();
     if let Some(dir) = svg {
         create_dir(dir)?;
     }
@@ -264,7 +324,20 @@ fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scori
     let mut cdf: Vec<(String, Vec<f64>)> = Vec::new();
     for f in files {
         let view = |rec| if browser { inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default()) } else { rec };
-        let res = load_with(f, reader).map_err(EvalError::from).map(view).and_then(|rec| evaluate_recording_scored(&rec, methods, proto, scoring));
+        // The plan and landmark 1's place on it (the figures' frame is around landmark 1).
+        let mut plan_at = None;
+        let res = plan_for(f, map, &mut plans).and_then(|plan| {
+            let rec = load_with(f, reader).map_err(EvalError::from).map(view)?;
+            if let (Some(p), Some(l)) = (&plan, rec.landmarks().first()) {
+                let at = match l.position {
+                    inertial_nav::sample::LandmarkPosition::PlanM { x_m, y_m } => Some((x_m, y_m)),
+                    inertial_nav::sample::LandmarkPosition::Wgs84 { lat_deg, lon_deg } => p.from_lonlat(lon_deg, lat_deg),
+                };
+                plan_at = at.map(|a| (p.clone(), (-a.0, -a.1)));
+            }
+            evaluate_recording_on_plan(&rec, methods, proto, scoring, plan.as_ref())
+        });
+        let plan_svg = plan_at.as_ref().map(|(p, o)| (p.as_ref(), *o));
         if let (Some(dir), Ok(results)) = (svg, &res) {
             for o in results {
                 let (name, r) = (o.name, &o.landmarks);
@@ -272,7 +345,7 @@ fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scori
                 let lms: Vec<(f64, f64)> = r.landmarks_en.iter().map(|p| (p.1, p.2)).collect();
                 let stem = f.file_name().map(|s| s.to_string_lossy().replace(".txt.gz", "").replace(".txt", "")).unwrap_or_default();
                 let title = format!("{stem} ({name})");
-                write_trajectory_svg(&dir.join(format!("{stem}_{name}.svg")), &TrajectoryFigure { title: &title, estimate: &est, truth: &lms, landmarks: &lms })?;
+                write_trajectory_svg(&dir.join(format!("{stem}_{name}.svg")), &TrajectoryFigure { title: &title, estimate: &est, truth: &lms, landmarks: &lms, plan: plan_svg })?;
             }
         }
         if let Ok(results) = &res {

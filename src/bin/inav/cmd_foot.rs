@@ -114,7 +114,7 @@ pub fn run(a: FootArgs) -> Result<(), String> {
         let est = r.path_en();
         let title = format!("inav foot ({}): closure {:.3} m", m.method, m.closure_m);
         let start: Vec<(f64, f64)> = est.first().copied().into_iter().collect();
-        write_trajectory_svg(out, &TrajectoryFigure { title: &title, estimate: &est, truth: &[], landmarks: &start })?;
+        write_trajectory_svg(out, &TrajectoryFigure { title: &title, estimate: &est, truth: &[], landmarks: &start, plan: None })?;
     }
     Ok(())
 }

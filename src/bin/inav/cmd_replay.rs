@@ -214,7 +214,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             Ok(r) => (r.aligned_path.iter().map(|p| (p.1, p.2)).collect(), r.landmarks_en.iter().map(|p| (p.1, p.2)).collect()),
             Err(_) => (est, Vec::new()),
         };
-        write_trajectory_svg(out, &TrajectoryFigure { title: "inav replay", estimate: &est, truth: &truth, landmarks: &lm_en })?;
+        write_trajectory_svg(out, &TrajectoryFigure { title: "inav replay", estimate: &est, truth: &truth, landmarks: &lm_en, plan: None })?;
     }
     Ok(())
 }

@@ -1,0 +1,218 @@
+//! The particle cloud: position (m), heading offset (rad) and step-length scale per particle,
+//! moved step by step and weighed by the plan.
+//!
+//! Struct of arrays, sized once; a step costs O(particles) and allocates nothing.
+
+use super::config::ParticleSettings;
+use crate::map::FloorPlan;
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+
+/// What one step did to the cloud.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepOutcome {
+    /// Particles whose step crossed a wall.
+    pub crossed: usize,
+    /// Particles that ended the step off walkable ground.
+    pub off_plan: usize,
+    /// Whether the cloud was resampled after the step.
+    pub resampled: bool,
+    /// Whether every particle was refused by the plan (crossed or off walkable ground).
+    pub all_refused: bool,
+    /// Whether the weights had to be reset (their sum was zero or not finite).
+    pub reset: bool,
+}
+
+/// The particles.
+#[derive(Debug, Clone)]
+pub struct Cloud {
+    pub(super) x: Vec<f64>,
+    pub(super) y: Vec<f64>,
+    pub(super) offset: Vec<f64>,
+    pub(super) scale: Vec<f64>,
+    pub(super) w: Vec<f64>,
+    /// Index, for each particle, of the particle it descends from in the last stored step.
+    pub(super) origin: Vec<u32>,
+    scratch: Vec<f64>,
+    scratch_idx: Vec<u32>,
+    rng: rand_pcg::Pcg64,
+}
+
+impl Cloud {
+    /// `n` particles, all at the origin (placed by [`Self::start`]).
+    pub fn new(n: usize, seed: u64) -> Self {
+        let n = n.max(1);
+        Self {
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            offset: vec![0.0; n],
+            scale: vec![1.0; n],
+            w: vec![1.0 / n as f64; n],
+            origin: (0..n as u32).collect(),
+            scratch: vec![0.0; n],
+            scratch_idx: vec![0; n],
+            rng: rand_pcg::Pcg64::seed_from_u64(seed),
+        }
+    }
+
+    /// Particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    fn normal(&mut self) -> f64 {
+        self.rng.sample::<f64, _>(StandardNormal)
+    }
+
+    /// Places the cloud around (`x_m`, `y_m`) (σ `radius_m`, on walkable ground where the plan
+    /// has it within 3σ), heading offsets about `offset_rad` (σ `offset_sd_rad`; uniform when
+    /// that is infinite) and scales about 1 (σ `scale_sd`).
+    pub fn start(&mut self, plan: &FloorPlan, (x_m, y_m): (f64, f64), radius_m: f64, offset_rad: f64, offset_sd_rad: f64, scale_sd: f64) {
+        let n = self.len();
+        for i in 0..n {
+            let mut p = (x_m, y_m);
+            for _ in 0..8 {
+                let q = (x_m + radius_m * self.normal(), y_m + radius_m * self.normal());
+                if plan.is_walkable(q.0, q.1) && !plan.crosses_wall((x_m, y_m), q) {
+                    p = q;
+                    break;
+                }
+            }
+            self.x[i] = p.0;
+            self.y[i] = p.1;
+            self.offset[i] = if offset_sd_rad.is_finite() {
+                offset_rad + offset_sd_rad * self.normal()
+            } else {
+                self.rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)
+            };
+            self.scale[i] = (1.0 + scale_sd * self.normal()).clamp(0.5, 1.5);
+            self.w[i] = 1.0 / n as f64;
+            self.origin[i] = i as u32;
+        }
+    }
+
+    /// Turns every particle's heading offset by `delta_rad` (the motion model's frame turned).
+    pub fn turn_offsets(&mut self, delta_rad: f64) {
+        for o in &mut self.offset {
+            *o += delta_rad;
+        }
+    }
+
+    /// One step of `length_m` along `heading_rad` (the motion model's), each particle's own
+    /// offset and scale applied with noise, weighed by the plan; resampled when the effective
+    /// number of particles falls below the threshold.
+    pub fn step(&mut self, plan: &FloorPlan, length_m: f64, heading_rad: f64, s: &ParticleSettings) -> StepOutcome {
+        let n = self.len();
+        let mut out = StepOutcome::default();
+        let (sd_l, sd_h) = (s.length_noise, s.heading_noise_deg.to_radians());
+        let (walk_o, walk_k) = (s.offset_walk_deg.to_radians(), s.scale_walk);
+        let mut refused = 0;
+        for i in 0..n {
+            let l = length_m * self.scale[i] * (1.0 + sd_l * self.normal()).max(0.0);
+            let h = heading_rad + self.offset[i] + sd_h * self.normal();
+            let a = (self.x[i], self.y[i]);
+            let b = (a.0 + l * h.cos(), a.1 + l * h.sin());
+            let mut f = 1.0;
+            if plan.crosses_wall(a, b) {
+                out.crossed += 1;
+                f *= s.wall_weight;
+            }
+            let off = !plan.is_walkable(b.0, b.1);
+            if off {
+                out.off_plan += 1;
+                f *= s.off_plan_weight;
+            }
+            if f < 1.0 {
+                refused += 1;
+            }
+            self.w[i] *= f;
+            self.x[i] = b.0;
+            self.y[i] = b.1;
+            self.offset[i] += walk_o * self.normal();
+            self.scale[i] = (self.scale[i] * (1.0 + walk_k * self.normal())).clamp(0.5, 1.5);
+        }
+        out.all_refused = refused == n;
+        let sum: f64 = self.w.iter().sum();
+        if sum > 0.0 && sum.is_finite() {
+            for w in &mut self.w {
+                *w /= sum;
+            }
+        } else {
+            out.reset = true;
+            self.w.fill(1.0 / n as f64);
+        }
+        if self.ess() < s.resample_below * n as f64 {
+            self.resample();
+            out.resampled = true;
+        }
+        out
+    }
+
+    /// Effective number of particles, 1/Σw².
+    pub fn ess(&self) -> f64 {
+        1.0 / self.w.iter().map(|w| w * w).sum::<f64>()
+    }
+
+    /// Systematic resampling (one uniform draw, N evenly spaced pointers).
+    fn resample(&mut self) {
+        let n = self.len();
+        let u0: f64 = self.rng.gen_range(0.0..1.0) / n as f64;
+        let (mut i, mut c) = (0usize, self.w[0]);
+        for j in 0..n {
+            let u = u0 + j as f64 / n as f64;
+            while u > c && i + 1 < n {
+                i += 1;
+                c += self.w[i];
+            }
+            self.scratch_idx[j] = i as u32;
+        }
+        for v in [&mut self.x, &mut self.y, &mut self.offset, &mut self.scale] {
+            for j in 0..n {
+                self.scratch[j] = v[self.scratch_idx[j] as usize];
+            }
+            v.copy_from_slice(&self.scratch);
+        }
+        for j in 0..n {
+            self.scratch[j] = f64::from(self.origin[self.scratch_idx[j] as usize]);
+        }
+        for j in 0..n {
+            self.origin[j] = self.scratch[j] as u32;
+        }
+        self.w.fill(1.0 / n as f64);
+    }
+
+    /// Weighted mean position and its covariance (xx, xy, yy), m, m².
+    pub fn mean_cov(&self) -> ((f64, f64), (f64, f64, f64)) {
+        let (mut mx, mut my) = (0.0, 0.0);
+        for i in 0..self.len() {
+            mx += self.w[i] * self.x[i];
+            my += self.w[i] * self.y[i];
+        }
+        let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
+        for i in 0..self.len() {
+            let (dx, dy) = (self.x[i] - mx, self.y[i] - my);
+            xx += self.w[i] * dx * dx;
+            xy += self.w[i] * dx * dy;
+            yy += self.w[i] * dy * dy;
+        }
+        ((mx, my), (xx, xy, yy))
+    }
+
+    /// Weighted circular mean of the heading offsets, rad, and of the scales.
+    pub fn mean_offset_scale(&self) -> (f64, f64) {
+        let (mut c, mut s, mut k) = (0.0, 0.0, 0.0);
+        for i in 0..self.len() {
+            c += self.w[i] * self.offset[i].cos();
+            s += self.w[i] * self.offset[i].sin();
+            k += self.w[i] * self.scale[i];
+        }
+        (s.atan2(c), k)
+    }
+
+    /// Marks the current particles as the last stored step's (their own origins).
+    pub fn reset_origins(&mut self) {
+        for (i, o) in self.origin.iter_mut().enumerate() {
+            *o = i as u32;
+        }
+    }
+}

@@ -1,0 +1,134 @@
+//! Settings of the map-aided method: the motion model it runs on and the particle filter's.
+
+use crate::nav::{FusedSettings, HandheldSettings};
+use crate::settings::{check_open_closed, check_range, SettingsError};
+use serde::Serialize;
+
+/// The particle filter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ParticleSettings {
+    /// Particles, 10 to 20,000. Default 1,000.
+    pub particles: usize,
+    /// Start point uncertainty (1σ), m, (0, 20]. Default 0.5: a waypoint tapped on a plan.
+    pub start_sd_m: f64,
+    /// Initial heading-offset uncertainty (1σ) when the start heading is the magnetic one,
+    /// degrees, (0, 180]. Default 15.
+    pub start_heading_sd_deg: f64,
+    /// Initial step-scale uncertainty (1σ), relative, (0, 0.5]. Default 0.1.
+    pub start_scale_sd: f64,
+    /// Step heading noise (1σ per step), degrees, [0, 45]. Default 5.
+    pub heading_noise_deg: f64,
+    /// Step length noise (1σ per step), relative, [0, 0.5]. Default 0.1.
+    pub length_noise: f64,
+    /// Random walk of each particle's heading offset (1σ per step), degrees, [0, 10]. Default 0.5.
+    pub offset_walk_deg: f64,
+    /// Random walk of each particle's step scale (1σ per step), relative, [0, 0.1]. Default 0.005.
+    pub scale_walk: f64,
+    /// Weight factor of a step that crosses a wall, [0, 1]. Default 0.02: soft, since plans are
+    /// imperfect and some waypoints lie on a shop's edge.
+    pub wall_weight: f64,
+    /// Weight factor of a step that ends off walkable ground, [0, 1]. Default 0.1.
+    pub off_plan_weight: f64,
+    /// Resample when the effective number of particles falls below this share, (0, 1]. Default 0.5.
+    pub resample_below: f64,
+    /// Steps of particle ancestry kept for the smoothed walk, 2 to 100,000. Default 512 (about 4
+    /// minutes of walking; 6 MB at 1,000 particles); older steps are frozen.
+    pub history_steps: usize,
+    /// Follow the motion model's frame turns (its absolute heading corrections) by turning every
+    /// particle's offset back, keeping what the plan taught the cloud. Default false: a turn is
+    /// the magnetometer's news, and the particles take it.
+    pub absorb_frame_turns: bool,
+    /// Random seed (the filter is deterministic for a seed).
+    pub seed: u64,
+}
+
+impl Default for ParticleSettings {
+    fn default() -> Self {
+        Self {
+            particles: 1000,
+            start_sd_m: 0.5,
+            start_heading_sd_deg: 15.0,
+            start_scale_sd: 0.1,
+            heading_noise_deg: 5.0,
+            length_noise: 0.1,
+            offset_walk_deg: 0.5,
+            scale_walk: 0.005,
+            wall_weight: 0.02,
+            off_plan_weight: 0.1,
+            resample_below: 0.5,
+            history_steps: 512,
+            absorb_frame_turns: false,
+            seed: 1,
+        }
+    }
+}
+
+impl ParticleSettings {
+    /// Checks every rule; the first broken one is the error.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        if !(10..=20_000).contains(&self.particles) {
+            return Err(SettingsError::new("particles", self.particles, "must be 10 to 20000"));
+        }
+        if !(2..=100_000).contains(&self.history_steps) {
+            return Err(SettingsError::new("history_steps", self.history_steps, "must be 2 to 100000"));
+        }
+        check_open_closed("start_sd_m", self.start_sd_m, 0.0, 20.0, "must be in (0, 20] m")?;
+        check_open_closed("start_heading_sd_deg", self.start_heading_sd_deg, 0.0, 180.0, "must be in (0, 180] degrees")?;
+        check_open_closed("start_scale_sd", self.start_scale_sd, 0.0, 0.5, "must be in (0, 0.5]")?;
+        check_range("heading_noise_deg", self.heading_noise_deg, 0.0, 45.0, "must be in [0, 45] degrees")?;
+        check_range("length_noise", self.length_noise, 0.0, 0.5, "must be in [0, 0.5]")?;
+        check_range("offset_walk_deg", self.offset_walk_deg, 0.0, 10.0, "must be in [0, 10] degrees")?;
+        check_range("scale_walk", self.scale_walk, 0.0, 0.1, "must be in [0, 0.1]")?;
+        check_range("wall_weight", self.wall_weight, 0.0, 1.0, "must be in [0, 1]")?;
+        check_range("off_plan_weight", self.off_plan_weight, 0.0, 1.0, "must be in [0, 1]")?;
+        check_open_closed("resample_below", self.resample_below, 0.0, 1.0, "must be in (0, 1]")
+    }
+}
+
+/// The motion model whose steps the particles take.
+// The fused settings are the larger; settings are built once per session.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "method", rename_all = "kebab-case")]
+pub enum MapMotion {
+    /// The fused filter ([`crate::nav::FusedNav`]; with a model, its learned speed: `fused-dl`).
+    Fused(FusedSettings),
+    /// The handheld pipeline ([`crate::nav::HandheldPdr`], `pdr`).
+    Handheld(HandheldSettings),
+}
+
+/// Settings of the map-aided method.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MapSettings {
+    /// The motion model. Default the fused filter.
+    pub motion: MapMotion,
+    /// The particle filter.
+    pub particles: ParticleSettings,
+    /// Give the fused motion model the plan's dominant wall direction as the building's axis
+    /// (its drift elimination then knows the corridors' direction from the first straight
+    /// stretch), unless its settings name one. Default false: on the mall's tuning floor it
+    /// changed nothing (live p75 4.14 against 4.15 m, `docs/map.md`).
+    pub plan_axis: bool,
+    /// Magnetic declination at the site, degrees east of true north, [-90, 90]: the plan is
+    /// drawn to true north and the motion model's frame is magnetic. Default 0.
+    pub declination_deg: f64,
+}
+
+impl Default for MapSettings {
+    fn default() -> Self {
+        Self { motion: MapMotion::Fused(FusedSettings::default()), particles: ParticleSettings::default(), plan_axis: false, declination_deg: 0.0 }
+    }
+}
+
+impl MapSettings {
+    /// Checks every rule; the first broken one is the error.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        match &self.motion {
+            MapMotion::Fused(s) => s.validate().map_err(|e| e.within("motion")),
+            MapMotion::Handheld(s) => s.validate().map_err(|e| e.within("motion")),
+        }?;
+        check_range("declination_deg", self.declination_deg, -90.0, 90.0, "must be in [-90, 90] degrees")?;
+        self.particles.validate().map_err(|e| e.within("particles"))
+    }
+}

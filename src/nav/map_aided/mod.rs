@@ -1,0 +1,453 @@
+//! The map-aided method: a particle filter over the floor plan, fed by a motion model's steps.
+//!
+//! Each particle is a position (m, the plan's frame), a heading offset (rad, from the motion
+//! model's walking heading to the plan's) and a step-length scale. At every step of the motion
+//! model (the fused filter by default: its walking heading and its scaled step length, with the
+//! learned speed when it has the model), every particle takes the step with its own offset and
+//! scale, plus noise; a step that crosses a wall of the plan or ends off walkable ground keeps
+//! a small share of its weight (soft walls: plans are imperfect), and the cloud is resampled
+//! (systematically) when its effective size halves. The walls thus measure the heading offset
+//! and the scale, which the particles carry as they walk.
+//!
+//! The method needs its start ([`MapNav::start`]): a point on the plan and what is known of the
+//! heading (the magnetic one with the declination, a known bearing, or nothing). Before it, it
+//! is its motion model, in the motion model's frame.
+//!
+//! Stages: `config` (settings) → `cloud` (the particles: start, step, weigh, resample) →
+//! `ancestry` (the kept steps of the particles' ancestry: the smoothed walk) → [`MapNav`].
+//!
+//! Per step: O(particles) work, a few wall tests each (the plan's grid); nothing allocated after
+//! construction.
+
+mod ancestry;
+mod cloud;
+mod config;
+
+pub use config::{MapMotion, MapSettings, ParticleSettings};
+
+use crate::map::FloorPlan;
+use crate::model::learned_model::LearnedModel;
+use crate::nav::fused::{PositionCovariance, TrailView};
+use crate::nav::{FusedNav, HandheldPdr, NavDiagnostics, NavEvent, NavState, Navigate, Rejection, StepEvent};
+use crate::position::{Trajectory, TrajectoryPoint};
+use crate::sample::Sample;
+use crate::settings::SettingsError;
+use ancestry::Ancestry;
+use cloud::Cloud;
+use serde::Serialize;
+use std::sync::Arc;
+
+/// What is known of the walker's heading at the start.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum StartHeading {
+    /// The motion model's heading is magnetic: the plan's (true north) heading is it minus the
+    /// declination, give or take [`ParticleSettings::start_heading_sd_deg`].
+    Magnetic {
+        /// Magnetic declination at the site, rad, east of true north positive.
+        declination_rad: f64,
+    },
+    /// The walker is heading along `heading_rad` (counter-clockwise from the plan's east).
+    Known {
+        /// Heading, rad.
+        heading_rad: f64,
+        /// Its uncertainty (1σ), rad.
+        sd_rad: f64,
+    },
+    /// Nothing is known: offsets uniform on the circle.
+    Unknown,
+}
+
+/// Where and how the walk starts on the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MapStart {
+    /// East, m, in the plan's frame.
+    pub x_m: f64,
+    /// North, m, in the plan's frame.
+    pub y_m: f64,
+    /// The heading prior.
+    pub heading: StartHeading,
+}
+
+/// Why a start was refused (the method is unchanged).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StartError {
+    /// A coordinate or the heading is not finite.
+    #[error("the start is not finite: {0}")]
+    NotFinite(String),
+    /// The point is farther than [`MapNav::START_SNAP_M`] from walkable ground.
+    #[error("the start ({0:.1}, {1:.1}) m is more than {snap} m from walkable ground", snap = MapNav::START_SNAP_M)]
+    OffPlan(f64, f64),
+}
+
+/// Counters of what the plan did.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct MapDiagnostics {
+    /// Whether the walk has been started on the plan.
+    pub started: bool,
+    /// Steps taken on the plan.
+    pub steps: u64,
+    /// Particle steps that crossed a wall.
+    pub crossed: u64,
+    /// Particle steps that ended off walkable ground.
+    pub off_plan: u64,
+    /// Resamplings.
+    pub resamples: u64,
+    /// Steps at which every particle was refused (the cloud went on with its soft weights).
+    pub all_refused_steps: u64,
+    /// Weight resets (their sum was zero or not finite).
+    pub weight_resets: u64,
+    /// Steps whose estimate (the weighted mean) lay off walkable ground.
+    pub estimate_off_plan_steps: u64,
+    /// Effective number of particles after the last step.
+    pub effective_particles: f64,
+    /// How far the start was moved onto walkable ground, m (0 when it was on it).
+    pub start_snapped_m: f64,
+    /// The cloud's mean heading offset, degrees.
+    pub offset_deg: f64,
+    /// The cloud's mean step scale.
+    pub scale: f64,
+}
+
+#[derive(Debug, Clone)]
+enum Motion {
+    Fused(Box<FusedNav>),
+    Handheld(Box<HandheldPdr>),
+}
+
+impl Motion {
+    fn nav(&self) -> &dyn Navigate {
+        match self {
+            Motion::Fused(f) => f.as_ref(),
+            Motion::Handheld(h) => h.as_ref(),
+        }
+    }
+    fn turned_rad(&self) -> f64 {
+        match self {
+            Motion::Fused(f) => f.frame_turned_rad(),
+            Motion::Handheld(_) => 0.0,
+        }
+    }
+}
+
+/// The map-aided method, streaming.
+#[derive(Debug, Clone)]
+pub struct MapNav {
+    settings: MapSettings,
+    motion: Motion,
+    plan: Arc<FloorPlan>,
+    cloud: Cloud,
+    ancestry: Ancestry,
+    trajectory: Trajectory,
+    smoothed: Trajectory,
+    last_turned: f64,
+    last: Option<StepEvent>,
+    cov: (f64, f64, f64),
+    /// Time of the last sample the motion model accepted, s (NaN before any).
+    t_s: f64,
+    diag: MapDiagnostics,
+}
+
+impl MapNav {
+    /// Farthest a start may be from walkable ground, m (it is moved onto it).
+    pub const START_SNAP_M: f64 = 5.0;
+
+    /// The method on `plan`, with `model` for the fused motion model's learned speed.
+    pub fn new(settings: MapSettings, model: Option<Arc<LearnedModel>>, plan: Arc<FloorPlan>) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        let mut motion_settings = settings.motion;
+        if let (MapMotion::Fused(f), true) = (&mut motion_settings, settings.plan_axis) {
+            if f.building_axis.azimuth_deg.is_none() {
+                // The plan's azimuth is from true north; the motion model's frame is magnetic.
+                f.building_axis.azimuth_deg = plan.dominant_azimuth_deg().map(|a| a - settings.declination_deg);
+            }
+        }
+        let motion = match (motion_settings, model) {
+            (MapMotion::Fused(s), Some(m)) => Motion::Fused(Box::new(FusedNav::with_model(s, m)?)),
+            (MapMotion::Fused(s), None) => Motion::Fused(Box::new(FusedNav::new(s)?)),
+            (MapMotion::Handheld(s), _) => Motion::Handheld(Box::new(HandheldPdr::new(s)?)),
+        };
+        let p = settings.particles;
+        let cap = motion.nav().trajectory().capacity();
+        Ok(Self {
+            settings,
+            motion,
+            plan,
+            cloud: Cloud::new(p.particles, p.seed),
+            ancestry: Ancestry::new(p.particles, p.history_steps, cap),
+            trajectory: Trajectory::with_capacity(cap),
+            smoothed: Trajectory::with_capacity(cap),
+            last_turned: 0.0,
+            last: None,
+            cov: (0.0, 0.0, 0.0),
+            t_s: f64::NAN,
+            diag: MapDiagnostics::default(),
+        })
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &MapSettings {
+        &self.settings
+    }
+
+    /// The plan.
+    pub fn plan(&self) -> &Arc<FloorPlan> {
+        &self.plan
+    }
+
+    /// Swaps the plan (the walker changed floors: the caller says which); the cloud stays where
+    /// it is.
+    pub fn set_plan(&mut self, plan: Arc<FloorPlan>) {
+        self.plan = plan;
+    }
+
+    /// The fused motion model, when it is one.
+    pub fn fused(&self) -> Option<&FusedNav> {
+        match &self.motion {
+            Motion::Fused(f) => Some(f),
+            Motion::Handheld(_) => None,
+        }
+    }
+
+    /// The handheld pipeline under the motion model.
+    pub fn handheld(&self) -> &HandheldPdr {
+        match &self.motion {
+            Motion::Fused(f) => f.handheld(),
+            Motion::Handheld(h) => h,
+        }
+    }
+
+    /// Starts (or restarts) the walk on the plan now, at `start`. A start off walkable ground
+    /// within [`Self::START_SNAP_M`] is moved onto it (and flagged); farther, or not finite, it is
+    /// refused and nothing changes.
+    pub fn start(&mut self, start: MapStart) -> Result<(), StartError> {
+        let heading_ok = match start.heading {
+            StartHeading::Magnetic { declination_rad } => declination_rad.is_finite(),
+            StartHeading::Known { heading_rad, sd_rad } => heading_rad.is_finite() && sd_rad.is_finite() && sd_rad >= 0.0,
+            StartHeading::Unknown => true,
+        };
+        if !(start.x_m.is_finite() && start.y_m.is_finite() && heading_ok) {
+            return Err(StartError::NotFinite(format!("{start:?}")));
+        }
+        let mut p = (start.x_m, start.y_m);
+        let mut snapped = 0.0;
+        if !self.plan.is_walkable(p.0, p.1) {
+            let q = self.plan.nearest_walkable(p.0, p.1, Self::START_SNAP_M).ok_or(StartError::OffPlan(p.0, p.1))?;
+            snapped = (q.0 - p.0).hypot(q.1 - p.1);
+            p = q;
+        }
+        let s = self.settings.particles;
+        let motion_heading = self.motion.nav().state().heading_deg.to_radians();
+        let (offset, sd) = match start.heading {
+            // ENU angles run counter-clockwise: true = magnetic − D.
+            StartHeading::Magnetic { declination_rad } => (-declination_rad, s.start_heading_sd_deg.to_radians()),
+            StartHeading::Known { heading_rad, sd_rad } if motion_heading.is_finite() => (crate::heading::wrap_pi(heading_rad - motion_heading), sd_rad.max(1e-3)),
+            _ => (0.0, f64::INFINITY),
+        };
+        self.cloud.start(&self.plan, p, s.start_sd_m, offset, sd, s.start_scale_sd);
+        self.ancestry.clear();
+        self.trajectory.clear();
+        // Now: the last sample's time (a start before any sample is at time 0).
+        let t = if self.t_s.is_finite() { self.t_s } else { 0.0 };
+        self.ancestry.store(t, &mut self.cloud);
+        let ((mx, my), cov) = self.cloud.mean_cov();
+        self.cov = cov;
+        self.trajectory.push(TrajectoryPoint { t_s: t, x_m: mx, y_m: my });
+        self.last_turned = self.motion.turned_rad();
+        self.last = None;
+        self.diag = MapDiagnostics { started: true, start_snapped_m: snapped, effective_particles: self.cloud.ess(), scale: 1.0, offset_deg: offset.to_degrees(), ..MapDiagnostics::default() };
+        Ok(())
+    }
+
+    /// Whether the walk has been started on the plan.
+    pub fn started(&self) -> bool {
+        self.diag.started
+    }
+
+    /// What the plan did.
+    pub fn map_diagnostics(&self) -> MapDiagnostics {
+        self.diag
+    }
+
+    /// The particles: (east m, north m, weight), the weights summing to 1.
+    pub fn particles(&self) -> impl ExactSizeIterator<Item = (f64, f64, f64)> + '_ {
+        (0..self.cloud.len()).map(|i| (self.cloud.x[i], self.cloud.y[i], self.cloud.w[i]))
+    }
+
+    /// The current position covariance (the cloud's, weighted).
+    pub fn position_covariance(&self) -> PositionCovariance {
+        let (ee_m2, en_m2, nn_m2) = self.cov;
+        PositionCovariance { t_s: self.t_s, ee_m2, en_m2, nn_m2 }
+    }
+
+    /// The walk as the cloud now tells it: each step along the surviving particles' ancestry
+    /// (steps older than [`ParticleSettings::history_steps`] as they were when they left it).
+    /// Cost O(particles × kept steps); nothing allocated.
+    pub fn trail(&mut self) -> TrailView<'_> {
+        if self.diag.started {
+            self.ancestry.smoothed(&self.cloud, &mut self.smoothed);
+            TrailView::of(&self.smoothed)
+        } else {
+            TrailView::of(self.motion.nav().trajectory())
+        }
+    }
+
+    /// The smoothed walk ([`Self::trail`]) as a trajectory, for offline use.
+    pub fn smoothed(&mut self) -> Trajectory {
+        let _ = self.trail();
+        self.smoothed.clone()
+    }
+
+    fn on_step(&mut self, ev: StepEvent) -> StepEvent {
+        let turned = self.motion.turned_rad();
+        if self.settings.particles.absorb_frame_turns {
+            let d = crate::heading::wrap_pi(turned - self.last_turned);
+            if d != 0.0 {
+                self.cloud.turn_offsets(-d);
+            }
+        }
+        self.last_turned = turned;
+        let out = self.cloud.step(&self.plan, ev.length_m, ev.heading_rad, &self.settings.particles);
+        self.ancestry.store(ev.t_s, &mut self.cloud);
+        let d = &mut self.diag;
+        d.steps += 1;
+        d.crossed += out.crossed as u64;
+        d.off_plan += out.off_plan as u64;
+        d.resamples += u64::from(out.resampled);
+        d.all_refused_steps += u64::from(out.all_refused);
+        d.weight_resets += u64::from(out.reset);
+        let ((mx, my), cov) = self.cloud.mean_cov();
+        self.cov = cov;
+        if !self.plan.is_walkable(mx, my) {
+            self.diag.estimate_off_plan_steps += 1;
+        }
+        let (offset, scale) = self.cloud.mean_offset_scale();
+        self.diag.effective_particles = self.cloud.ess();
+        self.diag.offset_deg = offset.to_degrees();
+        self.diag.scale = scale;
+        self.trajectory.push(TrajectoryPoint { t_s: ev.t_s, x_m: mx, y_m: my });
+        let step = StepEvent { t_s: ev.t_s, index: ev.index, length_m: ev.length_m * scale, heading_rad: crate::heading::wrap_pi(ev.heading_rad + offset), x_m: mx, y_m: my };
+        self.last = Some(step);
+        step
+    }
+}
+
+impl Navigate for MapNav {
+    fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
+        let ev = match &mut self.motion {
+            Motion::Fused(f) => f.push(sample)?,
+            Motion::Handheld(h) => h.push(sample)?,
+        };
+        self.t_s = sample.t_s();
+        Ok(match ev {
+            Some(NavEvent::Step(step)) if self.diag.started => Some(NavEvent::Step(self.on_step(step))),
+            other => other,
+        })
+    }
+
+    fn state(&self) -> NavState {
+        let mut st = self.motion.nav().state();
+        if self.diag.started {
+            if let Some(p) = self.trajectory.points().next_back() {
+                st.x_m = p.x_m;
+                st.y_m = p.y_m;
+            }
+            st.heading_deg = crate::heading::wrap_pi(st.heading_deg.to_radians() + self.diag.offset_deg.to_radians()).to_degrees();
+            if let Some(l) = self.last {
+                st.last_step_length_m = l.length_m;
+            }
+        }
+        st
+    }
+
+    fn trajectory(&self) -> &Trajectory {
+        if self.diag.started {
+            &self.trajectory
+        } else {
+            self.motion.nav().trajectory()
+        }
+    }
+
+    fn diagnostics(&self) -> NavDiagnostics {
+        NavDiagnostics { method: "map", ..self.motion.nav().diagnostics() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::geojson::{read, Coordinates, ReadSettings};
+    use crate::nav::{FusedSettings, HandheldSettings};
+
+    fn synthetic_plan(walk: &crate::synthetic::SyntheticWalk, half_width_m: f64) -> Arc<FloorPlan> {
+        let path: Vec<(f64, f64)> = walk.truth.iter().step_by(10).map(|p| (p.x_m, p.y_m)).collect();
+        let text = crate::map::synthetic::corridor_plan_geojson(&path, half_width_m, 0.5, 6.0);
+        Arc::new(read(&text, &ReadSettings { coordinates: Coordinates::Metres, ..Default::default() }).unwrap())
+    }
+
+    fn run(nav: &mut MapNav, walk: &crate::synthetic::SyntheticWalk, start: MapStart) {
+        let t_start = walk.truth.iter().find(|p| p.x_m.hypot(p.y_m) > 0.0).map_or(0.0, |p| p.t_s) - 0.5;
+        let mut started = false;
+        for s in &walk.recording.samples {
+            if !started && s.t_s() >= t_start {
+                nav.start(start).unwrap();
+                started = true;
+            }
+            let _ = nav.push(s);
+        }
+    }
+
+    #[test]
+    fn the_synthetic_walk_stays_in_its_corridors_and_ends_where_it_did() {
+        let walk = crate::synthetic::default_walk();
+        let plan = synthetic_plan(&walk, 1.5);
+        for motion in [MapMotion::Fused(FusedSettings::default()), MapMotion::Handheld(HandheldSettings::default())] {
+            let mut nav = MapNav::new(MapSettings { motion, ..MapSettings::default() }, None, plan.clone()).unwrap();
+            run(&mut nav, &walk, MapStart { x_m: 0.0, y_m: 0.0, heading: StartHeading::Magnetic { declination_rad: 0.0 } });
+            let d = nav.map_diagnostics();
+            assert!(d.started && d.steps > 50, "{d:?}");
+            let (x, y) = nav.trajectory().points().last().map(|p| (p.x_m, p.y_m)).unwrap();
+            let (tx, ty) = walk.final_position_m();
+            assert!((x - tx).hypot(y - ty) < 2.0, "{motion:?}: ended at ({x:.1}, {y:.1}), truly ({tx:.1}, {ty:.1})");
+            assert!((d.estimate_off_plan_steps as f64) < 0.1 * d.steps as f64, "{d:?}");
+            let trail = nav.trail();
+            assert_eq!(trail.len() as u64, d.steps + 1);
+            assert!(trail.points().all(|p| p.x_m.is_finite() && p.y_m.is_finite()));
+        }
+    }
+
+    #[test]
+    fn a_cloud_the_plan_refuses_everywhere_goes_on_finite_and_counts_it() {
+        let walk = crate::synthetic::default_walk();
+        // A corridor 0.5 m wide: nearly every particle step crosses a wall.
+        let plan = synthetic_plan(&walk, 0.25);
+        let mut nav = MapNav::new(MapSettings::default(), None, plan).unwrap();
+        run(&mut nav, &walk, MapStart { x_m: 0.0, y_m: 0.0, heading: StartHeading::Unknown });
+        let d = nav.map_diagnostics();
+        assert!(d.all_refused_steps > 0, "{d:?}");
+        assert!(nav.particles().all(|(x, y, w)| x.is_finite() && y.is_finite() && w.is_finite()));
+        let st = nav.state();
+        assert!(st.x_m.is_finite() && st.y_m.is_finite());
+    }
+
+    #[test]
+    fn bad_starts_are_refused_and_change_nothing() {
+        let walk = crate::synthetic::default_walk();
+        let plan = synthetic_plan(&walk, 1.5);
+        let mut nav = MapNav::new(MapSettings::default(), None, plan).unwrap();
+        for bad in [
+            MapStart { x_m: f64::NAN, y_m: 0.0, heading: StartHeading::Unknown },
+            MapStart { x_m: 0.0, y_m: 0.0, heading: StartHeading::Magnetic { declination_rad: f64::INFINITY } },
+            MapStart { x_m: 0.0, y_m: 0.0, heading: StartHeading::Known { heading_rad: 0.0, sd_rad: -1.0 } },
+            MapStart { x_m: 500.0, y_m: 500.0, heading: StartHeading::Unknown },
+        ] {
+            assert!(nav.start(bad).is_err(), "{bad:?}");
+            assert!(!nav.started());
+        }
+        // 1 m off the corridor's side: moved onto it, and flagged.
+        nav.start(MapStart { x_m: 2.5, y_m: 5.0, heading: StartHeading::Unknown }).unwrap();
+        assert!(nav.map_diagnostics().start_snapped_m > 0.5);
+        let bad = MapSettings { particles: ParticleSettings { particles: 0, ..Default::default() }, ..Default::default() };
+        assert_eq!(MapNav::new(bad, None, nav.plan().clone()).unwrap_err().name, "particles.particles");
+    }
+}

@@ -1,0 +1,118 @@
+//! Floor plans on real data (`../shared/data/ms-indoor/site1/<floor>/`, never copied into the
+//! repository): the reader against `floor_info.json` and the waypoints, the map-aided method
+//! against the map-free default on walks of a report floor (the mall's split: B1 tunes, F1-F4
+//! report; `docs/map.md`).
+#![cfg(not(target_arch = "wasm32"))]
+use crate::shared;
+
+use inertial_nav::eval::landmarks::Protocol;
+use inertial_nav::eval::report::{evaluate_recording_on_plan, Method, Scoring};
+use inertial_nav::io::{read_log, ReaderSettings};
+use inertial_nav::map::FloorPlan;
+use inertial_nav::nav::map_aided::{MapMotion, MapSettings};
+use inertial_nav::nav::{FusedSettings, NavSettings};
+use inertial_nav::sample::LandmarkPosition;
+use std::sync::Arc;
+
+fn plan(d: &std::path::Path, floor: &str) -> FloorPlan {
+    let text = std::fs::read_to_string(d.join("ms-indoor/site1").join(floor).join("geojson_map.json")).unwrap();
+    FloorPlan::from_geojson(&text, &Default::default()).unwrap()
+}
+
+fn walks(d: &std::path::Path, floor: &str) -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(d.join("ms-indoor/site1").join(floor)).unwrap().map(|e| e.unwrap().path()).filter(|p| p.to_string_lossy().ends_with(".txt.gz")).collect();
+    v.sort();
+    v
+}
+
+/// Every floor's plan spans what its `floor_info.json` says (the waypoints' frame), and the
+/// waypoints stand on its walkable ground (the data README: 98.3-100 % in the corridors).
+#[test]
+fn the_plans_are_in_the_waypoints_frame_and_the_waypoints_are_walkable() {
+    let Some(d) = shared::shared_data() else { return };
+    for floor in ["B1", "F1", "F2", "F3", "F4"] {
+        let p = plan(&d, floor);
+        let info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("ms-indoor/site1").join(floor).join("floor_info.json")).unwrap()).unwrap();
+        let (w, h) = (info["map_info"]["width"].as_f64().unwrap(), info["map_info"]["height"].as_f64().unwrap());
+        let (lo, hi) = (p.min_m(), p.max_m());
+        assert!(lo.0.abs() < 1e-9 && lo.1.abs() < 1e-9, "{floor}: {lo:?}");
+        assert!((hi.0 - w).abs() < 0.01 && (hi.1 - h).abs() < 0.01, "{floor}: {hi:?} against {w} × {h}");
+        assert!(p.anchor().is_some() && !p.diagnostics().degraded(), "{floor}");
+        let (mut n, mut on) = (0, 0);
+        for f in walks(&d, floor).iter().step_by(4) {
+            let rec = read_log(&std::fs::read(f).unwrap(), &ReaderSettings::default()).unwrap();
+            for l in rec.landmarks() {
+                if let LandmarkPosition::PlanM { x_m, y_m } = l.position {
+                    n += 1;
+                    // Within one bitmap cell of walkable ground (a waypoint on a shop's edge).
+                    on += usize::from(p.nearest_walkable(x_m, y_m, p.resolution_m()).is_some());
+                }
+            }
+        }
+        assert!(n > 50 && on as f64 >= 0.97 * n as f64, "{floor}: {on} of {n} waypoints walkable");
+        // The round trip through longitude/latitude.
+        let (lon, lat) = p.to_lonlat(100.0, 50.0).unwrap();
+        let (x, y) = p.from_lonlat(lon, lat).unwrap();
+        assert!((x - 100.0).abs() < 1e-6 && (y - 50.0).abs() < 1e-6);
+    }
+}
+
+/// On walks of a report floor (F1, every fourth of its 106, start-position with the World
+/// Magnetic Model's declination), the map-aided default (`map-fused`, chosen on B1) shows a
+/// smaller live p75 than the map-free default, and nothing is NaN.
+#[test]
+fn the_map_aided_method_beats_the_map_free_default_on_a_report_floor() {
+    let Some(d) = shared::shared_data() else { return };
+    let p = Arc::new(plan(&d, "F1"));
+    let model = Arc::new(inertial_nav::model::learned_model::LearnedModel::load(
+        &std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/models/dl-velocity.safetensors")).unwrap(),
+        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/models/dl-velocity.json")).unwrap(),
+    ).unwrap());
+    let declination_rad = (-5.6f64).to_radians();
+    let methods = [
+        Method { name: "fused-dl", settings: NavSettings::Fused(FusedSettings::default()), model: Some(model.clone()) },
+        Method { name: "map-fused", settings: NavSettings::Map(MapSettings { motion: MapMotion::Fused(FusedSettings::default()), declination_deg: -5.6, ..MapSettings::default() }), model: None },
+    ];
+    let (mut free, mut map) = (Vec::new(), Vec::new());
+    for f in walks(&d, "F1").iter().step_by(4) {
+        let rec = read_log(&std::fs::read(f).unwrap(), &ReaderSettings::default()).unwrap();
+        let out = evaluate_recording_on_plan(&rec, &methods, Protocol::StartPosition { declination_rad }, Scoring::Live, Some(&p)).unwrap();
+        free.extend(out[0].landmarks.errors.iter().map(|e| e.error_m));
+        map.extend(out[1].landmarks.errors.iter().map(|e| e.error_m));
+    }
+    let p75 = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[(0.75 * (v.len() - 1) as f64).round() as usize]
+    };
+    assert!(map.iter().all(|e| e.is_finite()));
+    let (f75, m75) = (p75(&mut free), p75(&mut map));
+    // Measured: 4.12 against 5.08 m here; on all 414 walks of F1-F4, 3.99 against 6.30 m
+    // (docs/map.md).
+    assert!(m75 < 0.9 * f75, "map-fused live p75 {m75:.2} m against fused-dl {f75:.2} m");
+}
+
+/// A plan drawn 3 m off (one floor plan of the competition's larger set was known to be shifted
+/// by a few metres): the method still runs on every walk, finite, worse but not lost.
+#[test]
+fn a_plan_shifted_by_metres_degrades_without_breaking() {
+    let Some(d) = shared::shared_data() else { return };
+    let good = Arc::new(plan(&d, "F1"));
+    let shifted = Arc::new(good.shifted(3.0, 0.0).unwrap());
+    let methods = [Method { name: "map-fused", settings: NavSettings::Map(MapSettings { declination_deg: -5.6, ..MapSettings::default() }), model: None }];
+    let declination_rad = (-5.6f64).to_radians();
+    let mut p75s = Vec::new();
+    for p in [&good, &shifted] {
+        let mut errs = Vec::new();
+        for f in walks(&d, "F1").iter().step_by(8) {
+            let rec = read_log(&std::fs::read(f).unwrap(), &ReaderSettings::default()).unwrap();
+            let out = evaluate_recording_on_plan(&rec, &methods, Protocol::StartPosition { declination_rad }, Scoring::Live, Some(p)).unwrap();
+            assert!(out[0].map.is_some_and(|m| m.started && m.weight_resets == 0), "{f:?}");
+            errs.extend(out[0].landmarks.errors.iter().map(|e| e.error_m));
+        }
+        assert!(errs.iter().all(|e| e.is_finite()));
+        errs.sort_by(f64::total_cmp);
+        p75s.push(errs[(0.75 * (errs.len() - 1) as f64).round() as usize]);
+    }
+    eprintln!("live p75 on the plan as drawn {:.2} m, shifted 3 m {:.2} m", p75s[0], p75s[1]);
+    assert!(p75s[1] < 3.0 * p75s[0] + 3.0, "{p75s:?}");
+}
