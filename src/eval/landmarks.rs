@@ -156,24 +156,18 @@ pub fn evaluate_north_up(trajectory: &Trajectory, landmarks: &[Landmark], protoc
     Ok(LandmarkResult { errors, rotation_rad, aligned_path, landmarks_en })
 }
 
-/// Scores a trajectory drawn on the plan itself (a method started at landmark 1's plan position,
+/// Scores a trajectory drawn on `plan` itself (a method started at landmark 1's plan position,
 /// [`crate::nav::MapNav::start`]): nothing is moved or turned; errors at landmarks 2..N. Needs
-/// floor-plan landmarks, or WGS-84 ones with `to_plan` converting (longitude, latitude) to the
-/// plan's metres.
-pub fn evaluate_on_plan(trajectory: &Trajectory, landmarks: &[Landmark], to_plan: impl Fn(f64, f64) -> Option<(f64, f64)>) -> Result<LandmarkResult, ProtocolError> {
+/// floor-plan landmarks, or WGS-84 ones on a plan read in longitude/latitude.
+pub fn evaluate_on_plan(trajectory: &Trajectory, landmarks: &[Landmark], plan: &crate::map::FloorPlan) -> Result<LandmarkResult, ProtocolError> {
     if landmarks.len() < 2 {
         return Err(ProtocolError::TooFewLandmarks(landmarks.len()));
     }
-    let plan: Vec<(f64, f64)> = landmarks
-        .iter()
-        .map(|l| match l.position {
-            LandmarkPosition::PlanM { x_m, y_m } => Some((x_m, y_m)),
-            LandmarkPosition::Wgs84 { lat_deg, lon_deg } => to_plan(lon_deg, lat_deg),
-        })
-        .collect::<Option<_>>()
-        .ok_or(ProtocolError::NoTrueNorth)?;
+    if trajectory.is_empty() {
+        return Err(ProtocolError::EmptyTrajectory);
+    }
+    let plan: Vec<(f64, f64)> = landmarks.iter().map(|l| plan.position_of(&l.position)).collect::<Option<_>>().ok_or(ProtocolError::NoTrueNorth)?;
     let o = plan[0];
-    let _ = trajectory.position_at(landmarks[0].t_s).ok_or(ProtocolError::EmptyTrajectory)?;
     let rel = |p: (f64, f64)| (p.0 - o.0, p.1 - o.1);
     let errors = landmarks
         .iter()

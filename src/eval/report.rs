@@ -355,11 +355,7 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
     let landmarks = rec.landmarks();
     let t_first = landmarks.first().map_or(f64::NEG_INFINITY, |l| l.t_s);
     // Where landmark 1 is on the plan, and the bearing from it to landmark 2.
-    let to_plan = |lon: f64, lat: f64| plan.and_then(|p| p.from_lonlat(lon, lat));
-    let start_on_plan = landmarks.first().and_then(|l| match l.position {
-        crate::sample::LandmarkPosition::PlanM { x_m, y_m } => Some((x_m, y_m)),
-        crate::sample::LandmarkPosition::Wgs84 { lat_deg, lon_deg } => to_plan(lon_deg, lat_deg),
-    });
+    let start_on_plan = plan.zip(landmarks.first()).and_then(|(p, l)| p.position_of(&l.position));
     let first_bearing = local_en(&landmarks).ok().filter(|en| en.len() >= 2).map(|en| (en[1].1 - en[0].1).atan2(en[1].0 - en[0].0));
     methods
         .iter()
@@ -474,8 +470,8 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
                 Scoring::Live | Scoring::ShownAfter { .. } => &live,
             };
             let on_plan = replay.navigator.map().is_some_and(|m| m.started()) && matches!(protocol, Protocol::StartPosition { .. });
-            let lm = if on_plan {
-                evaluate_on_plan(scored, &landmarks, to_plan)?
+            let lm = if let (true, Some(p)) = (on_plan, plan) {
+                evaluate_on_plan(scored, &landmarks, p)?
             } else if plan.is_some() {
                 evaluate_north_up(scored, &landmarks, protocol)?
             } else {

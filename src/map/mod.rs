@@ -247,6 +247,15 @@ impl FloorPlan {
         self.anchor.map(|a| a.to_m(lon_deg, lat_deg))
     }
 
+    /// A landmark's position in plan metres: floor-plan coordinates as they are, WGS-84 ones
+    /// through the anchor (`None` for a plan drawn in metres).
+    pub fn position_of(&self, p: &crate::sample::LandmarkPosition) -> Option<(f64, f64)> {
+        match *p {
+            crate::sample::LandmarkPosition::PlanM { x_m, y_m } => Some((x_m, y_m)),
+            crate::sample::LandmarkPosition::Wgs84 { lat_deg, lon_deg } => self.from_lonlat(lon_deg, lat_deg),
+        }
+    }
+
     /// What was flagged while reading.
     pub fn diagnostics(&self) -> PlanDiagnostics {
         self.diagnostics

@@ -329,11 +329,7 @@ fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scori
         let res = plan_for(f, map, &mut plans).and_then(|plan| {
             let rec = load_with(f, reader).map_err(EvalError::from).map(view)?;
             if let (Some(p), Some(l)) = (&plan, rec.landmarks().first()) {
-                let at = match l.position {
-                    inertial_nav::sample::LandmarkPosition::PlanM { x_m, y_m } => Some((x_m, y_m)),
-                    inertial_nav::sample::LandmarkPosition::Wgs84 { lat_deg, lon_deg } => p.from_lonlat(lon_deg, lat_deg),
-                };
-                plan_at = at.map(|a| (p.clone(), (-a.0, -a.1)));
+                plan_at = p.position_of(&l.position).map(|a| (p.clone(), (-a.0, -a.1)));
             }
             evaluate_recording_on_plan(&rec, methods, proto, scoring, plan.as_ref())
         });

@@ -82,19 +82,33 @@ impl Ancestry {
         cloud.reset_origins();
     }
 
-    /// The smoothed position of stored step `k` (0 the oldest).
+    /// The smoothed position of stored step `k` (0 the oldest): the ancestry followed down to
+    /// it, positions summed only there.
     fn smoothed_at(&mut self, k: usize, cloud: &Cloud) -> Option<TrajectoryPoint> {
-        let mut out = None;
-        self.visit(cloud, |kk, p| {
-            if kk == k {
-                out = Some(p);
+        if k >= self.len {
+            return None;
+        }
+        for (j, v) in self.idx.iter_mut().enumerate() {
+            *v = cloud.origin[j];
+        }
+        for kk in (k + 1..self.len).rev() {
+            let base = self.slot(kk) * self.n;
+            for v in &mut self.idx {
+                *v = self.parent[base + *v as usize];
             }
-        });
-        out
+        }
+        let base = self.slot(k) * self.n;
+        let (mut sx, mut sy) = (0.0f64, 0.0f64);
+        for j in 0..self.n {
+            let i = self.idx[j] as usize;
+            sx += cloud.w[j] * f64::from(self.x[base + i]);
+            sy += cloud.w[j] * f64::from(self.y[base + i]);
+        }
+        Some(TrajectoryPoint { t_s: self.t_s[self.slot(k)], x_m: sx, y_m: sy })
     }
 
     /// Visits every stored step, newest first, with its smoothed position.
-    fn visit(&mut self, cloud: &Cloud, mut f: impl FnMut(usize, TrajectoryPoint)) {
+    fn visit(&mut self, cloud: &Cloud, mut f: impl FnMut(TrajectoryPoint)) {
         for (j, v) in self.idx.iter_mut().enumerate() {
             *v = cloud.origin[j];
         }
@@ -107,7 +121,7 @@ impl Ancestry {
                 sy += cloud.w[j] * f64::from(self.y[base + i]);
                 self.idx[j] = self.parent[base + i];
             }
-            f(k, TrajectoryPoint { t_s: self.t_s[self.slot(k)], x_m: sx, y_m: sy });
+            f(TrajectoryPoint { t_s: self.t_s[self.slot(k)], x_m: sx, y_m: sy });
         }
     }
 
@@ -119,7 +133,7 @@ impl Ancestry {
         }
         let mut pts = std::mem::take(&mut self.pts);
         pts.clear();
-        self.visit(cloud, |_, p| pts.push(p));
+        self.visit(cloud, |p| pts.push(p));
         for p in pts.iter().rev() {
             out.push(*p);
         }

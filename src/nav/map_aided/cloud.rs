@@ -172,12 +172,12 @@ impl Cloud {
             }
             v.copy_from_slice(&self.scratch);
         }
+        // The origins the same way, through the index buffer (each source read before it is
+        // overwritten: the gather goes into `scratch_idx` itself).
         for j in 0..n {
-            self.scratch[j] = f64::from(self.origin[self.scratch_idx[j] as usize]);
+            self.scratch_idx[j] = self.origin[self.scratch_idx[j] as usize];
         }
-        for j in 0..n {
-            self.origin[j] = self.scratch[j] as u32;
-        }
+        std::mem::swap(&mut self.origin, &mut self.scratch_idx);
         self.w.fill(1.0 / n as f64);
     }
 

@@ -140,6 +140,8 @@ pub struct MapNav {
     ancestry: Ancestry,
     trajectory: Trajectory,
     smoothed: Trajectory,
+    /// Whether `smoothed` is the current cloud's (the cloud changes only at a step or a start).
+    smoothed_fresh: bool,
     last_turned: f64,
     last: Option<StepEvent>,
     cov: (f64, f64, f64),
@@ -177,6 +179,7 @@ impl MapNav {
             ancestry: Ancestry::new(p.particles, p.history_steps, cap),
             trajectory: Trajectory::with_capacity(cap),
             smoothed: Trajectory::with_capacity(cap),
+            smoothed_fresh: false,
             last_turned: 0.0,
             last: None,
             cov: (0.0, 0.0, 0.0),
@@ -247,6 +250,7 @@ impl MapNav {
         self.cloud.start(&self.plan, p, s.start_sd_m, offset, sd, s.start_scale_sd);
         self.ancestry.clear();
         self.trajectory.clear();
+        self.smoothed_fresh = false;
         // Now: the last sample's time (a start before any sample is at time 0).
         let t = if self.t_s.is_finite() { self.t_s } else { 0.0 };
         self.ancestry.store(t, &mut self.cloud);
@@ -282,10 +286,14 @@ impl MapNav {
 
     /// The walk as the cloud now tells it: each step along the surviving particles' ancestry
     /// (steps older than [`ParticleSettings::history_steps`] as they were when they left it).
-    /// Cost O(particles × kept steps); nothing allocated.
+    /// Cost O(particles × kept steps) once per step (a page's calls between steps reuse it);
+    /// nothing allocated.
     pub fn trail(&mut self) -> TrailView<'_> {
         if self.diag.started {
-            self.ancestry.smoothed(&self.cloud, &mut self.smoothed);
+            if !self.smoothed_fresh {
+                self.ancestry.smoothed(&self.cloud, &mut self.smoothed);
+                self.smoothed_fresh = true;
+            }
             TrailView::of(&self.smoothed)
         } else {
             TrailView::of(self.motion.nav().trajectory())
@@ -308,6 +316,7 @@ impl MapNav {
         }
         self.last_turned = turned;
         let out = self.cloud.step(&self.plan, ev.length_m, ev.heading_rad, &self.settings.particles);
+        self.smoothed_fresh = false;
         self.ancestry.store(ev.t_s, &mut self.cloud);
         let d = &mut self.diag;
         d.steps += 1;
@@ -414,6 +423,24 @@ mod tests {
             assert_eq!(trail.len() as u64, d.steps + 1);
             assert!(trail.points().all(|p| p.x_m.is_finite() && p.y_m.is_finite()));
         }
+    }
+
+    #[test]
+    fn steps_older_than_the_ring_are_frozen_and_the_trail_keeps_every_step() {
+        let walk = crate::synthetic::default_walk();
+        let plan = synthetic_plan(&walk, 1.5);
+        let p = ParticleSettings { history_steps: 4, ..ParticleSettings::default() };
+        let mut nav = MapNav::new(MapSettings { particles: p, ..MapSettings::default() }, None, plan).unwrap();
+        run(&mut nav, &walk, MapStart { x_m: 0.0, y_m: 0.0, heading: StartHeading::Magnetic { declination_rad: 0.0 } });
+        let steps = nav.map_diagnostics().steps;
+        let last = *nav.trajectory().points().last().unwrap();
+        let trail = nav.trail();
+        assert_eq!(trail.len() as u64, steps + 1);
+        let pts: Vec<_> = trail.points().collect();
+        assert!(pts.windows(2).all(|w| w[0].t_s <= w[1].t_s && (w[1].x_m - w[0].x_m).hypot(w[1].y_m - w[0].y_m) < 2.0));
+        // The newest step is the cloud's weighted mean itself.
+        let end = pts[pts.len() - 1];
+        assert!((end.x_m - last.x_m).abs() < 1e-3 && (end.y_m - last.y_m).abs() < 1e-3, "{end:?} {last:?}");
     }
 
     #[test]
