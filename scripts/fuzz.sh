@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 SECS=${1:-600}
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -eq 0 ] && TARGETS=(readers model stream live)
+[ ${#TARGETS[@]} -eq 0 ] && TARGETS=(readers model stream live plan)
 DATA=../shared/data
 mkdir -p out/fuzz
 for t in "${TARGETS[@]}"; do

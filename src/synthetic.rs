@@ -265,6 +265,21 @@ pub fn default_walk() -> SyntheticWalk {
     generate(&SyntheticSettings::default())
 }
 
+/// The floor plan the default walk ([`default_walk`]) is walked on: corridors 3 m wide along its
+/// true path, rooms elsewhere, as GeoJSON in longitude/latitude about the walk's origin, so its
+/// landmarks (logged in latitude/longitude) fall on it as a real walk's do on its building's
+/// plan. Read it with [`crate::map::FloorPlan::from_geojson`].
+pub fn default_walk_plan_geojson() -> String {
+    let settings = SyntheticSettings::default();
+    let walk = generate(&settings);
+    let path: Vec<(f64, f64)> = walk.truth.iter().step_by(10).map(|p| (p.x_m, p.y_m)).collect();
+    let tangent = LocalTangent::new(settings.origin_lat_deg, settings.origin_lon_deg);
+    crate::map::synthetic::corridor_plan(&path, 1.5, 0.5, 6.0, |x, y| {
+        let (lat, lon) = tangent.to_geodetic(x, y);
+        (lon, lat)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -290,5 +305,22 @@ mod tests {
         assert!((a.accel_mps2.norm() - 9.81).abs() < 0.4);
         let Sample::Mag(m) = w.recording.samples[2] else { panic!() };
         assert!((m.mag_ut.norm() - 48.0).abs() < 2.0);
+    }
+
+    #[test]
+    fn the_synthetic_walks_landmarks_lie_in_its_plans_corridors() {
+        let plan = crate::map::FloorPlan::from_geojson(&default_walk_plan_geojson(), &Default::default()).unwrap();
+        assert!(plan.anchor().is_some());
+        let walk = default_walk();
+        let lms = walk.recording.landmarks();
+        assert!(lms.len() >= 3);
+        for l in &lms {
+            let (x, y) = plan.position_of(&l.position).unwrap();
+            assert!(plan.is_walkable(x, y), "landmark {} at ({x:.2}, {y:.2})", l.index);
+        }
+        // The plan's frame is the walk's, shifted: legs keep their lengths.
+        let p: Vec<(f64, f64)> = lms.iter().map(|l| plan.position_of(&l.position).unwrap()).collect();
+        let (d_plan, d_true) = ((p[1].0 - p[0].0).hypot(p[1].1 - p[0].1), SyntheticSettings::default().route[0].length_m);
+        assert!((d_plan - d_true).abs() < 0.05, "{d_plan} vs {d_true}");
     }
 }

@@ -201,3 +201,46 @@ fn fused_runs_in_wasm() {
     assert!(with(r#"{"building_axis_deg": 10}"#));
     assert!(!inertial_nav::wasm::Navigator::new().covariance().is_null() && !inertial_nav::wasm::Navigator::new().fused_diagnostics().is_null());
 }
+
+/// A floor plan through the JS API: read, a replay of the synthetic walk on its plan, a live
+/// navigator started on it; bad plans, options and starts throw and change nothing.
+#[wasm_bindgen_test]
+fn map_aided_navigation_runs_in_wasm() {
+    use inertial_nav::wasm::{replay_synthetic_on_plan, JsFloorPlan, Navigator};
+    let plan = JsFloorPlan::synthetic();
+    let d = plan.diagnostics();
+    assert!(field(&d, "obstacles") > 10.0 && field(&d, "walkable_share") > 0.05 && field(&d, "walkable_share") < 0.6);
+    assert!(JsFloorPlan::from_geojson("not json", None).is_err());
+    assert!(JsFloorPlan::from_geojson(r#"{"type":"FeatureCollection","features":[]}"#, None).is_err(), "no walkable area");
+    assert!(JsFloorPlan::from_geojson(r#"{"type":"FeatureCollection","features":[]}"#, Some(js_sys::JSON::parse(r#"{"coordinates": "feet"}"#).unwrap())).is_err());
+    // The demo: the synthetic walk on its plan, scored at its landmarks in the plan's frame.
+    let mut r = replay_synthetic_on_plan(&plan, Some(js_sys::JSON::parse(r#"{"method": "fused"}"#).unwrap()), None, None).ok().expect("replays on the plan");
+    let errors = r.landmark_errors();
+    assert!(!errors.is_empty() && errors.iter().all(|e| e.is_finite() && *e < 3.0), "{errors:?}");
+    assert!(!js_sys::Reflect::get(&r.map_diagnostics(), &"started".into()).unwrap().is_falsy());
+    assert_eq!(r.particles().len(), 3 * 1000);
+    assert!(r.smoothed_path().len() > 30);
+    // The path lies on walkable ground (its end, and most of it).
+    let path = r.path();
+    let on = path.chunks_exact(3).filter(|p| plan.is_walkable(p[1], p[2])).count();
+    assert!(on * 10 >= 9 * path.len() / 3, "{on} of {} points on walkable ground", path.len() / 3);
+    assert!(r.place_on(&plan));
+    // Options: particles and a declination only with a plan, checked.
+    assert!(Navigator::with_options(Some(js_sys::JSON::parse(r#"{"particles": {"particles": 100}}"#).unwrap())).is_err());
+    assert!(Navigator::with_plan(&plan, Some(js_sys::JSON::parse(r#"{"particles": {"particles": 5}}"#).unwrap()), None, None).is_err());
+    assert!(Navigator::with_plan(&plan, Some(js_sys::JSON::parse(r#"{"particles": {"particlez": 100}}"#).unwrap()), None, None).is_err());
+    assert!(Navigator::with_plan(&plan, Some(js_sys::JSON::parse(r#"{"mode": "foot"}"#).unwrap()), None, None).is_err());
+    // Live: a start off the plan throws and leaves the navigator unstarted; a good one starts it.
+    let mut nav = Navigator::with_plan(&plan, Some(js_sys::JSON::parse(r#"{"method": "pdr", "particles": {"particles": 200}}"#).unwrap()), None, None).ok().expect("navigator on a plan");
+    assert!(nav.particles().is_empty() && nav.covariance().is_null());
+    assert!(nav.start_on_plan(js_sys::JSON::parse(r#"{"x_m": -1000, "y_m": 0}"#).unwrap()).is_err());
+    assert!(nav.start_on_plan(js_sys::JSON::parse(r#"{"x_m": 1}"#).unwrap()).is_err());
+    assert!(nav.start_on_plan(js_sys::JSON::parse(r#"{"x_m": 1, "y_m": 1, "heading": "known"}"#).unwrap()).is_err());
+    assert!(nav.particles().is_empty());
+    let lm = r.landmarks();
+    let started = nav.start_on_plan(js_sys::JSON::parse(&format!(r#"{{"x_m": {}, "y_m": {}, "heading_deg": 90}}"#, lm[0], lm[1])).unwrap()).ok().expect("starts");
+    assert!(field(&started, "snapped_m") < 0.5);
+    assert_eq!(nav.particles().len(), 600);
+    assert!(!nav.covariance().is_null() && !nav.map_diagnostics().is_null());
+    assert!(nav.set_plan(&plan) && !Navigator::new().set_plan(&plan));
+}

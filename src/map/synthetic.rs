@@ -1,10 +1,17 @@
 //! A generated floor plan around a path: corridors along it, rooms everywhere else. The demo and
-//! the tests that run without recorded data put the synthetic walk on it.
+//! the tests that run without recorded data put the synthetic walk on it
+//! ([`crate::synthetic::default_walk_plan_geojson`]).
 
 /// GeoJSON (metres, the path's frame) of a plan whose walkable ground is every cell of
 /// `cell_m` within `half_width_m` of the polyline `path` (m), inside a rectangle `margin_m`
 /// larger than the path's box; the other cells are rooms, merged along rows, named `room`.
 pub fn corridor_plan_geojson(path: &[(f64, f64)], half_width_m: f64, cell_m: f64, margin_m: f64) -> String {
+    corridor_plan(path, half_width_m, cell_m, margin_m, |x, y| (x, y))
+}
+
+/// [`corridor_plan_geojson`] with each vertex written as `coords(x, y)` (for example longitude
+/// and latitude: [`crate::synthetic::default_walk_plan_geojson`]).
+pub fn corridor_plan(path: &[(f64, f64)], half_width_m: f64, cell_m: f64, margin_m: f64, coords: impl Fn(f64, f64) -> (f64, f64)) -> String {
     let cell_m = if cell_m.is_finite() && cell_m >= 0.25 { cell_m } else { 1.0 };
     let pts: Vec<(f64, f64)> = path.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
     let (mut lo, mut hi) = ((0.0f64, 0.0f64), (1.0f64, 1.0f64));
@@ -29,7 +36,10 @@ pub fn corridor_plan_geojson(path: &[(f64, f64)], half_width_m: f64, cell_m: f64
             (a.0 + t * dx - x).hypot(a.1 + t * dy - y) <= half_width_m
         }) || pts.len() == 1 && (pts[0].0 - x).hypot(pts[0].1 - y) <= half_width_m
     };
-    let rect = |xa: f64, ya: f64, xb: f64, yb: f64| format!("[[[{xa},{ya}],[{xb},{ya}],[{xb},{yb}],[{xa},{yb}],[{xa},{ya}]]]");
+    let rect = |xa: f64, ya: f64, xb: f64, yb: f64| {
+        let v: Vec<String> = [(xa, ya), (xb, ya), (xb, yb), (xa, yb), (xa, ya)].iter().map(|&(x, y)| coords(x, y)).map(|(u, v)| format!("[{u},{v}]")).collect();
+        format!("[[{}]]", v.join(","))
+    };
     let mut features = vec![format!(
         r#"{{"type":"Feature","properties":{{"type":"floor","name":"synthetic floor"}},"geometry":{{"type":"Polygon","coordinates":{}}}}}"#,
         rect(x0, y0, x0 + nx as f64 * cell_m, y0 + ny as f64 * cell_m)

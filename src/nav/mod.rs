@@ -46,8 +46,8 @@ pub use foot_tracker::{FootSettings, FootTracker};
 pub use fused::{FusedNav, FusedSettings, SmoothedPath, TrailView};
 pub use handheld::{HandheldPdr, HandheldSettings, HeadingSource};
 pub use learned::{LearnedMethod, LearnedNav, LearnedSettings};
-pub use map_aided::{MapNav, MapSettings, MapStart, StartHeading};
-pub use replay::{Replay, ReplaySummary};
+pub use map_aided::{MapDiagnostics, MapMotion, MapNav, MapSettings, MapStart, ParticleSettings, StartError, StartHeading};
+pub use replay::{PlanReplayStart, Replay, ReplaySummary};
 
 pub use crate::hygiene::{Rejection, RejectionCounts};
 

@@ -1,7 +1,7 @@
 //! A whole recording through any method: every event kept, the summary that `inav replay`
 //! prints, and the state at any time (for animation).
 
-use super::{NavEvent, NavSettings, NavState, Navigate, Navigator, StepEvent};
+use super::{MapStart, NavEvent, NavSettings, NavState, Navigate, Navigator, StartError, StartHeading, StepEvent};
 use crate::sample::{Recording, Sample};
 use crate::settings::SettingsError;
 use serde::Serialize;
@@ -17,6 +17,15 @@ pub struct Replay {
     pub start_t_s: f64,
     /// Last sample time, s.
     pub end_t_s: f64,
+}
+
+/// Where [`Replay::run_on_plan`] puts the walk on the plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PlanReplayStart {
+    /// At the first landmark's time and position (the log's first waypoint), heading as given.
+    FirstLandmark(StartHeading),
+    /// At the first sample, at this start.
+    At(MapStart),
 }
 
 /// Summary numbers of a replay (what `inav replay --json` prints).
@@ -80,6 +89,32 @@ impl Replay {
         }
         let (start_t_s, end_t_s) = recording.time_span_s().unwrap_or((0.0, 0.0));
         Self { navigator, steps, start_t_s, end_t_s }
+    }
+
+    /// Runs `recording` through a map-aided `navigator` ([`Navigator::with_map`]), putting it on
+    /// its plan at `start`: at the first landmark (its time, its position on the plan) or at the
+    /// first sample. A navigator that is not map-aided, a log without a landmark on the plan, or
+    /// a start off walkable ground is an error ([`StartError`]), and nothing is returned.
+    pub fn run_on_plan(recording: &Recording, navigator: Navigator, start: PlanReplayStart) -> Result<Self, StartError> {
+        let Some(plan) = navigator.map().map(|m| m.plan().clone()) else { return Err(StartError::NotMapAided) };
+        let (t_start, at) = match start {
+            PlanReplayStart::FirstLandmark(heading) => {
+                let l = recording.landmarks().into_iter().next().ok_or(StartError::NoStartPoint)?;
+                let (x_m, y_m) = plan.position_of(&l.position).ok_or(StartError::NoStartPoint)?;
+                (l.t_s, MapStart { x_m, y_m, heading })
+            }
+            PlanReplayStart::At(at) => (f64::NEG_INFINITY, at),
+        };
+        let mut outcome: Option<Result<(), StartError>> = None;
+        let replay = Self::run_navigator_mut(recording, navigator, |nav, s| {
+            if outcome.is_none() && s.t_s() >= t_start {
+                if let Some(m) = nav.map_mut() {
+                    outcome = Some(m.start(at));
+                }
+            }
+        });
+        outcome.unwrap_or(Err(StartError::NoStartPoint))?;
+        Ok(replay)
     }
 
     /// Summary numbers.

@@ -11,6 +11,7 @@
 mod attitude;
 mod model;
 mod navigator;
+mod plan;
 mod renderer;
 mod replay_binding;
 mod types;
@@ -18,8 +19,9 @@ mod types;
 pub use attitude::AttitudeFilter;
 pub use model::Model;
 pub use navigator::Navigator;
+pub use plan::JsFloorPlan;
 pub use renderer::{draw_cdf, Renderer};
-pub use replay_binding::{parse_log, replay_log, replay_synthetic, Replay};
+pub use replay_binding::{parse_log, replay_log, replay_log_on_plan, replay_synthetic, replay_synthetic_on_plan, Replay};
 
 use crate::attitude::MadgwickVariant;
 use crate::nav::fused::BuildingAxisSettings;
@@ -88,6 +90,13 @@ struct Options {
     /// Method "fused" only: its 1σ, degrees (`FusedSettings::building_axis.sd_deg`).
     #[serde(alias = "buildingAxisSdDeg")]
     building_axis_sd_deg: Option<f64>,
+    /// With a floor plan only: the particle filter's settings (`ParticleSettings`, each
+    /// optional).
+    particles: Option<crate::nav::ParticleSettings>,
+    /// With a floor plan only: the magnetic declination at the site, degrees east of true north,
+    /// [-90, 90], for a magnetic start heading. Default 0.
+    #[serde(alias = "declinationDeg")]
+    declination_deg: Option<f64>,
 }
 
 /// Handheld method (option `method`): `pdr`, `fused` (with or without a `dl-velocity` model),
@@ -140,6 +149,55 @@ fn reader_settings(options: &JsValue) -> Result<crate::io::ReaderSettings, JsErr
 /// The navigation settings and the live settings of JSON options.
 fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveSettings), JsError> {
     let o = options_of(v)?;
+    if let Some((name, _)) = [("particles", o.particles.is_some()), ("declination_deg", o.declination_deg.is_some())].iter().find(|(_, given)| *given) {
+        return Err(JsError::new(&format!("options: {name} applies with a floor plan (Navigator.withPlan, replayLog(…, plan))")));
+    }
+    motion_settings_of(o)
+}
+
+/// The map-aided settings of JSON options: the motion model that `method` names (`fused`, the
+/// default, or `pdr`) with `particles`; and the declination (rad) for a replay's start.
+fn map_settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveSettings, f64), JsError> {
+    let mut o = options_of(v)?;
+    let particles = o.particles.take().unwrap_or_default();
+    let declination_deg = o.declination_deg.take().unwrap_or(0.0);
+    let (motion, live) = motion_settings_of(o)?;
+    let motion = match motion {
+        NavSettings::Fused(f) => crate::nav::MapMotion::Fused(f),
+        NavSettings::Handheld(h) => crate::nav::MapMotion::Handheld(h),
+        NavSettings::Foot(_) => return Err(JsError::new("options: the map-aided method is handheld, not mode 'foot'")),
+        _ => return Err(JsError::new("options: the map-aided method runs on 'fused' (with or without the dl-velocity model) or 'pdr'")),
+    };
+    let settings = NavSettings::Map(crate::nav::MapSettings { motion, particles, declination_deg, ..Default::default() });
+    settings.validate().map_err(|e| JsError::new(&format!("options: {e}")))?;
+    Ok((settings, live, declination_deg.to_radians()))
+}
+
+/// A map-aided core navigator on `plan` for `options`, with the `dl-velocity` model when
+/// `weights` and `metadata` are given (method `fused`: the learned speed); the declination, rad.
+fn map_navigator(options: &serde_json::Value, plan: &std::sync::Arc<crate::map::FloorPlan>, weights: Option<&[u8]>, metadata: Option<&str>) -> Result<(crate::nav::Navigator, crate::live::LiveSettings, f64), JsError> {
+    use crate::model::learned_model::LearnedModel;
+    let (settings, live, declination_rad) = map_settings_of(options)?;
+    let model = match (weights, metadata) {
+        (Some(w), Some(m)) => {
+            let model = LearnedModel::load(w, m).map_err(|e| JsError::new(&e.to_string()))?;
+            if LearnedMethod::for_output(model.semantics()) != Some(LearnedMethod::DlVelocity) {
+                return Err(JsError::new("model: the map-aided method takes a dl-velocity model (the fused filter's learned speed)"));
+            }
+            if !matches!(settings, NavSettings::Map(crate::nav::MapSettings { motion: crate::nav::MapMotion::Fused(_), .. })) {
+                return Err(JsError::new("options: a model is used by the map-aided method on 'fused', not 'pdr'"));
+            }
+            Some(std::sync::Arc::new(model))
+        }
+        (None, None) => None,
+        _ => return Err(JsError::new("model: give both the weights and the metadata")),
+    };
+    let nav = crate::nav::Navigator::with_map(&settings, model, plan.clone()).map_err(|e| JsError::new(&format!("options: {e}")))?;
+    Ok((nav, live, declination_rad))
+}
+
+/// The motion settings of parsed options (no plan options left in them).
+fn motion_settings_of(o: Options) -> Result<(NavSettings, crate::live::LiveSettings), JsError> {
     let live = crate::live::LiveSettings { accel_sign: o.accel_sign.unwrap_or_default(), ..Default::default() };
     let settings = match o.mode.unwrap_or_default() {
         Mode::Foot => {

@@ -79,6 +79,106 @@ impl Navigator {
         Self::wrap(learned_navigator(options, weights, metadata)?, live, json)
     }
 
+    /// A map-aided navigator on `plan` (a `FloorPlan`): a particle filter over the plan fed by
+    /// the motion model that `options.method` names (`"fused"`, the default, or `"pdr"`; with
+    /// `weights` and `metadata` of the package's `dl-velocity` model, the fused filter with the
+    /// learned speed, as the default method `fused-dl`). `options` as in [`Self::with_options`],
+    /// plus `particles` (the filter's settings, `ParticleSettings`) and `declination_deg` (the
+    /// site's magnetic declination, degrees east, for a magnetic start heading). Until
+    /// [`Self::start_on_plan`] it is its motion model, in that model's frame. Throws on invalid
+    /// options or a bad model; nothing is created then.
+    #[wasm_bindgen(js_name = withPlan)]
+    pub fn with_plan(
+        plan: &super::JsFloorPlan,
+        #[wasm_bindgen(unchecked_optional_param_type = "NavOptions")] options: Option<JsValue>,
+        #[wasm_bindgen(unchecked_optional_param_type = "Uint8Array")] weights: Option<Vec<u8>>,
+        #[wasm_bindgen(unchecked_optional_param_type = "string")] metadata: Option<String>,
+    ) -> Result<Navigator, JsError> {
+        let json = options_json(&options.unwrap_or(JsValue::UNDEFINED))?;
+        let (nav, live, _) = super::map_navigator(&json, &plan.plan, weights.as_deref(), metadata.as_deref())?;
+        Self::wrap(nav, live, json)
+    }
+
+    /// Map-aided navigators: puts the walker on the plan now, at `start` (`MapStartOptions`:
+    /// `{ x_m, y_m }` in the plan's metres or `{ lon, lat }` in degrees; `heading`: "magnetic"
+    /// (the default: the motion model's heading, less the declination, ±15°), "known" (with
+    /// `heading_deg`, counter-clockwise from the plan's east, and `heading_sd_deg`, default 5) or
+    /// "unknown"). A start off walkable ground within 5 m is moved onto it. Returns `{ x_m, y_m,
+    /// snapped_m }`, where the walk starts; throws when the start is not finite, farther than
+    /// 5 m from walkable ground or the navigator has no plan, and nothing changes then.
+    #[wasm_bindgen(js_name = startOnPlan, unchecked_return_type = "PlanStart")]
+    pub fn start_on_plan(&mut self, #[wasm_bindgen(unchecked_param_type = "MapStartOptions")] start: JsValue) -> Result<JsValue, JsError> {
+        #[derive(serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct StartOptions {
+            x_m: Option<f64>,
+            y_m: Option<f64>,
+            lon: Option<f64>,
+            lat: Option<f64>,
+            heading: Option<HeadingKind>,
+            heading_deg: Option<f64>,
+            heading_sd_deg: Option<f64>,
+        }
+        #[derive(serde::Deserialize, Clone, Copy, PartialEq)]
+        #[serde(rename_all = "lowercase")]
+        enum HeadingKind {
+            Magnetic,
+            Known,
+            Unknown,
+        }
+        #[derive(serde::Serialize)]
+        struct Started {
+            x_m: f64,
+            y_m: f64,
+            snapped_m: f64,
+        }
+        let json = options_json(&start)?;
+        let o: StartOptions = serde_json::from_value(json).map_err(|e| JsError::new(&format!("start: {e}")))?;
+        let Some(map) = self.live.navigator_mut().map_mut() else { return Err(JsError::new("start: this navigator has no plan (Navigator.withPlan)")) };
+        let (x_m, y_m) = match (o.x_m, o.y_m, o.lon, o.lat) {
+            (Some(x), Some(y), None, None) => (x, y),
+            (None, None, Some(lon), Some(lat)) => map.plan().from_lonlat(lon, lat).ok_or_else(|| JsError::new("start: the plan is in metres; give x_m and y_m"))?,
+            _ => return Err(JsError::new("start: give x_m and y_m, or lon and lat")),
+        };
+        let kind = o.heading.unwrap_or(if o.heading_deg.is_some() { HeadingKind::Known } else { HeadingKind::Magnetic });
+        let heading = match (kind, o.heading_deg) {
+            (HeadingKind::Magnetic, None) => crate::nav::StartHeading::Magnetic { declination_rad: map.settings().declination_deg.to_radians() },
+            (HeadingKind::Known, Some(h)) => crate::nav::StartHeading::Known { heading_rad: h.to_radians(), sd_rad: o.heading_sd_deg.unwrap_or(5.0).to_radians() },
+            (HeadingKind::Unknown, None) => crate::nav::StartHeading::Unknown,
+            (HeadingKind::Known, None) => return Err(JsError::new("start: heading \"known\" needs heading_deg")),
+            (_, Some(_)) => return Err(JsError::new("start: heading_deg goes with heading \"known\"")),
+        };
+        map.start(crate::nav::MapStart { x_m, y_m, heading }).map_err(|e| JsError::new(&format!("start: {e}")))?;
+        let d = map.map_diagnostics();
+        let p = map.trajectory().points().next_back().map_or((x_m, y_m), |p| (p.x_m, p.y_m));
+        Ok(to_js(&Started { x_m: p.0, y_m: p.1, snapped_m: d.start_snapped_m }))
+    }
+
+    /// Map-aided navigators: the plan under the walk from now on (another floor: the walk keeps
+    /// its position). False, and nothing changes, for a navigator without a plan.
+    #[wasm_bindgen(js_name = setPlan)]
+    pub fn set_plan(&mut self, plan: &super::JsFloorPlan) -> bool {
+        self.live.navigator_mut().map_mut().map(|m| m.set_plan(plan.plan.clone())).is_some()
+    }
+
+    /// Map-aided navigators: the particles as `[x, y, weight, …]` (m in the plan's frame, weights
+    /// summing to 1), for `Renderer.setParticles`; empty before the start or without a plan.
+    /// Allocates the array: call it per frame, not per sample.
+    pub fn particles(&self) -> Vec<f64> {
+        match self.live.navigator().map().filter(|m| m.started()) {
+            Some(m) => m.particles().flat_map(|(x, y, w)| [x, y, w]).collect(),
+            None => Vec::new(),
+        }
+    }
+
+    /// Map-aided navigators: what the plan did (`MapDiagnostics`: `{ started, steps, crossed,
+    /// off_plan, resamples, all_refused_steps, weight_resets, estimate_off_plan_steps,
+    /// effective_particles, start_snapped_m, offset_deg, scale }`); `null` without a plan.
+    #[wasm_bindgen(js_name = mapDiagnostics, unchecked_return_type = "MapDiagnostics | null")]
+    pub fn map_diagnostics(&self) -> JsValue {
+        self.live.navigator().map().map_or(JsValue::NULL, |m| to_js(&m.map_diagnostics()))
+    }
+
     /// Calls `callback(step)` on every detected step, with
     /// `{ t_s, index, length_m, heading_rad, x_m, y_m }`; `null` removes it. An exception thrown
     /// by the callback is caught and does not reach the pipeline.
@@ -306,11 +406,15 @@ impl Navigator {
         self.live.navigator().gaps().flat_map(|g| [g.from_t_s, g.to_t_s, g.x_m, g.y_m]).collect()
     }
 
-    /// The position covariance `{ t_s, ee_m2, en_m2, nn_m2 }` (method `fused`), or `null` for a
-    /// method without one.
+    /// The position covariance `{ t_s, ee_m2, en_m2, nn_m2 }` (method `fused`; on a plan, the
+    /// particle cloud's once started), or `null` for a method without one.
     #[wasm_bindgen(unchecked_return_type = "PositionCovariance | null")]
     pub fn covariance(&self) -> JsValue {
-        self.live.navigator().fused().map_or(JsValue::NULL, |f| to_js(&f.position_covariance()))
+        let nav = self.live.navigator();
+        if let Some(m) = nav.map().filter(|m| m.started()) {
+            return to_js(&m.position_covariance());
+        }
+        nav.fused().map_or(JsValue::NULL, |f| to_js(&f.position_covariance()))
     }
 
     /// Method `fused`: the walker is at a known point now (the start a page put the walk on, a
@@ -335,7 +439,8 @@ impl Navigator {
     /// without a filter.
     #[wasm_bindgen(js_name = fusedDiagnostics, unchecked_return_type = "FusedDiagnostics | null")]
     pub fn fused_diagnostics(&self) -> JsValue {
-        self.live.navigator().fused().map_or(JsValue::NULL, |f| to_js(&f.fused_diagnostics()))
+        let nav = self.live.navigator();
+        nav.fused().or_else(|| nav.map().and_then(|m| m.fused())).map_or(JsValue::NULL, |f| to_js(&f.fused_diagnostics()))
     }
 
     /// Method `fused`: the angle the walk so far has been turned by since the start, radians

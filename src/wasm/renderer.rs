@@ -28,6 +28,40 @@ struct Pose {
     covariance: Option<(f64, f64, f64)>,
 }
 
+/// A floor plan as drawn: rings in metres.
+struct PlanDrawing {
+    /// Walkable outlines: outer ring and holes.
+    walkable: Vec<Vec<Vec<(f64, f64)>>>,
+    /// Areas: rings (outer, holes), name, whether they block.
+    areas: Vec<(Vec<Vec<(f64, f64)>>, String, bool)>,
+    /// Extent, m.
+    min: (f64, f64),
+    max: (f64, f64),
+}
+
+impl PlanDrawing {
+    fn of(plan: &crate::map::FloorPlan) -> Self {
+        let rings = |p: &crate::map::Polygon| std::iter::once(p.outer.clone()).chain(p.holes.iter().cloned()).collect::<Vec<_>>();
+        PlanDrawing {
+            walkable: plan.walkable().iter().map(rings).collect(),
+            areas: plan.areas().iter().map(|a| (rings(&a.polygon), a.name.clone(), a.blocks)).collect(),
+            min: plan.min_m(),
+            max: plan.max_m(),
+        }
+    }
+}
+
+/// Adds `rings` (m) to the context's current path.
+fn trace_rings(ctx: &CanvasRenderingContext2d, v: &View, rings: &[Vec<(f64, f64)>]) {
+    for ring in rings {
+        for (i, &(x, y)) in ring.iter().enumerate() {
+            let (px, py) = v.to_px(x, y);
+            if i == 0 { ctx.move_to(px, py) } else { ctx.line_to(px, py) }
+        }
+        ctx.close_path();
+    }
+}
+
 /// What the gestures and the drawing share.
 struct Scene {
     view: View,
@@ -38,13 +72,17 @@ struct Scene {
     gaps: Vec<(f64, f64, f64, f64)>,
     pose: Option<Pose>,
     t_s: f64,
+    /// The floor plan under the tracks.
+    plan: Option<PlanDrawing>,
+    /// Particles (x m, y m, weight).
+    particles: Vec<(f64, f64, f64)>,
     /// Active pointers (id, x, y in CSS px), at most two (a pinch).
     pointers: [Option<(i32, f64, f64)>; 2],
 }
 
 impl Scene {
     fn new(width: f64, height: f64, dpr: f64) -> Self {
-        Scene { view: View::new(ViewSettings::default(), width, height, dpr), follow: false, tracks: Vec::new(), landmarks: Vec::new(), gaps: Vec::new(), pose: None, t_s: f64::NAN, pointers: [None; 2] }
+        Scene { view: View::new(ViewSettings::default(), width, height, dpr), follow: false, tracks: Vec::new(), landmarks: Vec::new(), gaps: Vec::new(), pose: None, t_s: f64::NAN, plan: None, particles: Vec::new(), pointers: [None; 2] }
     }
 
     fn visible(&self, t: &Track) -> usize {
@@ -53,7 +91,9 @@ impl Scene {
 
     fn bounds(&self) -> Option<Bounds> {
         let tracks = self.tracks.iter().flat_map(|t| t.pts.iter().map(|p| (p.1, p.2)));
-        Bounds::of(tracks.chain(self.landmarks.iter().copied()).chain(self.pose.map(|p| (p.x_m, p.y_m))))
+        // The walk, not the whole building: a plan alone is fitted whole.
+        let plan = self.plan.as_ref().filter(|_| self.tracks.iter().all(|t| t.pts.is_empty()) && self.pose.is_none()).map(|p| [p.min, p.max]);
+        Bounds::of(tracks.chain(self.landmarks.iter().copied()).chain(self.pose.map(|p| (p.x_m, p.y_m))).chain(plan.into_iter().flatten()))
     }
 
     /// The newest position: the pose, else the end of the first track drawn.
@@ -118,6 +158,32 @@ impl Scene {
         ctx.set_fill_style_str("#fbfbf8");
         ctx.fill_rect(0.0, 0.0, w, h);
 
+        // The plan: outside it grey, walkable ground white, obstacles shaded.
+        if let Some(plan) = &self.plan {
+            ctx.set_fill_style_str("#e9e7e2");
+            ctx.fill_rect(0.0, 0.0, w, h);
+            // Each outline on its own (overlapping outlines would cancel in one even-odd path).
+            ctx.set_fill_style_str("#ffffff");
+            for rings in &plan.walkable {
+                ctx.begin_path();
+                trace_rings(ctx, &v, rings);
+                ctx.fill_with_canvas_winding_rule(web_sys::CanvasWindingRule::Evenodd);
+            }
+            ctx.set_line_width(dpr);
+            for (rings, _, blocks) in &plan.areas {
+                ctx.set_fill_style_str(if *blocks { "#dcd8cf" } else { "#f3f6ee" });
+                ctx.begin_path();
+                trace_rings(ctx, &v, rings);
+                ctx.fill_with_canvas_winding_rule(web_sys::CanvasWindingRule::Evenodd);
+            }
+            ctx.set_stroke_style_str("#a29c90");
+            ctx.begin_path();
+            for rings in plan.walkable.iter().chain(plan.areas.iter().map(|a| &a.0)) {
+                trace_rings(ctx, &v, rings);
+            }
+            ctx.stroke();
+        }
+
         // Metre grid.
         let step = v.grid_step_m();
         let (xa, ya) = v.to_m(0.0, h);
@@ -140,6 +206,42 @@ impl Scene {
             y += step;
         }
         ctx.stroke();
+
+        // Area names, where they fit inside the area's box.
+        ctx.set_font(&format!("{}px sans-serif", (11.0 * dpr).round()));
+        if let Some(plan) = &self.plan {
+            ctx.set_fill_style_str("#6b665c");
+            ctx.set_text_align("center");
+            for (rings, name, _) in plan.areas.iter().filter(|a| !a.1.is_empty()) {
+                let Some(outer) = rings.first() else { continue };
+                let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+                for &(x, y) in outer {
+                    let (px, py) = v.to_px(x, y);
+                    lo = (lo.0.min(px), lo.1.min(py));
+                    hi = (hi.0.max(px), hi.1.max(py));
+                }
+                let width = ctx.measure_text(name).map_or(f64::INFINITY, |m| m.width());
+                if hi.0 - lo.0 > width + 6.0 * dpr && hi.1 - lo.1 > 16.0 * dpr && hi.0 > 0.0 && lo.0 < w && hi.1 > 0.0 && lo.1 < h {
+                    let _ = ctx.fill_text(name, 0.5 * (lo.0 + hi.0), 0.5 * (lo.1 + hi.1) + 4.0 * dpr);
+                }
+            }
+            ctx.set_text_align("start");
+        }
+
+        // Particles: dots, darker for heavier ones.
+        if !self.particles.is_empty() {
+            let w_max = self.particles.iter().map(|p| p.2).fold(0.0, f64::max);
+            let size = 2.0 * dpr;
+            for &(x, y, wt) in &self.particles {
+                let (px, py) = v.to_px(x, y);
+                if px < 0.0 || py < 0.0 || px > w || py > h {
+                    continue;
+                }
+                let a = if w_max > 0.0 { 0.15 + 0.6 * (wt / w_max).clamp(0.0, 1.0) } else { 0.3 };
+                ctx.set_fill_style_str(&format!("rgba(106, 27, 154, {a:.2})"));
+                ctx.fill_rect(px - 0.5 * size, py - 0.5 * size, size, size);
+            }
+        }
 
         // Landmarks.
         ctx.set_font(&format!("{}px sans-serif", (12.0 * dpr).round()));
@@ -384,6 +486,41 @@ impl Renderer {
         };
         let pose = (x_m.is_finite() && y_m.is_finite()).then_some(Pose { x_m, y_m, heading_rad, covariance });
         self.with(|s| s.pose = pose);
+    }
+
+    /// The floor plan to draw under the tracks (`FloorPlan`): walkable ground white, obstacles
+    /// shaded, their names where they fit; the tracks must then be in the plan's frame
+    /// (`Navigator.withPlan`, `replayLogOnPlan`, `Replay.placeOn`). A plan alone is fitted whole;
+    /// with tracks, the fit is theirs.
+    #[wasm_bindgen(js_name = setPlan)]
+    pub fn set_plan(&mut self, plan: &super::JsFloorPlan) {
+        let d = PlanDrawing::of(&plan.plan);
+        self.with(|s| s.plan = Some(d));
+    }
+
+    /// No plan under the tracks.
+    #[wasm_bindgen(js_name = clearPlan)]
+    pub fn clear_plan(&mut self) {
+        self.with(|s| s.plan = None);
+    }
+
+    /// The particle cloud to draw, `[x, y, weight, …]` (`Navigator.particles()`); empty: none.
+    #[wasm_bindgen(js_name = setParticles)]
+    pub fn set_particles(&mut self, xyw: &[f64]) {
+        let p = xyw.chunks_exact(3).map(|c| (c[0], c[1], c[2])).filter(|p| p.0.is_finite() && p.1.is_finite() && p.2.is_finite()).collect();
+        self.with(|s| s.particles = p);
+    }
+
+    /// The point under (`x`, `y`) CSS px from the canvas's top-left corner, as `[x_m, y_m]` (to
+    /// let a user tap where they stand on the plan).
+    #[wasm_bindgen(js_name = toMetres)]
+    pub fn to_metres(&self, x_css: f64, y_css: f64) -> Vec<f64> {
+        self.with(|s| {
+            let dpr = s.view.device_pixel_ratio;
+            let (x, y) = s.view.to_m(x_css * dpr, y_css * dpr);
+            vec![x, y]
+        })
+        .unwrap_or_default()
     }
 
     /// Draws every track up to time `t_s` (s; NaN: all of it), for an animated replay.

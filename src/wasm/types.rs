@@ -35,6 +35,127 @@ export interface NavOptions {
   building_axis_deg?: number;
   /** Method "fused" only: the building axis's 1σ, degrees, in (0, 45]. Default 3. (Alias: buildingAxisSdDeg.) */
   building_axis_sd_deg?: number;
+  /** With a floor plan only (`Navigator.withPlan`, `replayLogOnPlan`): the particle filter's settings. */
+  particles?: ParticleSettings;
+  /** With a floor plan only: the site's magnetic declination, degrees east of true north, in [-90, 90], for a magnetic start heading. Default 0. (Alias: declinationDeg.) */
+  declination_deg?: number;
+}
+
+/** The map-aided method's particle filter (`NavOptions.particles`); every field optional, unknown keys throw. Ranges and defaults: docs/settings.md. */
+export interface ParticleSettings {
+  /** Particles, 10 to 20 000. Default 1000. */
+  particles?: number;
+  /** Start point 1σ, m, (0, 20]. Default 0.5. */
+  start_sd_m?: number;
+  /** Start heading-offset 1σ for a magnetic start, degrees, (0, 180]. Default 15. */
+  start_heading_sd_deg?: number;
+  /** Start step-scale 1σ, (0, 0.5]. Default 0.1. */
+  start_scale_sd?: number;
+  /** Step heading noise 1σ, degrees, [0, 45]. Default 5. */
+  heading_noise_deg?: number;
+  /** Step length noise 1σ, relative, [0, 0.5]. Default 0.1. */
+  length_noise?: number;
+  /** Heading-offset random walk per step, degrees, [0, 10]. Default 0.5. */
+  offset_walk_deg?: number;
+  /** Step-scale random walk per step, [0, 0.1]. Default 0.005. */
+  scale_walk?: number;
+  /** Weight kept by a step that crosses a wall, [0, 1]. Default 0.02. */
+  wall_weight?: number;
+  /** Weight kept by a step that ends off walkable ground, [0, 1]. Default 0.1. */
+  off_plan_weight?: number;
+  /** Resample below this share of effective particles, (0, 1]. Default 0.5. */
+  resample_below?: number;
+  /** Steps of ancestry kept for the smoothed walk, 2 to 100 000. Default 512. */
+  history_steps?: number;
+  /** Turn the offsets back by the motion model's frame turns. Default false. */
+  absorb_frame_turns?: boolean;
+  /** Random seed. Default 1. */
+  seed?: number;
+}
+
+/** `FloorPlan.fromGeoJson` options. */
+export interface PlanOptions {
+  /** How coordinates are read. Default "auto" (longitude/latitude when every coordinate is within ±180/±90 and the plan spans under half a degree). */
+  coordinates?: "auto" | "lonlat" | "metres";
+  /** Names or kinds of polygons that do not block (rest areas, open rooms). Default none. */
+  open_names?: string[];
+}
+
+/** What a plan read (`FloorPlan.diagnostics()`). */
+export interface PlanDiagnostics {
+  /** Features read as walkable outlines. */
+  walkable_polygons: number;
+  /** Features read as obstacles. */
+  obstacles: number;
+  /** Areas read as walkable rooms. */
+  open_areas: number;
+  /** Rings that cross themselves (filled even-odd). */
+  self_intersecting_rings: number;
+  /** Features skipped (not polygons, degenerate). */
+  skipped_features: number;
+  /** Whether the plan is used other than as drawn. */
+  degraded: boolean;
+  /** Whether the plan came in longitude/latitude (`toLonLat` works). */
+  anchored: boolean;
+  /** Extent, m. */
+  min_x_m: number;
+  min_y_m: number;
+  max_x_m: number;
+  max_y_m: number;
+  /** Share of the extent that is walkable. */
+  walkable_share: number;
+  /** The walkable bitmap's cell, m. */
+  resolution_m: number;
+  /** Wall edges indexed. */
+  edges: number;
+  /** Bytes of the index. */
+  index_bytes: number;
+}
+
+/** Where a map-aided navigator starts (`Navigator.startOnPlan`): a point in the plan's metres or in degrees, and the heading prior. */
+export interface MapStartOptions {
+  x_m?: number;
+  y_m?: number;
+  lon?: number;
+  lat?: number;
+  /** Default "magnetic" (the motion model's heading less the declination, ±`start_heading_sd_deg`), or "known" when `heading_deg` is given. */
+  heading?: "magnetic" | "known" | "unknown";
+  /** Heading "known": degrees counter-clockwise from the plan's east. */
+  heading_deg?: number;
+  /** Heading "known": its 1σ, degrees. Default 5. */
+  heading_sd_deg?: number;
+}
+
+/** Where the walk started on the plan (`Navigator.startOnPlan`). */
+export interface PlanStart {
+  x_m: number;
+  y_m: number;
+  /** How far the start was moved onto walkable ground, m. */
+  snapped_m: number;
+}
+
+/** What the plan did (`Navigator.mapDiagnostics()`, `Replay.mapDiagnostics()`). */
+export interface MapDiagnostics {
+  started: boolean;
+  /** Steps taken on the plan. */
+  steps: number;
+  /** Particle steps that crossed a wall. */
+  crossed: number;
+  /** Particle steps that ended off walkable ground. */
+  off_plan: number;
+  resamples: number;
+  /** Steps at which every particle was refused (the cloud went on). */
+  all_refused_steps: number;
+  /** Weight resets (their sum was zero or not finite). */
+  weight_resets: number;
+  /** Steps whose estimate lay off walkable ground. */
+  estimate_off_plan_steps: number;
+  effective_particles: number;
+  start_snapped_m: number;
+  /** The cloud's mean heading offset from the motion model's heading, degrees. */
+  offset_deg: number;
+  /** The cloud's mean step scale. */
+  scale: number;
 }
 
 /** A method's state (`Navigator.state()`, `Replay.stateAt()`). */

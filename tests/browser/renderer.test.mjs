@@ -135,8 +135,9 @@ describe('the canvas renderer', { timeout: 120_000 }, () => {
       await waitDone(page, 'synthetic');
       const cdf = await page.evaluate(() => ({ hidden: document.getElementById('cdf').hidden, errors: window.inavCdf }));
       assert.equal(cdf.hidden, false);
-      // The selected method (the default, fused-dl) and the two compared beside it.
-      assert.deepEqual(Object.keys(cdf.errors), ['fused filter + learned speed', 'PDR', 'fused filter']);
+      // The selected method (the default, fused-dl), the map-aided method on the demo's plan
+      // and the two compared beside them.
+      assert.deepEqual(Object.keys(cdf.errors), ['fused filter + learned speed', 'map + fused filter + learned speed', 'PDR', 'fused filter']);
       assert.ok(cdf.errors.PDR.length >= 3 && cdf.errors.PDR.every((e) => e >= 0 && e < 20), JSON.stringify(cdf.errors));
       const px = await page.evaluate(() => {
         const c = document.getElementById('cdf');

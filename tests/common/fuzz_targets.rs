@@ -120,3 +120,47 @@ pub fn live(data: &[u8]) {
     }
 }
 
+
+/// The floor plan reader on the bytes (as text), in each coordinate mode; a plan that reads is
+/// queried (walkable, walls, nearest walkable ground, longitude/latitude both ways) at points
+/// taken from the bytes and from its own extent, and a map-aided walk is started on it.
+pub fn plan(data: &[u8]) {
+    use inertial_nav::map::geojson::{Coordinates, ReadSettings};
+    use inertial_nav::map::FloorPlan;
+    let text = String::from_utf8_lossy(data);
+    for coordinates in [Coordinates::Auto, Coordinates::LonLat, Coordinates::Metres] {
+        let Ok(plan) = FloorPlan::from_geojson(&text, &ReadSettings { coordinates, open_names: vec!["open".into()] }) else { continue };
+        let (lo, hi) = (plan.min_m(), plan.max_m());
+        assert!(lo.0 <= hi.0 && lo.1 <= hi.1, "extent {lo:?} {hi:?}");
+        let f = |i: usize| data.get(i).map_or(0.5, |b| f64::from(*b) / 255.0);
+        let pts = [(lo.0, lo.1), (hi.0, hi.1), (lo.0 + f(0) * (hi.0 - lo.0), lo.1 + f(1) * (hi.1 - lo.1)), (f64::NAN, 0.0), (f64::INFINITY, -1e300), (-1e9, 1e9)];
+        for &(x, y) in &pts {
+            let _ = plan.is_walkable(x, y);
+            if let Some((u, v)) = plan.nearest_walkable(x, y, 5.0 + 20.0 * f(2)) {
+                assert!(plan.is_walkable(u, v), "nearest walkable ({u}, {v}) is not walkable");
+            }
+            for &(u, v) in &pts {
+                let _ = plan.crosses_wall((x, y), (u, v));
+            }
+            if let Some((lon, lat)) = plan.to_lonlat(x, y) {
+                let _ = plan.from_lonlat(lon, lat);
+            }
+        }
+        let _ = plan.dominant_azimuth_deg();
+        let _ = plan.shifted(f(3) * 10.0 - 5.0, f(4) * 10.0 - 5.0);
+        // A walk started there: refused (off the plan, not finite) or started, never a panic.
+        let settings = NavSettings::Map(inertial_nav::nav::MapSettings { particles: inertial_nav::nav::ParticleSettings { particles: 50, history_steps: 8, ..Default::default() }, ..Default::default() });
+        if let Ok(mut nav) = Navigator::with_map(&settings, None, std::sync::Arc::new(plan)) {
+            if let Some(m) = nav.map_mut() {
+                let (x, y) = pts[2];
+                let _ = m.start(inertial_nav::nav::MapStart { x_m: x, y_m: y, heading: inertial_nav::nav::StartHeading::Unknown });
+            }
+            for k in 0..200 {
+                let t = f64::from(k) * 0.01;
+                let _ = nav.push(&Sample::Accel(AccelSample { t_s: t, accel_mps2: Vector3::new(0.3 * (t * 11.0).sin(), 5.6 + 3.0 * (t * 11.3).sin(), 8.0) }));
+                let _ = nav.push(&Sample::Gyro(GyroSample { t_s: t, gyro_rps: Vector3::new(0.0, 0.0, 0.3) }));
+            }
+            let _ = nav.trail();
+        }
+    }
+}

@@ -26,7 +26,7 @@ type Target = (&'static str, fn(&[u8]));
 
 #[test]
 fn every_committed_fuzz_input_replays_without_a_panic() {
-    let targets: [Target; 4] = [("readers", targets::readers), ("model", targets::model), ("stream", targets::stream), ("live", targets::live)];
+    let targets: [Target; 5] = [("readers", targets::readers), ("model", targets::model), ("stream", targets::stream), ("live", targets::live), ("plan", targets::plan)];
     for (name, f) in targets {
         let inputs = inputs(name);
         assert!(!inputs.is_empty(), "no seeds for {name}");

@@ -43,9 +43,10 @@ const LAYERS: &[(&str, u32)] = &[
     ("stride", 4),
     ("position", 4),
     ("foot", 4),
+    // The floor plan needs only the frames; the synthetic walk comes with its plan.
+    ("map", 4),
     ("synthetic", 5),
     ("model", 5),
-    ("map", 5),
     ("nav", 6),
     ("eval", 7),
     ("live", 7),
@@ -116,7 +117,7 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
     // The methods: the handheld pipeline and the foot-mounted tracker; what runs beside or over
     // them (the whole foot log, the learned methods); the fused filter (which runs the handheld
     // pipeline); the whole-recording replay of any method.
-    ("nav", &[("handheld", 0), ("foot_tracker", 0), ("foot_log", 1), ("learned", 1), ("fused", 2), ("map_aided", 3), ("replay", 3)]),
+    ("nav", &[("handheld", 0), ("foot_tracker", 0), ("foot_log", 1), ("learned", 1), ("fused", 2), ("map_aided", 3), ("replay", 4)]),
     // The map-aided method's stages (src/nav/map_aided/): settings; the particles; their ancestry.
     ("nav::map_aided", &[("config", 0), ("cloud", 1), ("ancestry", 2)]),
     // The fused filter as a folder of stages (src/nav/fused/): its settings and state layout;
@@ -143,7 +144,8 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
     // The step clock and sample window; the models that use them.
     ("stride", &[("window", 0), ("pendulum", 1), ("weinberg", 1)]),
     // Drawing and the JS types; the exported classes.
-    ("wasm", &[("renderer", 0), ("types", 0), ("attitude", 1), ("model", 1), ("navigator", 1), ("replay_binding", 1)]),
+    // The plan handle; the renderer drawing it; the bindings that take both.
+    ("wasm", &[("plan", 0), ("types", 0), ("renderer", 1), ("attitude", 1), ("model", 1), ("navigator", 2), ("replay_binding", 2)]),
 ];
 
 /// One source file of a crate: its module path (`[]` for the crate root) and its text.

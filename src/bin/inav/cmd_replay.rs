@@ -70,6 +70,18 @@ pub struct ReplayArgs {
     /// `--stride`, `--stride-k`, `--body-height`, `--calibrate-distance`.
     #[command(flatten)]
     stride: ReplayStrideArgs,
+    /// A floor plan (GeoJSON), or `auto` (the log's folder's `geojson_map.json`): the map-aided
+    /// method on it, fed by `--method` (`fused-dl`, `fused` or `pdr`), started at the log's
+    /// first landmark with the magnetic heading less `--declination`; the output and `--svg`
+    /// (which draws the plan under the walk) are in the plan's frame (docs/map.md).
+    #[arg(long, value_name = "auto|FILE")]
+    map: Option<String>,
+    /// With `--map`: the site's magnetic declination, degrees east of true north.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, default_value_t = 0.0)]
+    declination: f64,
+    /// With `--map`: particles (default 1,000).
+    #[arg(long, value_name = "N")]
+    particles: Option<usize>,
 }
 
 /// `--method`.
@@ -164,11 +176,51 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         }
         (s, _) => (s, None),
     };
-    let navigator = Navigator::with_model(&settings.for_recording(rec.kind), model).map_err(|e| e.to_string())?;
-    let replay = Replay::run_navigator(&rec, navigator, |_, _| {});
+    let plan = match &args.map {
+        None => {
+            if args.particles.is_some() {
+                return Err("--particles applies with --map".into());
+            }
+            None
+        }
+        Some(m) => {
+            let file = if m == "auto" {
+                let Some(f) = &args.file else { return Err("--map auto takes the plan beside the log: give a FILE (or --map PLAN.json)".into()) };
+                f.parent().unwrap_or(std::path::Path::new(".")).join("geojson_map.json")
+            } else {
+                PathBuf::from(m)
+            };
+            let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+            let plan = inertial_nav::map::FloorPlan::from_geojson(&text, &Default::default()).map_err(|e| format!("{}: {e}", file.display()))?;
+            Some(std::sync::Arc::new(plan))
+        }
+    };
+    let mut replay = match &plan {
+        None => {
+            let navigator = Navigator::with_model(&settings.for_recording(rec.kind), model).map_err(|e| e.to_string())?;
+            Replay::run_navigator(&rec, navigator, |_, _| {})
+        }
+        Some(plan) => {
+            use inertial_nav::nav::{MapMotion, MapSettings, ParticleSettings, PlanReplayStart, StartHeading};
+            let motion = match settings {
+                NavSettings::Fused(f) => MapMotion::Fused(f),
+                NavSettings::Handheld(h) if method == MethodArg::Pdr => MapMotion::Handheld(h),
+                _ => return Err("--map runs on --method fused-dl, fused or pdr (handheld)".into()),
+            };
+            let p = ParticleSettings { particles: args.particles.unwrap_or(ParticleSettings::default().particles), history_steps: 4096, ..ParticleSettings::default() };
+            let map = NavSettings::Map(MapSettings { motion, particles: p, declination_deg: args.declination, ..MapSettings::default() });
+            let navigator = Navigator::with_map(&map, model, plan.clone()).map_err(|e| e.to_string())?;
+            let start = PlanReplayStart::FirstLandmark(StartHeading::Magnetic { declination_rad: args.declination.to_radians() });
+            Replay::run_on_plan(&rec, navigator, start).map_err(|e| format!("--map: {e}"))?
+        }
+    };
     let s = replay.summary();
-    let smoothed = if args.smoothed { replay.navigator.fused().and_then(|f| f.smoothed()) } else { None };
-    let path = smoothed.as_ref().map_or(replay.navigator.trajectory(), |s| &s.trajectory);
+    let smoothed = match (args.smoothed, replay.navigator.map_mut()) {
+        (true, Some(m)) => Some(m.smoothed()),
+        (true, None) => replay.navigator.fused().and_then(|f| f.smoothed()).map(|s| s.trajectory),
+        (false, _) => None,
+    };
+    let path = smoothed.as_ref().unwrap_or(replay.navigator.trajectory());
     if args.json && args.trajectory {
         let mut v = serde_json::to_value(&s).map_err(|e| e.to_string())?;
         let pts: Vec<[f64; 3]> = path.points().map(|p| [p.t_s, p.x_m, p.y_m]).collect();
@@ -193,6 +245,13 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
                 d.windows.windows, d.windows.restarts, d.gated, d.model_errors
             );
         }
+        if let Some(m) = replay.navigator.map() {
+            let d = m.map_diagnostics();
+            println!(
+                "map        {} steps on the plan, {} particle steps through a wall, {} off walkable ground, {} resamplings, {} steps with every particle refused, {} weight resets; estimate off walkable ground at {} steps; heading offset {:+.1}°, scale {:.3}, {:.0} effective particles",
+                d.steps, d.crossed, d.off_plan, d.resamples, d.all_refused_steps, d.weight_resets, d.estimate_off_plan_steps, d.offset_deg, d.scale, d.effective_particles
+            );
+        }
         if let Some(f) = replay.navigator.fused() {
             let d = f.fused_diagnostics();
             let c = f.position_covariance();
@@ -206,7 +265,12 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             );
         }
     }
-    if let Some(out) = &args.svg {
+    if let (Some(out), Some(plan)) = (&args.svg, &plan) {
+        // On the plan: everything in its frame, the landmarks where the plan has them.
+        let est: Vec<(f64, f64)> = path.points().map(|p| (p.x_m, p.y_m)).collect();
+        let lms: Vec<(f64, f64)> = rec.landmarks().iter().filter_map(|l| plan.position_of(&l.position)).collect();
+        write_trajectory_svg(out, &TrajectoryFigure { title: "inav replay --map", estimate: &est, truth: &truth, landmarks: &lms, plan: Some((plan, (0.0, 0.0))) })?;
+    } else if let Some(out) = &args.svg {
         let est: Vec<(f64, f64)> = path.points().map(|p| (p.x_m, p.y_m)).collect();
         // Landmarks are drawn in the estimate's frame after start-pose alignment when the log has them.
         let lms = rec.landmarks();

@@ -111,7 +111,8 @@ impl Cloud {
             let l = length_m * self.scale[i] * (1.0 + sd_l * self.normal()).max(0.0);
             let h = heading_rad + self.offset[i] + sd_h * self.normal();
             let a = (self.x[i], self.y[i]);
-            let b = (a.0 + l * h.cos(), a.1 + l * h.sin());
+            let (sin_h, cos_h) = h.sin_cos();
+            let b = (a.0 + l * cos_h, a.1 + l * sin_h);
             let mut f = 1.0;
             if plan.crosses_wall(a, b) {
                 out.crossed += 1;

@@ -78,6 +78,13 @@ pub enum StartError {
     /// The point is farther than [`MapNav::START_SNAP_M`] from walkable ground.
     #[error("the start ({0:.1}, {1:.1}) m is more than {snap} m from walkable ground", snap = MapNav::START_SNAP_M)]
     OffPlan(f64, f64),
+    /// A replay on a plan has no start point: the log has no landmark on the plan (none, or in
+    /// a frame the plan cannot place) and none was given.
+    #[error("no start point on the plan: the log has no landmark the plan can place, and none was given")]
+    NoStartPoint,
+    /// The navigator is not the map-aided method.
+    #[error("the navigator is not map-aided (it has no plan)")]
+    NotMapAided,
 }
 
 /// Counters of what the plan did.
@@ -476,5 +483,26 @@ mod tests {
         assert!(nav.map_diagnostics().start_snapped_m > 0.5);
         let bad = MapSettings { particles: ParticleSettings { particles: 0, ..Default::default() }, ..Default::default() };
         assert_eq!(MapNav::new(bad, None, nav.plan().clone()).unwrap_err().name, "particles.particles");
+    }
+
+    #[test]
+    fn a_replay_starts_on_the_plan_at_the_first_landmark_or_says_why_not() {
+        use crate::nav::{NavSettings, Navigator, PlanReplayStart, Replay};
+        let walk = crate::synthetic::default_walk();
+        let plan = Arc::new(FloorPlan::from_geojson(&crate::synthetic::default_walk_plan_geojson(), &ReadSettings::default()).unwrap());
+        let settings = NavSettings::Map(MapSettings::default());
+        let start = PlanReplayStart::FirstLandmark(StartHeading::Magnetic { declination_rad: 0.0 });
+        let r = Replay::run_on_plan(&walk.recording, Navigator::with_map(&settings, None, plan.clone()).unwrap(), start).unwrap();
+        let lms = walk.recording.landmarks();
+        let res = crate::eval::landmarks::evaluate_on_plan(r.navigator.trajectory(), &lms, &plan).unwrap();
+        assert!(res.errors.iter().all(|e| e.error_m < 3.0), "{:?}", res.errors.iter().map(|e| e.error_m).collect::<Vec<_>>());
+        assert!(r.navigator.map().unwrap().map_diagnostics().steps > 50);
+        // No landmark: no start point; not map-aided: refused; a start off the plan: refused.
+        let mut no_lm = walk.recording.clone();
+        no_lm.samples.retain(|s| !matches!(s, Sample::Landmark(_)));
+        assert_eq!(Replay::run_on_plan(&no_lm, Navigator::with_map(&settings, None, plan.clone()).unwrap(), start).unwrap_err(), StartError::NoStartPoint);
+        assert_eq!(Replay::run_on_plan(&walk.recording, Navigator::new(&NavSettings::Fused(FusedSettings::default())).unwrap(), start).unwrap_err(), StartError::NotMapAided);
+        let far = PlanReplayStart::At(MapStart { x_m: -500.0, y_m: 0.0, heading: StartHeading::Unknown });
+        assert!(matches!(Replay::run_on_plan(&walk.recording, Navigator::with_map(&settings, None, plan).unwrap(), far), Err(StartError::OffPlan(..))));
     }
 }
