@@ -141,37 +141,6 @@ if (existsSync(IPIN)) {
 
 const f = (v, d = 1) => (Number.isFinite(v) ? v.toFixed(d) : '–');
 
-// ---- 3b. The map-aided method: a site1 walk replayed on its floor's plan, and the plan reader
-const MALL_FLOOR = path.resolve(repoRoot, '../shared/data/ms-indoor/site1/F1');
-const MALL_LOG = path.join(MALL_FLOOR, '5dda0214c5b77e0006b17406.txt.gz');
-const LARGEST_PLAN = path.resolve(repoRoot, '../shared/data/ms-indoor/site1/B1/geojson_map.json');
-const mapRows = [];
-if (existsSync(MALL_LOG) && existsSync(LARGEST_PLAN)) {
-  const bytes = new Uint8Array(readFileSync(MALL_LOG));
-  const planText = readFileSync(path.join(MALL_FLOOR, 'geojson_map.json'), 'utf8');
-  const plan = pkg.FloorPlan.fromGeoJson(planText);
-  const w = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.safetensors'));
-  const m = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8');
-  let duration = 0;
-  // The peers in the same run: the same walk by the same motion model without the plan.
-  const plainMs = best(5, () => { const r = pkg.replayLog(bytes, 'log', { method: 'fused' }); duration = r.summary().duration_s; r.free(); });
-  const plainDlMs = best(5, () => { const r = pkg.replayLog(bytes, 'log', { method: 'fused' }, w, m); r.free(); });
-  for (const n of [1000, 5000]) {
-    // The default with a plan: `map-fused` (the fused filter, no model; docs/map.md).
-    const ms = best(5, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { method: 'fused', declination_deg: -5.6, particles: { particles: n } }); r.free(); });
-    const dlMs = best(3, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { method: 'fused', declination_deg: -5.6, particles: { particles: n } }, w, m); r.free(); });
-    mapRows.push([`map-aided replay (\`map-fused\`, the default with a plan) of a ${f(duration, 0)} s site1 walk in wasm, parsing included, ${n} particles`, `${f(duration / (ms / 1000), 0)}× real time`, n === 1000 ? '≥ 1,000×' : '–',
-      `${f(ms, 0)} ms, ${f(ms / plainMs, 2)}× the same replay without the plan (\`fused\`, ${f(plainMs, 0)} ms); with the dl-velocity model (\`map-fused-dl\`) ${f(dlMs, 0)} ms, ${f(duration / (dlMs / 1000), 0)}× real time, ${f(dlMs / plainDlMs, 2)}× \`fused-dl\` (${f(plainDlMs, 0)} ms)`]);
-  }
-  plan.free();
-  const big = readFileSync(LARGEST_PLAN, 'utf8');
-  let d = null;
-  const readMs = best(5, () => { const p = pkg.FloorPlan.fromGeoJson(big); d = p.diagnostics(); p.free(); });
-  const parseMs = best(5, () => { sink += JSON.parse(big).features.length; });
-  mapRows.push([`plan reader, the largest floor (site1 B1, ${(big.length / 1024).toFixed(0)} KiB of GeoJSON) in wasm`, `${f(readMs, 1)} ms`, '–',
-    `${f(readMs / parseMs, 1)}× the time of \`JSON.parse\` alone on it (${f(parseMs, 1)} ms); ${d.obstacles} obstacles, ${d.edges} edges, index ${(d.index_bytes / 1024).toFixed(0)} KiB`]);
-}
-
 // ---- 4. Sizes and cold start in Chromium
 const gz = (b) => gzipSync(b, { level: 9 }).length;
 const ortDist = path.dirname(require.resolve('onnxruntime-web'));
@@ -248,6 +217,37 @@ for (const until of [3600, 8 * 3600]) {
   trailAt.push({ s: until, trailMs: time(() => walker.trail()), copyMs: time(() => walker.trajectory()), points: walker.trajectory().length / 3, mem: exports.memory.buffer.byteLength });
 }
 const [t1h, t8h] = trailAt;
+
+// ---- 7. The map-aided method (last: its 5,000-particle runs grow the linear memory the rows above measure): a site1 walk replayed on its floor's plan, and the plan reader
+const MALL_FLOOR = path.resolve(repoRoot, '../shared/data/ms-indoor/site1/F1');
+const MALL_LOG = path.join(MALL_FLOOR, '5dda0214c5b77e0006b17406.txt.gz');
+const LARGEST_PLAN = path.resolve(repoRoot, '../shared/data/ms-indoor/site1/B1/geojson_map.json');
+const mapRows = [];
+if (existsSync(MALL_LOG) && existsSync(LARGEST_PLAN)) {
+  const bytes = new Uint8Array(readFileSync(MALL_LOG));
+  const planText = readFileSync(path.join(MALL_FLOOR, 'geojson_map.json'), 'utf8');
+  const plan = pkg.FloorPlan.fromGeoJson(planText);
+  const w = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.safetensors'));
+  const m = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8');
+  let duration = 0;
+  // The peers in the same run: the same walk by the same motion model without the plan.
+  const plainMs = best(5, () => { const r = pkg.replayLog(bytes, 'log', { method: 'fused' }); duration = r.summary().duration_s; r.free(); });
+  const plainDlMs = best(5, () => { const r = pkg.replayLog(bytes, 'log', { method: 'fused' }, w, m); r.free(); });
+  for (const n of [1000, 5000]) {
+    // The default with a plan: `map-fused` (the fused filter, no model; docs/map.md).
+    const ms = best(5, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { method: 'fused', declination_deg: -5.6, particles: { particles: n } }); r.free(); });
+    const dlMs = best(3, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { method: 'fused', declination_deg: -5.6, particles: { particles: n } }, w, m); r.free(); });
+    mapRows.push([`map-aided replay (\`map-fused\`, the default with a plan) of a ${f(duration, 0)} s site1 walk in wasm, parsing included, ${n} particles`, `${f(duration / (ms / 1000), 0)}× real time`, n === 1000 ? '≥ 1,000×' : '–',
+      `${f(ms, 0)} ms, ${f(ms / plainMs, 2)}× the same replay without the plan (\`fused\`, ${f(plainMs, 0)} ms); with the dl-velocity model (\`map-fused-dl\`) ${f(dlMs, 0)} ms, ${f(duration / (dlMs / 1000), 0)}× real time, ${f(dlMs / plainDlMs, 2)}× \`fused-dl\` (${f(plainDlMs, 0)} ms)`]);
+  }
+  plan.free();
+  const big = readFileSync(LARGEST_PLAN, 'utf8');
+  let d = null;
+  const readMs = best(5, () => { const p = pkg.FloorPlan.fromGeoJson(big); d = p.diagnostics(); p.free(); });
+  const parseMs = best(5, () => { sink += JSON.parse(big).features.length; });
+  mapRows.push([`plan reader, the largest floor (site1 B1, ${(big.length / 1024).toFixed(0)} KiB of GeoJSON) in wasm`, `${f(readMs, 1)} ms`, '–',
+    `${f(readMs / parseMs, 1)}× the time of \`JSON.parse\` alone on it (${f(parseMs, 1)} ms); ${d.obstacles} obstacles, ${d.edges} edges, index ${(d.index_bytes / 1024).toFixed(0)} KiB`]);
+}
 
 // ---- the table
 const rows = [

@@ -619,6 +619,7 @@ function stopLive() {
   document.removeEventListener('visibilitychange', onVisibility);
   for (const s of live.generic) s.stop();
   if (live.recording) stopRecording();
+  if (live.onTap) canvas.removeEventListener('click', live.onTap);
   live = null;
   ui.startLive.textContent = 'Start live navigation';
   ui.startLive.classList.remove('live');
@@ -723,9 +724,16 @@ async function startLive() {
     const model = await loadModel(method);
     if (gen !== generation) return; // another action started meanwhile
     const options = { ...(methodOptions(method) ?? {}), accel_sign: accelSign };
-    nav = model
-      ? inav.Navigator.withModel({ ...modelOptions(method), accel_sign: accelSign }, model.weights, model.metadata)
-      : inav.Navigator.withOptions(options);
+    if (userPlan && onPlan(method, userPlan)) {
+      // On the user's plan: the map-aided method, started where the user taps (below).
+      nav = model
+        ? inav.Navigator.withPlan(userPlan.fp, planOptions(method, { accel_sign: accelSign }), model.weights, model.metadata)
+        : inav.Navigator.withPlan(userPlan.fp, planOptions(method, { accel_sign: accelSign }));
+    } else {
+      nav = model
+        ? inav.Navigator.withModel({ ...modelOptions(method), accel_sign: accelSign }, model.weights, model.metadata)
+        : inav.Navigator.withOptions(options);
+    }
   } catch (err) {
     if (gen !== generation) return;
     showError(err);
@@ -762,21 +770,44 @@ async function startLive() {
   renderer.clearTracks();
   // A log's landmarks belong to that log, not to this walk.
   renderer.setLandmarks(new Float64Array(0));
+  const mapped = Boolean(plain(nav.mapDiagnostics()));
+  usePlan(mapped ? userPlan : null);
+  if (mapped) {
+    // The walk starts on the plan where the user taps (once; the heading from the compass).
+    live.onTap = (e) => {
+      if (!live || live.nav !== nav) return;
+      const rect = canvas.getBoundingClientRect();
+      const [x_m, y_m] = renderer.toMetres(e.clientX - rect.left, e.clientY - rect.top);
+      try {
+        const at = plain(nav.startOnPlan({ x_m, y_m }));
+        window.inavPlanStart = at;
+        setStatus(`Live on the plan from (${fmt(at.x_m, 1)}, ${fmt(at.y_m, 1)}) m${at.snapped_m > 0 ? `, moved ${fmt(at.snapped_m, 1, ' m')} onto walkable ground` : ''}`);
+      } catch (err) {
+        showError(err);
+      }
+    };
+    canvas.addEventListener('click', live.onTap);
+    setStatus('Live on the plan: tap where you stand to start');
+  }
   renderer.fit();
   renderer.setTime(NaN);
   renderer.setFollow(Boolean(ui.follow?.checked));
   ui.cdf.hidden = true;
   ui.progress.value = 0;
-  const trackName = selectedMode() === 'foot' ? 'foot-mounted (live)' : `${METHOD_LABELS[method]} (live${method.startsWith('fused') ? ', smoothed trail' : ''})`;
+  const trackName = selectedMode() === 'foot' ? 'foot-mounted (live)' : `${mapped ? 'map + ' : ''}${METHOD_LABELS[method]} (live${mapped ? ', matched to the plan' : method.startsWith('fused') ? ', smoothed trail' : ''})`;
   redraw = () => {
     // Behind the walker, the trail (method fused: the walk as everything so far tells it); the
     // dot is the filter's current position, with its 1σ ellipse.
-    const trail = nav.trail();
+    const map = mapped ? plain(nav.mapDiagnostics()) : null;
+    // On a plan, nothing is drawn before the walk is put on it (the motion model's own frame).
+    const trail = !mapped || map.started ? nav.trail() : new Float64Array(0);
     renderer.setTrack(trackName, trail);
+    renderer.setParticles(map?.started && ui.particles?.checked ? nav.particles() : new Float64Array(0));
+    window.inavMap = map;
     renderer.setGaps(nav.gaps());
     const st = plain(nav.state());
     const cov = plain(nav.covariance());
-    renderer.setPose(st.x_m, st.y_m, (st.heading_deg * Math.PI) / 180, cov?.ee_m2, cov?.en_m2, cov?.nn_m2);
+    if (!mapped || map.started) renderer.setPose(st.x_m, st.y_m, (st.heading_deg * Math.PI) / 180, cov?.ee_m2, cov?.en_m2, cov?.nn_m2);
     renderer.draw();
     showCertainty(plain(nav.fusedDiagnostics()), cov);
     window.inavTrailPoints = trail.length / 3;
@@ -795,7 +826,8 @@ async function startLive() {
           setStatus(window.isSecureContext ? 'Live: no motion events yet (no motion sensor, or permission blocked)'
             : 'Live: no motion events: this page is not a secure context (https)');
         } else if (live.events > 0) {
-          setStatus(`Live (${METHOD_LABELS[method]}${live.recording ? ', recording' : ''}): ${ratesText(c)}${s.rejected ? `, ${s.rejected} rejected samples` : ''}`);
+          const onPlanNote = mapped ? (window.inavMap?.started ? ', on the plan' : ', tap where you stand on the plan') : '';
+          setStatus(`Live (${METHOD_LABELS[method]}${onPlanNote}${live.recording ? ', recording' : ''}): ${ratesText(c)}${s.rejected ? `, ${s.rejected} rejected samples` : ''}`);
         }
       }
     } catch (err) {

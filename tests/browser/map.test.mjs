@@ -5,7 +5,7 @@ import assert from 'node:assert/strict';
 import { existsSync, mkdirSync } from 'node:fs';
 import path from 'node:path';
 import { repoRoot } from '../../scripts/util.mjs';
-import { useBrowser, openPage, waitDone, cli, CI } from './harness.mjs';
+import { useBrowser, openPage, waitDone, cli, CI, WALK_FN, WAIT_MS } from './harness.mjs';
 
 useBrowser();
 
@@ -57,6 +57,49 @@ describe('floor plans on the page', { timeout: 180_000 }, () => {
       await page.waitForFunction(() => window.inavError, null, { timeout: 10_000 });
       assert.match(await page.evaluate(() => window.inavError), /no walkable area/);
       assert.equal(await page.textContent('#plan-name'), 'none (the demo walk is shown on its own)');
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
+  it('live on a plan: the walk starts where the user taps, matched to the plan', async () => {
+    // A 40 m × 30 m hall in metres, a room in one corner.
+    const hall = JSON.stringify({ type: 'FeatureCollection', features: [
+      { type: 'Feature', properties: { walkable: true }, geometry: { type: 'Polygon', coordinates: [[[0, 0], [40, 0], [40, 30], [0, 30], [0, 0]]] } },
+      { type: 'Feature', properties: { name: 'room' }, geometry: { type: 'Polygon', coordinates: [[[30, 20], [40, 20], [40, 30], [30, 30], [30, 20]]] } },
+    ] });
+    const { page, errors, close } = await openPage('?anim_s=0');
+    try {
+      await waitDone(page, 'synthetic');
+      await page.setInputFiles('#log-file', { name: 'hall.geojson', mimeType: 'application/geo+json', buffer: Buffer.from(hall) });
+      await page.waitForFunction(() => window.inavPlan && !window.inavPlan.synthetic, null, { timeout: WAIT_MS });
+      await page.selectOption('#method', 'pdr');
+      await page.check('#particles');
+      await page.click('#start-live');
+      await page.waitForFunction(() => window.inavLive && window.inavSource === 'live', null, { timeout: WAIT_MS });
+      assert.match(await page.textContent('#status'), /tap where you stand/);
+      // The plan alone is fitted whole: the canvas's centre is the hall's (20, 15) m.
+      const box = await page.locator('#track').boundingBox();
+      await page.mouse.click(box.x + box.width / 2, box.y + box.height / 2);
+      const at = await page.evaluate(() => window.inavPlanStart);
+      assert.ok(Math.abs(at.x_m - 20) < 1 && Math.abs(at.y_m - 15) < 1 && at.snapped_m === 0, JSON.stringify(at));
+      await page.evaluate(async (walkSrc) => {
+        const walk = eval(walkSrc); // eslint-disable-line no-eval
+        const t0 = performance.now();
+        while (performance.now() - t0 < 5000) {
+          const s = walk(performance.now() / 1000);
+          window.dispatchEvent(new DeviceMotionEvent('devicemotion', { accelerationIncludingGravity: { x: s.x, y: s.y, z: s.z }, rotationRate: { alpha: s.alpha, beta: s.beta, gamma: s.gamma }, interval: 10 }));
+          await new Promise((r) => setTimeout(r, 10));
+        }
+      }, WALK_FN);
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      const got = await page.evaluate(() => ({ map: window.inavMap, trail: window.inavTrailPoints, cloud: window.inavLive.particles().length / 3, state: window.inavLive.state() }));
+      assert.ok(got.map.started && got.map.steps >= 4, JSON.stringify(got.map));
+      assert.equal(got.cloud, 1000);
+      assert.ok(got.trail >= 4, `${got.trail} trail points`);
+      // The walk is on the plan's metres, near where it was put.
+      assert.ok(Math.hypot(got.state.x_m - 20, got.state.y_m - 15) < 15, JSON.stringify(got.state));
       assert.deepEqual(errors, []);
     } finally {
       await close();
