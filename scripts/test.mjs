@@ -11,6 +11,7 @@
 //   6. node --test tests/browser/                   Playwright (harness.mjs) + the Chromium/Chrome that
 //                                                   setup.mjs's findBrowser() finds
 import path from 'node:path';
+import { existsSync, readFileSync, rmSync } from 'node:fs';
 import { run, isMain, repoRoot } from './util.mjs';
 import { build } from './build.mjs';
 
@@ -30,13 +31,22 @@ const steps = [
 export async function test() {
   // The Node and browser tests compare with the CLI of the native build above.
   process.env.INAV_BIN ??= path.join(repoRoot, 'target', 'ci', process.platform === 'win32' ? 'inav.exe' : 'inav');
+  // The native data tests list themselves here when they skip (tests/common/shared.rs).
+  const skipped = path.join(repoRoot, 'target', 'tmp', 'skipped-data-tests.txt');
+  rmSync(skipped, { force: true });
   for (const [i, [name, fn]] of steps.entries()) {
     const t0 = Date.now();
     console.log(`\n=== [${i + 1}/${steps.length}] ${name} ===`);
     await fn();
     console.log(`=== [${i + 1}/${steps.length}] ${name}: ok (${((Date.now() - t0) / 1000).toFixed(1)} s) ===`);
   }
-  console.log('\nall tests passed');
+  const names = existsSync(skipped) ? readFileSync(skipped, 'utf8').split('\n').filter(Boolean) : [];
+  if (names.length > 0) {
+    console.log(`\nall tests passed, but ${names.length} native data tests were SKIPPED (no ../shared/data; CI=true makes them fail):`);
+    for (const n of [...new Set(names)].sort()) console.log(`  skipped: ${n}`);
+  } else {
+    console.log('\nall tests passed');
+  }
 }
 
 if (isMain(import.meta.url)) {

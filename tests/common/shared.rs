@@ -12,8 +12,19 @@ pub fn shared_data() -> Option<PathBuf> {
         panic!("../shared/data is missing but CI=true: these tests must run in CI");
     }
     eprintln!("skipping: ../shared/data not found");
+    // Counted for the summary `npm test` prints at its end (scripts/test.mjs): a test that
+    // skipped its data did not pass it.
+    let name = std::thread::current().name().unwrap_or("?").to_string();
+    let _ = std::fs::create_dir_all(env!("CARGO_TARGET_TMPDIR"));
+    if let Ok(mut f) = std::fs::OpenOptions::new().create(true).append(true).open(PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(SKIPPED_FILE)) {
+        use std::io::Write;
+        let _ = writeln!(f, "{name}");
+    }
     None
 }
+
+/// Where the skipped data tests are listed, in the target's tmp folder (`target/tmp`).
+pub const SKIPPED_FILE: &str = "skipped-data-tests.txt";
 
 /// The 40 IPIN 2023 trial logs of `data` (`shared_data()`), sorted by name.
 #[allow(dead_code)]

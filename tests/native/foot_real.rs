@@ -143,5 +143,7 @@ fn cli_prints_foot_json_and_svg() {
         assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
     }
     let bad = std::process::Command::new(env!("CARGO_BIN_EXE_inav")).args(["foot", "/nonexistent.csv"]).output().unwrap();
-    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(1), "{err}");
+    assert!(err.contains("nonexistent") && !err.contains("panicked"), "{err}");
 }

@@ -91,13 +91,14 @@ fn cli_counts_a_trace_and_a_headerless_csv() {
         let n = v["steps"].as_u64().unwrap();
         assert!((37..=41).contains(&n), "{det}: {n}");
     }
+    // A usage error (clap's exit code 2) and a bad file (1), each with its reason and no panic.
     let (code, _, err) = inav(&["steps", csv.to_str().unwrap(), "--detector", "magic"]);
-    assert_ne!(code, 0);
-    assert!(err.contains("magic"), "{err}");
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("magic") && !err.contains("panicked"), "{err}");
     std::fs::write(dir.join("bad.csv"), "0,0,0,9.8\n10,0,x,9.8\n").unwrap();
     let (code, _, err) = inav(&["steps", dir.join("bad.csv").to_str().unwrap(), "--json"]);
-    assert_ne!(code, 0);
-    assert!(err.contains("line 2"), "{err}");
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("line 2") && !err.contains("panicked"), "{err}");
 
     let Some(d) = shared::shared_data() else { return };
     // A held-out trace (the `_1` traces chose the detector's defaults): true count 311 (the

@@ -83,11 +83,12 @@ fn replay_calibrate_distance_prints_k_and_fits_the_walk() {
         assert!((d - 42.0).abs() < 0.01, "{model}: {dist_line}");
     }
     let (code, _, err) = inav(&["replay", "--synthetic", "--stride", "pendulum", "--calibrate-distance=-3"]);
-    assert_eq!(code, 1);
+    assert_eq!(code, 1, "{err}");
+    assert!(!err.contains("panicked"), "{err}");
     assert!(err.contains("known distance"), "{err}");
     let (code, _, err) = inav(&["replay", "--synthetic", "--stride", "stilts"]);
-    assert_ne!(code, 0);
-    assert!(err.contains("unknown stride model"), "{err}");
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("unknown stride model") && !err.contains("panicked"), "{err}");
 }
 
 #[test]
@@ -127,6 +128,6 @@ fn eval_step_length_sets_every_step_method_but_the_stride_ones() {
     assert!(r(&short, "fused") < 0.9 * r(&base, "fused"), "{} {}", r(&short, "fused"), r(&base, "fused"));
     assert_eq!(r(&short, "pdr-fixed"), r(&base, "pdr-fixed"));
     let (code, _, err) = inav(&["eval", f, "--only", "pdr", "--step-length", "4"]);
-    assert_ne!(code, 0);
-    assert!(err.contains("must be a step length in (0, 3] m"), "{err}");
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("must be a step length in (0, 3] m") && !err.contains("panicked"), "{err}");
 }
