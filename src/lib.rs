@@ -4,7 +4,8 @@
 //! for native tools. The pipeline, one module per stage:
 //!
 //! * [`sample`]: typed samples, frames and units; [`hygiene`]: what a valid sample is;
-//!   [`settings`]: the one settings error; [`geo`]: WGS-84 to local east-north;
+//!   [`settings`]: the one settings error; [`geo`]: WGS-84 to local east-north; [`wmm`]: the
+//!   World Magnetic Model (the declination at a place and time);
 //! * [`w3c`]: W3C `devicemotion` / `deviceorientation` events → samples (the browser's units and
 //!   axes, converted once, natively tested);
 //! * [`io`]: log readers → one time-ordered stream of typed [`sample::Sample`]s;
@@ -63,6 +64,7 @@ pub mod stride;
 pub mod synthetic;
 pub mod view;
 pub mod w3c;
+pub mod wmm;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod svg;
 #[cfg(target_arch = "wasm32")]

@@ -210,6 +210,11 @@ fn map_aided_navigation_runs_in_wasm() {
     let plan = JsFloorPlan::synthetic();
     let d = plan.diagnostics();
     assert!(field(&d, "obstacles") > 10.0 && field(&d, "walkable_share") > 0.05 && field(&d, "walkable_share") < 0.6);
+    // Its place (about 49.46° N, 11.05° E) gives the World Magnetic Model's declination: 4.23° at
+    // 2026.0 (pygeomag, scripts/wmm_reference.py); a year the model does not cover gives none.
+    let d = plan.declination_deg(Some(2026.0)).expect("a plan in lon/lat has a place");
+    assert!((d - 4.23).abs() < 0.1, "{d}");
+    assert!(plan.declination_deg(Some(2019.0)).is_none());
     assert!(JsFloorPlan::from_geojson("not json", None).is_err());
     assert!(JsFloorPlan::from_geojson(r#"{"type":"FeatureCollection","features":[]}"#, None).is_err(), "no walkable area");
     assert!(JsFloorPlan::from_geojson(r#"{"type":"FeatureCollection","features":[]}"#, Some(js_sys::JSON::parse(r#"{"coordinates": "feet"}"#).unwrap())).is_err());

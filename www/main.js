@@ -234,10 +234,13 @@ function onPlan(method, p = plan) {
   return Boolean(p) && selectedMode() === 'handheld' && MAP_MOTION.has(method);
 }
 
-/** The map-aided method's options: the motion model's, the site's declination. */
+/** The map-aided method's options: the motion model's, the site's declination (#declination;
+ * empty: the World Magnetic Model's at the plan's place, computed by the library). */
 function planOptions(method, extra = {}) {
-  const d = Number(ui.declination?.value);
-  return { ...modelOptions(method), ...(method === 'pdr' ? { method: 'pdr' } : {}), declination_deg: Number.isFinite(d) ? d : 0, ...extra };
+  const text = ui.declination?.value ?? '';
+  const d = Number(text);
+  const declination = text.trim() !== '' && Number.isFinite(d) ? { declination_deg: d } : {};
+  return { ...modelOptions(method), ...(method === 'pdr' ? { method: 'pdr' } : {}), ...declination, ...extra };
 }
 
 /** Draws `p` ({ fp, name, synthetic } or null) under the tracks. */
@@ -252,7 +255,8 @@ function usePlan(p) {
 function setUserPlan(p) {
   if (userPlan && userPlan !== p) userPlan.fp.free();
   userPlan = p;
-  ui.planName.textContent = p ? p.name : 'none (the demo walk is shown on its own)';
+  const wmm = p ? p.fp.declinationDeg() : undefined;
+  ui.planName.textContent = p ? `${p.name}${wmm === undefined ? '' : `, declination ${fmt(wmm, 1, '°')} (WMM, today)`}` : 'none (the demo walk is shown on its own)';
   ui.clearPlan.disabled = !p;
 }
 
@@ -399,7 +403,8 @@ async function replayDemo() {
     const model = await loadModel(method);
     if (gen !== generation) return;
     // The demo walk on its own plan: the selected method placed on it at the first landmark,
-    // and beside it the map-aided method on the same motion model.
+    // and beside it the map-aided method on the same motion model (declination 0: the
+    // synthetic walk's field points to true north).
     const p = demoPlan();
     usePlan(p);
     const r = model
@@ -409,8 +414,8 @@ async function replayDemo() {
     const extras = [];
     if (onPlan(method, p)) {
       const m = model
-        ? inav.replaySyntheticOnPlan(p.fp, planOptions(method), model.weights, model.metadata)
-        : inav.replaySyntheticOnPlan(p.fp, planOptions(method));
+        ? inav.replaySyntheticOnPlan(p.fp, planOptions(method, { declination_deg: 0 }), model.weights, model.metadata)
+        : inav.replaySyntheticOnPlan(p.fp, planOptions(method, { declination_deg: 0 }));
       extras.push({ label: `map + ${METHOD_LABELS[method]}`, r: m });
     }
     for (const m of comparedMethods(method)) {

@@ -256,6 +256,14 @@ impl FloorPlan {
         }
     }
 
+    /// The magnetic declination at the plan's centre, degrees east of true north, at the decimal
+    /// `year` (the World Magnetic Model, [`crate::wmm`]); `None` for a plan in metres (no place)
+    /// or a year the model does not cover (2025.0-2030.0).
+    pub fn declination_deg(&self, year: f64) -> Option<f64> {
+        let (lon, lat) = self.to_lonlat(0.5 * (self.min_m.0 + self.max_m.0), 0.5 * (self.min_m.1 + self.max_m.1))?;
+        crate::wmm::declination_deg(lat, lon, 0.0, year)
+    }
+
     /// What was flagged while reading.
     pub fn diagnostics(&self) -> PlanDiagnostics {
         self.diagnostics

@@ -155,12 +155,14 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
     motion_settings_of(o)
 }
 
-/// The map-aided settings of JSON options: the motion model that `method` names (`fused`, the
-/// default, or `pdr`) with `particles`; and the declination (rad) for a replay's start.
-fn map_settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveSettings, f64), JsError> {
+/// The map-aided settings of JSON options on `plan`: the motion model that `method` names
+/// (`fused`, the default, or `pdr`) with `particles`; and the declination (rad) for a magnetic
+/// start: `declination_deg`, or without it the World Magnetic Model's at the plan's centre today
+/// (0 for a plan in metres, or past the model's 2030).
+fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan) -> Result<(NavSettings, crate::live::LiveSettings, f64), JsError> {
     let mut o = options_of(v)?;
     let particles = o.particles.take().unwrap_or_default();
-    let declination_deg = o.declination_deg.take().unwrap_or(0.0);
+    let declination_deg = o.declination_deg.take();
     let (motion, live) = motion_settings_of(o)?;
     let motion = match motion {
         NavSettings::Fused(f) => crate::nav::MapMotion::Fused(f),
@@ -168,6 +170,7 @@ fn map_settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::L
         NavSettings::Foot(_) => return Err(JsError::new("options: the map-aided method is handheld, not mode 'foot'")),
         _ => return Err(JsError::new("options: the map-aided method runs on 'fused' (with or without the dl-velocity model) or 'pdr'")),
     };
+    let declination_deg = declination_deg.unwrap_or_else(|| plan.declination_deg(crate::wmm::decimal_year(js_sys::Date::now())).unwrap_or(0.0));
     let settings = NavSettings::Map(crate::nav::MapSettings { motion, particles, declination_deg, ..Default::default() });
     settings.validate().map_err(|e| JsError::new(&format!("options: {e}")))?;
     Ok((settings, live, declination_deg.to_radians()))
@@ -177,7 +180,7 @@ fn map_settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::L
 /// `weights` and `metadata` are given (method `fused`: the learned speed); the declination, rad.
 fn map_navigator(options: &serde_json::Value, plan: &std::sync::Arc<crate::map::FloorPlan>, weights: Option<&[u8]>, metadata: Option<&str>) -> Result<(crate::nav::Navigator, crate::live::LiveSettings, f64), JsError> {
     use crate::model::learned_model::LearnedModel;
-    let (settings, live, declination_rad) = map_settings_of(options)?;
+    let (settings, live, declination_rad) = map_settings_of(options, plan)?;
     let model = match (weights, metadata) {
         (Some(w), Some(m)) => {
             let model = LearnedModel::load(w, m).map_err(|e| JsError::new(&e.to_string()))?;

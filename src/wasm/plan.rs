@@ -128,6 +128,15 @@ impl JsFloorPlan {
         self.plan.from_lonlat(lon_deg, lat_deg).filter(|p| p.0.is_finite() && p.1.is_finite()).map_or_else(Vec::new, |(x, y)| vec![x, y])
     }
 
+    /// The magnetic declination at the plan's centre, degrees east of true north (the World
+    /// Magnetic Model 2025), at `decimal_year` (default: now); `undefined` for a plan in metres or
+    /// a year outside 2025.0-2030.0. What `Navigator.withPlan` uses when its options give no
+    /// `declination_deg`.
+    #[wasm_bindgen(js_name = declinationDeg)]
+    pub fn declination_deg(&self, decimal_year: Option<f64>) -> Option<f64> {
+        self.plan.declination_deg(decimal_year.unwrap_or_else(|| crate::wmm::decimal_year(js_sys::Date::now())))
+    }
+
     /// The building's dominant wall direction, degrees clockwise from north in [0, 90), or
     /// `undefined` when the plan has none (for the fused method's `building_axis_deg`).
     #[wasm_bindgen(js_name = dominantAzimuthDeg)]

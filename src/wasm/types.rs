@@ -37,7 +37,7 @@ export interface NavOptions {
   building_axis_sd_deg?: number;
   /** With a floor plan only (`Navigator.withPlan`, `replayLogOnPlan`): the particle filter's settings. */
   particles?: ParticleSettings;
-  /** With a floor plan only: the site's magnetic declination, degrees east of true north, in [-90, 90], for a magnetic start heading. Default 0. (Alias: declinationDeg.) */
+  /** With a floor plan only: the site's magnetic declination, degrees east of true north, in [-90, 90], for a magnetic start heading. Default: the World Magnetic Model's at the plan's centre today (`FloorPlan.declinationDeg()`; 0 for a plan in metres). (Alias: declinationDeg.) */
   declination_deg?: number;
 }
 

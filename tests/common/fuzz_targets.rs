@@ -147,6 +147,9 @@ pub fn plan(data: &[u8]) {
             }
         }
         let _ = plan.dominant_azimuth_deg();
+        if let Some(d) = plan.declination_deg(2022.0 + 10.0 * f(5)) {
+            assert!(d.is_finite() && d.abs() <= 180.0, "declination {d}");
+        }
         let _ = plan.shifted(f(3) * 10.0 - 5.0, f(4) * 10.0 - 5.0);
         // A walk started there: refused (off the plan, not finite) or started, never a panic.
         let settings = NavSettings::Map(inertial_nav::nav::MapSettings { particles: inertial_nav::nav::ParticleSettings { particles: 50, history_steps: 8, ..Default::default() }, ..Default::default() });

@@ -34,6 +34,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("hygiene", 1),
     ("w3c", 1),
     ("view", 1),
+    ("wmm", 1),
     ("io", 2),
     ("signal", 2),
     ("calibration", 3),

@@ -86,7 +86,7 @@ fn the_map_aided_method_beats_the_map_free_default_on_a_report_floor() {
     };
     assert!(map.iter().all(|e| e.is_finite()));
     let (f75, m75) = (p75(&mut free), p75(&mut map));
-    // Measured: 4.12 against 5.08 m here; on all 414 walks of F1-F4, 3.99 against 6.30 m
+    // Measured: 3.97 against 5.08 m here; on all 414 walks of F1-F4, 3.96 against 6.30 m
     // (docs/map.md).
     assert!(m75 < 0.9 * f75, "map-fused live p75 {m75:.2} m against fused-dl {f75:.2} m");
 }
@@ -115,4 +115,18 @@ fn a_plan_shifted_by_metres_degrades_without_breaking() {
     }
     eprintln!("live p75 on the plan as drawn {:.2} m, shifted 3 m {:.2} m", p75s[0], p75s[1]);
     assert!(p75s[1] < 3.0 * p75s[0] + 3.0, "{p75s:?}");
+}
+
+/// The declination a plan's place gives (the World Magnetic Model at F1's centre, 30.293° N,
+/// 120.075° E): `pygeomag`'s −6.0547° at 2026.0 (`scripts/wmm_reference.py`), and the data
+/// README's −5.6° for the recordings' year 2019 (an older model; WMM2025 refuses 2019).
+#[test]
+fn a_plans_place_gives_its_declination() {
+    let Some(d) = shared::shared_data() else { return };
+    let p = plan(&d, "F1");
+    let dec = p.declination_deg(2026.0).unwrap();
+    assert!((dec - -6.0547).abs() < 0.01, "{dec}");
+    assert!(p.declination_deg(2019.9).is_none(), "before the model's epoch");
+    let metres = FloorPlan::from_geojson(r#"{"type":"FeatureCollection","features":[{"type":"Feature","properties":{"walkable":true},"geometry":{"type":"Polygon","coordinates":[[[0,0],[50,0],[50,50],[0,0]]]}}]}"#, &inertial_nav::map::geojson::ReadSettings { coordinates: inertial_nav::map::geojson::Coordinates::Metres, ..Default::default() }).unwrap();
+    assert!(metres.declination_deg(2026.0).is_none(), "a plan in metres has no place");
 }

@@ -76,9 +76,10 @@ pub struct ReplayArgs {
     /// (which draws the plan under the walk) are in the plan's frame (docs/map.md).
     #[arg(long, value_name = "auto|FILE")]
     map: Option<String>,
-    /// With `--map`: the site's magnetic declination, degrees east of true north.
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true, default_value_t = 0.0)]
-    declination: f64,
+    /// With `--map`: the site's magnetic declination, degrees east of true north (default: the
+    /// World Magnetic Model's at the plan's centre today; 0 for a plan in metres).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    declination: Option<f64>,
     /// With `--map`: particles (default 1,000).
     #[arg(long, value_name = "N")]
     particles: Option<usize>,
@@ -178,8 +179,8 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     };
     let plan = match &args.map {
         None => {
-            if args.particles.is_some() {
-                return Err("--particles applies with --map".into());
+            if args.particles.is_some() || args.declination.is_some() {
+                return Err("--particles and --declination apply with --map".into());
             }
             None
         }
@@ -208,9 +209,11 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
                 _ => return Err("--map runs on --method fused-dl, fused or pdr (handheld)".into()),
             };
             let p = ParticleSettings { particles: args.particles.unwrap_or(ParticleSettings::default().particles), history_steps: 4096, ..ParticleSettings::default() };
-            let map = NavSettings::Map(MapSettings { motion, particles: p, declination_deg: args.declination, ..MapSettings::default() });
+            let now_ms = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(f64::NAN, |d| d.as_secs_f64() * 1000.0);
+            let declination = args.declination.unwrap_or_else(|| plan.declination_deg(inertial_nav::wmm::decimal_year(now_ms)).unwrap_or(0.0));
+            let map = NavSettings::Map(MapSettings { motion, particles: p, declination_deg: declination, ..MapSettings::default() });
             let navigator = Navigator::with_map(&map, model, plan.clone()).map_err(|e| e.to_string())?;
-            let start = PlanReplayStart::FirstLandmark(StartHeading::Magnetic { declination_rad: args.declination.to_radians() });
+            let start = PlanReplayStart::FirstLandmark(StartHeading::Magnetic { declination_rad: declination.to_radians() });
             Replay::run_on_plan(&rec, navigator, start).map_err(|e| format!("--map: {e}"))?
         }
     };
@@ -248,8 +251,8 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         if let Some(m) = replay.navigator.map() {
             let d = m.map_diagnostics();
             println!(
-                "map        {} steps on the plan, {} particle steps through a wall, {} off walkable ground, {} resamplings, {} steps with every particle refused, {} weight resets; estimate off walkable ground at {} steps; heading offset {:+.1}°, scale {:.3}, {:.0} effective particles",
-                d.steps, d.crossed, d.off_plan, d.resamples, d.all_refused_steps, d.weight_resets, d.estimate_off_plan_steps, d.offset_deg, d.scale, d.effective_particles
+                "map        {} steps on the plan, {} particle steps through a wall, {} off walkable ground, {} resamplings, {} steps with every particle refused, {} weight resets; estimate off walkable ground at {} steps; heading offset {:+.1}°, scale {:.3}, {:.0} effective particles; declination {:+.1}°",
+                d.steps, d.crossed, d.off_plan, d.resamples, d.all_refused_steps, d.weight_resets, d.estimate_off_plan_steps, d.offset_deg, d.scale, d.effective_particles, m.settings().declination_deg
             );
         }
         if let Some(f) = replay.navigator.fused() {

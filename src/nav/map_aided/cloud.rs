@@ -35,6 +35,8 @@ pub struct Cloud {
     pub(super) origin: Vec<u32>,
     scratch: Vec<f64>,
     scratch_idx: Vec<u32>,
+    /// The 64 × 64 weight grid of [`Self::mode_mean`], kept (no allocation per step).
+    grid: Vec<f64>,
     rng: rand_pcg::Pcg64,
 }
 
@@ -51,6 +53,7 @@ impl Cloud {
             origin: (0..n as u32).collect(),
             scratch: vec![0.0; n],
             scratch_idx: vec![0; n],
+            grid: vec![0.0; 64 * 64],
             rng: rand_pcg::Pcg64::seed_from_u64(seed),
         }
     }
@@ -197,6 +200,41 @@ impl Cloud {
             yy += self.w[i] * dy * dy;
         }
         ((mx, my), (xx, xy, yy))
+    }
+
+    /// The weighted mean of the heaviest part of the cloud: the particles in the 3 × 3 block of
+    /// `cell_m` cells (on a 64 × 64 window about `centre`) that holds the most weight. For a cloud
+    /// split by a wall, the side most of it is on, not a point between them.
+    pub fn mode_mean(&mut self, centre: (f64, f64), cell_m: f64) -> (f64, f64) {
+        const N: usize = 64;
+        self.grid.fill(0.0);
+        let cell = |v: f64, c: f64| ((v - c) / cell_m + N as f64 / 2.0).floor();
+        for i in 0..self.len() {
+            let (cx, cy) = (cell(self.x[i], centre.0), cell(self.y[i], centre.1));
+            if (0.0..N as f64).contains(&cx) && (0.0..N as f64).contains(&cy) {
+                self.grid[cy as usize * N + cx as usize] += self.w[i];
+            }
+        }
+        let (mut best, mut at) = (-1.0, (N / 2, N / 2));
+        for y in 1..N - 1 {
+            for x in 1..N - 1 {
+                let w: f64 = (y - 1..=y + 1).map(|yy| self.grid[yy * N + x - 1] + self.grid[yy * N + x] + self.grid[yy * N + x + 1]).sum();
+                if w > best {
+                    best = w;
+                    at = (x, y);
+                }
+            }
+        }
+        let (mut sx, mut sy, mut sw) = (0.0, 0.0, 0.0);
+        for i in 0..self.len() {
+            let (cx, cy) = (cell(self.x[i], centre.0), cell(self.y[i], centre.1));
+            if (cx - at.0 as f64).abs() <= 1.0 && (cy - at.1 as f64).abs() <= 1.0 {
+                sx += self.w[i] * self.x[i];
+                sy += self.w[i] * self.y[i];
+                sw += self.w[i];
+            }
+        }
+        if sw > 0.0 { (sx / sw, sy / sw) } else { centre }
     }
 
     /// Weighted circular mean of the heading offsets, rad, and of the scales.

@@ -332,8 +332,11 @@ impl MapNav {
         d.resamples += u64::from(out.resampled);
         d.all_refused_steps += u64::from(out.all_refused);
         d.weight_resets += u64::from(out.reset);
-        let ((mx, my), cov) = self.cloud.mean_cov();
+        let ((mut mx, mut my), cov) = self.cloud.mean_cov();
         self.cov = cov;
+        if !self.plan.is_walkable(mx, my) {
+            (mx, my) = self.cloud.mode_mean((mx, my), 1.0);
+        }
         if !self.plan.is_walkable(mx, my) {
             self.diag.estimate_off_plan_steps += 1;
         }
