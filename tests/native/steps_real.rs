@@ -113,6 +113,14 @@ fn cli_counts_a_trace_and_a_headerless_csv() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["traces"].as_array().unwrap().len(), 48);
     assert!(v["overall"]["mean_rel_error"]["windowed"].as_f64().unwrap().is_finite());
+    // The default detector (`auto`) on every held-out trace (`_2`..`_4`, 26, all positions),
+    // against the published 5 % target (Salvi et al.): measured 3.55 % (docs/accuracy.md); the
+    // thesis detector alone, which `auto` falls back to in the hand, 6.67 %, which fails it.
+    let held_out = &v["held_out"];
+    assert_eq!(held_out["traces"].as_u64(), Some(26));
+    let e = |det: &str| held_out["mean_rel_error"][det].as_f64().unwrap();
+    assert!(e("auto") <= 0.05, "auto on the held-out traces: {:.2} %", 100.0 * e("auto"));
+    assert!(e("thesis") > 0.05, "the check has teeth: thesis {:.2} %", 100.0 * e("thesis"));
 }
 
 /// The grid search that chose [`WindowedStepSettings::default`], on the `_1` traces only (the
