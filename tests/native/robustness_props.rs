@@ -71,15 +71,16 @@ proptest! {
     }
 
     #[test]
-    fn pipeline_never_panics_and_stays_finite(samples in prop::collection::vec((0u8..3, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.05), 0..300)) {
+    fn pipeline_never_panics_and_stays_finite(samples in prop::collection::vec((0u8..10, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.05), 0..300)) {
         let mut p = HandheldPdr::new(HandheldSettings::default()).unwrap();
         let mut t = 0.0;
         for (kind, wild_t, v, dt) in samples {
-            // Mostly well-formed time, sometimes anything at all.
+            // Mostly well-formed time, and for three kinds in ten any time at all (NaN, ±∞,
+            // huge, negative, subnormal), one on each stream; values always anything.
             t += dt;
-            let t_s = if wild_t.is_finite() && wild_t.abs() < 1e-300 { wild_t } else { t };
+            let t_s = if kind >= 7 { wild_t } else { t };
             let v = Vector3::from(v);
-            let s = match kind {
+            let s = match kind % 3 {
                 0 => Sample::Accel(AccelSample { t_s, accel_mps2: v }),
                 1 => Sample::Gyro(GyroSample { t_s, gyro_rps: v }),
                 _ => Sample::Mag(MagSample { t_s, mag_ut: v }),
@@ -105,7 +106,7 @@ proptest! {
     }
 
     #[test]
-    fn every_method_rejects_without_changing_its_state(method in 0u8..6, samples in prop::collection::vec((0u8..4, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
+    fn every_method_rejects_without_changing_its_state(method in 0u8..6, samples in prop::collection::vec((0u8..10, any::<f64>(), any::<[f64; 3]>(), 0.0f64..0.01), 0..400)) {
         let mut nav = match method {
             0 => Navigator::new(&NavSettings::default()).unwrap(),
             1 => Navigator::new(&NavSettings::Foot(FootSettings::default())).unwrap(),
@@ -119,8 +120,9 @@ proptest! {
         let mut t = 0.0;
         for (kind, wild, v, dt) in samples {
             t += dt;
-            // Mostly plausible readings, sometimes anything at all (time, values, magnitudes).
-            let (t_s, v) = if kind == 3 { (wild, Vector3::from(v)) } else { (t, Vector3::from(v).map(|x| x.clamp(-20.0, 20.0))) };
+            // Mostly plausible readings, and for three kinds in ten anything at all (time, values,
+            // magnitudes), one on each stream: the accelerometer, the gyroscope, the magnetometer.
+            let (t_s, v) = if kind >= 7 { (wild, Vector3::from(v)) } else { (t, Vector3::from(v).map(|x| x.clamp(-20.0, 20.0))) };
             let s = match kind % 3 {
                 0 => Sample::Accel(AccelSample { t_s, accel_mps2: v }),
                 1 => Sample::Gyro(GyroSample { t_s, gyro_rps: v }),

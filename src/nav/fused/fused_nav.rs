@@ -622,6 +622,34 @@ mod synthetic_tests {
         (s, w)
     }
 
+    /// A trajectory of 16 points (8 is the least it may hold) on a walk of about 140 steps: its
+    /// older part is decimated, and the covariances follow it (`path::kept_by`), one per point at
+    /// the point's time, on the filter's path and on the smoothed walk.
+    #[test]
+    fn a_small_trajectory_decimates_and_its_covariances_follow() {
+        let (_, w) = walk();
+        let mut s = FusedSettings::default();
+        s.handheld.trajectory_capacity = 16;
+        let mut f = FusedNav::new(s).unwrap();
+        for smp in &w.recording.samples {
+            let _ = f.push(smp);
+        }
+        let traj = f.trajectory();
+        assert!(traj.dropped() > 50 && traj.len() <= 16, "{} kept, {} dropped", traj.len(), traj.dropped());
+        let covs: Vec<&PositionCovariance> = f.covariances().collect();
+        assert_eq!(covs.len(), traj.len());
+        for (c, p) in covs.iter().zip(traj.points()) {
+            assert_eq!(c.t_s, p.t_s);
+            assert!(c.ee_m2.is_finite() && c.nn_m2 >= 0.0, "{c:?}");
+        }
+        let sm = f.smoothed().unwrap();
+        assert!(sm.trajectory.dropped() > 0 && sm.trajectory.len() <= 16);
+        assert_eq!(sm.covariances.len(), sm.trajectory.len());
+        for (c, p) in sm.covariances.iter().zip(sm.trajectory.points()) {
+            assert_eq!(c.t_s, p.t_s);
+        }
+    }
+
     /// The magnetometer rotated about the device's z axis by up to 40°, varying every second,
     /// between `t0_s` and `t1_s`: what walking past steel does to the field's direction.
     fn disturbed(rec: &Recording, t0_s: f64, t1_s: f64) -> Recording {
