@@ -631,4 +631,43 @@ mod scoring_tests {
         // The path is interpolated between steps, the live position is the last step's.
         assert!(path.errors.iter().zip(&live.errors).any(|(a, b)| (a.error_m - b.error_m).abs() > 0.01));
     }
+
+    /// The consistency figures of NEES values drawn from a calibrated 2-D Gaussian error (χ² with
+    /// two degrees of freedom, at its own quantiles): 39.3 % inside the 1σ ellipse, 86.5 % inside
+    /// 2σ, mean 2, median 2 ln 2; what is not finite is left out, nothing gives none.
+    #[test]
+    fn consistency_stats_of_a_calibrated_error_are_chi_squared() {
+        let n = 20_000;
+        let mut nees: Vec<f64> = (0..n).map(|i| -2.0 * (1.0 - (i as f64 + 0.5) / n as f64).ln()).collect();
+        nees.extend([f64::NAN, f64::INFINITY]);
+        let c = ConsistencyStats::from_nees(&nees).unwrap();
+        assert_eq!(c.n, n);
+        let expect_1 = 100.0 * (1.0 - (-0.5f64).exp());
+        let expect_2 = 100.0 * (1.0 - (-2.0f64).exp());
+        assert!((c.inside_1sigma_pct - expect_1).abs() < 0.05 && (c.inside_2sigma_pct - expect_2).abs() < 0.05, "{c:?}");
+        assert!((c.mean_nees - 2.0).abs() < 0.01 && (c.p50_nees - 2.0 * 2f64.ln()).abs() < 0.01, "{c:?}");
+        // A covariance 20 times too large: NEES a twentieth, nearly all inside 1σ.
+        let loose: Vec<f64> = nees.iter().map(|x| x / 20.0).collect();
+        assert!(ConsistencyStats::from_nees(&loose).unwrap().inside_1sigma_pct > 99.0);
+        assert!(ConsistencyStats::from_nees(&[]).is_none() && ConsistencyStats::from_nees(&[f64::NAN]).is_none());
+    }
+
+    /// A landmark's NEES is its error under the covariance turned as the protocol turned the
+    /// estimate: the covariance diag(4, 1) m² in the method's frame, an error of (2, 0) m after a
+    /// quarter turn sees the variance 1 m² along east (NEES 4), without the turn 4 m² (NEES 1);
+    /// a landmark without a covariance, or with a singular one, is left out.
+    #[test]
+    fn landmark_nees_turns_the_covariance_with_the_estimate() {
+        let err = |t_s: f64, est: (f64, f64)| crate::eval::landmarks::LandmarkError { index: 2, t_s, true_en_m: (0.0, 0.0), est_en_m: est, error_m: est.0.hypot(est.1) };
+        let result = |rotation_rad: f64| LandmarkResult { errors: vec![err(1.0, (2.0, 0.0)), err(2.0, (2.0, 0.0)), err(3.0, (2.0, 0.0))], rotation_rad, aligned_path: Vec::new(), landmarks_en: Vec::new() };
+        let cov = |t_s: f64| match t_s {
+            t if t < 1.5 => Some(crate::nav::fused::PositionCovariance { t_s, ee_m2: 4.0, en_m2: 0.0, nn_m2: 1.0 }),
+            t if t < 2.5 => Some(crate::nav::fused::PositionCovariance { t_s, ee_m2: 0.0, en_m2: 0.0, nn_m2: 0.0 }),
+            _ => None,
+        };
+        let straight = landmark_nees(cov, &result(0.0));
+        let turned = landmark_nees(cov, &result(std::f64::consts::FRAC_PI_2));
+        assert_eq!((straight.len(), turned.len()), (1, 1));
+        assert!((straight[0] - 1.0).abs() < 1e-12 && (turned[0] - 4.0).abs() < 1e-12, "{straight:?} {turned:?}");
+    }
 }
