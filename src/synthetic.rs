@@ -265,16 +265,19 @@ pub fn default_walk() -> SyntheticWalk {
     generate(&SyntheticSettings::default())
 }
 
-/// The floor plan the default walk ([`default_walk`]) is walked on: corridors 3 m wide along its
-/// true path, rooms elsewhere, as GeoJSON in longitude/latitude about the walk's origin, so its
+/// The floor plan the default walk ([`default_walk`]) is walked on: corridors about 3 m wide (1 m
+/// cells within 1.5 m of its true path), rooms elsewhere, as GeoJSON in longitude/latitude about the walk's origin, so its
 /// landmarks (logged in latitude/longitude) fall on it as a real walk's do on its building's
 /// plan. Read it with [`crate::map::FloorPlan::from_geojson`].
 pub fn default_walk_plan_geojson() -> String {
     let settings = SyntheticSettings::default();
     let walk = generate(&settings);
-    let path: Vec<(f64, f64)> = walk.truth.iter().step_by(10).map(|p| (p.x_m, p.y_m)).collect();
+    // A point every half second of the truth (0.7 m) and cells of 1 m: a plan of few edges, so
+    // that the page's demo replays on it quickly (0.5 m cells made a particle's wall test three
+    // times as dear as in the mall).
+    let path: Vec<(f64, f64)> = walk.truth.iter().step_by(50).map(|p| (p.x_m, p.y_m)).collect();
     let tangent = LocalTangent::new(settings.origin_lat_deg, settings.origin_lon_deg);
-    crate::map::synthetic::corridor_plan(&path, 1.5, 0.5, 6.0, |x, y| {
+    crate::map::synthetic::corridor_plan(&path, 1.5, 1.0, 6.0, |x, y| {
         let (lat, lon) = tangent.to_geodetic(x, y);
         (lon, lat)
     })

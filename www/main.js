@@ -226,6 +226,10 @@ function loadModel(method) {
 
 // ---------------------------------------------------------------- floor plans
 
+/** The demo's map-aided replay: declination 0 (the synthetic walk's field points to true north)
+ * and 300 particles (its corridors are narrow; the page loads faster than with 1,000). */
+const DEMO_MAP = { declination_deg: 0, particles: { particles: 300 } };
+
 /** The motion methods the map-aided method runs on (the learned ones are not). */
 const MAP_MOTION = new Set(['fused-dl', 'fused', 'pdr']);
 
@@ -414,8 +418,8 @@ async function replayDemo() {
     const extras = [];
     if (onPlan(method, p)) {
       const m = model
-        ? inav.replaySyntheticOnPlan(p.fp, planOptions(method, { declination_deg: 0 }), model.weights, model.metadata)
-        : inav.replaySyntheticOnPlan(p.fp, planOptions(method, { declination_deg: 0 }));
+        ? inav.replaySyntheticOnPlan(p.fp, planOptions(method, DEMO_MAP), model.weights, model.metadata)
+        : inav.replaySyntheticOnPlan(p.fp, planOptions(method, DEMO_MAP));
       extras.push({ label: `map + ${METHOD_LABELS[method]}`, r: m });
     }
     for (const m of comparedMethods(method)) {

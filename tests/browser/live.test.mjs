@@ -275,9 +275,12 @@ describe('rotations through the DevTools sensor emulation', { timeout: 120_000 }
 
 });
 
+/** The IPIN segment the live tests feed, s into the log: the walk has begun (first landmark at
+ * 61 s). */
+const T0 = 55;
+const T1 = 115;
+
 describe('live sensors through the DevTools sensor emulation', { concurrency: true, timeout: 240_000 }, () => {
-  const T0 = 55; // s into the log: the walk has begun (first landmark at 61 s)
-  const T1 = 115;
 
   it(`a recorded IPIN walk (${T1 - T0} s) fed as the browser's own sensors: the recording replays to the live path, which follows inav replay of the log`, {
     skip: !HAVE_SHARED && !CI && `${IPIN_LOG} not found (fails instead when CI=true)`,
@@ -336,68 +339,6 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       assert.ok(Math.abs(liveSteps - ref.steps) <= 0.08 * ref.steps + 1, `steps: live ${liveSteps} vs log ${ref.steps}`);
       assert.ok(Math.abs(liveDist - ref.distance_m) <= 0.08 * ref.distance_m, `distance: live ${liveDist} vs log ${ref.distance_m}`);
       assert.ok(endErr <= 0.15 * ref.distance_m, `end: live (${last[1]}, ${last[2]}) vs log (${ref.final_x_m}, ${ref.final_y_m}): ${endErr} m`);
-      assert.deepEqual(errors, []);
-    } finally {
-      await close();
-    }
-  });
-
-  it(`the default method (fused-dl) live on the IPIN walk (30 s) as the browser's own sensors: the page draws the trail, the dot's 1σ ellipse and whether north is fixed`, {
-    skip: !HAVE_SHARED && !CI && `${IPIN_LOG} not found (fails instead when CI=true)`,
-  }, async () => {
-    assert.ok(HAVE_SHARED, `${IPIN_LOG} is missing`);
-    const seg = ipinSegment(IPIN_LOG, T0, T0 + 30);
-    const { page, errors, close } = await openPage('?anim_s=0');
-    try {
-      const { reading } = await emulate(page);
-      const state = { accel: seg.find((r) => r.kind === 'accel').v, gyro: seg.find((r) => r.kind === 'gyro').v, q: seg.find((r) => r.kind === 'q').v };
-      await reading({ ...state, gyro: [0, 0, 0] });
-      await startLive(page, 'fused-dl');
-      await page.waitForTimeout(1500);
-      await feedSegment(reading, seg, state, T0);
-      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
-      const shown = await page.evaluate(() => ({
-        north: document.getElementById('north').textContent,
-        sigma: document.getElementById('uncertainty').textContent,
-        trailPoints: window.inavTrailPoints,
-      }));
-      mkdirSync(path.join(repoRoot, 'out', 'browser'), { recursive: true });
-      await page.locator('#track').screenshot({ path: path.join(repoRoot, 'out', 'browser', 'live-fused-trail.png') });
-      await page.click('#start-live');
-      // Stopped: nothing reaches the navigator any more, so what follows reads one state.
-      const got = await page.evaluate(() => {
-        const nav = window.inavLive;
-        const diag = nav.fusedDiagnostics();
-        return {
-          trail: Array.from(nav.trail()),
-          smoothed: Array.from(nav.smoothedTrajectory()),
-          trajectory: Array.from(nav.trajectory()),
-          diag: diag instanceof Map ? Object.fromEntries(diag) : diag,
-          cov: nav.covariance(),
-        };
-      });
-      const steps = got.trajectory.length / 3 - 1;
-      let moved = 0;
-      for (let k = 0; k < got.trail.length; k += 3) {
-        moved = Math.max(moved, Math.hypot(got.trail[k + 1] - got.trajectory[k + 1], got.trail[k + 2] - got.trajectory[k + 2]));
-      }
-      console.log(`# fused live: ${steps} steps, trail ${got.trail.length / 3} points (${shown.trailPoints} drawn in the last frame), at most ${moved.toFixed(2)} m from the path; north ${shown.north}, 1σ ${shown.sigma}; heading sd ${got.diag.heading_sd_deg.toFixed(1)}°`);
-      // A walk was shown (the log has 27 steps in these 30 s as a browser delivers them, `inav
-      // replay --from 55 --to 85 --sensors browser`; the page's clock and start-up cost a few:
-      // 22 and 23 in two runs here). The step count itself is the event-path test's business.
-      assert.ok(steps >= 15, `${steps} steps`);
-      // The trail is the walk as everything so far tells it: the smoothed walk, a point per step.
-      assert.equal(got.trail.length, got.trajectory.length);
-      assert.equal(got.trail.length, got.smoothed.length);
-      assert.ok(got.trail.every((v, k) => Math.abs(v - got.smoothed[k]) <= 1e-9), 'the trail is the smoothed walk');
-      assert.ok(moved > 0.05, `the trail is not the path redrawn (${moved} m at most apart)`);
-      assert.ok(shown.trailPoints >= steps - 5, `${shown.trailPoints} trail points drawn for ${steps} steps`);
-      // How sure it is: the absolute orientation fixed north; the 1σ shown is the ellipse's.
-      assert.equal(got.diag.heading_fixed, true);
-      assert.equal(shown.north, 'fixed');
-      const sigma = Math.sqrt((got.cov.ee_m2 + got.cov.nn_m2) / 2 + Math.hypot((got.cov.ee_m2 - got.cov.nn_m2) / 2, got.cov.en_m2));
-      const shownSigma = Number(shown.sigma.replace(' m', ''));
-      assert.ok(Number.isFinite(shownSigma) && shownSigma > 0 && Math.abs(shownSigma - sigma) <= 0.1 + 0.05 * sigma, `1σ shown ${shown.sigma}, filter ${sigma.toFixed(2)} m`);
       assert.deepEqual(errors, []);
     } finally {
       await close();
@@ -474,6 +415,70 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
 // After the long ones, so that the real-time walk above has the machine to itself (beside the
 // light hidden-page test): more drivers at once made Chromium's events stall (236 ms).
 describe('other live sources and platforms', { concurrency: true, timeout: 120_000 }, () => {
+  // Here rather than beside the recorded IPIN walk: fed at once, the two real-time feeds on two
+  // cores cost the pdr walk steps (58-60 of 66 in four of seven runs, against 64-66 alone).
+  it(`the default method (fused-dl) live on the IPIN walk (30 s) as the browser's own sensors: the page draws the trail, the dot's 1σ ellipse and whether north is fixed`, {
+    skip: !HAVE_SHARED && !CI && `${IPIN_LOG} not found (fails instead when CI=true)`,
+  }, async () => {
+    assert.ok(HAVE_SHARED, `${IPIN_LOG} is missing`);
+    const seg = ipinSegment(IPIN_LOG, T0, T0 + 30);
+    const { page, errors, close } = await openPage('?anim_s=0');
+    try {
+      const { reading } = await emulate(page);
+      const state = { accel: seg.find((r) => r.kind === 'accel').v, gyro: seg.find((r) => r.kind === 'gyro').v, q: seg.find((r) => r.kind === 'q').v };
+      await reading({ ...state, gyro: [0, 0, 0] });
+      await startLive(page, 'fused-dl');
+      await page.waitForTimeout(1500);
+      await feedSegment(reading, seg, state, T0);
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      const shown = await page.evaluate(() => ({
+        north: document.getElementById('north').textContent,
+        sigma: document.getElementById('uncertainty').textContent,
+        trailPoints: window.inavTrailPoints,
+      }));
+      mkdirSync(path.join(repoRoot, 'out', 'browser'), { recursive: true });
+      await page.locator('#track').screenshot({ path: path.join(repoRoot, 'out', 'browser', 'live-fused-trail.png') });
+      await page.click('#start-live');
+      // Stopped: nothing reaches the navigator any more, so what follows reads one state.
+      const got = await page.evaluate(() => {
+        const nav = window.inavLive;
+        const diag = nav.fusedDiagnostics();
+        return {
+          trail: Array.from(nav.trail()),
+          smoothed: Array.from(nav.smoothedTrajectory()),
+          trajectory: Array.from(nav.trajectory()),
+          diag: diag instanceof Map ? Object.fromEntries(diag) : diag,
+          cov: nav.covariance(),
+        };
+      });
+      const steps = got.trajectory.length / 3 - 1;
+      let moved = 0;
+      for (let k = 0; k < got.trail.length; k += 3) {
+        moved = Math.max(moved, Math.hypot(got.trail[k + 1] - got.trajectory[k + 1], got.trail[k + 2] - got.trajectory[k + 2]));
+      }
+      console.log(`# fused live: ${steps} steps, trail ${got.trail.length / 3} points (${shown.trailPoints} drawn in the last frame), at most ${moved.toFixed(2)} m from the path; north ${shown.north}, 1σ ${shown.sigma}; heading sd ${got.diag.heading_sd_deg.toFixed(1)}°`);
+      // A walk was shown (the log has 27 steps in these 30 s as a browser delivers them, `inav
+      // replay --from 55 --to 85 --sensors browser`; the page's clock and start-up cost a few:
+      // 22 and 23 in two runs here). The step count itself is the event-path test's business.
+      assert.ok(steps >= 15, `${steps} steps`);
+      // The trail is the walk as everything so far tells it: the smoothed walk, a point per step.
+      assert.equal(got.trail.length, got.trajectory.length);
+      assert.equal(got.trail.length, got.smoothed.length);
+      assert.ok(got.trail.every((v, k) => Math.abs(v - got.smoothed[k]) <= 1e-9), 'the trail is the smoothed walk');
+      assert.ok(moved > 0.05, `the trail is not the path redrawn (${moved} m at most apart)`);
+      assert.ok(shown.trailPoints >= steps - 5, `${shown.trailPoints} trail points drawn for ${steps} steps`);
+      // How sure it is: the absolute orientation fixed north; the 1σ shown is the ellipse's.
+      assert.equal(got.diag.heading_fixed, true);
+      assert.equal(shown.north, 'fixed');
+      const sigma = Math.sqrt((got.cov.ee_m2 + got.cov.nn_m2) / 2 + Math.hypot((got.cov.ee_m2 - got.cov.nn_m2) / 2, got.cov.en_m2));
+      const shownSigma = Number(shown.sigma.replace(' m', ''));
+      assert.ok(Number.isFinite(shownSigma) && shownSigma > 0 && Math.abs(shownSigma - sigma) <= 0.1 + 0.05 * sigma, `1σ shown ${shown.sigma}, filter ${sigma.toFixed(2)} m`);
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
   it('the Generic Sensor API (Accelerometer, Gyroscope, AbsoluteOrientationSensor) as the source: steps, absolute orientation, recorded', async () => {
     const { page, errors, close } = await openPage('?anim_s=0&record');
     try {
