@@ -811,7 +811,7 @@ async function startLive() {
     // On a plan, nothing is drawn before the walk is put on it (the motion model's own frame).
     const trail = !mapped || map.started ? nav.trail() : new Float64Array(0);
     renderer.setTrack(trackName, trail);
-    renderer.setParticles(map?.started && ui.particles?.checked ? nav.particles() : new Float64Array(0));
+    if (mapped) renderer.setParticles(map.started && ui.particles?.checked ? nav.particles() : new Float64Array(0));
     window.inavMap = map;
     renderer.setGaps(nav.gaps());
     const st = plain(nav.state());

@@ -34,6 +34,9 @@ struct PlanDrawing {
     walkable: Vec<Vec<Vec<(f64, f64)>>>,
     /// Areas: rings (outer, holes), name, whether they block.
     areas: Vec<(Vec<Vec<(f64, f64)>>, String, bool)>,
+    /// Each area's outer box, m (low, high corners), for placing its name without walking its
+    /// ring every frame.
+    boxes: Vec<((f64, f64), (f64, f64))>,
     /// Extent, m.
     min: (f64, f64),
     max: (f64, f64),
@@ -45,6 +48,11 @@ impl PlanDrawing {
         PlanDrawing {
             walkable: plan.walkable().iter().map(rings).collect(),
             areas: plan.areas().iter().map(|a| (rings(&a.polygon), a.name.clone(), a.blocks)).collect(),
+            boxes: plan
+                .areas()
+                .iter()
+                .map(|a| a.polygon.outer.iter().fold(((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY)), |(lo, hi), &(x, y)| ((lo.0.min(x), lo.1.min(y)), (hi.0.max(x), hi.1.max(y)))))
+                .collect(),
             min: plan.min_m(),
             max: plan.max_m(),
         }
@@ -212,17 +220,16 @@ impl Scene {
         if let Some(plan) = &self.plan {
             ctx.set_fill_style_str("#6b665c");
             ctx.set_text_align("center");
-            for (rings, name, _) in plan.areas.iter().filter(|a| !a.1.is_empty()) {
-                let Some(outer) = rings.first() else { continue };
-                let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
-                for &(x, y) in outer {
-                    let (px, py) = v.to_px(x, y);
-                    lo = (lo.0.min(px), lo.1.min(py));
-                    hi = (hi.0.max(px), hi.1.max(py));
+            for ((_, name, _), &(lo_m, hi_m)) in plan.areas.iter().zip(&plan.boxes).filter(|(a, _)| !a.1.is_empty()) {
+                // The box in px (the canvas's y runs down); too small or off screen: no name, and
+                // no text measured.
+                let ((x0, y1), (x1, y0)) = (v.to_px(lo_m.0, lo_m.1), v.to_px(hi_m.0, hi_m.1));
+                if !(x1 - x0 > 12.0 * dpr && y1 - y0 > 16.0 * dpr && x1 > 0.0 && x0 < w && y1 > 0.0 && y0 < h) {
+                    continue;
                 }
                 let width = ctx.measure_text(name).map_or(f64::INFINITY, |m| m.width());
-                if hi.0 - lo.0 > width + 6.0 * dpr && hi.1 - lo.1 > 16.0 * dpr && hi.0 > 0.0 && lo.0 < w && hi.1 > 0.0 && lo.1 < h {
-                    let _ = ctx.fill_text(name, 0.5 * (lo.0 + hi.0), 0.5 * (lo.1 + hi.1) + 4.0 * dpr);
+                if x1 - x0 > width + 6.0 * dpr {
+                    let _ = ctx.fill_text(name, 0.5 * (x0 + x1), 0.5 * (y0 + y1) + 4.0 * dpr);
                 }
             }
             ctx.set_text_align("start");
@@ -232,15 +239,17 @@ impl Scene {
         if !self.particles.is_empty() {
             let w_max = self.particles.iter().map(|p| p.2).fold(0.0, f64::max);
             let size = 2.0 * dpr;
+            // One colour; the weight as the alpha (no colour string per particle).
+            ctx.set_fill_style_str("rgb(106, 27, 154)");
             for &(x, y, wt) in &self.particles {
                 let (px, py) = v.to_px(x, y);
                 if px < 0.0 || py < 0.0 || px > w || py > h {
                     continue;
                 }
-                let a = if w_max > 0.0 { 0.15 + 0.6 * (wt / w_max).clamp(0.0, 1.0) } else { 0.3 };
-                ctx.set_fill_style_str(&format!("rgba(106, 27, 154, {a:.2})"));
+                ctx.set_global_alpha(if w_max > 0.0 { 0.15 + 0.6 * (wt / w_max).clamp(0.0, 1.0) } else { 0.3 });
                 ctx.fill_rect(px - 0.5 * size, py - 0.5 * size, size, size);
             }
+            ctx.set_global_alpha(1.0);
         }
 
         // Landmarks.

@@ -97,14 +97,18 @@ impl Ancestry {
                 *v = self.parent[base + *v as usize];
             }
         }
+        Some(self.weighted_at(k, cloud))
+    }
+
+    /// Stored step `k`'s positions of the ancestors in `idx`, weighted by today's particles.
+    fn weighted_at(&self, k: usize, cloud: &Cloud) -> TrajectoryPoint {
         let base = self.slot(k) * self.n;
         let (mut sx, mut sy) = (0.0f64, 0.0f64);
-        for j in 0..self.n {
-            let i = self.idx[j] as usize;
-            sx += cloud.w[j] * f64::from(self.x[base + i]);
-            sy += cloud.w[j] * f64::from(self.y[base + i]);
+        for (j, &i) in self.idx.iter().enumerate() {
+            sx += cloud.w[j] * f64::from(self.x[base + i as usize]);
+            sy += cloud.w[j] * f64::from(self.y[base + i as usize]);
         }
-        Some(TrajectoryPoint { t_s: self.t_s[self.slot(k)], x_m: sx, y_m: sy })
+        TrajectoryPoint { t_s: self.t_s[self.slot(k)], x_m: sx, y_m: sy }
     }
 
     /// Visits every stored step, newest first, with its smoothed position.
@@ -113,15 +117,11 @@ impl Ancestry {
             *v = cloud.origin[j];
         }
         for k in (0..self.len).rev() {
+            f(self.weighted_at(k, cloud));
             let base = self.slot(k) * self.n;
-            let (mut sx, mut sy) = (0.0f64, 0.0f64);
-            for j in 0..self.n {
-                let i = self.idx[j] as usize;
-                sx += cloud.w[j] * f64::from(self.x[base + i]);
-                sy += cloud.w[j] * f64::from(self.y[base + i]);
-                self.idx[j] = self.parent[base + i];
+            for v in &mut self.idx {
+                *v = self.parent[base + *v as usize];
             }
-            f(TrajectoryPoint { t_s: self.t_s[self.slot(k)], x_m: sx, y_m: sy });
         }
     }
 
