@@ -7,7 +7,7 @@
 //! adds a vertical bounce at the step frequency, a fore-aft surge and a lateral sway at half of
 //! it. Sensors (all at `rate_hz`, device frame): accelerometer = Rᵀ(a + g·up) + bias + noise,
 //! gyroscope = body rate + bias + noise, magnetometer = Rᵀ·B + noise, B the Earth field of
-//! `field_ut` and `dip_deg` (magnetic north = true north). Landmarks are logged where each leg
+//! `field_ut` and `dip_deg`, its north `field_offset_deg` from true north (default 0). Landmarks are logged where each leg
 //! starts and ends, as latitude/longitude around `origin_lat_deg/lon_deg`.
 
 use crate::geo::LocalTangent;
@@ -40,6 +40,12 @@ pub struct SyntheticSettings {
     pub step_frequency_hz: f64,
     /// Step length, m. Default 0.7.
     pub step_length_m: f64,
+    /// Each step's length scatter about `step_length_m`, relative (1σ), one draw per step: a
+    /// walker's steps differ, and the sensors do not show by how much. Default 0.
+    pub step_length_sd: f64,
+    /// Each step's direction scatter about the phone's heading, degrees (1σ), one draw per step:
+    /// the walk weaves about where the phone points. Default 0.
+    pub step_heading_sd_deg: f64,
     /// Vertical bounce amplitude, m/s². Default 2.5.
     pub bounce_mps2: f64,
     /// Turn rate, degrees/s. Default 60.
@@ -54,6 +60,9 @@ pub struct SyntheticSettings {
     pub field_ut: f64,
     /// Magnetic dip (inclination), degrees, positive down. Default 64 (central Europe).
     pub dip_deg: f64,
+    /// Heading of the horizontal field, degrees clockwise from true north, constant over the
+    /// walk: an indoor field bent by the building (or a declination nobody corrected). Default 0.
+    pub field_offset_deg: f64,
     /// Gyroscope bias, rad/s.
     pub gyro_bias_rps: [f64; 3],
     /// Accelerometer bias, m/s².
@@ -76,6 +85,8 @@ impl Default for SyntheticSettings {
             still_after_s: 2.0,
             step_frequency_hz: 1.8,
             step_length_m: 0.7,
+            step_length_sd: 0.0,
+            step_heading_sd_deg: 0.0,
             bounce_mps2: 2.5,
             turn_rate_dps: 60.0,
             route: vec![
@@ -89,6 +100,7 @@ impl Default for SyntheticSettings {
             pitch_deg: 30.0,
             field_ut: 48.0,
             dip_deg: 64.0,
+            field_offset_deg: 0.0,
             gyro_bias_rps: [0.004, -0.003, 0.002],
             accel_bias_mps2: [0.05, -0.04, 0.06],
             noise: [0.08, 0.006, 0.4],
@@ -182,7 +194,9 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
     let n = (total / dt).ceil() as usize + 1;
     let g = 9.806_65;
     let dip = s.dip_deg.to_radians();
-    let field_enu = Vector3::new(0.0, s.field_ut * dip.cos(), -s.field_ut * dip.sin());
+    // Magnetic north `field_offset_deg` clockwise (east) of true north.
+    let off = s.field_offset_deg.to_radians();
+    let field_enu = Vector3::new(s.field_ut * dip.cos() * off.sin(), s.field_ut * dip.cos() * off.cos(), -s.field_ut * dip.sin());
     let pitch0 = s.pitch_deg.to_radians();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(s.seed);
     let normal = |sd: f64| Normal::new(0.0, sd.abs()).unwrap_or(Normal::new(0.0, 0.0).expect("zero sd is valid"));
@@ -190,6 +204,14 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
     let gyro_bias = Vector3::from(s.gyro_bias_rps);
     let accel_bias = Vector3::from(s.accel_bias_mps2);
     let tangent = LocalTangent::new(s.origin_lat_deg, s.origin_lon_deg);
+    // The steps' scatter from a stream of its own, so that the sensors' noise does not depend on it.
+    let mut step_rng = rand_pcg::Pcg64::seed_from_u64(s.seed ^ 0x5354_4550);
+    let (step_len_sd, step_dir_sd) = (s.step_length_sd.max(0.0), s.step_heading_sd_deg.to_radians().abs());
+    let scattered = step_len_sd > 0.0 || step_dir_sd > 0.0;
+    let unit = Normal::new(0.0, 1.0).expect("unit normal");
+    // (step index, length factor, direction offset rad) of the step being walked.
+    let mut step = (u64::MAX, 1.0, 0.0);
+    let mut walked_m = 0.0;
 
     let mut samples = Vec::with_capacity(n * 3 + 2 * s.route.len() + 2);
     let mut truth = Vec::with_capacity(n);
@@ -250,13 +272,18 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
         if walking {
             // Advance to the next tick along the (possibly turning) path, midpoint heading.
             let (h_mid, _) = route.heading((tw + 0.5 * dt).min(route.walk_end_s));
-            let step = speed * dt.min(route.walk_end_s - tw);
-            x += step * h_mid.cos();
-            y += step * h_mid.sin();
+            let i = (tw * s.step_frequency_hz).max(0.0) as u64;
+            if scattered && i != step.0 {
+                step = (i, 1.0 + step_len_sd * unit.sample(&mut step_rng), step_dir_sd * unit.sample(&mut step_rng));
+            }
+            let d = speed * step.1 * dt.min(route.walk_end_s - tw);
+            x += d * (h_mid + step.2).cos();
+            y += d * (h_mid + step.2).sin();
+            walked_m += d;
         }
     }
     let true_steps = (route.walk_end_s * s.step_frequency_hz).round() as u64;
-    let true_distance_m = speed * route.walk_end_s;
+    let true_distance_m = if scattered { walked_m } else { speed * route.walk_end_s };
     SyntheticWalk { recording: Recording { samples, kind: LogKind::Synthetic, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None }, truth, true_steps, true_distance_m }
 }
 

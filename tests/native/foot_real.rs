@@ -83,6 +83,7 @@ fn short_walk_closes() {
     }
     // The default method within the published 0.082 m (measured 0.081 m: a tie, not a win).
     assert!(eskf.summary.closure_m <= 0.082, "{:?}", eskf.summary);
+    crate::headline::check(&[(&crate::headline::metres("accuracy.md x-io short walk closure, m", 0.081), eskf.summary.closure_m)]);
     // The simpler methods within twice the published rate (0.35 m; the old bound was an
     // arbitrary 0.5 m): measured 0.155 m (zupt-reset) and 0.172 m (no ZARU). The short walk's
     // 25 m make the rate itself (0.175 m) a 3 mm margin, too thin to call a regression.
@@ -105,6 +106,7 @@ fn long_walk_closes() {
     }
     // The default method within the published 0.421 m (measured 0.130 m).
     assert!(eskf.summary.closure_m <= 0.421, "{:?}", eskf.summary);
+    crate::headline::check(&[(&crate::headline::metres("accuracy.md x-io long walk closure, m", 0.130), eskf.summary.closure_m)]);
     // The simpler methods within the published rate too (the old bound was an arbitrary
     // 0.5 m): measured 0.178 m (zupt-reset) and 0.244 m (no ZARU) against 0.42 m.
     for r in [&reset, &plain] {

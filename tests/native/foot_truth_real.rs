@@ -81,6 +81,7 @@ fn held_out_footprints() {
     // which curves and weaves, its first pulls teach the filter a wrong gyroscope bias and the
     // heading drifts 30° (docs/foot.md), while it helps on the other four.
     println!("held-out p75: eskf {:.2} %, eskf-no-hde {:.2} %", p75_pct("eskf"), p75_pct("eskf-no-hde"));
+    crate::headline::check(&[(&crate::headline::metres("accuracy.md foot-gcp held-out p75, % of the distance", 2.75), p75_pct("eskf"))]);
     let per_walk = |name: &str| {
         let settings = foot_methods().into_iter().find(|m| m.0 == name).unwrap().1;
         logs.iter().map(|(_, r, t)| score(&track_log(r, &settings).unwrap(), t, protocol_for(t)).unwrap()).map(|s| FootScoreStats::pool([&s]).error_pct.unwrap().p75_m).collect::<Vec<f64>>()
@@ -137,6 +138,7 @@ fn held_out_strides_are_unbiased_with_the_gyroscope_delay() {
     let (with, without) = (median(&FootSettings::default()), median(&FootSettings { gyro_delay_s: Some(0.0), ..Default::default() }));
     println!("held-out median stride over its surveyed length: {with:.4} (without the delay {without:.4})");
     assert!((with - 1.0).abs() < 0.01, "{with}");
+    crate::headline::check(&[(&crate::headline::metres("accuracy.md foot-gcp held-out median stride ratio", 1.007), with)]);
     assert!(without < 0.985, "{without}");
 }
 
@@ -179,6 +181,7 @@ fn held_out_mocap_beats_the_fixed_threshold() {
     let still = standing_still(&logs, &FootSettings::default());
     let (p80, still_p80) = (percentile_sorted(&errors, 80.0), percentile_sorted(&still, 80.0));
     println!("held-out mocap p80: {p80:.2} m; standing still {still_p80:.2} m");
+    crate::headline::check(&[(&crate::headline::metres("accuracy.md foot-vicon held-out p75, m", 0.23), adaptive.error_m.unwrap().p75_m)]);
     assert!(p80 <= 0.5 * still_p80, "p80 {p80} m against {still_p80} m standing still: {adaptive:?}");
 }
 

@@ -46,6 +46,15 @@ fn oxford_step_counts() {
     }
     // It must beat the thesis baseline, the reason for having it.
     assert!(w(&r.overall) < r.overall.mean_rel_error["thesis"]);
+    // The headline figures (docs/accuracy.md), pinned (tests/native/headline.rs, docs/claims.md).
+    use crate::headline::{check, metres};
+    const PINS: [crate::headline::Pin; 3] = [
+        metres("accuracy.md Oxford windowed, all 48 traces, %", 2.05),
+        metres("accuracy.md Oxford windowed, 26 held-out traces, %", 1.67),
+        metres("accuracy.md Oxford auto (the default), 26 held-out traces, %", 3.55),
+    ];
+    let pct = |g: &inertial_nav::eval::step_count::GroupError, m: &str| 100.0 * g.mean_rel_error[m];
+    check(&[(&PINS[0], pct(&r.overall, "windowed")), (&PINS[1], pct(&r.held_out, "windowed")), (&PINS[2], pct(&r.held_out, "auto"))]);
 }
 
 #[test]

@@ -93,6 +93,10 @@ pub struct ExperimentArgs {
     /// `fused` and `fused-dl*`: its 1σ, degrees (`FusedSettings::building_axis.sd_deg`).
     #[arg(long, value_name = "DEG")]
     building_axis_sd: Option<f64>,
+    /// Score only these methods (comma-separated names, e.g. `pdr,fused-dl-speed`); a name no
+    /// fold has is an error.
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    only: Vec<String>,
     /// `--sensors`, `--live`, `--smoothed`.
     #[command(flatten)]
     scoring: ScoringArgs,
@@ -171,6 +175,13 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
         }
         if found == 0 {
             return Err(format!("{}: no {fold}-heading, {fold}-velocity, {fold}-velocity-speed or {fold}-velocity-speed-var model (training/folds.sh)", args.models.display()));
+        }
+        if !args.only.is_empty() {
+            if let Some(n) = args.only.iter().find(|n| !methods.iter().any(|m| m.name == n.as_str())) {
+                let names: Vec<&str> = methods.iter().map(|m| m.name).collect();
+                return Err(format!("--only {n}: fold {fold} has no such method (methods: {})", names.join(", ")));
+            }
+            methods.retain(|m| args.only.iter().any(|n| n == m.name));
         }
         for f in exp.test.iter().filter(|f| args.walks.is_empty() || args.walks.iter().any(|w| f.contains(w.as_str()))) {
             let path = root.join(f);

@@ -1,0 +1,261 @@
+//! Every headline figure of the README and of `docs/accuracy.md`'s summary, recomputed by the
+//! command the docs give for it (the CLI this package builds) and held to today's value: a
+//! regression pin, ±1 % of the figure (±0.01 for a ratio, ±1 point for a share in percent).
+//! Where an outside reference exists (the phone's own attitude, the published x-io, Oxford and
+//! thesis figures) the tests named in `docs/claims.md` bound the figure by it as well; the
+//! table there lists every figure, its test, its bound and where the bound comes from.
+//!
+//! A pin fails when the figure moves by more than its tolerance, in either direction: a change
+//! that improves a figure updates the pin and the docs with it, in the same commit.
+//! `docs/claims.md` says how each group was checked to fail (a default changed by hand).
+use super::shared;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// One documented figure: where it is written, its value there (as measured, unrounded) and
+/// the largest deviation that still counts as the same figure, in the figure's unit.
+pub(crate) struct Pin {
+    figure: &'static str,
+    value: f64,
+    tol: f64,
+}
+
+/// A figure pinned to ±1 % of itself (metres, a count error in percent, a closure).
+pub(crate) const fn metres(figure: &'static str, value: f64) -> Pin {
+    Pin { figure, value, tol: value * 0.01 }
+}
+
+/// A ratio pinned to ±0.01.
+pub(crate) const fn ratio(figure: &'static str, value: f64) -> Pin {
+    Pin { figure, value, tol: 0.01 }
+}
+
+/// A share in percent pinned to ±1 point.
+pub(crate) const fn share(figure: &'static str, value: f64) -> Pin {
+    Pin { figure, value, tol: 1.0 }
+}
+
+/// `inav ARGS` with `--json`, its report parsed; panics with stderr when it fails.
+fn inav_json(args: &[String]) -> Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_inav")).args(args).arg("--json").current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
+    assert!(out.status.success(), "inav {}: {}", args.join(" "), String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// `report.methods[method]` at the JSON pointer `field` (e.g. `/p75_m`).
+fn field(report: &Value, method: &str, field: &str) -> f64 {
+    report["methods"][method].pointer(field).and_then(Value::as_f64).unwrap_or_else(|| panic!("{method}{field} missing from the report"))
+}
+
+/// The share of landmarks inside the 2σ ellipse of a covariance `c` times the true one, percent:
+/// NEES is then χ²(2)/c, inside 2σ when at most 4, i.e. 1 − exp(−2c) (86.5 % when calibrated).
+fn inside_2sigma_pct(c: f64) -> f64 {
+    100.0 * (1.0 - (-2.0 * c).exp())
+}
+
+/// The covariance of `method`'s smoothed walk on held-out real walks is within a factor of two
+/// of calibrated: its 2σ share between `inside_2sigma_pct(0.5)` (63.2 %) and
+/// `inside_2sigma_pct(2)` (98.2 %). Landmarks of one walk are not independent, so this is a
+/// band on the calibration, not a χ² test (that one is `consistency.rs`'s).
+fn within_a_factor_two_of_calibrated(report: &Value, method: &str, what: &str) {
+    let inside = field(report, method, "/consistency/inside_2sigma_pct");
+    let (lo, hi) = (inside_2sigma_pct(0.5), inside_2sigma_pct(2.0));
+    assert!((lo..=hi).contains(&inside), "{what}: {method}'s smoothed walk has {inside:.1} % of landmarks inside 2σ, outside {lo:.1}-{hi:.1} %");
+}
+
+/// Checks every (pin, measured) pair, printing all of them, and fails naming each figure off
+/// its pin.
+pub(crate) fn check(measured: &[(&Pin, f64)]) {
+    let mut off = Vec::new();
+    for (pin, m) in measured {
+        let ok = (m - pin.value).abs() <= pin.tol;
+        println!("{} {}: {m:.3} (pinned {:.3} ± {:.3})", if ok { "ok " } else { "OFF" }, pin.figure, pin.value, pin.tol);
+        if !ok {
+            off.push(format!("{}: {m:.3}, pinned {:.3} ± {:.3}", pin.figure, pin.value, pin.tol));
+        }
+    }
+    assert!(off.is_empty(), "figures off their pins (update the docs and the pin together if the change is meant):\n{}", off.join("\n"));
+}
+
+fn strings(files: &[PathBuf]) -> Vec<String> {
+    files.iter().map(|f| f.display().to_string()).collect()
+}
+
+fn ipin_routes(d: &Path, routes: &[&str]) -> Vec<PathBuf> {
+    shared::ipin_trials(d).into_iter().filter(|p| routes.iter().any(|r| p.to_string_lossy().contains(&format!("Training{r}_")))).collect()
+}
+
+const HELD_OUT: [&str; 5] = ["Trial03", "Trial04", "Trial24", "Trial25", "Trial26"];
+const TUNING: [&str; 5] = ["Trial01", "Trial02", "Trial21", "Trial22", "Trial23"];
+/// `--protocol start-position --declination 4`, as the docs score the IPIN walks.
+const START_POSITION: [&str; 4] = ["--protocol", "start-position", "--declination", "4"];
+/// The scorings of the README's table: live, the trail 10 s after, the smoothed walk.
+const SCORINGS: [&[&str]; 3] = [&["--live"], &["--shown-after", "10"], &["--smoothed"]];
+
+/// README "How accurate", IPIN held-out routes, `pdr` and `fused`: live, trail 10 s after and
+/// smoothed walk p75 under both protocols; `docs/accuracy.md`'s covariance figures of the
+/// smoothed `fused` walk (1σ / 2σ shares and mean NEES).
+#[test]
+fn readme_held_out_ipin_pdr_and_fused() {
+    const PINS: [[[Pin; 2]; 3]; 2] = [
+        [
+            [metres("README pdr live, start-pose", 8.332), metres("README fused live, start-pose", 6.185)],
+            [metres("README pdr trail 10 s, start-pose", 8.007), metres("README fused trail 10 s, start-pose", 5.226)],
+            [metres("README pdr smoothed, start-pose", 8.007), metres("README fused smoothed, start-pose", 4.490)],
+        ],
+        [
+            [metres("README pdr live, start-position", 6.272), metres("README fused live, start-position", 6.405)],
+            [metres("README pdr trail 10 s, start-position", 6.097), metres("README fused trail 10 s, start-position", 5.374)],
+            [metres("README pdr smoothed, start-position", 6.098), metres("README fused smoothed, start-position", 4.678)],
+        ],
+    ];
+    const COVARIANCE: [[Pin; 3]; 2] = [
+        [share("accuracy.md fused smoothed inside 1σ, start-pose, %", 40.5), share("accuracy.md fused smoothed inside 2σ, start-pose, %", 92.6), ratio("accuracy.md fused smoothed mean NEES, start-pose", 1.92)],
+        [share("accuracy.md fused smoothed inside 1σ, start-position, %", 29.1), share("accuracy.md fused smoothed inside 2σ, start-position, %", 93.0), ratio("accuracy.md fused smoothed mean NEES, start-position", 2.21)],
+    ];
+    let Some(d) = shared::shared_data() else { return };
+    let files = strings(&ipin_routes(&d, &HELD_OUT));
+    let mut measured = Vec::new();
+    for (p, protocol) in [&[][..], &START_POSITION[..]].into_iter().enumerate() {
+        for (s, scoring) in SCORINGS.iter().enumerate() {
+            let mut args: Vec<String> = ["eval", "--only", "pdr,fused"].map(String::from).to_vec();
+            args.extend(files.iter().cloned());
+            args.extend(protocol.iter().chain(scoring.iter()).map(|a| a.to_string()));
+            let r = inav_json(&args);
+            measured.push((&PINS[p][s][0], field(&r, "pdr", "/p75_m")));
+            measured.push((&PINS[p][s][1], field(&r, "fused", "/p75_m")));
+            if s == 2 {
+                let c = &COVARIANCE[p];
+                measured.push((&c[0], field(&r, "fused", "/consistency/inside_1sigma_pct")));
+                measured.push((&c[1], field(&r, "fused", "/consistency/inside_2sigma_pct")));
+                measured.push((&c[2], field(&r, "fused", "/consistency/mean_nees")));
+                within_a_factor_two_of_calibrated(&r, "fused", if p == 0 { "start-pose" } else { "start-position" });
+            }
+        }
+    }
+    check(&measured);
+}
+
+/// README "How accurate", IPIN held-out routes, `fused-dl` with the cross-validation fold
+/// models that never saw each route (`models/folds/b3-b5-velocity-speed`, scored by `inav
+/// experiment` as `fused-dl-speed`).
+#[test]
+fn readme_held_out_ipin_fused_dl_with_the_fold_models() {
+    const PINS: [[Pin; 3]; 2] = [
+        [metres("README fused-dl live, start-pose", 5.460), metres("README fused-dl trail 10 s, start-pose", 4.396), metres("README fused-dl smoothed, start-pose", 3.129)],
+        [metres("README fused-dl live, start-position", 5.849), metres("README fused-dl trail 10 s, start-position", 4.483), metres("README fused-dl smoothed, start-position", 3.942)],
+    ];
+    if shared::shared_data().is_none() {
+        return;
+    }
+    let mut measured = Vec::new();
+    for (p, protocol) in [&[][..], &START_POSITION[..]].into_iter().enumerate() {
+        for (s, scoring) in SCORINGS.iter().enumerate() {
+            let mut args: Vec<String> =
+                ["experiment", "--split", "training/split.json", "--folds", "b3,b4,b5", "--models", "models/folds", "--walks", &HELD_OUT.join(","), "--only", "fused-dl-speed"].map(String::from).to_vec();
+            args.extend(protocol.iter().chain(scoring.iter()).map(|a| a.to_string()));
+            let r = inav_json(&args);
+            measured.push((&PINS[p][s], field(&r, "fused-dl-speed", "/p75_m")));
+            if s == 2 {
+                within_a_factor_two_of_calibrated(&r, "fused-dl-speed", if p == 0 { "start-pose" } else { "start-position" });
+            }
+        }
+    }
+    check(&measured);
+}
+
+/// `docs/accuracy.md`'s summary: `pdr` on all 40 IPIN walks under both protocols, and
+/// `dl-velocity` with the five fold models (each route scored by the model that never saw it):
+/// p75, the distance ratio's median and the mean per-walk distance error.
+#[test]
+fn accuracy_all_forty_ipin_walks() {
+    const PDR: [Pin; 2] = [metres("accuracy.md pdr, 40 walks, start-pose", 7.682), metres("accuracy.md pdr, 40 walks, start-position", 6.634)];
+    const DL: [Pin; 2] = [metres("accuracy.md dl-velocity (5 folds), start-pose", 7.466), metres("accuracy.md dl-velocity (5 folds), start-position", 6.025)];
+    const DISTANCE: [Pin; 2] = [ratio("accuracy.md dl-velocity distance ratio p50", 0.986), share("accuracy.md dl-velocity mean per-walk distance error, %", 6.97)];
+    let Some(d) = shared::shared_data() else { return };
+    let files = strings(&shared::ipin_trials(&d));
+    let mut measured = Vec::new();
+    for (p, protocol) in [&[][..], &START_POSITION[..]].into_iter().enumerate() {
+        let mut args: Vec<String> = ["eval", "--only", "pdr"].map(String::from).to_vec();
+        args.extend(files.iter().cloned());
+        args.extend(protocol.iter().map(|a| a.to_string()));
+        measured.push((&PDR[p], field(&inav_json(&args), "pdr", "/p75_m")));
+        let mut args: Vec<String> = ["experiment", "--split", "training/split.json", "--folds", "b1,b2,b3,b4,b5", "--models", "models/folds", "--only", "dl-velocity-speed"].map(String::from).to_vec();
+        args.extend(protocol.iter().map(|a| a.to_string()));
+        let r = inav_json(&args);
+        measured.push((&DL[p], field(&r, "dl-velocity-speed", "/p75_m")));
+        if p == 0 {
+            measured.push((&DISTANCE[0], field(&r, "dl-velocity-speed", "/distance/p50_ratio")));
+            measured.push((&DISTANCE[1], field(&r, "dl-velocity-speed", "/distance/mean_abs_error_pct")));
+        }
+    }
+    check(&measured);
+}
+
+/// `docs/accuracy.md`'s summary table: on the held-out routes under start-position, `pdr` with
+/// its step length calibrated on the tuning routes (`pdr-fixed`) and the same step with the
+/// phone's own heading (`pdr-phone-ahrs --step-length 0.6248`).
+#[test]
+fn accuracy_calibrated_step_length_on_the_held_out_routes() {
+    const PINS: [Pin; 2] = [metres("accuracy.md pdr-fixed, held out, start-position", 5.611), metres("accuracy.md pdr-phone-ahrs at K, held out, start-position", 6.498)];
+    let Some(d) = shared::shared_data() else { return };
+    let held = strings(&ipin_routes(&d, &HELD_OUT));
+    let mut args: Vec<String> = ["eval", "--stride", "fixed", "--only", "pdr-fixed"].map(String::from).to_vec();
+    args.extend(held.iter().cloned());
+    args.push("--calibrate-on".into());
+    args.extend(strings(&ipin_routes(&d, &TUNING)));
+    args.extend(START_POSITION.map(String::from));
+    let fixed = field(&inav_json(&args), "pdr-fixed", "/p75_m");
+    let mut args: Vec<String> = ["eval", "--step-length", "0.6248", "--only", "pdr-phone-ahrs"].map(String::from).to_vec();
+    args.extend(held.iter().cloned());
+    args.extend(START_POSITION.map(String::from));
+    let phone = field(&inav_json(&args), "pdr-phone-ahrs", "/p75_m");
+    check(&[(&PINS[0], fixed), (&PINS[1], phone)]);
+}
+
+/// README "How accurate", the mall (ms-indoor site1 F1-F4, 414 walks nothing tuned on; floor
+/// B1 chose the default): live p75 under start-pose.
+#[test]
+fn readme_mall_live() {
+    const PINS: [(&str, Pin); 4] = [
+        ("pdr", metres("README mall pdr live", 7.399)),
+        ("fused", metres("README mall fused live", 6.912)),
+        ("fused-dl", metres("README mall fused-dl live", 6.657)),
+        ("pdr-imu", metres("README mall pdr-imu live", 6.443)),
+    ];
+    let Some(d) = shared::shared_data() else { return };
+    let mut args: Vec<String> = ["eval", "--live", "--only", "pdr,fused,fused-dl,pdr-imu"].map(String::from).to_vec();
+    args.extend(strings(&mall_walks(&d)));
+    let r = inav_json(&args);
+    check(&PINS.iter().map(|(m, pin)| (pin, field(&r, m, "/p75_m"))).collect::<Vec<_>>());
+}
+
+/// The mall's report floors' walks, sorted.
+fn mall_walks(d: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = ["F1", "F2", "F3", "F4"]
+        .iter()
+        .flat_map(|f| std::fs::read_dir(d.join("ms-indoor/site1").join(f)).unwrap().map(|e| e.unwrap().path()))
+        .filter(|p| p.to_string_lossy().ends_with(".txt.gz"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 414, "F1-F4 walks");
+    files
+}
+
+/// README "With a floor plan": on the mall's F1-F4 under start-position (declination −5.6°, the
+/// World Magnetic Model's), `map-fused` live and smoothed p75 and the best map-free method's
+/// live p75 (`pdr` there).
+#[test]
+fn readme_mall_on_its_plan() {
+    const PINS: [Pin; 3] = [metres("README map-fused live", 3.962), metres("README map-fused smoothed", 3.945), metres("README best map-free (pdr) live, start-position", 6.070)];
+    let Some(d) = shared::shared_data() else { return };
+    let walks = strings(&mall_walks(&d));
+    let run = |scoring: &str| {
+        let mut args: Vec<String> = ["eval", "--map", "auto", "--protocol", "start-position", "--declination", "-5.6", scoring, "--only", "map-fused,pdr"].map(String::from).to_vec();
+        args.extend(walks.iter().cloned());
+        inav_json(&args)
+    };
+    let (live, smoothed) = (run("--live"), run("--smoothed"));
+    check(&[(&PINS[0], field(&live, "map-fused", "/p75_m")), (&PINS[1], field(&smoothed, "map-fused", "/p75_m")), (&PINS[2], field(&live, "pdr", "/p75_m"))]);
+}
