@@ -201,63 +201,7 @@ describe('package size', () => {
   });
 });
 
-describe('long sessions', () => {
-  // Issue 13: memory bounded whatever the duration. A phone carried flat for 8 hours of
-  // simulated time at 200 Hz (5.76 million accelerometer and gyroscope samples each), its
-  // vertical acceleration bouncing at 1.8 steps per second along a constant heading. The truth:
-  // 1.8 × 28 800 = 51 840 steps, walked in a straight line. WebAssembly memory is measured after
-  // the first simulated minute and at the end; the trajectory keeps at most its capacity.
-  it('an 8-hour session at 200 Hz stays within a fixed memory budget and keeps its precision', () => {
-    const memory = wasm.memory;
-    // A capacity of 10 000 points for 51 841 steps: the older part is decimated by distance.
-    const CAPACITY = 10_000;
-    const nav = Navigator.withOptions({ trajectory_capacity: CAPACITY });
-    const RATE = 200;
-    const HOURS = 8;
-    const STEP_HZ = 1.8;
-    const n = HOURS * 3600 * RATE;
-    let before = null;
-    let start = null;
-    const t0 = performance.now();
-    for (let k = 0; k < n; k++) {
-      const t = k / RATE;
-      nav.pushAccel(t, 0, 0, 9.80665 + 2.5 * Math.sin(2 * Math.PI * STEP_HZ * t));
-      nav.pushGyro(t, 0, 0, 0);
-      if (k === 60 * RATE) {
-        before = memory.buffer.byteLength;
-        start = nav.state();
-      }
-    }
-    const seconds = (performance.now() - t0) / 1000;
-    const after = memory.buffer.byteLength;
-    const s = nav.state();
-    const points = nav.trajectory().length / 3;
-    const trueSteps = STEP_HZ * HOURS * 3600;
-    const dist = Math.hypot(s.x_m, s.y_m);
-    console.log(`8 h at 200 Hz in ${seconds.toFixed(1)} s: memory ${before} → ${after} bytes, ` +
-      `${points} trajectory points, ${s.steps} steps of ${trueSteps}, ${dist.toFixed(1)} m from the start ` +
-      `(${(s.distance_m).toFixed(1)} m walked)`);
-    assert.equal(after, before, 'WebAssembly memory grew during the session');
-    assert.ok(points <= CAPACITY && points >= CAPACITY / 2, `${points} trajectory points kept`);
-    // Decimated, the trajectory still starts at the start and lies along the walk, its older
-    // points evenly spaced along it, the last quarter one point per step.
-    const tr = nav.trajectory();
-    assert.deepEqual([tr[0], tr[1], tr[2]], [0, 0, 0], 'the start was dropped');
-    const heading = Math.atan2(s.y_m, s.x_m);
-    let offLine = 0;
-    for (let i = 0; i < tr.length; i += 3) offLine = Math.max(offLine, Math.abs(tr[i + 2] * Math.cos(heading) - tr[i + 1] * Math.sin(heading)));
-    assert.ok(offLine < 1e-6 * dist, `a kept point ${offLine} m off the line walked`);
-    const lastSteps = [];
-    for (let i = tr.length - 3 * (CAPACITY / 4); i + 3 < tr.length; i += 3) lastSteps.push(Math.hypot(tr[i + 4] - tr[i + 1], tr[i + 5] - tr[i + 2]));
-    assert.ok(lastSteps.every((d) => d < 1.5), 'the recent part is not one point per step');
-    console.log(`decimated: ${points} points, the first two ${Math.hypot(tr[4] - tr[1], tr[5] - tr[2]).toFixed(1)} m apart, the recent quarter ${Math.max(...lastSteps).toFixed(2)} m apart at most`);
-    // Every step counted (the bounce is an ideal gait), and the straight line stays straight:
-    // 36 km from the origin, the position still adds up to the distance walked.
-    assert.ok(Math.abs(s.steps - trueSteps) <= 2, `${s.steps} steps, truth ${trueSteps}`);
-    assert.ok(Math.abs(dist - s.distance_m) < 1e-6 * s.distance_m, `${dist} m from the start after ${s.distance_m} m walked`);
-    assert.ok(start.steps > 0 && s.steps > start.steps);
-  });
-});
+// The 8-hour sessions (issue 13) run each in a process of their own: long_sessions.test.mjs.
 
 describe('the default method', () => {
   // Issue 30: the default is `fused-dl` (docs/live.md); the package's entry loads its model in one
