@@ -151,7 +151,7 @@ export function missingBrowserMessage(rejected = [], plan = browserInstallPlan()
 }
 
 /** findBrowser(), installing Debian's chromium first where we can. */
-export async function ensureBrowser() {
+export async function ensureBrowser(run_ = run) {
   let rejected = [];
   let found = findBrowser(rejected);
   if (!found) {
@@ -159,8 +159,8 @@ export async function ensureBrowser() {
     if (!plan.install) throw new Error(missingBrowserMessage(rejected, plan));
     console.log('setup: no Chromium or Chrome found; installing Debian chromium (root on Debian)');
     const env = toolEnv({ DEBIAN_FRONTEND: 'noninteractive' });
-    await run('apt-get', ['update'], { env });
-    await run('apt-get', ['install', '-y', '--no-install-recommends', 'chromium'], { env });
+    await run_('apt-get', ['update'], { env });
+    await run_('apt-get', ['install', '-y', '--no-install-recommends', 'chromium'], { env });
     rejected = [];
     found = findBrowser(rejected);
     if (!found) throw new Error(`apt-get installed chromium but it is not usable: ${rejected.join(', ') || 'not found'}`);
@@ -169,8 +169,8 @@ export async function ensureBrowser() {
   return found;
 }
 
-export async function setup({ browser = false } = {}) {
-  // 1. wasm target
+/** 1. The wasm target. `run`: how to run a command (util.mjs's `run`, or a prefixed one). */
+export async function ensureTarget(run_ = run) {
   const installed = capture('rustup', ['target', 'list', '--installed']);
   if (installed === null) {
     console.log('setup: rustup not found; assuming the wasm32 target is provided by the toolchain');
@@ -178,10 +178,12 @@ export async function setup({ browser = false } = {}) {
     console.log(`setup: rust target ${TARGET} already installed`);
   } else {
     console.log(`setup: installing rust target ${TARGET}`);
-    await run('rustup', ['target', 'add', TARGET]);
+    await run_('rustup', ['target', 'add', TARGET]);
   }
+}
 
-  // 2. wasm-bindgen-cli, same version as the crate
+/** 2. wasm-bindgen-cli, same version as the crate. */
+export async function ensureWasmBindgen(run_ = run) {
   const want = wasmBindgenVersion();
   if (!want) throw new Error('cannot find the wasm-bindgen version in Cargo.lock or Cargo.toml');
   const bin = findTool('wasm-bindgen');
@@ -189,37 +191,47 @@ export async function setup({ browser = false } = {}) {
   const runner = findTool('wasm-bindgen-test-runner');
   if (have && have.split(/\s+/).includes(want) && runner) {
     console.log(`setup: ${have} already installed`);
-  } else {
-    console.log(`setup: installing wasm-bindgen-cli ${want} (found: ${have ?? 'none'})`);
-    // Without the default `rustls-tls` feature: TLS only serves the test runner's WebDriver
-    // downloads, which the Node runner never makes, and its C crate (aws-lc-sys) was a
-    // quarter of the build (8.1 → 6.1 CPU minutes here).
-    // At opt-level 1: the tool runs once per build on one module, and it compiles in 137 s
-    // instead of 152 s here (same machine, one after the other).
-    const env = { ...toolEnv(), CARGO_PROFILE_RELEASE_OPT_LEVEL: '1' };
-    await run('cargo', ['install', 'wasm-bindgen-cli', '--version', want, '--no-default-features', '--force'], { env });
+    return;
   }
+  console.log(`setup: installing wasm-bindgen-cli ${want} (found: ${have ?? 'none'})`);
+  // Without the default `rustls-tls` feature: TLS only serves the test runner's WebDriver
+  // downloads, which the Node runner never makes, and its C crate (aws-lc-sys) was a
+  // quarter of the build (8.1 → 6.1 CPU minutes here).
+  // At opt-level 1: the tool runs once per build on one module, and it compiles in 137 s
+  // instead of 152 s here (same machine, one after the other).
+  // Only the two tools the scripts run (not wasm2es6js).
+  const env = { ...toolEnv(), CARGO_PROFILE_RELEASE_OPT_LEVEL: '1' };
+  await run_('cargo', ['install', 'wasm-bindgen-cli', '--version', want, '--no-default-features', '--force',
+    '--bin', 'wasm-bindgen', '--bin', 'wasm-bindgen-test-runner'], { env });
+}
 
-  // 3. npm dependencies (every devDependency: playwright-core, typescript, vite)
+/** 3. npm dependencies (every devDependency: playwright-core, typescript, vite). */
+export async function ensureNodeModules(run_ = run) {
   const devDeps = Object.keys(JSON.parse(readFileSync(path.join(repoRoot, 'package.json'), 'utf8')).devDependencies ?? {});
   const missing = devDeps.filter((d) => !existsSync(path.join(repoRoot, 'node_modules', d, 'package.json')));
   if (missing.length === 0) {
     console.log(`setup: node_modules has ${devDeps.join(', ')}`);
-  } else {
-    const npm = process.platform === 'win32' ? 'npm.cmd' : 'npm';
-    const env = toolEnv({ PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD: '1' });
-    const hasLock = existsSync(path.join(repoRoot, 'package-lock.json'));
-    try {
-      if (!hasLock) throw new Error('no package-lock.json');
-      console.log('setup: npm ci');
-      await run(npm, ['ci'], { env });
-    } catch (err) {
-      console.log(`setup: npm install (${err.message})`);
-      await run(npm, ['install'], { env });
-    }
+    return;
   }
+  const npm = process.platform === 'win32' ? 'npm.cmd' : 'npm';
+  const env = toolEnv({ PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD: '1' });
+  const hasLock = existsSync(path.join(repoRoot, 'package-lock.json'));
+  try {
+    if (!hasLock) throw new Error('no package-lock.json');
+    console.log('setup: npm ci');
+    await run_(npm, ['ci'], { env });
+  } catch (err) {
+    console.log(`setup: npm install (${err.message})`);
+    await run_(npm, ['install'], { env });
+  }
+}
 
-  // 4. a browser, for the browser tests only
+/** Everything, in order; `browser` (4.) for the browser tests only. `npm test` runs these
+ * pieces itself, beside its builds (scripts/test.mjs). */
+export async function setup({ browser = false } = {}) {
+  await ensureTarget();
+  await ensureWasmBindgen();
+  await ensureNodeModules();
   if (browser) await ensureBrowser();
   console.log('setup: done');
 }

@@ -1,30 +1,65 @@
-// Full test suite, in order, stopping at the first failure:
-//   1. cargo test --profile ci                      native unit + integration tests (Cargo.toml's
-//                                                   `ci` profile: release with tract-core unoptimised)
-//   2. cargo test --profile dist --target wasm32-unknown-unknown --test wasm   (the package profile: one tract build)
-//                                                   wasm-bindgen-test in headless Node
-//                                                   (runner set in .cargo/config.toml)
-//   3. node scripts/build.mjs                       pkg/ for the browser
-//   4. cargo build --profile ci --bin inav          CLI used as the reference by the node and browser
-//                                                   tests (INAV_BIN=target/ci/inav)
-//   5. node --test tests/node/                      the package in Node (initSync), against the CLI
-//   6. node --test tests/browser/                   Playwright (harness.mjs) + the Chromium/Chrome that
-//                                                   setup.mjs's findBrowser() finds
+// Full test suite, set-up included (`npm test`), stopping at the first failure. Jobs on one
+// line of the plan run side by side where they do not compete for the same resource (a
+// build directory, the CPU while a real-time browser test runs):
+//
+//   1. set-up: the wasm target; then, beside the native build, npm ci and (root on Debian,
+//      no browser found) apt-get install chromium: downloads and unpacking, not compiling
+//   2. native build: cargo test --profile ci --no-run, cargo build --profile ci --bin inav
+//      (Cargo.toml's `ci` profile: release with tract-core unoptimised; the CLI is the
+//      reference of the Node and browser tests, INAV_BIN=target/ci/inav)
+//   3. side by side: the native tests (cargo test --profile ci) | the wasm test build (cargo
+//      test --profile dist --target wasm32-unknown-unknown --test wasm --no-run: one crate at a
+//      time for most of it) | cargo install wasm-bindgen-cli (fresh machines only)
+//   4. the wasm tests: wasm-bindgen-test in headless Node (runner set in .cargo/config.toml)
+//   5. node scripts/build.mjs: pkg/ for the browser
+//   6. node --test tests/node/: the package in Node (initSync), against the CLI
+//   7. node --test tests/browser/: Playwright (harness.mjs) and the Chromium/Chrome that
+//      setup.mjs's findBrowser() finds, one file at a time
 import path from 'node:path';
 import { existsSync, readFileSync, rmSync } from 'node:fs';
-import { run, isMain, repoRoot } from './util.mjs';
+import { run, prefixedRun, isMain, repoRoot } from './util.mjs';
+import { ensureBrowser, ensureNodeModules, ensureTarget, ensureWasmBindgen } from './setup.mjs';
 import { build } from './build.mjs';
 
+const WASM_TEST = ['--profile', 'dist', '--target', 'wasm32-unknown-unknown', '--test', 'wasm'];
+
+/** Runs the named jobs side by side; fails (after all have ended) with the first failure. */
+async function together(jobs) {
+  const results = await Promise.allSettled(jobs.map(([label, fn]) => fn(prefixedRun(label))));
+  const failed = results.find((r) => r.status === 'rejected');
+  if (failed) throw failed.reason;
+}
+
 const steps = [
-  // One after the other: run at once (each build locks its own directory) they took 882 s on
-  // this 2-core machine against 403 + 312 s in turn.
-  ['native tests', () => run('cargo', ['test', '--profile', 'ci'])],
-  ['wasm tests (node)', () => run('cargo', ['test', '--profile', 'dist', '--target', 'wasm32-unknown-unknown', '--test', 'wasm'])],
+  ['set-up', async () => {
+    await ensureTarget();
+  }],
+  ['native build (beside npm ci and the browser)', async () => {
+    await together([
+      ['native', async (r) => {
+        await r('cargo', ['test', '--profile', 'ci', '--no-run']);
+        await r('cargo', ['build', '--profile', 'ci', '--bin', 'inav']);
+      }],
+      ['npm', async (r) => {
+        await ensureNodeModules(r);
+        // One file at a time below: the real-time feeds of live.test.mjs resample unevenly on a
+        // busy machine (57 steps instead of 66 beside browser.test.mjs on 2 cores).
+        await ensureBrowser(r);
+      }],
+    ]);
+  }],
+  ['native tests | wasm test build | wasm-bindgen-cli', async () => {
+    // Measured on this 2-core machine: the wasm build compiles one crate at a time for 160 of
+    // its 255 s (tract-core, the library, the test binary), which leaves a core to the others.
+    await together([
+      ['native tests', (r) => r('cargo', ['test', '--profile', 'ci'])],
+      ['wasm build', (r) => r('cargo', ['test', ...WASM_TEST, '--no-run'])],
+      ['wasm-bindgen-cli', (r) => ensureWasmBindgen(r)],
+    ]);
+  }],
+  ['wasm tests (node)', () => run('cargo', ['test', ...WASM_TEST])],
   ['build pkg/', () => build()],
-  ['build CLI', () => run('cargo', ['build', '--profile', 'ci', '--bin', 'inav'])],
   ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],
-  // One file at a time: live.test.mjs feeds sensors in real time, and a busy machine would
-  // resample them unevenly (measured: 57 steps instead of 66 beside browser.test.mjs on 2 cores).
   ['browser tests', () => run(process.execPath, ['--test', '--test-concurrency=1', 'tests/browser/'])],
 ];
 
@@ -34,12 +69,14 @@ export async function test() {
   // The native data tests list themselves here when they skip (tests/common/shared.rs).
   const skipped = path.join(repoRoot, 'target', 'tmp', 'skipped-data-tests.txt');
   rmSync(skipped, { force: true });
+  const t00 = Date.now();
   for (const [i, [name, fn]] of steps.entries()) {
     const t0 = Date.now();
     console.log(`\n=== [${i + 1}/${steps.length}] ${name} ===`);
     await fn();
     console.log(`=== [${i + 1}/${steps.length}] ${name}: ok (${((Date.now() - t0) / 1000).toFixed(1)} s) ===`);
   }
+  console.log(`\nnpm test: ${((Date.now() - t00) / 1000).toFixed(0)} s, set-up included`);
   const names = existsSync(skipped) ? readFileSync(skipped, 'utf8').split('\n').filter(Boolean) : [];
   if (names.length > 0) {
     console.log(`\nall tests passed, but ${names.length} native data tests were SKIPPED (no ../shared/data; CI=true makes them fail):`);

@@ -44,6 +44,32 @@ export function run(cmd, args = [], opts = {}) {
   });
 }
 
+/** A `run` for a job that runs beside others: every line of its output is prefixed with
+ * `[label] `, so that the jobs' logs can be told apart. */
+export function prefixedRun(label) {
+  return (cmd, args = [], opts = {}) => {
+    console.log(`[${label}] $ ${[cmd, ...args].join(' ')}`);
+    return new Promise((resolve, reject) => {
+      const child = spawn(cmd, args, { cwd: repoRoot, env: toolEnv(), ...opts, stdio: ['ignore', 'pipe', 'pipe'] });
+      for (const [from, to] of [[child.stdout, process.stdout], [child.stderr, process.stderr]]) {
+        let rest = '';
+        from.setEncoding('utf8');
+        from.on('data', (chunk) => {
+          const lines = (rest + chunk).split(/\r?\n/);
+          rest = lines.pop();
+          for (const l of lines) to.write(`[${label}] ${l}\n`);
+        });
+        from.on('end', () => rest && to.write(`[${label}] ${rest}\n`));
+      }
+      child.on('error', (err) => reject(new Error(`${cmd}: ${err.message}`)));
+      child.on('close', (code, signal) => {
+        if (code === 0) resolve();
+        else reject(new Error(`[${label}] ${[cmd, ...args].join(' ')} failed (${signal ? `signal ${signal}` : `exit code ${code}`})`));
+      });
+    });
+  };
+}
+
 /** Run a command and capture stdout (trimmed); null if it cannot run or fails. */
 export function capture(cmd, args = [], opts = {}) {
   const r = spawnSync(cmd, args, { cwd: repoRoot, env: toolEnv(), encoding: 'utf8', ...opts });
