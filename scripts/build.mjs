@@ -1,5 +1,5 @@
 // Build the wasm library and generate the JS bindings into pkg/.
-//   cargo build --profile dist --target wasm32-unknown-unknown --lib   (release + fat LTO, for size)
+//   cargo build --profile dist --target wasm32-unknown-unknown --lib   (release, tract optimised for size)
 //   wasm-bindgen --target web --remove-name-section --remove-producers-section --out-dir pkg target/wasm32-unknown-unknown/dist/inertial_nav.wasm
 import path from 'node:path';
 import { existsSync, writeFileSync } from 'node:fs';

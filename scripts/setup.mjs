@@ -197,10 +197,11 @@ export async function ensureWasmBindgen(run_ = run) {
   // Without the default `rustls-tls` feature: TLS only serves the test runner's WebDriver
   // downloads, which the Node runner never makes, and its C crate (aws-lc-sys) was a
   // quarter of the build (8.1 → 6.1 CPU minutes here).
-  // At opt-level 1: the tool runs once per build on one module, and it compiles in 137 s
-  // instead of 152 s here (same machine, one after the other).
+  // At opt-level 0: the tool runs once per build on one module, and it compiles in 52 s
+  // instead of 137 s at opt-level 1 (152 s at 3) here, while it runs in 3.3 s instead of 1.0 s
+  // on the package's 8.3 MB module, writing the same bytes (docs/PERFORMANCE.md).
   // Only the two tools the scripts run (not wasm2es6js).
-  const env = { ...toolEnv(), CARGO_PROFILE_RELEASE_OPT_LEVEL: '1' };
+  const env = { ...toolEnv(), CARGO_PROFILE_RELEASE_OPT_LEVEL: '0' };
   await run_('cargo', ['install', 'wasm-bindgen-cli', '--version', want, '--no-default-features', '--force',
     '--bin', 'wasm-bindgen', '--bin', 'wasm-bindgen-test-runner'], { env });
 }

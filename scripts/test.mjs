@@ -14,9 +14,10 @@
 //   5. node scripts/build.mjs: pkg/ for the browser
 //   6. node --test tests/node/: the package in Node (initSync), against the CLI
 //   7. node --test tests/browser/: Playwright (harness.mjs) and the Chromium/Chrome that
-//      setup.mjs's findBrowser() finds, one file at a time
+//      setup.mjs's findBrowser() finds; the files without real-time feeds two at a time, then
+//      live.test.mjs alone
 import path from 'node:path';
-import { existsSync, readFileSync, rmSync } from 'node:fs';
+import { existsSync, readdirSync, readFileSync, rmSync } from 'node:fs';
 import { run, prefixedRun, isMain, repoRoot } from './util.mjs';
 import { ensureBrowser, ensureNodeModules, ensureTarget, ensureWasmBindgen } from './setup.mjs';
 import { build } from './build.mjs';
@@ -42,8 +43,6 @@ const steps = [
       }],
       ['npm', async (r) => {
         await ensureNodeModules(r);
-        // One file at a time below: the real-time feeds of live.test.mjs resample unevenly on a
-        // busy machine (57 steps instead of 66 beside browser.test.mjs on 2 cores).
         await ensureBrowser(r);
       }],
     ]);
@@ -60,7 +59,16 @@ const steps = [
   ['wasm tests (node)', () => run('cargo', ['test', ...WASM_TEST])],
   ['build pkg/', () => build()],
   ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],
-  ['browser tests', () => run(process.execPath, ['--test', '--test-concurrency=1', 'tests/browser/'])],
+  // The files that feed nothing in real time two at a time, then live.test.mjs alone: its
+  // real-time feeds resample unevenly on a busy machine (57 steps instead of 66 beside
+  // browser.test.mjs on 2 cores).
+  ['browser tests', async () => {
+    const files = readdirSync(path.join(repoRoot, 'tests', 'browser')).filter((f) => f.endsWith('.test.mjs')).sort();
+    const live = files.filter((f) => f === 'live.test.mjs');
+    const rest = files.filter((f) => f !== 'live.test.mjs').map((f) => path.join('tests', 'browser', f));
+    await run(process.execPath, ['--test', '--test-concurrency=2', ...rest]);
+    if (live.length) await run(process.execPath, ['--test', '--test-concurrency=1', path.join('tests', 'browser', 'live.test.mjs')]);
+  }],
 ];
 
 export async function test() {

@@ -251,11 +251,11 @@ fn readme_mall_on_its_plan() {
     const PINS: [Pin; 3] = [metres("README map-fused live", 3.962), metres("README map-fused smoothed", 3.945), metres("README best map-free (pdr) live, start-position", 6.070)];
     let Some(d) = shared::shared_data() else { return };
     let walks = strings(&mall_walks(&d));
-    let run = |scoring: &str| {
-        let mut args: Vec<String> = ["eval", "--map", "auto", "--protocol", "start-position", "--declination", "-5.6", scoring, "--only", "map-fused,pdr"].map(String::from).to_vec();
+    let run = |scoring: &str, only: &str| {
+        let mut args: Vec<String> = ["eval", "--map", "auto", "--protocol", "start-position", "--declination", "-5.6", scoring, "--only", only].map(String::from).to_vec();
         args.extend(walks.iter().cloned());
         inav_json(&args)
     };
-    let (live, smoothed) = (run("--live"), run("--smoothed"));
+    let (live, smoothed) = (run("--live", "map-fused,pdr"), run("--smoothed", "map-fused"));
     check(&[(&PINS[0], field(&live, "map-fused", "/p75_m")), (&PINS[1], field(&smoothed, "map-fused", "/p75_m")), (&PINS[2], field(&live, "pdr", "/p75_m"))]);
 }
