@@ -134,7 +134,8 @@ impl SampleGate {
             Sample::Gyro(g) => (Stream::Gyro, finite(&g.gyro_rps), g.gyro_rps.norm() / MAX_GYRO_RPS),
             Sample::Mag(m) => (Stream::Mag, finite(&m.mag_ut), m.mag_ut.norm() / MAX_MAG_UT),
             Sample::Orientation(o) => (Stream::Orientation, o.device_to_enu.coords.iter().all(|x| x.is_finite()), 0.0),
-            Sample::Landmark(_) => return None,
+            // The barometer has its own checks (`floor::baro`).
+            Sample::Landmark(_) | Sample::Pressure(_) => return None,
         })
     }
 

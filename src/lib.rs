@@ -46,6 +46,7 @@
 pub mod attitude;
 pub mod calibration;
 pub mod eval;
+pub mod floor;
 pub mod foot;
 pub mod geo;
 pub mod heading;

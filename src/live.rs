@@ -368,7 +368,8 @@ pub fn browser_view(rec: &Recording, view: &BrowserView) -> Recording {
                     orientation_new = true;
                 }
                 Sample::Landmark(l) => out.samples.push(Sample::Landmark(*l)),
-                Sample::Mag(_) => {}
+                // A page has neither (no browser exposes a barometer).
+                Sample::Mag(_) | Sample::Pressure(_) => {}
             }
             i += 1;
         }

@@ -55,6 +55,15 @@ pub struct MagSample {
     pub mag_ut: Vector3<f64>,
 }
 
+/// Barometer sample: air pressure, hPa (= mbar).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PressureSample {
+    /// Time stamp, seconds, on the log's common clock.
+    pub t_s: f64,
+    /// Air pressure, hPa (about 1013 at sea level; 0.12 hPa less per metre up).
+    pub pressure_hpa: f64,
+}
+
 /// The phone's own orientation estimate (Android rotation vector), rotating device → ENU.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct OrientationSample {
@@ -127,6 +136,8 @@ pub enum Sample {
     Orientation(OrientationSample),
     /// Ground-truth landmark.
     Landmark(Landmark),
+    /// Barometer.
+    Pressure(PressureSample),
 }
 
 impl Sample {
@@ -138,6 +149,7 @@ impl Sample {
             Sample::Mag(s) => s.t_s,
             Sample::Orientation(s) => s.t_s,
             Sample::Landmark(s) => s.t_s,
+            Sample::Pressure(s) => s.t_s,
         }
     }
 }

@@ -11,7 +11,7 @@
 //! starts and ends, as latitude/longitude around `origin_lat_deg/lon_deg`.
 
 use crate::geo::LocalTangent;
-use crate::sample::{AccelSample, GyroSample, Landmark, LogKind, MagSample, Recording, Sample};
+use crate::sample::{AccelSample, GyroSample, Landmark, LogKind, MagSample, PressureSample, Recording, Sample};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -75,6 +75,25 @@ pub struct SyntheticSettings {
     pub origin_lon_deg: f64,
     /// Random seed.
     pub seed: u64,
+    /// Height changes (stairs, a lift), in time order; none by default.
+    pub climbs: Vec<Climb>,
+    /// A barometer at `rate_hz` / 10 (`None`: none, the default): its noise, hPa (1σ).
+    pub barometer_noise_hpa: Option<f64>,
+}
+
+/// A change of height: a flight of stairs (while walking) or a lift ride (standing still: put
+/// it inside `still_before_s` or `still_after_s`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Climb {
+    /// Start, s from the recording's start.
+    pub t_s: f64,
+    /// Duration, s (> 0).
+    pub duration_s: f64,
+    /// Height gained, m (negative: down).
+    pub dz_m: f64,
+    /// A lift: the vertical acceleration of its start and stop (a second each, ±`dz` over the
+    /// ride) shows in the accelerometer. Stairs: the height changes at a constant rate.
+    pub lift: bool,
 }
 
 impl Default for SyntheticSettings {
@@ -107,6 +126,8 @@ impl Default for SyntheticSettings {
             origin_lat_deg: 49.4613,
             origin_lon_deg: 11.1110,
             seed: 2023,
+            climbs: Vec::new(),
+            barometer_noise_hpa: None,
         }
     }
 }
@@ -229,6 +250,8 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
         }
     }
     let mut next_landmark = 0usize;
+    let baro_noise = s.barometer_noise_hpa.map(|sd| normal(sd));
+    let baro_every = ((s.rate_hz / 10.0).round() as usize).max(1);
     for k in 0..n {
         let t = k as f64 * dt;
         let tw = t - s.still_before_s;
@@ -242,7 +265,8 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
         let a_fwd = ramp * 0.4 * s.bounce_mps2 * (ph + 0.5 * PI).sin();
         let a_lat = ramp * 0.2 * s.bounce_mps2 * (0.5 * ph).sin() + if walking { speed * heading_rate } else { 0.0 };
         let (fwd, left) = (Vector3::new(heading.cos(), heading.sin(), 0.0), Vector3::new(-heading.sin(), heading.cos(), 0.0));
-        let a_enu = fwd * a_fwd + left * a_lat + Vector3::new(0.0, 0.0, a_up);
+        let (z_m, z_acc) = height_at(&s.climbs, t);
+        let a_enu = fwd * a_fwd + left * a_lat + Vector3::new(0.0, 0.0, a_up + z_acc);
         // Attitude: yaw so that device y points along the heading, then pitch (about x), then roll (about y).
         let sway_r = ramp * 2f64.to_radians() * (0.5 * ph).sin();
         let sway_p = ramp * 1.5f64.to_radians() * ph.cos();
@@ -268,6 +292,11 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
         samples.push(Sample::Accel(AccelSample { t_s: t, accel_mps2: accel }));
         samples.push(Sample::Gyro(GyroSample { t_s: t, gyro_rps: gyro }));
         samples.push(Sample::Mag(MagSample { t_s: t, mag_ut: mag }));
+        if let (Some(d), 0) = (&baro_noise, k % baro_every) {
+            // The International Standard Atmosphere from 1013.25 hPa at the start's height.
+            let p = 1013.25 * (1.0 - z_m / 44_330.8).powf(1.0 / 0.190_263) + d.sample(&mut rng);
+            samples.push(Sample::Pressure(PressureSample { t_s: t, pressure_hpa: p }));
+        }
         truth.push(TruthPoint { t_s: t, x_m: x, y_m: y, heading_rad: heading });
         if walking {
             // Advance to the next tick along the (possibly turning) path, midpoint heading.
@@ -285,6 +314,41 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
     let true_steps = (route.walk_end_s * s.step_frequency_hz).round() as u64;
     let true_distance_m = if scattered { walked_m } else { speed * route.walk_end_s };
     SyntheticWalk { recording: Recording { samples, kind: LogKind::Synthetic, skipped_lines: 0, truncated: None, bad_lines: 0, first_bad_line: None }, truth, true_steps, true_distance_m }
+}
+
+/// Height above the start at `t_s`, m, and its vertical acceleration, m/s², from `climbs`.
+fn height_at(climbs: &[Climb], t_s: f64) -> (f64, f64) {
+    let (mut z, mut acc) = (0.0, 0.0);
+    for c in climbs {
+        let d = c.duration_s.max(1e-3);
+        let u = t_s - c.t_s;
+        if u <= 0.0 {
+            continue;
+        }
+        if u >= d {
+            z += c.dz_m;
+            continue;
+        }
+        if !c.lift {
+            z += c.dz_m * u / d;
+            continue;
+        }
+        // A lift: speeds up for `tau`, rides, slows down for `tau`.
+        let tau = (d / 3.0).min(1.0);
+        let v = c.dz_m / (d - tau);
+        let a = v / tau;
+        if u < tau {
+            z += 0.5 * a * u * u;
+            acc += a;
+        } else if u < d - tau {
+            z += 0.5 * a * tau * tau + v * (u - tau);
+        } else {
+            let r = d - u;
+            z += c.dz_m - 0.5 * a * r * r;
+            acc -= a;
+        }
+    }
+    (z, acc)
 }
 
 /// The default synthetic walk.

@@ -193,7 +193,7 @@ impl AttitudeStepper {
                 }
                 None
             }
-            Sample::Landmark(_) => None,
+            Sample::Landmark(_) | Sample::Pressure(_) => None,
         };
         self.gate.commit(sample);
         Ok(update)

@@ -86,7 +86,7 @@ pub fn stances(run: &FootRun) -> Vec<Stance> {
             .clone()
             .find_map(|e| match e {
                 NavEvent::StanceEnd { t_s } => Some(*t_s),
-                NavEvent::Step(_) => None,
+                NavEvent::Step(_) | NavEvent::FloorChange(_) => None,
             })
             .unwrap_or(f64::INFINITY);
         while k < run.points.len() && run.points[k].t_s < step.t_s {

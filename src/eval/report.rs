@@ -37,6 +37,40 @@ pub struct MethodReport {
     /// methods that have one: `fused`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub consistency: Option<ConsistencyStats>,
+    /// The floor at the landmarks (every landmark has one; 0 where the log says nothing).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub floors: Option<FloorStats>,
+}
+
+/// The floor the method had at each landmark against the landmark's own, scored as the IPIN
+/// competition scores: the horizontal error plus 15 m per floor wrong, its 75th percentile.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FloorStats {
+    /// Share of the landmarks on the right floor, [0, 1].
+    pub floor_accuracy: f64,
+    /// p75 of (horizontal error + 15 m × |floor error|), m.
+    pub ipin_score_p75_m: f64,
+    /// Floor changes the method made, summed over the walks (on walks that stay on one floor,
+    /// every one is false).
+    pub floor_changes: u64,
+}
+
+/// Metres the IPIN competition adds per floor wrongly estimated.
+pub const IPIN_FLOOR_PENALTY_M: f64 = 15.0;
+
+impl FloorStats {
+    /// From the horizontal errors and the |floor errors| at the same landmarks; `None` when
+    /// they are empty or of different lengths.
+    pub fn from_errors(horizontal_m: &[f64], floor_errors: &[u32], floor_changes: u64) -> Option<Self> {
+        if horizontal_m.is_empty() || horizontal_m.len() != floor_errors.len() {
+            return None;
+        }
+        let right = floor_errors.iter().filter(|&&e| e == 0).count();
+        let mut score: Vec<f64> = horizontal_m.iter().zip(floor_errors).map(|(h, &f)| h + IPIN_FLOOR_PENALTY_M * f64::from(f)).filter(|x| x.is_finite()).collect();
+        score.sort_by(f64::total_cmp);
+        let p75 = if score.is_empty() { f64::NAN } else { super::stats::percentile_sorted(&score, 75.0) };
+        Some(Self { floor_accuracy: right as f64 / floor_errors.len() as f64, ipin_score_p75_m: p75, floor_changes })
+    }
 }
 
 /// Calibration of a position covariance against the landmark errors: for a consistent 2-D
@@ -293,6 +327,11 @@ pub struct MethodOutcome {
     pub nees: Vec<f64>,
     /// What the plan did (map-aided methods only).
     pub map: Option<crate::nav::map_aided::MapDiagnostics>,
+    /// (true floor, the floor the method had) at each scored landmark, in the order of
+    /// `landmarks.errors`.
+    pub floors: Vec<(i32, i32)>,
+    /// Floor changes the floor stage made over the walk.
+    pub floor_changes: u64,
 }
 
 /// Scores one recording with every method (protocol `start-pose`).
@@ -397,7 +436,17 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
             };
             // Landmark times whose trail is still to be read (`--shown-after`).
             let mut pending = landmarks.iter().map(|l| l.t_s).collect::<std::collections::VecDeque<f64>>();
+            // (landmark time, its true floor, the floor the method had there).
+            let mut floors_at: Vec<(f64, i32, i32)> = Vec::with_capacity(landmarks.len());
             let mut replay = Replay::run_navigator_mut(rec, navigator, |nav, s| {
+                // The start floor is given, as the start position is; the floor at every
+                // landmark is the one the floor stage had then.
+                if let Sample::Landmark(l) = s {
+                    if l.t_s == t_first {
+                        nav.set_floor(l.floor);
+                    }
+                    floors_at.push((l.t_s, l.floor, nav.floors().floor));
+                }
                 // Both protocols put the walk on the first landmark: the filter's covariance
                 // relative to its position there is what the landmark errors are compared with
                 // (and the trail is pinned there before it is read).
@@ -513,7 +562,10 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
                 None => replay.navigator.fused().map_or_else(Vec::new, |f| landmark_nees(|t| f.relative_covariance_at(t), &lm)),
             };
             let map = replay.navigator.map().map(|m| m.map_diagnostics());
-            Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees, map })
+            // The floor at each scored landmark: (true, the method's).
+            let floors = lm.errors.iter().filter_map(|e| floors_at.iter().find(|f| f.0 == e.t_s).map(|f| (f.1, f.2))).collect();
+            let floor_changes = replay.navigator.floors().changes;
+            Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees, map, floors, floor_changes })
         })
         .collect()
 }
@@ -525,6 +577,9 @@ struct Pool {
     phone_deg: Vec<f64>,
     distance_ratio: Vec<f64>,
     nees: Vec<f64>,
+    /// |floor error| at each landmark, in the order of `landmark_m`.
+    floor_errors: Vec<u32>,
+    floor_changes: u64,
 }
 
 impl Pool {
@@ -535,6 +590,7 @@ impl Pool {
             phone_heading_rms_deg: (!self.phone_deg.is_empty()).then(|| rms(&self.phone_deg)),
             distance: DistanceStats::from_ratios(&self.distance_ratio),
             consistency: ConsistencyStats::from_nees(&self.nees),
+            floors: FloorStats::from_errors(&self.landmark_m, &self.floor_errors, self.floor_changes),
         })
     }
 }
@@ -566,6 +622,8 @@ pub fn build_report(
                         phone_deg: r.phone_residuals_deg,
                         distance_ratio: r.distance_ratio.into_iter().collect(),
                         nees: r.nees,
+                        floor_errors: r.floors.iter().map(|(t, e)| t.abs_diff(*e)).collect(),
+                        floor_changes: r.floor_changes,
                     };
                     let all = pooled.entry(r.name.to_string()).or_default();
                     all.landmark_m.extend(&trial.landmark_m);
@@ -573,6 +631,8 @@ pub fn build_report(
                     all.phone_deg.extend(&trial.phone_deg);
                     all.distance_ratio.extend(&trial.distance_ratio);
                     all.nees.extend(&trial.nees);
+                    all.floor_errors.extend(&trial.floor_errors);
+                    all.floor_changes += trial.floor_changes;
                     if let Some(s) = trial.report() {
                         methods.insert(r.name.to_string(), s);
                     }

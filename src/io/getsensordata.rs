@@ -14,7 +14,7 @@
 use super::fields::Fields;
 use super::{for_each_line_bytes_skipping, sort_by_time, FieldName, ParseError};
 use crate::sample::{
-    AccelSample, GyroSample, Landmark, LogKind, MagSample, OrientationSample, Recording, Sample,
+    AccelSample, GyroSample, Landmark, LogKind, MagSample, OrientationSample, PressureSample, Recording, Sample,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
@@ -25,6 +25,7 @@ enum Stream {
     Gyro = 1,
     Mag = 2,
     Ahrs = 3,
+    Pres = 4,
 }
 
 /// The record types that are read.
@@ -35,6 +36,7 @@ enum Kind {
     Mag,
     Ahrs,
     Posi,
+    Pres,
 }
 
 impl Kind {
@@ -45,6 +47,7 @@ impl Kind {
             Kind::Mag => "MAGN",
             Kind::Ahrs => "AHRS",
             Kind::Posi => "POSI",
+            Kind::Pres => "PRES",
         }
     }
 
@@ -52,6 +55,7 @@ impl Kind {
     fn fields(self) -> usize {
         match self {
             Kind::Ahrs => 9,
+            Kind::Pres => 4,
             _ => 6,
         }
     }
@@ -96,7 +100,7 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
     let mut samples: Vec<Sample> = Vec::new();
     // Sensor time stamps are kept in `t_s` until the offsets are known.
     let mut stream_of: Vec<Option<Stream>> = Vec::new();
-    let mut offset = [f64::INFINITY; 4];
+    let mut offset = [f64::INFINITY; 5];
     let mut skipped = 0usize;
     let mut data_lines = 0usize;
 
@@ -113,6 +117,7 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
             b"MAGN" => Kind::Mag,
             b"AHRS" => Kind::Ahrs,
             b"POSI" => Kind::Posi,
+            b"PRES" => Kind::Pres,
             _ => {
                 skipped += 1;
                 return Ok(true);
@@ -152,6 +157,15 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
                 samples.push(Sample::Orientation(OrientationSample { t_s: sensor, device_to_enu: q }));
                 stream_of.push(Some(Stream::Ahrs));
             }
+            Kind::Pres => {
+                // PRES;AppTimestamp;SensorTimestamp;pressure (mbar);accuracy
+                let app = r.f64("AppTimestamp")?;
+                let sensor = r.f64("SensorTimestamp")?;
+                let pressure_hpa = r.f64("pressure")?;
+                offset[Stream::Pres as usize] = offset[Stream::Pres as usize].min(app - sensor);
+                samples.push(Sample::Pressure(PressureSample { t_s: sensor, pressure_hpa }));
+                stream_of.push(Some(Stream::Pres));
+            }
             Kind::Posi => {
                 let t_s = r.f64("Timestamp")?;
                 let index = r.f64("Counter")?;
@@ -179,6 +193,7 @@ pub fn read_with(bytes: &[u8], skip_bad_lines: bool) -> Result<Recording, ParseE
                 Sample::Gyro(g) => g.t_s += off,
                 Sample::Mag(m) => m.t_s += off,
                 Sample::Orientation(o) => o.t_s += off,
+                Sample::Pressure(p) => p.t_s += off,
                 Sample::Landmark(_) => {}
             }
         }

@@ -247,6 +247,7 @@ fn set_time(mut sample: Sample, t_s: f64) -> Sample {
         Sample::Mag(m) => m.t_s = t_s,
         Sample::Orientation(o) => o.t_s = t_s,
         Sample::Landmark(l) => l.t_s = t_s,
+        Sample::Pressure(p) => p.t_s = t_s,
     }
     sample
 }

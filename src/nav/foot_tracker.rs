@@ -399,7 +399,7 @@ impl FootTracker {
                 self.diagnostics.gyro_rebuilt = self.desaturator.reconstructed();
                 return Ok(event);
             }
-            Sample::Mag(_) | Sample::Orientation(_) | Sample::Landmark(_) => None,
+            Sample::Mag(_) | Sample::Orientation(_) | Sample::Landmark(_) | Sample::Pressure(_) => None,
         };
         self.gate.commit(sample);
         Ok(event)

@@ -192,7 +192,7 @@ impl HandheldPdr {
                     self.heading.update(crate::attitude::madgwick::forward_heading_rad(&o.device_to_enu));
                 }
             }
-            Sample::Mag(_) | Sample::Landmark(_) => {}
+            Sample::Mag(_) | Sample::Landmark(_) | Sample::Pressure(_) => {}
         }
         Ok(None)
     }

@@ -36,6 +36,7 @@
 
 pub mod foot_tracker;
 pub mod foot_log;
+pub mod floors;
 pub mod fused;
 pub mod handheld;
 pub mod learned;
@@ -94,6 +95,8 @@ pub enum NavEvent {
         /// Time the motion began, s.
         t_s: f64,
     },
+    /// A storey crossed, from the barometer ([`Navigator::floors`]).
+    FloorChange(crate::floor::FloorChange),
 }
 
 impl NavEvent {
@@ -101,7 +104,7 @@ impl NavEvent {
     pub fn step(&self) -> Option<&StepEvent> {
         match self {
             NavEvent::Step(s) => Some(s),
-            NavEvent::StanceEnd { .. } => None,
+            NavEvent::StanceEnd { .. } | NavEvent::FloorChange(_) => None,
         }
     }
 }
@@ -257,6 +260,7 @@ pub struct Navigator {
     settings: NavSettings,
     method: Method,
     gaps: GapLog,
+    floors: floors::Floors,
 }
 
 impl Navigator {
@@ -276,7 +280,7 @@ impl Navigator {
                 return Err(SettingsError::new("plan", "none", "the map-aided method needs a floor plan (Navigator::with_map)"));
             }
         };
-        Ok(Self { settings: *settings, method, gaps: GapLog::new(GapLog::DEFAULT_GAP_S) })
+        Ok(Self { settings: *settings, method, gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() })
     }
 
     /// Builds the method, with `model` for a learned one or for `fused` (its speed then measures
@@ -284,8 +288,8 @@ impl Navigator {
     /// the model's output is not the method's.
     pub fn with_model(settings: &NavSettings, model: Option<Arc<LearnedModel>>) -> Result<Self, SettingsError> {
         match (settings, model) {
-            (NavSettings::Learned(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Learned(Box::new(LearnedNav::new(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S) }),
-            (NavSettings::Fused(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Fused(Box::new(FusedNav::with_model(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S) }),
+            (NavSettings::Learned(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Learned(Box::new(LearnedNav::new(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() }),
+            (NavSettings::Fused(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Fused(Box::new(FusedNav::with_model(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() }),
             _ => Self::new(settings),
         }
     }
@@ -294,9 +298,26 @@ impl Navigator {
     /// speed); any other method is built as [`Self::with_model`] builds it and ignores the plan.
     pub fn with_map(settings: &NavSettings, model: Option<Arc<LearnedModel>>, plan: Arc<crate::map::FloorPlan>) -> Result<Self, SettingsError> {
         match settings {
-            NavSettings::Map(s) => Ok(Self { settings: *settings, method: Method::Map(Box::new(MapNav::new(*s, model, plan)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S) }),
+            NavSettings::Map(s) => Ok(Self { settings: *settings, method: Method::Map(Box::new(MapNav::new(*s, model, plan)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() }),
             _ => Self::with_model(settings, model),
         }
+    }
+
+    /// The floor stage: the floor, the height above the start and the counts (from the
+    /// barometer's [`Sample::Pressure`] samples; the start floor without them).
+    pub fn floors(&self) -> floors::FloorReport {
+        self.floors.report()
+    }
+
+    /// Replaces the floor stage's settings (the start floor among them), starting it afresh.
+    pub fn set_floor_settings(&mut self, altimeter: crate::floor::AltimeterSettings, floor: crate::floor::FloorSettings) -> Result<(), SettingsError> {
+        self.floors = floors::Floors::new(altimeter, floor)?;
+        Ok(())
+    }
+
+    /// Sets the current floor (the caller knows it: the plan's level), keeping the height.
+    pub fn set_floor(&mut self, floor: i32) {
+        self.floors.set_floor(floor);
     }
 
     /// The map-aided method, when this is one.
@@ -423,6 +444,10 @@ impl Default for Navigator {
 
 impl Navigate for Navigator {
     fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
+        // The barometer feeds the floor stage only; the methods never see it.
+        if let Sample::Pressure(p) = sample {
+            return self.floors.pressure(p).map(|c| c.map(NavEvent::FloorChange));
+        }
         let r = match &mut self.method {
             Method::Handheld(h) => h.push(sample),
             Method::Foot(f) => f.push(sample),
@@ -433,6 +458,9 @@ impl Navigate for Navigator {
         // A gap rejection restarts the integration at this sample: the pause is a gap too.
         if matches!(r, Ok(_) | Err(Rejection::Gap)) {
             self.gaps.observe(sample.t_s());
+        }
+        if let Ok(Some(NavEvent::Step(e))) = &r {
+            self.floors.step(e.t_s);
         }
         r
     }

@@ -225,6 +225,29 @@ impl Navigator {
         self.push(Sample::Mag(MagSample { t_s, mag_ut: Vector3::new(x, y, z) }))
     }
 
+    /// Barometer sample for hosts that have one (a WebView, Capacitor or Cordova app reading
+    /// the phone's pressure sensor; no browser exposes one): `t_ms` on the clock of the motion
+    /// events (`event.timeStamp`), pressure in hPa (= mbar). It feeds the floor stage only
+    /// (`floors()`); returns false when refused (not finite, time backwards, outside 300-1100
+    /// hPa, or a jump no building gives: counted in `floors().rejections`).
+    #[wasm_bindgen(js_name = pushPressure)]
+    pub fn push_pressure(&mut self, t_ms: f64, hpa: f64) -> bool {
+        self.push(Sample::Pressure(crate::sample::PressureSample { t_s: t_ms / 1000.0, pressure_hpa: hpa }))
+    }
+
+    /// The floor: `{ floor, height_m, height_sd_m, changes, last_change, pressure_samples,
+    /// rejections }` (the start floor and `height_m: null` without a barometer).
+    #[wasm_bindgen(unchecked_return_type = "FloorReport")]
+    pub fn floors(&self) -> JsValue {
+        to_js(&self.live.navigator().floors())
+    }
+
+    /// Sets the current floor (the start floor, or the plan's level), keeping the height.
+    #[wasm_bindgen(js_name = setFloor)]
+    pub fn set_floor(&mut self, floor: i32) {
+        self.live.navigator_mut().set_floor(floor);
+    }
+
     /// One W3C `devicemotion` event, its fields passed flat (`null`/`undefined` for missing ones):
     /// `event.timeStamp` (ms); `accelerationIncludingGravity` x, y, z (device frame, m/s², the
     /// platform's sign: see the `accelSign` option); `rotationRate` alpha, beta, gamma: deg/s

@@ -221,6 +221,30 @@ export interface Rejections {
   overflow: number;
 }
 
+/** A storey crossed (`FloorReport.last_change`). */
+export interface FloorChange {
+  /** When the height crossed the change threshold, s. */
+  t_s: number;
+  from: number;
+  to: number;
+  /** "stairs": steps were taken meanwhile; "lift": none (a lift, or an escalator stood on). */
+  kind: "stairs" | "lift";
+}
+
+/** The floor stage (`Navigator.floors()`), fed by `pushPressure`. */
+export interface FloorReport {
+  /** The floor (the start floor until the barometer says otherwise). */
+  floor: number;
+  /** Smoothed height above the start, m; null without a barometer. */
+  height_m: number | null;
+  /** 1σ of the height about its floor's level, m. */
+  height_sd_m: number;
+  changes: number;
+  last_change: FloorChange | null;
+  pressure_samples: number;
+  rejections: { non_finite: number; time_backwards: number; out_of_range: number; jump: number };
+}
+
 /** What the browser delivers, as measured (`Navigator.capabilities()`); rates null until measured. */
 export interface Capabilities {
   accelerometer: boolean;

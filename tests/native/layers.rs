@@ -44,6 +44,8 @@ const LAYERS: &[(&str, u32)] = &[
     ("stride", 4),
     ("position", 4),
     ("foot", 4),
+    // Floors from the barometer: a stage beside the position, below the navigation layer.
+    ("floor", 4),
     // The floor plan needs only the frames; the synthetic walk comes with its plan.
     ("map", 4),
     ("synthetic", 5),
@@ -118,7 +120,7 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
     // The methods: the handheld pipeline and the foot-mounted tracker; what runs beside or over
     // them (the whole foot log, the learned methods); the fused filter (which runs the handheld
     // pipeline); the whole-recording replay of any method.
-    ("nav", &[("handheld", 0), ("foot_tracker", 0), ("foot_log", 1), ("learned", 1), ("fused", 2), ("map_aided", 3), ("replay", 4)]),
+    ("nav", &[("handheld", 0), ("foot_tracker", 0), ("floors", 0), ("foot_log", 1), ("learned", 1), ("fused", 2), ("map_aided", 3), ("replay", 4)]),
     // The map-aided method's stages (src/nav/map_aided/): settings; the particles; their ancestry.
     ("nav::map_aided", &[("config", 0), ("cloud", 1), ("ancestry", 2)]),
     // The fused filter as a folder of stages (src/nav/fused/): its settings and state layout;

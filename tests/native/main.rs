@@ -14,6 +14,7 @@ mod cli;
 mod cli_attitude;
 mod consistency;
 mod dataset_real;
+mod floors_real;
 mod foot_real;
 mod foot_truth_real;
 mod fuzz_corpus;

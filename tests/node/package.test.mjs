@@ -201,6 +201,34 @@ describe('package size', () => {
   });
 });
 
+describe('floors', () => {
+  // Issue 34: a host with a barometer (a WebView app) pushes it; the floor stage says the floor.
+  it('pushPressure: a lift ride up two storeys is two changes of kind lift; bad samples are refused and counted', () => {
+    const nav = Navigator.withOptions({ method: 'pdr' });
+    assert.equal(nav.floors().floor, 0);
+    assert.equal(nav.floors().height_m, null);
+    // 10 Hz: 5 s standing, 10 s riding up 6.6 m (0.8 hPa), 5 s standing; no step meanwhile.
+    for (let k = 0; k <= 200; k++) {
+      const t = k / 10;
+      const up = Math.min(Math.max((t - 5) / 10, 0), 1);
+      assert.equal(nav.pushPressure(t * 1000, 1000 - 0.8 * up), true, `sample ${k}`);
+    }
+    const f = nav.floors();
+    assert.equal(f.floor, 2, JSON.stringify(f));
+    assert.equal(f.changes, 2);
+    assert.equal(f.last_change.kind, 'lift');
+    assert.ok(Math.abs(f.height_m - 6.6) < 0.5, JSON.stringify(f));
+    assert.equal(nav.pushPressure(20_100, NaN), false);
+    assert.equal(nav.pushPressure(20_200, 5000), false);
+    assert.equal(nav.pushPressure(19_000, 999.2), false);
+    assert.deepEqual(nav.floors().rejections, { non_finite: 1, time_backwards: 1, out_of_range: 1, jump: 0 });
+    assert.equal(nav.floors().floor, 2, 'a refused sample changed the floor');
+    nav.setFloor(-1);
+    assert.equal(nav.floors().floor, -1);
+    nav.free();
+  });
+});
+
 // The 8-hour sessions (issue 13) run each in a process of their own: long_sessions.test.mjs.
 
 describe('the default method', () => {

@@ -1,0 +1,134 @@
+//! The floor stage beside every navigation method ([`crate::floor`]): a barometer's samples go
+//! to the altimeter and the floor tracker, the method's steps tell the tracker whether a change
+//! was taken on stairs. Without a barometer the floor stays the start floor.
+use crate::floor::{Altimeter, AltimeterSettings, FloorChange, FloorSettings, FloorTracker, PressureRejection, PressureRejections};
+use crate::hygiene::Rejection;
+use crate::sample::PressureSample;
+use crate::settings::SettingsError;
+use serde::Serialize;
+
+/// The floor stage's state and counts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FloorReport {
+    /// The floor (the start floor until the barometer says otherwise).
+    pub floor: i32,
+    /// Smoothed height above the start, m (`None` without a barometer).
+    pub height_m: Option<f64>,
+    /// 1σ of the height about its floor's level, m.
+    pub height_sd_m: f64,
+    /// Floor changes so far.
+    pub changes: u64,
+    /// The last change, if any.
+    pub last_change: Option<FloorChange>,
+    /// Pressure samples taken.
+    pub pressure_samples: u64,
+    /// Pressure samples refused, by reason.
+    pub rejections: PressureRejections,
+}
+
+/// Altimeter and floor tracker.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Floors {
+    altimeter: Altimeter,
+    tracker: FloorTracker,
+    last_change: Option<FloorChange>,
+    taken: u64,
+}
+
+impl Floors {
+    /// The stage with `altimeter` and `floors` settings (checked).
+    pub fn new(altimeter: AltimeterSettings, floors: FloorSettings) -> Result<Self, SettingsError> {
+        Ok(Self { altimeter: Altimeter::new(altimeter)?, tracker: FloorTracker::new(floors)?, last_change: None, taken: 0 })
+    }
+
+    /// Takes one barometer sample: the storey crossed, if one was; a refused sample is counted
+    /// and changes nothing else.
+    pub fn pressure(&mut self, p: &PressureSample) -> Result<Option<FloorChange>, Rejection> {
+        let h = self.altimeter.update(p.t_s, p.pressure_hpa).map_err(|e| match e {
+            PressureRejection::NonFinite => Rejection::NonFinite,
+            PressureRejection::TimeBackwards => Rejection::TimeBackwards,
+            PressureRejection::OutOfRange | PressureRejection::Jump => Rejection::Magnitude,
+        })?;
+        self.taken += 1;
+        let change = h.height_m.and_then(|height| self.tracker.update(h.t_s, height));
+        if change.is_some() {
+            self.last_change = change;
+        }
+        Ok(change)
+    }
+
+    /// A step of the method at `t_s`.
+    pub fn step(&mut self, t_s: f64) {
+        self.tracker.step(t_s);
+    }
+
+    /// Sets the floor (the caller knows it), keeping the height.
+    pub fn set_floor(&mut self, floor: i32) {
+        self.tracker.set_floor(floor);
+    }
+
+    /// The floor, the height and the counts.
+    pub fn report(&self) -> FloorReport {
+        let s = self.tracker.state();
+        FloorReport {
+            floor: s.floor,
+            height_m: s.height_m,
+            height_sd_m: s.height_sd_m,
+            changes: s.changes,
+            last_change: self.last_change,
+            pressure_samples: self.taken,
+            rejections: self.altimeter.rejections(),
+        }
+    }
+}
+
+impl Default for Floors {
+    fn default() -> Self {
+        // The defaults satisfy every rule (their own tests), so this cannot fail.
+        Self::new(AltimeterSettings::default(), FloorSettings::default()).expect("default floor settings are valid")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::floor::FloorChangeKind;
+    use crate::nav::{NavEvent, NavSettings, Navigate, Navigator};
+    use crate::synthetic::{generate, Climb, SyntheticSettings};
+
+    /// The synthetic walk with a barometer, a lift ride up two storeys while standing before the
+    /// walk, and a flight of stairs down one storey while walking: three changes, of their kinds,
+    /// each climb's last within 5 s of its end; the steps counted as without them.
+    #[test]
+    fn a_lift_ride_and_a_flight_of_stairs() {
+        let climbs = vec![
+            Climb { t_s: 5.0, duration_s: 10.0, dz_m: 7.0, lift: true },
+            Climb { t_s: 30.0, duration_s: 12.0, dz_m: -3.5, lift: false },
+        ];
+        let s = SyntheticSettings { still_before_s: 20.0, climbs: climbs.clone(), barometer_noise_hpa: Some(0.03), ..SyntheticSettings::default() };
+        let w = generate(&s);
+        for settings in [NavSettings::default(), NavSettings::Handheld(Default::default())] {
+            let mut nav = Navigator::new(&settings).unwrap();
+            let mut changes = Vec::new();
+            for x in &w.recording.samples {
+                if let Ok(Some(NavEvent::FloorChange(c))) = nav.push(x) {
+                    changes.push(c);
+                }
+            }
+            let got: Vec<(i32, i32, FloorChangeKind)> = changes.iter().map(|c| (c.from, c.to, c.kind)).collect();
+            assert_eq!(got, vec![(0, 1, FloorChangeKind::Lift), (1, 2, FloorChangeKind::Lift), (2, 1, FloorChangeKind::Stairs)], "{changes:?}");
+            // Each climb's last storey is crossed within 5 s of the climb's end (the first of the
+            // lift's two in the middle of the ride), none before its climb began.
+            for (c, climb) in changes.iter().zip([&climbs[0], &climbs[0], &climbs[1]]) {
+                assert!(c.t_s > climb.t_s, "a change at {} s before its climb at {} s", c.t_s, climb.t_s);
+            }
+            for (c, climb) in [(&changes[1], &climbs[0]), (&changes[2], &climbs[1])] {
+                let end = climb.t_s + climb.duration_s;
+                assert!((c.t_s - end).abs() <= 5.0, "a change at {} s, the climb ends at {end} s", c.t_s);
+            }
+            let r = nav.floors();
+            assert_eq!((r.floor, r.changes), (1, 3));
+            assert!((r.height_m.unwrap() - 3.5).abs() < 0.5, "{r:?}");
+            assert!(nav.state().steps.abs_diff(w.true_steps) <= 2, "{} steps of {}", nav.state().steps, w.true_steps);
+        }
+    }
+}
