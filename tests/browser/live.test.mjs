@@ -479,35 +479,6 @@ describe('other live sources and platforms', { concurrency: true, timeout: 120_0
     }
   });
 
-  it('the Generic Sensor API (Accelerometer, Gyroscope, AbsoluteOrientationSensor) as the source: steps, absolute orientation, recorded', async () => {
-    const { page, errors, close } = await openPage('?anim_s=0&record');
-    try {
-      const { reading } = await emulate(page);
-      const q = [Math.cos(Math.PI / 8), 0, 0, Math.sin(Math.PI / 8)]; // 45° about up
-      await reading({ accel: [0, 5.6, 8.0], gyro: [0, 0, 0], q });
-      await page.selectOption('#source', 'generic');
-      await startLive(page);
-      await feedWalk(reading, 8000, { q });
-      const text = await stopLive(page);
-      const caps = await page.evaluate(() => window.inavLive.capabilities());
-      const state = await page.evaluate(() => window.inavLive.state());
-      assert.ok(caps.accelerometer && caps.gyroscope && caps.orientation === 'absolute', JSON.stringify(caps));
-      // The overrides declare 60 Hz (without that metadata Chromium delivered about 10 Hz).
-      // Measured: 60 Hz here alone, 34.7 Hz on a CI machine running the WebKit test beside
-      // it; the bound only tells the declared rate from the default one.
-      assert.ok(caps.accel_hz > 20, `accelerometer at ${caps.accel_hz} Hz`);
-      assert.ok(state.steps >= 8, `${state.steps} steps in 8 s`);
-      assert.match(text, /\na,[0-9.]+,/);
-      assert.match(text, /\ng,[0-9.]+,/);
-      assert.match(text, /\nq,[0-9.]+,/);
-      assert.ok(!/\nm,/.test(text), 'devicemotion events were used as well');
-      assertSameTrajectory(await liveTrajectory(page), replayText(text, 'generic-session.txt').trajectory, 'recording vs live (Generic Sensor API)');
-      assert.deepEqual(errors, []);
-    } finally {
-      await close();
-    }
-  });
-
   it('WebKit: the inverted accelerationIncludingGravity of iOS is flipped back (the attitude stands upright)', async () => {
     const IPHONE = 'Mozilla/5.0 (iPhone; CPU iPhone OS 17_5 like Mac OS X) AppleWebKit/605.1.15 (KHTML, like Gecko) Version/17.5 Mobile/15E148 Safari/604.1';
     const run = async (userAgent, sign) => {
@@ -544,5 +515,38 @@ describe('other live sources and platforms', { concurrency: true, timeout: 120_0
     assert.ok(chrome.state.steps >= 8, `${chrome.state.steps} steps in 8 s`);
     // The recording keeps the sign: replayed, it is the live path.
     assert.ok(replayText(ios.text, 'ios-session.txt').steps === ios.state.steps);
+  });
+});
+
+describe('the Generic Sensor API', { timeout: 120_000 }, () => {
+  // Alone: beside the fused-dl IPIN feed and the WebKit test, Chromium delivered its readings
+  // too slowly for the steps (7 steps in 8 s in one of three fresh-machine runs, against 14).
+  it('the Generic Sensor API (Accelerometer, Gyroscope, AbsoluteOrientationSensor) as the source: steps, absolute orientation, recorded', async () => {
+    const { page, errors, close } = await openPage('?anim_s=0&record');
+    try {
+      const { reading } = await emulate(page);
+      const q = [Math.cos(Math.PI / 8), 0, 0, Math.sin(Math.PI / 8)]; // 45° about up
+      await reading({ accel: [0, 5.6, 8.0], gyro: [0, 0, 0], q });
+      await page.selectOption('#source', 'generic');
+      await startLive(page);
+      await feedWalk(reading, 8000, { q });
+      const text = await stopLive(page);
+      const caps = await page.evaluate(() => window.inavLive.capabilities());
+      const state = await page.evaluate(() => window.inavLive.state());
+      assert.ok(caps.accelerometer && caps.gyroscope && caps.orientation === 'absolute', JSON.stringify(caps));
+      // The overrides declare 60 Hz (without that metadata Chromium delivered about 10 Hz).
+      // Measured: 60 Hz here alone, 34.7 Hz on a CI machine running the WebKit test beside
+      // it; the bound only tells the declared rate from the default one.
+      assert.ok(caps.accel_hz > 20, `accelerometer at ${caps.accel_hz} Hz`);
+      assert.ok(state.steps >= 8, `${state.steps} steps in 8 s`);
+      assert.match(text, /\na,[0-9.]+,/);
+      assert.match(text, /\ng,[0-9.]+,/);
+      assert.match(text, /\nq,[0-9.]+,/);
+      assert.ok(!/\nm,/.test(text), 'devicemotion events were used as well');
+      assertSameTrajectory(await liveTrajectory(page), replayText(text, 'generic-session.txt').trajectory, 'recording vs live (Generic Sensor API)');
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
   });
 });
