@@ -12,10 +12,10 @@
 //      time for most of it) | cargo install wasm-bindgen-cli (fresh machines only)
 //   4. the wasm tests: wasm-bindgen-test in headless Node (runner set in .cargo/config.toml)
 //   5. node scripts/build.mjs: pkg/ for the browser
-//   6. side by side: node --test tests/node/ (the package in Node, against the CLI) | the
-//      browser files without real-time feeds, two at a time: Playwright (harness.mjs) and the
-//      Chromium/Chrome that setup.mjs's findBrowser() finds
-//   7. tests/browser/live.test.mjs alone (real-time sensor feeds)
+//   6. node --test tests/node/: the package in Node (initSync), against the CLI
+//   7. the browser files without real-time feeds, two at a time: Playwright (harness.mjs) and
+//      the Chromium/Chrome that setup.mjs's findBrowser() finds
+//   8. tests/browser/live.test.mjs alone (real-time sensor feeds)
 import path from 'node:path';
 import { existsSync, readdirSync, readFileSync, rmSync } from 'node:fs';
 import { run, prefixedRun, isMain, repoRoot } from './util.mjs';
@@ -58,15 +58,15 @@ const steps = [
   }],
   ['wasm tests (node)', () => run('cargo', ['test', ...WASM_TEST])],
   ['build pkg/', () => build()],
-  // The package tests beside the browser files that feed nothing in real time (two at a time),
-  // then live.test.mjs alone: its real-time feeds resample unevenly on a busy machine (57
-  // steps instead of 66 beside browser.test.mjs on 2 cores).
-  ['package tests (node) | browser tests without real-time feeds', async () => {
+  // Not beside the browser tests: the 8-hour sessions' four processes slowed a page's timer
+  // loop below what browser.test.mjs's dispatched-events test needs (381 of 400 events).
+  ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],
+  // The browser files that feed nothing in real time, two at a time; then live.test.mjs alone:
+  // its real-time feeds resample unevenly on a busy machine (57 steps instead of 66 beside
+  // browser.test.mjs on 2 cores).
+  ['browser tests without real-time feeds', () => {
     const files = readdirSync(path.join(repoRoot, 'tests', 'browser')).filter((f) => f.endsWith('.test.mjs') && f !== 'live.test.mjs').sort();
-    await together([
-      ['node', (r) => r(process.execPath, ['--test', 'tests/node/'])],
-      ['browser', (r) => r(process.execPath, ['--test', '--test-concurrency=2', ...files.map((f) => path.join('tests', 'browser', f))])],
-    ]);
+    return run(process.execPath, ['--test', '--test-concurrency=2', ...files.map((f) => path.join('tests', 'browser', f))]);
   }],
   ['browser tests with real-time feeds (live.test.mjs)', () => run(process.execPath, ['--test', '--test-concurrency=1', path.join('tests', 'browser', 'live.test.mjs')])],
 ];
