@@ -445,7 +445,7 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
                     if l.t_s == t_first {
                         nav.set_floor(l.floor);
                     }
-                    floors_at.push((l.t_s, l.floor, nav.floors().floor));
+                    floors_at.push((l.t_s, l.floor, nav.floors().state.floor));
                 }
                 // Both protocols put the walk on the first landmark: the filter's covariance
                 // relative to its position there is what the landmark errors are compared with
@@ -564,7 +564,7 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
             let map = replay.navigator.map().map(|m| m.map_diagnostics());
             // The floor at each scored landmark: (true, the method's).
             let floors = lm.errors.iter().filter_map(|e| floors_at.iter().find(|f| f.0 == e.t_s).map(|f| (f.1, f.2))).collect();
-            let floor_changes = replay.navigator.floors().changes;
+            let floor_changes = replay.navigator.floors().state.changes;
             Ok(MethodOutcome { name: m.name, landmarks: lm, heading_errors_deg, phone_residuals_deg: phone.residuals_deg(), distance_ratio, nees, map, floors, floor_changes })
         })
         .collect()

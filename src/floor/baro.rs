@@ -7,6 +7,7 @@
 //! (seconds), which [`super::tracker`] follows; a door or the ventilation gives jumps of a few
 //! tenths of a hPa for a sample or two, which the median of [`MEDIAN`] samples removes.
 use crate::settings::{check_range, SettingsError};
+use crate::signal::median::MedianFilter;
 use serde::Serialize;
 
 /// Samples in the running median that removes single-sample spikes (odd).
@@ -77,6 +78,18 @@ pub struct PressureRejections {
     pub jump: u64,
 }
 
+impl PressureRejections {
+    /// Counts one refusal.
+    pub fn count(&mut self, why: PressureRejection) {
+        match why {
+            PressureRejection::NonFinite => self.non_finite += 1,
+            PressureRejection::TimeBackwards => self.time_backwards += 1,
+            PressureRejection::OutOfRange => self.out_of_range += 1,
+            PressureRejection::Jump => self.jump += 1,
+        }
+    }
+}
+
 /// Height in metres above the reference pressure `p0_hpa` at pressure `p_hpa` (barometric
 /// formula, International Standard Atmosphere).
 pub fn height_m(p_hpa: f64, p0_hpa: f64) -> f64 {
@@ -88,12 +101,9 @@ pub fn height_m(p_hpa: f64, p0_hpa: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Altimeter {
     settings: AltimeterSettings,
-    /// The last samples taken (ring), hPa, and how many of them are filled.
-    ring: [f64; MEDIAN],
-    filled: usize,
-    next: usize,
+    median: MedianFilter,
+    /// The last sample taken: (time s, hPa).
     last: Option<(f64, f64)>,
-    /// Reference: (first time, sum, count) while averaging, then the pressure.
     reference: Reference,
     rejections: PressureRejections,
 }
@@ -121,9 +131,7 @@ impl Altimeter {
         settings.validate()?;
         Ok(Self {
             settings,
-            ring: [0.0; MEDIAN],
-            filled: 0,
-            next: 0,
+            median: MedianFilter::new(MEDIAN),
             last: None,
             reference: Reference::Averaging { t0_s: f64::NAN, sum_hpa: 0.0, n: 0 },
             rejections: PressureRejections::default(),
@@ -133,43 +141,16 @@ impl Altimeter {
     /// Takes one pressure sample (time s, hPa): the height it gives, or why it was refused
     /// (counted; nothing else changes).
     pub fn update(&mut self, t_s: f64, pressure_hpa: f64) -> Result<HeightSample, PressureRejection> {
-        let s = &self.settings;
-        let reject = |r: &mut PressureRejections, why: PressureRejection| {
-            match why {
-                PressureRejection::NonFinite => r.non_finite += 1,
-                PressureRejection::TimeBackwards => r.time_backwards += 1,
-                PressureRejection::OutOfRange => r.out_of_range += 1,
-                PressureRejection::Jump => r.jump += 1,
-            }
-            Err(why)
-        };
-        if !t_s.is_finite() || !pressure_hpa.is_finite() {
-            return reject(&mut self.rejections, PressureRejection::NonFinite);
+        if let Err(why) = self.check(t_s, pressure_hpa) {
+            self.rejections.count(why);
+            return Err(why);
         }
-        if !(s.min_hpa..=s.max_hpa).contains(&pressure_hpa) {
-            return reject(&mut self.rejections, PressureRejection::OutOfRange);
-        }
-        if let Some((t_last, p_last)) = self.last {
-            if t_s <= t_last {
-                return reject(&mut self.rejections, PressureRejection::TimeBackwards);
-            }
-            let dt = t_s - t_last;
-            if dt <= s.max_gap_s && (pressure_hpa - p_last).abs() > s.max_rate_hpa_s * dt.max(1.0) {
-                return reject(&mut self.rejections, PressureRejection::Jump);
-            }
-            if dt > s.max_gap_s {
-                self.filled = 0;
-                self.next = 0;
-            }
+        if self.last.is_some_and(|(t_last, _)| t_s - t_last > self.settings.max_gap_s) {
+            self.median.clear();
         }
         self.last = Some((t_s, pressure_hpa));
-        self.ring[self.next] = pressure_hpa;
-        self.next = (self.next + 1) % MEDIAN;
-        self.filled = (self.filled + 1).min(MEDIAN);
-        let mut sorted = [0.0; MEDIAN];
-        sorted[..self.filled].copy_from_slice(&self.ring[..self.filled]);
-        sorted[..self.filled].sort_by(f64::total_cmp);
-        let median = sorted[self.filled / 2];
+        // Finite (checked above), so the filter takes it.
+        let median = self.median.update(pressure_hpa).unwrap_or(pressure_hpa);
         let height = match &mut self.reference {
             Reference::Averaging { t0_s, sum_hpa, n } => {
                 if t0_s.is_nan() {
@@ -188,6 +169,27 @@ impl Altimeter {
             Reference::Fixed { p0_hpa } => Some(height_m(median, *p0_hpa)),
         };
         Ok(HeightSample { t_s, pressure_hpa: median, height_m: height })
+    }
+
+    /// Why the sample would be refused, if it would.
+    fn check(&self, t_s: f64, pressure_hpa: f64) -> Result<(), PressureRejection> {
+        let s = &self.settings;
+        if !t_s.is_finite() || !pressure_hpa.is_finite() {
+            return Err(PressureRejection::NonFinite);
+        }
+        if !(s.min_hpa..=s.max_hpa).contains(&pressure_hpa) {
+            return Err(PressureRejection::OutOfRange);
+        }
+        if let Some((t_last, p_last)) = self.last {
+            if t_s <= t_last {
+                return Err(PressureRejection::TimeBackwards);
+            }
+            let dt = t_s - t_last;
+            if dt <= s.max_gap_s && (pressure_hpa - p_last).abs() > s.max_rate_hpa_s * dt.max(1.0) {
+                return Err(PressureRejection::Jump);
+            }
+        }
+        Ok(())
     }
 
     /// The reference pressure, hPa, once the first `reference_s` seconds are averaged.

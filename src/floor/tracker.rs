@@ -116,8 +116,8 @@ impl FloorTracker {
         Ok(Self { settings, floor: settings.start_floor, level_m: 0.0, smoothed: None, steps_off_level: 0, changes: 0, var_m2: 0.09 })
     }
 
-    /// A step was taken at `t_s` (it decides a change's kind).
-    pub fn step(&mut self, _t_s: f64) {
+    /// A step was taken (it decides a change's kind).
+    pub fn step(&mut self) {
         self.steps_off_level = self.steps_off_level.saturating_add(1);
     }
 
@@ -185,7 +185,7 @@ mod tests {
                 h += rate * 0.1;
                 step_acc += steps_hz * 0.1;
                 while step_acc >= 1.0 {
-                    t.step(time);
+                    t.step();
                     step_acc -= 1.0;
                 }
                 out.extend(t.update(time, h));

@@ -1,7 +1,7 @@
 //! The floor stage beside every navigation method ([`crate::floor`]): a barometer's samples go
 //! to the altimeter and the floor tracker, the method's steps tell the tracker whether a change
 //! was taken on stairs. Without a barometer the floor stays the start floor.
-use crate::floor::{Altimeter, AltimeterSettings, FloorChange, FloorSettings, FloorTracker, PressureRejection, PressureRejections};
+use crate::floor::{Altimeter, AltimeterSettings, FloorChange, FloorSettings, FloorState, FloorTracker, PressureRejection, PressureRejections};
 use crate::hygiene::Rejection;
 use crate::sample::PressureSample;
 use crate::settings::SettingsError;
@@ -10,14 +10,10 @@ use serde::Serialize;
 /// The floor stage's state and counts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FloorReport {
-    /// The floor (the start floor until the barometer says otherwise).
-    pub floor: i32,
-    /// Smoothed height above the start, m (`None` without a barometer).
-    pub height_m: Option<f64>,
-    /// 1σ of the height about its floor's level, m.
-    pub height_sd_m: f64,
-    /// Floor changes so far.
-    pub changes: u64,
+    /// The floor, the height above the start and its level (the start floor, and no height,
+    /// without a barometer).
+    #[serde(flatten)]
+    pub state: FloorState,
     /// The last change, if any.
     pub last_change: Option<FloorChange>,
     /// Pressure samples taken.
@@ -57,9 +53,9 @@ impl Floors {
         Ok(change)
     }
 
-    /// A step of the method at `t_s`.
-    pub fn step(&mut self, t_s: f64) {
-        self.tracker.step(t_s);
+    /// A step of the method.
+    pub fn step(&mut self) {
+        self.tracker.step();
     }
 
     /// Sets the floor (the caller knows it), keeping the height.
@@ -69,12 +65,8 @@ impl Floors {
 
     /// The floor, the height and the counts.
     pub fn report(&self) -> FloorReport {
-        let s = self.tracker.state();
         FloorReport {
-            floor: s.floor,
-            height_m: s.height_m,
-            height_sd_m: s.height_sd_m,
-            changes: s.changes,
+            state: self.tracker.state(),
             last_change: self.last_change,
             pressure_samples: self.taken,
             rejections: self.altimeter.rejections(),
@@ -126,8 +118,8 @@ mod tests {
                 assert!((c.t_s - end).abs() <= 5.0, "a change at {} s, the climb ends at {end} s", c.t_s);
             }
             let r = nav.floors();
-            assert_eq!((r.floor, r.changes), (1, 3));
-            assert!((r.height_m.unwrap() - 3.5).abs() < 0.5, "{r:?}");
+            assert_eq!((r.state.floor, r.state.changes), (1, 3));
+            assert!((r.state.height_m.unwrap() - 3.5).abs() < 0.5, "{r:?}");
             assert!(nav.state().steps.abs_diff(w.true_steps) <= 2, "{} steps of {}", nav.state().steps, w.true_steps);
         }
     }

@@ -280,7 +280,12 @@ impl Navigator {
                 return Err(SettingsError::new("plan", "none", "the map-aided method needs a floor plan (Navigator::with_map)"));
             }
         };
-        Ok(Self { settings: *settings, method, gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() })
+        Ok(Self::assemble(settings, method))
+    }
+
+    /// A navigator around a built method: the default gap threshold, the floor stage afresh.
+    fn assemble(settings: &NavSettings, method: Method) -> Self {
+        Self { settings: *settings, method, gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() }
     }
 
     /// Builds the method, with `model` for a learned one or for `fused` (its speed then measures
@@ -288,8 +293,8 @@ impl Navigator {
     /// the model's output is not the method's.
     pub fn with_model(settings: &NavSettings, model: Option<Arc<LearnedModel>>) -> Result<Self, SettingsError> {
         match (settings, model) {
-            (NavSettings::Learned(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Learned(Box::new(LearnedNav::new(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() }),
-            (NavSettings::Fused(s), Some(m)) => Ok(Self { settings: *settings, method: Method::Fused(Box::new(FusedNav::with_model(*s, m)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() }),
+            (NavSettings::Learned(s), Some(m)) => Ok(Self::assemble(settings, Method::Learned(Box::new(LearnedNav::new(*s, m)?)))),
+            (NavSettings::Fused(s), Some(m)) => Ok(Self::assemble(settings, Method::Fused(Box::new(FusedNav::with_model(*s, m)?)))),
             _ => Self::new(settings),
         }
     }
@@ -298,7 +303,7 @@ impl Navigator {
     /// speed); any other method is built as [`Self::with_model`] builds it and ignores the plan.
     pub fn with_map(settings: &NavSettings, model: Option<Arc<LearnedModel>>, plan: Arc<crate::map::FloorPlan>) -> Result<Self, SettingsError> {
         match settings {
-            NavSettings::Map(s) => Ok(Self { settings: *settings, method: Method::Map(Box::new(MapNav::new(*s, model, plan)?)), gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() }),
+            NavSettings::Map(s) => Ok(Self::assemble(settings, Method::Map(Box::new(MapNav::new(*s, model, plan)?)))),
             _ => Self::with_model(settings, model),
         }
     }
@@ -459,8 +464,8 @@ impl Navigate for Navigator {
         if matches!(r, Ok(_) | Err(Rejection::Gap)) {
             self.gaps.observe(sample.t_s());
         }
-        if let Ok(Some(NavEvent::Step(e))) = &r {
-            self.floors.step(e.t_s);
+        if let Ok(Some(NavEvent::Step(_))) = &r {
+            self.floors.step();
         }
         r
     }

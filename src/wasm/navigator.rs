@@ -235,8 +235,8 @@ impl Navigator {
         self.push(Sample::Pressure(crate::sample::PressureSample { t_s: t_ms / 1000.0, pressure_hpa: hpa }))
     }
 
-    /// The floor: `{ floor, height_m, height_sd_m, changes, last_change, pressure_samples,
-    /// rejections }` (the start floor and `height_m: null` without a barometer).
+    /// The floor: `{ floor, height_m, level_m, height_sd_m, changes, last_change,
+    /// pressure_samples, rejections }` (the start floor and `height_m: null` without a barometer).
     #[wasm_bindgen(unchecked_return_type = "FloorReport")]
     pub fn floors(&self) -> JsValue {
         to_js(&self.live.navigator().floors())

@@ -237,6 +237,8 @@ export interface FloorReport {
   floor: number;
   /** Smoothed height above the start, m; null without a barometer. */
   height_m: number | null;
+  /** The current floor's level, m above the start (it follows the weather's drift). */
+  level_m: number;
   /** 1σ of the height about its floor's level, m. */
   height_sd_m: number;
   changes: number;

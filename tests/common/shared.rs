@@ -33,3 +33,17 @@ pub fn ipin_trials(data: &std::path::Path) -> Vec<PathBuf> {
     files.sort();
     files
 }
+
+/// The CLI this package builds, run with `args` in the package's folder: (exit code, −1 for a
+/// signal; stdout; stderr).
+#[allow(dead_code)]
+pub fn inav(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_inav")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+/// The IPIN trials of `data` on `routes` (e.g. `["Trial03"]`), sorted by name.
+#[allow(dead_code)]
+pub fn ipin_routes(data: &std::path::Path, routes: &[&str]) -> Vec<PathBuf> {
+    ipin_trials(data).into_iter().filter(|p| routes.iter().any(|r| p.to_string_lossy().contains(&format!("Training{r}_")))).collect()
+}

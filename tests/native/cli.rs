@@ -2,12 +2,8 @@
 #![cfg(not(target_arch = "wasm32"))]
 use crate::shared;
 
-use std::process::Command;
 
-fn inav(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_inav")).args(args).output().unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
+use shared::inav;
 
 fn temp(name: &str, bytes: &[u8]) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("inav-cli-{}", std::process::id()));

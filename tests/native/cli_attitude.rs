@@ -5,12 +5,8 @@ use crate::shared;
 
 use std::f64::consts::FRAC_1_SQRT_2;
 use std::io::Read;
-use std::process::Command;
 
-fn inav(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_inav")).args(args).output().unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
+use shared::inav;
 
 fn temp(name: &str, text: &str) -> String {
     let dir = std::env::temp_dir().join(format!("inav-cli-attitude-{}", std::process::id()));

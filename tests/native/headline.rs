@@ -11,7 +11,6 @@
 use super::shared;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// One documented figure: where it is written, its value there (as measured, unrounded) and
 /// the largest deviation that still counts as the same figure, in the figure's unit.
@@ -38,9 +37,11 @@ pub(crate) const fn share(figure: &'static str, value: f64) -> Pin {
 
 /// `inav ARGS` with `--json`, its report parsed; panics with stderr when it fails.
 fn inav_json(args: &[String]) -> Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_inav")).args(args).arg("--json").current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
-    assert!(out.status.success(), "inav {}: {}", args.join(" "), String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
+    let mut args: Vec<&str> = args.iter().map(String::as_str).collect();
+    args.push("--json");
+    let (code, out, err) = shared::inav(&args);
+    assert_eq!(code, 0, "inav {}: {err}", args.join(" "));
+    serde_json::from_str(&out).unwrap()
 }
 
 /// `report.methods[method]` at the JSON pointer `field` (e.g. `/p75_m`).
@@ -82,9 +83,6 @@ fn strings(files: &[PathBuf]) -> Vec<String> {
     files.iter().map(|f| f.display().to_string()).collect()
 }
 
-fn ipin_routes(d: &Path, routes: &[&str]) -> Vec<PathBuf> {
-    shared::ipin_trials(d).into_iter().filter(|p| routes.iter().any(|r| p.to_string_lossy().contains(&format!("Training{r}_")))).collect()
-}
 
 const HELD_OUT: [&str; 5] = ["Trial03", "Trial04", "Trial24", "Trial25", "Trial26"];
 const TUNING: [&str; 5] = ["Trial01", "Trial02", "Trial21", "Trial22", "Trial23"];
@@ -115,7 +113,7 @@ fn readme_held_out_ipin_pdr_and_fused() {
         [share("accuracy.md fused smoothed inside 1σ, start-position, %", 29.1), share("accuracy.md fused smoothed inside 2σ, start-position, %", 93.0), ratio("accuracy.md fused smoothed mean NEES, start-position", 2.21)],
     ];
     let Some(d) = shared::shared_data() else { return };
-    let files = strings(&ipin_routes(&d, &HELD_OUT));
+    let files = strings(&shared::ipin_routes(&d, &HELD_OUT));
     let mut measured = Vec::new();
     for (p, protocol) in [&[][..], &START_POSITION[..]].into_iter().enumerate() {
         for (s, scoring) in SCORINGS.iter().enumerate() {
@@ -200,11 +198,11 @@ fn accuracy_all_forty_ipin_walks() {
 fn accuracy_calibrated_step_length_on_the_held_out_routes() {
     const PINS: [Pin; 2] = [metres("accuracy.md pdr-fixed, held out, start-position", 5.611), metres("accuracy.md pdr-phone-ahrs at K, held out, start-position", 6.498)];
     let Some(d) = shared::shared_data() else { return };
-    let held = strings(&ipin_routes(&d, &HELD_OUT));
+    let held = strings(&shared::ipin_routes(&d, &HELD_OUT));
     let mut args: Vec<String> = ["eval", "--stride", "fixed", "--only", "pdr-fixed"].map(String::from).to_vec();
     args.extend(held.iter().cloned());
     args.push("--calibrate-on".into());
-    args.extend(strings(&ipin_routes(&d, &TUNING)));
+    args.extend(strings(&shared::ipin_routes(&d, &TUNING)));
     args.extend(START_POSITION.map(String::from));
     let fixed = field(&inav_json(&args), "pdr-fixed", "/p75_m");
     let mut args: Vec<String> = ["eval", "--step-length", "0.6248", "--only", "pdr-phone-ahrs"].map(String::from).to_vec();

@@ -84,11 +84,7 @@ fn report_scored(files: &[std::path::PathBuf], protocol: Protocol, methods: &[Me
 
 /// The held-out routes of the split (docs/accuracy.md): 20 walks.
 fn held_out_files(d: &std::path::Path) -> Vec<std::path::PathBuf> {
-    let held_out = ["Trial03", "Trial04", "Trial24", "Trial25", "Trial26"];
-    let files: Vec<_> = shared::ipin_trials(d)
-        .into_iter()
-        .filter(|p| held_out.iter().any(|r| p.to_string_lossy().contains(&format!("Training{r}_"))))
-        .collect();
+    let files = shared::ipin_routes(d, &["Trial03", "Trial04", "Trial24", "Trial25", "Trial26"]);
     assert_eq!(files.len(), 20);
     files
 }

@@ -9,15 +9,11 @@ use inertial_nav::eval::step_count::{eval_oxford, read_stats, Split};
 use inertial_nav::steps::{WindowedStepDetector, WindowedStepSettings};
 use inertial_nav::sample::Sample;
 use nalgebra::Vector3;
-use std::process::Command;
 
 /// A trace: name, true step count, accelerometer samples (time s, m/s²).
 type Trace = (String, u64, Vec<(f64, Vector3<f64>)>);
 
-fn inav(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_inav")).args(args).output().unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
+use shared::inav;
 
 #[test]
 fn oxford_step_counts() {
