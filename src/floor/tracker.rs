@@ -73,7 +73,8 @@ pub struct FloorChange {
     pub t_s: f64,
     /// The floor before.
     pub from: i32,
-    /// The floor after (`from ± 1`).
+    /// The floor after: `from ± 1` from the barometer (one event per storey), `from ± n` for a
+    /// lift ride the accelerometer saw (one event per ride, [`FloorTracker::ride`]).
     pub to: i32,
     /// Stairs or lift.
     pub kind: FloorChangeKind,
@@ -160,6 +161,31 @@ impl FloorTracker {
         Some(FloorChange { t_s, from, to: self.floor, kind })
     }
 
+    /// A lift ride of `dz_m` (m, positive up) seen by the accelerometer, ending at `t_s`: the
+    /// storeys it crossed, counted as the barometer's height would (the first at
+    /// `change_share` of a storey, each further one a storey on), as one change. The height
+    /// then stands on the new floor's level: between floors a ride's height means nothing, and
+    /// each ride's error is its own, not added to the next. Non-finite inputs are ignored.
+    pub fn ride(&mut self, t_s: f64, dz_m: f64) -> Option<FloorChange> {
+        if !t_s.is_finite() || !dz_m.is_finite() {
+            return None;
+        }
+        let s = self.settings;
+        let first = s.change_share * s.storey_m;
+        let storeys = if dz_m.abs() < first { 0 } else { 1 + ((dz_m.abs() - first) / s.storey_m).floor().min(1000.0) as i32 };
+        let from = self.floor;
+        let step = if dz_m > 0.0 { storeys } else { -storeys };
+        self.floor = (self.floor + step).clamp(-1000, 1000);
+        self.level_m += f64::from(self.floor - from) * s.storey_m;
+        self.smoothed = Some((t_s, self.level_m));
+        self.steps_off_level = 0;
+        if self.floor == from {
+            return None;
+        }
+        self.changes += u64::from((self.floor - from).unsigned_abs());
+        Some(FloorChange { t_s, from, to: self.floor, kind: FloorChangeKind::Lift })
+    }
+
     /// The floor, the height and its level.
     pub fn state(&self) -> FloorState {
         FloorState { floor: self.floor, height_m: self.smoothed.map(|(_, h)| h), level_m: self.level_m, height_sd_m: self.var_m2.sqrt(), changes: self.changes }
@@ -203,6 +229,20 @@ mod tests {
         let kinds: Vec<(i32, i32, FloorChangeKind)> = ev.iter().map(|e| (e.from, e.to, e.kind)).collect();
         assert_eq!(kinds, vec![(0, -1, FloorChangeKind::Stairs), (-1, 0, FloorChangeKind::Lift), (0, 1, FloorChangeKind::Lift)], "{ev:?}");
         assert_eq!(t.state().floor, 1);
+    }
+
+    #[test]
+    fn a_ride_counts_its_storeys_as_the_barometer_would() {
+        let mut t = FloorTracker::new(FloorSettings::default()).unwrap();
+        // 3 m storeys: the first at 1.8 m, the second at 4.8 m.
+        assert_eq!(t.ride(10.0, 1.7), None);
+        let c = t.ride(30.0, -5.0).unwrap();
+        assert_eq!((c.from, c.to, c.kind), (0, -2, FloorChangeKind::Lift));
+        let c = t.ride(60.0, 2.0).unwrap();
+        assert_eq!((c.from, c.to), (-2, -1));
+        assert_eq!((t.state().floor, t.state().changes, t.state().height_m), (-1, 3, Some(-3.0)));
+        assert_eq!(t.ride(f64::NAN, 9.0), None);
+        assert_eq!(t.ride(70.0, f64::INFINITY), None);
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! The floor stage beside every navigation method ([`crate::floor`]): a barometer's samples go
 //! to the altimeter and the floor tracker, the method's steps tell the tracker whether a change
-//! was taken on stairs. Without a barometer the floor stays the start floor.
-use crate::floor::{Altimeter, AltimeterSettings, FloorChange, FloorSettings, FloorState, FloorTracker, PressureRejection, PressureRejections};
+//! was taken on stairs. Until a barometer sample comes (a web page never has one), the
+//! accelerometer's lift rides change the floor instead; stairs then go unseen.
+use crate::floor::{Altimeter, AltimeterSettings, FloorChange, FloorSettings, FloorState, FloorTracker, LiftDetector, LiftDiagnostics, LiftSettings, PressureRejection, PressureRejections};
 use crate::hygiene::Rejection;
 use crate::sample::PressureSample;
 use crate::settings::SettingsError;
@@ -20,6 +21,8 @@ pub struct FloorReport {
     pub pressure_samples: u64,
     /// Pressure samples refused, by reason.
     pub rejections: PressureRejections,
+    /// The accelerometer's lift rides (looked for until a pressure sample is taken).
+    pub lift: LiftDiagnostics,
 }
 
 /// Altimeter and floor tracker.
@@ -27,14 +30,30 @@ pub struct FloorReport {
 pub struct Floors {
     altimeter: Altimeter,
     tracker: FloorTracker,
+    lift: LiftDetector,
     last_change: Option<FloorChange>,
     taken: u64,
 }
 
 impl Floors {
-    /// The stage with `altimeter` and `floors` settings (checked).
-    pub fn new(altimeter: AltimeterSettings, floors: FloorSettings) -> Result<Self, SettingsError> {
-        Ok(Self { altimeter: Altimeter::new(altimeter)?, tracker: FloorTracker::new(floors)?, last_change: None, taken: 0 })
+    /// The stage with `altimeter`, `floors` and `lift` settings (checked).
+    pub fn new(altimeter: AltimeterSettings, floors: FloorSettings, lift: LiftSettings) -> Result<Self, SettingsError> {
+        Ok(Self { altimeter: Altimeter::new(altimeter)?, tracker: FloorTracker::new(floors)?, lift: LiftDetector::new(lift)?, last_change: None, taken: 0 })
+    }
+
+    /// Takes one accelerometer sample the method accepted (device frame, m/s²): the floors a
+    /// lift ride crossed, when one just ended. Ignored once a barometer sample has been taken
+    /// (its height is the better one).
+    pub fn accel(&mut self, t_s: f64, accel_mps2: [f64; 3]) -> Option<FloorChange> {
+        if self.taken > 0 {
+            return None;
+        }
+        let ride = self.lift.update(t_s, accel_mps2)?;
+        let change = self.tracker.ride(ride.end_s, ride.dz_m);
+        if change.is_some() {
+            self.last_change = change;
+        }
+        change
     }
 
     /// Takes one barometer sample: the storey crossed, if one was; a refused sample is counted
@@ -70,6 +89,7 @@ impl Floors {
             last_change: self.last_change,
             pressure_samples: self.taken,
             rejections: self.altimeter.rejections(),
+            lift: self.lift.diagnostics(),
         }
     }
 }
@@ -77,7 +97,7 @@ impl Floors {
 impl Default for Floors {
     fn default() -> Self {
         // The defaults satisfy every rule (their own tests), so this cannot fail.
-        Self::new(AltimeterSettings::default(), FloorSettings::default()).expect("default floor settings are valid")
+        Self::new(AltimeterSettings::default(), FloorSettings::default(), LiftSettings::default()).expect("default floor settings are valid")
     }
 }
 
@@ -121,6 +141,33 @@ mod tests {
             assert_eq!((r.state.floor, r.state.changes), (1, 3));
             assert!((r.state.height_m.unwrap() - 3.5).abs() < 0.5, "{r:?}");
             assert!(nav.state().steps.abs_diff(w.true_steps) <= 2, "{} steps of {}", nav.state().steps, w.true_steps);
+        }
+    }
+
+    /// The same without a barometer (a web page): the lift ride from the accelerometer, up two
+    /// storeys at once when it stops; the flight of stairs unseen (`docs/floors.md`).
+    #[test]
+    fn without_a_barometer_the_lift_ride_from_the_accelerometer() {
+        let climbs = vec![
+            Climb { t_s: 20.0, duration_s: 10.0, dz_m: 7.0, lift: true },
+            Climb { t_s: 50.0, duration_s: 12.0, dz_m: -3.5, lift: false },
+        ];
+        let s = SyntheticSettings { still_before_s: 40.0, climbs: climbs.clone(), barometer_noise_hpa: None, ..SyntheticSettings::default() };
+        let w = generate(&s);
+        for settings in [NavSettings::default(), NavSettings::Handheld(Default::default())] {
+            let mut nav = Navigator::new(&settings).unwrap();
+            let mut changes = Vec::new();
+            for x in &w.recording.samples {
+                if let Ok(Some(NavEvent::FloorChange(c))) = nav.push(x) {
+                    changes.push(c);
+                }
+            }
+            let got: Vec<(i32, i32, FloorChangeKind)> = changes.iter().map(|c| (c.from, c.to, c.kind)).collect();
+            assert_eq!(got, vec![(0, 2, FloorChangeKind::Lift)], "{changes:?}");
+            let end = climbs[0].t_s + climbs[0].duration_s;
+            assert!(changes[0].t_s > climbs[0].t_s && changes[0].t_s <= end + 2.0, "{changes:?}");
+            let r = nav.floors();
+            assert_eq!((r.state.floor, r.state.changes, r.lift.rides, r.pressure_samples), (2, 2, 1, 0), "{r:?}");
         }
     }
 }

@@ -95,7 +95,8 @@ pub enum NavEvent {
         /// Time the motion began, s.
         t_s: f64,
     },
-    /// A storey crossed, from the barometer ([`Navigator::floors`]).
+    /// A floor change: a storey crossed by the barometer's height, or the storeys of a lift
+    /// ride the accelerometer saw ([`Navigator::floors`]).
     FloorChange(crate::floor::FloorChange),
 }
 
@@ -315,8 +316,8 @@ impl Navigator {
     }
 
     /// Replaces the floor stage's settings (the start floor among them), starting it afresh.
-    pub fn set_floor_settings(&mut self, altimeter: crate::floor::AltimeterSettings, floor: crate::floor::FloorSettings) -> Result<(), SettingsError> {
-        self.floors = floors::Floors::new(altimeter, floor)?;
+    pub fn set_floor_settings(&mut self, altimeter: crate::floor::AltimeterSettings, floor: crate::floor::FloorSettings, lift: crate::floor::LiftSettings) -> Result<(), SettingsError> {
+        self.floors = floors::Floors::new(altimeter, floor, lift)?;
         Ok(())
     }
 
@@ -466,6 +467,16 @@ impl Navigate for Navigator {
         }
         if let Ok(Some(NavEvent::Step(_))) = &r {
             self.floors.step();
+        }
+        // The accelerometer's lift rides, without a barometer. A ride ends standing, so a step
+        // of the same sample is not expected; if one came, the step is returned and the change
+        // is still in `floors().last_change`.
+        if let (Ok(ev), Sample::Accel(a)) = (&r, sample) {
+            if let Some(c) = self.floors.accel(a.t_s, [a.accel_mps2.x, a.accel_mps2.y, a.accel_mps2.z]) {
+                if ev.is_none() {
+                    return Ok(Some(NavEvent::FloorChange(c)));
+                }
+            }
         }
         r
     }

@@ -221,9 +221,10 @@ export interface Rejections {
   overflow: number;
 }
 
-/** A storey crossed (`FloorReport.last_change`). */
+/** A floor change (`FloorReport.last_change`): one storey crossed by the barometer's height, or
+ * the storeys of a lift ride the accelerometer saw (then `to` may be `from ± 2` or more). */
 export interface FloorChange {
-  /** When the height crossed the change threshold, s. */
+  /** When the height crossed the change threshold (a ride: when it stopped), s. */
   t_s: number;
   from: number;
   to: number;
@@ -231,11 +232,12 @@ export interface FloorChange {
   kind: "stairs" | "lift";
 }
 
-/** The floor stage (`Navigator.floors()`), fed by `pushPressure`. */
+/** The floor stage (`Navigator.floors()`), fed by `pushPressure`, or without a barometer by the
+ * accelerometer's lift rides. */
 export interface FloorReport {
-  /** The floor (the start floor until the barometer says otherwise). */
+  /** The floor (the start floor until the barometer or a lift ride says otherwise). */
   floor: number;
-  /** Smoothed height above the start, m; null without a barometer. */
+  /** Smoothed height above the start, m; null until a barometer sample or a lift ride. */
   height_m: number | null;
   /** The current floor's level, m above the start (it follows the weather's drift). */
   level_m: number;
@@ -245,6 +247,9 @@ export interface FloorReport {
   last_change: FloorChange | null;
   pressure_samples: number;
   rejections: { non_finite: number; time_backwards: number; out_of_range: number; jump: number };
+  /** The accelerometer's lift rides (looked for until a pressure sample is taken): pulses seen
+   * standing, rides begun, ended (each a floor change when it crossed a storey) and given up. */
+  lift: { pulses: number; started: number; rides: number; cancelled: number };
 }
 
 /** What the browser delivers, as measured (`Navigator.capabilities()`); rates null until measured. */

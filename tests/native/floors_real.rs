@@ -1,6 +1,7 @@
-//! Floors from the barometer on real walks (`docs/floors.md`): the four IPIN walks that go
-//! between the ground floor and the two basements, and every single-floor walk with a
-//! barometer (the 40 IPIN walks), which must never change floor.
+//! Floors on real walks (`docs/floors.md`): the four IPIN walks that go between the ground
+//! floor and the two basements, with the barometer and without it (the accelerometer's lift
+//! rides), and every single-floor walk (the 40 IPIN walks, the 571 mall walks), which must
+//! never change floor either way.
 use crate::shared;
 use inertial_nav::eval::landmarks::Protocol;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_scored, Method, Scoring};
@@ -39,8 +40,10 @@ fn changes(rec: &inertial_nav::sample::Recording) -> Vec<FloorChange> {
 /// measured 100 % for every method, storey 3.0 m, a physical default nothing here fitted:
 /// 3.5 m gave 96 %), the competition's score then the horizontal p75 (`pdr` 6.91 m); each
 /// change made between the landmark before it (the old floor) and 5 s after the landmark after
-/// it (the new floor: the walker had arrived by then); without a barometer (what a page gets)
-/// the floor stays the start floor, and the score pays 15 m per floor wrong.
+/// it (the new floor: the walker had arrived by then). Without a barometer (what a page gets)
+/// only the lift rides of routes 53 change the floor (the stairs of routes 51-52 go unseen):
+/// 28 of 52 landmarks (53.8 %, the goal of 90 % missed) against the 18 (34.6 %) of staying on
+/// the start floor, and the score pays 15 m per floor wrong.
 #[test]
 fn the_floor_walks_with_and_without_the_barometer() {
     let Some(d) = shared::shared_data() else { return };
@@ -60,7 +63,9 @@ fn the_floor_walks_with_and_without_the_barometer() {
             let f = r.floors.unwrap();
             println!("{m}{}: floor accuracy {:.1} %, IPIN score p75 {:.2} m, horizontal p75 {:.2} m, {} changes", if browser { " (browser sensors)" } else { "" }, 100.0 * f.floor_accuracy, f.ipin_score_p75_m, r.landmarks.p75_m, f.floor_changes);
             if browser {
-                assert_eq!(f.floor_changes, 0, "{m}: a floor change without a barometer");
+                // Pinned to the measured 28 of 52 landmarks, ±1.
+                let right = (f.floor_accuracy * r.landmarks.n as f64).round() as i64;
+                assert!((right - 28).abs() <= 1, "{m}: {right} of {} landmarks on their floor: {f:?}", r.landmarks.n);
                 assert!(f.ipin_score_p75_m > r.landmarks.p75_m + 14.0, "{m}: {f:?}");
             } else {
                 assert!(f.floor_accuracy >= 0.98, "{m}: {f:?}");
@@ -87,10 +92,82 @@ fn the_floor_walks_with_and_without_the_barometer() {
     }
 }
 
+/// Without a barometer, on the floor walks only routes 53 (lifts) change floor, and each of
+/// their changes is a lift ride ending between the landmarks that bound it (or within 5 s
+/// after the later one).
+#[test]
+fn without_the_barometer_only_lift_rides_change_floor() {
+    let Some(d) = shared::shared_data() else { return };
+    let mut rides = 0;
+    for file in floor_walks(&d) {
+        let rec = without_pressure(read_log_file(&file, &ReaderSettings::default()).unwrap());
+        let rec = inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default());
+        let ch = changes(&rec);
+        let lifts = file.to_string_lossy().contains("Trial53");
+        println!("{}: {ch:?}", file.display());
+        if !lifts {
+            assert!(ch.is_empty(), "{}: a change on a walk with stairs only: {ch:?}", file.display());
+        }
+        let lm = rec.landmarks();
+        for c in &ch {
+            assert_eq!(c.kind, inertial_nav::floor::FloorChangeKind::Lift);
+            // The floors the walk went between at that time, and the direction.
+            let w = lm.windows(2).find(|w| c.t_s > w[0].t_s && c.t_s <= w[1].t_s + 5.0 && w[0].floor != w[1].floor).unwrap_or_else(|| panic!("{}: {c:?} not between landmarks of two floors", file.display()));
+            assert_eq!((c.to - c.from).signum(), (w[1].floor - w[0].floor).signum(), "{c:?}");
+        }
+        rides += ch.len();
+    }
+    // Measured: 8 rides, on the 4 rides of each route-53 walk.
+    assert_eq!(rides, 8);
+}
+
+/// A recording without its barometer.
+fn without_pressure(mut rec: inertial_nav::sample::Recording) -> inertial_nav::sample::Recording {
+    rec.samples.retain(|s| !matches!(s, Sample::Pressure(_)));
+    rec
+}
+
 /// The 40 single-floor IPIN walks, which log the barometer too: no floor change in any
-/// (measured 0; the goal is 0). Their 20-40 s calibration, the phone waved about, is in it.
+/// (measured 0; the goal is 0), with the barometer and without it (the accelerometer's lift
+/// rides: all sensors and browser sensors). Their 20-40 s calibration, the phone waved about
+/// and then held still, is in it. And the 571 mall walks, which have no barometer: no change
+/// from a lift ride either (measured 0).
 #[test]
 fn single_floor_walks_never_change_floor() {
+    let Some(d) = shared::shared_data() else { return };
+    let browser = |r: &inertial_nav::sample::Recording| inertial_nav::live::browser_view(r, &inertial_nav::live::BrowserView::default());
+    let mut without = 0;
+    for f in shared::ipin_trials(&d) {
+        let rec = without_pressure(read_log_file(&f, &ReaderSettings::default()).unwrap());
+        for r in [&rec, &browser(&rec)] {
+            let ch = changes(r);
+            if !ch.is_empty() {
+                println!("{} without the barometer: {ch:?}", f.display());
+            }
+            without += ch.len();
+        }
+    }
+    let mut mall = 0;
+    let mut walks = 0;
+    for floor in ["B1", "F1", "F2", "F3", "F4"] {
+        let mut files: Vec<_> = std::fs::read_dir(d.join("ms-indoor/site1").join(floor)).unwrap().map(|e| e.unwrap().path()).filter(|p| p.to_string_lossy().ends_with(".txt.gz")).collect();
+        files.sort();
+        for f in files {
+            let rec = read_log_file(&f, &ReaderSettings::default()).unwrap();
+            walks += 1;
+            for r in [&rec, &browser(&rec)] {
+                let ch = changes(r);
+                if !ch.is_empty() {
+                    println!("{}: {ch:?}", f.display());
+                }
+                mall += ch.len();
+            }
+        }
+    }
+    println!("40 IPIN walks without the barometer: {without} floor changes; {walks} mall walks: {mall}");
+    assert_eq!(walks, 571);
+    assert_eq!((without, mall), (0, 0));
+
     let Some(d) = shared::shared_data() else { return };
     let mut false_changes = 0;
     let mut with_pressure = 0;
@@ -107,3 +184,4 @@ fn single_floor_walks_never_change_floor() {
     assert_eq!(with_pressure, 40);
     assert_eq!(false_changes, 0);
 }
+
