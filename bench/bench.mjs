@@ -12,7 +12,8 @@
 //      position) in Node and in headless Chromium;
 //   5. wasm linear memory after an hour of replay;
 //   6. one frame of the fused method's trail (`Navigator.trail()`) at 10 minutes and at 8 hours
-//      of walking, against the copy of its trajectory (`trajectory()`) at the same moment.
+//      of walking, against the copy of its trajectory (`trajectory()`) at the same moment;
+//   7. the floor stage's share of a native replay (the lift detector, the altimeter).
 //
 // It installs its own dependencies (bench/package.json: ahrs, onnxruntime-web) into
 // bench/node_modules, builds pkg/ and the native timer, and needs ../shared/data for item 3.
@@ -258,6 +259,8 @@ const rows = [
   ...replays.map((r) => [`\`${r.name}\` replay of a ${f(r.duration, 0)} s IPIN trial in wasm, parsing included`, `${f(r.duration / (r.totalMs / 1000), 0)}× real time`, r.name === 'pdr' ? '≥ 5,000×' : r.name === 'fused' ? '≥ 500×' : '–',
     `${f(r.samples / (r.totalMs / 1000) / 1e6, 2)} M samples/s; parse ${f(r.parseMs, 0)} ms + navigate ${f(r.navMs, 0)} ms (native: ${f(r.nativeParseMs, 0)} + ${f(r.nativeNavMs, 0)} ms); ${f(r.totalMs / gunzipMs, 2)}× the time Node's zlib takes only to inflate the file (${f(gunzipMs, 1)} ms)`]),
   ...mapRows,
+  ...(native.floor_stage ? [['floor stage in the native `pdr` replay of the IPIN trial: the lift rides looked for in every accelerometer sample (no barometer) / no floor work', f(native.floor_stage.lift_s / native.floor_stage.none_s, 3), 'in the noise (≤ 1.05)',
+    `lift detector ${f(native.floor_stage.lift_s * 1000, 2)} ms, with the barometer instead (its altimeter) ${f(native.floor_stage.barometer_s * 1000, 2)} ms (${f(native.floor_stage.barometer_s / native.floor_stage.none_s, 3)}×), neither ${f(native.floor_stage.none_s * 1000, 2)} ms; best of 5, interleaved`]] : []),
   ['package .wasm gzipped / onnxruntime-web\'s', f(gz(wasmBytes) / gz(ortBytes), 2), '≤ 0.33', `${(wasmBytes.length / 1024).toFixed(0)} KiB raw, ${(gz(wasmBytes) / 1024).toFixed(0)} KiB gz; ${path.basename(ortWasmFile)} ${(ortBytes.length / 1024).toFixed(0)} KiB raw, ${(gz(ortBytes) / 1024).toFixed(0)} KiB gz`],
   ['cold start, instantiate → first position, headless Chromium', `${f(coldChromeMs, 0)} ms`, '< 300 ms', 'median of 5 page loads (module fetch and compile included)'],
   ['cold start in Node (initSync → first position)', `${f(coldNodeMs, 0)} ms`, '–', ''],

@@ -143,6 +143,8 @@ pub struct EventOutcome {
     pub accepted: bool,
     /// A step it completed.
     pub step: Option<crate::nav::StepEvent>,
+    /// A floor change it completed (the barometer's storey, or a lift ride's end).
+    pub floor_change: Option<crate::floor::FloorChange>,
 }
 
 /// A navigator fed W3C events, with its capabilities, gaps and recording.
@@ -242,7 +244,7 @@ impl LiveNavigator {
         }
         self.events += 1;
         let gap_ms = self.settings.gap_s * 1000.0;
-        let mut out = EventOutcome { accepted: !samples.is_empty(), step: None };
+        let mut out = EventOutcome { accepted: !samples.is_empty(), step: None, floor_change: None };
         for s in samples.iter() {
             match &s {
                 Sample::Accel(a) => {
@@ -263,6 +265,7 @@ impl LiveNavigator {
             }
             match self.nav.push(&s) {
                 Ok(Some(NavEvent::Step(step))) => out.step = Some(step),
+                Ok(Some(NavEvent::FloorChange(c))) => out.floor_change = Some(c),
                 Ok(_) => {}
                 Err(_) => out.accepted = false,
             }
@@ -274,8 +277,9 @@ impl LiveNavigator {
     /// sensor source.
     pub fn push_sample(&mut self, s: &Sample) -> EventOutcome {
         match self.nav.push(s) {
-            Ok(Some(NavEvent::Step(step))) => EventOutcome { accepted: true, step: Some(step) },
-            Ok(_) => EventOutcome { accepted: true, step: None },
+            Ok(Some(NavEvent::Step(step))) => EventOutcome { accepted: true, step: Some(step), floor_change: None },
+            Ok(Some(NavEvent::FloorChange(c))) => EventOutcome { accepted: true, step: None, floor_change: Some(c) },
+            Ok(_) => EventOutcome { accepted: true, step: None, floor_change: None },
             Err(_) => EventOutcome::default(),
         }
     }

@@ -36,6 +36,7 @@ const ui = {
   heading: $('heading'),
   position: $('position'),
   carry: $('carry'),
+  floor: $('floor'),
   north: $('north'),
   uncertainty: $('uncertainty'),
   status: $('status'),
@@ -104,6 +105,8 @@ function showState(s) {
     ? `${s.x_m.toFixed(1)}, ${s.y_m.toFixed(1)} m` : '–';
   // Recognised from the last 4 s of walking (the default step detector picks its detector by it).
   ui.carry.textContent = s.carry_position ?? '–';
+  // From the start floor (0): the barometer's, or a lift ride the accelerometer saw.
+  ui.floor.textContent = Number.isFinite(s.floor) ? String(s.floor) : '–';
 }
 
 /** How sure the live estimate is (method fused): whether the absolute heading has been fixed

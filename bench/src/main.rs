@@ -1,14 +1,17 @@
 //! Native timings for `npm run bench` (bench/bench.mjs prints them beside the wasm ones, as
-//! ratios measured in the same run): a Madgwick MARG update, one model window, and whole-method
-//! replays of a log (parsing timed apart). Prints one JSON object.
+//! ratios measured in the same run): a Madgwick MARG update, one model window, whole-method
+//! replays of a log (parsing timed apart), and the floor stage's share of a replay. Prints one
+//! JSON object.
 //!
 //! `cargo run --release --manifest-path bench/Cargo.toml -- [IPIN_LOG]`
 use inertial_nav::attitude::madgwick::{InitialAttitude, Madgwick, MadgwickSettings};
+use inertial_nav::floor::{AltimeterSettings, FloorSettings, LiftSettings};
 use inertial_nav::io::{read_log, ReaderSettings};
 use inertial_nav::model::learned_model::LearnedModel;
 use inertial_nav::model::network::{Engine, Network};
 use inertial_nav::model::weights::Weights;
 use inertial_nav::nav::{FusedSettings, LearnedMethod, LearnedSettings, NavSettings, Navigator, Replay};
+use inertial_nav::sample::Sample;
 use nalgebra::Vector3;
 use std::sync::Arc;
 use std::time::Instant;
@@ -70,6 +73,7 @@ fn main() {
     let tract_ms = window_ms(&Network::with_engine(&weights, Engine::Tract).unwrap());
 
     let mut replays = serde_json::Map::new();
+    let mut floor_stage = serde_json::Value::Null;
     if let Some(log) = std::env::args().nth(1) {
         let bytes = std::fs::read(&log).unwrap();
         let parse_s = best(5, || {
@@ -91,12 +95,31 @@ fn main() {
             });
             replays.insert(name.into(), serde_json::json!({ "samples": rec.samples.len(), "duration_s": t1 - t0, "parse_s": parse_s, "navigate_s": nav_s }));
         }
+        // The floor stage's cost in the `pdr` replay: with the barometer (the altimeter on its
+        // samples), without it (the lift detector on every accelerometer sample), and the peer
+        // without either (no barometer, the lift detector off).
+        let mut no_baro = rec.clone();
+        no_baro.samples.retain(|x| !matches!(x, Sample::Pressure(_)));
+        let run = |r: &inertial_nav::sample::Recording, lift: bool| {
+            let mut nav = Navigator::default();
+            nav.set_floor_settings(AltimeterSettings::default(), FloorSettings::default(), LiftSettings { enabled: lift, ..LiftSettings::default() }).unwrap();
+            Replay::run_navigator(r, nav, |_, _| {}).summary().distance_m
+        };
+        let (mut none_s, mut lift_s, mut baro_s) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        // Interleaved, so that the machine's speed of the moment is shared.
+        for _ in 0..5 {
+            none_s = none_s.min(best(1, || sink += run(&no_baro, false)));
+            lift_s = lift_s.min(best(1, || sink += run(&no_baro, true)));
+            baro_s = baro_s.min(best(1, || sink += run(&rec, true)));
+        }
+        floor_stage = serde_json::json!({ "none_s": none_s, "lift_s": lift_s, "barometer_s": baro_s });
     }
     println!("{}", serde_json::json!({
         "madgwick_ns_per_update": madgwick_s / n as f64 * 1e9,
         "model_window_ms": fused_ms,
         "model_window_tract_ms": tract_ms,
         "replays": replays,
+        "floor_stage": floor_stage,
         "sink": sink,
     }));
 }

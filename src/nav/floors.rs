@@ -170,4 +170,43 @@ mod tests {
             assert_eq!((r.state.floor, r.state.changes, r.lift.rides, r.pressure_samples), (2, 2, 1, 0), "{r:?}");
         }
     }
+
+    /// Plans per floor: the map-aided walk goes on on the new floor's plan at the change (the
+    /// ride above, without a barometer), and `set_floor` puts it back; `state()` says the floor.
+    #[test]
+    fn a_floor_change_swaps_the_plan_under_the_walk() {
+        use crate::map::{geojson::ReadSettings, FloorPlan};
+        use crate::nav::{MapSettings, MapStart, StartHeading};
+        use std::sync::Arc;
+        let s = SyntheticSettings { still_before_s: 40.0, climbs: vec![Climb { t_s: 20.0, duration_s: 10.0, dz_m: 7.0, lift: true }], ..SyntheticSettings::default() };
+        let w = generate(&s);
+        let read = || Arc::new(FloorPlan::from_geojson(&crate::synthetic::default_walk_plan_geojson(), &ReadSettings::default()).unwrap());
+        let (ground, second) = (read(), read());
+        let mut nav = Navigator::with_map(&NavSettings::Map(MapSettings::default()), None, ground.clone()).unwrap();
+        assert!(nav.set_floor_plan(0, ground.clone()) && nav.set_floor_plan(2, second.clone()));
+        let (x_m, y_m) = ground.position_of(&w.recording.landmarks()[0].position).unwrap();
+        nav.map_mut().unwrap().start(MapStart { x_m, y_m, heading: StartHeading::Unknown }).unwrap();
+        let mut change = None;
+        for x in &w.recording.samples {
+            if let Ok(Some(NavEvent::FloorChange(c))) = nav.push(x) {
+                change = Some(c);
+                assert!(Arc::ptr_eq(nav.map().unwrap().plan(), &second), "the plan did not follow the floor");
+            }
+            if change.is_none() {
+                assert!(Arc::ptr_eq(nav.map().unwrap().plan(), &ground));
+            }
+        }
+        assert_eq!(change.map(|c| (c.from, c.to)), Some((0, 2)));
+        assert_eq!(nav.state().floor, 2);
+        assert_eq!(nav.state().height_m, Some(6.0));
+        nav.set_floor(0);
+        assert!(Arc::ptr_eq(nav.map().unwrap().plan(), &ground));
+        assert_eq!(nav.floor_plans().collect::<Vec<_>>(), vec![0, 2]);
+        // Beyond the bound, refused and not kept.
+        for f in 3..Navigator::MAX_FLOOR_PLANS as i32 + 1 {
+            assert!(nav.set_floor_plan(f, ground.clone()));
+        }
+        assert!(!nav.set_floor_plan(-1, ground));
+        assert_eq!(nav.floor_plans().count(), Navigator::MAX_FLOOR_PLANS);
+    }
 }

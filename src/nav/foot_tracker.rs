@@ -635,6 +635,9 @@ impl Navigate for FootTracker {
             last_step_length_m: self.last_stride_m,
             motion_mode: MotionMode::FootMounted,
             carry_position: None,
+            floor: 0,
+            height_m: None,
+            height_sd_m: None,
         }
     }
 

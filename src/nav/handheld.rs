@@ -275,6 +275,9 @@ impl Navigate for HandheldPdr {
             last_step_length_m: self.last_step.map_or(0.0, |s| s.length_m),
             motion_mode: MotionMode::Handheld,
             carry_position: self.carry.as_ref().and_then(CarryClassifier::position),
+            floor: 0,
+            height_m: None,
+            height_sd_m: None,
         }
     }
 

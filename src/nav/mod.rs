@@ -164,6 +164,14 @@ pub struct NavState {
     /// detector, the default; `None` before the first walking window and for other detectors and
     /// the foot-mounted method).
     pub carry_position: Option<crate::steps::CarryPosition>,
+    /// The floor (the floor stage's, [`Navigator::floors`]; a method alone says the start
+    /// floor, 0).
+    pub floor: i32,
+    /// Height above the start, m: the barometer's smoothed height, or the floor's level after
+    /// a lift ride; `None` before either.
+    pub height_m: Option<f64>,
+    /// 1σ of the height about its floor's level, m (`None` without a height).
+    pub height_sd_m: Option<f64>,
 }
 
 /// What a method did with its input.
@@ -262,6 +270,8 @@ pub struct Navigator {
     method: Method,
     gaps: GapLog,
     floors: floors::Floors,
+    /// Each floor's plan, for the map-aided method to walk on after a floor change.
+    floor_plans: Vec<(i32, Arc<crate::map::FloorPlan>)>,
 }
 
 impl Navigator {
@@ -286,7 +296,7 @@ impl Navigator {
 
     /// A navigator around a built method: the default gap threshold, the floor stage afresh.
     fn assemble(settings: &NavSettings, method: Method) -> Self {
-        Self { settings: *settings, method, gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default() }
+        Self { settings: *settings, method, gaps: GapLog::new(GapLog::DEFAULT_GAP_S), floors: floors::Floors::default(), floor_plans: Vec::new() }
     }
 
     /// Builds the method, with `model` for a learned one or for `fused` (its speed then measures
@@ -321,9 +331,45 @@ impl Navigator {
         Ok(())
     }
 
-    /// Sets the current floor (the caller knows it: the plan's level), keeping the height.
+    /// Sets the current floor (the caller knows it: the plan's level), keeping the height; the
+    /// map-aided method walks on that floor's plan from now on, when one was given
+    /// ([`Self::set_floor_plan`]).
     pub fn set_floor(&mut self, floor: i32) {
         self.floors.set_floor(floor);
+        self.walk_on_floor(self.floors.report().state.floor);
+    }
+
+    /// Most floors with a plan of their own.
+    pub const MAX_FLOOR_PLANS: usize = 256;
+
+    /// Gives `floor` its plan (replacing an earlier one): at every floor change to it, and at
+    /// [`Self::set_floor`], the map-aided method's walk goes on on this plan, where it was (the
+    /// floors' plans share one frame, as a building's do). The plan is taken for the current
+    /// floor at once. False, and nothing kept, beyond [`Self::MAX_FLOOR_PLANS`] floors; other
+    /// methods keep the plans and ignore them.
+    pub fn set_floor_plan(&mut self, floor: i32, plan: Arc<crate::map::FloorPlan>) -> bool {
+        match self.floor_plans.iter().position(|(f, _)| *f == floor) {
+            Some(k) => self.floor_plans[k].1 = plan,
+            None if self.floor_plans.len() < Self::MAX_FLOOR_PLANS => self.floor_plans.push((floor, plan)),
+            None => return false,
+        }
+        self.walk_on_floor(self.floors.report().state.floor);
+        true
+    }
+
+    /// The floors given a plan.
+    pub fn floor_plans(&self) -> impl Iterator<Item = i32> + '_ {
+        self.floor_plans.iter().map(|(f, _)| *f)
+    }
+
+    /// Puts the map-aided method's walk on `floor`'s plan, if it has one and is not already on it.
+    fn walk_on_floor(&mut self, floor: i32) {
+        let Some((_, plan)) = self.floor_plans.iter().find(|(f, _)| *f == floor) else { return };
+        if let Method::Map(m) = &mut self.method {
+            if !Arc::ptr_eq(m.plan(), plan) {
+                m.set_plan(plan.clone());
+            }
+        }
     }
 
     /// The map-aided method, when this is one.
@@ -452,7 +498,11 @@ impl Navigate for Navigator {
     fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
         // The barometer feeds the floor stage only; the methods never see it.
         if let Sample::Pressure(p) = sample {
-            return self.floors.pressure(p).map(|c| c.map(NavEvent::FloorChange));
+            let change = self.floors.pressure(p)?;
+            if let Some(c) = change {
+                self.walk_on_floor(c.to);
+            }
+            return Ok(change.map(NavEvent::FloorChange));
         }
         let r = match &mut self.method {
             Method::Handheld(h) => h.push(sample),
@@ -473,6 +523,7 @@ impl Navigate for Navigator {
         // is still in `floors().last_change`.
         if let (Ok(ev), Sample::Accel(a)) = (&r, sample) {
             if let Some(c) = self.floors.accel(a.t_s, [a.accel_mps2.x, a.accel_mps2.y, a.accel_mps2.z]) {
+                self.walk_on_floor(c.to);
                 if ev.is_none() {
                     return Ok(Some(NavEvent::FloorChange(c)));
                 }
@@ -482,7 +533,8 @@ impl Navigate for Navigator {
     }
 
     fn state(&self) -> NavState {
-        self.inner().state()
+        let f = self.floors.report().state;
+        NavState { floor: f.floor, height_m: f.height_m, height_sd_m: f.height_m.map(|_| f.height_sd_m), ..self.inner().state() }
     }
 
     fn trajectory(&self) -> &Trajectory {

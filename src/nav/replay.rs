@@ -168,6 +168,8 @@ impl Replay {
             last_step_length_m: if n > 0 { self.steps[n - 1].length_m } else { 0.0 },
             motion_mode: self.navigator.settings().motion_mode(),
             carry_position: if t_s >= self.end_t_s { self.navigator.state().carry_position } else { None },
+            // The floor and height as at the walk's end (the replay keeps no history of them).
+            ..self.navigator.state()
         }
     }
 }

@@ -20,7 +20,7 @@ const RECORD_BUFFER_BYTES: usize = 256 * 1024;
 impl Navigator {
     fn wrap(nav: CoreNavigator, live: LiveSettings, options: serde_json::Value) -> Result<Navigator, JsError> {
         let live = LiveNavigator::new(nav, live).map_err(|e| JsError::new(&format!("options: {e}")))?;
-        Ok(Navigator { live, on_step: None, options })
+        Ok(Navigator { live, on_step: None, on_floor_change: None, options })
     }
 }
 
@@ -29,6 +29,7 @@ impl Navigator {
 pub struct Navigator {
     live: LiveNavigator,
     on_step: Option<js_sys::Function>,
+    on_floor_change: Option<js_sys::Function>,
     options: serde_json::Value,
 }
 
@@ -48,7 +49,7 @@ impl Navigator {
     pub fn new() -> Navigator {
         let nav = CoreNavigator::new(&crate::nav::NavSettings::Fused(crate::nav::FusedSettings::default())).expect("default settings are valid");
         let live = LiveNavigator::new(nav, LiveSettings::default()).expect("default live settings are valid");
-        Navigator { live, on_step: None, options: serde_json::Value::Null }
+        Navigator { live, on_step: None, on_floor_change: None, options: serde_json::Value::Null }
     }
 
     /// A navigator with options (`NavOptions`, all optional; unknown keys are an error):
@@ -161,6 +162,16 @@ impl Navigator {
         self.live.navigator_mut().map_mut().map(|m| m.set_plan(plan.plan.clone())).is_some()
     }
 
+    /// Gives `floor` its plan (replacing an earlier one): at each floor change to it (the
+    /// barometer's, or a lift ride's), and at `setFloor`, a map-aided navigator's walk goes on on
+    /// this plan where it was (a building's floor plans share one frame). The current floor's
+    /// plan is taken at once. Other navigators keep the plans and ignore them. False, and
+    /// nothing kept, beyond 256 floors.
+    #[wasm_bindgen(js_name = setFloorPlan)]
+    pub fn set_floor_plan(&mut self, floor: i32, plan: &super::JsFloorPlan) -> bool {
+        self.live.navigator_mut().set_floor_plan(floor, plan.plan.clone())
+    }
+
     /// Map-aided navigators: the particles as `[x, y, weight, …]` (m in the plan's frame, weights
     /// summing to 1), for `Renderer.setParticles`; empty before the start or without a plan.
     /// Allocates the array: call it per frame, not per sample.
@@ -187,22 +198,33 @@ impl Navigator {
         self.on_step = callback;
     }
 
-    fn notify(&self, step: Option<crate::nav::StepEvent>) {
-        if let (Some(step), Some(f)) = (step, &self.on_step) {
+    /// Calls `callback(change)` on every floor change, with `{ t_s, from, to, kind }` (`kind`
+    /// "stairs" or "lift"; a lift ride seen without a barometer may cross several storeys at
+    /// once); `null` removes it. An exception thrown by the callback is caught.
+    #[wasm_bindgen(js_name = onFloorChange)]
+    pub fn on_floor_change(&mut self, #[wasm_bindgen(unchecked_param_type = "((change: FloorChange) => void) | null | undefined")] callback: Option<js_sys::Function>) {
+        self.on_floor_change = callback;
+    }
+
+    fn notify(&self, out: &crate::live::EventOutcome) {
+        if let (Some(step), Some(f)) = (out.step, &self.on_step) {
             let _ = f.call1(&JsValue::NULL, &to_js(&step));
+        }
+        if let (Some(change), Some(f)) = (out.floor_change, &self.on_floor_change) {
+            let _ = f.call1(&JsValue::NULL, &to_js(&change));
         }
     }
 
     fn push(&mut self, s: Sample) -> bool {
         // Raw samples bypass the W3C conversion and are not recorded.
         let out = self.live.push_sample(&s);
-        self.notify(out.step);
+        self.notify(&out);
         out.accepted
     }
 
     fn event(&mut self, e: SessionEvent) -> bool {
         let out = self.live.event(&e);
-        self.notify(out.step);
+        self.notify(&out);
         out.accepted
     }
 
@@ -236,7 +258,8 @@ impl Navigator {
     }
 
     /// The floor: `{ floor, height_m, level_m, height_sd_m, changes, last_change,
-    /// pressure_samples, rejections }` (the start floor and `height_m: null` without a barometer).
+    /// pressure_samples, rejections, lift }` (without a barometer the floor changes only at a
+    /// lift ride the accelerometer sees, and `height_m` is null until one).
     #[wasm_bindgen(unchecked_return_type = "FloorReport")]
     pub fn floors(&self) -> JsValue {
         to_js(&self.live.navigator().floors())
@@ -380,7 +403,8 @@ impl Navigator {
         self.live.stop_recording()
     }
 
-    /// `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected, last_step_length_m, motion_mode }`.
+    /// `{ t_s, steps, distance_m, x_m, y_m, heading_deg, rejected, last_step_length_m,
+    /// motion_mode, carry_position, floor, height_m, height_sd_m }`.
     #[wasm_bindgen(unchecked_return_type = "NavState")]
     pub fn state(&self) -> JsValue {
         to_js(&self.live.navigator().state())

@@ -180,6 +180,12 @@ export interface NavState {
   carry_position: "hand" | "pocket" | "bag" | "body" | "swinging" | null;
   /** The method's motion mode. */
   motion_mode: "handheld" | "foot-mounted";
+  /** The floor (`floors()`: the barometer's, or the accelerometer's lift rides; the start floor before any change). */
+  floor: number;
+  /** Height above the start, m: the barometer's, or the floor's level after a lift ride; null before either. */
+  height_m: number | null;
+  /** 1σ of the height about its floor's level, m; null without a height. */
+  height_sd_m: number | null;
 }
 
 /** A pause in the samples (a hidden page, a sensor that stopped): nothing integrated from `from_t_s` to `to_t_s`. */

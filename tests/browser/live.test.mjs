@@ -434,6 +434,7 @@ describe('other live sources and platforms', { concurrency: true, timeout: 120_0
       const shown = await page.evaluate(() => ({
         north: document.getElementById('north').textContent,
         sigma: document.getElementById('uncertainty').textContent,
+        floor: document.getElementById('floor').textContent,
         trailPoints: window.inavTrailPoints,
       }));
       mkdirSync(path.join(repoRoot, 'out', 'browser'), { recursive: true });
@@ -467,6 +468,8 @@ describe('other live sources and platforms', { concurrency: true, timeout: 120_0
       assert.ok(got.trail.every((v, k) => Math.abs(v - got.smoothed[k]) <= 1e-9), 'the trail is the smoothed walk');
       assert.ok(moved > 0.05, `the trail is not the path redrawn (${moved} m at most apart)`);
       assert.ok(shown.trailPoints >= steps - 5, `${shown.trailPoints} trail points drawn for ${steps} steps`);
+      // The floor shown: the start floor (a walk on one floor, no barometer in a browser).
+      assert.equal(shown.floor, '0');
       // How sure it is: the absolute orientation fixed north; the 1σ shown is the ellipse's.
       assert.equal(got.diag.heading_fixed, true);
       assert.equal(shown.north, 'fixed');

@@ -225,6 +225,33 @@ describe('floors', () => {
     assert.equal(nav.floors().floor, 2, 'a refused sample changed the floor');
     nav.setFloor(-1);
     assert.equal(nav.floors().floor, -1);
+    assert.equal(nav.state().floor, -1);
+    nav.free();
+  });
+
+  it('onFloorChange is called at each change; state() gives the floor and the height; without a barometer a lift ride from the accelerometer', () => {
+    const nav = Navigator.withOptions({ method: 'pdr' });
+    const seen = [];
+    nav.onFloorChange((c) => { seen.push(c); throw new Error('a throwing callback does not reach the pipeline'); });
+    assert.equal(nav.state().floor, 0);
+    assert.equal(nav.state().height_m, null);
+    // 100 Hz accelerometer, standing: 15 s, then 1.5 s at -0.4 m/s² (0.6 m/s down), 9 s riding,
+    // 1.5 s at +0.4, 5 s standing: a ride down of about 6.3 m, two storeys.
+    let t = 0;
+    const segment = (dur, a) => {
+      for (let k = 0; k < dur * 100; k++) {
+        t += 10;
+        assert.equal(nav.pushAccel(t / 1000, 0.3, 0.2, 9.81 + a + 0.02 * Math.sin(0.37 * t)), true);
+      }
+    };
+    segment(15, 0); segment(1.5, -0.4); segment(9, 0); segment(1.5, 0.4); segment(5, 0);
+    assert.equal(seen.length, 1, JSON.stringify(seen));
+    assert.deepEqual([seen[0].from, seen[0].to, seen[0].kind], [0, -2, 'lift']);
+    const st = nav.state();
+    assert.equal(st.floor, -2);
+    assert.equal(st.height_m, -6);
+    assert.equal(nav.floors().lift.rides, 1);
+    nav.onFloorChange(null);
     nav.free();
   });
 });

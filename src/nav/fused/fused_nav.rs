@@ -474,6 +474,9 @@ impl Navigate for FusedNav {
             last_step_length_m: self.last_step.map_or(0.0, |s| s.length_m),
             motion_mode: MotionMode::Handheld,
             carry_position: pdr.carry_position,
+            floor: 0,
+            height_m: None,
+            height_sd_m: None,
         }
     }
 
