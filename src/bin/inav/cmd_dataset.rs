@@ -14,9 +14,10 @@ pub struct DatasetArgs {
     /// `--split`, `--data`.
     #[command(flatten)]
     split: SplitArgs,
-    /// Experiment of the split file.
-    #[arg(long, value_enum)]
-    experiment: Experiment,
+    /// Experiment of the split file (`a`, `b1` ... `b5`, `c`, `lobo-mall`, `lobo-ipin` in
+    /// training/split.json; `foot` in training/foot_model_split.json).
+    #[arg(long)]
+    experiment: String,
     /// Target: the walking heading (cos, sin), or the velocity in the attitude's yaw frame.
     #[arg(long, value_enum, default_value_t = TargetArg::Heading)]
     target: TargetArg,
@@ -41,19 +42,6 @@ pub struct DatasetArgs {
 
 // The value enums' variants have no doc comments: clap would print them as per-value help.
 
-/// `--experiment`: `a`, `b1` ... `b5`, `c` (see training/README.md).
-#[derive(Clone, Copy, ValueEnum)]
-enum Experiment {
-    A,
-    B1,
-    B2,
-    B3,
-    B4,
-    B5,
-    C,
-    Foot,
-}
-
 /// `--target`: `heading`, `velocity` or `velocity-speed`.
 #[derive(Clone, Copy, ValueEnum)]
 enum TargetArg {
@@ -75,7 +63,7 @@ enum ChannelsArg {
 pub fn run(args: DatasetArgs) -> Result<(), String> {
     let started = Instant::now();
     let (split, root) = args.split.load()?;
-    let name = args.experiment.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+    let name = args.experiment.clone();
     let experiment = split.experiment(&name).map_err(|e| e.to_string())?;
     let settings = DatasetSettings {
         target: match args.target {
