@@ -102,6 +102,14 @@ mod tests {
         }
         let c = s.experiment("c").unwrap();
         assert_eq!(c.train.len(), 40);
+        // Leave one building out: each building wholly on one side; the mall's parts are
+        // experiment c's (B1 validates, F1-F4 test).
+        let (mall, ipin) = (s.experiment("lobo-mall").unwrap(), s.experiment("lobo-ipin").unwrap());
+        assert_eq!(mall.train.len() + mall.val.len(), 40);
+        assert!(mall.train.iter().chain(&mall.val).all(|f| f.starts_with("ipin2023/")));
+        assert_eq!(mall.test, c.test);
+        assert_eq!((ipin.train.clone(), ipin.val.clone()), (c.test.clone(), c.val.clone()));
+        assert_eq!(ipin.test.len(), 40);
         // Test routes of the five folds cover the ten routes once.
         let mut routes: Vec<String> = (1..=5).flat_map(|i| s.experiment(&format!("b{i}")).unwrap().test.clone()).collect();
         routes.sort();
