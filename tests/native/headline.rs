@@ -257,3 +257,35 @@ fn readme_mall_on_its_plan() {
     let (live, smoothed) = (run("--live", "map-fused,pdr"), run("--smoothed", "map-fused"));
     check(&[(&PINS[0], field(&live, "map-fused", "/p75_m")), (&PINS[1], field(&smoothed, "map-fused", "/p75_m")), (&PINS[2], field(&live, "pdr", "/p75_m"))]);
 }
+
+/// `docs/learned.md`, "Leave one building out": the `dl-velocity` fold models of each seed
+/// (`models/folds/lobo-seedN`) on the building they never saw, start-pose: p75, distance ratio
+/// p50 and mean per-walk distance error. (The `fused-dl-speed` rows of that table are not
+/// pinned: each would double the replays.)
+#[test]
+fn learned_leave_one_building_out_three_seeds() {
+    // (seed, fold, p75 m, ratio, error %), as measured.
+    const MEASURED: [(u32, &str, f64, f64, f64); 6] = [
+        (1, "lobo-mall", 10.986, 0.798, 21.02),
+        (1, "lobo-ipin", 8.522, 1.058, 10.66),
+        (2, "lobo-mall", 9.825, 0.837, 18.14),
+        (2, "lobo-ipin", 7.583, 1.085, 11.22),
+        (3, "lobo-mall", 9.036, 0.863, 16.58),
+        (3, "lobo-ipin", 9.221, 1.233, 23.60),
+    ];
+    let Some(_) = shared::shared_data() else { return };
+    let pins: Vec<[Pin; 3]> = MEASURED
+        .iter()
+        .map(|&(_, _, p75, r, e)| [metres("learned.md leave one building out, dl-velocity p75", p75), ratio("learned.md leave one building out, distance ratio p50", r), share("learned.md leave one building out, mean per-walk distance error, %", e)])
+        .collect();
+    let mut measured = Vec::new();
+    for ((seed, fold, ..), pin) in MEASURED.iter().zip(&pins) {
+        let models = format!("models/folds/lobo-seed{seed}");
+        let args: Vec<String> = ["experiment", "--split", "training/split.json", "--folds", fold, "--models", &models, "--only", "dl-velocity-speed"].map(String::from).to_vec();
+        let r = inav_json(&args);
+        measured.push((&pin[0], field(&r, "dl-velocity-speed", "/p75_m")));
+        measured.push((&pin[1], field(&r, "dl-velocity-speed", "/distance/p50_ratio")));
+        measured.push((&pin[2], field(&r, "dl-velocity-speed", "/distance/mean_abs_error_pct")));
+    }
+    check(&measured);
+}
