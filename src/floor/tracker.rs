@@ -186,6 +186,15 @@ impl FloorTracker {
         Some(FloorChange { t_s, from, to: self.floor, kind: FloorChangeKind::Lift })
     }
 
+    /// Takes the next height as the current floor's level: for a height source that starts
+    /// now (a barometer whose first samples come after lift rides moved the floor: its heights
+    /// are relative to its own start, where the walker stood on this floor).
+    pub fn rebase(&mut self) {
+        self.level_m = 0.0;
+        self.smoothed = None;
+        self.steps_off_level = 0;
+    }
+
     /// The floor, the height and its level.
     pub fn state(&self) -> FloorState {
         FloorState { floor: self.floor, height_m: self.smoothed.map(|(_, h)| h), level_m: self.level_m, height_sd_m: self.var_m2.sqrt(), changes: self.changes }

@@ -64,6 +64,11 @@ impl Floors {
             PressureRejection::TimeBackwards => Rejection::TimeBackwards,
             PressureRejection::OutOfRange | PressureRejection::Jump => Rejection::Magnitude,
         })?;
+        if self.taken == 0 && self.lift.diagnostics().rides > 0 {
+            // The barometer starts after lift rides moved the floor: its heights are relative to
+            // where the walker stands now, on the current floor.
+            self.tracker.rebase();
+        }
         self.taken += 1;
         let change = h.height_m.and_then(|height| self.tracker.update(h.t_s, height));
         if change.is_some() {
@@ -169,6 +174,26 @@ mod tests {
             let r = nav.floors();
             assert_eq!((r.state.floor, r.state.changes, r.lift.rides, r.pressure_samples), (2, 2, 1, 0), "{r:?}");
         }
+    }
+
+    /// A barometer that starts after a lift ride: its first heights are the current floor's
+    /// level, not the start's (no change back to the start floor).
+    #[test]
+    fn a_barometer_that_starts_after_a_lift_ride_keeps_the_floor() {
+        use crate::sample::{PressureSample, Sample};
+        let s = SyntheticSettings { still_before_s: 40.0, climbs: vec![Climb { t_s: 20.0, duration_s: 10.0, dz_m: 7.0, lift: true }], barometer_noise_hpa: None, ..SyntheticSettings::default() };
+        let w = generate(&s);
+        let mut nav = Navigator::new(&NavSettings::Handheld(Default::default())).unwrap();
+        for x in &w.recording.samples {
+            let _ = nav.push(x);
+        }
+        assert_eq!(nav.floors().state.floor, 2);
+        let t_end = w.recording.samples.last().unwrap().t_s();
+        for k in 1..=100 {
+            let p = Sample::Pressure(PressureSample { t_s: t_end + 0.1 * f64::from(k), pressure_hpa: 1000.0 });
+            assert!(!matches!(nav.push(&p), Ok(Some(NavEvent::FloorChange(_)))), "a change at pressure sample {k}");
+        }
+        assert_eq!(nav.floors().state.floor, 2);
     }
 
     /// Plans per floor: the map-aided walk goes on on the new floor's plan at the change (the
