@@ -64,9 +64,9 @@ impl Floors {
             PressureRejection::TimeBackwards => Rejection::TimeBackwards,
             PressureRejection::OutOfRange | PressureRejection::Jump => Rejection::Magnitude,
         })?;
-        if self.taken == 0 && self.lift.diagnostics().rides > 0 {
-            // The barometer starts after lift rides moved the floor: its heights are relative to
-            // where the walker stands now, on the current floor.
+        if self.taken == 0 {
+            // The barometer's heights are relative to where it started: the current floor's
+            // level (not the start's, when lift rides moved the floor before it came).
             self.tracker.rebase();
         }
         self.taken += 1;
@@ -87,10 +87,15 @@ impl Floors {
         self.tracker.set_floor(floor);
     }
 
+    /// The floor and the height (what [`Self::report`] embeds, without the counts).
+    pub fn state(&self) -> FloorState {
+        self.tracker.state()
+    }
+
     /// The floor, the height and the counts.
     pub fn report(&self) -> FloorReport {
         FloorReport {
-            state: self.tracker.state(),
+            state: self.state(),
             last_change: self.last_change,
             pressure_samples: self.taken,
             rejections: self.altimeter.rejections(),
@@ -110,7 +115,19 @@ impl Default for Floors {
 mod tests {
     use crate::floor::FloorChangeKind;
     use crate::nav::{NavEvent, NavSettings, Navigate, Navigator};
-    use crate::synthetic::{generate, Climb, SyntheticSettings};
+    use crate::synthetic::{generate, Climb, SyntheticSettings, SyntheticWalk};
+
+    /// `w` through a navigator of `settings`: the navigator after it, and its floor changes.
+    fn floor_changes(settings: &NavSettings, w: &SyntheticWalk) -> (Navigator, Vec<crate::floor::FloorChange>) {
+        let mut nav = Navigator::new(settings).unwrap();
+        let mut changes = Vec::new();
+        for x in &w.recording.samples {
+            if let Ok(Some(NavEvent::FloorChange(c))) = nav.push(x) {
+                changes.push(c);
+            }
+        }
+        (nav, changes)
+    }
 
     /// The synthetic walk with a barometer, a lift ride up two storeys while standing before the
     /// walk, and a flight of stairs down one storey while walking: three changes, of their kinds,
@@ -124,13 +141,7 @@ mod tests {
         let s = SyntheticSettings { still_before_s: 20.0, climbs: climbs.clone(), barometer_noise_hpa: Some(0.03), ..SyntheticSettings::default() };
         let w = generate(&s);
         for settings in [NavSettings::default(), NavSettings::Handheld(Default::default())] {
-            let mut nav = Navigator::new(&settings).unwrap();
-            let mut changes = Vec::new();
-            for x in &w.recording.samples {
-                if let Ok(Some(NavEvent::FloorChange(c))) = nav.push(x) {
-                    changes.push(c);
-                }
-            }
+            let (nav, changes) = floor_changes(&settings, &w);
             let got: Vec<(i32, i32, FloorChangeKind)> = changes.iter().map(|c| (c.from, c.to, c.kind)).collect();
             assert_eq!(got, vec![(0, 1, FloorChangeKind::Lift), (1, 2, FloorChangeKind::Lift), (2, 1, FloorChangeKind::Stairs)], "{changes:?}");
             // Each climb's last storey is crossed within 5 s of the climb's end (the first of the
@@ -160,13 +171,7 @@ mod tests {
         let s = SyntheticSettings { still_before_s: 40.0, climbs: climbs.clone(), barometer_noise_hpa: None, ..SyntheticSettings::default() };
         let w = generate(&s);
         for settings in [NavSettings::default(), NavSettings::Handheld(Default::default())] {
-            let mut nav = Navigator::new(&settings).unwrap();
-            let mut changes = Vec::new();
-            for x in &w.recording.samples {
-                if let Ok(Some(NavEvent::FloorChange(c))) = nav.push(x) {
-                    changes.push(c);
-                }
-            }
+            let (nav, changes) = floor_changes(&settings, &w);
             let got: Vec<(i32, i32, FloorChangeKind)> = changes.iter().map(|c| (c.from, c.to, c.kind)).collect();
             assert_eq!(got, vec![(0, 2, FloorChangeKind::Lift)], "{changes:?}");
             let end = climbs[0].t_s + climbs[0].duration_s;

@@ -336,7 +336,7 @@ impl Navigator {
     /// ([`Self::set_floor_plan`]).
     pub fn set_floor(&mut self, floor: i32) {
         self.floors.set_floor(floor);
-        self.walk_on_floor(self.floors.report().state.floor);
+        self.walk_on_floor(self.floors.state().floor);
     }
 
     /// Most floors with a plan of their own.
@@ -353,7 +353,7 @@ impl Navigator {
             None if self.floor_plans.len() < Self::MAX_FLOOR_PLANS => self.floor_plans.push((floor, plan)),
             None => return false,
         }
-        self.walk_on_floor(self.floors.report().state.floor);
+        self.walk_on_floor(self.floors.state().floor);
         true
     }
 
@@ -533,7 +533,7 @@ impl Navigate for Navigator {
     }
 
     fn state(&self) -> NavState {
-        let f = self.floors.report().state;
+        let f = self.floors.state();
         NavState { floor: f.floor, height_m: f.height_m, height_sd_m: f.height_m.map(|_| f.height_sd_m), ..self.inner().state() }
     }
 

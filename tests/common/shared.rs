@@ -47,3 +47,16 @@ pub fn inav(args: &[&str]) -> (i32, String, String) {
 pub fn ipin_routes(data: &std::path::Path, routes: &[&str]) -> Vec<PathBuf> {
     ipin_trials(data).into_iter().filter(|p| routes.iter().any(|r| p.to_string_lossy().contains(&format!("Training{r}_")))).collect()
 }
+
+/// The mall's walks (`ms-indoor/site1/<floor>/*.txt.gz`) on `floors` (e.g. `["F1", "F2"]`),
+/// sorted by path.
+#[allow(dead_code)]
+pub fn mall_walks(data: &std::path::Path, floors: &[&str]) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = floors
+        .iter()
+        .flat_map(|f| std::fs::read_dir(data.join("ms-indoor/site1").join(f)).unwrap().map(|e| e.unwrap().path()))
+        .filter(|p| p.to_string_lossy().ends_with(".txt.gz"))
+        .collect();
+    files.sort();
+    files
+}

@@ -149,19 +149,15 @@ fn single_floor_walks_never_change_floor() {
     }
     let mut mall = 0;
     let mut walks = 0;
-    for floor in ["B1", "F1", "F2", "F3", "F4"] {
-        let mut files: Vec<_> = std::fs::read_dir(d.join("ms-indoor/site1").join(floor)).unwrap().map(|e| e.unwrap().path()).filter(|p| p.to_string_lossy().ends_with(".txt.gz")).collect();
-        files.sort();
-        for f in files {
-            let rec = read_log_file(&f, &ReaderSettings::default()).unwrap();
-            walks += 1;
-            for r in [&rec, &browser(&rec)] {
-                let ch = changes(r);
-                if !ch.is_empty() {
-                    println!("{}: {ch:?}", f.display());
-                }
-                mall += ch.len();
+    for f in shared::mall_walks(&d, &["B1", "F1", "F2", "F3", "F4"]) {
+        let rec = read_log_file(&f, &ReaderSettings::default()).unwrap();
+        walks += 1;
+        for r in [&rec, &browser(&rec)] {
+            let ch = changes(r);
+            if !ch.is_empty() {
+                println!("{}: {ch:?}", f.display());
             }
+            mall += ch.len();
         }
     }
     println!("40 IPIN walks without the barometer: {without} floor changes; {walks} mall walks: {mall}");

@@ -231,12 +231,7 @@ fn readme_mall_live() {
 
 /// The mall's report floors' walks, sorted.
 fn mall_walks(d: &Path) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = ["F1", "F2", "F3", "F4"]
-        .iter()
-        .flat_map(|f| std::fs::read_dir(d.join("ms-indoor/site1").join(f)).unwrap().map(|e| e.unwrap().path()))
-        .filter(|p| p.to_string_lossy().ends_with(".txt.gz"))
-        .collect();
-    files.sort();
+    let files = shared::mall_walks(d, &["F1", "F2", "F3", "F4"]);
     assert_eq!(files.len(), 414, "F1-F4 walks");
     files
 }

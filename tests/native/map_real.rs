@@ -20,9 +20,7 @@ fn plan(d: &std::path::Path, floor: &str) -> FloorPlan {
 }
 
 fn walks(d: &std::path::Path, floor: &str) -> Vec<std::path::PathBuf> {
-    let mut v: Vec<_> = std::fs::read_dir(d.join("ms-indoor/site1").join(floor)).unwrap().map(|e| e.unwrap().path()).filter(|p| p.to_string_lossy().ends_with(".txt.gz")).collect();
-    v.sort();
-    v
+    shared::mall_walks(d, &[floor])
 }
 
 /// Every floor's plan spans what its `floor_info.json` says (the waypoints' frame), and the

@@ -132,12 +132,7 @@ fn the_bias_state_agrees_with_androids_within_its_uncertainty() {
     use inertial_nav::nav::{FusedSettings, Navigator};
     let Some(d) = shared::shared_data() else { return };
     // The floor's walks; its plan (geojson_map.json, floor_info.json, floor_image.png) lies beside them.
-    let mut files: Vec<_> = std::fs::read_dir(d.join("ms-indoor/site1/F1"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.to_string_lossy().ends_with(".txt.gz"))
-        .collect();
-    files.sort();
+    let files = shared::mall_walks(&d, &["F1"]);
     assert!(files.len() > 100, "{}", files.len());
     let raw = ReaderSettings { raw_gyro: true, ..Default::default() };
     let (mut inside, mut n) = (0, 0);
