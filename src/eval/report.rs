@@ -310,6 +310,65 @@ fn turn_about(c: (f64, f64), p: (f64, f64), angle_rad: f64) -> (f64, f64) {
     (c.0 + cs * dx - sn * dy, c.1 + sn * dx + cs * dy)
 }
 
+/// How a page keeps its start-pose placement on a walk whose past is redrawn (the fused
+/// methods' trail): the first leg (the walk from landmark 1 to landmark 2) as drawn when the
+/// page placed it, so that each later drawing is turned, about its first landmark, to put the
+/// first leg back on the bearing it was placed with.
+#[derive(Debug, Clone, Copy)]
+struct FirstLeg {
+    /// The first landmark's time, s.
+    t1_s: f64,
+    /// The time of what was shown for landmark 2 (live: the last step before it), s.
+    t2_s: f64,
+    /// Where the first landmark was placed (the first position shown), m.
+    placed_m: (f64, f64),
+    /// The first leg's bearing as drawn when it was placed, rad.
+    bearing_rad: f64,
+}
+
+/// The turn that puts what is drawn now back on the placement.
+#[derive(Debug, Clone, Copy)]
+struct FirstLegTurn {
+    /// The first landmark's point as drawn now, m.
+    pivot_m: (f64, f64),
+    /// Where it was placed, m.
+    placed_m: (f64, f64),
+    /// The placed bearing of the first leg minus its bearing as drawn now, rad.
+    angle_rad: f64,
+}
+
+impl FirstLegTurn {
+    /// A point of the walk as drawn now, placed.
+    fn place(&self, p: (f64, f64)) -> (f64, f64) {
+        let q = turn_about(self.pivot_m, p, self.angle_rad);
+        (self.placed_m.0 + q.0 - self.pivot_m.0, self.placed_m.1 + q.1 - self.pivot_m.1)
+    }
+}
+
+/// The first leg as `nav` draws it now ([`Navigator::trail`]): its start and bearing. `None` for
+/// a method that never redraws its past (only the fused ones do) or an empty leg.
+fn first_leg_now(nav: &mut Navigator, t1_s: f64, t2_s: f64) -> Option<((f64, f64), f64)> {
+    nav.fused()?;
+    let trail = nav.trail();
+    let (q1, q2) = (trail.position_at(t1_s)?, trail.position_at(t2_s)?);
+    let d = (q2.0 - q1.0, q2.1 - q1.1);
+    let bearing = d.1.atan2(d.0);
+    (d.0.hypot(d.1) > 0.0 && bearing.is_finite()).then_some((q1, bearing))
+}
+
+impl FirstLeg {
+    /// The first leg as placed now: `t2_s` and `placed_m` as [`FirstLeg`]'s.
+    fn placed(nav: &mut Navigator, t1_s: f64, t2_s: f64, placed_m: (f64, f64)) -> Option<Self> {
+        first_leg_now(nav, t1_s, t2_s).map(|(_, bearing_rad)| Self { t1_s, t2_s, placed_m, bearing_rad })
+    }
+
+    /// The turn for what `nav` draws now.
+    fn turn(&self, nav: &mut Navigator) -> Option<FirstLegTurn> {
+        let (pivot_m, bearing) = first_leg_now(nav, self.t1_s, self.t2_s)?;
+        Some(FirstLegTurn { pivot_m, placed_m: self.placed_m, angle_rad: crate::heading::wrap_pi(self.bearing_rad - bearing) })
+    }
+}
+
 /// What one method gave on one recording.
 #[derive(Debug, Clone)]
 pub struct MethodOutcome {
@@ -413,22 +472,29 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
                 (true, None) => return Err(EvalError::Settings(crate::settings::SettingsError::new("plan", "none", "a map-aided method is scored on a walk with its floor plan (--map)"))),
                 _ => Navigator::with_model(&m.settings, m.model.clone())?,
             };
-            // Live under start-pose, the page's placement (a rotation fixed at the second
-            // landmark from what was shown at the first two) is kept on the walk as the method
-            // turns it: each shown position and step heading turned back by the frame turn
-            // since the second landmark (`docs/live.md`). The frame turn when each step was shown:
+            // Live under start-pose, the page's placement (`docs/live.md`): a rotation fixed at
+            // the second landmark from what was shown at the first two; from then on, for a
+            // method that redraws its past (the fused ones), the walk as drawn then is turned so
+            // that its first leg (its points at landmarks 1 and 2) keeps the bearing it was
+            // placed with ([`FirstLeg`]). Between the two landmarks, what was shown is
+            // turned back by the frame turn since it was shown. Per step: (the frame turn when
+            // it was shown, the first-leg turn then, once placed).
             let keep_placed = shown && protocol == Protocol::StartPose;
-            let mut step_turn: Vec<f64> = Vec::new();
+            let mut step_turn: Vec<(f64, Option<f64>)> = Vec::new();
             let mut turn_at_second = 0.0;
-            // What was shown for time `t_s` (at `(x_m, y_m)`, the frame turned by `turned`), placed.
-            let mut place = |live: &mut crate::position::Trajectory, t_s: f64, (mut x_m, mut y_m): (f64, f64), turned: f64| {
+            let mut first_leg: Option<FirstLeg> = None;
+            // What was shown for time `t_s` (at `(x_m, y_m)`, the frame turned by `turned`, the
+            // walk's first leg turned by `leg` as drawn then), placed.
+            let mut place = |live: &mut crate::position::Trajectory, t_s: f64, (mut x_m, mut y_m): (f64, f64), turned: f64, leg: Option<FirstLegTurn>| {
                 if keep_placed {
                     if live.len() == 1 {
                         turn_at_second = turned;
                     }
-                    // About the first landmark's shown position: the walk's turns pivot on
-                    // it once it is marked (below).
-                    if let Some(p1) = live.points().next().filter(|_| turn_at_second != turned) {
+                    if let Some(leg) = leg {
+                        (x_m, y_m) = leg.place((x_m, y_m));
+                    } else if let Some(p1) = live.points().next().filter(|_| turn_at_second != turned) {
+                        // About the first landmark's shown position: the walk's turns pivot
+                        // on it once it is marked (below).
                         (x_m, y_m) = turn_about((p1.x_m, p1.y_m), (x_m, y_m), turn_at_second - turned);
                     }
                 }
@@ -470,20 +536,33 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
                 let turned = nav.fused().map_or(0.0, |f| f.frame_turned_rad());
                 if keep_placed {
                     let steps = usize::try_from(nav.state().steps).unwrap_or(usize::MAX);
-                    while step_turn.len() < steps {
-                        step_turn.push(turned);
+                    if step_turn.len() < steps {
+                        let leg = first_leg.and_then(|l| l.turn(nav)).map(|l| l.angle_rad);
+                        while step_turn.len() < steps {
+                            step_turn.push((turned, leg));
+                        }
                     }
                 }
                 if let (Sample::Landmark(l), Scoring::Live) = (s, scoring) {
                     let st = nav.state();
-                    place(&mut live, l.t_s, (st.x_m, st.y_m), turned);
+                    let leg = first_leg.and_then(|l| l.turn(nav));
+                    place(&mut live, l.t_s, (st.x_m, st.y_m), turned, leg);
+                    if keep_placed && live.len() == 2 {
+                        // What was shown at landmark 2 is the last step's position.
+                        let t2_s = nav.trajectory().points().last().map_or(l.t_s, |p| p.t_s);
+                        first_leg = live.points().next().and_then(|p1| FirstLeg::placed(nav, p1.t_s, t2_s, (p1.x_m, p1.y_m)));
+                    }
                 }
                 if let Some(after_s) = trail_after {
                     let t = s.t_s();
                     while pending.front().is_some_and(|&tl| tl + after_s <= t) {
                         let Some(tl) = pending.pop_front() else { break };
+                        let leg = first_leg.and_then(|l| l.turn(nav));
                         if let Some(p) = nav.trail().position_at(tl) {
-                            place(&mut live, tl, p, turned);
+                            place(&mut live, tl, p, turned, leg);
+                            if keep_placed && live.len() == 2 {
+                                first_leg = live.points().next().and_then(|p1| FirstLeg::placed(nav, p1.t_s, tl, (p1.x_m, p1.y_m)));
+                            }
                         }
                     }
                 }
@@ -495,16 +574,21 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
                 }
             });
             // The trail at the walk's end: the landmarks read after it, and the final trail.
-            let (mut final_trail, mut final_turned) = (None, 0.0);
+            let (mut final_trail, mut final_turned, mut final_leg) = (None, 0.0, None);
             if trail_after.is_some() {
                 let turned = replay.navigator.fused().map_or(0.0, |f| f.frame_turned_rad());
                 final_turned = turned;
-                let trail = replay.navigator.trail();
                 for tl in pending.drain(..) {
-                    if let Some(p) = trail.position_at(tl) {
-                        place(&mut live, tl, p, turned);
+                    let leg = first_leg.and_then(|l| l.turn(&mut replay.navigator));
+                    if let Some(p) = replay.navigator.trail().position_at(tl) {
+                        place(&mut live, tl, p, turned, leg);
+                        if keep_placed && live.len() == 2 {
+                            first_leg = live.points().next().and_then(|p1| FirstLeg::placed(&mut replay.navigator, p1.t_s, tl, (p1.x_m, p1.y_m)));
+                        }
                     }
                 }
+                final_leg = first_leg.and_then(|l| l.turn(&mut replay.navigator)).map(|l| l.angle_rad);
+                let trail = replay.navigator.trail();
                 let mut t = crate::position::Trajectory::with_capacity(trail.len() + 1);
                 for p in trail.points() {
                     t.push(p);
@@ -532,17 +616,18 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
             // correction, and the events already emitted keep the old frame.
             let mut steps = if (scoring != Scoring::Live && replay.navigator.fused().is_some()) || replay.navigator.map().is_some() { steps_from_path(path) } else { replay.steps.clone() };
             if keep_placed && final_trail.is_some() {
-                // The final trail is drawn in the final frame: turned back to the placement's.
-                let back = turn_at_second - final_turned;
+                // The final trail, placed as the page places it at the end (its first leg on
+                // the placed bearing), or turned back from the final frame to the placement's.
+                let back = final_leg.unwrap_or(turn_at_second - final_turned);
                 if back != 0.0 {
                     for st in &mut steps {
                         st.heading_rad = crate::heading::wrap_pi(st.heading_rad + back);
                     }
                 }
             } else if keep_placed {
-                for (st, turned) in steps.iter_mut().zip(&step_turn) {
+                for (st, &(turned, leg)) in steps.iter_mut().zip(&step_turn) {
                     // Untouched where nothing turned (every method but the fused ones).
-                    let back = turn_at_second - turned;
+                    let back = leg.unwrap_or(turn_at_second - turned);
                     if back != 0.0 {
                         st.heading_rad = crate::heading::wrap_pi(st.heading_rad + back);
                     }

@@ -98,8 +98,8 @@ const SCORINGS: [&[&str]; 3] = [&["--live"], &["--shown-after", "10"], &["--smoo
 fn readme_held_out_ipin_pdr_and_fused() {
     const PINS: [[[Pin; 2]; 3]; 2] = [
         [
-            [metres("README pdr live, start-pose", 8.332), metres("README fused live, start-pose", 6.185)],
-            [metres("README pdr trail 10 s, start-pose", 8.007), metres("README fused trail 10 s, start-pose", 5.226)],
+            [metres("README pdr live, start-pose", 8.332), metres("README fused live, start-pose", 5.081)],
+            [metres("README pdr trail 10 s, start-pose", 8.007), metres("README fused trail 10 s, start-pose", 4.500)],
             [metres("README pdr smoothed, start-pose", 8.007), metres("README fused smoothed, start-pose", 4.490)],
         ],
         [
@@ -137,11 +137,12 @@ fn readme_held_out_ipin_pdr_and_fused() {
 
 /// README "How accurate", IPIN held-out routes, `fused-dl` with the cross-validation fold
 /// models that never saw each route (`models/folds/b3-b5-velocity-speed`, scored by `inav
-/// experiment` as `fused-dl-speed`).
+/// experiment` as `fused-dl-speed`); and the trail 10 s after within 1.2× the smoothed walk
+/// (issue 30: measured 1.09× start-pose, 1.14× start-position).
 #[test]
 fn readme_held_out_ipin_fused_dl_with_the_fold_models() {
     const PINS: [[Pin; 3]; 2] = [
-        [metres("README fused-dl live, start-pose", 5.460), metres("README fused-dl trail 10 s, start-pose", 4.396), metres("README fused-dl smoothed, start-pose", 3.129)],
+        [metres("README fused-dl live, start-pose", 3.968), metres("README fused-dl trail 10 s, start-pose", 3.407), metres("README fused-dl smoothed, start-pose", 3.129)],
         [metres("README fused-dl live, start-position", 5.849), metres("README fused-dl trail 10 s, start-position", 4.483), metres("README fused-dl smoothed, start-position", 3.942)],
     ];
     if shared::shared_data().is_none() {
@@ -159,6 +160,9 @@ fn readme_held_out_ipin_fused_dl_with_the_fold_models() {
                 within_a_factor_two_of_calibrated(&r, "fused-dl-speed", if p == 0 { "start-pose" } else { "start-position" });
             }
         }
+        // Issue 30's goal, a bound of its own: the trail 10 s after within 1.2× the smoothed walk.
+        let (trail, smoothed) = (measured[3 * p + 1].1, measured[3 * p + 2].1);
+        assert!(trail <= 1.2 * smoothed, "protocol {p}: fused-dl trail 10 s {trail:.3} m against smoothed {smoothed:.3} m");
     }
     check(&measured);
 }
@@ -218,8 +222,8 @@ fn accuracy_calibrated_step_length_on_the_held_out_routes() {
 fn readme_mall_live() {
     const PINS: [(&str, Pin); 4] = [
         ("pdr", metres("README mall pdr live", 7.399)),
-        ("fused", metres("README mall fused live", 6.912)),
-        ("fused-dl", metres("README mall fused-dl live", 6.657)),
+        ("fused", metres("README mall fused live", 7.091)),
+        ("fused-dl", metres("README mall fused-dl live", 6.885)),
         ("pdr-imu", metres("README mall pdr-imu live", 6.443)),
     ];
     let Some(d) = shared::shared_data() else { return };

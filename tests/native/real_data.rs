@@ -216,10 +216,11 @@ fn the_buildings_axis_is_one_number_for_its_routes() {
 
 /// What `fused` shows live, held out, with the walk pinned at the first landmark (the
 /// evaluation marks it there; the filter's later turns pivot on it): under start-pose below
-/// `pdr`'s live p75 and within 1.2× its own path (measured 6.18 against 8.33 and 5.63 m; when
-/// the page's rotation was not kept on the walk as the filter turned it, 7.59 m: 1.35×; when
-/// the turns also pivoted on the origin, 9.06 m: 1.61×), under start-position within 1.05× its
-/// path (measured 6.41 against 6.39 m; pivoting on the origin, 7.25 m). `docs/live.md`.
+/// `pdr`'s live p75 and within 1.2× its own path (measured 5.08 against 8.33 and 5.63 m, the
+/// page keeping the first leg on the given bearing; with the page's rotation kept fixed at
+/// landmark 2 through the filter's frame turns, 6.18 m; not even through those, 7.59 m: 1.35×;
+/// when the turns also pivoted on the origin, 9.06 m: 1.61×), under start-position within 1.05×
+/// its path (measured 6.41 against 6.39 m; pivoting on the origin, 7.25 m). `docs/live.md`.
 #[test]
 fn what_fused_shows_live_follows_its_path() {
     let Some(d) = shared::shared_data() else { return };
@@ -231,8 +232,9 @@ fn what_fused_shows_live_follows_its_path() {
 
 /// The trail a live page draws (`Navigator::trail`: the fused filter's walk as everything so
 /// far tells it, pinned at the first landmark) read 10 s after each landmark, held out: within
-/// 1.2× the smoothed walk's p75 under both protocols (measured 5.23 against 4.49 m start-pose,
-/// 5.37 against 4.68 m start-position), and read after the walk's end it is the smoothed walk.
+/// 1.2× the smoothed walk's p75 under both protocols (measured 4.50 against 4.49 m start-pose,
+/// 5.37 against 4.68 m start-position; start-pose with the page's rotation fixed at landmark 2,
+/// 5.23 m), and read after the walk's end it is the smoothed walk.
 /// Unpinned (dead-reckoned from the origin, the pinned landmark moving as the smoother redraws
 /// the walk before it) the trail read 10 s after scored 7.35 and 7.43 m. `docs/live.md`.
 #[test]

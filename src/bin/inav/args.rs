@@ -89,9 +89,9 @@ pub struct ScoringArgs {
     pub sensors: SensorsArg,
     /// Landmark logs: score the position each method showed at each landmark's time, as a live
     /// page drew it, instead of its final path there (which a method that turns its past, as
-    /// `fused` at its first absolute heading, has rewritten); under start-pose the page's
-    /// rotation, fixed at landmark 2, is kept on the walk as the method turns it; the walking
-    /// heading is read off the steps as shown (docs/live.md).
+    /// `fused` at its first absolute heading, has rewritten); under start-pose the page places
+    /// the walk at landmark 2 and keeps its first leg on the bearing given as the method
+    /// redraws it; the walking heading is read off the steps as shown (docs/live.md).
     #[arg(long)]
     pub live: bool,
     /// Landmark logs: score the fused methods on their smoothed walk (each step's heading and
