@@ -115,5 +115,15 @@ mod tests {
         routes.sort();
         routes.dedup();
         assert_eq!(routes.len(), 40);
+        // Both buildings: a route fold's IPIN parts, the mall's tuning floor B1 split between
+        // training and validation, its report floors F1-F4 the test (as experiment c's).
+        for k in ["b3", "b4", "b5"] {
+            let (b, both) = (s.experiment(k).unwrap(), s.experiment(&format!("both-{k}")).unwrap());
+            let ipin = |v: &[String]| v.iter().filter(|f| f.starts_with("ipin2023/")).cloned().collect::<Vec<_>>();
+            assert_eq!((ipin(&both.train), ipin(&both.val), ipin(&both.test)), (b.train.clone(), b.val.clone(), b.test.clone()), "{k}");
+            let b1 = |v: &[String]| v.iter().filter(|f| f.contains("/site1/B1/")).count();
+            assert_eq!((b1(&both.train), b1(&both.val), b1(&both.test)), (126, 31, 0), "{k}");
+            assert_eq!(both.test[b.test.len()..], c.test[..], "{k}");
+        }
     }
 }

@@ -493,7 +493,9 @@ impl Navigator {
     /// Method `fused`: the angle the walk so far has been turned by since the start, radians
     /// counter-clockwise (each absolute heading correction the whole walk shares). A page that
     /// placed the walk on its map by a rotation of its own turns that rotation back by what this
-    /// grew since, so the walk stays placed (docs/live.md). 0 for a method that never turns it.
+    /// grew since, so the walk it draws from `trajectory()` stays placed; one that draws
+    /// `trail()` keeps the trail's first leg on its bearing instead, which also follows the
+    /// smoother's view of that leg (docs/live.md). 0 for a method that never turns it.
     #[wasm_bindgen(js_name = frameTurnedRad)]
     pub fn frame_turned_rad(&self) -> f64 {
         self.live.navigator().fused().map_or(0.0, |f| f.frame_turned_rad())

@@ -257,6 +257,35 @@ fn readme_mall_on_its_plan() {
     check(&[(&PINS[0], field(&live, "map-fused", "/p75_m")), (&PINS[1], field(&smoothed, "map-fused", "/p75_m")), (&PINS[2], field(&live, "pdr", "/p75_m"))]);
 }
 
+/// `docs/learned.md`, "Both buildings": the `dl-velocity` models trained on a route fold's IPIN
+/// walks and the mall's tuning floor B1 (`models/folds/both-seed1`, one seed), on the IPIN routes
+/// of the three folds pooled and on the mall's report floors F1-F4 with each fold's model,
+/// start-pose: p75, distance ratio p50 and mean per-walk distance error.
+#[test]
+fn learned_both_buildings_one_seed() {
+    // (folds, walks, p75 m, ratio, error %), as measured.
+    const MEASURED: [(&str, &str, f64, f64, f64); 4] = [
+        ("both-b3,both-b4,both-b5", "Trial", 7.033, 1.001, 4.81),
+        ("both-b3", "site1/F", 7.179, 0.985, 8.33),
+        ("both-b4", "site1/F", 7.311, 0.979, 9.07),
+        ("both-b5", "site1/F", 7.185, 0.979, 8.06),
+    ];
+    let Some(_) = shared::shared_data() else { return };
+    let pins: Vec<[Pin; 3]> = MEASURED
+        .iter()
+        .map(|&(_, _, p75, r, e)| [metres("learned.md both buildings, dl-velocity p75", p75), ratio("learned.md both buildings, distance ratio p50", r), share("learned.md both buildings, mean per-walk distance error, %", e)])
+        .collect();
+    let mut measured = Vec::new();
+    for ((folds, walks, ..), pin) in MEASURED.iter().zip(&pins) {
+        let args: Vec<String> = ["experiment", "--split", "training/split.json", "--folds", folds, "--models", "models/folds/both-seed1", "--walks", walks, "--only", "dl-velocity-speed"].map(String::from).to_vec();
+        let r = inav_json(&args);
+        measured.push((&pin[0], field(&r, "dl-velocity-speed", "/p75_m")));
+        measured.push((&pin[1], field(&r, "dl-velocity-speed", "/distance/p50_ratio")));
+        measured.push((&pin[2], field(&r, "dl-velocity-speed", "/distance/mean_abs_error_pct")));
+    }
+    check(&measured);
+}
+
 /// `docs/learned.md`, "Leave one building out": the `dl-velocity` fold models of each seed
 /// (`models/folds/lobo-seedN`) on the building they never saw, start-pose: p75, distance ratio
 /// p50 and mean per-walk distance error. (The `fused-dl-speed` rows of that table are not
