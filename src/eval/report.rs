@@ -357,9 +357,11 @@ fn first_leg_now(nav: &mut Navigator, t1_s: f64, t2_s: f64) -> Option<((f64, f64
 }
 
 impl FirstLeg {
-    /// The first leg as placed now: `t2_s` and `placed_m` as [`FirstLeg`]'s.
-    fn placed(nav: &mut Navigator, t1_s: f64, t2_s: f64, placed_m: (f64, f64)) -> Option<Self> {
-        first_leg_now(nav, t1_s, t2_s).map(|(_, bearing_rad)| Self { t1_s, t2_s, placed_m, bearing_rad })
+    /// The first leg as drawn now, once `placed` holds exactly the first two positions shown (the
+    /// second, what was shown for time `t2_s`); `None` otherwise.
+    fn placed(nav: &mut Navigator, placed: &crate::position::Trajectory, t2_s: f64) -> Option<Self> {
+        let p1 = placed.points().next().filter(|_| placed.len() == 2)?;
+        first_leg_now(nav, p1.t_s, t2_s).map(|(_, bearing_rad)| Self { t1_s: p1.t_s, t2_s, placed_m: (p1.x_m, p1.y_m), bearing_rad })
     }
 
     /// The turn for what `nav` draws now.
@@ -547,10 +549,10 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
                     let st = nav.state();
                     let leg = first_leg.and_then(|l| l.turn(nav));
                     place(&mut live, l.t_s, (st.x_m, st.y_m), turned, leg);
-                    if keep_placed && live.len() == 2 {
+                    if keep_placed && first_leg.is_none() {
                         // What was shown at landmark 2 is the last step's position.
                         let t2_s = nav.trajectory().points().last().map_or(l.t_s, |p| p.t_s);
-                        first_leg = live.points().next().and_then(|p1| FirstLeg::placed(nav, p1.t_s, t2_s, (p1.x_m, p1.y_m)));
+                        first_leg = FirstLeg::placed(nav, &live, t2_s);
                     }
                 }
                 if let Some(after_s) = trail_after {
@@ -560,8 +562,8 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
                         let leg = first_leg.and_then(|l| l.turn(nav));
                         if let Some(p) = nav.trail().position_at(tl) {
                             place(&mut live, tl, p, turned, leg);
-                            if keep_placed && live.len() == 2 {
-                                first_leg = live.points().next().and_then(|p1| FirstLeg::placed(nav, p1.t_s, tl, (p1.x_m, p1.y_m)));
+                            if keep_placed && first_leg.is_none() {
+                                first_leg = FirstLeg::placed(nav, &live, tl);
                             }
                         }
                     }
@@ -582,8 +584,8 @@ pub fn evaluate_recording_on_plan(rec: &Recording, methods: &[Method], protocol:
                     let leg = first_leg.and_then(|l| l.turn(&mut replay.navigator));
                     if let Some(p) = replay.navigator.trail().position_at(tl) {
                         place(&mut live, tl, p, turned, leg);
-                        if keep_placed && live.len() == 2 {
-                            first_leg = live.points().next().and_then(|p1| FirstLeg::placed(&mut replay.navigator, p1.t_s, tl, (p1.x_m, p1.y_m)));
+                        if keep_placed && first_leg.is_none() {
+                            first_leg = FirstLeg::placed(&mut replay.navigator, &live, tl);
                         }
                     }
                 }

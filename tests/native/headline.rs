@@ -257,6 +257,23 @@ fn readme_mall_on_its_plan() {
     check(&[(&PINS[0], field(&live, "map-fused", "/p75_m")), (&PINS[1], field(&smoothed, "map-fused", "/p75_m")), (&PINS[2], field(&live, "pdr", "/p75_m"))]);
 }
 
+/// `docs/learned.md`'s `dl-velocity` distance rows: for each run (the `inav experiment`
+/// arguments after `--split`, and as measured: p75 m, distance ratio p50, mean per-walk distance
+/// error %), the three figures against their pins, named `names`.
+fn check_dl_velocity_runs(names: [&'static str; 3], runs: &[(Vec<String>, f64, f64, f64)]) {
+    let pins: Vec<[Pin; 3]> = runs.iter().map(|&(_, p75, r, e)| [metres(names[0], p75), ratio(names[1], r), share(names[2], e)]).collect();
+    let mut measured = Vec::new();
+    for ((rest, ..), pin) in runs.iter().zip(&pins) {
+        let mut args: Vec<String> = ["experiment", "--split", "training/split.json", "--only", "dl-velocity-speed"].map(String::from).to_vec();
+        args.extend(rest.iter().cloned());
+        let r = inav_json(&args);
+        measured.push((&pin[0], field(&r, "dl-velocity-speed", "/p75_m")));
+        measured.push((&pin[1], field(&r, "dl-velocity-speed", "/distance/p50_ratio")));
+        measured.push((&pin[2], field(&r, "dl-velocity-speed", "/distance/mean_abs_error_pct")));
+    }
+    check(&measured);
+}
+
 /// `docs/learned.md`, "Both buildings": the `dl-velocity` models trained on a route fold's IPIN
 /// walks and the mall's tuning floor B1 (`models/folds/both-seed1`, one seed), on the IPIN routes
 /// of the three folds pooled and on the mall's report floors F1-F4 with each fold's model,
@@ -271,19 +288,9 @@ fn learned_both_buildings_one_seed() {
         ("both-b5", "site1/F", 7.185, 0.979, 8.06),
     ];
     let Some(_) = shared::shared_data() else { return };
-    let pins: Vec<[Pin; 3]> = MEASURED
-        .iter()
-        .map(|&(_, _, p75, r, e)| [metres("learned.md both buildings, dl-velocity p75", p75), ratio("learned.md both buildings, distance ratio p50", r), share("learned.md both buildings, mean per-walk distance error, %", e)])
-        .collect();
-    let mut measured = Vec::new();
-    for ((folds, walks, ..), pin) in MEASURED.iter().zip(&pins) {
-        let args: Vec<String> = ["experiment", "--split", "training/split.json", "--folds", folds, "--models", "models/folds/both-seed1", "--walks", walks, "--only", "dl-velocity-speed"].map(String::from).to_vec();
-        let r = inav_json(&args);
-        measured.push((&pin[0], field(&r, "dl-velocity-speed", "/p75_m")));
-        measured.push((&pin[1], field(&r, "dl-velocity-speed", "/distance/p50_ratio")));
-        measured.push((&pin[2], field(&r, "dl-velocity-speed", "/distance/mean_abs_error_pct")));
-    }
-    check(&measured);
+    let runs: Vec<_> = MEASURED.iter().map(|&(folds, walks, p, r, e)| (["--folds", folds, "--walks", walks, "--models", "models/folds/both-seed1"].map(String::from).to_vec(), p, r, e)).collect();
+    const NAMES: [&str; 3] = ["learned.md both buildings, dl-velocity p75", "learned.md both buildings, distance ratio p50", "learned.md both buildings, mean per-walk distance error, %"];
+    check_dl_velocity_runs(NAMES, &runs);
 }
 
 /// `docs/learned.md`, "Leave one building out": the `dl-velocity` fold models of each seed
@@ -302,18 +309,7 @@ fn learned_leave_one_building_out_three_seeds() {
         (3, "lobo-ipin", 9.221, 1.233, 23.60),
     ];
     let Some(_) = shared::shared_data() else { return };
-    let pins: Vec<[Pin; 3]> = MEASURED
-        .iter()
-        .map(|&(_, _, p75, r, e)| [metres("learned.md leave one building out, dl-velocity p75", p75), ratio("learned.md leave one building out, distance ratio p50", r), share("learned.md leave one building out, mean per-walk distance error, %", e)])
-        .collect();
-    let mut measured = Vec::new();
-    for ((seed, fold, ..), pin) in MEASURED.iter().zip(&pins) {
-        let models = format!("models/folds/lobo-seed{seed}");
-        let args: Vec<String> = ["experiment", "--split", "training/split.json", "--folds", fold, "--models", &models, "--only", "dl-velocity-speed"].map(String::from).to_vec();
-        let r = inav_json(&args);
-        measured.push((&pin[0], field(&r, "dl-velocity-speed", "/p75_m")));
-        measured.push((&pin[1], field(&r, "dl-velocity-speed", "/distance/p50_ratio")));
-        measured.push((&pin[2], field(&r, "dl-velocity-speed", "/distance/mean_abs_error_pct")));
-    }
-    check(&measured);
+    let runs: Vec<_> = MEASURED.iter().map(|&(seed, fold, p, r, e)| (vec!["--folds".to_string(), fold.to_string(), "--models".to_string(), format!("models/folds/lobo-seed{seed}")], p, r, e)).collect();
+    const NAMES: [&str; 3] = ["learned.md leave one building out, dl-velocity p75", "learned.md leave one building out, distance ratio p50", "learned.md leave one building out, mean per-walk distance error, %"];
+    check_dl_velocity_runs(NAMES, &runs);
 }
