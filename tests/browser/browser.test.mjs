@@ -248,13 +248,16 @@ describe('demo page', { timeout: 180_000 }, () => {
     try {
       await page.click('#start-live');
       await page.waitForFunction(() => window.inavLive && window.inavSource === 'live', null, { timeout: WAIT_MS });
-      // ~6.5 s of real time, one event every ~10 ms; the signal is a function
-      // of the event's own time stamp, so timer jitter does not matter.
+      // 650 events, one every ~10 ms (~6.5 s of real time); the signal is a
+      // function of the event's own time stamp, so timer jitter does not
+      // matter. A loaded machine stretches the timer (CI once gave one event
+      // per ~29 ms), so the walk runs until 650 events or 30 s, not for a
+      // fixed 6.5 s.
       const sent = await page.evaluate(async (walkSrc) => {
         const walk = eval(walkSrc); // eslint-disable-line no-eval
         const t0 = performance.now();
         let n = 0;
-        while (performance.now() - t0 < 6500 && n < 700) {
+        while (performance.now() - t0 < 30000 && n < 650) {
           const s = walk(performance.now() / 1000);
           const ev = new DeviceMotionEvent('devicemotion', {
             accelerationIncludingGravity: { x: s.x, y: s.y, z: s.z },
