@@ -2,20 +2,20 @@
 // line of the plan run side by side where they do not compete for the same resource (a
 // build directory, the CPU while a real-time browser test runs):
 //
-//   1. set-up: the wasm target; then, beside the native build, npm ci and (root on Debian,
-//      no browser found) apt-get install chromium: downloads and unpacking, not compiling
-//   2. native build: cargo test --profile ci --no-run, cargo build --profile ci --bin inav
-//      (Cargo.toml's `ci` profile: release with tract-core unoptimised; the CLI is the
-//      reference of the Node and browser tests, INAV_BIN=target/ci/inav)
-//   3. side by side: the native tests (cargo test --profile ci) | the wasm test build (cargo
-//      test --profile dist --target wasm32-unknown-unknown --test wasm --no-run: one crate at a
-//      time for most of it) | cargo install wasm-bindgen-cli (fresh machines only)
-//   4. the wasm tests: wasm-bindgen-test in headless Node (runner set in .cargo/config.toml)
-//   5. node scripts/build.mjs: pkg/ for the browser
-//   6. node --test tests/node/: the package in Node (initSync), against the CLI
-//   7. the browser files without real-time feeds, two at a time: Playwright (harness.mjs) and
+//   1. set-up: the wasm target
+//   2. one pool on the 2 cores: the native build (cargo test --profile ci --no-run, cargo build
+//      --profile ci --bin inav; Cargo.toml's `ci` profile: release with tract-core
+//      unoptimised; the CLI is the reference of the Node and browser tests,
+//      INAV_BIN=target/ci/inav), then the native tests (cargo test --profile ci) | the wasm test
+//      build (cargo test --profile dist --target wasm32-unknown-unknown --test wasm --no-run) |
+//      npm ci and (root on Debian, no browser found) apt-get install chromium | cargo install
+//      wasm-bindgen-cli (fresh machines only)
+//   3. the wasm tests: wasm-bindgen-test in headless Node (runner set in .cargo/config.toml)
+//   4. node scripts/build.mjs: pkg/ for the browser
+//   5. node --test tests/node/: the package in Node (initSync), against the CLI
+//   6. the browser files without real-time feeds, two at a time: Playwright (harness.mjs) and
 //      the Chromium/Chrome that setup.mjs's findBrowser() finds
-//   8. tests/browser/live.test.mjs alone (real-time sensor feeds)
+//   7. tests/browser/live.test.mjs alone (real-time sensor feeds)
 import path from 'node:path';
 import { existsSync, readdirSync, readFileSync, rmSync } from 'node:fs';
 import { run, prefixedRun, isMain, repoRoot } from './util.mjs';
@@ -35,24 +35,22 @@ const steps = [
   ['set-up', async () => {
     await ensureTarget();
   }],
-  ['native build (beside npm ci and the browser)', async () => {
+  // One pool on the 2 cores: each build has stretches of one crate at a time (tract-core, the
+  // library, a test binary's link), which the others fill. The native tests start as soon as
+  // their build is done, beside the wasm build's tail; npm ci and chromium's apt-get (mostly
+  // downloads and unpacking) and wasm-bindgen-cli's install (on a fresh machine) beside them.
+  ['native build and tests | wasm test build | npm and the browser | wasm-bindgen-cli', async () => {
     await together([
       ['native', async (r) => {
         await r('cargo', ['test', '--profile', 'ci', '--no-run']);
         await r('cargo', ['build', '--profile', 'ci', '--bin', 'inav']);
+        await r('cargo', ['test', '--profile', 'ci']);
       }],
+      ['wasm build', (r) => r('cargo', ['test', ...WASM_TEST, '--no-run'])],
       ['npm', async (r) => {
         await ensureNodeModules(r);
         await ensureBrowser(r);
       }],
-    ]);
-  }],
-  ['native tests | wasm test build | wasm-bindgen-cli', async () => {
-    // Measured on this 2-core machine: the wasm build compiles one crate at a time for 160 of
-    // its 255 s (tract-core, the library, the test binary), which leaves a core to the others.
-    await together([
-      ['native tests', (r) => r('cargo', ['test', '--profile', 'ci'])],
-      ['wasm build', (r) => r('cargo', ['test', ...WASM_TEST, '--no-run'])],
       ['wasm-bindgen-cli', (r) => ensureWasmBindgen(r)],
     ]);
   }],
