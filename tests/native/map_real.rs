@@ -128,3 +128,28 @@ fn a_plans_place_gives_its_declination() {
     let metres = FloorPlan::from_geojson(r#"{"type":"FeatureCollection","features":[{"type":"Feature","properties":{"walkable":true},"geometry":{"type":"Polygon","coordinates":[[[0,0],[50,0],[50,50],[0,0]]]}}]}"#, &inertial_nav::map::geojson::ReadSettings { coordinates: inertial_nav::map::geojson::Coordinates::Metres, ..Default::default() }).unwrap();
     assert!(metres.declination_deg(2026.0).is_none(), "a plan in metres has no place");
 }
+
+/// `inav eval --open-names`: a B1 walk (the tuning floor) that starts inside a shop's polygon
+/// (`youjuanshaobing`, which the mall's walks cross, docs/map.md "Which walks the error comes
+/// from") is put 2.6 m off its start on the corridor while the shop blocks, and on its start
+/// with the shop open; its live errors then drop (measured 7.9-16.2 m → 0.9-3.9 m).
+#[test]
+fn open_names_make_a_plan_polygon_walkable_in_the_cli() {
+    let Some(d) = shared::shared_data() else { return };
+    let walk = d.join("ms-indoor/site1/B1/5dda333f9191710006b5732e.txt.gz");
+    let run = |open: &[&str]| {
+        let w = walk.to_str().unwrap();
+        let mut args = vec!["eval", w, "--map", "auto", "--protocol", "start-position", "--declination", "-5.6", "--live", "--only", "map-fused", "--json"];
+        args.extend_from_slice(open);
+        let (code, out, err) = shared::inav(&args);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let t = &v["trials"][0];
+        let errs: Vec<f64> = t["errors_m"]["map-fused"].as_array().unwrap().iter().map(|e| e.as_f64().unwrap()).collect();
+        (t["map"]["map-fused"]["start_snapped_m"].as_f64().unwrap(), errs.iter().cloned().fold(0.0, f64::max))
+    };
+    let (snapped, worst) = run(&[]);
+    let (snapped_open, worst_open) = run(&["--open-names", "youjuanshaobing"]);
+    assert!(snapped > 2.0 && snapped_open == 0.0, "start moved {snapped:.2} m blocked, {snapped_open:.2} m open");
+    assert!(worst_open < 0.5 * worst, "worst live error {worst:.2} m blocked, {worst_open:.2} m open");
+}

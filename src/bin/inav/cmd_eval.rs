@@ -93,6 +93,10 @@ pub struct EvalArgs {
     /// (docs/settings.md, "Map-aided"), e.g. `{"wall_weight":0.001}`: for tuning sweeps.
     #[arg(long, value_name = "JSON")]
     particle_settings: Option<String>,
+    /// With `--map`: names (or `type`/`category` values) of the plan's polygons that are walkable
+    /// rather than obstacles, comma-separated (docs/map.md, "Which polygons block").
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    open_names: Vec<String>,
 }
 
 /// The map-aided methods: `map-fused-dl` (the fused filter with the shipped model's speed, the
@@ -115,14 +119,15 @@ pub fn map_methods(particles: Option<usize>, json: Option<&str>, declination_deg
 
 /// The plan of landmark log `f` under `--map` (`auto`: its folder's `geojson_map.json`), read
 /// once per file.
-fn plan_for(f: &Path, map: Option<&str>, cache: &mut std::collections::HashMap<PathBuf, Arc<FloorPlan>>) -> Result<Option<Arc<FloorPlan>>, EvalError> {
+fn plan_for(f: &Path, map: Option<&str>, open_names: &[String], cache: &mut std::collections::HashMap<PathBuf, Arc<FloorPlan>>) -> Result<Option<Arc<FloorPlan>>, EvalError> {
     let Some(map) = map else { return Ok(None) };
     let path = if map == "auto" { f.parent().unwrap_or(Path::new(".")).join("geojson_map.json") } else { PathBuf::from(map) };
     if let Some(p) = cache.get(&path) {
         return Ok(Some(p.clone()));
     }
     let text = std::fs::read_to_string(&path).map_err(|e| EvalError::Plan(inertial_nav::map::PlanError::NotGeoJson(format!("{}: {e}", path.display()))))?;
-    let plan = Arc::new(FloorPlan::from_geojson(&text, &Default::default())?);
+    let read = inertial_nav::map::geojson::ReadSettings { open_names: open_names.to_vec(), ..Default::default() };
+    let plan = Arc::new(FloorPlan::from_geojson(&text, &read)?);
     cache.insert(path, plan.clone());
     Ok(Some(plan))
 }
@@ -257,7 +262,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         methods.retain(|m| args.only.iter().any(|n| n == m.name));
     }
     let reader = args.read.reader();
-    let trials = landmark_trials(&landmark_files, &methods, proto, args.scoring.scoring(), args.svg.as_deref(), &reader, args.scoring.browser(), args.map.as_deref())?;
+    let trials = landmark_trials(&landmark_files, &methods, proto, args.scoring.scoring(), args.svg.as_deref(), &reader, args.scoring.browser(), args.map.as_deref(), &args.open_names)?;
     let foot_model = match &args.foot_model {
         Some(p) => Some(crate::models::load(p)?.1),
         None => None,
@@ -315,7 +320,7 @@ type Trial = (String, Result<Vec<MethodOutcome>, EvalError>);
 /// pooled error CDF into that folder. A log that fails to load or score is a failed trial in the
 /// report, not an error.
 #[allow(clippy::too_many_arguments)]
-fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scoring: Scoring, svg: Option<&Path>, reader: &inertial_nav::io::ReaderSettings, browser: bool, map: Option<&str>) -> Result<Vec<Trial>, String> {
+fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scoring: Scoring, svg: Option<&Path>, reader: &inertial_nav::io::ReaderSettings, browser: bool, map: Option<&str>, open_names: &[String]) -> Result<Vec<Trial>, String> {
     let mut plans = std::collections::HashMap::new();
     if let Some(dir) = svg {
         create_dir(dir)?;
@@ -326,7 +331,7 @@ fn landmark_trials(files: &[PathBuf], methods: &[Method], proto: Protocol, scori
         let view = |rec| if browser { inertial_nav::live::browser_view(&rec, &inertial_nav::live::BrowserView::default()) } else { rec };
         // The plan and landmark 1's place on it (the figures' frame is around landmark 1).
         let mut plan_at = None;
-        let res = plan_for(f, map, &mut plans).and_then(|plan| {
+        let res = plan_for(f, map, open_names, &mut plans).and_then(|plan| {
             let rec = load_with(f, reader).map_err(EvalError::from).map(view)?;
             if let (Some(p), Some(l)) = (&plan, rec.landmarks().first()) {
                 plan_at = p.position_of(&l.position).map(|a| (p.clone(), (-a.0, -a.1)));

@@ -83,6 +83,10 @@ pub struct ReplayArgs {
     /// With `--map`: particles (default 1,000).
     #[arg(long, value_name = "N")]
     particles: Option<usize>,
+    /// With `--map`: names (or `type`/`category` values) of the plan's polygons that are walkable
+    /// rather than obstacles, comma-separated (docs/map.md, "Which polygons block").
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    open_names: Vec<String>,
 }
 
 /// `--method`.
@@ -192,7 +196,8 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
                 PathBuf::from(m)
             };
             let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
-            let plan = inertial_nav::map::FloorPlan::from_geojson(&text, &Default::default()).map_err(|e| format!("{}: {e}", file.display()))?;
+            let read = inertial_nav::map::geojson::ReadSettings { open_names: args.open_names.clone(), ..Default::default() };
+            let plan = inertial_nav::map::FloorPlan::from_geojson(&text, &read).map_err(|e| format!("{}: {e}", file.display()))?;
             Some(std::sync::Arc::new(plan))
         }
     };
