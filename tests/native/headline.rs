@@ -138,12 +138,12 @@ fn readme_held_out_ipin_pdr_and_fused() {
 /// README "How accurate", IPIN held-out routes, `fused-dl` with the cross-validation fold
 /// models that never saw each route (`models/folds/b3-b5-velocity-speed`, scored by `inav
 /// experiment` as `fused-dl-speed`); and the trail 10 s after within 1.2× the smoothed walk
-/// (issue 30: measured 1.09× start-pose, 1.14× start-position).
+/// (issue 30: measured 1.13× start-pose, 1.09× start-position).
 #[test]
 fn readme_held_out_ipin_fused_dl_with_the_fold_models() {
     const PINS: [[Pin; 3]; 2] = [
-        [metres("README fused-dl live, start-pose", 3.968), metres("README fused-dl trail 10 s, start-pose", 3.407), metres("README fused-dl smoothed, start-pose", 3.129)],
-        [metres("README fused-dl live, start-position", 5.849), metres("README fused-dl trail 10 s, start-position", 4.483), metres("README fused-dl smoothed, start-position", 3.942)],
+        [metres("README fused-dl live, start-pose", 3.705), metres("README fused-dl trail 10 s, start-pose", 3.280), metres("README fused-dl smoothed, start-pose", 2.913)],
+        [metres("README fused-dl live, start-position", 4.934), metres("README fused-dl trail 10 s, start-position", 3.962), metres("README fused-dl smoothed, start-position", 3.649)],
     ];
     if shared::shared_data().is_none() {
         return;
@@ -223,7 +223,7 @@ fn readme_mall_live() {
     const PINS: [(&str, Pin); 4] = [
         ("pdr", metres("README mall pdr live", 7.399)),
         ("fused", metres("README mall fused live", 7.091)),
-        ("fused-dl", metres("README mall fused-dl live", 6.885)),
+        ("fused-dl", metres("README mall fused-dl live", 6.969)),
         ("pdr-imu", metres("README mall pdr-imu live", 6.443)),
     ];
     let Some(d) = shared::shared_data() else { return };

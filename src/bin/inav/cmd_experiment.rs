@@ -53,6 +53,10 @@ pub struct ExperimentArgs {
     /// (`FusedSettings::speed.bias_sd`; 0 fuses every window as independent).
     #[arg(long, value_name = "REL")]
     speed_bias_sd: Option<f64>,
+    /// `fused-dl*`: the least distance of steps in a model window for its speed to be fused, m
+    /// (`FusedSettings::speed.min_distance_m`; default 2).
+    #[arg(long, value_name = "M")]
+    speed_min_distance: Option<f64>,
     /// `fused-dl*`: the step-length scale's initial uncertainty, 1σ relative
     /// (`FusedSettings::scale.initial_sd`; default 0.1).
     #[arg(long, value_name = "REL")]
@@ -109,6 +113,7 @@ impl ExperimentArgs {
         let mut s = d;
         s.speed.noise = self.speed_noise.unwrap_or(d.speed.noise);
         s.speed.bias_sd = self.speed_bias_sd.unwrap_or(d.speed.bias_sd);
+        s.speed.min_distance_m = self.speed_min_distance.unwrap_or(d.speed.min_distance_m);
         s.scale.initial_sd = self.initial_scale_sd.unwrap_or(d.scale.initial_sd);
         s.field_error.sd_deg = self.mag_error_sd.unwrap_or(d.field_error.sd_deg);
         s.field_error.length_m = self.mag_error_length.unwrap_or(d.field_error.length_m);

@@ -116,13 +116,17 @@ pub struct SpeedSettings {
     /// (a walker's bias is 5-10 %, docs/learned.md).
     pub bias_sd: f64,
     /// Least distance the steps covered in a window for its speed to measure the scale, m,
-    /// [0, 100]. Default 1: a window with hardly any steps says nothing of their length.
+    /// [0, 100]. Default 2: three unscaled steps of 0.7 m in the model's 2 s window, a walker in
+    /// stride; a window where the walker starts or stops (two steps or fewer) reads fast against
+    /// its steps, most of all for models trained on waypoint speeds, which spread a segment's
+    /// pauses over its walking (chosen on the tuning parts, docs/fused.md "Which windows measure
+    /// the scale").
     pub min_distance_m: f64,
 }
 
 impl Default for SpeedSettings {
     fn default() -> Self {
-        Self { noise: 0.25, bias_sd: 0.05, min_distance_m: 1.0 }
+        Self { noise: 0.25, bias_sd: 0.05, min_distance_m: 2.0 }
     }
 }
 
