@@ -122,11 +122,18 @@ pub struct SpeedSettings {
     /// pauses over its walking (chosen on the tuning parts, docs/fused.md "Which windows measure
     /// the scale").
     pub min_distance_m: f64,
+    /// Least share of the walker's own cadence a window's steps must reach for its speed to
+    /// measure the scale, [0, 2]: the window's step count against its duration over the median
+    /// interval between the walker's recent steps (intervals under 1.5 s, at least 8 of them).
+    /// 0 turns it off. Default 0 (off): 0.8 helped the models trained on both buildings in the
+    /// mall and the shipped model on the mall's tuning floor, but not on its report floors
+    /// (docs/fused.md, "Which windows measure the scale").
+    pub min_cadence_share: f64,
 }
 
 impl Default for SpeedSettings {
     fn default() -> Self {
-        Self { noise: 0.25, bias_sd: 0.05, min_distance_m: 2.0 }
+        Self { noise: 0.25, bias_sd: 0.05, min_distance_m: 2.0, min_cadence_share: 0.0 }
     }
 }
 
@@ -135,7 +142,8 @@ impl SpeedSettings {
     pub fn validate(&self) -> Result<(), SettingsError> {
         check_open_closed("noise", self.noise, 0.0, 10.0, "must be in (0, 10] (relative)")?;
         check_range("bias_sd", self.bias_sd, 0.0, 1.0, "must be in [0, 1] (relative)")?;
-        check_range("min_distance_m", self.min_distance_m, 0.0, 100.0, "must be in [0, 100] m")
+        check_range("min_distance_m", self.min_distance_m, 0.0, 100.0, "must be in [0, 100] m")?;
+        check_range("min_cadence_share", self.min_cadence_share, 0.0, 2.0, "must be in [0, 2]")
     }
 }
 

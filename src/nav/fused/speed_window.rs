@@ -80,7 +80,7 @@ impl SpeedWindows {
         let speed = vf.hypot(vl);
         let window_s = span.end_s - span.start_s + 1.0 / rate_hz;
         let steps_m = self.steps_between(span.start_s, span.end_s);
-        if steps_m < s.min_distance_m.max(1e-3) || !speed.is_finite() {
+        if steps_m < s.min_distance_m.max(1e-3) || !speed.is_finite() || !self.at_cadence(span.start_s, span.end_s, window_s, s.min_cadence_share) {
             return Some(SpeedWindow::Skipped);
         }
         let z = speed * window_s;
@@ -92,6 +92,37 @@ impl SpeedWindows {
         // which of its windows to trust (a turn, a stumble).
         let variance_m2 = predicted_var.unwrap_or(s.noise.powi(2) * steps_m * SPEED_NOISE_REFERENCE_M);
         Some(SpeedWindow::Measured(SpeedMeasurement { end_s: span.end_s, distance_m: z, steps_m, variance_m2 }))
+    }
+
+    /// Whether the window's steps reach `share` of the walker's own cadence (the median of the
+    /// recent intervals under 1.5 s; true when `share` is 0 or fewer than 8 such intervals).
+    fn at_cadence(&self, start_s: f64, end_s: f64, window_s: f64, share: f64) -> bool {
+        if share <= 0.0 {
+            return true;
+        }
+        let (mut iv, mut n) = ([0.0f64; STEP_RING], 0usize);
+        let mut prev = f64::NEG_INFINITY;
+        let mut count = 0usize;
+        for k in 0..STEP_RING {
+            let (t, _) = self.steps[(self.steps_i + k) % STEP_RING];
+            if !t.is_finite() || t > end_s {
+                continue;
+            }
+            let d = t - prev;
+            if d > 0.0 && d < 1.5 {
+                iv[n] = d;
+                n += 1;
+            }
+            prev = t;
+            if t > start_s {
+                count += 1;
+            }
+        }
+        if n < 8 {
+            return true;
+        }
+        let (_, median, _) = iv[..n].select_nth_unstable_by(n / 2, |a, b| a.total_cmp(b));
+        count as f64 >= share * window_s / *median
     }
 
     /// The unscaled steps' distance in (`start_s`, `end_s`], m.
@@ -117,5 +148,27 @@ mod tests {
         // The ring keeps the last 64 steps: 2 s of them are 4 steps.
         assert!((w.steps_between(46.0, 48.0) - 2.8).abs() < 1e-12);
         assert_eq!(w.steps_between(0.0, 10.0), 0.0);
+    }
+
+    #[test]
+    fn a_window_at_the_walkers_cadence_counts_and_a_stop_does_not() {
+        let mut w = SpeedWindows::default();
+        // Too few steps to know the cadence: every window counts.
+        for i in 0..5 {
+            w.on_step(i as f64 * 0.5, 0.7);
+        }
+        assert!(w.at_cadence(0.0, 2.0, 2.0, 0.8));
+        // Steps every 0.5 s to 10 s, then none until one at 11.8 s (a stop).
+        let mut w = SpeedWindows::default();
+        for i in 0..=20 {
+            w.on_step(i as f64 * 0.5, 0.7);
+        }
+        w.on_step(11.8, 0.7);
+        // (8, 10]: 4 steps, as the cadence has it.
+        assert!(w.at_cadence(8.0, 10.0, 2.0, 0.8));
+        // (10, 12]: one step where the cadence has 4.
+        assert!(!w.at_cadence(10.0, 12.0, 2.0, 0.8));
+        // Off: every window counts.
+        assert!(w.at_cadence(10.0, 12.0, 2.0, 0.0));
     }
 }
