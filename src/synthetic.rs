@@ -250,7 +250,7 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
         }
     }
     let mut next_landmark = 0usize;
-    let baro_noise = s.barometer_noise_hpa.map(|sd| normal(sd));
+    let baro_noise = s.barometer_noise_hpa.map(normal);
     let baro_every = ((s.rate_hz / 10.0).round() as usize).max(1);
     for k in 0..n {
         let t = k as f64 * dt;

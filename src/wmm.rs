@@ -31,7 +31,7 @@ fn coefficients() -> impl Iterator<Item = (usize, usize, f64, f64, f64, f64)> {
         let n: usize = v[0].parse().ok()?;
         let m: usize = v[1].parse().ok()?;
         let f = |i: usize| v[i].parse::<f64>().ok();
-        (n >= 1 && n <= DEGREE && m <= n).then_some((n, m, f(2)?, f(3)?, f(4)?, f(5)?))
+        ((1..=DEGREE).contains(&n) && m <= n).then_some((n, m, f(2)?, f(3)?, f(4)?, f(5)?))
     })
 }
 
