@@ -152,4 +152,10 @@ fn open_names_make_a_plan_polygon_walkable_in_the_cli() {
     let (snapped_open, worst_open) = run(&["--open-names", "youjuanshaobing"]);
     assert!(snapped > 2.0 && snapped_open == 0.0, "start moved {snapped:.2} m blocked, {snapped_open:.2} m open");
     assert!(worst_open < 0.5 * worst, "worst live error {worst:.2} m blocked, {worst_open:.2} m open");
+    // Without a plan the names have nothing to open: refused, as --particles is.
+    for cmd in ["eval", "replay"] {
+        let (code, _, err) = shared::inav(&[cmd, walk.to_str().unwrap(), "--open-names", "youjuanshaobing"]);
+        assert_eq!(code, 1, "{cmd}: {err}");
+        assert!(err.contains("apply with --map") && !err.contains("panicked"), "{cmd}: {err}");
+    }
 }

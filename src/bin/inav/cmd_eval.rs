@@ -250,6 +250,8 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             Protocol::StartPose => 0.0,
         };
         methods.extend(map_methods(args.particles, args.particle_settings.as_deref(), declination_deg)?);
+    } else if args.particles.is_some() || args.particle_settings.is_some() || !args.open_names.is_empty() {
+        return Err("--particles, --particle-settings and --open-names apply with --map".into());
     }
     if let Some(l) = args.step_length {
         set_step_length(&mut methods, l, &stride_names);

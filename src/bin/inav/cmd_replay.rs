@@ -183,8 +183,8 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     };
     let plan = match &args.map {
         None => {
-            if args.particles.is_some() || args.declination.is_some() {
-                return Err("--particles and --declination apply with --map".into());
+            if args.particles.is_some() || args.declination.is_some() || !args.open_names.is_empty() {
+                return Err("--particles, --declination and --open-names apply with --map".into());
             }
             None
         }
