@@ -232,14 +232,16 @@ if (existsSync(MALL_LOG) && existsSync(LARGEST_PLAN)) {
   const m = readFileSync(path.join(repoRoot, 'models', 'dl-velocity.json'), 'utf8');
   let duration = 0;
   // The peers in the same run: the same walk by the same motion model without the plan.
-  const plainMs = best(5, () => { const r = pkg.replayLog(bytes, 'log', { method: 'fused' }); duration = r.summary().duration_s; r.free(); });
+  const plainMs = best(5, () => { const r = pkg.replayLog(bytes, 'log', { method: 'gyro' }); duration = r.summary().duration_s; r.free(); });
+  const plainFusedMs = best(5, () => { const r = pkg.replayLog(bytes, 'log', { method: 'fused' }); r.free(); });
   const plainDlMs = best(5, () => { const r = pkg.replayLog(bytes, 'log', { method: 'fused' }, w, m); r.free(); });
   for (const n of [1000, 5000]) {
-    // The default with a plan: `map-fused` (the fused filter, no model; docs/map.md).
-    const ms = best(5, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { method: 'fused', declination_deg: -5.6, particles: { particles: n } }); r.free(); });
+    // The default with a plan: `map-gyro` (the steps on the gyroscope's heading; docs/map.md).
+    const ms = best(5, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { declination_deg: -5.6, particles: { particles: n } }); r.free(); });
+    const fusedMs = best(3, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { method: 'fused', declination_deg: -5.6, particles: { particles: n } }); r.free(); });
     const dlMs = best(3, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { method: 'fused', declination_deg: -5.6, particles: { particles: n } }, w, m); r.free(); });
-    mapRows.push([`map-aided replay (\`map-fused\`, the default with a plan) of a ${f(duration, 0)} s site1 walk in wasm, parsing included, ${n} particles`, `${f(duration / (ms / 1000), 0)}× real time`, n === 1000 ? '≥ 1,000×' : '–',
-      `${f(ms, 0)} ms, ${f(ms / plainMs, 2)}× the same replay without the plan (\`fused\`, ${f(plainMs, 0)} ms); with the dl-velocity model (\`map-fused-dl\`) ${f(dlMs, 0)} ms, ${f(duration / (dlMs / 1000), 0)}× real time, ${f(dlMs / plainDlMs, 2)}× \`fused-dl\` (${f(plainDlMs, 0)} ms)`]);
+    mapRows.push([`map-aided replay (\`map-gyro\`, the default with a plan) of a ${f(duration, 0)} s site1 walk in wasm, parsing included, ${n} particles`, `${f(duration / (ms / 1000), 0)}× real time`, n === 1000 ? '≥ 1,000×' : '–',
+      `${f(ms, 0)} ms, ${f(ms / plainMs, 2)}× the same replay without the plan (\`gyro\`, ${f(plainMs, 0)} ms); on the fused filter (\`map-fused\`) ${f(fusedMs, 0)} ms, ${f(fusedMs / plainFusedMs, 2)}× \`fused\` (${f(plainFusedMs, 0)} ms); with the dl-velocity model (\`map-fused-dl\`) ${f(dlMs, 0)} ms, ${f(duration / (dlMs / 1000), 0)}× real time, ${f(dlMs / plainDlMs, 2)}× \`fused-dl\` (${f(plainDlMs, 0)} ms)`]);
   }
   plan.free();
   const big = readFileSync(LARGEST_PLAN, 'utf8');

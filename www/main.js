@@ -63,7 +63,7 @@ const ui = {
 };
 
 /** The methods of #method, as the page names them in its status line. */
-const METHOD_LABELS = { 'fused-dl': 'fused filter + learned speed', pdr: 'PDR', fused: 'fused filter', 'dl-velocity': 'learned velocity', 'dl-heading': 'thesis heading model' };
+const METHOD_LABELS = { 'fused-dl': 'fused filter + learned speed', pdr: 'PDR', gyro: 'gyroscope heading', fused: 'fused filter', 'dl-velocity': 'learned velocity', 'dl-heading': 'thesis heading model' };
 /** The model file each method needs (none for the others). */
 const MODEL_OF = { 'fused-dl': 'dl-velocity', 'dl-velocity': 'dl-velocity', 'dl-heading': 'dl-heading' };
 
@@ -167,6 +167,7 @@ function selectedMode() {
 /** Options for the methods that need no model (`undefined`: the default, pdr). */
 function methodOptions(method) {
   if (selectedMode() === 'foot') return { mode: 'foot' };
+  if (method === 'gyro') return { method: 'gyro' };
   return method === 'fused' || method === 'fused-dl' ? { method: 'fused' } : { method: 'pdr' };
 }
 
@@ -234,7 +235,7 @@ function loadModel(method) {
 const DEMO_MAP = { declination_deg: 0, particles: { particles: 300 } };
 
 /** The motion methods the map-aided method runs on (the learned ones are not). */
-const MAP_MOTION = new Set(['fused-dl', 'fused', 'pdr']);
+const MAP_MOTION = new Set(['gyro', 'fused-dl', 'fused', 'pdr']);
 
 /** Whether `method` is run on the plan: a handheld motion method with a plan in use. */
 function onPlan(method, p = plan) {
@@ -247,7 +248,8 @@ function planOptions(method, extra = {}) {
   const text = ui.declination?.value ?? '';
   const d = Number(text);
   const declination = text.trim() !== '' && Number.isFinite(d) ? { declination_deg: d } : {};
-  return { ...modelOptions(method), ...(method === 'pdr' ? { method: 'pdr' } : {}), ...declination, ...extra };
+  // The motion model named: without one, the library's default on a plan (`gyro`).
+  return { ...methodOptions(method), ...declination, ...extra };
 }
 
 /** Draws `p` ({ fp, name, synthetic } or null) under the tracks. */
@@ -406,7 +408,7 @@ async function replayDemo() {
   const method = selectedMethod();
   const gen = beginReplay();
   try {
-    if (method !== 'pdr' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
+    if (method !== 'pdr' && method !== 'gyro' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
     const model = await loadModel(method);
     if (gen !== generation) return;
     // The demo walk on its own plan: the selected method placed on it at the first landmark,
@@ -732,7 +734,7 @@ async function startLive() {
   const gen = ++generation; // stops a running replay animation
   let nav;
   try {
-    if (method !== 'pdr' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
+    if (method !== 'pdr' && method !== 'gyro' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
     const model = await loadModel(method);
     if (gen !== generation) return; // another action started meanwhile
     const options = { ...(methodOptions(method) ?? {}), accel_sign: accelSign };

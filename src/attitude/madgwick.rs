@@ -41,7 +41,7 @@ pub enum MadgwickVariant {
 
 /// How the first attitude is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum InitialAttitude {
     /// The identity quaternion (device frame = NWU).
     Identity,
@@ -49,6 +49,11 @@ pub enum InitialAttitude {
     /// (MARG) or zero (IMU).
     #[default]
     Sensors,
+    /// As `Sensors`, but yaw from the first magnetometer sample in the IMU variant too: an IMU
+    /// filter then holds magnetic north as it was at the start, by the gyroscope alone (the
+    /// map-aided method's gyro motion model, `docs/map.md`). The first update waits for a
+    /// magnetometer sample for at most [`Madgwick::MAG_WAIT_UPDATES`] updates.
+    MagneticYaw,
 }
 
 /// Settings of the Madgwick filter.
@@ -117,6 +122,8 @@ pub struct Madgwick {
     settings: MadgwickSettings,
     q: Quaternion<f64>,
     initialised: bool,
+    /// Updates skipped while `MagneticYaw` waits for a magnetometer sample.
+    waited: u32,
     diagnostics: MadgwickDiagnostics,
 }
 
@@ -132,9 +139,14 @@ impl Madgwick {
             settings,
             q: Quaternion::identity(),
             initialised: settings.initial == InitialAttitude::Identity,
+            waited: 0,
             diagnostics: MadgwickDiagnostics::default(),
         }
     }
+
+    /// Updates `InitialAttitude::MagneticYaw` waits for a magnetometer sample before it
+    /// initialises without one (yaw 0).
+    pub const MAG_WAIT_UPDATES: u32 = 200;
 
     /// Settings in use.
     pub fn settings(&self) -> &MadgwickSettings {
@@ -242,7 +254,15 @@ impl Madgwick {
         let zero = Vector3::zeros();
         let accel_mps2 = accel_mps2.unwrap_or(&zero);
         if !self.initialised {
-            if let Some(q0) = attitude_from_sensors(accel_mps2, mag.as_ref()) {
+            let init_mag = match (self.settings.initial, mag_ut) {
+                (InitialAttitude::MagneticYaw, Some(m)) => unit_vector(m),
+                _ => mag,
+            };
+            if self.settings.initial == InitialAttitude::MagneticYaw && init_mag.is_none() && self.waited < Self::MAG_WAIT_UPDATES {
+                self.waited += 1;
+                return Ok(());
+            }
+            if let Some(q0) = attitude_from_sensors(accel_mps2, init_mag.as_ref()) {
                 // The sensors give the attitude at this sample's time: integrating the interval
                 // before it on top would put the state one step ahead (and MARG's yaw correction
                 // is slow to remove that).
@@ -516,6 +536,38 @@ mod tests {
             let d = crate::heading::wrap_pi(f.heading_rad() - h).to_degrees();
             assert!(d.abs() < 1e-9, "{heading_deg}° via update: {d}");
         }
+    }
+
+    #[test]
+    fn imu_with_magnetic_yaw_starts_at_the_magnetic_heading_then_ignores_the_field() {
+        let a = Vector3::new(0.0, 0.0, G);
+        let settings = MadgwickSettings { variant: MadgwickVariant::Imu, initial: InitialAttitude::MagneticYaw, ..Default::default() };
+        for heading_deg in [0.0f64, 90.0, 200.0] {
+            let h = heading_deg.to_radians();
+            let mut f = Madgwick::new(settings);
+            // No field yet: it waits, uninitialised, with its state unchanged.
+            f.update(&Vector3::zeros(), &a, None, 0.01).unwrap();
+            assert!(!f.is_initialised());
+            f.update(&Vector3::zeros(), &a, Some(&field_flat_heading(h)), 0.01).unwrap();
+            assert!(f.is_initialised());
+            let d = crate::heading::wrap_pi(f.heading_rad() - h).to_degrees();
+            assert!(d.abs() < 1e-9, "{heading_deg}°: {d}");
+            // After the start the field is not used: a field turned by 90° changes nothing.
+            for _ in 0..500 {
+                f.update(&Vector3::zeros(), &a, Some(&field_flat_heading(h + FRAC_PI_2)), 0.01).unwrap();
+            }
+            let d = crate::heading::wrap_pi(f.heading_rad() - h).to_degrees();
+            assert!(d.abs() < 1e-6, "{heading_deg}° after 5 s of another field: {d}");
+        }
+        // Without a magnetometer it initialises after the wait, yaw zero as the plain IMU start.
+        let mut f = Madgwick::new(settings);
+        for _ in 0..=Madgwick::MAG_WAIT_UPDATES {
+            f.update(&Vector3::zeros(), &a, None, 0.01).unwrap();
+        }
+        assert!(f.is_initialised());
+        let mut plain = Madgwick::new(MadgwickSettings { variant: MadgwickVariant::Imu, ..Default::default() });
+        plain.update(&Vector3::zeros(), &a, None, 0.01).unwrap();
+        assert!((f.heading_rad() - plain.heading_rad()).abs() < 1e-12);
     }
 
     #[test]

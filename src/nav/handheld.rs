@@ -84,6 +84,19 @@ impl Default for HandheldSettings {
 }
 
 impl HandheldSettings {
+    /// The pipeline on the gyroscope's heading alone: the Madgwick IMU filter with its yaw set
+    /// once from the magnetometer (or the absolute orientation) at the start
+    /// ([`InitialAttitude::MagneticYaw`](crate::attitude::madgwick::InitialAttitude)). Its heading
+    /// error is then an offset that stays nearly constant over a walk, which a floor plan
+    /// measures once: the map-aided method's default motion model (`docs/map.md`). Without a
+    /// plan it drifts as the gyroscope does (method `gyro`).
+    pub fn gyro_heading() -> Self {
+        let mut s = Self::default();
+        s.attitude.variant = crate::attitude::MadgwickVariant::Imu;
+        s.attitude.initial = crate::attitude::madgwick::InitialAttitude::MagneticYaw;
+        s
+    }
+
     /// Checks every stage's settings (the one place their rules live).
     pub fn validate(&self) -> Result<(), SettingsError> {
         self.attitude.validate().map_err(|e| e.within("attitude"))?;

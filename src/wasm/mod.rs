@@ -99,12 +99,14 @@ struct Options {
     declination_deg: Option<f64>,
 }
 
-/// Handheld method (option `method`): `pdr`, `fused` (with or without a `dl-velocity` model),
-/// or a learned one (which needs its model: `Navigator.withModel`).
+/// Handheld method (option `method`): `pdr`, `gyro` (`pdr` on the gyroscope's heading, held to
+/// magnetic north as it was at the start: the default on a floor plan), `fused` (with or without
+/// a `dl-velocity` model), or a learned one (which needs its model: `Navigator.withModel`).
 #[derive(serde::Deserialize, Clone, Copy, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 enum MethodName {
     Pdr,
+    Gyro,
     DlHeading,
     DlVelocity,
     Fused,
@@ -156,11 +158,13 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
 }
 
 /// The map-aided settings of JSON options on `plan`: the motion model that `method` names
-/// (`fused`, the default, or `pdr`) with `particles`; and the declination (rad) for a magnetic
+/// (`gyro`, the default, `fused` or `pdr`) with `particles`; and the declination (rad) for a magnetic
 /// start: `declination_deg`, or without it the World Magnetic Model's at the plan's centre today
 /// (0 for a plan in metres, or past the model's 2030).
 fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan) -> Result<(NavSettings, crate::live::LiveSettings, f64), JsError> {
     let mut o = options_of(v)?;
+    // No method on a plan: its default motion model, `gyro` (`MapSettings::default`).
+    o.method = o.method.or(Some(MethodName::Gyro));
     let particles = o.particles.take().unwrap_or_default();
     let declination_deg = o.declination_deg.take();
     let (motion, live) = motion_settings_of(o)?;
@@ -168,7 +172,7 @@ fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan) -> Resul
         NavSettings::Fused(f) => crate::nav::MapMotion::Fused(f),
         NavSettings::Handheld(h) => crate::nav::MapMotion::Handheld(h),
         NavSettings::Foot(_) => return Err(JsError::new("options: the map-aided method is handheld, not mode 'foot'")),
-        _ => return Err(JsError::new("options: the map-aided method runs on 'fused' (with or without the dl-velocity model) or 'pdr'")),
+        _ => return Err(JsError::new("options: the map-aided method runs on 'gyro', 'fused' (with or without the dl-velocity model) or 'pdr'")),
     };
     let declination_deg = declination_deg.unwrap_or_else(|| plan.declination_deg(crate::wmm::decimal_year(js_sys::Date::now())).unwrap_or(0.0));
     let settings = NavSettings::Map(crate::nav::MapSettings { motion, particles, declination_deg, ..Default::default() });
@@ -188,7 +192,7 @@ fn map_navigator(options: &serde_json::Value, plan: &std::sync::Arc<crate::map::
                 return Err(JsError::new("model: the map-aided method takes a dl-velocity model (the fused filter's learned speed)"));
             }
             if !matches!(settings, NavSettings::Map(crate::nav::MapSettings { motion: crate::nav::MapMotion::Fused(_), .. })) {
-                return Err(JsError::new("options: a model is used by the map-aided method on 'fused', not 'pdr'"));
+                return Err(JsError::new("options: a model is used by the map-aided method on 'fused', not 'pdr' or 'gyro' (give method: 'fused' with the model)"));
             }
             Some(std::sync::Arc::new(model))
         }
@@ -251,6 +255,14 @@ fn motion_settings_of(o: Options) -> Result<(NavSettings, crate::live::LiveSetti
             }
             match o.method {
                 Some(MethodName::Pdr) => NavSettings::Handheld(s),
+                Some(MethodName::Gyro) => {
+                    if o.variant.is_some() {
+                        return Err(JsError::new("options: variant applies to methods 'pdr' and 'fused' (method 'gyro' is the IMU variant)"));
+                    }
+                    let g = HandheldSettings::gyro_heading().attitude;
+                    (s.attitude.variant, s.attitude.initial) = (g.variant, g.initial);
+                    NavSettings::Handheld(s)
+                }
                 Some(MethodName::DlHeading) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlHeading) }),
                 Some(MethodName::DlVelocity) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlVelocity) }),
                 None | Some(MethodName::Fused) => {

@@ -53,7 +53,7 @@ impl Navigator {
     }
 
     /// A navigator with options (`NavOptions`, all optional; unknown keys are an error):
-    /// `{ mode: "handheld" | "foot", method: "fused" (the default) | "pdr" | "dl-velocity" | "dl-heading",
+    /// `{ mode: "handheld" | "foot", method: "fused" (the default) | "pdr" | "gyro" | "dl-velocity" | "dl-heading",
     /// step_length_m: 0.68, variant: "marg" | "imu", beta: 0.1, step_detector: "thesis" |
     /// "windowed" | "auto", accel_sign: "spec" | "inverted" }` (`method` to `step_detector` for `handheld`
     /// only; a learned `method` needs its model: [`Self::with_model`]; `accel_sign` is the
@@ -81,9 +81,10 @@ impl Navigator {
     }
 
     /// A map-aided navigator on `plan` (a `FloorPlan`): a particle filter over the plan fed by
-    /// the motion model that `options.method` names (`"fused"`, the default, or `"pdr"`; with
-    /// `weights` and `metadata` of the package's `dl-velocity` model, the fused filter with the
-    /// learned speed, as the default method `fused-dl`). `options` as in [`Self::with_options`],
+    /// the motion model that `options.method` names (`"gyro"`, the default: `"pdr"` on the
+    /// gyroscope's heading, held to magnetic north as it was at the start; `"fused"`; or
+    /// `"pdr"`; with `weights` and `metadata` of the package's `dl-velocity` model and
+    /// `method: "fused"`, the fused filter with the learned speed). `options` as in [`Self::with_options`],
     /// plus `particles` (the filter's settings, `ParticleSettings`) and `declination_deg` (the
     /// site's magnetic declination, degrees east, for a magnetic start heading). Until
     /// [`Self::start_on_plan`] it is its motion model, in that model's frame. Throws on invalid

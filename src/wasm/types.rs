@@ -11,8 +11,8 @@ const TYPES: &'static str = r#"
 export interface NavOptions {
   /** How the device is carried. Default "handheld". */
   mode?: "handheld" | "foot";
-  /** Handheld method. Default "fused" (the default method `fused-dl` is "fused" given the package's dl-velocity model: `withModel({ method: "fused" }, …)` or `defaultNavigator()`); the learned ones need their model (`withModel`). */
-  method?: "pdr" | "fused" | "dl-velocity" | "dl-heading";
+  /** Handheld method. Default "fused" (the default method `fused-dl` is "fused" given the package's dl-velocity model: `withModel({ method: "fused" }, …)` or `defaultNavigator()`), and "gyro" on a floor plan (`withPlan`: "pdr" on the gyroscope's heading, held to magnetic north as it was at the start); the learned ones need their model (`withModel`). */
+  method?: "pdr" | "gyro" | "fused" | "dl-velocity" | "dl-heading";
   /** Fixed step length, m, in (0, 3]. Default 0.7. (Alias: stepLengthM.) */
   step_length_m?: number;
   /** Madgwick variant. Default "marg". */

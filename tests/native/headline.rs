@@ -241,11 +241,11 @@ fn mall_walks(d: &Path) -> Vec<PathBuf> {
 }
 
 /// README "With a floor plan": on the mall's F1-F4 under start-position (declination −5.6°, the
-/// World Magnetic Model's), `map-fused` live and smoothed p75 and the best map-free method's
-/// live p75 (`pdr` there).
+/// World Magnetic Model's), the default with a plan (`map-gyro`) live and smoothed p75 and the
+/// best map-free method's live p75 (`pdr` there).
 #[test]
 fn readme_mall_on_its_plan() {
-    const PINS: [Pin; 3] = [metres("README map-fused live", 3.962), metres("README map-fused smoothed", 3.945), metres("README best map-free (pdr) live, start-position", 6.070)];
+    const PINS: [Pin; 3] = [metres("README map-gyro live", 3.728), metres("README map-gyro smoothed", 3.515), metres("README best map-free (pdr) live, start-position", 6.070)];
     let Some(d) = shared::shared_data() else { return };
     let walks = strings(&mall_walks(&d));
     let run = |scoring: &str, only: &str| {
@@ -253,8 +253,8 @@ fn readme_mall_on_its_plan() {
         args.extend(walks.iter().cloned());
         inav_json(&args)
     };
-    let (live, smoothed) = (run("--live", "map-fused,pdr"), run("--smoothed", "map-fused"));
-    check(&[(&PINS[0], field(&live, "map-fused", "/p75_m")), (&PINS[1], field(&smoothed, "map-fused", "/p75_m")), (&PINS[2], field(&live, "pdr", "/p75_m"))]);
+    let (live, smoothed) = (run("--live", "map-gyro,pdr"), run("--smoothed", "map-gyro"));
+    check(&[(&PINS[0], field(&live, "map-gyro", "/p75_m")), (&PINS[1], field(&smoothed, "map-gyro", "/p75_m")), (&PINS[2], field(&live, "pdr", "/p75_m"))]);
 }
 
 /// `docs/learned.md`'s `dl-velocity` distance rows: for each run (the `inav experiment`

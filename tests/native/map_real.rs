@@ -56,8 +56,9 @@ fn the_plans_are_in_the_waypoints_frame_and_the_waypoints_are_walkable() {
 }
 
 /// On walks of a report floor (F1, every fourth of its 106, start-position with the World
-/// Magnetic Model's declination), the map-aided default (`map-fused`, chosen on B1) shows a
-/// smaller live p75 than the map-free default, and nothing is NaN.
+/// Magnetic Model's declination), the map-aided default (`map-gyro`, chosen on B1) and the same
+/// filter on the fused filter's steps (`map-fused`, the default before it) show a smaller live
+/// p75 than the map-free default, and nothing is NaN.
 #[test]
 fn the_map_aided_method_beats_the_map_free_default_on_a_report_floor() {
     let Some(d) = shared::shared_data() else { return };
@@ -70,23 +71,28 @@ fn the_map_aided_method_beats_the_map_free_default_on_a_report_floor() {
     let methods = [
         Method { name: "fused-dl", settings: NavSettings::Fused(FusedSettings::default()), model: Some(model.clone()) },
         Method { name: "map-fused", settings: NavSettings::Map(MapSettings { motion: MapMotion::Fused(FusedSettings::default()), declination_deg: -5.6, ..MapSettings::default() }), model: None },
+        // The default with a plan: the steps on the gyroscope's heading.
+        Method { name: "map-gyro", settings: NavSettings::Map(MapSettings { declination_deg: -5.6, ..MapSettings::default() }), model: None },
     ];
-    let (mut free, mut map) = (Vec::new(), Vec::new());
+    let (mut free, mut map, mut gyro) = (Vec::new(), Vec::new(), Vec::new());
     for f in walks(&d, "F1").iter().step_by(4) {
         let rec = read_log(&std::fs::read(f).unwrap(), &ReaderSettings::default()).unwrap();
         let out = evaluate_recording_on_plan(&rec, &methods, Protocol::StartPosition { declination_rad }, Scoring::Live, Some(&p)).unwrap();
         free.extend(out[0].landmarks.errors.iter().map(|e| e.error_m));
         map.extend(out[1].landmarks.errors.iter().map(|e| e.error_m));
+        gyro.extend(out[2].landmarks.errors.iter().map(|e| e.error_m));
     }
     let p75 = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[(0.75 * (v.len() - 1) as f64).round() as usize]
     };
-    assert!(map.iter().all(|e| e.is_finite()));
-    let (f75, m75) = (p75(&mut free), p75(&mut map));
-    // Measured: 3.97 against 5.08 m here; on all 414 walks of F1-F4, 3.96 against 6.30 m
-    // (docs/map.md).
+    assert!(map.iter().chain(&gyro).all(|e| e.is_finite()));
+    let (f75, m75, g75) = (p75(&mut free), p75(&mut map), p75(&mut gyro));
+    eprintln!("F1 every 4th walk, live p75: fused-dl {f75:.2}, map-fused {m75:.2}, map-gyro {g75:.2} m");
+    // Measured: map-fused 3.97 and map-gyro 3.64 against fused-dl 5.68 m here; on all 414
+    // walks of F1-F4, 3.96 and 3.73 against 6.42 m (docs/map.md).
     assert!(m75 < 0.9 * f75, "map-fused live p75 {m75:.2} m against fused-dl {f75:.2} m");
+    assert!(g75 < 0.9 * f75, "map-gyro live p75 {g75:.2} m against fused-dl {f75:.2} m");
 }
 
 /// A plan drawn 3 m off (one floor plan of the competition's larger set was known to be shifted
@@ -96,7 +102,7 @@ fn a_plan_shifted_by_metres_degrades_without_breaking() {
     let Some(d) = shared::shared_data() else { return };
     let good = Arc::new(plan(&d, "F1"));
     let shifted = Arc::new(good.shifted(3.0, 0.0).unwrap());
-    let methods = [Method { name: "map-fused", settings: NavSettings::Map(MapSettings { declination_deg: -5.6, ..MapSettings::default() }), model: None }];
+    let methods = [Method { name: "map-gyro", settings: NavSettings::Map(MapSettings { declination_deg: -5.6, ..MapSettings::default() }), model: None }];
     let declination_rad = (-5.6f64).to_radians();
     let mut p75s = Vec::new();
     for p in [&good, &shifted] {

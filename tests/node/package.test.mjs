@@ -291,6 +291,33 @@ describe('the default method', () => {
   });
 });
 
+describe('the default on a floor plan', () => {
+  // Issue 31: with a plan and no method, the motion model is `gyro` (the steps on the gyroscope's
+  // heading, held to magnetic north as it was at the start; docs/map.md).
+  it("replaySyntheticOnPlan without a method is method 'gyro', not 'fused'; 'gyro' refuses a variant", () => {
+    const plan = pkg.FloorPlan.synthetic();
+    const run = (opts) => {
+      const r = pkg.replaySyntheticOnPlan(plan, opts);
+      try {
+        return { s: r.summary(), map: r.mapDiagnostics() };
+      } finally {
+        r.free();
+      }
+    };
+    // The declination given: without it each call takes the World Magnetic Model's of its moment.
+    const d = { declination_deg: -5 };
+    const [byDefault, gyro, fused] = [run(d), run({ method: 'gyro', ...d }), run({ method: 'fused', ...d })];
+    assert.ok(byDefault.map.started && byDefault.s.steps > 20, JSON.stringify(byDefault));
+    assert.deepEqual(byDefault.s, gyro.s);
+    assert.notDeepEqual(byDefault.s, fused.s);
+    plan.free();
+    assert.throws(() => Navigator.withOptions({ method: 'gyro', variant: 'marg' }), /variant applies to methods 'pdr' and 'fused'/);
+    const nav = Navigator.withOptions({ method: 'gyro' });
+    assert.equal(nav.fusedDiagnostics(), null, 'gyro is the handheld pipeline');
+    nav.free();
+  });
+});
+
 describe('package entry in Node', () => {
   // Issue 12: `import { Navigator } from 'inertial-nav'` works in Node with no wasm path and no
   // initSync (package.json "exports" → "node" → pkg/node.js). Run in a fresh process, so that

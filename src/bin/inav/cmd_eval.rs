@@ -81,8 +81,8 @@ pub struct EvalArgs {
     #[command(flatten)]
     stride: EvalStrideArgs,
     /// Landmark logs: the floor plan, `auto` (each walk's folder's `geojson_map.json`, as
-    /// ms-indoor has it) or a GeoJSON file. Adds the map-aided methods (`map-fused-dl`, the
-    /// default with a plan, `map-fused`, `map-pdr`), started at landmark 1; and, the plan being
+    /// ms-indoor has it) or a GeoJSON file. Adds the map-aided methods (`map-gyro`, the default
+    /// with a plan, `map-fused-dl`, `map-fused`, `map-pdr`), started at landmark 1; and, the plan being
     /// north-up, lets `--protocol start-position` score floor-plan waypoints.
     #[arg(long, value_name = "auto|FILE")]
     map: Option<String>,
@@ -99,8 +99,9 @@ pub struct EvalArgs {
     open_names: Vec<String>,
 }
 
-/// The map-aided methods: `map-fused-dl` (the fused filter with the shipped model's speed, the
-/// default with a plan), `map-fused` and `map-pdr`.
+/// The map-aided methods: `map-gyro` (the handheld steps on the gyroscope's heading, the
+/// default with a plan: `HandheldSettings::gyro_heading`), `map-fused-dl` (the fused filter with
+/// the shipped model's speed), `map-fused` and `map-pdr`.
 pub fn map_methods(particles: Option<usize>, json: Option<&str>, declination_deg: f64) -> Result<Vec<Method>, String> {
     use inertial_nav::nav::map_aided::{MapMotion, MapSettings, ParticleSettings};
     let base: ParticleSettings = match json {
@@ -110,7 +111,9 @@ pub fn map_methods(particles: Option<usize>, json: Option<&str>, declination_deg
     let p = ParticleSettings { particles: particles.unwrap_or(base.particles), ..base };
     let fused = MapSettings { motion: MapMotion::Fused(FusedSettings::default()), particles: p, declination_deg, ..MapSettings::default() };
     let pdr = MapSettings { motion: MapMotion::Handheld(HandheldSettings::default()), ..fused };
+    let gyro = MapSettings { motion: MapMotion::Handheld(HandheldSettings::gyro_heading()), ..fused };
     Ok(vec![
+        Method { name: "map-gyro", settings: NavSettings::Map(gyro), model: None },
         Method { name: "map-fused-dl", settings: NavSettings::Map(fused), model: Some(models::shipped(LearnedMethod::DlVelocity)?) },
         Method { name: "map-fused", settings: NavSettings::Map(fused), model: None },
         Method { name: "map-pdr", settings: NavSettings::Map(pdr), model: None },

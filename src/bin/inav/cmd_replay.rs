@@ -40,8 +40,10 @@ pub struct ReplayArgs {
     /// the heading per window, PDR step lengths; needs the magnetometer) or `dl-velocity` (the
     /// generalising model: the walking velocity per window), `fused` (the steps and every
     /// map-free heading aid in one Kalman filter) or `fused-dl` (`fused` with the `dl-velocity`
-    /// model's speed measuring the step-length scale; `--model` for another one). Default
-    /// `fused-dl`, the default everywhere (docs/live.md); with `--mode foot` none applies.
+    /// model's speed measuring the step-length scale; `--model` for another one) or `gyro`
+    /// (`pdr` on the gyroscope's heading, held to magnetic north as it was at the start). Default
+    /// `fused-dl`, the default everywhere (docs/live.md), and with `--map` `gyro`, the default on
+    /// a plan (docs/map.md); with `--mode foot` none applies.
     #[arg(long, value_enum)]
     method: Option<MethodArg>,
     /// Model file (metadata JSON, its weight file beside it) for the learned method, instead of
@@ -93,6 +95,7 @@ pub struct ReplayArgs {
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum MethodArg {
     Pdr,
+    Gyro,
     DlHeading,
     DlVelocity,
     Fused,
@@ -158,6 +161,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     };
     // Unless told: the default method, or with `--model` the model's own method.
     let method = args.method.unwrap_or(match args.mode {
+        Mode::Handheld if args.model.is_none() && args.map.is_some() => MethodArg::Gyro,
         Mode::Handheld if args.model.is_none() => MethodArg::FusedDl,
         _ => MethodArg::Pdr,
     });
@@ -165,12 +169,17 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         (Mode::Foot, MethodArg::Pdr, None) => None,
         (Mode::Foot, _, _) => return Err("--method and --model are handheld methods (not with --mode foot)".into()),
         (_, _, Some(path)) => Some(models::load(path)?),
-        (_, MethodArg::Pdr | MethodArg::Fused, None) => None,
+        (_, MethodArg::Pdr | MethodArg::Gyro | MethodArg::Fused, None) => None,
         (_, MethodArg::DlHeading, None) => Some((LearnedMethod::DlHeading, models::shipped(LearnedMethod::DlHeading)?)),
         (_, MethodArg::DlVelocity | MethodArg::FusedDl, None) => {
             Some((LearnedMethod::DlVelocity, models::shipped(LearnedMethod::DlVelocity)?))
         }
     };
+    let mut settings = settings;
+    if let (MethodArg::Gyro, NavSettings::Handheld(h)) = (method, &mut settings) {
+        let g = inertial_nav::nav::HandheldSettings::gyro_heading().attitude;
+        (h.attitude.variant, h.attitude.initial) = (g.variant, g.initial);
+    }
     let fused = matches!(method, MethodArg::Fused | MethodArg::FusedDl);
     let (settings, model) = match (settings, learned) {
         (NavSettings::Handheld(h), learned) if fused => {
@@ -210,8 +219,8 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             use inertial_nav::nav::{MapMotion, MapSettings, ParticleSettings, PlanReplayStart, StartHeading};
             let motion = match settings {
                 NavSettings::Fused(f) => MapMotion::Fused(f),
-                NavSettings::Handheld(h) if method == MethodArg::Pdr => MapMotion::Handheld(h),
-                _ => return Err("--map runs on --method fused-dl, fused or pdr (handheld)".into()),
+                NavSettings::Handheld(h) if matches!(method, MethodArg::Pdr | MethodArg::Gyro) => MapMotion::Handheld(h),
+                _ => return Err("--map runs on --method gyro, fused-dl, fused or pdr (handheld)".into()),
             };
             let p = ParticleSettings { particles: args.particles.unwrap_or(ParticleSettings::default().particles), history_steps: 4096, ..ParticleSettings::default() };
             let now_ms = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(f64::NAN, |d| d.as_secs_f64() * 1000.0);

@@ -94,14 +94,17 @@ impl ParticleSettings {
 pub enum MapMotion {
     /// The fused filter ([`crate::nav::FusedNav`]; with a model, its learned speed: `fused-dl`).
     Fused(FusedSettings),
-    /// The handheld pipeline ([`crate::nav::HandheldPdr`], `pdr`).
+    /// The handheld pipeline ([`crate::nav::HandheldPdr`]: `pdr`, or with
+    /// [`HandheldSettings::gyro_heading`], `gyro`, the default).
     Handheld(HandheldSettings),
 }
 
 /// Settings of the map-aided method.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MapSettings {
-    /// The motion model. Default the fused filter.
+    /// The motion model. Default the handheld pipeline on the gyroscope's heading
+    /// ([`HandheldSettings::gyro_heading`]): on the mall's tuning floor its live and smoothed
+    /// p75 were 3.74 and 3.55 m against the fused filter's 3.99 and 3.80 m (`docs/map.md`).
     pub motion: MapMotion,
     /// The particle filter.
     pub particles: ParticleSettings,
@@ -117,7 +120,7 @@ pub struct MapSettings {
 
 impl Default for MapSettings {
     fn default() -> Self {
-        Self { motion: MapMotion::Fused(FusedSettings::default()), particles: ParticleSettings::default(), plan_axis: false, declination_deg: 0.0 }
+        Self { motion: MapMotion::Handheld(HandheldSettings::gyro_heading()), particles: ParticleSettings::default(), plan_axis: false, declination_deg: 0.0 }
     }
 }
 
