@@ -65,6 +65,8 @@ export interface ParticleSettings {
   off_plan_weight?: number;
   /** Resample below this share of effective particles, (0, 1]. Default 0.5. */
   resample_below?: number;
+  /** The estimate: the weighted mean of the heaviest 3 × 3 block of cells this size, m, [0, 20]; 0: the whole cloud's mean. Default 2. */
+  mode_cell_m?: number;
   /** Steps of ancestry kept for the smoothed walk, 2 to 100 000. Default 512. */
   history_steps?: number;
   /** Turn the offsets back by the motion model's frame turns. Default false. */

@@ -90,7 +90,7 @@ fn the_map_aided_method_beats_the_map_free_default_on_a_report_floor() {
     let (f75, m75, g75) = (p75(&mut free), p75(&mut map), p75(&mut gyro));
     eprintln!("F1 every 4th walk, live p75: fused-dl {f75:.2}, map-fused {m75:.2}, map-gyro {g75:.2} m");
     // Measured: map-fused 3.97 and map-gyro 3.64 against fused-dl 5.68 m here; on all 414
-    // walks of F1-F4, 3.96 and 3.73 against 6.42 m (docs/map.md).
+    // walks of F1-F4, 3.97 and 3.65 against 6.42 m (docs/map.md).
     assert!(m75 < 0.9 * f75, "map-fused live p75 {m75:.2} m against fused-dl {f75:.2} m");
     assert!(g75 < 0.9 * f75, "map-gyro live p75 {g75:.2} m against fused-dl {f75:.2} m");
 }

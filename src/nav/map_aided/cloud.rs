@@ -255,3 +255,29 @@ impl Cloud {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_heaviest_block_is_the_side_most_of_the_cloud_is_on() {
+        // 60 % of the weight about (10, 0), 40 % about (0, 0): the mean is at (6, 0), between them.
+        let mut c = Cloud::new(100, 1);
+        for i in 0..100 {
+            let (cx, w) = if i < 60 { (10.0, 0.6 / 60.0) } else { (0.0, 0.4 / 40.0) };
+            c.x[i] = cx + (i % 5) as f64 * 0.1;
+            c.y[i] = (i % 3) as f64 * 0.1;
+            c.w[i] = w;
+        }
+        let ((mx, _), _) = c.mean_cov();
+        assert!((mx - 6.1).abs() < 0.1, "mean {mx}");
+        for cell_m in [1.0, 2.0] {
+            let (x, y) = c.mode_mean((mx, 0.0), cell_m);
+            assert!((x - 10.2).abs() < 0.05 && (y - 0.1).abs() < 0.05, "cells of {cell_m} m: ({x}, {y})");
+        }
+        // A block wide enough for both is the whole cloud's mean again.
+        let (x, _) = c.mode_mean((mx, 0.0), 5.0);
+        assert!((x - mx).abs() < 1e-9, "{x} against {mx}");
+    }
+}

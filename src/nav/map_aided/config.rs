@@ -32,6 +32,12 @@ pub struct ParticleSettings {
     pub off_plan_weight: f64,
     /// Resample when the effective number of particles falls below this share, (0, 1]. Default 0.5.
     pub resample_below: f64,
+    /// The estimate (the position shown live): the weighted mean of the particles in the heaviest
+    /// 3 × 3 block of cells this size, m, [0, 20]. Default 2 (a 6 × 6 m block): on the mall's
+    /// tuning floor 3.65 m live p75 against 3.74 m for the whole cloud's mean (`docs/map.md`).
+    /// 0: the whole cloud's weighted mean. Either way, where that is off walkable ground, the
+    /// heaviest block of 1 m cells.
+    pub mode_cell_m: f64,
     /// Steps of particle ancestry kept for the smoothed walk, 2 to 100,000. Default 512 (about 4
     /// minutes of walking; 6 MB at 1,000 particles); older steps are frozen.
     pub history_steps: usize,
@@ -57,6 +63,7 @@ impl Default for ParticleSettings {
             wall_weight: 0.02,
             off_plan_weight: 0.1,
             resample_below: 0.5,
+            mode_cell_m: 2.0,
             history_steps: 512,
             absorb_frame_turns: false,
             seed: 1,
@@ -82,6 +89,7 @@ impl ParticleSettings {
         check_range("scale_walk", self.scale_walk, 0.0, 0.1, "must be in [0, 0.1]")?;
         check_range("wall_weight", self.wall_weight, 0.0, 1.0, "must be in [0, 1]")?;
         check_range("off_plan_weight", self.off_plan_weight, 0.0, 1.0, "must be in [0, 1]")?;
+        check_range("mode_cell_m", self.mode_cell_m, 0.0, 20.0, "must be in [0, 20] m")?;
         check_open_closed("resample_below", self.resample_below, 0.0, 1.0, "must be in (0, 1]")
     }
 }

@@ -104,7 +104,7 @@ pub struct MapDiagnostics {
     pub all_refused_steps: u64,
     /// Weight resets (their sum was zero or not finite).
     pub weight_resets: u64,
-    /// Steps whose estimate (the weighted mean) lay off walkable ground.
+    /// Steps whose estimate (`ParticleSettings::mode_cell_m`) lay off walkable ground.
     pub estimate_off_plan_steps: u64,
     /// Effective number of particles after the last step.
     pub effective_particles: f64,
@@ -334,6 +334,12 @@ impl MapNav {
         d.weight_resets += u64::from(out.reset);
         let ((mut mx, mut my), cov) = self.cloud.mean_cov();
         self.cov = cov;
+        // The estimate: the heaviest part of the cloud (a split cloud's side, not a point between
+        // them); with `mode_cell_m` 0, the weighted mean; off walkable ground, the 1 m block.
+        let cell = self.settings.particles.mode_cell_m;
+        if cell > 0.0 {
+            (mx, my) = self.cloud.mode_mean((mx, my), cell);
+        }
         if !self.plan.is_walkable(mx, my) {
             (mx, my) = self.cloud.mode_mean((mx, my), 1.0);
         }
@@ -448,7 +454,8 @@ mod tests {
         assert_eq!(trail.len() as u64, steps + 1);
         let pts: Vec<_> = trail.points().collect();
         assert!(pts.windows(2).all(|w| w[0].t_s <= w[1].t_s && (w[1].x_m - w[0].x_m).hypot(w[1].y_m - w[0].y_m) < 2.0));
-        // The newest step is the cloud's weighted mean itself.
+        // The newest step is the estimate (in a 1.5 m corridor the heaviest 6 × 6 m block is the
+        // whole cloud: its weighted mean).
         let end = pts[pts.len() - 1];
         assert!((end.x_m - last.x_m).abs() < 1e-3 && (end.y_m - last.y_m).abs() < 1e-3, "{end:?} {last:?}");
     }
