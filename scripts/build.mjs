@@ -78,8 +78,8 @@ async function readModelFile(url) {
 }
 ` + defaultNavigator('readModelFile');
 
-export async function build() {
-  await run('cargo', ['build', '--profile', 'dist', '--target', 'wasm32-unknown-unknown', '--lib']);
+export async function build(run_ = run) {
+  await run_('cargo', ['build', '--profile', 'dist', '--target', 'wasm32-unknown-unknown', '--lib']);
   const wasm = path.join('target', 'wasm32-unknown-unknown', 'dist', 'inertial_nav.wasm');
   if (!existsSync(path.join(repoRoot, wasm))) throw new Error(`${wasm} was not produced`);
   const wasmBindgen = findTool('wasm-bindgen');
@@ -87,7 +87,7 @@ export async function build() {
   // Without the function-name section (tract's long generic names: a quarter of the gzipped
   // package). A panic's message still reaches the console through the panic hook; its stack
   // shows function indices instead of names.
-  await run(wasmBindgen, ['--target', 'web', '--remove-name-section', '--remove-producers-section', '--out-dir', 'pkg', wasm]);
+  await run_(wasmBindgen, ['--target', 'web', '--remove-name-section', '--remove-producers-section', '--out-dir', 'pkg', wasm]);
   // Node's entry (package.json "exports" → "node"): the module instantiated on import from the
   // package's own file, so `import { Navigator } from 'inertial-nav'` just works there.
   writeFileSync(path.join(repoRoot, 'pkg', 'node.js'), NODE_ENTRY);

@@ -1,21 +1,22 @@
-// Full test suite, set-up included (`npm test`), stopping at the first failure. Jobs on one
-// line of the plan run side by side where they do not compete for the same resource (a
-// build directory, the CPU while a real-time browser test runs):
+// Full test suite, set-up included (`npm test`), stopping at the first failure. Jobs run side by
+// side where they do not compete for the same resource (a build directory, the CPU while a
+// real-time browser test runs):
 //
 //   1. set-up: the wasm target
-//   2. one pool on the 2 cores: the native build (cargo test --profile ci --no-run, cargo build
-//      --profile ci --bin inav; Cargo.toml's `ci` profile: release with tract-core
-//      unoptimised; the CLI is the reference of the Node and browser tests,
-//      INAV_BIN=target/ci/inav), then the native tests (cargo test --profile ci) | the wasm test
-//      build (cargo test --profile dist --target wasm32-unknown-unknown --test wasm --no-run) |
-//      npm ci and (root on Debian, no browser found) apt-get install chromium | cargo install
-//      wasm-bindgen-cli (fresh machines only)
-//   3. the wasm tests: wasm-bindgen-test in headless Node (runner set in .cargo/config.toml)
-//   4. node scripts/build.mjs: pkg/ for the browser
-//   5. node --test tests/node/: the package in Node (initSync), against the CLI
-//   6. the browser files without real-time feeds, two at a time: Playwright (harness.mjs) and
-//      the Chromium/Chrome that setup.mjs's findBrowser() finds
-//   7. tests/browser/live.test.mjs alone (real-time sensor feeds)
+//   2. one pool on the 2 cores:
+//      - native: the build (cargo test --profile ci --no-run, cargo build --profile ci --bin
+//        inav; Cargo.toml's `ci` profile: release with tract-core unoptimised; the CLI is the
+//        reference of the Node and browser tests, INAV_BIN=target/ci/inav), then the native
+//        tests (cargo test --profile ci);
+//      - wasm: the wasm test build (cargo test --profile dist --target wasm32-unknown-unknown
+//        --test wasm --no-run) | npm ci and (root on Debian, no browser found) apt-get install
+//        chromium | cargo install wasm-bindgen-cli (fresh machines only); then, once the native
+//        CLI is built, one after the other: the wasm tests (wasm-bindgen-test in headless Node,
+//        runner set in .cargo/config.toml), node scripts/build.mjs (pkg/ for the browser), node
+//        --test tests/node/ (the package in Node, against the CLI), the browser files without
+//        real-time feeds two at a time (Playwright, harness.mjs, and the Chromium/Chrome that
+//        setup.mjs's findBrowser() finds)
+//   3. tests/browser/live.test.mjs alone, on an idle machine (real-time sensor feeds)
 import path from 'node:path';
 import { existsSync, readdirSync, readFileSync, rmSync } from 'node:fs';
 import { run, prefixedRun, isMain, repoRoot } from './util.mjs';
@@ -31,41 +32,76 @@ async function together(jobs) {
   if (failed) throw failed.reason;
 }
 
+/** Runs `steps` ([name, fn] pairs) one after the other under one label, timing each. */
+async function chain(label, steps) {
+  for (const [name, fn] of steps) {
+    const t0 = Date.now();
+    console.log(`\n=== [${label}] ${name} ===`);
+    await fn();
+    console.log(`=== [${label}] ${name}: ok (${((Date.now() - t0) / 1000).toFixed(1)} s) ===`);
+  }
+}
+
+/** The browser files that feed nothing in real time (run two at a time). */
+function browserFilesWithoutFeeds() {
+  return readdirSync(path.join(repoRoot, 'tests', 'browser')).filter((f) => f.endsWith('.test.mjs') && f !== 'live.test.mjs').sort()
+    .map((f) => path.join('tests', 'browser', f));
+}
+
 const steps = [
   ['set-up', async () => {
     await ensureTarget();
   }],
-  // One pool on the 2 cores: each build has stretches of one crate at a time (tract-core, the
-  // library, a test binary's link), which the others fill. The native tests start as soon as
-  // their build is done, beside the wasm build's tail; npm ci and chromium's apt-get (mostly
-  // downloads and unpacking) and wasm-bindgen-cli's install (on a fresh machine) beside them.
-  ['native build and tests | wasm test build | npm and the browser | wasm-bindgen-cli', async () => {
+  // One pool on the 2 cores. Each build has stretches of one crate at a time (tract-core, the
+  // library, a test binary's link), which the others fill; npm ci and chromium's apt-get
+  // (mostly downloads and unpacking) and wasm-bindgen-cli's install (on a fresh machine) go
+  // beside them. Once the native build is done, its tests (231 CPU-s, most of it six tests that
+  // replay whole datasets) run beside the wasm tests, pkg/, the package tests and the browser
+  // files without real-time feeds, which wait on a browser and leave the cores part idle.
+  // Not beside live.test.mjs: with the native tests beside it, even at the lowest priority
+  // (nice 19, SCHED_IDLE), its IPIN walk lost 5-10 of 66 steps (docs/PERFORMANCE.md).
+  ['builds, then the native tests beside the wasm, package and browser tests', async () => {
+    let nativeBuilt;
+    const nativeBuild = new Promise((resolve) => { nativeBuilt = resolve; });
     await together([
       ['native', async (r) => {
-        await r('cargo', ['test', '--profile', 'ci', '--no-run']);
-        await r('cargo', ['build', '--profile', 'ci', '--bin', 'inav']);
+        try {
+          await r('cargo', ['test', '--profile', 'ci', '--no-run']);
+          await r('cargo', ['build', '--profile', 'ci', '--bin', 'inav']);
+          nativeBuilt(null);
+        } catch (err) {
+          nativeBuilt(err);
+          throw err;
+        }
         await r('cargo', ['test', '--profile', 'ci']);
       }],
-      ['wasm build', (r) => r('cargo', ['test', ...WASM_TEST, '--no-run'])],
-      ['npm', async (r) => {
-        await ensureNodeModules(r);
-        await ensureBrowser(r);
+      ['wasm', async (r) => {
+        await together([
+          ['wasm build', (r2) => r2('cargo', ['test', ...WASM_TEST, '--no-run'])],
+          ['npm', async (r2) => {
+            await ensureNodeModules(r2);
+            await ensureBrowser(r2);
+          }],
+          ['wasm-bindgen-cli', (r2) => ensureWasmBindgen(r2)],
+        ]);
+        // The Node and browser tests compare with the native CLI.
+        const err = await nativeBuild;
+        if (err) throw new Error(`the native build failed: ${err.message}`);
+        await chain('js', [
+          ['wasm tests (node)', () => r('cargo', ['test', ...WASM_TEST])],
+          ['build pkg/', () => build(r)],
+          // Not beside the browser tests: the 8-hour sessions' four processes slowed a page's
+          // timer loop below what browser.test.mjs's dispatched-events test needs (381 of 400
+          // events).
+          ['package tests (node)', () => r(process.execPath, ['--test', 'tests/node/'])],
+          // Two at a time.
+          ['browser tests without real-time feeds', () => r(process.execPath, ['--test', '--test-concurrency=2', ...browserFilesWithoutFeeds()])],
+        ]);
       }],
-      ['wasm-bindgen-cli', (r) => ensureWasmBindgen(r)],
     ]);
   }],
-  ['wasm tests (node)', () => run('cargo', ['test', ...WASM_TEST])],
-  ['build pkg/', () => build()],
-  // Not beside the browser tests: the 8-hour sessions' four processes slowed a page's timer
-  // loop below what browser.test.mjs's dispatched-events test needs (381 of 400 events).
-  ['package tests (node)', () => run(process.execPath, ['--test', 'tests/node/'])],
-  // The browser files that feed nothing in real time, two at a time; then live.test.mjs alone:
-  // its real-time feeds resample unevenly on a busy machine (57 steps instead of 66 beside
-  // browser.test.mjs on 2 cores).
-  ['browser tests without real-time feeds', () => {
-    const files = readdirSync(path.join(repoRoot, 'tests', 'browser')).filter((f) => f.endsWith('.test.mjs') && f !== 'live.test.mjs').sort();
-    return run(process.execPath, ['--test', '--test-concurrency=2', ...files.map((f) => path.join('tests', 'browser', f))]);
-  }],
+  // Alone, on an idle machine: its real-time feeds resample unevenly on a busy one (57 steps
+  // instead of 66 beside browser.test.mjs on 2 cores).
   ['browser tests with real-time feeds (live.test.mjs)', () => run(process.execPath, ['--test', '--test-concurrency=1', path.join('tests', 'browser', 'live.test.mjs')])],
 ];
 
