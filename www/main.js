@@ -88,6 +88,7 @@ let renderer = null; // the Renderer on #track (drag, pinch, wheel; double-click
 const models = new Map(); // method -> Promise<{ weights: Uint8Array, metadata: string }>
 let plan = null; // { fp: FloorPlan, name, synthetic }: the floor plan drawn now
 let userPlan = null; // the plan the user opened (logs are replayed on it), or null
+let methodChosen = false; // whether the user picked a method (a plan then keeps it)
 let syntheticPlan = null; // FloorPlan.synthetic(), made once
 
 // ---------------------------------------------------------------- helpers
@@ -452,6 +453,12 @@ async function loadFiles(files) {
       const p = await readPlan(planFile);
       setUserPlan(p);
       usePlan(p);
+      // On a plan the best motion model is `gyro` (docs/map.md): a plan the user opens switches
+      // the default selection to it; a method the user chose stays.
+      if (ui.method && !methodChosen && ui.method.value === 'fused-dl') {
+        ui.method.value = 'gyro';
+        window.inavMethod = 'gyro';
+      }
       if (!logFile) {
         beginReplay();
         renderer.clearTracks();
@@ -879,6 +886,7 @@ function wire() {
     });
   }
   ui.method.addEventListener('change', () => {
+    methodChosen = true;
     const method = selectedMethod();
     window.inavMethod = method;
     window.inavDone = false;

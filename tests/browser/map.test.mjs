@@ -127,12 +127,15 @@ describe('floor plans on the page', { timeout: 180_000 }, () => {
       assert.ok(got.plan.diagnostics.obstacles > 100, JSON.stringify(got.plan.diagnostics));
       assert.ok(final.steps > 80, `${final.steps} steps`);
       assert.ok(got.map.started && got.map.steps > 80 && got.map.weight_resets === 0, JSON.stringify(got.map));
-      // The page's walk on the plan is the native method's (the same particles, seed and
-      // arithmetic in wasm), and on this walk the plan beats the same motion model without it
-      // under the same protocol.
-      const onPlan = got.cdf['map + fused filter + learned speed'];
-      assert.equal(onPlan.length, ref['map-fused-dl'].length);
-      onPlan.forEach((e, i) => assert.ok(Math.abs(e - ref['map-fused-dl'][i]) < 0.05, `waypoint ${i + 2}: page ${e.toFixed(3)} m, CLI ${ref['map-fused-dl'][i].toFixed(3)} m`));
+      // The plan switched the page's default method to the plan's default, `gyro`. The page's
+      // walk on the plan is the native method's (the same particles, seed and arithmetic in
+      // wasm), and on this walk it beats the map-free default under the same protocol.
+      assert.equal(await page.inputValue('#method'), 'gyro');
+      const onPlan = got.cdf['map + gyroscope heading'];
+      assert.ok(onPlan, Object.keys(got.cdf).join(', '));
+      assert.equal(onPlan.length, ref['map-gyro'].length);
+      onPlan.forEach((e, i) => assert.ok(Math.abs(e - ref['map-gyro'][i]) < 0.05, `waypoint ${i + 2}: page ${e.toFixed(3)} m, CLI ${ref['map-gyro'][i].toFixed(3)} m`));
+      console.log(`# on the plan: p75 ${p75(onPlan).toFixed(2)} m (map-gyro), without it fused-dl ${p75(ref['fused-dl']).toFixed(2)} m`);
       assert.ok(p75(onPlan) < p75(ref['fused-dl']), `p75 on the plan ${p75(onPlan).toFixed(2)} m, without ${p75(ref['fused-dl']).toFixed(2)} m`);
       assert.ok(p75(onPlan) < 6, `p75 on the plan ${p75(onPlan).toFixed(2)} m`);
       // The estimate stands on walkable ground at most steps.
