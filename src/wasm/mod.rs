@@ -158,13 +158,16 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
 }
 
 /// The map-aided settings of JSON options on `plan`: the motion model that `method` names
-/// (`gyro`, the default, `fused` or `pdr`) with `particles`; and the declination (rad) for a magnetic
+/// (`gyro`, the default, or with a model `fused`; `fused` or `pdr`) with `particles`; and the declination (rad) for a magnetic
 /// start: `declination_deg`, or without it the World Magnetic Model's at the plan's centre today
 /// (0 for a plan in metres, or past the model's 2030).
-fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan) -> Result<(NavSettings, crate::live::LiveSettings, f64), JsError> {
+fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan, with_model: bool) -> Result<(NavSettings, crate::live::LiveSettings, f64), JsError> {
     let mut o = options_of(v)?;
-    // No method on a plan: its default motion model, `gyro` (`MapSettings::default`).
-    o.method = o.method.or(Some(MethodName::Gyro));
+    // No method on a plan: its default motion model, `gyro` (`MapSettings::default`), or with a
+    // model the fused filter, which uses it (handheld only: mode 'foot' is refused below).
+    if o.method.is_none() && !matches!(o.mode, Some(Mode::Foot)) {
+        o.method = Some(if with_model { MethodName::Fused } else { MethodName::Gyro });
+    }
     let particles = o.particles.take().unwrap_or_default();
     let declination_deg = o.declination_deg.take();
     let (motion, live) = motion_settings_of(o)?;
@@ -184,7 +187,7 @@ fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan) -> Resul
 /// `weights` and `metadata` are given (method `fused`: the learned speed); the declination, rad.
 fn map_navigator(options: &serde_json::Value, plan: &std::sync::Arc<crate::map::FloorPlan>, weights: Option<&[u8]>, metadata: Option<&str>) -> Result<(crate::nav::Navigator, crate::live::LiveSettings, f64), JsError> {
     use crate::model::learned_model::LearnedModel;
-    let (settings, live, declination_rad) = map_settings_of(options, plan)?;
+    let (settings, live, declination_rad) = map_settings_of(options, plan, weights.is_some() || metadata.is_some())?;
     let model = match (weights, metadata) {
         (Some(w), Some(m)) => {
             let model = LearnedModel::load(w, m).map_err(|e| JsError::new(&e.to_string()))?;

@@ -83,8 +83,8 @@ impl Navigator {
     /// A map-aided navigator on `plan` (a `FloorPlan`): a particle filter over the plan fed by
     /// the motion model that `options.method` names (`"gyro"`, the default: `"pdr"` on the
     /// gyroscope's heading, held to magnetic north as it was at the start; `"fused"`; or
-    /// `"pdr"`; with `weights` and `metadata` of the package's `dl-velocity` model and
-    /// `method: "fused"`, the fused filter with the learned speed). `options` as in [`Self::with_options`],
+    /// `"pdr"`; with `weights` and `metadata` of the package's `dl-velocity` model, and no method
+    /// or `"fused"`, the fused filter with the learned speed). `options` as in [`Self::with_options`],
     /// plus `particles` (the filter's settings, `ParticleSettings`) and `declination_deg` (the
     /// site's magnetic declination, degrees east, for a magnetic start heading). Until
     /// [`Self::start_on_plan`] it is its motion model, in that model's frame. Throws on invalid

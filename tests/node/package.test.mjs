@@ -310,6 +310,13 @@ describe('the default on a floor plan', () => {
     assert.ok(byDefault.map.started && byDefault.s.steps > 20, JSON.stringify(byDefault));
     assert.deepEqual(byDefault.s, gyro.s);
     assert.notDeepEqual(byDefault.s, fused.s);
+    // With the model and no method: the fused filter, which uses it (`map-fused-dl`).
+    const { weights, metadata } = packagedModel('dl-velocity');
+    const withModel = pkg.replaySyntheticOnPlan(plan, d, weights, metadata);
+    const explicit = pkg.replaySyntheticOnPlan(plan, { method: 'fused', ...d }, weights, metadata);
+    assert.deepEqual(withModel.summary(), explicit.summary());
+    withModel.free();
+    explicit.free();
     plan.free();
     assert.throws(() => Navigator.withOptions({ method: 'gyro', variant: 'marg' }), /variant applies to methods 'pdr' and 'fused'/);
     const nav = Navigator.withOptions({ method: 'gyro' });
