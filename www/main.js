@@ -249,7 +249,7 @@ function planOptions(method, extra = {}) {
   const text = ui.declination?.value ?? '';
   const d = Number(text);
   const declination = text.trim() !== '' && Number.isFinite(d) ? { declination_deg: d } : {};
-  // The motion model named: without one, the library's default on a plan (`gyro`).
+  // The motion model always named (the library's default on a plan would be `gyro`).
   return { ...methodOptions(method), ...declination, ...extra };
 }
 
@@ -409,7 +409,7 @@ async function replayDemo() {
   const method = selectedMethod();
   const gen = beginReplay();
   try {
-    if (method !== 'pdr' && method !== 'gyro' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
+    if (MODEL_OF[method]) setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
     const model = await loadModel(method);
     if (gen !== generation) return;
     // The demo walk on its own plan: the selected method placed on it at the first landmark,
@@ -741,7 +741,7 @@ async function startLive() {
   const gen = ++generation; // stops a running replay animation
   let nav;
   try {
-    if (method !== 'pdr' && method !== 'gyro' && method !== 'fused') setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
+    if (MODEL_OF[method]) setStatus(`Loading the ${METHOD_LABELS[method]} model…`);
     const model = await loadModel(method);
     if (gen !== generation) return; // another action started meanwhile
     const options = { ...(methodOptions(method) ?? {}), accel_sign: accelSign };

@@ -91,10 +91,15 @@ impl HandheldSettings {
     /// measures once: the map-aided method's default motion model (`docs/map.md`). Without a
     /// plan it drifts as the gyroscope does (method `gyro`).
     pub fn gyro_heading() -> Self {
-        let mut s = Self::default();
-        s.attitude.variant = crate::attitude::MadgwickVariant::Imu;
-        s.attitude.initial = crate::attitude::madgwick::InitialAttitude::MagneticYaw;
-        s
+        Self::default().with_gyro_heading()
+    }
+
+    /// These settings on the gyroscope's heading, as [`Self::gyro_heading`]: the attitude's
+    /// variant and first attitude set, everything else kept (method `gyro` with other options).
+    pub fn with_gyro_heading(mut self) -> Self {
+        self.attitude.variant = crate::attitude::MadgwickVariant::Imu;
+        self.attitude.initial = crate::attitude::madgwick::InitialAttitude::MagneticYaw;
+        self
     }
 
     /// Checks every stage's settings (the one place their rules live).

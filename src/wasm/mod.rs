@@ -262,9 +262,7 @@ fn motion_settings_of(o: Options) -> Result<(NavSettings, crate::live::LiveSetti
                     if o.variant.is_some() {
                         return Err(JsError::new("options: variant applies to methods 'pdr' and 'fused' (method 'gyro' is the IMU variant)"));
                     }
-                    let g = HandheldSettings::gyro_heading().attitude;
-                    (s.attitude.variant, s.attitude.initial) = (g.variant, g.initial);
-                    NavSettings::Handheld(s)
+                    NavSettings::Handheld(s.with_gyro_heading())
                 }
                 Some(MethodName::DlHeading) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlHeading) }),
                 Some(MethodName::DlVelocity) => NavSettings::Learned(LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlVelocity) }),

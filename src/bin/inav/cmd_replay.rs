@@ -175,11 +175,10 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             Some((LearnedMethod::DlVelocity, models::shipped(LearnedMethod::DlVelocity)?))
         }
     };
-    let mut settings = settings;
-    if let (MethodArg::Gyro, NavSettings::Handheld(h)) = (method, &mut settings) {
-        let g = inertial_nav::nav::HandheldSettings::gyro_heading().attitude;
-        (h.attitude.variant, h.attitude.initial) = (g.variant, g.initial);
-    }
+    let settings = match (method, settings) {
+        (MethodArg::Gyro, NavSettings::Handheld(h)) => NavSettings::Handheld(h.with_gyro_heading()),
+        (_, s) => s,
+    };
     let fused = matches!(method, MethodArg::Fused | MethodArg::FusedDl);
     let (settings, model) = match (settings, learned) {
         (NavSettings::Handheld(h), learned) if fused => {
