@@ -9,6 +9,8 @@
 #   TRAIN_STRIDE [the data set's stride]: training windows every N samples (validation and test
 #     keep the 1 s stride), e.g. 25 for four times the training windows
 #   EPOCHS_VELOCITY [40]  EPOCHS_THESIS [20]  INAV [target/release/inav]
+#   PACING [time]: the truth between landmarks (inav dataset --truth-pacing: time or steps); give
+#     steps its own DS folder, e.g. PACING=steps DS=out/ds-steps
 #   SEED [1]: the training seed (initialisation, batch order, dropout); one MODELS folder per seed,
 #     e.g. SEED=2 MODELS=out/models/seed2 (the data sets do not depend on it)
 # Needs: cargo build --release --bin inav; a Python with training/requirements.txt.
@@ -34,7 +36,7 @@ for target in $TARGETS; do
     data=${target%-var}
     [ -f "$DS/$e-$data/manifest.json" ] || \
       $INAV dataset --split training/split.json --experiment $e --target $data --channels $ch \
-        "${STRIDE_ARGS[@]}" --out "$DS/$e-$data"
+        "${STRIDE_ARGS[@]}" --truth-pacing "${PACING:-time}" --out "$DS/$e-$data"
     echo "training $stem ($model, $epochs epochs)"
     $PY training/train.py --data "$DS/$e-$data" --model $model --epochs $epochs --seed "${SEED:-1}" --out "$stem" > "$stem.log" 2>&1
     tr "\r" "\n" < "$stem.log" | grep -E "^epoch [0-9]+:" | tail -1 || true

@@ -26,7 +26,7 @@
 
 use crate::attitude::madgwick::{forward_heading_rad, Madgwick, MadgwickSettings, MadgwickVariant};
 use crate::attitude::AttitudeStepper;
-use crate::sample::Recording;
+use crate::sample::{Recording, Sample};
 use crate::settings::{check_open_closed, SettingsError};
 use crate::signal::median::MedianFilter;
 use crate::signal::resample::{Resampler, ResamplerSettings};
@@ -131,6 +131,22 @@ pub struct DatasetSettings {
     /// Attitude filter for [`Target::VelocityAttitudeFrame`]: default Madgwick IMU (accelerometer
     /// and gyroscope, what the browser has), β = 0.1.
     pub attitude: MadgwickSettings,
+    /// How the truth moves between two landmarks. Default [`TruthPacing::Time`].
+    pub pacing: TruthPacing,
+}
+
+/// How the piecewise-linear truth advances between two landmarks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TruthPacing {
+    /// At constant speed from one landmark's time to the next (the truth as the data gives it).
+    #[default]
+    Time,
+    /// At constant speed while the walker steps, standing still between steps more than
+    /// [`Truth::PAUSE_S`] apart (the accelerometer's steps, [`crate::steps::StepDetector`]'s
+    /// defaults): a pause inside a segment is then a pause, not a slower walk. A segment with
+    /// under 1 s of stepping keeps the time pacing.
+    Steps,
 }
 
 impl Default for DatasetSettings {
@@ -144,6 +160,7 @@ impl Default for DatasetSettings {
             target: Target::Heading,
             max_gap_s: 0.1,
             attitude: MadgwickSettings { variant: MadgwickVariant::Imu, ..MadgwickSettings::default() },
+            pacing: TruthPacing::Time,
         }
     }
 }
@@ -277,6 +294,9 @@ pub fn fit_stats(set: &WindowSet) -> Option<ZScoreStats> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Truth {
     points: Vec<(f64, f64, f64)>,
+    /// With [`TruthPacing::Steps`]: the walking intervals `(start s, end s, walking time before
+    /// the start s)`, sorted; empty: time pacing.
+    walking: Vec<(f64, f64, f64)>,
 }
 
 impl Truth {
@@ -299,7 +319,38 @@ impl Truth {
         if points.len() < 2 {
             return Err(DatasetError::TooFewLandmarks(points.len()));
         }
-        Ok(Self { points })
+        Ok(Self { points, walking: Vec::new() })
+    }
+
+    /// Steps closer than this, s, are one walking stretch; farther apart, the walker stood.
+    pub const PAUSE_S: f64 = 1.5;
+
+    /// The truth paced by the steps at `step_times_s` (sorted, s): see [`TruthPacing::Steps`].
+    pub fn paced_by_steps(mut self, step_times_s: &[f64]) -> Self {
+        self.walking.clear();
+        let mut cum = 0.0;
+        for w in step_times_s.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if !(b > a && b - a < Self::PAUSE_S) {
+                continue;
+            }
+            match self.walking.last_mut() {
+                Some(last) if (last.1 - a).abs() < 1e-12 => last.1 = b,
+                _ => self.walking.push((a, b, cum)),
+            }
+            cum += b - a;
+        }
+        self
+    }
+
+    /// Walking time from the first stretch to `t_s`, s.
+    fn walked_s(&self, t_s: f64) -> f64 {
+        let i = self.walking.partition_point(|w| w.0 <= t_s);
+        if i == 0 {
+            return 0.0;
+        }
+        let w = self.walking[i - 1];
+        w.2 + (t_s.min(w.1) - w.0)
     }
 
     /// Time span `(first landmark, last landmark)`, s.
@@ -318,7 +369,13 @@ impl Truth {
             return (p.1, p.2);
         }
         let (a, b) = (self.points[i - 1], self.points[i]);
-        let u = (t_s - a.0) / (b.0 - a.0);
+        let mut u = (t_s - a.0) / (b.0 - a.0);
+        if !self.walking.is_empty() {
+            let (wa, wb) = (self.walked_s(a.0), self.walked_s(b.0));
+            if wb - wa >= 1.0 {
+                u = ((self.walked_s(t_s) - wa) / (wb - wa)).clamp(0.0, 1.0);
+            }
+        }
         (a.1 + u * (b.1 - a.1), a.2 + u * (b.2 - a.2))
     }
 
@@ -375,7 +432,19 @@ fn circular_mean(sum_cos: f64, sum_sin: f64) -> Option<f64> {
 /// Needs at least two landmarks. Allocates per recording (a whole-log tool), not per sample.
 pub fn build_windows(recording: &Recording, source: &str, settings: &DatasetSettings) -> Result<WindowSet, DatasetError> {
     settings.validate()?;
-    let truth = Truth::from_recording(recording)?;
+    let mut truth = Truth::from_recording(recording)?;
+    if settings.pacing == TruthPacing::Steps {
+        let mut det = crate::steps::StepDetector::new(crate::steps::StepDetectorSettings::default());
+        let steps: Vec<f64> = recording
+            .samples
+            .iter()
+            .filter_map(|s| match s {
+                Sample::Accel(a) => det.update(a.t_s, a.accel_mps2.norm()).map(|st| st.t_s),
+                _ => None,
+            })
+            .collect();
+        truth = truth.paced_by_steps(&steps);
+    }
     let (t_first, t_last) = truth.span_s();
     let c = settings.channels.count();
     let k = settings.target.count();
@@ -728,7 +797,7 @@ mod tests {
     #[test]
     fn the_speed_target_is_the_path_not_the_chord() {
         // An L: 10 m east in 10 s, then 10 m north in 10 s.
-        let truth = Truth { points: vec![(0.0, 0.0, 0.0), (10.0, 10.0, 0.0), (20.0, 10.0, 10.0)] };
+        let truth = Truth { points: vec![(0.0, 0.0, 0.0), (10.0, 10.0, 0.0), (20.0, 10.0, 10.0)], walking: Vec::new() };
         assert!((truth.path_length_m(9.0, 11.0) - 2.0).abs() < 1e-12);
         assert!((truth.path_length_m(2.0, 3.5) - 1.5).abs() < 1e-12);
         assert!((truth.path_length_m(0.0, 20.0) - 20.0).abs() < 1e-12);
@@ -749,6 +818,31 @@ mod tests {
             assert_eq!(&y3[..2], y2);
             assert!((y3[2] - 1.2).abs() < 1e-4, "{y3:?}");
         }
+    }
+
+    #[test]
+    fn step_pacing_stands_still_where_the_steps_stop() {
+        // 10 m east from t 0 to 20 s; steps every 0.5 s from 0 to 5 s and from 15 to 20 s (a
+        // 10 s pause in the middle): paced by the steps, the walker is at 5 m all through it.
+        let time = Truth { points: vec![(0.0, 0.0, 0.0), (20.0, 10.0, 0.0)], walking: Vec::new() };
+        let steps: Vec<f64> = (0..=10).map(|k| 0.5 * k as f64).chain((0..=10).map(|k| 15.0 + 0.5 * k as f64)).collect();
+        let paced = time.clone().paced_by_steps(&steps);
+        assert!((time.position(10.0).0 - 5.0).abs() < 1e-12);
+        for t in [5.0, 8.0, 12.0, 15.0] {
+            assert!((paced.position(t).0 - 5.0).abs() < 1e-9, "t {t}: {:?}", paced.position(t));
+        }
+        assert!((paced.position(2.5).0 - 2.5).abs() < 1e-9 && (paced.position(17.5).0 - 7.5).abs() < 1e-9);
+        assert!((paced.path_length_m(0.0, 20.0) - 10.0).abs() < 1e-9, "the same path");
+        assert!((paced.position(0.0).0, paced.position(20.0).0) == (0.0, 10.0));
+        // Too little stepping in a segment (one step): the time pacing.
+        let few = time.clone().paced_by_steps(&[3.0, 3.5]);
+        assert!((few.position(10.0).0 - 5.0).abs() < 1e-12);
+        // On the straight walk (no steps in its synthetic accelerometer) both give the same set.
+        let r = straight_walk();
+        let s = DatasetSettings { target: Target::VelocitySpeed, channels: Channels::Browser6, ..Default::default() };
+        let a = build_windows(&r, "walk", &s).unwrap();
+        let b = build_windows(&r, "walk", &DatasetSettings { pacing: TruthPacing::Steps, ..s }).unwrap();
+        assert_eq!(a.len(), b.len());
     }
 
     #[test]

@@ -4,7 +4,7 @@ use crate::args::SplitArgs;
 use crate::load::load;
 use crate::output::create_dir;
 use clap::{Args, ValueEnum};
-use inertial_nav::model::dataset::{build_windows, with_mocap_landmarks, write_dataset, Channels, DatasetSettings, Target, WindowSet};
+use inertial_nav::model::dataset::{build_windows, with_mocap_landmarks, write_dataset, Channels, DatasetSettings, Target, TruthPacing, WindowSet};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -35,9 +35,21 @@ pub struct DatasetArgs {
     /// Window stride of the validation and test parts, samples (default 100).
     #[arg(long, value_name = "SAMPLES")]
     stride: Option<usize>,
+    /// How the truth moves between two landmarks: at constant speed over the time between them
+    /// (`time`, the default), or only while the accelerometer shows steps (`steps`: a pause inside
+    /// a segment is a pause; `TruthPacing::Steps`).
+    #[arg(long, value_enum, default_value_t = PacingArg::Time)]
+    truth_pacing: PacingArg,
     /// Output folder (created).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+}
+
+/// `--truth-pacing`: `time` or `steps`.
+#[derive(Clone, Copy, ValueEnum)]
+enum PacingArg {
+    Time,
+    Steps,
 }
 
 // The value enums' variants have no doc comments: clap would print them as per-value help.
@@ -80,6 +92,10 @@ pub fn run(args: DatasetArgs) -> Result<(), String> {
     let settings = DatasetSettings {
         rate_hz: args.rate.unwrap_or(settings.rate_hz),
         stride: args.stride.unwrap_or(settings.stride),
+        pacing: match args.truth_pacing {
+            PacingArg::Time => TruthPacing::Time,
+            PacingArg::Steps => TruthPacing::Steps,
+        },
         ..settings
     };
     settings.validate().map_err(|e| e.to_string())?;
