@@ -125,5 +125,15 @@ mod tests {
             assert_eq!((b1(&both.train), b1(&both.val), b1(&both.test)), (126, 31, 0), "{k}");
             assert_eq!(both.test[b.test.len()..], c.test[..], "{k}");
         }
+        // Everything: every IPIN and mall walk trains or validates, none is tested; IPIN's
+        // repetition 04 and a fifth of each mall floor validate.
+        let all = s.experiment("all").unwrap();
+        assert!(all.test.is_empty());
+        assert_eq!(all.train.len() + all.val.len(), 40 + c.val.len() + c.test.len());
+        assert!(all.val.iter().filter(|f| f.starts_with("ipin2023/")).all(|f| f.contains("repetition04")));
+        for floor in ["B1", "F1", "F2", "F3", "F4"] {
+            let on = |v: &[String]| v.iter().filter(|f| f.contains(&format!("/site1/{floor}/"))).count();
+            assert_eq!(on(&all.val), (on(&all.train) + on(&all.val)) / 5, "{floor}: every fifth validates");
+        }
     }
 }
