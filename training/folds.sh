@@ -11,6 +11,7 @@
 #   EPOCHS_VELOCITY [40]  EPOCHS_THESIS [20]  INAV [target/release/inav]
 #   PACING [time]: the truth between landmarks (inav dataset --truth-pacing: time or steps); give
 #     steps its own DS folder, e.g. PACING=steps DS=out/ds-steps
+#   AUGMENT [none]: train.py --augment, e.g. AUGMENT=tilt=45,gyro-bias=0.01 (velocity models only)
 #   SEED [1]: the training seed (initialisation, batch order, dropout); one MODELS folder per seed,
 #     e.g. SEED=2 MODELS=out/models/seed2 (the data sets do not depend on it)
 # Needs: cargo build --release --bin inav; a Python with training/requirements.txt.
@@ -38,7 +39,7 @@ for target in $TARGETS; do
       $INAV dataset --split training/split.json --experiment $e --target $data --channels $ch \
         "${STRIDE_ARGS[@]}" --truth-pacing "${PACING:-time}" --out "$DS/$e-$data"
     echo "training $stem ($model, $epochs epochs)"
-    $PY training/train.py --data "$DS/$e-$data" --model $model --epochs $epochs --seed "${SEED:-1}" --out "$stem" > "$stem.log" 2>&1
+    $PY training/train.py --data "$DS/$e-$data" --model $model --epochs $epochs --seed "${SEED:-1}" ${AUGMENT:+--augment "$AUGMENT"} --out "$stem" > "$stem.log" 2>&1
     tr "\r" "\n" < "$stem.log" | grep -E "^epoch [0-9]+:" | tail -1 || true
   done
 done

@@ -127,6 +127,122 @@ def add_variance_head(model: CnnLstm, xva: torch.Tensor, yva: torch.Tensor, xtr:
     return out, info
 
 
+def parse_augment(spec: str) -> dict:
+    """``--augment``: comma-separated ``name[=value]`` items (values in the units named), e.g.
+    ``tilt=45,gyro-bias=0.01``. Unknown names are refused."""
+    defaults = {"tilt": 45.0, "roll": 5.0, "gyro-bias": 0.01, "accel-bias": 0.1, "accel-noise": 0.05,
+                "gyro-noise": 0.005, "warp": 0.8, "amp": 1.25, "speed-warp": 1.3, "p": 0.5}
+    out = {}
+    for item in filter(None, (t.strip() for t in spec.split(","))):
+        name, _, value = item.partition("=")
+        if name not in defaults:
+            sys.exit(f"--augment: unknown item {name!r} (known: {', '.join(defaults)})")
+        out[name] = float(value) if value else defaults[name]
+    return out
+
+
+def rotation_xy(pitch: torch.Tensor, roll: torch.Tensor) -> torch.Tensor:
+    """Per-window rotation matrices (B, 3, 3): about the device's x axis by ``pitch`` then its y
+    axis by ``roll`` (rad). Neither moves the azimuth of the device's forward (y) axis much, so
+    the target, in the frame whose yaw is the device's, stays as it is."""
+    cp, sp, cr, sr = torch.cos(pitch), torch.sin(pitch), torch.cos(roll), torch.sin(roll)
+    one, zero = torch.ones_like(pitch), torch.zeros_like(pitch)
+    rx = torch.stack([one, zero, zero, zero, cp, -sp, zero, sp, cp], -1).view(-1, 3, 3)
+    ry = torch.stack([cr, zero, sr, zero, one, zero, -sr, zero, cr], -1).view(-1, 3, 3)
+    return ry @ rx
+
+
+def extended(x: torch.Tensor, sources: list) -> tuple[torch.Tensor, torch.Tensor]:
+    """Each window (N, T, C) with the next T/2 samples of its walk appended (N, 1.5·T, C): the
+    next window's second half where it continues this one (same walk, overlapping samples
+    equal), else the window's last sample repeated; and whether it continued (N,) (``speed-warp``
+    keeps k ≤ 1 where it did not)."""
+    n, t, c = x.shape
+    h = t // 2
+    ext = torch.empty((n, t + h, c))
+    ext[:, :t] = x
+    ext[:, t:] = x[:, -1:, :]
+    walk = torch.tensor(sum(([i] * int(k) for i, (_, k) in enumerate(sources)), []))
+    assert len(walk) == n, f"{len(walk)} windows in the sources, {n} in the part"
+    same = (walk[1:] == walk[:-1]) & torch.all(torch.isclose(x[:-1, h:], x[1:, :h], atol=1e-5).flatten(1), dim=1)
+    idx = torch.nonzero(same).flatten()
+    ext[idx, t:] = x[idx + 1, h:]
+    cont = torch.zeros(n, dtype=torch.bool)
+    cont[idx] = True
+    return ext, cont
+
+
+def augment(x: torch.Tensor, y: torch.Tensor, aug: dict, mean: torch.Tensor, std: torch.Tensor,
+            g: torch.Generator, ext: tuple[torch.Tensor, torch.Tensor] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """A training batch (B, T, 6 standardised channels: accel m/s², gyro rad/s in the device
+    frame; targets v_forward, v_left, speed m/s) augmented in physical units, each item applied
+    to a window with probability ``p``:
+
+    * ``tilt`` (deg): the phone held at another pitch, uniform in ±tilt, and roll, normal σ
+      ``roll`` (deg), both signals rotated (the buildings' phones are held ~50° and ~0° pitched);
+    * ``gyro-bias`` (rad/s), ``accel-bias`` (m/s²): a constant per window and axis, normal σ;
+    * ``gyro-noise`` (rad/s), ``accel-noise`` (m/s²): white, normal σ per sample;
+    * ``amp`` (a factor r): the motion's amplitude times a factor log-uniform in [1/r, r] (the
+      acceleration about its window mean, and the rotation rates), the speed kept: another
+      phone's filtering, another walker's gait;
+    * ``speed-warp`` (a factor r): the same motion played k times as fast, k log-uniform in
+      [1/r, r]: the window drawn from k·T samples of the walk (the next window's samples after
+      it where k > 1; ``ext`` holds them), rotation rates times k, the acceleration about gravity
+      (the window mean) times k², velocities times k. It widens the training set's speeds (the
+      museum's walkers span 0.88-1.02 m/s, p25-p75, the mall's 0.92-1.32 m/s);
+    * ``warp`` (the slowest factor k): the walk slowed by k uniform in [warp, 1]: the window's
+      middle k·T samples stretched over T, rates and velocities times k.
+    """
+    b, t, _ = x.shape
+    p = aug.get("p", 0.5)
+    x = x * std + mean
+    y = y.clone()
+
+    def chosen() -> torch.Tensor:
+        return (torch.rand(b, generator=g) < p).float()
+
+    if "speed-warp" in aug and ext is not None:
+        e = ext[0] * std + mean
+        r = np.log(aug["speed-warp"])
+        k = torch.exp(chosen() * (torch.rand(b, generator=g) * 2 - 1) * r)
+        k = torch.where(ext[1], k, torch.clamp(k, max=1.0))
+        pos = torch.arange(t).float()[None, :] * k[:, None]
+        lo = pos.floor().long().clamp(0, e.shape[1] - 2)
+        f = (pos - lo.float())[:, :, None]
+        gather = lambda idx: torch.gather(e, 1, idx[:, :, None].expand(-1, -1, e.shape[2]))
+        xw = gather(lo) * (1 - f) + gather(lo + 1) * f
+        am = xw[:, :, 0:3].mean(dim=1, keepdim=True)
+        kk = k[:, None, None]
+        x = torch.cat([am + (xw[:, :, 0:3] - am) * kk * kk, xw[:, :, 3:6] * kk], dim=2)
+        y[:, :3] *= k[:, None]
+    if "warp" in aug:
+        k = 1.0 - chosen() * torch.rand(b, generator=g) * (1.0 - aug["warp"])
+        # Sample positions in the original window: centred, spanning k·(T - 1).
+        pos = (t - 1) / 2 + (torch.arange(t).float()[None, :] - (t - 1) / 2) * k[:, None]
+        lo = pos.floor().long().clamp(0, t - 2)
+        f = (pos - lo.float())[:, :, None]
+        gather = lambda idx: torch.gather(x, 1, idx[:, :, None].expand(-1, -1, x.shape[2]))
+        x = gather(lo) * (1 - f) + gather(lo + 1) * f
+        x[:, :, 3:6] *= k[:, None, None]
+        y[:, :3] *= k[:, None]
+    if "amp" in aug:
+        f = torch.exp(chosen() * (torch.rand(b, generator=g) * 2 - 1) * np.log(aug["amp"]))[:, None, None]
+        am = x[:, :, 0:3].mean(dim=1, keepdim=True)
+        x = torch.cat([am + (x[:, :, 0:3] - am) * f, x[:, :, 3:6] * f], dim=2)
+    if "tilt" in aug:
+        on = chosen()
+        pitch = on * (torch.rand(b, generator=g) * 2 - 1) * np.radians(aug["tilt"])
+        roll = on * torch.randn(b, generator=g) * np.radians(aug.get("roll", 5.0))
+        r = rotation_xy(pitch, roll).transpose(1, 2)
+        x = torch.cat([x[:, :, 0:3] @ r, x[:, :, 3:6] @ r], dim=2)
+    for name, lo_ch, per_sample in (("accel-bias", 0, False), ("gyro-bias", 3, False),
+                                    ("accel-noise", 0, True), ("gyro-noise", 3, True)):
+        if name in aug:
+            shape = (b, t, 3) if per_sample else (b, 1, 3)
+            x[:, :, lo_ch:lo_ch + 3] += chosen()[:, None, None] * aug[name] * torch.randn(shape, generator=g)
+    return (x - mean) / std, y
+
+
 def load_part(d: Path, part: str) -> tuple[np.ndarray, np.ndarray]:
     return np.load(d / f"{part}_x.npy"), np.load(d / f"{part}_y.npy")
 
@@ -153,7 +269,10 @@ def main() -> None:
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--patience", type=int, default=10, help="stop after this many epochs without a better validation loss")
     p.add_argument("--out", type=Path, required=True, help="output path stem (writes .onnx, .safetensors, .json)")
+    p.add_argument("--augment", default="", help="training-batch augmentation (velocity models), e.g. "
+                   "'tilt=45,gyro-bias=0.01,warp=0.8' (see augment()); default none")
     a = p.parse_args()
+    aug = parse_augment(a.augment)
 
     torch.set_num_threads(a.threads)
     torch.manual_seed(a.seed)
@@ -171,6 +290,16 @@ def main() -> None:
     model = CnnLstm(n_out=ytr.shape[1], in_channels=in_ch, pool=pool)
     opt = torch.optim.Adam(model.parameters(), lr=a.lr)
     g = torch.Generator().manual_seed(a.seed)
+    if aug and in_ch != 6:
+        sys.exit("--augment: only the 6-channel velocity models (accel, gyro)")
+    stats = manifest["standardization"]
+    mean_t = torch.tensor(stats["mean"], dtype=torch.float32)
+    std_t = torch.tensor(stats["std"], dtype=torch.float32)
+    ga = torch.Generator().manual_seed(a.seed + 1000)
+    ext = None
+    if "speed-warp" in aug:
+        ext = extended(xtr, manifest["parts"][0]["sources"])
+        print(f"speed-warp: {int(ext[1].sum())} of {len(xtr)} windows continue", flush=True)
     best = (float("inf"), -1, None)
     history = []
     t0 = time.time()
@@ -180,7 +309,10 @@ def main() -> None:
         bar = tqdm(range(0, len(xtr), a.batch), desc=f"epoch {epoch + 1}/{a.epochs}", leave=False, mininterval=5)
         for i in bar:
             idx = order[i:i + a.batch]
-            loss = torch.sqrt(torch.mean((model(xtr[idx]) - ytr[idx]) ** 2))
+            xb, yb = xtr[idx], ytr[idx]
+            if aug:
+                xb, yb = augment(xb, yb, aug, mean_t, std_t, ga, None if ext is None else (ext[0][idx], ext[1][idx]))
+            loss = torch.sqrt(torch.mean((model(xb) - yb) ** 2))
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -198,7 +330,6 @@ def main() -> None:
         model, variance = add_variance_head(model, xva, yva, xtr, ytr)
         out_names = out_names + ["ln_speed_var_m2ps2"]
         print(f"variance head: {json.dumps(variance)}", flush=True)
-    stats = manifest["standardization"]
     info = {
         "status": f"TRAINED on experiment {manifest['experiment']} of training/split.json ({a.model} model)",
         "rate_hz": settings["rate_hz"], "window": settings["window"], "stride": settings["stride"],
@@ -208,7 +339,7 @@ def main() -> None:
         "output": {"names": out_names, "semantics": semantics.split(":")[0], "description": semantics},
         "training": {"optimizer": "adam", "lr": a.lr, "batch": a.batch, "loss": "rmse", "seed": a.seed,
                      "epochs_run": len(history), "best_epoch": best[1], "best_val_rmse": round(best[0], 5),
-                     "patience": a.patience, "threads": a.threads, "seconds": round(time.time() - t0),
+                     "patience": a.patience, **({"augment": aug} if aug else {}), "threads": a.threads, "seconds": round(time.time() - t0),
                      "torch": torch.__version__, "history": history,
                      "windows": {"train": len(xtr), "val": len(xva)},
                      **({"variance_head": variance} if variance else {})},
