@@ -61,6 +61,10 @@ pub struct ExperimentArgs {
     /// reach for its speed to be fused (`FusedSettings::speed.min_cadence_share`; default 0, off).
     #[arg(long, value_name = "SHARE")]
     speed_min_cadence: Option<f64>,
+    /// `fused-dl*`: how long a model window waits after its end for its steps to be reported,
+    /// s (`FusedSettings::speed.settle_s`; default 0, counted at the window's end).
+    #[arg(long, value_name = "S")]
+    speed_settle: Option<f64>,
     /// `fused-dl*`: the step-length scale's initial uncertainty, 1σ relative
     /// (`FusedSettings::scale.initial_sd`; default 0.1).
     #[arg(long, value_name = "REL")]
@@ -119,6 +123,7 @@ impl ExperimentArgs {
         s.speed.bias_sd = self.speed_bias_sd.unwrap_or(d.speed.bias_sd);
         s.speed.min_distance_m = self.speed_min_distance.unwrap_or(d.speed.min_distance_m);
         s.speed.min_cadence_share = self.speed_min_cadence.unwrap_or(d.speed.min_cadence_share);
+        s.speed.settle_s = self.speed_settle.unwrap_or(d.speed.settle_s);
         s.scale.initial_sd = self.initial_scale_sd.unwrap_or(d.scale.initial_sd);
         s.field_error.sd_deg = self.mag_error_sd.unwrap_or(d.field_error.sd_deg);
         s.field_error.length_m = self.mag_error_length.unwrap_or(d.field_error.length_m);

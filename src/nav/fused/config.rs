@@ -129,11 +129,19 @@ pub struct SpeedSettings {
     /// mall and the shipped model on the mall's tuning floor, but not on its report floors
     /// (docs/fused.md, "Which windows measure the scale").
     pub min_cadence_share: f64,
+    /// How long a window waits for its steps after its end, s, [0, 10]: it is counted once a
+    /// step after its end has been reported, or this long after its end. The step detectors
+    /// report a step up to 0.58 s after it (median 0.56 s with the mall's phone), so a window
+    /// counted at its end misses its last steps and reads the walker's steps short: 15 % of
+    /// their distance on the mall's tuning floor. Default 0 (counted at the window's end, as the
+    /// tuned defaults and the shipped model were measured); 1 waits (docs/fused.md, "When a
+    /// window's steps are counted").
+    pub settle_s: f64,
 }
 
 impl Default for SpeedSettings {
     fn default() -> Self {
-        Self { noise: 0.25, bias_sd: 0.05, min_distance_m: 2.0, min_cadence_share: 0.0 }
+        Self { noise: 0.25, bias_sd: 0.05, min_distance_m: 2.0, min_cadence_share: 0.0, settle_s: 0.0 }
     }
 }
 
@@ -143,7 +151,8 @@ impl SpeedSettings {
         check_open_closed("noise", self.noise, 0.0, 10.0, "must be in (0, 10] (relative)")?;
         check_range("bias_sd", self.bias_sd, 0.0, 1.0, "must be in [0, 1] (relative)")?;
         check_range("min_distance_m", self.min_distance_m, 0.0, 100.0, "must be in [0, 100] m")?;
-        check_range("min_cadence_share", self.min_cadence_share, 0.0, 2.0, "must be in [0, 2]")
+        check_range("min_cadence_share", self.min_cadence_share, 0.0, 2.0, "must be in [0, 2]")?;
+        check_range("settle_s", self.settle_s, 0.0, 10.0, "must be in [0, 10] s")
     }
 }
 
