@@ -11,16 +11,16 @@ MEAN = torch.tensor([0.0, 0.0, 9.81, 0.0, 0.0, 0.0])
 STD = torch.tensor([1.0, 1.0, 1.0, 0.3, 0.3, 0.3])
 
 
-def walk(n_windows: int, speed: float = 1.2, cadence_hz: float = 1.8) -> torch.Tensor:
-    """A synthetic walk at 100 Hz cut into windows of T samples every T/2 (as `inav dataset`
+def walk(n_windows: int, speed: float = 1.2, cadence_hz: float = 1.8, stride: int = T // 2) -> torch.Tensor:
+    """A synthetic walk at 100 Hz cut into windows of T samples every `stride` (as `inav dataset`
     cuts them), standardised with MEAN/STD: vertical bounce at the cadence, a yaw rate wobble."""
-    t = torch.arange((n_windows + 1) * T // 2) / 100.0
+    t = torch.arange((n_windows - 1) * stride + T) / 100.0
     acc = torch.stack([0.3 * torch.sin(np.pi * cadence_hz * t), 0.5 * torch.sin(2 * np.pi * cadence_hz * t + 1),
                        9.81 + 1.5 * torch.sin(2 * np.pi * cadence_hz * t)], 1)
     gyro = torch.stack([0.2 * torch.sin(2 * np.pi * cadence_hz * t), 0.1 * torch.cos(np.pi * cadence_hz * t),
                         0.3 * torch.sin(np.pi * cadence_hz * t)], 1)
     sig = (torch.cat([acc, gyro], 1) - MEAN) / STD
-    x = torch.stack([sig[i * T // 2: i * T // 2 + T] for i in range(n_windows)])
+    x = torch.stack([sig[i * stride: i * stride + T] for i in range(n_windows)])
     y = torch.tensor([[speed, 0.0, speed]] * n_windows)
     return x, y
 
@@ -39,6 +39,15 @@ class AugmentTest(unittest.TestCase):
         _, cont = extended(x, [["a", 3], ["b", 3]])
         # The last window of each walk has no next one in its walk.
         self.assertEqual(cont.tolist(), [True, True, False, True, True, False])
+
+    def test_the_continuation_is_the_walk_at_any_stride(self):
+        # Training windows every 25 samples (`--train-stride 25`): the appended half is the
+        # walk's next T/2 samples, read from the window four ahead.
+        x, _ = walk(12, stride=25)
+        ext, cont = extended(x, [["walk", 12]])
+        self.assertEqual(cont.tolist(), [True] * 8 + [False] * 4)
+        self.assertTrue(torch.allclose(ext[0, T:], x[4, T - 100:], atol=1e-6))
+        self.assertTrue(torch.allclose(ext[0, T + 25:], x[5, T - 100:T - 25], atol=1e-6))
 
     def test_speed_warp_scales_the_target_rates_and_the_motion(self):
         x, y = walk(40)

@@ -152,24 +152,50 @@ def rotation_xy(pitch: torch.Tensor, roll: torch.Tensor) -> torch.Tensor:
     return ry @ rx
 
 
+def window_stride(x: torch.Tensor, walk: torch.Tensor) -> int | None:
+    """The samples between consecutive windows of one walk (``inav dataset``'s stride; the
+    training part's may differ from the manifest's, ``--train-stride``): the shift at which the
+    first consecutive pairs overlap, the most common one; None when no pair does."""
+    t = x.shape[1]
+    found = []
+    for i in torch.nonzero(walk[1:] == walk[:-1]).flatten()[:20].tolist():
+        found += [s for s in range(1, t) if torch.allclose(x[i, s:], x[i + 1, :t - s], atol=1e-5)][:1]
+    return max(set(found), key=found.count) if found else None
+
+
 def extended(x: torch.Tensor, sources: list) -> tuple[torch.Tensor, torch.Tensor]:
-    """Each window (N, T, C) with the next T/2 samples of its walk appended (N, 1.5·T, C): the
-    next window's second half where it continues this one (same walk, overlapping samples
-    equal), else the window's last sample repeated; and whether it continued (N,) (``speed-warp``
-    keeps k ≤ 1 where it did not)."""
+    """Each window (N, T, C) with the next T/2 samples of its walk appended (N, 1.5·T, C), taken
+    from the first later window that holds them where the windows between continue this one
+    (same walk, overlapping samples equal), else the window's last sample repeated; and whether
+    it continued (N,) (``speed-warp`` keeps k ≤ 1 where it did not)."""
     n, t, c = x.shape
     h = t // 2
     ext = torch.empty((n, t + h, c))
     ext[:, :t] = x
     ext[:, t:] = x[:, -1:, :]
+    cont = torch.zeros(n, dtype=torch.bool)
     walk = torch.tensor(sum(([i] * int(k) for i, (_, k) in enumerate(sources)), []))
     assert len(walk) == n, f"{len(walk)} windows in the sources, {n} in the part"
-    same = (walk[1:] == walk[:-1]) & torch.all(torch.isclose(x[:-1, h:], x[1:, :h], atol=1e-5).flatten(1), dim=1)
+    stride = window_stride(x, walk)
+    if stride is None:
+        return ext, cont
+    m = -(-h // stride)  # windows ahead: m·stride ≥ T/2
+    off = t - m * stride  # where window i's end falls in window i + m
+    if off < 0 or n <= m:
+        return ext, cont
+    same = (walk[m:] == walk[:-m]) & torch.all(torch.isclose(x[:-m, m * stride:], x[m:, :off], atol=1e-5).flatten(1), dim=1)
     idx = torch.nonzero(same).flatten()
-    ext[idx, t:] = x[idx + 1, h:]
-    cont = torch.zeros(n, dtype=torch.bool)
+    ext[idx, t:] = x[idx + m, off:off + h]
     cont[idx] = True
     return ext, cont
+
+
+def resample(x: torch.Tensor, pos: torch.Tensor) -> torch.Tensor:
+    """``x`` (B, S, C) read at fractional sample positions ``pos`` (B, T), linearly."""
+    lo = pos.floor().long().clamp(0, x.shape[1] - 2)
+    f = (pos - lo.float())[:, :, None]
+    at = lambda idx: torch.gather(x, 1, idx[:, :, None].expand(-1, -1, x.shape[2]))
+    return at(lo) * (1 - f) + at(lo + 1) * f
 
 
 def augment(x: torch.Tensor, y: torch.Tensor, aug: dict, mean: torch.Tensor, std: torch.Tensor,
@@ -206,11 +232,7 @@ def augment(x: torch.Tensor, y: torch.Tensor, aug: dict, mean: torch.Tensor, std
         r = np.log(aug["speed-warp"])
         k = torch.exp(chosen() * (torch.rand(b, generator=g) * 2 - 1) * r)
         k = torch.where(ext[1], k, torch.clamp(k, max=1.0))
-        pos = torch.arange(t).float()[None, :] * k[:, None]
-        lo = pos.floor().long().clamp(0, e.shape[1] - 2)
-        f = (pos - lo.float())[:, :, None]
-        gather = lambda idx: torch.gather(e, 1, idx[:, :, None].expand(-1, -1, e.shape[2]))
-        xw = gather(lo) * (1 - f) + gather(lo + 1) * f
+        xw = resample(e, torch.arange(t).float()[None, :] * k[:, None])
         am = xw[:, :, 0:3].mean(dim=1, keepdim=True)
         kk = k[:, None, None]
         x = torch.cat([am + (xw[:, :, 0:3] - am) * kk * kk, xw[:, :, 3:6] * kk], dim=2)
@@ -218,11 +240,7 @@ def augment(x: torch.Tensor, y: torch.Tensor, aug: dict, mean: torch.Tensor, std
     if "warp" in aug:
         k = 1.0 - chosen() * torch.rand(b, generator=g) * (1.0 - aug["warp"])
         # Sample positions in the original window: centred, spanning k·(T - 1).
-        pos = (t - 1) / 2 + (torch.arange(t).float()[None, :] - (t - 1) / 2) * k[:, None]
-        lo = pos.floor().long().clamp(0, t - 2)
-        f = (pos - lo.float())[:, :, None]
-        gather = lambda idx: torch.gather(x, 1, idx[:, :, None].expand(-1, -1, x.shape[2]))
-        x = gather(lo) * (1 - f) + gather(lo + 1) * f
+        x = resample(x, (t - 1) / 2 + (torch.arange(t).float()[None, :] - (t - 1) / 2) * k[:, None])
         x[:, :, 3:6] *= k[:, None, None]
         y[:, :3] *= k[:, None]
     if "amp" in aug:

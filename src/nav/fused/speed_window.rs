@@ -67,8 +67,6 @@ pub(super) struct SpeedWindows {
     model: Option<ModelWindows>,
     steps: [(f64, f64); STEP_RING],
     steps_i: usize,
-    /// Time of the latest step reported, s.
-    last_step_s: f64,
     /// Time of the latest sample, s.
     now_s: f64,
     pending: [Option<Pending>; PENDING],
@@ -76,7 +74,7 @@ pub(super) struct SpeedWindows {
 
 impl Default for SpeedWindows {
     fn default() -> Self {
-        Self { model: None, steps: [(f64::NEG_INFINITY, 0.0); STEP_RING], steps_i: 0, last_step_s: f64::NEG_INFINITY, now_s: f64::NEG_INFINITY, pending: [None; PENDING] }
+        Self { model: None, steps: [(f64::NEG_INFINITY, 0.0); STEP_RING], steps_i: 0, now_s: f64::NEG_INFINITY, pending: [None; PENDING] }
     }
 }
 
@@ -90,9 +88,12 @@ impl SpeedWindows {
     pub(super) fn on_step(&mut self, t_s: f64, length_m: f64) {
         self.steps[self.steps_i] = (t_s, length_m);
         self.steps_i = (self.steps_i + 1) % STEP_RING;
-        if t_s > self.last_step_s {
-            self.last_step_s = t_s;
-        }
+    }
+
+    /// Time of the latest step reported (the ring's newest; the detector reports in time
+    /// order), s; −∞ before any.
+    fn latest_step_s(&self) -> f64 {
+        self.steps[(self.steps_i + STEP_RING - 1) % STEP_RING].0
     }
 
     /// Feeds the model; true when a window may be ready ([`Self::next_window`]): the model has
@@ -148,7 +149,7 @@ impl SpeedWindows {
     /// been reported, or [`SpeedSettings::settle_s`] have passed since it.
     fn take_settled(&mut self, s: &SpeedSettings) -> Option<SpeedWindow> {
         let p = self.pending[0]?;
-        if !(self.last_step_s > p.end_s || self.now_s >= p.end_s + s.settle_s) {
+        if !(self.latest_step_s() > p.end_s || self.now_s >= p.end_s + s.settle_s) {
             return None;
         }
         self.pending.rotate_left(1);
