@@ -104,7 +104,8 @@ impl Navigator {
     /// Map-aided navigators: puts the walker on the plan now, at `start` (`MapStartOptions`:
     /// `{ x_m, y_m }` in the plan's metres or `{ lon, lat }` in degrees; `heading`: "magnetic"
     /// (the default: the motion model's heading, less the declination, ±15°), "known" (with
-    /// `heading_deg`, counter-clockwise from the plan's east, and `heading_sd_deg`, default 5) or
+    /// `heading_deg`, counter-clockwise from the plan's east, the first step's walking direction,
+    /// and `heading_sd_deg`, default 5) or
     /// "unknown"). A start off walkable ground within 5 m is moved onto it. Returns `{ x_m, y_m,
     /// snapped_m }`, where the walk starts; throws when the start is not finite, farther than
     /// 5 m from walkable ground or the navigator has no plan, and nothing changes then.

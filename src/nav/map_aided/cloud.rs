@@ -94,6 +94,13 @@ impl Cloud {
         }
     }
 
+    /// Draws every particle's heading offset anew about `offset_rad` (σ `sd_rad`).
+    pub fn set_offsets(&mut self, offset_rad: f64, sd_rad: f64) {
+        for i in 0..self.len() {
+            self.offset[i] = offset_rad + sd_rad * self.normal();
+        }
+    }
+
     /// Turns every particle's heading offset by `delta_rad` (the motion model's frame turned).
     pub fn turn_offsets(&mut self, delta_rad: f64) {
         for o in &mut self.offset {

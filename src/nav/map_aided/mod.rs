@@ -47,7 +47,8 @@ pub enum StartHeading {
         /// Magnetic declination at the site, rad, east of true north positive.
         declination_rad: f64,
     },
-    /// The walker is heading along `heading_rad` (counter-clockwise from the plan's east).
+    /// The walker is heading along `heading_rad` (counter-clockwise from the plan's east): taken
+    /// as the walking heading of the first step on the plan.
     Known {
         /// Heading, rad.
         heading_rad: f64,
@@ -150,6 +151,8 @@ pub struct MapNav {
     /// Whether `smoothed` is the current cloud's (the cloud changes only at a step or a start).
     smoothed_fresh: bool,
     last_turned: f64,
+    /// A known start heading (rad, its 1σ rad) still to be set against the first step's.
+    pending_known: Option<(f64, f64)>,
     last: Option<StepEvent>,
     cov: (f64, f64, f64),
     /// Time of the last sample the motion model accepted, s (NaN before any).
@@ -188,6 +191,7 @@ impl MapNav {
             smoothed: Trajectory::with_capacity(cap),
             smoothed_fresh: false,
             last_turned: 0.0,
+            pending_known: None,
             last: None,
             cov: (0.0, 0.0, 0.0),
             t_s: f64::NAN,
@@ -247,12 +251,18 @@ impl MapNav {
             p = q;
         }
         let s = self.settings.particles;
-        let motion_heading = self.motion.nav().state().heading_deg.to_radians();
+        // A known heading is set against the motion model's first step on the plan (its walking
+        // heading then): at the start its attitude may not have a heading yet (a walk that starts
+        // with the log), and the step's heading is the walking one. Until then, no offset.
+        self.pending_known = None;
         let (offset, sd) = match start.heading {
             // ENU angles run counter-clockwise: true = magnetic − D.
             StartHeading::Magnetic { declination_rad } => (-declination_rad, s.start_heading_sd_deg.to_radians()),
-            StartHeading::Known { heading_rad, sd_rad } if motion_heading.is_finite() => (crate::heading::wrap_pi(heading_rad - motion_heading), sd_rad.max(1e-3)),
-            _ => (0.0, f64::INFINITY),
+            StartHeading::Known { heading_rad, sd_rad } => {
+                self.pending_known = Some((heading_rad, sd_rad.max(1e-3)));
+                (0.0, 0.0)
+            }
+            StartHeading::Unknown => (0.0, f64::INFINITY),
         };
         self.cloud.start(&self.plan, p, s.start_sd_m, offset, sd, s.start_scale_sd);
         self.ancestry.clear();
@@ -322,6 +332,9 @@ impl MapNav {
             }
         }
         self.last_turned = turned;
+        if let Some((heading_rad, sd_rad)) = self.pending_known.take() {
+            self.cloud.set_offsets(crate::heading::wrap_pi(heading_rad - ev.heading_rad), sd_rad);
+        }
         let out = self.cloud.step(&self.plan, ev.length_m, ev.heading_rad, &self.settings.particles);
         self.smoothed_fresh = false;
         self.ancestry.store(ev.t_s, &mut self.cloud);
@@ -439,6 +452,26 @@ mod tests {
             assert_eq!(trail.len() as u64, d.steps + 1);
             assert!(trail.points().all(|p| p.x_m.is_finite() && p.y_m.is_finite()));
         }
+    }
+
+    #[test]
+    fn a_known_heading_given_before_the_first_sample_is_set_against_the_first_step() {
+        // A page that starts on the plan as it loads: the motion model has no attitude yet, so
+        // the heading must be taken against its first step, not against its state then.
+        let walk = crate::synthetic::default_walk();
+        let plan = synthetic_plan(&walk, 3.0);
+        let first = walk.truth.iter().find(|p| p.x_m.hypot(p.y_m) > 1.0).unwrap();
+        let heading_rad = first.y_m.atan2(first.x_m);
+        let mut nav = MapNav::new(MapSettings::default(), None, plan).unwrap();
+        nav.start(MapStart { x_m: 0.0, y_m: 0.0, heading: StartHeading::Known { heading_rad, sd_rad: 5f64.to_radians() } }).unwrap();
+        for s in &walk.recording.samples {
+            let _ = nav.push(s);
+        }
+        let d = nav.map_diagnostics();
+        assert!(d.steps > 50, "{d:?}");
+        let (x, y) = nav.trajectory().points().last().map(|p| (p.x_m, p.y_m)).unwrap();
+        let (tx, ty) = walk.final_position_m();
+        assert!((x - tx).hypot(y - ty) < 2.0, "ended at ({x:.1}, {y:.1}), truly ({tx:.1}, {ty:.1}); {d:?}");
     }
 
     #[test]
