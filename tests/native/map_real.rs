@@ -165,3 +165,25 @@ fn open_names_make_a_plan_polygon_walkable_in_the_cli() {
         assert!(err.contains("apply with --map") && !err.contains("panicked"), "{cmd}: {err}");
     }
 }
+
+/// `inav eval --map … --stride MODEL`: the map-aided method on the gyroscope with that step
+/// length (`map-gyro-<model>`, docs/map.md "The step length under the plan"), scored beside
+/// `map-gyro` on the same steps with other lengths.
+#[test]
+fn map_gyro_takes_a_stride_model_in_the_cli() {
+    let Some(d) = shared::shared_data() else { return };
+    let walk = d.join("ms-indoor/site1/B1/5dda14979191710006b5720e.txt.gz");
+    let w = walk.to_str().unwrap();
+    let (code, out, err) = shared::inav(&["eval", w, "--map", "auto", "--protocol", "start-position", "--declination", "-5.6", "--stride", "weinberg", "--only", "map-gyro,map-gyro-weinberg", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let t = &v["trials"][0];
+    let steps = |m: &str| t["map"][m]["steps"].as_u64().unwrap();
+    let scale = |m: &str| t["map"][m]["scale"].as_f64().unwrap();
+    assert!(steps("map-gyro") > 10 && steps("map-gyro") == steps("map-gyro-weinberg"), "{t}");
+    let n = |m: &str| t["errors_m"][m].as_array().unwrap().len();
+    assert_eq!(n("map-gyro"), n("map-gyro-weinberg"));
+    // Another step length: the walk's lengths differ (the cloud's scale or the motion model's).
+    let (a, b) = (v["methods"]["map-gyro"]["distance"]["p50_ratio"].as_f64().unwrap(), v["methods"]["map-gyro-weinberg"]["distance"]["p50_ratio"].as_f64().unwrap());
+    assert!((a - b).abs() > 1e-3 || (scale("map-gyro") - scale("map-gyro-weinberg")).abs() > 1e-3, "{a} {b}");
+}

@@ -252,7 +252,20 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             Protocol::StartPosition { declination_rad } => declination_rad.to_degrees(),
             Protocol::StartPose => 0.0,
         };
-        methods.extend(map_methods(args.particles, args.particle_settings.as_deref(), declination_deg)?);
+        let maps = map_methods(args.particles, args.particle_settings.as_deref(), declination_deg)?;
+        // `--stride` models on the plan: `map-gyro-<model>`, the gyroscope's heading with that
+        // step length (its K calibrated with `--calibrate-on` as for `pdr-<model>`).
+        let gyro = maps.iter().find(|m| m.name == "map-gyro").map(|m| m.settings.clone());
+        if let Some(NavSettings::Map(g)) = gyro {
+            for sm in methods.iter().filter(|m| stride_names.contains(&m.name)).cloned().collect::<Vec<_>>() {
+                if let NavSettings::Handheld(h) = sm.settings {
+                    let motion = inertial_nav::nav::map_aided::MapMotion::Handheld(h.with_gyro_heading());
+                    let name: &'static str = Box::leak(format!("map-gyro-{}", sm.name.trim_start_matches("pdr-")).into_boxed_str());
+                    methods.push(Method { name, settings: NavSettings::Map(inertial_nav::nav::map_aided::MapSettings { motion, ..g }), model: None });
+                }
+            }
+        }
+        methods.extend(maps);
     } else if args.particles.is_some() || args.particle_settings.is_some() || !args.open_names.is_empty() {
         return Err("--particles, --particle-settings and --open-names apply with --map".into());
     }

@@ -55,7 +55,8 @@ pub fn apply_replay(args: &ReplayStrideArgs, settings: &mut HandheldSettings, re
 /// Step-length options of `inav eval`.
 #[derive(Args, Debug, Clone)]
 pub struct EvalStrideArgs {
-    /// Also score these step-length models as methods `pdr-<model>` (comma-separated).
+    /// Also score these step-length models as methods `pdr-<model>` (comma-separated); with
+    /// `--map`, also as `map-gyro-<model>` (the map-aided method on the gyroscope with that step).
     #[arg(long, value_name = "MODELS", value_delimiter = ',')]
     pub stride: Vec<StrideModel>,
     /// Calibrate K of the `--stride` models on these logs (pooled distance between the first and
