@@ -136,14 +136,15 @@ fn readme_held_out_ipin_pdr_and_fused() {
 }
 
 /// README "How accurate", IPIN held-out routes, `fused-dl` with the cross-validation fold
-/// models that never saw each route (`models/folds/b3-b5-velocity-speed`, scored by `inav
-/// experiment` as `fused-dl-speed`); and the trail 10 s after within 1.2× the smoothed walk
-/// (issue 30: measured 1.13× start-pose, 1.09× start-position).
+/// models of the shipped model's recipe (both buildings) that never saw each route
+/// (`models/folds/both-warp-seed1/both-b3..b5-velocity-speed, with the speed warp`, scored by `inav experiment` as
+/// `fused-dl-speed`); and the trail 10 s after within 1.2× the smoothed walk (issue 30:
+/// measured 1.00× start-pose, 1.17× start-position).
 #[test]
 fn readme_held_out_ipin_fused_dl_with_the_fold_models() {
     const PINS: [[Pin; 3]; 2] = [
-        [metres("README fused-dl live, start-pose", 3.705), metres("README fused-dl trail 10 s, start-pose", 3.280), metres("README fused-dl smoothed, start-pose", 2.913)],
-        [metres("README fused-dl live, start-position", 4.934), metres("README fused-dl trail 10 s, start-position", 3.962), metres("README fused-dl smoothed, start-position", 3.649)],
+        [metres("README fused-dl live, start-pose", 3.624), metres("README fused-dl trail 10 s, start-pose", 3.009), metres("README fused-dl smoothed, start-pose", 3.022)],
+        [metres("README fused-dl live, start-position", 4.825), metres("README fused-dl trail 10 s, start-position", 4.274), metres("README fused-dl smoothed, start-position", 3.643)],
     ];
     if shared::shared_data().is_none() {
         return;
@@ -152,7 +153,7 @@ fn readme_held_out_ipin_fused_dl_with_the_fold_models() {
     for (p, protocol) in [&[][..], &START_POSITION[..]].into_iter().enumerate() {
         for (s, scoring) in SCORINGS.iter().enumerate() {
             let mut args: Vec<String> =
-                ["experiment", "--split", "training/split.json", "--folds", "b3,b4,b5", "--models", "models/folds", "--walks", &HELD_OUT.join(","), "--only", "fused-dl-speed"].map(String::from).to_vec();
+                ["experiment", "--split", "training/split.json", "--folds", "both-b3,both-b4,both-b5", "--models", "models/folds/both-warp-seed1", "--walks", &HELD_OUT.join(","), "--only", "fused-dl-speed"].map(String::from).to_vec();
             args.extend(protocol.iter().chain(scoring.iter()).map(|a| a.to_string()));
             let r = inav_json(&args);
             measured.push((&PINS[p][s], field(&r, "fused-dl-speed", "/p75_m")));
@@ -217,20 +218,21 @@ fn accuracy_calibrated_step_length_on_the_held_out_routes() {
 }
 
 /// README "How accurate", the mall (ms-indoor site1 F1-F4, 414 walks nothing tuned on; floor
-/// B1 chose the default): live p75 under start-pose.
+/// B1 chose the default): live p75 under start-pose. `fused-dl` with the fold models of the
+/// shipped model's recipe that never saw F1-F4 (`models/folds/both-warp-seed1`, both-b3..b5 pooled:
+/// the shipped model trained on these floors).
 #[test]
 fn readme_mall_live() {
-    const PINS: [(&str, Pin); 4] = [
-        ("pdr", metres("README mall pdr live", 7.399)),
-        ("fused", metres("README mall fused live", 7.091)),
-        ("fused-dl", metres("README mall fused-dl live", 6.969)),
-        ("pdr-imu", metres("README mall pdr-imu live", 6.443)),
-    ];
+    const PINS: [(&str, Pin); 3] = [("pdr", metres("README mall pdr live", 7.399)), ("fused", metres("README mall fused live", 7.091)), ("pdr-imu", metres("README mall pdr-imu live", 6.443))];
+    const FUSED_DL: Pin = metres("README mall fused-dl live (fold models)", 6.870);
     let Some(d) = shared::shared_data() else { return };
-    let mut args: Vec<String> = ["eval", "--live", "--only", "pdr,fused,fused-dl,pdr-imu"].map(String::from).to_vec();
+    let mut args: Vec<String> = ["eval", "--live", "--only", "pdr,fused,pdr-imu"].map(String::from).to_vec();
     args.extend(strings(&mall_walks(&d)));
     let r = inav_json(&args);
-    check(&PINS.iter().map(|(m, pin)| (pin, field(&r, m, "/p75_m"))).collect::<Vec<_>>());
+    let mut measured: Vec<(&Pin, f64)> = PINS.iter().map(|(m, pin)| (pin, field(&r, m, "/p75_m"))).collect();
+    let args: Vec<String> = ["experiment", "--split", "training/split.json", "--folds", "both-b3,both-b4,both-b5", "--models", "models/folds/both-warp-seed1", "--walks", "site1/F", "--only", "fused-dl-speed", "--live"].map(String::from).to_vec();
+    measured.push((&FUSED_DL, field(&inav_json(&args), "fused-dl-speed", "/p75_m")));
+    check(&measured);
 }
 
 /// The mall's report floors' walks, sorted.

@@ -133,15 +133,15 @@ pub struct SpeedSettings {
     /// step after its end has been reported, or this long after its end. The step detectors
     /// report a step up to 0.58 s after it (median 0.56 s with the mall's phone), so a window
     /// counted at its end misses its last steps and reads the walker's steps short: 15 % of
-    /// their distance on the mall's tuning floor. Default 0 (counted at the window's end, as the
-    /// tuned defaults and the shipped model were measured); 1 waits (docs/fused.md, "When a
-    /// window's steps are counted").
+    /// their distance on the mall's tuning floor. Default 1, chosen with the model trained on
+    /// both buildings (on the tuning parts, models that know the mall: B1 6.5-6.6 → 6.1 m);
+    /// 0 counts at the window's end (docs/fused.md, "When a window's steps are counted").
     pub settle_s: f64,
 }
 
 impl Default for SpeedSettings {
     fn default() -> Self {
-        Self { noise: 0.25, bias_sd: 0.05, min_distance_m: 2.0, min_cadence_share: 0.0, settle_s: 0.0 }
+        Self { noise: 0.25, bias_sd: 0.05, min_distance_m: 2.0, min_cadence_share: 0.0, settle_s: 1.0 }
     }
 }
 
