@@ -255,7 +255,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         let maps = map_methods(args.particles, args.particle_settings.as_deref(), declination_deg)?;
         // `--stride` models on the plan: `map-gyro-<model>`, the gyroscope's heading with that
         // step length (its K calibrated with `--calibrate-on` as for `pdr-<model>`).
-        let gyro = maps.iter().find(|m| m.name == "map-gyro").map(|m| m.settings.clone());
+        let gyro = maps.iter().find(|m| m.name == "map-gyro").map(|m| m.settings);
         if let Some(NavSettings::Map(g)) = gyro {
             for sm in methods.iter().filter(|m| stride_names.contains(&m.name)).cloned().collect::<Vec<_>>() {
                 if let NavSettings::Handheld(h) = sm.settings {
