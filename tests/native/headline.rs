@@ -136,9 +136,9 @@ fn readme_held_out_ipin_pdr_and_fused() {
 }
 
 /// README "How accurate", IPIN held-out routes, `fused-dl` with the cross-validation fold
-/// models of the shipped model's recipe (both buildings) that never saw each route
-/// (`models/folds/both-warp-seed1/both-b3..b5-velocity-speed, with the speed warp`, scored by `inav experiment` as
-/// `fused-dl-speed`); and the trail 10 s after within 1.2× the smoothed walk (issue 30:
+/// models of the shipped model's recipe (both buildings, the speed warp) that never saw each
+/// route (`models/folds/both-warp-seed1/both-b3..b5-velocity-speed`, scored by `inav
+/// experiment` as `fused-dl-speed`); and the trail 10 s after within 1.2× the smoothed walk (issue 30:
 /// measured 1.00× start-pose, 1.17× start-position).
 #[test]
 fn readme_held_out_ipin_fused_dl_with_the_fold_models() {

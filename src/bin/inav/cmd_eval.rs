@@ -255,16 +255,24 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         let maps = map_methods(args.particles, args.particle_settings.as_deref(), declination_deg)?;
         // `--stride` models on the plan: `map-gyro-<model>`, the gyroscope's heading with that
         // step length (its K calibrated with `--calibrate-on` as for `pdr-<model>`).
-        let gyro = maps.iter().find(|m| m.name == "map-gyro").map(|m| m.settings);
-        if let Some(NavSettings::Map(g)) = gyro {
-            for sm in methods.iter().filter(|m| stride_names.contains(&m.name)).cloned().collect::<Vec<_>>() {
-                if let NavSettings::Handheld(h) = sm.settings {
+        let gyro = maps.iter().find_map(|m| match (m.name, m.settings) {
+            ("map-gyro", NavSettings::Map(g)) => Some(g),
+            _ => None,
+        });
+        let on_plan: Vec<Method> = methods
+            .iter()
+            .filter(|m| stride_names.contains(&m.name))
+            .filter_map(|sm| match (sm.settings, gyro) {
+                (NavSettings::Handheld(h), Some(g)) => {
                     let motion = inertial_nav::nav::map_aided::MapMotion::Handheld(h.with_gyro_heading());
+                    // A CLI run's method names live for the run.
                     let name: &'static str = Box::leak(format!("map-gyro-{}", sm.name.trim_start_matches("pdr-")).into_boxed_str());
-                    methods.push(Method { name, settings: NavSettings::Map(inertial_nav::nav::map_aided::MapSettings { motion, ..g }), model: None });
+                    Some(Method { name, settings: NavSettings::Map(inertial_nav::nav::map_aided::MapSettings { motion, ..g }), model: None })
                 }
-            }
-        }
+                _ => None,
+            })
+            .collect();
+        methods.extend(on_plan);
         methods.extend(maps);
     } else if args.particles.is_some() || args.particle_settings.is_some() || !args.open_names.is_empty() {
         return Err("--particles, --particle-settings and --open-names apply with --map".into());

@@ -62,7 +62,7 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "SHARE")]
     speed_min_cadence: Option<f64>,
     /// `fused-dl*`: how long a model window waits after its end for its steps to be reported,
-    /// s (`FusedSettings::speed.settle_s`; default 0, counted at the window's end).
+    /// s (`FusedSettings::speed.settle_s`; default 1; 0 counts each window at its end).
     #[arg(long, value_name = "S")]
     speed_settle: Option<f64>,
     /// `fused-dl*`: the step-length scale's initial uncertainty, 1σ relative
