@@ -208,7 +208,8 @@ pub struct EvalReport {
     /// Protocol name, e.g. `start-pose`.
     pub protocol: String,
     /// The method the CLI, the page and the `Navigator` run by default
-    /// ([`crate::nav::DEFAULT_METHOD`]).
+    /// ([`crate::nav::DEFAULT_METHOD`]; with a floor plan, `inav eval --map`,
+    /// [`crate::nav::DEFAULT_METHOD_ON_PLAN`]).
     pub default_method: &'static str,
     /// Statistics per method over all landmarks (segments, samples) of all scored trials.
     pub methods: BTreeMap<String, MethodReport>,

@@ -63,6 +63,12 @@ pub const DEFAULT_METHOD: &str = "fused-dl";
 /// The default method when the model cannot be had (not shipped, not fetched, not readable):
 /// `fused`, the same filter without the learned speed (the next best in every cell measured).
 pub const DEFAULT_METHOD_WITHOUT_MODEL: &str = "fused";
+
+/// The method run when a floor plan is given (`inav replay --map`, the page with a plan open):
+/// `map-gyro`, the map-aided particle filter over the handheld steps on the gyroscope's heading
+/// ([`MapSettings::default`]). Chosen on the mall's tuning floor B1 (`docs/map.md`; `docs/live.md`,
+/// "The default").
+pub const DEFAULT_METHOD_ON_PLAN: &str = "map-gyro";
 use crate::model::learned_model::LearnedModel;
 use crate::position::{GapLog, Trajectory, TrajectoryGap};
 use crate::sample::Sample;

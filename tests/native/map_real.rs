@@ -177,6 +177,8 @@ fn map_gyro_takes_a_stride_model_in_the_cli() {
     let (code, out, err) = shared::inav(&["eval", w, "--map", "auto", "--protocol", "start-position", "--declination", "-5.6", "--stride", "weinberg", "--only", "map-gyro,map-gyro-weinberg", "--json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // With a plan the default is the map-aided method, as `inav replay --map` and the page run.
+    assert_eq!(v["default_method"], inertial_nav::nav::DEFAULT_METHOD_ON_PLAN);
     let t = &v["trials"][0];
     let steps = |m: &str| t["map"][m]["steps"].as_u64().unwrap();
     let scale = |m: &str| t["map"][m]["scale"].as_f64().unwrap();

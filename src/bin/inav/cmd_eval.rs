@@ -310,7 +310,11 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
     let name = args.scoring.scoring().report_name(proto.name());
-    let report = build_report(&name, trials, foot, steps);
+    let mut report = build_report(&name, trials, foot, steps);
+    if args.map.is_some() {
+        // With a plan the CLI, the page and the `Navigator` run the map-aided method.
+        report.default_method = inertial_nav::nav::DEFAULT_METHOD_ON_PLAN;
+    }
     if args.json {
         println!("{}", report.to_json_pretty());
     } else {
