@@ -275,10 +275,17 @@ describe('rotations through the DevTools sensor emulation', { timeout: 120_000 }
 
 });
 
+/** How long the hidden-page test keeps the page hidden, ms: many times the navigator's gap
+ * threshold (`gap_s`, 1 s), and shorter than the recorded walk beside it. */
+const HIDDEN_MS = 12_000;
+
 /** The IPIN segment the live tests feed, s into the log: the walk has begun (first landmark at
  * 61 s). */
 const T0 = 55;
 const T1 = 115;
+/** How long the default method's test feeds from T0, s: model windows and the trail's redraws
+ * begin within it (the IPIN walk's first steps are at 56 s). */
+const FUSED_S = 20;
 
 describe('live sensors through the DevTools sensor emulation', { concurrency: true, timeout: 240_000 }, () => {
 
@@ -345,7 +352,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
     }
   });
 
-  it('a page hidden for 30 s: no events used, no jump in the path, the pause counted as a gap', async () => {
+  it(`a page hidden for ${HIDDEN_MS / 1000} s: no events used, no jump in the path, the pause counted as a gap`, async () => {
     // Headless Chromium keeps every page visible (Page.setWebLifecycleState, a minimised window
     // and a second tab in front all leave visibilityState "visible"), so the test hides the
     // page the way the browser reports it: document.hidden and visibilityState turn, and a
@@ -364,7 +371,7 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       }, hidden);
       await setHidden(true);
       const before = await page.evaluate(() => window.inavLive.state());
-      await feed(30_000);
+      await feed(HIDDEN_MS);
       const during = await page.evaluate(() => window.inavLive.state());
       await setHidden(false);
       await feed(6000);
@@ -380,14 +387,14 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       // The pause is marked in the trajectory, where the walk stopped being integrated.
       const gaps = await page.evaluate(() => Array.from(window.inavLive.gaps()));
       assert.equal(gaps.length, 4, `gaps ${gaps}`);
-      assert.ok(gaps[1] - gaps[0] > 29 && gaps[1] - gaps[0] < 33, `a gap of ${gaps[1] - gaps[0]} s`);
+      assert.ok(gaps[1] - gaps[0] > HIDDEN_MS / 1000 - 1 && gaps[1] - gaps[0] < HIDDEN_MS / 1000 + 3, `a gap of ${gaps[1] - gaps[0]} s`);
       assert.ok(Math.hypot(gaps[2] - before.x_m, gaps[3] - before.y_m) <= 1.0, `gap at ${gaps.slice(2)}, walk stopped at ${before.x_m}, ${before.y_m}`);
       // No jump: every segment of the path is one step (≤ 1 m at the default 0.7 m step), and
       // the step that spans the pause starts where the path stopped.
       let longest = 0;
       for (let i = 1; i < live.length; i++) longest = Math.max(longest, Math.hypot(live[i][1] - live[i - 1][1], live[i][2] - live[i - 1][2]));
       assert.ok(longest <= 1.0, `a path segment of ${longest} m`);
-      assert.ok(!live.some(([t]) => t > before.t_s + 1 && t < before.t_s + 29), 'trajectory points inside the pause');
+      assert.ok(!live.some(([t]) => t > before.t_s + 1 && t < before.t_s + HIDDEN_MS / 1000 - 1), 'trajectory points inside the pause');
       // The recording marks the pause and replays to the same path, in the CLI and in the page.
       assert.match(text, /\nv,[0-9.]+,1\n/);
       assert.match(text, /\nv,[0-9.]+,0\n/);
@@ -417,11 +424,11 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
 describe('other live sources and platforms', { concurrency: true, timeout: 120_000 }, () => {
   // Here rather than beside the recorded IPIN walk: fed at once, the two real-time feeds on two
   // cores cost the pdr walk steps (58-60 of 66 in four of seven runs, against 64-66 alone).
-  it(`the default method (fused-dl) live on the IPIN walk (30 s) as the browser's own sensors: the page draws the trail, the dot's 1σ ellipse and whether north is fixed`, {
+  it(`the default method (fused-dl) live on the IPIN walk (${FUSED_S} s) as the browser's own sensors: the page draws the trail, the dot's 1σ ellipse and whether north is fixed`, {
     skip: !HAVE_SHARED && !CI && `${IPIN_LOG} not found (fails instead when CI=true)`,
   }, async () => {
     assert.ok(HAVE_SHARED, `${IPIN_LOG} is missing`);
-    const seg = ipinSegment(IPIN_LOG, T0, T0 + 30);
+    const seg = ipinSegment(IPIN_LOG, T0, T0 + FUSED_S);
     const { page, errors, close } = await openPage('?anim_s=0');
     try {
       const { reading } = await emulate(page);
@@ -458,10 +465,10 @@ describe('other live sources and platforms', { concurrency: true, timeout: 120_0
         moved = Math.max(moved, Math.hypot(got.trail[k + 1] - got.trajectory[k + 1], got.trail[k + 2] - got.trajectory[k + 2]));
       }
       console.log(`# fused live: ${steps} steps, trail ${got.trail.length / 3} points (${shown.trailPoints} drawn in the last frame), at most ${moved.toFixed(2)} m from the path; north ${shown.north}, 1σ ${shown.sigma}; heading sd ${got.diag.heading_sd_deg.toFixed(1)}°`);
-      // A walk was shown (the log has 27 steps in these 30 s as a browser delivers them, `inav
-      // replay --from 55 --to 85 --sensors browser`; the page's clock and start-up cost a few:
-      // 22 and 23 in two runs here). The step count itself is the event-path test's business.
-      assert.ok(steps >= 15, `${steps} steps`);
+      // A walk was shown (the log has 15 steps in these 20 s as a browser delivers them, `inav
+      // replay --from 55 --to 75 --sensors browser`, the walker setting off at 61 s; the page's
+      // clock and start-up cost a few). The step count itself is the event-path test's business.
+      assert.ok(steps >= 8, `${steps} steps`);
       // The trail is the walk as everything so far tells it: the smoothed walk, a point per step.
       assert.equal(got.trail.length, got.trajectory.length);
       assert.equal(got.trail.length, got.smoothed.length);
