@@ -4,14 +4,14 @@
 //
 //   1. set-up: the wasm target
 //   2. one pool on the 2 cores:
-//      - native: the build (cargo test --profile ci --no-run, cargo build --profile ci --bin
-//        inav; Cargo.toml's `ci` profile: release with tract-core unoptimised; the CLI is the
-//        reference of the Node and browser tests, INAV_BIN=target/ci/inav), then the native
-//        tests (cargo test --profile ci);
+//      - native: the CLI (cargo build --profile ci --bin inav; Cargo.toml's `ci` profile:
+//        release with tract unoptimised; the CLI is the reference of the Node and browser
+//        tests, INAV_BIN=target/ci/inav), then the test binaries (cargo test --profile ci
+//        --no-run) and the native tests (cargo test --profile ci);
 //      - wasm: the wasm test build (cargo test --profile dist --target wasm32-unknown-unknown
 //        --test wasm --no-run) | npm ci and (root on Debian, no browser found) apt-get install
 //        chromium | cargo install wasm-bindgen-cli (fresh machines only); then, once the native
-//        CLI is built, one after the other: the wasm tests (wasm-bindgen-test in headless Node,
+//        CLI is built (beside the native test build and tests), one after the other: the wasm tests (wasm-bindgen-test in headless Node,
 //        runner set in .cargo/config.toml), node scripts/build.mjs (pkg/ for the browser), node
 //        --test tests/node/ (the package in Node, against the CLI), the browser files without
 //        real-time feeds two at a time (Playwright, harness.mjs, and the Chromium/Chrome that
@@ -55,9 +55,11 @@ const steps = [
   // One pool on the 2 cores. Each build has stretches of one crate at a time (tract-core, the
   // library, a test binary's link), which the others fill; npm ci and chromium's apt-get
   // (mostly downloads and unpacking) and wasm-bindgen-cli's install (on a fresh machine) go
-  // beside them. Once the native build is done, its tests (231 CPU-s, most of it six tests that
-  // replay whole datasets) run beside the wasm tests, pkg/, the package tests and the browser
-  // files without real-time feeds, which wait on a browser and leave the cores part idle.
+  // beside them. Once the CLI and the wasm build are done, the wasm tests, pkg/, the package
+  // tests and the browser files without real-time feeds (which wait on a browser and leave the
+  // cores part idle) run beside the native test build (about 75 unit-s: the library's unit
+  // tests, tests/native) and then the native tests (about 210 CPU-s, half of it the pins that
+  // replay whole datasets with learned models).
   // Not beside live.test.mjs: with the native tests beside it, even at the lowest priority
   // (nice 19, SCHED_IDLE), its IPIN walk lost 5-10 of 66 steps (docs/PERFORMANCE.md).
   ['builds, then the native tests beside the wasm, package and browser tests', async () => {
@@ -65,14 +67,17 @@ const steps = [
     const nativeBuild = new Promise((resolve) => { nativeBuilt = resolve; });
     await together([
       ['native', async (r) => {
+        // The CLI first: the JavaScript steps need only it (and the wasm build), so they run
+        // beside the test binaries' build (the library's unit tests, tests/native) instead of
+        // waiting for it. The same units as `cargo test` builds for its bin (no rebuild).
         try {
-          await r('cargo', ['test', '--profile', 'ci', '--no-run']);
           await r('cargo', ['build', '--profile', 'ci', '--bin', 'inav']);
           nativeBuilt(null);
         } catch (err) {
           nativeBuilt(err);
           throw err;
         }
+        await r('cargo', ['test', '--profile', 'ci', '--no-run']);
         await r('cargo', ['test', '--profile', 'ci']);
       }],
       ['wasm', async (r) => {
