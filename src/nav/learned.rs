@@ -150,6 +150,10 @@ pub struct LearnedNav {
     last_point_s: Option<f64>,
     last_length_m: f64,
     last_step_s: f64,
+    /// The last window's velocity in the navigation frame (east, north), m/s, after the step gate.
+    last_velocity: (f64, f64),
+    /// Time of the last sample the handheld pipeline took, s.
+    last_sample_s: f64,
     steps: u64,
     diagnostics: LearnedDiagnostics,
 }
@@ -182,6 +186,8 @@ impl LearnedNav {
             last_point_s: None,
             last_length_m: 0.0,
             last_step_s: f64::NEG_INFINITY,
+            last_velocity: (0.0, 0.0),
+            last_sample_s: f64::NEG_INFINITY,
             steps: 0,
             diagnostics: LearnedDiagnostics::default(),
         })
@@ -219,6 +225,21 @@ impl LearnedNav {
         let (x_m, y_m) = self.position.position_m();
         self.trajectory.push(TrajectoryPoint { t_s, x_m, y_m });
         self.last_point_s = Some(t_s);
+    }
+
+    /// The end of a recording: `dl-velocity`'s trajectory ends at its last window's stride, up to
+    /// a stride and half a window before the last sample; the time after it is dead-reckoned at
+    /// that window's velocity (for at most `max_window_dt_s`), so that a walk's last metres are
+    /// on its path (the mall's walks end within a second of their last waypoint). Nothing for `dl-heading` (its points are its steps) or a walk without a window.
+    pub fn finish(&mut self) {
+        let Some(last) = self.last_point_s else { return };
+        if self.settings.method != LearnedMethod::DlVelocity || !(self.last_sample_s > last) {
+            return;
+        }
+        let dt = (self.last_sample_s - last).min(self.settings.max_window_dt_s);
+        let (ve, vn) = self.last_velocity;
+        self.position.step(ve.hypot(vn) * dt, vn.atan2(ve));
+        self.point(self.last_sample_s);
     }
 
     /// Runs the model on every window the frames ready complete.
@@ -268,6 +289,7 @@ impl LearnedNav {
         if self.trajectory.is_empty() {
             self.point(t_prev);
         }
+        self.last_velocity = (ve, vn);
         let speed = ve.hypot(vn);
         self.position.step(speed * dt, vn.atan2(ve));
         if speed > 1e-3 {
@@ -284,6 +306,7 @@ impl Navigate for LearnedNav {
         // The handheld pipeline checks every sample ([`crate::hygiene`]): a rejected one changes
         // nothing here either.
         let event = self.pdr.push(sample)?;
+        self.last_sample_s = sample.t_s();
         if let Some(step) = event.as_ref().and_then(NavEvent::step) {
             self.last_step_s = step.t_s;
         }
@@ -379,6 +402,38 @@ mod tests {
         assert!(s.distance_m > 10.0, "{s:?}");
         assert_eq!(nav.diagnostics().method, "dl-velocity");
         assert_eq!(nav.trajectory().len() as u64, d.windows.windows - d.no_attitude + 1);
+    }
+
+    #[test]
+    fn finishing_puts_the_time_after_the_last_stride_on_the_path() {
+        let walk = crate::synthetic::default_walk();
+        let mut nav = LearnedNav::new(LearnedSettings::new(LearnedMethod::DlVelocity), model("dl-velocity")).unwrap();
+        for s in &walk.recording.samples {
+            let _ = nav.push(s);
+        }
+        let (_, t_end) = walk.recording.time_span_s().unwrap();
+        let (n, last, d) = (nav.trajectory().len(), *nav.trajectory().points().last().unwrap(), nav.state().distance_m);
+        // The last stride ends before the last sample: half a window and up to a stride.
+        assert!(t_end - last.t_s > 0.4 && t_end - last.t_s < 2.1, "last point {} s, end {t_end} s", last.t_s);
+        nav.finish();
+        let end = *nav.trajectory().points().last().unwrap();
+        assert_eq!(nav.trajectory().len(), n + 1);
+        assert!((end.t_s - t_end).abs() < 1e-9, "{} against {t_end}", end.t_s);
+        // Dead-reckoned at the last window's velocity (the synthetic walker walks to the end).
+        let (ve, vn) = nav.last_velocity;
+        let moved = nav.state().distance_m - d;
+        assert!((moved - ve.hypot(vn) * (t_end - last.t_s)).abs() < 1e-9 && moved > 0.3, "{moved} m");
+        // Once: nothing is left after it.
+        nav.finish();
+        assert_eq!(nav.trajectory().len(), n + 1);
+        // `dl-heading` places its steps as they come: nothing to finish.
+        let mut h = LearnedNav::new(LearnedSettings::new(LearnedMethod::DlHeading), model("dl-heading")).unwrap();
+        for s in &walk.recording.samples {
+            let _ = h.push(s);
+        }
+        let before = h.trajectory().len();
+        h.finish();
+        assert_eq!(h.trajectory().len(), before);
     }
 
     #[test]

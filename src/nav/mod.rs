@@ -386,6 +386,15 @@ impl Navigator {
         }
     }
 
+    /// The end of a recording ([`Replay`] calls it after the last sample): a method that places
+    /// its motion behind the samples puts the rest on its trajectory (`dl-velocity`:
+    /// [`LearnedNav::finish`]); the others have nothing left.
+    pub fn finish(&mut self) {
+        if let Method::Learned(l) = &mut self.method {
+            l.finish();
+        }
+    }
+
     /// The map-aided method, mutable (to start it on the plan: [`MapNav::start`]).
     pub fn map_mut(&mut self) -> Option<&mut MapNav> {
         match &mut self.method {

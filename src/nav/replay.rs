@@ -87,6 +87,8 @@ impl Replay {
             }
             observe(&mut navigator, s);
         }
+        // The log has ended: what a method still holds behind the samples goes on its path.
+        navigator.finish();
         let (start_t_s, end_t_s) = recording.time_span_s().unwrap_or((0.0, 0.0));
         Self { navigator, steps, start_t_s, end_t_s }
     }

@@ -285,9 +285,9 @@ fn learned_both_buildings_one_seed() {
     // (folds, walks, p75 m, ratio, error %), as measured.
     const MEASURED: [(&str, &str, f64, f64, f64); 4] = [
         ("both-b3,both-b4,both-b5", "Trial", 7.033, 1.001, 4.81),
-        ("both-b3", "site1/F", 7.179, 0.985, 8.33),
-        ("both-b4", "site1/F", 7.311, 0.979, 9.07),
-        ("both-b5", "site1/F", 7.185, 0.979, 8.06),
+        ("both-b3", "site1/F", 7.184, 0.992, 8.02),
+        ("both-b4", "site1/F", 7.320, 0.984, 8.76),
+        ("both-b5", "site1/F", 7.174, 0.988, 7.71),
     ];
     let Some(_) = shared::shared_data() else { return };
     let runs: Vec<_> = MEASURED.iter().map(|&(folds, walks, p, r, e)| (["--folds", folds, "--walks", walks, "--models", "models/folds/both-seed1"].map(String::from).to_vec(), p, r, e)).collect();
@@ -303,12 +303,12 @@ fn learned_both_buildings_one_seed() {
 fn learned_leave_one_building_out_three_seeds() {
     // (seed, fold, p75 m, ratio, error %), as measured.
     const MEASURED: [(u32, &str, f64, f64, f64); 6] = [
-        (1, "lobo-mall", 10.986, 0.798, 21.02),
-        (1, "lobo-ipin", 8.522, 1.058, 10.66),
-        (2, "lobo-mall", 9.825, 0.837, 18.14),
-        (2, "lobo-ipin", 7.583, 1.085, 11.22),
-        (3, "lobo-mall", 9.036, 0.863, 16.58),
-        (3, "lobo-ipin", 9.221, 1.233, 23.60),
+        (1, "lobo-mall", 10.950, 0.805, 20.35),
+        (1, "lobo-ipin", 8.522, 1.058, 10.65),
+        (2, "lobo-mall", 9.825, 0.844, 17.51),
+        (2, "lobo-ipin", 7.583, 1.085, 11.24),
+        (3, "lobo-mall", 9.042, 0.872, 15.96),
+        (3, "lobo-ipin", 9.221, 1.233, 23.62),
     ];
     let Some(_) = shared::shared_data() else { return };
     let runs: Vec<_> = MEASURED.iter().map(|&(seed, fold, p, r, e)| (vec!["--folds".to_string(), fold.to_string(), "--models".to_string(), format!("models/folds/lobo-seed{seed}")], p, r, e)).collect();
