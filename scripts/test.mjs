@@ -11,8 +11,9 @@
 //      - wasm: the wasm test build (cargo test --profile dist --target wasm32-unknown-unknown
 //        --test wasm --no-run) | npm ci and (root on Debian, no browser found) apt-get install
 //        chromium | cargo install wasm-bindgen-cli (fresh machines only); then, once the native
-//        CLI is built (beside the native test build and tests), one after the other: the wasm tests (wasm-bindgen-test in headless Node,
-//        runner set in .cargo/config.toml), node scripts/build.mjs (pkg/ for the browser), node
+//        CLI is built (beside the native test build and tests), one after the other: the wasm
+//        tests (wasm-bindgen-test in headless Node, runner set in .cargo/config.toml), node
+//        scripts/build.mjs (pkg/ for the browser), node
 //        --test tests/node/ (the package in Node, against the CLI), the browser files without
 //        real-time feeds two at a time (Playwright, harness.mjs, and the Chromium/Chrome that
 //        setup.mjs's findBrowser() finds)

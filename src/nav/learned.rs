@@ -228,15 +228,17 @@ impl LearnedNav {
     }
 
     /// The end of a recording: `dl-velocity`'s trajectory ends at its last window's stride, up to
-    /// a stride and half a window before the last sample; the time after it is dead-reckoned at
-    /// that window's velocity (for at most `max_window_dt_s`), so that a walk's last metres are
-    /// on its path (the mall's walks end within a second of their last waypoint). Nothing for `dl-heading` (its points are its steps) or a walk without a window.
+    /// a stride and half a window before the last sample; that time is dead-reckoned at the last
+    /// window's velocity, so that a walk's last metres are on its path (the mall's walks end
+    /// within a second of their last waypoint). Nothing for `dl-heading` (its points are its
+    /// steps), before the first window, or when the last window is more than `max_window_dt_s`
+    /// behind the last sample (a pause, after which no window formed: its velocity is stale).
     pub fn finish(&mut self) {
         let Some(last) = self.last_point_s else { return };
-        if self.settings.method != LearnedMethod::DlVelocity || !(self.last_sample_s > last) {
+        let dt = self.last_sample_s - last;
+        if self.settings.method != LearnedMethod::DlVelocity || !(dt > 0.0 && dt <= self.settings.max_window_dt_s) {
             return;
         }
-        let dt = (self.last_sample_s - last).min(self.settings.max_window_dt_s);
         let (ve, vn) = self.last_velocity;
         self.position.step(ve.hypot(vn) * dt, vn.atan2(ve));
         self.point(self.last_sample_s);
@@ -426,6 +428,25 @@ mod tests {
         // Once: nothing is left after it.
         nav.finish();
         assert_eq!(nav.trajectory().len(), n + 1);
+        // After a pause longer than a window's reach, no stale velocity is carried across it.
+        let mut paused = LearnedNav::new(LearnedSettings::new(LearnedMethod::DlVelocity), model("dl-velocity")).unwrap();
+        let cut = walk.recording.samples.len() / 2;
+        for s in &walk.recording.samples[..cut] {
+            let _ = paused.push(s);
+        }
+        // 30 s later, half a second of motion samples: no window forms in it.
+        let later = walk.recording.samples[cut..].iter().filter_map(|s| match s {
+            Sample::Accel(a) => Some(Sample::Accel(AccelSample { t_s: a.t_s + 30.0, ..*a })),
+            Sample::Gyro(g) => Some(Sample::Gyro(crate::sample::GyroSample { t_s: g.t_s + 30.0, ..*g })),
+            _ => None,
+        });
+        for s in later.take(100) {
+            let _ = paused.push(&s);
+        }
+        assert!(paused.last_sample_s - paused.last_point_s.unwrap() > 25.0);
+        let before = (paused.trajectory().len(), paused.state().distance_m);
+        paused.finish();
+        assert_eq!((paused.trajectory().len(), paused.state().distance_m), before);
         // `dl-heading` places its steps as they come: nothing to finish.
         let mut h = LearnedNav::new(LearnedSettings::new(LearnedMethod::DlHeading), model("dl-heading")).unwrap();
         for s in &walk.recording.samples {
