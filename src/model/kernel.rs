@@ -23,7 +23,7 @@
 
 use super::arch::{Architecture, CONV_NAMES, GATES, HIDDEN, KERNEL};
 use super::error::ModelError;
-use super::simd::{self, V4};
+use super::simd::{self, Lanes, V4};
 use super::weights::Weights;
 
 /// Rounds up to a multiple of four lanes.
@@ -117,44 +117,53 @@ impl Scratch {
 }
 
 /// `out[m, j] = act(bias[j] + Σ_k a[m · lda + k] · b[k, j])` for `m < rows`, `j < n` (a multiple
-/// of 4), `b` row-major `[k, n]`, `out` rows `ldo` apart. Blocks of 4 rows × 8 columns keep 8
-/// accumulators in registers (and 4 × 4, 1 × 8, 1 × 4 at the edges).
+/// of 4), `b` row-major `[k, n]`, `out` rows `ldo` apart. Blocks of 4 rows × `W` vectors `L` keep
+/// `4 · W` accumulators in registers (8: four lanes × 2, 4 × 8 columns; eight lanes × 2, 4 × 16),
+/// with 4 × 8, 4 × 4, 1 × … at the edges. Inlined on x86-64, so that the AVX path compiles it
+/// with AVX.
+#[cfg_attr(target_arch = "x86_64", inline(always))]
 #[allow(clippy::too_many_arguments)]
-fn gemm(a: &[f32], lda: usize, rows: usize, k: usize, b: &[f32], n: usize, bias: &[f32], out: &mut [f32], ldo: usize, elu: bool) {
+fn gemm<L: Lanes, const W: usize>(a: &[f32], lda: usize, rows: usize, k: usize, b: &[f32], n: usize, bias: &[f32], out: &mut [f32], ldo: usize, elu: bool) {
     let mut m = 0;
     while m + 4 <= rows {
-        row_block::<4>(a, lda, m, k, b, n, bias, out, ldo, elu);
+        row_block::<L, 4, W>(a, lda, m, k, b, n, bias, out, ldo, elu);
         m += 4;
     }
     while m < rows {
-        row_block::<1>(a, lda, m, k, b, n, bias, out, ldo, elu);
+        row_block::<L, 1, W>(a, lda, m, k, b, n, bias, out, ldo, elu);
         m += 1;
     }
 }
 
-/// Rows `m .. m + R` of [`gemm`]: 8 columns at a time, then a last 4.
+/// Rows `m .. m + R` of [`gemm`]: `W` vectors `L` of columns at a time, then 8 and a last 4 on
+/// four lanes.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn row_block<const R: usize>(a: &[f32], lda: usize, m: usize, k: usize, b: &[f32], n: usize, bias: &[f32], out: &mut [f32], ldo: usize, elu: bool) {
+fn row_block<L: Lanes, const R: usize, const W: usize>(a: &[f32], lda: usize, m: usize, k: usize, b: &[f32], n: usize, bias: &[f32], out: &mut [f32], ldo: usize, elu: bool) {
     let mut j = 0;
+    while j + L::N * W <= n {
+        block::<L, R, W>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
+        j += L::N * W;
+    }
     while j + 8 <= n {
-        block::<R, 2>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
+        block::<V4, R, 2>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
         j += 8;
     }
     if j < n {
-        block::<R, 1>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
+        block::<V4, R, 1>(a, lda, m, k, b, n, j, bias, out, ldo, elu);
     }
 }
 
+/// Rows `m .. m + R`, the `L::N · NV` columns from `j`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn block<const R: usize, const NV: usize>(a: &[f32], lda: usize, m: usize, k: usize, b: &[f32], n: usize, j: usize, bias: &[f32], out: &mut [f32], ldo: usize, elu: bool) {
+fn block<L: Lanes, const R: usize, const NV: usize>(a: &[f32], lda: usize, m: usize, k: usize, b: &[f32], n: usize, j: usize, bias: &[f32], out: &mut [f32], ldo: usize, elu: bool) {
     let rows: [&[f32]; R] = std::array::from_fn(|r| &a[(m + r) * lda..(m + r) * lda + k]);
-    let mut acc = [[V4::splat(0.0); NV]; R];
+    let mut acc = [[L::splat(0.0); NV]; R];
     for (kk, brow) in b.chunks_exact(n).take(k).enumerate() {
-        let bv: [V4; NV] = std::array::from_fn(|v| V4::load(&brow[j + 4 * v..]));
+        let bv: [L; NV] = std::array::from_fn(|v| L::load(&brow[j + L::N * v..]));
         for r in 0..R {
-            let x = V4::splat(rows[r][kk]);
+            let x = L::splat(rows[r][kk]);
             for v in 0..NV {
                 acc[r][v] = acc[r][v].mul_add(x, bv[v]);
             }
@@ -163,26 +172,27 @@ fn block<const R: usize, const NV: usize>(a: &[f32], lda: usize, m: usize, k: us
     for (r, acc) in acc.iter().enumerate() {
         let o = &mut out[(m + r) * ldo + j..];
         for (v, a) in acc.iter().enumerate() {
-            let y = a.add(V4::load(&bias[j + 4 * v..]));
-            let y = if elu { simd::elu(y) } else { y };
-            y.store(&mut o[4 * v..]);
+            let y = a.add(L::load(&bias[j + L::N * v..]));
+            let y = if elu { y.elu() } else { y };
+            y.store(&mut o[L::N * v..]);
         }
     }
 }
 
-/// `acc[j] += Σ_k h[k] · w[k, j]` for the `4 · NV` columns from `j`, `w` row-major `[h.len(), n]`.
+/// `acc[j] += Σ_k h[k] · w[k, j]` for the `L::N · NV` columns from `j`, `w` row-major
+/// `[h.len(), n]`.
 #[inline(always)]
-fn matvec_block<const NV: usize>(h: &[f32], w: &[f32], n: usize, j: usize, acc: &mut [f32]) {
-    let mut s: [V4; NV] = std::array::from_fn(|v| V4::load(&acc[j + 4 * v..]));
+fn matvec_block<L: Lanes, const NV: usize>(h: &[f32], w: &[f32], n: usize, j: usize, acc: &mut [f32]) {
+    let mut s: [L; NV] = std::array::from_fn(|v| L::load(&acc[j + L::N * v..]));
     for (hk, wrow) in h.iter().zip(w.chunks_exact(n)) {
-        let x = V4::splat(*hk);
-        let wrow = &wrow[j..j + 4 * NV];
+        let x = L::splat(*hk);
+        let wrow = &wrow[j..j + L::N * NV];
         for v in 0..NV {
-            s[v] = s[v].mul_add(x, V4::load(&wrow[4 * v..]));
+            s[v] = s[v].mul_add(x, L::load(&wrow[L::N * v..]));
         }
     }
     for (v, s) in s.iter().enumerate() {
-        s.store(&mut acc[j + 4 * v..]);
+        s.store(&mut acc[j + L::N * v..]);
     }
 }
 
@@ -255,14 +265,43 @@ impl Kernel {
         if window.len() != arch.window * arch.in_channels || out.len() != arch.n_out {
             return Err(ModelError::Input(format!("{} inputs and {} outputs, expected {} and {}", window.len(), out.len(), arch.window * arch.in_channels, arch.n_out)));
         }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            unsafe { self.run_avx(scratch, window, out) };
+            return Ok(());
+        }
+        self.run_with::<V4, 2, 8>(scratch, window, out);
+        Ok(())
+    }
+
+    /// [`Self::run_with`] on eight lanes, compiled with AVX: the same bits as on four (each lane
+    /// computes alike, no fused multiply-add), in about half the time natively.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn run_avx(&self, scratch: &mut Scratch, window: &[f32], out: &mut [f32]) {
+        self.run_with::<simd::V8, 2, 8>(scratch, window, out);
+    }
+
+    /// The forward pass, its products on `L` (`WG` of them per block of a matrix product, `WM`
+    /// per block of the LSTM's matrix-vector product: as many accumulators as the registers
+    /// hold, enough to hide the adds' latency), the activations on four lanes; `scratch`,
+    /// `window` and `out` checked by [`Self::run`].
+    #[inline(always)]
+    fn run_with<L: Lanes, const WG: usize, const WM: usize>(&self, scratch: &mut Scratch, window: &[f32], out: &mut [f32]) {
+        let arch = self.arch;
         let steps = arch.window;
         let Scratch { layers, pooled, xw, h, c, gates, .. } = scratch;
         // Row 0 of every layer buffer stays zero: the causal padding.
         layers[0][arch.in_channels..].copy_from_slice(window);
         for (l, conv) in self.conv.iter().enumerate() {
-            let (input, rest) = layers[l..].split_first_mut().ok_or_else(|| ModelError::Graph("layer buffers".into()))?;
+            // Five buffers for four layers: `l + 1` is always there.
+            let (input, rest) = layers[l..].split_at_mut(1);
             let output = &mut rest[0][conv.stride_out..];
-            gemm(input, conv.stride_in, steps, 2 * conv.stride_in, &conv.kernel, conv.stride_out, &conv.bias, output, conv.stride_out, true);
+            gemm::<L, WG>(&input[0], conv.stride_in, steps, 2 * conv.stride_in, &conv.kernel, conv.stride_out, &conv.bias, output, conv.stride_out, true);
         }
         let ch = self.conv[3].stride_out;
         let last = &layers[4][ch..];
@@ -281,22 +320,22 @@ impl Kernel {
         }
         let g = GATES * HIDDEN;
         let lstm_steps = arch.lstm_steps();
-        gemm(pooled, ch, lstm_steps, ch, &self.w_ih, g, &self.b, xw, g, false);
+        gemm::<L, WG>(pooled, ch, lstm_steps, ch, &self.w_ih, g, &self.b, xw, g, false);
         h.fill(0.0);
         c.fill(0.0);
         for x in xw.chunks_exact(g) {
             gates.copy_from_slice(x);
             let mut j = 0;
-            while j + 32 <= g {
-                matvec_block::<8>(h, &self.w_hh, g, j, gates);
-                j += 32;
+            while j + L::N * WM <= g {
+                matvec_block::<L, WM>(h, &self.w_hh, g, j, gates);
+                j += L::N * WM;
             }
-            if j + 16 <= g {
-                matvec_block::<4>(h, &self.w_hh, g, j, gates);
+            while j + 16 <= g {
+                matvec_block::<V4, 4>(h, &self.w_hh, g, j, gates);
                 j += 16;
             }
             while j < g {
-                matvec_block::<1>(h, &self.w_hh, g, j, gates);
+                matvec_block::<V4, 1>(h, &self.w_hh, g, j, gates);
                 j += 4;
             }
             for u in (0..HIDDEN).step_by(4) {
@@ -312,13 +351,41 @@ impl Kernel {
         for (o, (wrow, b)) in out.iter_mut().zip(self.dense_w.chunks_exact(HIDDEN).zip(&self.dense_b)) {
             *o = b + wrow.iter().zip(h.iter()).map(|(w, x)| w * x).sum::<f32>();
         }
-        Ok(())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The AVX path gives the four-lane path's bits, on windows of every size of value.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_path_gives_the_same_bits_as_four_lanes() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            eprintln!("no AVX on this CPU: nothing to compare");
+            return;
+        }
+        let w = Weights::from_bytes(include_bytes!("../../models/dl-velocity.safetensors")).unwrap();
+        let k = Kernel::new(&w).unwrap();
+        let arch = *k.architecture();
+        let (mut s1, mut s2) = (k.scratch(), k.scratch());
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        for scale in [1e-3, 1.0, 3.0, 30.0] {
+            let window: Vec<f32> = (0..arch.window * arch.in_channels).map(|_| scale * next()).collect();
+            let (mut avx, mut four) = (vec![0.0; arch.n_out], vec![0.0; arch.n_out]);
+            k.run(&mut s1, &window, &mut avx).unwrap();
+            k.run_with::<V4, 2, 8>(&mut s2, &window, &mut four);
+            assert!(avx.iter().all(|v| v.is_finite()), "{avx:?}");
+            assert_eq!(avx.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), four.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "scale {scale}");
+        }
+    }
 
     /// Weights put together by hand with a short or missing tensor: an error, never a panic.
     #[test]

@@ -1,7 +1,8 @@
 //! Four f32 lanes, one source for every target: WebAssembly's `v128` where the build has
 //! `simd128` (the package: `.cargo/config.toml`), SSE2's `__m128` on x86-64 (as an array the
 //! accumulators were spilled to the stack: 3.5 ms a window against 0.5 ms in wasm), a plain
-//! `[f32; 4]` elsewhere. The fused forward pass ([`super::kernel`]) is written against it.
+//! `[f32; 4]` elsewhere. The fused forward pass ([`super::kernel`]) is written against it, and its
+//! matrix products against [`Lanes`], which [`V8`] (AVX, x86-64 at run time) also implements.
 
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 mod imp {
@@ -134,6 +135,55 @@ mod imp {
             V4(unsafe { _mm_castsi128_ps(_mm_slli_epi32(_mm_sub_epi32(_mm_castps_si128(self.0), _mm_set1_epi32(MAGIC_BITS - 127)), 23)) })
         }
     }
+
+    /// Eight f32 lanes (AVX), for the matrix products of [`super::super::kernel`]'s AVX path
+    /// only: every method uses AVX instructions, so a `V8` may only be made and used inside a
+    /// function compiled with `#[target_feature(enable = "avx")]` that runs where the CPU has it
+    /// (`Kernel::run` checks). Each lane computes as a [`V4`] lane does (a multiply, then an add:
+    /// no fused multiply-add), so both paths give the same bits.
+    #[derive(Clone, Copy)]
+    pub struct V8(__m256);
+
+    // SAFETY (every `unsafe` below): only reached from the AVX path, where the CPU has AVX (as
+    // above); loads and stores go through slices of at least eight values.
+    impl V8 {
+        /// Every lane `x`.
+        #[inline(always)]
+        pub fn splat(x: f32) -> Self {
+            V8(unsafe { _mm256_set1_ps(x) })
+        }
+        /// Lanes `s[0..8]`.
+        #[inline(always)]
+        pub fn load(s: &[f32]) -> Self {
+            let s = &s[..8];
+            V8(unsafe { _mm256_loadu_ps(s.as_ptr()) })
+        }
+        /// Writes the lanes to `s[0..8]`.
+        #[inline(always)]
+        pub fn store(self, s: &mut [f32]) {
+            let s = &mut s[..8];
+            unsafe { _mm256_storeu_ps(s.as_mut_ptr(), self.0) }
+        }
+        /// `self + a · b`, rounded twice, as [`V4::mul_add`].
+        #[inline(always)]
+        pub fn mul_add(self, a: V8, b: V8) -> Self {
+            V8(unsafe { _mm256_add_ps(self.0, _mm256_mul_ps(a.0, b.0)) })
+        }
+        #[inline(always)]
+        pub fn add(self, o: V8) -> Self {
+            V8(unsafe { _mm256_add_ps(self.0, o.0) })
+        }
+        /// `f` on each half (the activations stay four lanes wide: their integer steps would
+        /// need AVX2).
+        #[inline(always)]
+        pub fn halves(self, f: impl Fn(V4) -> V4) -> Self {
+            unsafe {
+                let lo = f(V4(_mm256_castps256_ps128(self.0)));
+                let hi = f(V4(_mm256_extractf128_ps::<1>(self.0)));
+                V8(_mm256_set_m128(hi.0, lo.0))
+            }
+        }
+    }
 }
 
 #[cfg(not(any(all(target_arch = "wasm32", target_feature = "simd128"), target_arch = "x86_64")))]
@@ -202,6 +252,84 @@ mod imp {
 }
 
 pub use imp::V4;
+#[cfg(target_arch = "x86_64")]
+pub use imp::V8;
+
+/// What the kernel's matrix products need of a vector of `N` f32 lanes: [`V4`] everywhere, [`V8`]
+/// on the x86-64 AVX path.
+pub trait Lanes: Copy {
+    /// Lanes.
+    const N: usize;
+    /// Every lane `x`.
+    fn splat(x: f32) -> Self;
+    /// Lanes `s[0..N]`.
+    fn load(s: &[f32]) -> Self;
+    /// Writes the lanes to `s[0..N]`.
+    fn store(self, s: &mut [f32]);
+    /// `self + a · b`, rounded twice.
+    fn mul_add(self, a: Self, b: Self) -> Self;
+    /// `self + o`.
+    fn add(self, o: Self) -> Self;
+    /// [`elu`] per lane.
+    fn elu(self) -> Self;
+}
+
+impl Lanes for V4 {
+    const N: usize = 4;
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        V4::splat(x)
+    }
+    #[inline(always)]
+    fn load(s: &[f32]) -> Self {
+        V4::load(s)
+    }
+    #[inline(always)]
+    fn store(self, s: &mut [f32]) {
+        V4::store(self, s)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        V4::mul_add(self, a, b)
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V4::add(self, o)
+    }
+    #[inline(always)]
+    fn elu(self) -> Self {
+        elu(self)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Lanes for V8 {
+    const N: usize = 8;
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        V8::splat(x)
+    }
+    #[inline(always)]
+    fn load(s: &[f32]) -> Self {
+        V8::load(s)
+    }
+    #[inline(always)]
+    fn store(self, s: &mut [f32]) {
+        V8::store(self, s)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        V8::mul_add(self, a, b)
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V8::add(self, o)
+    }
+    #[inline(always)]
+    fn elu(self) -> Self {
+        self.halves(elu)
+    }
+}
 
 /// `1.5 · 2^23`: adding it to a float of magnitude under `2^22` rounds it to the nearest integer
 /// (the sum's spacing is 1) and leaves that integer in the sum's low mantissa bits, so rounding
