@@ -4,10 +4,11 @@
 //
 //   1. set-up: the wasm target
 //   2. one pool on the 2 cores:
-//      - native: the CLI (cargo build --profile ci --bin inav; Cargo.toml's `ci` profile:
-//        release with tract unoptimised; the CLI is the reference of the Node and browser
-//        tests, INAV_BIN=target/ci/inav), then the test binaries (cargo test --profile ci
-//        --no-run) and the native tests (cargo test --profile ci);
+//      - native: the CLI (cargo build --profile ci --no-default-features --bin inav; Cargo.toml's
+//        `ci` profile: the release settings; without the `tract` feature, the reference engine,
+//        which the wasm tests hold the kernel against; the CLI is the reference of the Node and
+//        browser tests, INAV_BIN=target/ci/inav), then the test binaries (cargo test --profile ci
+//        --no-default-features --no-run) and the native tests (the same without --no-run);
 //      - wasm: the wasm test build (cargo test --profile dist --target wasm32-unknown-unknown
 //        --test wasm --no-run) | npm ci and (root on Debian, no browser found) apt-get install
 //        chromium | cargo install wasm-bindgen-cli (fresh machines only); then, once the native
@@ -25,6 +26,10 @@ import { ensureBrowser, ensureNodeModules, ensureTarget, ensureWasmBindgen } fro
 import { build } from './build.mjs';
 
 const WASM_TEST = ['--profile', 'dist', '--target', 'wasm32-unknown-unknown', '--test', 'wasm'];
+// Natively without tract's graph (the `tract` feature): about 90 unit-s less to compile, tract-core
+// on the build's critical path; the wasm tests (default features, as the package) compare the
+// fused kernel with it on random windows and the fixtures.
+const NATIVE = ['--profile', 'ci', '--no-default-features'];
 
 /** Runs the named jobs side by side; fails (after all have ended) with the first failure. */
 async function together(jobs) {
@@ -72,14 +77,14 @@ const steps = [
         // beside the test binaries' build (the library's unit tests, tests/native) instead of
         // waiting for it. The same units as `cargo test` builds for its bin (no rebuild).
         try {
-          await r('cargo', ['build', '--profile', 'ci', '--bin', 'inav']);
+          await r('cargo', ['build', ...NATIVE, '--bin', 'inav']);
           nativeBuilt(null);
         } catch (err) {
           nativeBuilt(err);
           throw err;
         }
-        await r('cargo', ['test', '--profile', 'ci', '--no-run']);
-        await r('cargo', ['test', '--profile', 'ci']);
+        await r('cargo', ['test', ...NATIVE, '--no-run']);
+        await r('cargo', ['test', ...NATIVE]);
       }],
       ['wasm', async (r) => {
         await together([

@@ -121,6 +121,38 @@ fn model_equals_onnxruntime_in_wasm() {
     assert!(worst <= 1e-4);
 }
 
+/// The fused kernel against tract's graph on random windows, in the package's own build (the
+/// native tests of `npm test` are built without tract): within ±3 σ plus a few spikes up to ±50 σ,
+/// the two agree to 1e-4 (relative), and a non-finite value is an error on both.
+#[wasm_bindgen_test]
+fn fused_equals_tract_on_random_windows_in_wasm() {
+    use inertial_nav::model::network::{Engine, Network};
+    let (w, m) = (MODELS[1].1, MODELS[1].2);
+    let fused = Network::load_with(w, Some(m), Engine::Fused).unwrap();
+    let tract = Network::load_with(w, Some(m), Engine::Tract).unwrap();
+    let n = fused.architecture().window * fused.architecture().in_channels;
+    let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 40) as f32 / (1u64 << 24) as f32
+    };
+    for case in 0..32 {
+        let mut window: Vec<f32> = (0..n).map(|_| 6.0 * next() - 3.0).collect();
+        for _ in 0..case % 4 {
+            let i = (next() * n as f32) as usize % n;
+            window[i] = 100.0 * next() - 50.0;
+        }
+        let (f, t) = (fused.run(&window).unwrap(), tract.run(&window).unwrap());
+        for (a, b) in f.iter().zip(&t) {
+            assert!((a - b).abs() <= 1e-4 * (1.0 + b.abs()), "case {case}: fused {f:?}, tract {t:?}");
+        }
+        window[case * 37 % n] = if case % 2 == 0 { f32::NAN } else { f32::INFINITY };
+        assert!(fused.run(&window).is_err() && tract.run(&window).is_err(), "case {case}");
+    }
+}
+
 #[wasm_bindgen_test]
 fn bad_model_files_are_errors_in_wasm() {
     model_bad_inputs();

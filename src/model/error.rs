@@ -46,4 +46,7 @@ pub enum ModelError {
     /// tract refused to build or run the graph (an internal error: the file was checked first).
     #[error("model graph: {0}")]
     Graph(String),
+    /// The engine asked for is not in this build (tract without the `tract` feature).
+    #[error("model engine {0}: not in this build (the `tract` feature)")]
+    EngineUnavailable(&'static str),
 }

@@ -2,7 +2,8 @@
 //! sensor data with labels from the landmarks' ground truth, [`dataset`]), the committed
 //! train/validate/test split ([`split`]), and the thesis's CNN-LSTM network: its architecture
 //! ([`arch`]), the weight file and its metadata ([`weights`], [`metadata`]), and the forward
-//! pass ([`network`]: the hand-fused [`kernel`] by default, tract-core's graph as the reference); the streaming window ([`stream`]) and a model as a
+//! pass ([`network`]: the hand-fused [`kernel`] by default, tract-core's graph as the reference,
+//! with the `tract` feature); the streaming window ([`stream`]) and a model as a
 //! navigation method loads it ([`learned_model`]).
 
 pub mod arch;
@@ -19,6 +20,8 @@ mod simd;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod split;
 pub mod stream;
+#[cfg(feature = "tract")]
+mod tract_graph;
 pub mod weights;
 
 /// Runs the module's static constructors once (WebAssembly only; elsewhere the loader does).

@@ -46,15 +46,25 @@ fn parity_cases(fixture: &str) -> Vec<(String, Vec<f32>, Vec<f32>)> {
 /// Both engines' outputs on every shipped weight file equal onnxruntime's on the ONNX file it was
 /// converted from to 1e-4, and each other's to 1e-5 on the fixtures and on windows far outside
 /// the standardised range (the activations saturate); a scratch reused across windows gives the
-/// outputs of a fresh one. Returns the largest difference from onnxruntime.
+/// outputs of a fresh one. Returns the largest difference from onnxruntime. Without the `tract`
+/// feature (`npm test`'s native build), the fused engine alone, and tract is refused by name.
 pub fn model_parity() -> f32 {
     use inertial_nav::model::network::Engine;
     let mut worst = 0f32;
+    #[cfg_attr(not(feature = "tract"), allow(unused_mut))]
     let mut worst_engines = 0f32;
     for (model, weights, metadata, fixture) in MODELS {
         let fused = Network::load_with(weights, Some(metadata), Engine::Fused).unwrap();
+        #[cfg(feature = "tract")]
         let tract = Network::load_with(weights, Some(metadata), Engine::Tract).unwrap();
+        #[cfg(feature = "tract")]
         assert_eq!((fused.engine(), tract.engine()), (Engine::Fused, Engine::Tract));
+        #[cfg(not(feature = "tract"))]
+        assert_eq!(Network::load_with(weights, Some(metadata), Engine::Tract).err(), Some(ModelError::EngineUnavailable("tract")));
+        #[cfg(feature = "tract")]
+        let engines = [&fused, &tract];
+        #[cfg(not(feature = "tract"))]
+        let engines = [&fused];
         assert_eq!(Network::load(weights, Some(metadata)).unwrap().engine(), Engine::Fused, "the default");
         // Two outputs, four for the shipped velocity model (velocity, speed, the speed's log variance).
         assert_eq!(fused.n_out(), if model == "dl-velocity" { 4 } else { 2 });
@@ -62,7 +72,7 @@ pub fn model_parity() -> f32 {
         assert_eq!(cases.len(), 3);
         let mut scratch = fused.scratch();
         for (name, input, expected) in &cases {
-            for net in [&fused, &tract] {
+            for net in engines {
                 let got = net.run(input).unwrap();
                 assert_eq!(got.len(), expected.len(), "{model} {name}");
                 for (g, e) in got.iter().zip(expected) {
@@ -78,15 +88,18 @@ pub fn model_parity() -> f32 {
         let wild: Vec<f32> = (0..n).map(|i| ((i * 7919 % 1000) as f32 / 50.0 - 10.0) * if i % 3 == 0 { 2.0 } else { 0.5 }).collect();
         let windows: Vec<&[f32]> = cases.iter().map(|c| c.1.as_slice()).chain([smooth.as_slice(), wild.as_slice()]).collect();
         for w in windows {
-            let t = tract.run(w).unwrap();
             let f = fused.run(w).unwrap();
             let mut reused = vec![0.0; fused.n_out()];
             fused.run_with(&mut scratch, w, &mut reused).unwrap();
             assert_eq!(f, reused, "{model}: a reused scratch carries nothing over");
-            for (a, b) in f.iter().zip(&t) {
-                let d = (a - b).abs();
-                assert!(d <= 1e-5, "{model}: fused {f:?}, tract {t:?}");
-                worst_engines = worst_engines.max(d);
+            #[cfg(feature = "tract")]
+            {
+                let t = tract.run(w).unwrap();
+                for (a, b) in f.iter().zip(&t) {
+                    let d = (a - b).abs();
+                    assert!(d <= 1e-5, "{model}: fused {f:?}, tract {t:?}");
+                    worst_engines = worst_engines.max(d);
+                }
             }
         }
     }

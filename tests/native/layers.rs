@@ -99,8 +99,8 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
         ],
     ),
     // The network: its error, lanes and window stream; the architecture; the weight file; its
-    // metadata and the kernel; the network; the model as a method uses it. The data-set builder
-    // and the split stand apart.
+    // metadata, the kernel and tract's graph (the reference engine); the network; the model as a
+    // method uses it. The data-set builder and the split stand apart.
     (
         "model",
         &[
@@ -113,6 +113,7 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
             ("weights", 2),
             ("metadata", 3),
             ("kernel", 3),
+            ("tract_graph", 3),
             ("network", 4),
             ("learned_model", 5),
         ],

@@ -185,14 +185,17 @@ proptest! {
     }
 }
 
-/// The shipped model's network on both engines.
-fn engines() -> &'static (inertial_nav::model::network::Network, inertial_nav::model::network::Network) {
+/// The shipped model's network on both engines (tract only with the `tract` feature: `npm test`'s
+/// native build leaves it out, and its wasm tests compare the two on random windows).
+fn engines() -> &'static (inertial_nav::model::network::Network, Option<inertial_nav::model::network::Network>) {
     use inertial_nav::model::network::{Engine, Network};
-    static NETS: std::sync::OnceLock<(Network, Network)> = std::sync::OnceLock::new();
+    static NETS: std::sync::OnceLock<(Network, Option<Network>)> = std::sync::OnceLock::new();
     NETS.get_or_init(|| {
         let w = include_bytes!("../../models/dl-velocity.safetensors");
         let m = include_str!("../../models/dl-velocity.json");
-        (Network::load_with(w, Some(m), Engine::Fused).unwrap(), Network::load_with(w, Some(m), Engine::Tract).unwrap())
+        let tract = Network::load_with(w, Some(m), Engine::Tract);
+        assert_eq!(tract.is_ok(), cfg!(feature = "tract"), "tract is there exactly with its feature");
+        (Network::load_with(w, Some(m), Engine::Fused).unwrap(), tract.ok())
     })
 }
 
@@ -215,14 +218,18 @@ proptest! {
         for (i, v) in &spikes {
             w[*i] = *v;
         }
-        let (f, t) = (fused.run(&w), tract.run(&w));
+        let f = fused.run(&w);
+        let t = tract.as_ref().map(|t| t.run(&w));
         if w.iter().any(|v| !v.is_finite()) {
-            prop_assert!(f.is_err() && t.is_err());
+            prop_assert!(f.is_err() && t.as_ref().is_none_or(|t| t.is_err()));
         } else {
-            let (f, t) = (f.unwrap(), t.unwrap());
-            if w.iter().all(|v| v.abs() <= 50.0) {
-                for (a, b) in f.iter().zip(&t) {
-                    prop_assert!((a - b).abs() <= 1e-4 * (1.0 + b.abs()), "fused {:?}, tract {:?}", f, t);
+            let f = f.unwrap();
+            if let Some(t) = t {
+                let t = t.unwrap();
+                if w.iter().all(|v| v.abs() <= 50.0) {
+                    for (a, b) in f.iter().zip(&t) {
+                        prop_assert!((a - b).abs() <= 1e-4 * (1.0 + b.abs()), "fused {:?}, tract {:?}", f, t);
+                    }
                 }
             }
         }
