@@ -7,9 +7,8 @@
 //      - native: the CLI (cargo build --profile ci --no-default-features --bin inav; Cargo.toml's
 //        `ci` profile: the release settings; without the `tract` feature, the reference engine,
 //        which the wasm tests hold the kernel against; the CLI is the reference of the Node and
-//        browser tests, INAV_BIN=target/ci/inav), then, at the lowest priority (niceness 19),
-//        the test binaries (cargo test --profile ci --no-default-features --no-run) and the
-//        native tests (the same without --no-run);
+//        browser tests, INAV_BIN=target/ci/inav), then the test binaries (cargo test --profile ci
+//        --no-default-features --no-run) and the native tests (the same without --no-run);
 //      - wasm: the wasm test build (cargo test --profile dist --target wasm32-unknown-unknown
 //        --test wasm --no-run) | npm ci and (root on Debian, no browser found) apt-get install
 //        chromium | cargo install wasm-bindgen-cli (fresh machines only); then, once the native
@@ -59,14 +58,14 @@ const steps = [
   ['set-up', async () => {
     await ensureTarget();
   }],
-  // One pool on the 2 cores. Each build has stretches of one crate at a time (tract-core for
-  // wasm, the library, a test binary's link), which the others fill; npm ci and chromium's
-  // apt-get (mostly downloads and unpacking) and wasm-bindgen-cli's install (on a fresh
-  // machine) go beside them. Once the CLI and the wasm build are done, the wasm tests, pkg/, the
-  // package tests and the browser files without real-time feeds (which wait on a browser and
-  // leave the cores part idle) run; the native test build (about 90 unit-s: the library's unit
-  // tests, tests/native) and the native tests (about 150 CPU-s, half of it the pins that replay
-  // whole datasets with learned models) run at the lowest priority on whatever the rest leaves.
+  // One pool on the 2 cores. Each build has stretches of one crate at a time (tract-core, the
+  // library, a test binary's link), which the others fill; npm ci and chromium's apt-get
+  // (mostly downloads and unpacking) and wasm-bindgen-cli's install (on a fresh machine) go
+  // beside them. Once the CLI and the wasm build are done, the wasm tests, pkg/, the package
+  // tests and the browser files without real-time feeds (which wait on a browser and leave the
+  // cores part idle) run beside the native test build (about 75 unit-s: the library's unit
+  // tests, tests/native) and then the native tests (about 210 CPU-s, half of it the pins that
+  // replay whole datasets with learned models).
   // Not beside live.test.mjs: with the native tests beside it, even at the lowest priority
   // (nice 19, SCHED_IDLE), its IPIN walk lost 5-10 of 66 steps (docs/PERFORMANCE.md).
   ['builds, then the native tests beside the wasm, package and browser tests', async () => {
@@ -84,11 +83,8 @@ const steps = [
           nativeBuilt(err);
           throw err;
         }
-        // At the lowest priority: nothing waits on the native tests until live.test.mjs, while
-        // the JavaScript steps wait on the wasm build (and wasm-bindgen-cli), so those take the
-        // cores first and the native test build and tests fill what they leave.
-        await r('cargo', ['test', ...NATIVE, '--no-run'], { niceness: 19 });
-        await r('cargo', ['test', ...NATIVE], { niceness: 19 });
+        await r('cargo', ['test', ...NATIVE, '--no-run']);
+        await r('cargo', ['test', ...NATIVE]);
       }],
       ['wasm', async (r) => {
         await together([

@@ -1,7 +1,7 @@
 // Small helpers shared by the scripts in this folder. Node builtins only.
 import { spawn, spawnSync } from 'node:child_process';
 import { existsSync } from 'node:fs';
-import { homedir, setPriority } from 'node:os';
+import { homedir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
@@ -45,21 +45,12 @@ export function run(cmd, args = [], opts = {}) {
 }
 
 /** A `run` for a job that runs beside others: every line of its output is prefixed with
- * `[label] `, so that the jobs' logs can be told apart. `opts.niceness` (0-19, where the platform
- * allows it) lowers the command's scheduling priority, and so its children's (cargo's rustc and
- * test processes inherit it): it runs on what the other jobs leave of the cores. */
+ * `[label] `, so that the jobs' logs can be told apart. */
 export function prefixedRun(label) {
-  return (cmd, args = [], { niceness, ...opts } = {}) => {
-    console.log(`[${label}] $ ${[cmd, ...args].join(' ')}${niceness ? ` (niceness ${niceness})` : ''}`);
+  return (cmd, args = [], opts = {}) => {
+    console.log(`[${label}] $ ${[cmd, ...args].join(' ')}`);
     return new Promise((resolve, reject) => {
       const child = spawn(cmd, args, { cwd: repoRoot, env: toolEnv(), ...opts, stdio: ['ignore', 'pipe', 'pipe'] });
-      if (niceness && child.pid) {
-        try {
-          setPriority(child.pid, niceness);
-        } catch (err) {
-          console.log(`[${label}] (priority unchanged: ${err.message})`);
-        }
-      }
       for (const [from, to] of [[child.stdout, process.stdout], [child.stderr, process.stderr]]) {
         let rest = '';
         from.setEncoding('utf8');
