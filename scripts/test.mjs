@@ -7,8 +7,9 @@
 //      - native: the CLI (cargo build --profile ci --no-default-features --bin inav; Cargo.toml's
 //        `ci` profile: the release settings; without the `tract` feature, the reference engine,
 //        which the wasm tests hold the kernel against; the CLI is the reference of the Node and
-//        browser tests, INAV_BIN=target/ci/inav), then the test binaries (cargo test --profile ci
-//        --no-default-features --no-run) and the native tests (the same without --no-run);
+//        browser tests, INAV_BIN=target/ci/inav), then, once the wasm side below is built, the
+//        test binaries (cargo test --profile ci --no-default-features --no-run) and the native
+//        tests (the same without --no-run);
 //      - wasm: the wasm test build (cargo test --profile dist --target wasm32-unknown-unknown
 //        --test wasm --no-run) | npm ci and (root on Debian, no browser found) apt-get install
 //        chromium | cargo install wasm-bindgen-cli (fresh machines only); then, once the native
@@ -61,16 +62,18 @@ const steps = [
   // One pool on the 2 cores. Each build has stretches of one crate at a time (tract-core, the
   // library, a test binary's link), which the others fill; npm ci and chromium's apt-get
   // (mostly downloads and unpacking) and wasm-bindgen-cli's install (on a fresh machine) go
-  // beside them. Once the CLI and the wasm build are done, the wasm tests, pkg/, the package
+  // beside them, and the native CLI. Once those are done, the wasm tests, pkg/, the package
   // tests and the browser files without real-time feeds (which wait on a browser and leave the
-  // cores part idle) run beside the native test build (about 75 unit-s: the library's unit
-  // tests, tests/native) and then the native tests (about 210 CPU-s, half of it the pins that
+  // cores part idle) run beside the native test build (about 70 unit-s: the library's unit
+  // tests, tests/native) and then the native tests (about 150 CPU-s, half of it the pins that
   // replay whole datasets with learned models).
   // Not beside live.test.mjs: with the native tests beside it, even at the lowest priority
   // (nice 19, SCHED_IDLE), its IPIN walk lost 5-10 of 66 steps (docs/PERFORMANCE.md).
   ['builds, then the native tests beside the wasm, package and browser tests', async () => {
     let nativeBuilt;
     const nativeBuild = new Promise((resolve) => { nativeBuilt = resolve; });
+    let wasmBuilt;
+    const wasmBuild = new Promise((resolve) => { wasmBuilt = resolve; });
     await together([
       ['native', async (r) => {
         // The CLI first: the JavaScript steps need only it (and the wasm build), so they run
@@ -83,18 +86,29 @@ const steps = [
           nativeBuilt(err);
           throw err;
         }
+        // Then it waits for the wasm side (its build, wasm-bindgen-cli, npm and the browser):
+        // nothing needs the native tests before live.test.mjs, while the JavaScript steps wait
+        // on all of those, which the test build and tests beside them had slowed (a fresh
+        // machine's wasm build ended at 499 s, 8 minutes, docs/PERFORMANCE.md).
+        if (await wasmBuild) throw new Error('the wasm build or set-up failed');
         await r('cargo', ['test', ...NATIVE, '--no-run']);
         await r('cargo', ['test', ...NATIVE]);
       }],
       ['wasm', async (r) => {
-        await together([
-          ['wasm build', (r2) => r2('cargo', ['test', ...WASM_TEST, '--no-run'])],
-          ['npm', async (r2) => {
-            await ensureNodeModules(r2);
-            await ensureBrowser(r2);
-          }],
-          ['wasm-bindgen-cli', (r2) => ensureWasmBindgen(r2)],
-        ]);
+        try {
+          await together([
+            ['wasm build', (r2) => r2('cargo', ['test', ...WASM_TEST, '--no-run'])],
+            ['npm', async (r2) => {
+              await ensureNodeModules(r2);
+              await ensureBrowser(r2);
+            }],
+            ['wasm-bindgen-cli', (r2) => ensureWasmBindgen(r2)],
+          ]);
+          wasmBuilt(false);
+        } catch (err) {
+          wasmBuilt(true);
+          throw err;
+        }
         // The Node and browser tests compare with the native CLI.
         const err = await nativeBuild;
         if (err) throw new Error(`the native build failed: ${err.message}`);
