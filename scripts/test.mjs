@@ -7,9 +7,9 @@
 //      - native: the CLI (cargo build --profile ci --no-default-features --bin inav; Cargo.toml's
 //        `ci` profile: the release settings; without the `tract` feature, the reference engine,
 //        which the wasm tests hold the kernel against; the CLI is the reference of the Node and
-//        browser tests, INAV_BIN=target/ci/inav), then, once the wasm side below is built, the
-//        test binaries (cargo test --profile ci --no-default-features --no-run) and the native
-//        tests (the same without --no-run);
+//        browser tests, INAV_BIN=target/ci/inav), then the test binaries (cargo test --profile ci
+//        --no-default-features --no-run; at the lowest priority until the wasm side below is
+//        built) and, once it is, the native tests (the same without --no-run);
 //      - wasm: the wasm test build (cargo test --profile dist --target wasm32-unknown-unknown
 //        --test wasm --no-run) | npm ci and (root on Debian, no browser found) apt-get install
 //        chromium | cargo install wasm-bindgen-cli (fresh machines only); then, once the native
@@ -22,7 +22,7 @@
 //   3. tests/browser/live.test.mjs alone, on an idle machine (real-time sensor feeds)
 import path from 'node:path';
 import { existsSync, readdirSync, readFileSync, rmSync } from 'node:fs';
-import { run, prefixedRun, isMain, repoRoot } from './util.mjs';
+import { run, prefixedRun, isMain, repoRoot, reniceTree } from './util.mjs';
 import { ensureBrowser, ensureNodeModules, ensureTarget, ensureWasmBindgen } from './setup.mjs';
 import { build } from './build.mjs';
 
@@ -86,12 +86,19 @@ const steps = [
           nativeBuilt(err);
           throw err;
         }
-        // Then it waits for the wasm side (its build, wasm-bindgen-cli, npm and the browser):
-        // nothing needs the native tests before live.test.mjs, while the JavaScript steps wait
-        // on all of those, which the test build and tests beside them had slowed (a fresh
-        // machine's wasm build ended at 499 s, 8 minutes, docs/PERFORMANCE.md).
+        // Then the test binaries, at the lowest priority while the wasm side (its build,
+        // wasm-bindgen-cli, npm and the browser) is busy: the JavaScript steps wait on all of
+        // those, nothing needs the native tests before live.test.mjs, and beside them at equal
+        // priority a fresh machine's wasm build ended at 499 s (docs/PERFORMANCE.md). Once the
+        // wasm side is done, back to normal priority (root can; elsewhere it stays low).
+        let testBuild = null;
+        let wasmDone = false;
+        wasmBuild.then(() => {
+          wasmDone = true;
+          if (testBuild?.exitCode === null) reniceTree(testBuild.pid, 0);
+        });
+        await r('cargo', ['test', ...NATIVE, '--no-run'], { niceness: wasmDone ? 0 : 19, onSpawn: (c) => { testBuild = c; } });
         if (await wasmBuild) throw new Error('the wasm build or set-up failed');
-        await r('cargo', ['test', ...NATIVE, '--no-run']);
         await r('cargo', ['test', ...NATIVE]);
       }],
       ['wasm', async (r) => {

@@ -1,7 +1,7 @@
 // Small helpers shared by the scripts in this folder. Node builtins only.
 import { spawn, spawnSync } from 'node:child_process';
-import { existsSync } from 'node:fs';
-import { homedir } from 'node:os';
+import { existsSync, readdirSync, readFileSync } from 'node:fs';
+import { homedir, setPriority } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
@@ -44,13 +44,69 @@ export function run(cmd, args = [], opts = {}) {
   });
 }
 
+/** Sets the niceness of `pid`, every process below it and each of their threads (Linux: through
+ * /proc; on Linux a niceness belongs to a thread, and a child takes its spawning thread's).
+ * Returns how many threads were set; failures (a lower niceness needs root elsewhere, a process
+ * gone meanwhile) are skipped. Elsewhere, `pid` alone. */
+export function reniceTree(pid, niceness) {
+  if (!existsSync('/proc/self/task')) {
+    try {
+      setPriority(pid, niceness);
+      return 1;
+    } catch {
+      return 0;
+    }
+  }
+  const children = new Map();
+  for (const name of readdirSync('/proc')) {
+    if (!/^\d+$/.test(name)) continue;
+    try {
+      // "pid (comm) state ppid ...": comm may hold spaces and parentheses, so read after the last ')'.
+      const stat = readFileSync(`/proc/${name}/stat`, 'utf8');
+      const ppid = Number(stat.slice(stat.lastIndexOf(')') + 2).split(' ')[1]);
+      if (!children.has(ppid)) children.set(ppid, []);
+      children.get(ppid).push(Number(name));
+    } catch {
+      // gone meanwhile
+    }
+  }
+  let set = 0;
+  for (const todo = [pid]; todo.length > 0;) {
+    const p = todo.pop();
+    todo.push(...(children.get(p) ?? []));
+    let tids = [p];
+    try {
+      tids = readdirSync(`/proc/${p}/task`).map(Number);
+    } catch {
+      // gone meanwhile
+    }
+    for (const tid of tids) {
+      try {
+        setPriority(tid, niceness);
+        set += 1;
+      } catch {
+        // not allowed, or gone
+      }
+    }
+  }
+  return set;
+}
+
 /** A `run` for a job that runs beside others: every line of its output is prefixed with
- * `[label] `, so that the jobs' logs can be told apart. */
+ * `[label] `, so that the jobs' logs can be told apart. `opts.niceness` starts the command at
+ * that niceness (its children inherit it); `opts.onSpawn(child)` is called with the process
+ * (for [`reniceTree`] later). */
 export function prefixedRun(label) {
-  return (cmd, args = [], opts = {}) => {
-    console.log(`[${label}] $ ${[cmd, ...args].join(' ')}`);
+  return (cmd, args = [], { niceness, onSpawn, ...opts } = {}) => {
+    console.log(`[${label}] $ ${[cmd, ...args].join(' ')}${niceness ? ` (niceness ${niceness})` : ''}`);
     return new Promise((resolve, reject) => {
-      const child = spawn(cmd, args, { cwd: repoRoot, env: toolEnv(), ...opts, stdio: ['ignore', 'pipe', 'pipe'] });
+      // Through nice(1) where there is one, so that the niceness is there before the command
+      // starts anything (setting it after the spawn races the command's first children).
+      const viaNice = niceness && process.platform !== 'win32' && findTool('nice');
+      const [c, a] = viaNice ? [viaNice, ['-n', String(niceness), cmd, ...args]] : [cmd, args];
+      const child = spawn(c, a, { cwd: repoRoot, env: toolEnv(), ...opts, stdio: ['ignore', 'pipe', 'pipe'] });
+      if (niceness && !viaNice && child.pid) reniceTree(child.pid, niceness);
+      onSpawn?.(child);
       for (const [from, to] of [[child.stdout, process.stdout], [child.stderr, process.stderr]]) {
         let rest = '';
         from.setEncoding('utf8');
