@@ -8,8 +8,8 @@
 //        `ci` profile: the release settings; without the `tract` feature, the reference engine,
 //        which the wasm tests hold the kernel against; the CLI is the reference of the Node and
 //        browser tests, INAV_BIN=target/ci/inav), then the test binaries (cargo test --profile ci
-//        --no-default-features --no-run; at the lowest priority until the wasm side below is
-//        built) and, once it is, the native tests (the same without --no-run);
+//        --no-default-features --no-run) and the native tests (the same without --no-run), both at
+//        the lowest priority until the wasm side below is built;
 //      - wasm: the wasm test build (cargo test --profile dist --target wasm32-unknown-unknown
 //        --test wasm --no-run) | npm ci and (root on Debian, no browser found) apt-get install
 //        chromium | cargo install wasm-bindgen-cli (fresh machines only); then, once the native
@@ -91,15 +91,16 @@ const steps = [
         // those, nothing needs the native tests before live.test.mjs, and beside them at equal
         // priority a fresh machine's wasm build ended at 499 s (docs/PERFORMANCE.md). Once the
         // wasm side is done, back to normal priority (root can; elsewhere it stays low).
-        let testBuild = null;
+        // The same for the native tests, if the wasm side is still busy when they start.
+        let current = null;
         let wasmDone = false;
         wasmBuild.then(() => {
           wasmDone = true;
-          if (testBuild?.exitCode === null) reniceTree(testBuild.pid, 0);
+          if (current?.exitCode === null) reniceTree(current.pid, 0);
         });
-        await r('cargo', ['test', ...NATIVE, '--no-run'], { niceness: wasmDone ? 0 : 19, onSpawn: (c) => { testBuild = c; } });
-        if (await wasmBuild) throw new Error('the wasm build or set-up failed');
-        await r('cargo', ['test', ...NATIVE]);
+        const low = () => ({ niceness: wasmDone ? 0 : 19, onSpawn: (c) => { current = c; } });
+        await r('cargo', ['test', ...NATIVE, '--no-run'], low());
+        await r('cargo', ['test', ...NATIVE], low());
       }],
       ['wasm', async (r) => {
         try {
