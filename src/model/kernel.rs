@@ -276,7 +276,7 @@ impl Kernel {
     }
 
     /// [`Self::run_with`] on eight lanes, compiled with AVX: the same bits as on four (each lane
-    /// computes alike, no fused multiply-add), in about half the time natively.
+    /// computes alike, no fused multiply-add), in about two thirds of the time (docs/PERFORMANCE.md).
     ///
     /// # Safety
     /// The CPU must have AVX.
