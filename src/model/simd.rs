@@ -146,40 +146,38 @@ mod imp {
 
     // SAFETY (every `unsafe` below): only reached from the AVX path, where the CPU has AVX (as
     // above); loads and stores go through slices of at least eight values.
-    impl V8 {
-        /// Every lane `x`.
+    impl super::Lanes for V8 {
+        const N: usize = 8;
         #[inline(always)]
-        pub fn splat(x: f32) -> Self {
+        fn splat(x: f32) -> Self {
             V8(unsafe { _mm256_set1_ps(x) })
         }
-        /// Lanes `s[0..8]`.
         #[inline(always)]
-        pub fn load(s: &[f32]) -> Self {
+        fn load(s: &[f32]) -> Self {
             let s = &s[..8];
             V8(unsafe { _mm256_loadu_ps(s.as_ptr()) })
         }
-        /// Writes the lanes to `s[0..8]`.
         #[inline(always)]
-        pub fn store(self, s: &mut [f32]) {
+        fn store(self, s: &mut [f32]) {
             let s = &mut s[..8];
             unsafe { _mm256_storeu_ps(s.as_mut_ptr(), self.0) }
         }
-        /// `self + a · b`, rounded twice, as [`V4::mul_add`].
+        /// Rounded twice, as [`V4::mul_add`].
         #[inline(always)]
-        pub fn mul_add(self, a: V8, b: V8) -> Self {
+        fn mul_add(self, a: V8, b: V8) -> Self {
             V8(unsafe { _mm256_add_ps(self.0, _mm256_mul_ps(a.0, b.0)) })
         }
         #[inline(always)]
-        pub fn add(self, o: V8) -> Self {
+        fn add(self, o: V8) -> Self {
             V8(unsafe { _mm256_add_ps(self.0, o.0) })
         }
-        /// `f` on each half (the activations stay four lanes wide: their integer steps would
-        /// need AVX2).
+        /// On each half: the activations stay four lanes wide (their integer steps would need
+        /// AVX2).
         #[inline(always)]
-        pub fn halves(self, f: impl Fn(V4) -> V4) -> Self {
+        fn elu(self) -> Self {
             unsafe {
-                let lo = f(V4(_mm256_castps256_ps128(self.0)));
-                let hi = f(V4(_mm256_extractf128_ps::<1>(self.0)));
+                let lo = super::elu(V4(_mm256_castps256_ps128(self.0)));
+                let hi = super::elu(V4(_mm256_extractf128_ps::<1>(self.0)));
                 V8(_mm256_set_m128(hi.0, lo.0))
             }
         }
@@ -302,34 +300,6 @@ impl Lanes for V4 {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-impl Lanes for V8 {
-    const N: usize = 8;
-    #[inline(always)]
-    fn splat(x: f32) -> Self {
-        V8::splat(x)
-    }
-    #[inline(always)]
-    fn load(s: &[f32]) -> Self {
-        V8::load(s)
-    }
-    #[inline(always)]
-    fn store(self, s: &mut [f32]) {
-        V8::store(self, s)
-    }
-    #[inline(always)]
-    fn mul_add(self, a: Self, b: Self) -> Self {
-        V8::mul_add(self, a, b)
-    }
-    #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        V8::add(self, o)
-    }
-    #[inline(always)]
-    fn elu(self) -> Self {
-        self.halves(elu)
-    }
-}
 
 /// `1.5 · 2^23`: adding it to a float of magnitude under `2^22` rounds it to the nearest integer
 /// (the sum's spacing is 1) and leaves that integer in the sum's low mantissa bits, so rounding
