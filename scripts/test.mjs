@@ -19,10 +19,11 @@
 //        --test tests/node/ (the package in Node, against the CLI), the browser files without
 //        real-time feeds two at a time (Playwright, harness.mjs, and the Chromium/Chrome that
 //        setup.mjs's findBrowser() finds)
-//   3. tests/browser/live.test.mjs alone, on an idle machine (real-time sensor feeds)
+//   3. the browser files with real-time sensor feeds, on an otherwise idle machine: live.test.mjs
+//      (a recorded 60 s walk) beside live-sources.test.mjs, each its own Node process and browser
 import path from 'node:path';
 import { existsSync, readdirSync, readFileSync, rmSync } from 'node:fs';
-import { run, prefixedRun, isMain, repoRoot, reniceTree } from './util.mjs';
+import { prefixedRun, isMain, repoRoot, reniceTree } from './util.mjs';
 import { ensureBrowser, ensureNodeModules, ensureTarget, ensureWasmBindgen } from './setup.mjs';
 import { build } from './build.mjs';
 
@@ -49,9 +50,9 @@ async function chain(label, steps) {
   }
 }
 
-/** The browser files that feed nothing in real time (run two at a time). */
-function browserFilesWithoutFeeds() {
-  return readdirSync(path.join(repoRoot, 'tests', 'browser')).filter((f) => f.endsWith('.test.mjs') && f !== 'live.test.mjs').sort()
+/** The browser test files, those with real-time sensor feeds (`live*.test.mjs`) or the others. */
+function browserFiles(feeds) {
+  return readdirSync(path.join(repoRoot, 'tests', 'browser')).filter((f) => f.endsWith('.test.mjs') && f.startsWith('live') === feeds).sort()
     .map((f) => path.join('tests', 'browser', f));
 }
 
@@ -128,14 +129,20 @@ const steps = [
           // events).
           ['package tests (node)', () => r(process.execPath, ['--test', 'tests/node/'])],
           // Two at a time.
-          ['browser tests without real-time feeds', () => r(process.execPath, ['--test', '--test-concurrency=2', ...browserFilesWithoutFeeds()])],
+          ['browser tests without real-time feeds', () => r(process.execPath, ['--test', '--test-concurrency=2', ...browserFiles(false)])],
         ]);
       }],
     ]);
   }],
-  // Alone, on an idle machine: its real-time feeds resample unevenly on a busy one (57 steps
-  // instead of 66 beside browser.test.mjs on 2 cores).
-  ['browser tests with real-time feeds (live.test.mjs)', () => run(process.execPath, ['--test', '--test-concurrency=1', path.join('tests', 'browser', 'live.test.mjs')])],
+  // On an otherwise idle machine: real-time feeds resample unevenly on a busy one (57 steps
+  // instead of 66 beside browser.test.mjs on 2 cores). The files side by side, each its own Node
+  // process (the feeds' driver) and browser, the recorded walk's (live.test.mjs) first: where one
+  // process drove both walks, the recorded one lost 6-8 of its 66 steps; so the others run at
+  // niceness 10 (docs/PERFORMANCE.md).
+  ['browser tests with real-time feeds (live.test.mjs beside the other live files)', () => together(browserFiles(true).map((f) => [
+    path.basename(f, '.test.mjs'),
+    (r) => r(process.execPath, ['--test', f], path.basename(f) === 'live.test.mjs' ? {} : { niceness: 10 }),
+  ]))],
 ];
 
 export async function test() {

@@ -97,31 +97,37 @@ function fmt(v, digits, unit = '') {
   return Number.isFinite(v) ? `${v.toFixed(digits)}${unit}` : '–';
 }
 
+/** Writes `text` into `el` only when it differs (an unchanged readout costs no layout or paint). */
+function setText(el, text) {
+  if (el.textContent !== text) el.textContent = text;
+}
+
 function showState(s) {
   if (!s) return;
-  ui.steps.textContent = Number.isFinite(s.steps) ? String(s.steps) : '–';
-  ui.distance.textContent = fmt(s.distance_m, 1, ' m');
-  ui.heading.textContent = fmt(s.heading_deg, 0, '°');
-  ui.position.textContent = Number.isFinite(s.x_m) && Number.isFinite(s.y_m)
-    ? `${s.x_m.toFixed(1)}, ${s.y_m.toFixed(1)} m` : '–';
+  setText(ui.steps, Number.isFinite(s.steps) ? String(s.steps) : '–');
+  setText(ui.distance, fmt(s.distance_m, 1, ' m'));
+  setText(ui.heading, fmt(s.heading_deg, 0, '°'));
+  setText(ui.position, Number.isFinite(s.x_m) && Number.isFinite(s.y_m)
+    ? `${s.x_m.toFixed(1)}, ${s.y_m.toFixed(1)} m` : '–');
   // Recognised from the last 4 s of walking (the default step detector picks its detector by it).
-  ui.carry.textContent = s.carry_position ?? '–';
+  setText(ui.carry, s.carry_position ?? '–');
   // From the start floor (0): the barometer's, or a lift ride the accelerometer saw.
-  ui.floor.textContent = Number.isFinite(s.floor) ? String(s.floor) : '–';
+  setText(ui.floor, Number.isFinite(s.floor) ? String(s.floor) : '–');
 }
 
 /** How sure the live estimate is (method fused): whether the absolute heading has been fixed
  * (before it, the map direction is the first field sample's) and the position's 1σ (the larger
  * semi-axis of the ellipse drawn at the dot). */
 function showCertainty(diag, cov) {
-  ui.north.textContent = diag ? (diag.heading_fixed ? 'fixed' : 'provisional') : '–';
-  ui.north.dataset.fixed = diag ? String(Boolean(diag.heading_fixed)) : '';
+  setText(ui.north, diag ? (diag.heading_fixed ? 'fixed' : 'provisional') : '–');
+  const fixed = diag ? String(Boolean(diag.heading_fixed)) : '';
+  if (ui.north.dataset.fixed !== fixed) ui.north.dataset.fixed = fixed;
   if (cov && Number.isFinite(cov.ee_m2) && Number.isFinite(cov.nn_m2)) {
     const m = (cov.ee_m2 + cov.nn_m2) / 2;
     const d = Math.sqrt(((cov.ee_m2 - cov.nn_m2) / 2) ** 2 + (cov.en_m2 ?? 0) ** 2);
-    ui.uncertainty.textContent = fmt(Math.sqrt(Math.max(m + d, 0)), 1, ' m');
+    setText(ui.uncertainty, fmt(Math.sqrt(Math.max(m + d, 0)), 1, ' m'));
   } else {
-    ui.uncertainty.textContent = '–';
+    setText(ui.uncertainty, '–');
   }
 }
 
@@ -132,7 +138,7 @@ function plain(v) {
 }
 
 function setStatus(text) {
-  ui.status.textContent = text;
+  setText(ui.status, text);
 }
 
 function errorMessage(err) {
@@ -829,7 +835,9 @@ async function startLive() {
     const st = plain(nav.state());
     const cov = plain(nav.covariance());
     if (!mapped || map.started) renderer.setPose(st.x_m, st.y_m, (st.heading_deg * Math.PI) / 180, cov?.ee_m2, cov?.en_m2, cov?.nn_m2);
-    renderer.draw();
+    // Every animation frame, but the walk moves a step at a time: an unchanged frame is neither
+    // painted nor composited (docs/PERFORMANCE.md).
+    renderer.drawIfChanged();
     showCertainty(plain(nav.fusedDiagnostics()), cov);
     window.inavTrailPoints = trail.length / 3;
   };

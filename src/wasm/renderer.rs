@@ -86,11 +86,109 @@ struct Scene {
     particles: Vec<(f64, f64, f64)>,
     /// Active pointers (id, x, y in CSS px), at most two (a pinch).
     pointers: [Option<(i32, f64, f64)>; 2],
+    /// Counts the changes to what is drawn other than the view and the pose (tracks,
+    /// landmarks, gaps, the plan, particles, the time shown, follow).
+    revision: u64,
+    /// What the canvas shows: the frame last painted.
+    painted: Option<Frame>,
+}
+
+/// What a painted frame depends on: the data's revision, the view (the canvas's size, the
+/// pixel ratio, centre and scale) and the current-position marker (device px).
+#[derive(Clone, Copy)]
+struct Frame {
+    revision: u64,
+    view: View,
+    marker: Option<[f64; 7]>,
+}
+
+/// How far (device px) the marker may move before a frame counts as changed: a quarter pixel
+/// moves no drawn pixel by more than anti-aliasing shades it.
+const MARKER_TOLERANCE_PX: f64 = 0.25;
+
+impl Frame {
+    /// The same pixels as `painted`: the same data and view, the marker within
+    /// `MARKER_TOLERANCE_PX` of where it was painted (absent or not finite in both alike).
+    fn looks_like(&self, painted: &Frame) -> bool {
+        let near = |a: f64, b: f64| if a.is_finite() && b.is_finite() { (a - b).abs() < MARKER_TOLERANCE_PX } else { a.is_finite() == b.is_finite() };
+        let markers = match (self.marker, painted.marker) {
+            (None, None) => true,
+            (Some(a), Some(b)) => a.iter().zip(&b).all(|(&a, &b)| near(a, b)),
+            _ => false,
+        };
+        self.revision == painted.revision && self.view == painted.view && markers
+    }
 }
 
 impl Scene {
     fn new(width: f64, height: f64, dpr: f64) -> Self {
-        Scene { view: View::new(ViewSettings::default(), width, height, dpr), follow: false, tracks: Vec::new(), landmarks: Vec::new(), gaps: Vec::new(), pose: None, t_s: f64::NAN, plan: None, particles: Vec::new(), pointers: [None; 2] }
+        Scene { view: View::new(ViewSettings::default(), width, height, dpr), follow: false, tracks: Vec::new(), landmarks: Vec::new(), gaps: Vec::new(), pose: None, t_s: f64::NAN, plan: None, particles: Vec::new(), pointers: [None; 2], revision: 0, painted: None }
+    }
+
+    /// Marks the data as changed (the next `draw_if_changed` paints).
+    fn touch(&mut self) {
+        self.revision = self.revision.wrapping_add(1);
+    }
+
+    /// The view for this frame: fitted to everything (fit mode), then following the walker.
+    fn arrange(&mut self) {
+        match self.view.mode {
+            ViewMode::Fit => {
+                if let Some(b) = self.bounds() {
+                    self.view.fit(b);
+                }
+            }
+            ViewMode::Follow | ViewMode::Manual => {}
+        }
+        if self.follow {
+            if let Some((x, y)) = self.head() {
+                self.view.follow(x, y);
+            }
+        }
+    }
+
+    /// The current-position marker as painted (`paint`'s geometry), device px: the dot, the
+    /// arrow's tip, the 1σ ellipse's semi-axes and how far the end of its major axis turns
+    /// (NaN: not drawn).
+    fn marker(&self) -> Option<[f64; 7]> {
+        let v = self.view;
+        let (px, py) = self.head().map(|(x, y)| v.to_px(x, y))?;
+        let (mut tip, mut ellipse) = ([f64::NAN; 2], [f64::NAN; 3]);
+        if let Some(p) = self.pose {
+            let len = ARROW_LEN_CSS_PX * v.device_pixel_ratio;
+            if p.heading_rad.is_finite() {
+                tip = [px + len * p.heading_rad.cos(), py - len * p.heading_rad.sin()];
+            }
+            if let Some((l1, l2, angle)) = p.covariance.and_then(sigma_axes) {
+                let r = l1 * v.px_per_m;
+                ellipse = [r, l2 * v.px_per_m, r * angle];
+            }
+        }
+        Some([px, py, tip[0], tip[1], ellipse[0], ellipse[1], ellipse[2]])
+    }
+
+    /// This frame's `Frame` (after `arrange`).
+    fn frame(&self) -> Frame {
+        Frame { revision: self.revision, view: self.view, marker: self.marker() }
+    }
+
+    /// Arranges the view and paints the frame.
+    fn draw(&mut self, ctx: &CanvasRenderingContext2d) {
+        self.arrange();
+        self.paint(ctx);
+        self.painted = Some(self.frame());
+    }
+
+    /// As `draw`, unless the frame would be the one painted last; true when it painted.
+    fn draw_if_changed(&mut self, ctx: &CanvasRenderingContext2d) -> bool {
+        self.arrange();
+        let frame = self.frame();
+        if self.painted.is_some_and(|p| frame.looks_like(&p)) {
+            return false;
+        }
+        self.paint(ctx);
+        self.painted = Some(frame);
+        true
     }
 
     fn visible(&self, t: &Track) -> usize {
@@ -146,20 +244,8 @@ impl Scene {
         true
     }
 
-    fn draw(&mut self, ctx: &CanvasRenderingContext2d) {
-        match self.view.mode {
-            ViewMode::Fit => {
-                if let Some(b) = self.bounds() {
-                    self.view.fit(b);
-                }
-            }
-            ViewMode::Follow | ViewMode::Manual => {}
-        }
-        if self.follow {
-            if let Some((x, y)) = self.head() {
-                self.view.follow(x, y);
-            }
-        }
+    /// Paints the scene in the arranged view.
+    fn paint(&self, ctx: &CanvasRenderingContext2d) {
         let v = self.view;
         let dpr = v.device_pixel_ratio;
         let (w, h) = (v.width_px, v.height_px);
@@ -298,11 +384,7 @@ impl Scene {
         let colour = self.tracks.first().map_or(PALETTE[0], |t| t.colour.as_str()).to_string();
         if let Some((hx, hy)) = self.head() {
             let (px, py) = v.to_px(hx, hy);
-            if let Some((a, b, c)) = self.pose.and_then(|p| p.covariance).filter(|c| c.0.is_finite() && c.1.is_finite() && c.2.is_finite()) {
-                // Principal axes of [[a, b], [b, c]]: the 1σ ellipse (39 % of a calibrated 2-D error).
-                let (m, d) = (0.5 * (a + c), (0.25 * (a - c) * (a - c) + b * b).sqrt());
-                let (l1, l2) = ((m + d).max(0.0).sqrt(), (m - d).max(0.0).sqrt());
-                let angle = 0.5 * (2.0 * b).atan2(a - c);
+            if let Some((l1, l2, angle)) = self.pose.and_then(|p| p.covariance).and_then(sigma_axes) {
                 if l1 * v.px_per_m > 0.5 {
                     ctx.set_fill_style_str("rgba(21, 101, 192, 0.12)");
                     ctx.set_stroke_style_str("rgba(21, 101, 192, 0.6)");
@@ -320,7 +402,7 @@ impl Scene {
             ctx.fill();
             if let Some(hd) = self.pose.map(|p| p.heading_rad).filter(|h| h.is_finite()) {
                 // An arrow: the shaft, then a head at its tip.
-                let (len, tip) = (22.0 * dpr, 7.0 * dpr);
+                let (len, tip) = (ARROW_LEN_CSS_PX * dpr, 7.0 * dpr);
                 let (ex, ey) = (px + len * hd.cos(), py - len * hd.sin());
                 ctx.set_stroke_style_str(&colour);
                 ctx.set_line_width(2.5 * dpr);
@@ -364,6 +446,20 @@ impl Scene {
         ctx.set_fill_style_str("#333");
         let _ = ctx.fill_text(&format!("{len_m} m"), sx, sy - 5.0 * dpr);
     }
+}
+
+/// The heading arrow's length, CSS px.
+const ARROW_LEN_CSS_PX: f64 = 22.0;
+
+/// The 1σ ellipse of the covariance (east-east, east-north, north-north, m²): its semi-axes
+/// (m, major first) and the major axis's angle (rad counter-clockwise from east); `None` when
+/// not finite. The principal axes of [[a, b], [b, c]] (39 % of a calibrated 2-D error inside).
+fn sigma_axes((a, b, c): (f64, f64, f64)) -> Option<(f64, f64, f64)> {
+    if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+        return None;
+    }
+    let (m, d) = (0.5 * (a + c), (0.25 * (a - c) * (a - c) + b * b).sqrt());
+    Some(((m + d).max(0.0).sqrt(), (m - d).max(0.0).sqrt(), 0.5 * (2.0 * b).atan2(a - c)))
 }
 
 fn context(canvas: &HtmlCanvasElement) -> Result<CanvasRenderingContext2d, JsError> {
@@ -444,18 +540,22 @@ impl Renderer {
     /// of the legend. Non-finite points are skipped.
     #[wasm_bindgen(js_name = setTrack)]
     pub fn set_track(&mut self, name: &str, trajectory: &[f64], colour: Option<String>) {
-        let pts: Vec<(f64, f64, f64)> = trajectory.chunks_exact(3).map(|c| (c[0], c[1], c[2])).filter(|p| p.1.is_finite() && p.2.is_finite()).collect();
+        let pts = || trajectory.chunks_exact(3).map(|c| (c[0], c[1], c[2])).filter(|p| p.1.is_finite() && p.2.is_finite());
         self.with(|s| {
             let n = s.tracks.len();
             match s.tracks.iter_mut().find(|t| t.name == name) {
+                // The same points again (a live page hands over the trail every frame): nothing
+                // to copy or redraw.
+                Some(t) if pts().eq(t.pts.iter().copied()) && colour.as_ref().is_none_or(|c| *c == t.colour) => return,
                 Some(t) => {
-                    t.pts = pts;
+                    t.pts = pts().collect();
                     if let Some(c) = colour {
                         t.colour = c;
                     }
                 }
-                None => s.tracks.push(Track { name: name.to_string(), colour: colour.unwrap_or_else(|| PALETTE[n % PALETTE.len()].to_string()), pts }),
+                None => s.tracks.push(Track { name: name.to_string(), colour: colour.unwrap_or_else(|| PALETTE[n % PALETTE.len()].to_string()), pts: pts().collect() }),
             }
+            s.touch();
         });
     }
 
@@ -466,22 +566,33 @@ impl Renderer {
             s.tracks.clear();
             s.gaps.clear();
             s.pose = None;
+            s.touch();
         });
     }
 
     /// Landmarks `[x, y, …]` (m east, m north), numbered from 1.
     #[wasm_bindgen(js_name = setLandmarks)]
     pub fn set_landmarks(&mut self, xy: &[f64]) {
-        let l = xy.chunks_exact(2).map(|c| (c[0], c[1])).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
-        self.with(|s| s.landmarks = l);
+        let l: Vec<(f64, f64)> = xy.chunks_exact(2).map(|c| (c[0], c[1])).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+        self.with(|s| {
+            if s.landmarks != l {
+                s.landmarks = l;
+                s.touch();
+            }
+        });
     }
 
     /// Pauses in the samples, `[from_t_s, to_t_s, x_m, y_m, …]` (`Navigator.gaps()`,
     /// `Replay.gaps()`), each drawn as a ring labelled with its length.
     #[wasm_bindgen(js_name = setGaps)]
     pub fn set_gaps(&mut self, gaps: &[f64]) {
-        let g = gaps.chunks_exact(4).map(|c| (c[0], c[1], c[2], c[3])).filter(|g| g.0.is_finite() && g.1.is_finite() && g.2.is_finite() && g.3.is_finite()).collect();
-        self.with(|s| s.gaps = g);
+        let g = || gaps.chunks_exact(4).map(|c| (c[0], c[1], c[2], c[3])).filter(|g| g.0.is_finite() && g.1.is_finite() && g.2.is_finite() && g.3.is_finite());
+        self.with(|s| {
+            if !g().eq(s.gaps.iter().copied()) {
+                s.gaps = g().collect();
+                s.touch();
+            }
+        });
     }
 
     /// The current position (m), heading (rad counter-clockwise from east; NaN: none) and,
@@ -504,20 +615,31 @@ impl Renderer {
     #[wasm_bindgen(js_name = setPlan)]
     pub fn set_plan(&mut self, plan: &super::JsFloorPlan) {
         let d = PlanDrawing::of(&plan.plan);
-        self.with(|s| s.plan = Some(d));
+        self.with(|s| {
+            s.plan = Some(d);
+            s.touch();
+        });
     }
 
     /// No plan under the tracks.
     #[wasm_bindgen(js_name = clearPlan)]
     pub fn clear_plan(&mut self) {
-        self.with(|s| s.plan = None);
+        self.with(|s| {
+            s.plan = None;
+            s.touch();
+        });
     }
 
     /// The particle cloud to draw, `[x, y, weight, …]` (`Navigator.particles()`); empty: none.
     #[wasm_bindgen(js_name = setParticles)]
     pub fn set_particles(&mut self, xyw: &[f64]) {
-        let p = xyw.chunks_exact(3).map(|c| (c[0], c[1], c[2])).filter(|p| p.0.is_finite() && p.1.is_finite() && p.2.is_finite()).collect();
-        self.with(|s| s.particles = p);
+        let p = || xyw.chunks_exact(3).map(|c| (c[0], c[1], c[2])).filter(|p| p.0.is_finite() && p.1.is_finite() && p.2.is_finite());
+        self.with(|s| {
+            if !p().eq(s.particles.iter().copied()) {
+                s.particles = p().collect();
+                s.touch();
+            }
+        });
     }
 
     /// The point under (`x`, `y`) CSS px from the canvas's top-left corner, as `[x_m, y_m]` (to
@@ -535,7 +657,12 @@ impl Renderer {
     /// Draws every track up to time `t_s` (s; NaN: all of it), for an animated replay.
     #[wasm_bindgen(js_name = setTime)]
     pub fn set_time(&mut self, t_s: f64) {
-        self.with(|s| s.t_s = t_s);
+        self.with(|s| {
+            if s.t_s.to_bits() != t_s.to_bits() {
+                s.t_s = t_s;
+                s.touch();
+            }
+        });
     }
 
     /// Follow: keep the current position in view (panning near the edges) without refitting.
@@ -543,6 +670,7 @@ impl Renderer {
     pub fn set_follow(&mut self, on: bool) {
         self.with(|s| {
             s.follow = on;
+            s.touch();
             if on && s.view.mode == ViewMode::Fit {
                 s.view.mode = ViewMode::Follow;
             }
@@ -582,6 +710,19 @@ impl Renderer {
             s.view.resize(w, h, dpr);
             s.draw(&self.ctx);
         }
+    }
+
+    /// As `draw()`, but only when the frame would differ from the one drawn last: new data (a
+    /// track, the pose moved by a quarter pixel or more, landmarks, gaps, the plan, particles,
+    /// the time shown), another view (a gesture, follow, the canvas resized). True when it drew.
+    /// For a page that redraws every animation frame while the walk changes a step at a time
+    /// (a live session): an unchanged frame costs neither painting nor compositing.
+    #[wasm_bindgen(js_name = drawIfChanged)]
+    pub fn draw_if_changed(&self) -> bool {
+        let (w, h, dpr) = fit_backing_store(&self.canvas);
+        let Ok(mut s) = self.scene.try_borrow_mut() else { return false };
+        s.view.resize(w, h, dpr);
+        s.draw_if_changed(&self.ctx)
     }
 
     /// Listens to the canvas's pointer, wheel and double-click events: drag pans, two fingers

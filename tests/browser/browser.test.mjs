@@ -1,6 +1,6 @@
 // Browser tests of the demo page (www/): replays, the method selector, bad files, the strict
 // CSP and dispatched events. Set-up and helpers: harness.mjs; the live sensor path through the
-// DevTools sensor emulation: live.test.mjs.
+// DevTools sensor emulation: live.test.mjs and live-sources.test.mjs.
 import { describe, it } from 'node:test';
 import assert from 'node:assert/strict';
 import { writeFileSync } from 'node:fs';

@@ -128,6 +128,52 @@ describe('the canvas renderer', { timeout: 120_000 }, () => {
     }
   });
 
+  it('drawIfChanged paints only a frame that differs from the last: new data, a moved pose, another view or canvas size', async () => {
+    const { page, errors, close } = await openPage('?anim_s=0');
+    try {
+      await waitDone(page, 'synthetic');
+      const seen = await page.evaluate(async () => {
+        const r = window.inavRenderer;
+        const c = document.getElementById('track');
+        const out = {};
+        // The view held (a pan: no refit to the data, so only the marker moves below).
+        r.panBy(1, 0);
+        r.draw();
+        out.same = r.drawIfChanged();
+        // A pose, then the same pose again, then one moved by a tenth of a pixel and by 1 m.
+        r.setPose(0, 0, 0.5);
+        out.pose = r.drawIfChanged();
+        r.setPose(0, 0, 0.5);
+        out.samePose = r.drawIfChanged();
+        const pxPerM = r.view().px_per_m;
+        r.setPose(0.02 / pxPerM, 0, 0.5);
+        out.subPixel = r.drawIfChanged();
+        r.setPose(1, 0, 0.5);
+        out.moved = r.drawIfChanged();
+        r.setPose(1, 0, 0.6);
+        out.turned = r.drawIfChanged();
+        // A track handed over again unchanged (as a live page does every frame), then changed.
+        r.setTrack('probe', new Float64Array([0, 0, 0, 1, 2, 2]));
+        out.track = r.drawIfChanged();
+        r.setTrack('probe', new Float64Array([0, 0, 0, 1, 2, 2]));
+        out.sameTrack = r.drawIfChanged();
+        r.setTrack('probe', new Float64Array([0, 0, 0, 1, 2, 2.5]));
+        out.trackMoved = r.drawIfChanged();
+        // The view: a pan, and the canvas resized.
+        r.panBy(5, 0);
+        out.panned = r.drawIfChanged();
+        c.style.width = `${c.clientWidth - 40}px`;
+        out.resized = r.drawIfChanged();
+        out.after = r.drawIfChanged();
+        return out;
+      });
+      assert.deepEqual(seen, { same: false, pose: true, samePose: false, subPixel: false, moved: true, turned: true, track: true, sameTrack: false, trackMoved: true, panned: true, resized: true, after: false });
+      assert.deepEqual(errors, []);
+    } finally {
+      await close();
+    }
+  });
+
   it('a replay with landmarks draws their error CDF, one curve per method', async () => {
     // The synthetic walk carries landmarks with exact truth.
     const { page, errors, close } = await openPage('?anim_s=0');
