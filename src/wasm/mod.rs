@@ -6,9 +6,11 @@
 //! * [`Navigator`] (`navigator.rs`): live navigation from sensor samples and W3C events;
 //! * [`Replay`], [`replay_synthetic`], [`replay_log`] (`replay_binding.rs`): whole logs;
 //! * [`Model`] (`model.rs`): the thesis network, loaded from a weight file and run on a window;
-//! * `renderer.rs`: trajectory drawing on a `<canvas>` through web-sys.
+//! * `renderer.rs`: trajectory drawing on a `<canvas>` through web-sys; `cdf.rs`: the landmark
+//!   error CDFs beside it.
 
 mod attitude;
+mod cdf;
 mod model;
 mod navigator;
 mod plan;
@@ -20,7 +22,8 @@ pub use attitude::AttitudeFilter;
 pub use model::Model;
 pub use navigator::Navigator;
 pub use plan::JsFloorPlan;
-pub use renderer::{draw_cdf, Renderer};
+pub use cdf::draw_cdf;
+pub use renderer::Renderer;
 pub use replay_binding::{parse_log, replay_log, replay_log_on_plan, replay_synthetic, replay_synthetic_on_plan, Replay};
 
 use crate::attitude::MadgwickVariant;

@@ -148,8 +148,9 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
     // The step clock and sample window; the models that use them.
     ("stride", &[("window", 0), ("pendulum", 1), ("weinberg", 1)]),
     // Drawing and the JS types; the exported classes.
-    // The plan handle; the renderer drawing it; the bindings that take both.
-    ("wasm", &[("plan", 0), ("types", 0), ("renderer", 1), ("attitude", 1), ("model", 1), ("navigator", 2), ("replay_binding", 2)]),
+    // The plan handle; the renderer drawing it; the bindings that take both, and the error CDFs
+    // in the renderer's colours.
+    ("wasm", &[("plan", 0), ("types", 0), ("renderer", 1), ("attitude", 1), ("model", 1), ("navigator", 2), ("replay_binding", 2), ("cdf", 2)]),
 ];
 
 /// One source file of a crate: its module path (`[]` for the crate root) and its text.
