@@ -172,18 +172,12 @@ impl Scene {
         Frame { revision: self.revision, view: self.view, marker: self.marker() }
     }
 
-    /// Arranges the view and paints the frame.
-    fn draw(&mut self, ctx: &CanvasRenderingContext2d) {
-        self.arrange();
-        self.paint(ctx);
-        self.painted = Some(self.frame());
-    }
-
-    /// As `draw`, unless the frame would be the one painted last; true when it painted.
-    fn draw_if_changed(&mut self, ctx: &CanvasRenderingContext2d) -> bool {
+    /// Arranges the view and paints the frame, unless `only_if_changed` and it would look like
+    /// the one painted last; true when it painted.
+    fn draw(&mut self, ctx: &CanvasRenderingContext2d, only_if_changed: bool) -> bool {
         self.arrange();
         let frame = self.frame();
-        if self.painted.is_some_and(|p| frame.looks_like(&p)) {
+        if only_if_changed && self.painted.is_some_and(|p| frame.looks_like(&p)) {
             return false;
         }
         self.paint(ctx);
@@ -705,11 +699,7 @@ impl Renderer {
 
     /// Draws the scene, the backing store first sized to the canvas's CSS size × the pixel ratio.
     pub fn draw(&self) {
-        let (w, h, dpr) = fit_backing_store(&self.canvas);
-        if let Ok(mut s) = self.scene.try_borrow_mut() {
-            s.view.resize(w, h, dpr);
-            s.draw(&self.ctx);
-        }
+        self.render(false);
     }
 
     /// As `draw()`, but only when the frame would differ from the one drawn last: new data (a
@@ -719,10 +709,16 @@ impl Renderer {
     /// (a live session): an unchanged frame costs neither painting nor compositing.
     #[wasm_bindgen(js_name = drawIfChanged)]
     pub fn draw_if_changed(&self) -> bool {
+        self.render(true)
+    }
+
+    /// The backing store sized to the canvas, then `Scene::draw`; false when the scene is busy
+    /// (a gesture drawing it) or the frame was unchanged.
+    fn render(&self, only_if_changed: bool) -> bool {
         let (w, h, dpr) = fit_backing_store(&self.canvas);
         let Ok(mut s) = self.scene.try_borrow_mut() else { return false };
         s.view.resize(w, h, dpr);
-        s.draw_if_changed(&self.ctx)
+        s.draw(&self.ctx, only_if_changed)
     }
 
     /// Listens to the canvas's pointer, wheel and double-click events: drag pans, two fingers
@@ -739,7 +735,7 @@ impl Renderer {
                 if f(&mut s, &e) {
                     let (w, h, dpr) = fit_backing_store(&canvas);
                     s.view.resize(w, h, dpr);
-                    s.draw(&ctx);
+                    s.draw(&ctx, false);
                 }
             }) as Box<dyn FnMut(web_sys::Event)>)
         };
@@ -826,6 +822,6 @@ pub(crate) fn draw_scene(
         s.view.fit(b);
     }
     s.view.mode = ViewMode::Manual;
-    s.draw(&ctx);
+    s.draw(&ctx, false);
     Ok(())
 }

@@ -44,7 +44,8 @@ export async function emulate(page, types = SENSORS) {
   for (const type of types) await cdp.send('Emulation.setSensorOverrideEnabled', { enabled: true, type, metadata });
   const set = (type, reading) => cdp.send('Emulation.setSensorOverrideReadings', { type, reading });
   /** Sets the readings: accel (m/s², with gravity) and gyro (rad/s) as [x, y, z], q as [w, x, y, z]
-   * device → ENU; the linear acceleration is accel minus gravity in the device frame. */
+   * device → ENU; the linear acceleration is accel minus gravity in the device frame. With
+   * `changed` (a Set of 'accel', 'gyro', 'q'), only the overrides those change are sent. */
   const reading = async ({ accel, gyro, q }, changed = null) => {
     const sends = [];
     const has = (k) => changed === null || changed.has(k);
