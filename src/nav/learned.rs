@@ -25,8 +25,6 @@ use crate::hygiene::Rejection;
 use crate::model::learned_model::{LearnedModel, ModelWindows};
 use crate::model::metadata::OutputSemantics;
 use crate::model::stream::WindowDiagnostics;
-use crate::attitude::stepper::AttitudeStepper;
-use crate::heading::field_offset::{FieldOffset, FieldOffsetSettings};
 use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::SettingsError;
@@ -111,39 +109,17 @@ pub struct LearnedSettings {
     /// whose standing phases are few, does not recognise standing in another building
     /// (`docs/learned.md`); the step detector does.
     pub step_gate: bool,
-    /// `dl-velocity`: the heading the model's velocity is turned by. Default
-    /// [`VelocityHeading::GyroField`].
-    pub heading: VelocityHeading,
-    /// [`VelocityHeading::GyroField`]: the fit of the field's offset. Default
-    /// [`FieldOffsetSettings::default`].
-    pub field: FieldOffsetSettings,
-}
-
-/// The heading `dl-velocity` turns the model's velocity by.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum VelocityHeading {
-    /// The handheld pipeline's attitude as it is at each window (MARG by default: the
-    /// magnetometer corrects it all along, with the indoor field's errors of each place).
-    Attitude,
-    /// The gyroscope's heading (the handheld attitude on the IMU variant, its yaw set from the
-    /// magnetometer at the start) turned by the field's offset fitted over the walk so far
-    /// ([`FieldOffset`]: a MARG attitude's heading less the gyroscope's, an offset and a slow
-    /// drift); the walk so far is redrawn as the fit moves. docs/learned.md, "The heading the
-    /// model's velocity is turned by".
-    GyroField,
 }
 
 impl LearnedSettings {
     /// Default settings of `method`.
     pub fn new(method: LearnedMethod) -> Self {
-        LearnedSettings { method, handheld: HandheldSettings::default(), max_window_dt_s: 2.0, step_gate: true, heading: if std::env::var("INAV_VH").is_ok_and(|v| v == "gyro") { VelocityHeading::GyroField } else { VelocityHeading::Attitude }, field: FieldOffsetSettings { drift_sd_rps: std::env::var("INAV_DRIFT").ok().and_then(|v| v.parse().ok()).unwrap_or(0.0), memory_s: std::env::var("INAV_TAU").ok().and_then(|v| v.parse().ok()).unwrap_or(f64::INFINITY), ..FieldOffsetSettings::default() } }
+        LearnedSettings { method, handheld: HandheldSettings::default(), max_window_dt_s: 2.0, step_gate: true }
     }
 
     /// Checks every rule (the handheld settings', and `max_window_dt_s` in (0, 10] s).
     pub fn validate(&self) -> Result<(), SettingsError> {
         self.handheld.validate()?;
-        self.field.validate().map_err(|e| e.within("field"))?;
         crate::settings::check_open_closed("max_window_dt_s", self.max_window_dt_s, 0.0, 10.0, "must be a time in (0, 10] s")
     }
 }
@@ -166,8 +142,6 @@ pub struct LearnedDiagnostics {
 pub struct LearnedNav {
     settings: LearnedSettings,
     pdr: HandheldPdr,
-    /// [`VelocityHeading::GyroField`]'s state.
-    field: Option<GyroField>,
     windows: ModelWindows,
     position: RhoTheta,
     trajectory: Trajectory,
@@ -176,25 +150,12 @@ pub struct LearnedNav {
     last_point_s: Option<f64>,
     last_length_m: f64,
     last_step_s: f64,
-    /// The last window's velocity in the navigation frame (east, north; with
-    /// [`VelocityHeading::GyroField`] on the gyroscope's heading), m/s, after the step gate.
+    /// The last window's velocity in the navigation frame (east, north), m/s, after the step gate.
     last_velocity: (f64, f64),
     /// Time of the last sample the handheld pipeline took, s.
     last_sample_s: f64,
     steps: u64,
     diagnostics: LearnedDiagnostics,
-}
-
-/// [`VelocityHeading::GyroField`]: the field's attitude, the fit, and the walk on the
-/// gyroscope's heading that the shown walk is redrawn from.
-#[derive(Debug, Clone)]
-struct GyroField {
-    /// A MARG attitude beside the gyroscope's: the field's heading.
-    marg: AttitudeStepper,
-    fit: FieldOffset,
-    /// The walk on the gyroscope's heading, no offset (the same times as the shown one).
-    raw: Trajectory,
-    raw_position: RhoTheta,
 }
 
 /// Why a learned method could not be built.
@@ -214,21 +175,9 @@ impl LearnedNav {
         if !settings.method.accepts(model.semantics()) {
             return Err(model_mismatch(settings.method, model.semantics()));
         }
-        let gyro = settings.method == LearnedMethod::DlVelocity && settings.heading == VelocityHeading::GyroField;
-        let h = settings.handheld;
-        let field = gyro.then(|| {
-            let marg = crate::attitude::MadgwickSettings { variant: crate::attitude::MadgwickVariant::Marg, ..h.attitude };
-            GyroField {
-                marg: AttitudeStepper::with_gating(crate::attitude::Madgwick::new(marg), h.gating).with_orientation_reference(h.orientation_reference),
-                fit: FieldOffset::new(settings.field),
-                raw: Trajectory::with_capacity(h.trajectory_capacity),
-                raw_position: RhoTheta::new(0.0, 0.0),
-            }
-        });
         Ok(LearnedNav {
             settings,
-            pdr: HandheldPdr::new(if gyro { h.with_gyro_heading() } else { h })?,
-            field,
+            pdr: HandheldPdr::new(settings.handheld)?,
             windows: ModelWindows::new(model)?,
             position: RhoTheta::new(0.0, 0.0),
             trajectory: Trajectory::with_capacity(settings.handheld.trajectory_capacity),
@@ -278,48 +227,6 @@ impl LearnedNav {
         self.last_point_s = Some(t_s);
     }
 
-    /// `dl-velocity`: `length_m` along `heading_rad` (on the gyroscope's heading with
-    /// [`VelocityHeading::GyroField`]) onto the walk, ending at `t_s`.
-    fn advance(&mut self, length_m: f64, heading_rad: f64, t_s: f64) {
-        let Some(f) = self.field.as_mut() else {
-            self.position.step(length_m, heading_rad);
-            self.point(t_s);
-            return;
-        };
-        f.raw_position.step(length_m, heading_rad);
-        let (x_m, y_m) = f.raw_position.position_m();
-        f.raw.push(TrajectoryPoint { t_s, x_m, y_m });
-        self.last_point_s = Some(t_s);
-        self.redraw();
-    }
-
-    /// [`VelocityHeading::GyroField`]: the shown walk from the gyroscope's, each stretch turned
-    /// by the fitted offset at its time (O(points), once a window; no allocation).
-    fn redraw(&mut self) {
-        let Some(f) = self.field.as_ref() else { return };
-        let Some(first) = f.raw.points().next().copied() else { return };
-        // Where the walk starts: kept where it was drawn (the oldest points may have gone).
-        let start = self.trajectory.points().next().filter(|p| p.t_s == first.t_s).copied().unwrap_or(first);
-        self.trajectory.clear();
-        self.trajectory.push(start);
-        let (mut x_m, mut y_m, mut prev) = (start.x_m, start.y_m, first);
-        for p in f.raw.points().skip(1) {
-            let o = f.fit.offset_at(0.5 * (prev.t_s + p.t_s));
-            let (c, s) = (o.cos(), o.sin());
-            let (dx, dy) = (p.x_m - prev.x_m, p.y_m - prev.y_m);
-            (x_m, y_m) = (x_m + c * dx - s * dy, y_m + s * dx + c * dy);
-            self.trajectory.push(TrajectoryPoint { t_s: p.t_s, x_m, y_m });
-            prev = *p;
-        }
-        self.position.move_to(x_m, y_m, f.raw_position.distance_m());
-    }
-
-    /// The offset the velocity's heading is turned by to be shown, rad (0 but with
-    /// [`VelocityHeading::GyroField`]).
-    fn offset_now(&self) -> f64 {
-        self.field.as_ref().map_or(0.0, |f| f.fit.offset_at(self.last_sample_s))
-    }
-
     /// The end of a recording: `dl-velocity`'s trajectory ends at its last window's stride, up to
     /// a stride and half a window before the last sample; that time is dead-reckoned at the last
     /// window's velocity, so that a walk's last metres are on its path (the mall's walks end
@@ -333,7 +240,8 @@ impl LearnedNav {
             return;
         }
         let (ve, vn) = self.last_velocity;
-        self.advance(ve.hypot(vn) * dt, vn.atan2(ve), self.last_sample_s);
+        self.position.step(ve.hypot(vn) * dt, vn.atan2(ve));
+        self.point(self.last_sample_s);
     }
 
     /// Runs the model on every window the frames ready complete.
@@ -380,16 +288,17 @@ impl LearnedNav {
             self.diagnostics.gated += 1;
             (ve, vn) = (0.0, 0.0);
         }
-        if self.last_point_s.is_none() {
-            self.advance(0.0, 0.0, t_prev);
+        if self.trajectory.is_empty() {
+            self.point(t_prev);
         }
         self.last_velocity = (ve, vn);
         let speed = ve.hypot(vn);
+        self.position.step(speed * dt, vn.atan2(ve));
         if speed > 1e-3 {
-            self.heading_rad = Some(vn.atan2(ve) + self.offset_now());
+            self.heading_rad = Some(vn.atan2(ve));
         }
         if t_new > self.last_point_s.unwrap_or(f64::NEG_INFINITY) {
-            self.advance(speed * dt, vn.atan2(ve), t_new);
+            self.point(t_new);
         }
     }
 }
@@ -400,17 +309,6 @@ impl Navigate for LearnedNav {
         // nothing here either.
         let event = self.pdr.push(sample)?;
         self.last_sample_s = sample.t_s();
-        if let Some(f) = self.field.as_mut() {
-            // The field's heading less the gyroscope's, at every attitude update of both.
-            let gyro = self.pdr.attitude();
-            if f.marg.push(sample).is_ok_and(|u| u.is_some()) && f.marg.filter().is_initialised() && gyro.is_initialised() {
-                // The turn about the vertical from the gyroscope's frame to the field's: defined
-                // at any tilt (a heading of a phone held upright is not).
-                let turn = f.marg.filter().device_to_enu() * gyro.device_to_enu().inverse();
-                let east = turn * nalgebra::Vector3::x();
-                f.fit.update(sample.t_s(), east.y.atan2(east.x));
-            }
-        }
         if let Some(step) = event.as_ref().and_then(NavEvent::step) {
             self.last_step_s = step.t_s;
         }

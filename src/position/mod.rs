@@ -46,13 +46,6 @@ impl RhoTheta {
     pub fn distance_m(&self) -> f64 {
         self.distance_m
     }
-    /// Puts the position at `(x_m, y_m)` with `distance_m` walked: the walk redrawn (a
-    /// non-finite value is ignored).
-    pub fn move_to(&mut self, x_m: f64, y_m: f64, distance_m: f64) {
-        if x_m.is_finite() && y_m.is_finite() && distance_m.is_finite() {
-            (self.x_m, self.y_m, self.distance_m) = (x_m, y_m, distance_m);
-        }
-    }
 }
 
 /// Trajectory with a capacity fixed at construction, so memory never grows during a session.

@@ -165,13 +165,12 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             }
             found += 1;
             let (method, model) = models::load(&file)?;
-            // (method, on the IMU attitude, ungated, fused with it, on the gyroscope's heading
-            // started on the magnetic one)
+            // (method, on the IMU attitude, ungated, fused with it)
             let names = match target {
-                "velocity" => ["dl-velocity", "dl-velocity-imu", "dl-velocity-ungated", "fused-dl", "dl-velocity-gyro"],
-                "velocity-speed" => ["dl-velocity-speed", "dl-velocity-speed-imu", "dl-velocity-speed-ungated", "fused-dl-speed", "dl-velocity-speed-gyro"],
-                "velocity-speed-var" => ["dl-velocity-speed-var", "dl-velocity-speed-var-imu", "dl-velocity-speed-var-ungated", "fused-dl-speed-var", "dl-velocity-speed-var-gyro"],
-                _ => [method.name(); 5],
+                "velocity" => ["dl-velocity", "dl-velocity-imu", "dl-velocity-ungated", "fused-dl"],
+                "velocity-speed" => ["dl-velocity-speed", "dl-velocity-speed-imu", "dl-velocity-speed-ungated", "fused-dl-speed"],
+                "velocity-speed-var" => ["dl-velocity-speed-var", "dl-velocity-speed-var-imu", "dl-velocity-speed-var-ungated", "fused-dl-speed-var"],
+                _ => [method.name(); 4],
             };
             methods.push(Method { name: names[0], settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model.clone()) });
             if method == LearnedMethod::DlVelocity {
@@ -182,9 +181,6 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 // Without the step gate: every window's velocity integrated.
                 let s = LearnedSettings { step_gate: false, ..LearnedSettings::new(method) };
                 methods.push(Method { name: names[2], settings: NavSettings::Learned(s), model: Some(model.clone()) });
-                // On the gyroscope's heading, its yaw set once from the magnetometer at the start.
-                let s = LearnedSettings { heading: inertial_nav::nav::learned::VelocityHeading::GyroField, ..LearnedSettings::new(method) };
-                methods.push(Method { name: names[4], settings: NavSettings::Learned(s), model: Some(model.clone()) });
                 // The fused filter with this fold's model measuring the step-length scale.
                 methods.push(Method { name: names[3], settings: NavSettings::Fused(fused_dl), model: Some(model) });
             }

@@ -158,9 +158,6 @@ pub struct MapNav {
     /// Time of the last sample the motion model accepted, s (NaN before any).
     t_s: f64,
     diag: MapDiagnostics,
-    /// PROBE: the field's offset from the gyroscope's frame.
-    field: Option<(crate::attitude::stepper::AttitudeStepper, crate::heading::field_offset::FieldOffset)>,
-    start_offset: f64,
 }
 
 impl MapNav {
@@ -199,17 +196,6 @@ impl MapNav {
             cov: (0.0, 0.0, 0.0),
             t_s: f64::NAN,
             diag: MapDiagnostics::default(),
-            field: match settings.motion {
-                MapMotion::Handheld(h) if h.attitude.variant == crate::attitude::MadgwickVariant::Imu => {
-                    let marg = crate::attitude::MadgwickSettings { variant: crate::attitude::MadgwickVariant::Marg, initial: Default::default(), ..h.attitude };
-                    Some((
-                        crate::attitude::stepper::AttitudeStepper::with_gating(crate::attitude::Madgwick::new(marg), h.gating).with_orientation_reference(h.orientation_reference),
-                        crate::heading::field_offset::FieldOffset::new(crate::heading::field_offset::FieldOffsetSettings::default()),
-                    ))
-                }
-                _ => None,
-            },
-            start_offset: 0.0,
         })
     }
 
@@ -279,7 +265,6 @@ impl MapNav {
             StartHeading::Unknown => (0.0, f64::INFINITY),
         };
         self.cloud.start(&self.plan, p, s.start_sd_m, offset, sd, s.start_scale_sd);
-        self.start_offset = offset;
         self.ancestry.clear();
         self.trajectory.clear();
         self.smoothed_fresh = false;
@@ -350,14 +335,6 @@ impl MapNav {
         if let Some((heading_rad, sd_rad)) = self.pending_known.take() {
             self.cloud.set_offsets(crate::heading::wrap_pi(heading_rad - ev.heading_rad), sd_rad);
         }
-        let pull: f64 = std::env::var("INAV_PULL").ok().and_then(|v| v.parse().ok()).unwrap_or(0.0);
-        let min_n: u64 = std::env::var("INAV_PULL_N").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
-        if let Some((_, fit)) = self.field.as_ref().filter(|(_, f)| pull > 0.0 && f.count() > min_n) {
-            let target = self.start_offset + fit.offset_at(self.t_s);
-            for o in &mut self.cloud.offset {
-                *o += pull * crate::heading::wrap_pi(target - *o);
-            }
-        }
         let out = self.cloud.step(&self.plan, ev.length_m, ev.heading_rad, &self.settings.particles);
         self.smoothed_fresh = false;
         self.ancestry.store(ev.t_s, &mut self.cloud);
@@ -400,14 +377,6 @@ impl Navigate for MapNav {
             Motion::Handheld(h) => h.push(sample)?,
         };
         self.t_s = sample.t_s();
-        if let (Some((marg, fit)), Motion::Handheld(h)) = (self.field.as_mut(), &self.motion) {
-            let gyro = h.attitude();
-            if marg.push(sample).is_ok_and(|u| u.is_some()) && marg.filter().is_initialised() && gyro.is_initialised() {
-                let turn = marg.filter().device_to_enu() * gyro.device_to_enu().inverse();
-                let east = turn * nalgebra::Vector3::x();
-                fit.update(sample.t_s(), east.y.atan2(east.x));
-            }
-        }
         Ok(match ev {
             Some(NavEvent::Step(step)) if self.diag.started => Some(NavEvent::Step(self.on_step(step))),
             other => other,
