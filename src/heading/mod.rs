@@ -7,6 +7,7 @@ use serde::Serialize;
 use crate::settings::{check_range, SettingsError};
 
 pub mod axis;
+pub mod field_offset;
 
 /// Settings of the step-heading estimator.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]

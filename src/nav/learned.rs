@@ -25,6 +25,8 @@ use crate::hygiene::Rejection;
 use crate::model::learned_model::{LearnedModel, ModelWindows};
 use crate::model::metadata::OutputSemantics;
 use crate::model::stream::WindowDiagnostics;
+use crate::attitude::stepper::AttitudeStepper;
+use crate::heading::field_offset::{FieldOffset, FieldOffsetSettings};
 use crate::position::{RhoTheta, Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::SettingsError;
@@ -109,17 +111,48 @@ pub struct LearnedSettings {
     /// whose standing phases are few, does not recognise standing in another building
     /// (`docs/learned.md`); the step detector does.
     pub step_gate: bool,
+    /// `dl-velocity`: the heading the model's velocity is turned by. Default
+    /// [`VelocityHeading::Attitude`] ([`VelocityHeading::GyroField`] walks a better path but
+    /// shows a worse live position on long walks: docs/learned.md).
+    pub heading: VelocityHeading,
+    /// [`VelocityHeading::GyroField`]: the fit of the field's offset. Default
+    /// [`FieldOffsetSettings::default`].
+    pub field: FieldOffsetSettings,
+}
+
+/// The heading `dl-velocity` turns the model's velocity by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VelocityHeading {
+    /// The handheld pipeline's attitude as it is at each window (MARG by default: the
+    /// magnetometer corrects it all along, with the indoor field's errors of each place).
+    Attitude,
+    /// The gyroscope's heading (the handheld attitude on the IMU variant, its yaw set from the
+    /// magnetometer at the start) turned by the field's offset fitted over the walk so far
+    /// ([`FieldOffset`]: the turn from it to a MARG attitude run beside it, one offset, and the
+    /// gyroscope's bias where it shows); the walk of the last [`LearnedNav::REDRAW_WINDOWS`]
+    /// windows is redrawn as the fit moves. docs/learned.md, "The heading the model's velocity
+    /// is turned by".
+    GyroField,
 }
 
 impl LearnedSettings {
     /// Default settings of `method`.
     pub fn new(method: LearnedMethod) -> Self {
-        LearnedSettings { method, handheld: HandheldSettings::default(), max_window_dt_s: 2.0, step_gate: true }
+        LearnedSettings {
+            method,
+            handheld: HandheldSettings::default(),
+            max_window_dt_s: 2.0,
+            step_gate: true,
+            heading: VelocityHeading::Attitude,
+            field: FieldOffsetSettings::default(),
+        }
     }
 
     /// Checks every rule (the handheld settings', and `max_window_dt_s` in (0, 10] s).
     pub fn validate(&self) -> Result<(), SettingsError> {
         self.handheld.validate()?;
+        self.field.validate().map_err(|e| e.within("field"))?;
         crate::settings::check_open_closed("max_window_dt_s", self.max_window_dt_s, 0.0, 10.0, "must be a time in (0, 10] s")
     }
 }
@@ -142,6 +175,8 @@ pub struct LearnedDiagnostics {
 pub struct LearnedNav {
     settings: LearnedSettings,
     pdr: HandheldPdr,
+    /// [`VelocityHeading::GyroField`]'s state.
+    field: Option<GyroField>,
     windows: ModelWindows,
     position: RhoTheta,
     trajectory: Trajectory,
@@ -150,12 +185,38 @@ pub struct LearnedNav {
     last_point_s: Option<f64>,
     last_length_m: f64,
     last_step_s: f64,
-    /// The last window's velocity in the navigation frame (east, north), m/s, after the step gate.
+    /// The last window's velocity in the navigation frame (east, north; with
+    /// [`VelocityHeading::GyroField`] on the gyroscope's heading), m/s, after the step gate.
     last_velocity: (f64, f64),
     /// Time of the last sample the handheld pipeline took, s.
     last_sample_s: f64,
     steps: u64,
     diagnostics: LearnedDiagnostics,
+}
+
+/// One window's displacement on the gyroscope's heading, kept to be redrawn.
+#[derive(Debug, Clone, Copy)]
+struct RawStep {
+    /// The time its stride ends, s.
+    t_s: f64,
+    /// East and north on the gyroscope's heading, m.
+    d_m: (f64, f64),
+    /// The fit's `U` then ([`FieldOffset::up_integral_s`]), s.
+    up_integral_s: nalgebra::Vector3<f64>,
+}
+
+/// [`VelocityHeading::GyroField`]: the field's attitude, the fit, and the recent windows'
+/// displacements on the gyroscope's heading, from which the shown walk is redrawn.
+#[derive(Debug, Clone)]
+struct GyroField {
+    /// A MARG attitude beside the gyroscope's: the field's heading.
+    marg: AttitudeStepper,
+    fit: FieldOffset,
+    /// The last `horizon` windows' displacements (older ones stay as drawn).
+    recent: std::collections::VecDeque<RawStep>,
+    /// [`LearnedNav::REDRAW_WINDOWS`], or a quarter of a smaller trajectory's capacity (the part
+    /// it never thins).
+    horizon: usize,
 }
 
 /// Why a learned method could not be built.
@@ -168,6 +229,10 @@ pub fn model_mismatch(method: LearnedMethod, found: OutputSemantics) -> Settings
 }
 
 impl LearnedNav {
+    /// [`VelocityHeading::GyroField`]: the most recent windows redrawn as the field's fit moves
+    /// (one an hour's walk at one window a second); older ones stay as they were drawn.
+    pub const REDRAW_WINDOWS: usize = 3600;
+
     /// A learned method at the origin running `model`; refused when the settings break a rule or
     /// the model's output is not the method's.
     pub fn new(settings: LearnedSettings, model: Arc<LearnedModel>) -> Result<Self, SettingsError> {
@@ -175,9 +240,22 @@ impl LearnedNav {
         if !settings.method.accepts(model.semantics()) {
             return Err(model_mismatch(settings.method, model.semantics()));
         }
+        let gyro = settings.method == LearnedMethod::DlVelocity && settings.heading == VelocityHeading::GyroField;
+        let h = settings.handheld;
+        let horizon = Self::REDRAW_WINDOWS.min(h.trajectory_capacity / 4).max(1);
+        let field = gyro.then(|| {
+            let marg = crate::attitude::MadgwickSettings { variant: crate::attitude::MadgwickVariant::Marg, ..h.attitude };
+            GyroField {
+                marg: AttitudeStepper::with_gating(crate::attitude::Madgwick::new(marg), h.gating).with_orientation_reference(h.orientation_reference),
+                fit: FieldOffset::new(settings.field),
+                recent: std::collections::VecDeque::with_capacity(horizon),
+                horizon,
+            }
+        });
         Ok(LearnedNav {
             settings,
-            pdr: HandheldPdr::new(settings.handheld)?,
+            pdr: HandheldPdr::new(if gyro { h.with_gyro_heading() } else { h })?,
+            field,
             windows: ModelWindows::new(model)?,
             position: RhoTheta::new(0.0, 0.0),
             trajectory: Trajectory::with_capacity(settings.handheld.trajectory_capacity),
@@ -227,6 +305,55 @@ impl LearnedNav {
         self.last_point_s = Some(t_s);
     }
 
+    /// `dl-velocity`: `length_m` along `heading_rad` (on the gyroscope's heading with
+    /// [`VelocityHeading::GyroField`]) onto the walk, ending at `t_s`.
+    fn advance(&mut self, length_m: f64, heading_rad: f64, t_s: f64) {
+        let first = self.trajectory.is_empty();
+        let Some(f) = self.field.as_mut().filter(|_| !first) else {
+            self.position.step(length_m, heading_rad);
+            self.point(t_s);
+            return;
+        };
+        if !(length_m.is_finite() && heading_rad.is_finite() && length_m >= 0.0) {
+            return;
+        }
+        if f.recent.len() >= f.horizon {
+            f.recent.pop_front();
+        }
+        let (s, c) = heading_rad.sin_cos();
+        f.recent.push_back(RawStep { t_s, d_m: (length_m * c, length_m * s), up_integral_s: f.fit.up_integral_s() });
+        self.last_point_s = Some(t_s);
+        self.redraw(self.position.distance_m() + length_m);
+    }
+
+    /// [`VelocityHeading::GyroField`]: the recent windows redrawn, each turned by the fitted
+    /// offset at its time, on from the walk drawn before them (O(recent windows), once a
+    /// window; no allocation).
+    fn redraw(&mut self, distance_m: f64) {
+        let Some(f) = self.field.as_mut() else { return };
+        let Some(front) = f.recent.front() else { return };
+        f.fit.solve();
+        self.trajectory.truncate_from(front.t_s);
+        let Some(&anchor) = self.trajectory.points().next_back() else { return };
+        let (mut x_m, mut y_m) = (anchor.x_m, anchor.y_m);
+        for r in &f.recent {
+            let (s, c) = f.fit.offset_rad(&r.up_integral_s).sin_cos();
+            (x_m, y_m) = (x_m + c * r.d_m.0 - s * r.d_m.1, y_m + s * r.d_m.0 + c * r.d_m.1);
+            self.trajectory.push(TrajectoryPoint { t_s: r.t_s, x_m, y_m });
+        }
+        self.position.move_to(x_m, y_m, distance_m);
+
+    }
+
+    /// The offset the velocity's heading is turned by to be shown now, rad (0 but with
+    /// [`VelocityHeading::GyroField`]).
+    fn offset_now(&mut self) -> f64 {
+        self.field.as_mut().map_or(0.0, |f| {
+            f.fit.solve();
+            f.fit.offset_rad(&f.fit.up_integral_s())
+        })
+    }
+
     /// The end of a recording: `dl-velocity`'s trajectory ends at its last window's stride, up to
     /// a stride and half a window before the last sample; that time is dead-reckoned at the last
     /// window's velocity, so that a walk's last metres are on its path (the mall's walks end
@@ -240,8 +367,7 @@ impl LearnedNav {
             return;
         }
         let (ve, vn) = self.last_velocity;
-        self.position.step(ve.hypot(vn) * dt, vn.atan2(ve));
-        self.point(self.last_sample_s);
+        self.advance(ve.hypot(vn) * dt, vn.atan2(ve), self.last_sample_s);
     }
 
     /// Runs the model on every window the frames ready complete.
@@ -288,17 +414,16 @@ impl LearnedNav {
             self.diagnostics.gated += 1;
             (ve, vn) = (0.0, 0.0);
         }
-        if self.trajectory.is_empty() {
-            self.point(t_prev);
+        if self.last_point_s.is_none() {
+            self.advance(0.0, 0.0, t_prev);
         }
         self.last_velocity = (ve, vn);
         let speed = ve.hypot(vn);
-        self.position.step(speed * dt, vn.atan2(ve));
         if speed > 1e-3 {
-            self.heading_rad = Some(vn.atan2(ve));
+            self.heading_rad = Some(vn.atan2(ve) + self.offset_now());
         }
         if t_new > self.last_point_s.unwrap_or(f64::NEG_INFINITY) {
-            self.point(t_new);
+            self.advance(speed * dt, vn.atan2(ve), t_new);
         }
     }
 }
@@ -309,6 +434,18 @@ impl Navigate for LearnedNav {
         // nothing here either.
         let event = self.pdr.push(sample)?;
         self.last_sample_s = sample.t_s();
+        if let Some(f) = self.field.as_mut() {
+            // The turn from the gyroscope's attitude to the field's, at every update of both.
+            let gyro = self.pdr.attitude();
+            if f.marg.push(sample).is_ok_and(|u| u.is_some()) && f.marg.filter().is_initialised() && gyro.is_initialised() {
+                // The turn about the vertical from the gyroscope's frame to the field's: defined
+                // at any tilt (a heading of a phone held upright is not).
+                let to_enu = gyro.device_to_enu();
+                let east = f.marg.filter().device_to_enu() * to_enu.inverse() * nalgebra::Vector3::x();
+                let up = to_enu.inverse() * nalgebra::Vector3::z();
+                f.fit.update(sample.t_s(), east.y.atan2(east.x), &up);
+            }
+        }
         if let Some(step) = event.as_ref().and_then(NavEvent::step) {
             self.last_step_s = step.t_s;
         }
@@ -404,6 +541,49 @@ mod tests {
         assert!(s.distance_m > 10.0, "{s:?}");
         assert_eq!(nav.diagnostics().method, "dl-velocity");
         assert_eq!(nav.trajectory().len() as u64, d.windows.windows - d.no_attitude + 1);
+    }
+
+    #[test]
+    fn the_gyroscope_heading_with_the_field_follows_the_attitude_and_redraws_only_its_horizon() {
+        let walk = crate::synthetic::default_walk();
+        let run = |settings: LearnedSettings| {
+            let mut nav = LearnedNav::new(settings, model("dl-velocity")).unwrap();
+            for s in &walk.recording.samples {
+                let _ = nav.push(s);
+            }
+            nav.finish();
+            nav
+        };
+        let gyro_field = LearnedSettings { heading: VelocityHeading::GyroField, ..LearnedSettings::new(LearnedMethod::DlVelocity) };
+        let field = run(gyro_field);
+        let attitude = run(LearnedSettings::new(LearnedMethod::DlVelocity));
+        assert_eq!(field.settings().heading, VelocityHeading::GyroField);
+        // The synthetic field is clean: one offset near 0, no bias, and the same walk as on the
+        // MARG attitude within a few per cent of its length.
+        let f = field.field.as_ref().unwrap();
+        assert!(f.fit.count() > 1000 && f.fit.bias_rps().is_none());
+        let (a, b) = (field.state(), attitude.state());
+        assert!((a.distance_m - b.distance_m).abs() < 1e-6, "{} {}", a.distance_m, b.distance_m);
+        let apart = (a.x_m - b.x_m).hypot(a.y_m - b.y_m);
+        assert!(apart < 0.05 * b.distance_m, "{apart} m apart after {} m", b.distance_m);
+        assert_eq!(field.trajectory().len(), attitude.trajectory().len());
+        // A trajectory of 100 points redraws its last 25 windows: the older ones stay as drawn.
+        let mut small = gyro_field;
+        small.handheld.trajectory_capacity = 100;
+        let mut nav = LearnedNav::new(small, model("dl-velocity")).unwrap();
+        let mut frozen: Option<TrajectoryPoint> = None;
+        for s in &walk.recording.samples {
+            let _ = nav.push(s);
+            assert!(nav.field.as_ref().unwrap().recent.len() <= 25);
+            if nav.trajectory().len() == 36 && frozen.is_none() {
+                // Point 10, just before the horizon's 25 windows: drawn for the last time.
+                frozen = nav.trajectory().points().nth(10).copied();
+            }
+        }
+        let frozen = frozen.expect("a walk longer than the horizon");
+        let n = nav.trajectory().len();
+        assert!(n > 45 && n < 100, "{n} points");
+        assert!(nav.trajectory().points().any(|p| *p == frozen), "{frozen:?} was redrawn");
     }
 
     #[test]

@@ -46,6 +46,13 @@ impl RhoTheta {
     pub fn distance_m(&self) -> f64 {
         self.distance_m
     }
+    /// Puts the position at `(x_m, y_m)` with `distance_m` walked: the walk redrawn (a
+    /// non-finite value is ignored).
+    pub fn move_to(&mut self, x_m: f64, y_m: f64, distance_m: f64) {
+        if x_m.is_finite() && y_m.is_finite() && distance_m.is_finite() {
+            (self.x_m, self.y_m, self.distance_m) = (x_m, y_m, distance_m);
+        }
+    }
 }
 
 /// Trajectory with a capacity fixed at construction, so memory never grows during a session.
@@ -81,6 +88,13 @@ impl Trajectory {
     pub fn clear(&mut self) {
         self.points.clear();
         (self.dropped, self.spacing_m, self.thinned) = (0, 0.0, 0);
+    }
+    /// Removes the points at `t_s` and after (nothing is freed).
+    pub fn truncate_from(&mut self, t_s: f64) {
+        while self.points.back().is_some_and(|p| p.t_s >= t_s) {
+            self.points.pop_back();
+        }
+        self.thinned = self.thinned.min(self.points.len());
     }
     /// Appends a point; when full, the older part is decimated first.
     pub fn push(&mut self, p: TrajectoryPoint) {

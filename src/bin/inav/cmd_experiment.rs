@@ -14,6 +14,7 @@ use clap::Args;
 use inertial_nav::eval::report::{build_report, default_methods, evaluate_recording_scored, Method};
 use inertial_nav::eval::EvalError;
 use inertial_nav::attitude::MadgwickVariant;
+use inertial_nav::nav::learned::VelocityHeading;
 use inertial_nav::nav::{FusedSettings, LearnedMethod, LearnedSettings, NavSettings};
 use std::path::PathBuf;
 
@@ -165,12 +166,13 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
             }
             found += 1;
             let (method, model) = models::load(&file)?;
-            // (method, on the IMU attitude, ungated, fused with it)
+            // (method, on the IMU attitude, ungated, fused with it, on the gyroscope's heading with
+            // the field's offset)
             let names = match target {
-                "velocity" => ["dl-velocity", "dl-velocity-imu", "dl-velocity-ungated", "fused-dl"],
-                "velocity-speed" => ["dl-velocity-speed", "dl-velocity-speed-imu", "dl-velocity-speed-ungated", "fused-dl-speed"],
-                "velocity-speed-var" => ["dl-velocity-speed-var", "dl-velocity-speed-var-imu", "dl-velocity-speed-var-ungated", "fused-dl-speed-var"],
-                _ => [method.name(); 4],
+                "velocity" => ["dl-velocity", "dl-velocity-imu", "dl-velocity-ungated", "fused-dl", "dl-velocity-gyro"],
+                "velocity-speed" => ["dl-velocity-speed", "dl-velocity-speed-imu", "dl-velocity-speed-ungated", "fused-dl-speed", "dl-velocity-speed-gyro"],
+                "velocity-speed-var" => ["dl-velocity-speed-var", "dl-velocity-speed-var-imu", "dl-velocity-speed-var-ungated", "fused-dl-speed-var", "dl-velocity-speed-var-gyro"],
+                _ => [method.name(); 5],
             };
             methods.push(Method { name: names[0], settings: NavSettings::Learned(LearnedSettings::new(method)), model: Some(model.clone()) });
             if method == LearnedMethod::DlVelocity {
@@ -181,6 +183,9 @@ pub fn run(args: ExperimentArgs) -> Result<(), String> {
                 // Without the step gate: every window's velocity integrated.
                 let s = LearnedSettings { step_gate: false, ..LearnedSettings::new(method) };
                 methods.push(Method { name: names[2], settings: NavSettings::Learned(s), model: Some(model.clone()) });
+                // On the gyroscope's heading with the field's offset fitted over the walk.
+                let s = LearnedSettings { heading: VelocityHeading::GyroField, ..LearnedSettings::new(method) };
+                methods.push(Method { name: names[4], settings: NavSettings::Learned(s), model: Some(model.clone()) });
                 // The fused filter with this fold's model measuring the step-length scale.
                 methods.push(Method { name: names[3], settings: NavSettings::Fused(fused_dl), model: Some(model) });
             }
