@@ -19,6 +19,7 @@
 use nalgebra::{Matrix4, Vector3, Vector4};
 use serde::Serialize;
 
+use super::wrap_pi as wrap;
 use crate::settings::{check_open_closed, SettingsError};
 
 /// Settings of [`FieldOffset`].
@@ -170,11 +171,6 @@ impl FieldOffset {
             _ => None,
         }
     }
-}
-
-/// `a` into [−π, π).
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
 #[cfg(test)]
