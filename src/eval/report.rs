@@ -347,9 +347,12 @@ impl FirstLegTurn {
 }
 
 /// The first leg as `nav` draws it now ([`Navigator::trail`]): its start and bearing. `None` for
-/// a method that never redraws its past (only the fused ones do) or an empty leg.
+/// a method that never redraws its past (the fused ones do, and `dl-velocity` on
+/// [`crate::nav::learned::VelocityHeading::GyroField`]) or an empty leg.
 fn first_leg_now(nav: &mut Navigator, t1_s: f64, t2_s: f64) -> Option<((f64, f64), f64)> {
-    nav.fused()?;
+    if nav.fused().is_none() && !nav.learned().is_some_and(crate::nav::learned::LearnedNav::redraws) {
+        return None;
+    }
     let trail = nav.trail();
     let (q1, q2) = (trail.position_at(t1_s)?, trail.position_at(t2_s)?);
     let d = (q2.0 - q1.0, q2.1 - q1.1);

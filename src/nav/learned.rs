@@ -276,6 +276,12 @@ impl LearnedNav {
         &self.settings
     }
 
+    /// Whether the walk so far is redrawn as the method learns ([`VelocityHeading::GyroField`]):
+    /// a page placing it by a known first leg keeps that leg as it is redrawn.
+    pub fn redraws(&self) -> bool {
+        self.field.is_some()
+    }
+
     /// The handheld pipeline underneath (attitude, steps).
     pub fn handheld(&self) -> &HandheldPdr {
         &self.pdr
