@@ -60,6 +60,24 @@ impl ProtocolArgs {
 // The value enums' variants have no doc comments: clap would print them as per-value help and
 // change the `--help` layout.
 
+/// `--velocity-heading`: what `dl-velocity` turns the model's velocity by (see
+/// `inertial_nav::nav::learned::VelocityHeading`).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum VelocityHeadingArg {
+    Attitude,
+    GyroField,
+}
+
+impl VelocityHeadingArg {
+    /// The library's value.
+    pub fn heading(self) -> inertial_nav::nav::learned::VelocityHeading {
+        match self {
+            VelocityHeadingArg::Attitude => inertial_nav::nav::learned::VelocityHeading::Attitude,
+            VelocityHeadingArg::GyroField => inertial_nav::nav::learned::VelocityHeading::GyroField,
+        }
+    }
+}
+
 /// `--protocol`: the landmark protocol, `start-pose` or `start-position` (see
 /// `inertial_nav::eval::landmarks::Protocol`).
 #[derive(Clone, Copy, Debug, ValueEnum)]

@@ -59,6 +59,11 @@ pub struct EvalArgs {
     /// (by default such a window is standing still).
     #[arg(long)]
     no_step_gate: bool,
+    /// `dl-velocity`: the heading its velocity is turned by: the MARG attitude as it is at each
+    /// window, or the gyroscope's with the field's offset fitted over the walk (a better path, a
+    /// worse live position on long walks; docs/learned.md).
+    #[arg(long, value_enum, default_value = "attitude")]
+    velocity_heading: crate::args::VelocityHeadingArg,
     /// Score only these methods (comma-separated names, e.g. `pdr,dl-velocity`).
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     only: Vec<String>,
@@ -244,7 +249,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         if methods.iter().any(|m| m.name == method.name()) {
             return Err(format!("{} given twice (one model per learned method and run)", method.name()));
         }
-        let settings = LearnedSettings { step_gate: !args.no_step_gate, ..LearnedSettings::new(method) };
+        let settings = LearnedSettings { step_gate: !args.no_step_gate, heading: args.velocity_heading.heading(), ..LearnedSettings::new(method) };
         methods.push(Method { name: method.name(), settings: NavSettings::Learned(settings), model: Some(model) });
     }
     if args.map.is_some() {

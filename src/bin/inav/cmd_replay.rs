@@ -50,6 +50,11 @@ pub struct ReplayArgs {
     /// the shipped one; its output decides the method.
     #[arg(long, value_name = "FILE.json")]
     model: Option<PathBuf>,
+    /// `dl-velocity`: the heading its velocity is turned by: the MARG attitude as it is at each
+    /// window, or the gyroscope's with the field's offset fitted over the walk (a better path, a
+    /// worse live position on long walks; docs/learned.md).
+    #[arg(long, value_enum, default_value = "attitude")]
+    velocity_heading: crate::args::VelocityHeadingArg,
     /// Replay only the samples from this log time on, s.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     from: Option<f64>,
@@ -185,7 +190,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             (NavSettings::Fused(FusedSettings { handheld: h, ..FusedSettings::default() }), learned.map(|l| l.1))
         }
         (NavSettings::Handheld(h), Some((method, model))) => {
-            (NavSettings::Learned(LearnedSettings { handheld: h, ..LearnedSettings::new(method) }), Some(model))
+            (NavSettings::Learned(LearnedSettings { handheld: h, heading: args.velocity_heading.heading(), ..LearnedSettings::new(method) }), Some(model))
         }
         (s, _) => (s, None),
     };
