@@ -348,7 +348,6 @@ impl LearnedNav {
             self.trajectory.push(TrajectoryPoint { t_s: r.t_s, x_m, y_m });
         }
         self.position.move_to(x_m, y_m, distance_m);
-
     }
 
     /// The offset the velocity's heading is turned by to be shown now, rad (0 but with
