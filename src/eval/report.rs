@@ -347,10 +347,9 @@ impl FirstLegTurn {
 }
 
 /// The first leg as `nav` draws it now ([`Navigator::trail`]): its start and bearing. `None` for
-/// a method that never redraws its past (the fused ones do, and `dl-velocity` on
-/// [`crate::nav::learned::VelocityHeading::GyroField`]) or an empty leg.
+/// a method that never redraws its past ([`Navigator::redraws_past`]) or an empty leg.
 fn first_leg_now(nav: &mut Navigator, t1_s: f64, t2_s: f64) -> Option<((f64, f64), f64)> {
-    if nav.fused().is_none() && !nav.learned().is_some_and(crate::nav::learned::LearnedNav::redraws) {
+    if !nav.redraws_past() {
         return None;
     }
     let trail = nav.trail();

@@ -102,6 +102,12 @@ impl HandheldSettings {
         self
     }
 
+    /// The attitude stage these settings describe: the filter, its gate, and the absolute
+    /// orientation as the heading reference where set.
+    pub fn attitude_stepper(&self) -> AttitudeStepper {
+        AttitudeStepper::with_gating(Madgwick::new(self.attitude), self.gating).with_orientation_reference(self.orientation_reference)
+    }
+
     /// Checks every stage's settings (the one place their rules live).
     pub fn validate(&self) -> Result<(), SettingsError> {
         self.attitude.validate().map_err(|e| e.within("attitude"))?;
@@ -138,8 +144,7 @@ impl HandheldPdr {
         settings.validate()?;
         Ok(Self {
             settings,
-            attitude: AttitudeStepper::with_gating(Madgwick::new(settings.attitude), settings.gating)
-                .with_orientation_reference(settings.orientation_reference),
+            attitude: settings.attitude_stepper(),
             detector: StepDetector::new(settings.steps),
             windowed: match settings.step_method {
                 StepMethod::Windowed | StepMethod::Auto => Some(WindowedStepDetector::new(settings.windowed_steps)),

@@ -246,7 +246,7 @@ impl LearnedNav {
         let field = gyro.then(|| {
             let marg = crate::attitude::MadgwickSettings { variant: crate::attitude::MadgwickVariant::Marg, ..h.attitude };
             GyroField {
-                marg: AttitudeStepper::with_gating(crate::attitude::Madgwick::new(marg), h.gating).with_orientation_reference(h.orientation_reference),
+                marg: HandheldSettings { attitude: marg, ..h }.attitude_stepper(),
                 fit: FieldOffset::new(settings.field),
                 recent: std::collections::VecDeque::with_capacity(horizon),
                 horizon,

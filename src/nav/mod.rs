@@ -422,6 +422,18 @@ impl Navigator {
         &self.gaps
     }
 
+    /// Whether the method redraws its walk so far as it learns (the fused ones, whose trail is
+    /// the walk as everything so far tells it, and `dl-velocity` on
+    /// [`learned::VelocityHeading::GyroField`]): a page that placed the walk by a known first leg
+    /// keeps that leg on its bearing as it is redrawn (docs/live.md).
+    pub fn redraws_past(&self) -> bool {
+        match &self.method {
+            Method::Fused(_) => true,
+            Method::Learned(l) => l.redraws(),
+            _ => false,
+        }
+    }
+
     /// The learned method, when this is one.
     pub fn learned(&self) -> Option<&LearnedNav> {
         match &self.method {
