@@ -190,6 +190,11 @@ pub struct LearnedNav {
     last_velocity: (f64, f64),
     /// Time of the last sample the handheld pipeline took, s.
     last_sample_s: f64,
+    /// The last window's speed as the model said it (before the step gate), m/s, and the time
+    /// its stride ends, s.
+    last_speed: Option<(f64, f64)>,
+    /// The handheld pipeline's last step, as it gave it (its own length and heading).
+    last_pdr_step: Option<StepEvent>,
     steps: u64,
     diagnostics: LearnedDiagnostics,
 }
@@ -266,6 +271,8 @@ impl LearnedNav {
             last_step_s: f64::NEG_INFINITY,
             last_velocity: (0.0, 0.0),
             last_sample_s: f64::NEG_INFINITY,
+            last_speed: None,
+            last_pdr_step: None,
             steps: 0,
             diagnostics: LearnedDiagnostics::default(),
         })
@@ -290,6 +297,17 @@ impl LearnedNav {
     /// The model.
     pub fn model(&self) -> &LearnedModel {
         self.windows.model()
+    }
+
+    /// `dl-velocity`: the last window's speed as the model said it (before the step gate), m/s,
+    /// and the time its stride ends, s; `None` before the first window.
+    pub fn last_window_speed(&self) -> Option<(f64, f64)> {
+        self.last_speed
+    }
+
+    /// The handheld pipeline's last step as it gave it (its step length and walking heading).
+    pub fn last_handheld_step(&self) -> Option<StepEvent> {
+        self.last_pdr_step
     }
 
     /// Counters of the windows and the model.
@@ -415,6 +433,9 @@ impl LearnedNav {
         let dt = (t_new - t_prev).clamp(0.0, self.settings.max_window_dt_s);
         let (c, s) = (psi.cos(), psi.sin());
         let (mut ve, mut vn) = (c * v_fwd - s * v_left, s * v_fwd + c * v_left);
+        if ve.is_finite() && vn.is_finite() {
+            self.last_speed = Some((t_new, ve.hypot(vn)));
+        }
         if self.settings.step_gate && self.last_step_s < start_s {
             self.diagnostics.gated += 1;
             (ve, vn) = (0.0, 0.0);
@@ -453,6 +474,7 @@ impl Navigate for LearnedNav {
         }
         if let Some(step) = event.as_ref().and_then(NavEvent::step) {
             self.last_step_s = step.t_s;
+            self.last_pdr_step = Some(*step);
         }
         if self.windows.push(sample) {
             self.frames();

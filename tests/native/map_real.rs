@@ -189,3 +189,27 @@ fn map_gyro_takes_a_stride_model_in_the_cli() {
     let (a, b) = (v["methods"]["map-gyro"]["distance"]["p50_ratio"].as_f64().unwrap(), v["methods"]["map-gyro-weinberg"]["distance"]["p50_ratio"].as_f64().unwrap());
     assert!((a - b).abs() > 1e-3 || (scale("map-gyro") - scale("map-gyro-weinberg")).abs() > 1e-3, "{a} {b}");
 }
+
+#[test]
+fn map_gyro_takes_a_model_s_speed_in_the_cli() {
+    // `map-gyro-dl` (docs/map.md, "The learned speed under the plan"): the same steps as
+    // `map-gyro`, their lengths from a model that never saw B1; a model of another kind refused.
+    let Some(d) = shared::shared_data() else { return };
+    let walk = d.join("ms-indoor/site1/B1/5dda14979191710006b5720e.txt.gz");
+    let w = walk.to_str().unwrap();
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/models/folds/lobo-warp-seed1/lobo-ipin-velocity-speed.json");
+    let (code, out, err) = shared::inav(&["eval", w, "--map", "auto", "--protocol", "start-position", "--declination", "-5.6", "--map-model", model, "--only", "map-gyro,map-gyro-dl", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let t = &v["trials"][0];
+    let steps = |m: &str| t["map"][m]["steps"].as_u64().unwrap();
+    assert!(steps("map-gyro") > 10 && steps("map-gyro") == steps("map-gyro-dl"), "{t}");
+    let errs = |m: &str| t["errors_m"][m].as_array().unwrap().iter().map(|e| e.as_f64().unwrap()).collect::<Vec<_>>();
+    assert_eq!(errs("map-gyro").len(), errs("map-gyro-dl").len());
+    assert_ne!(errs("map-gyro"), errs("map-gyro-dl"));
+    assert!(errs("map-gyro-dl").iter().all(|e| e.is_finite() && *e < 20.0), "{:?}", errs("map-gyro-dl"));
+    let heading = concat!(env!("CARGO_MANIFEST_DIR"), "/models/dl-heading.json");
+    let (code, _, err) = shared::inav(&["eval", w, "--map", "auto", "--map-model", heading, "--only", "map-gyro"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("not dl-velocity"), "{err}");
+}

@@ -14,6 +14,7 @@ use std::sync::Arc;
 use inertial_nav::eval::step_count::eval_oxford;
 use inertial_nav::eval::EvalError;
 use crate::models;
+use inertial_nav::nav::map_aided::ParticleSettings;
 use inertial_nav::nav::{FusedSettings, HandheldSettings, LearnedMethod, LearnedSettings, NavSettings};
 use inertial_nav::sample::LogKind;
 use inertial_nav::svg::TrajectoryFigure;
@@ -87,7 +88,7 @@ pub struct EvalArgs {
     stride: EvalStrideArgs,
     /// Landmark logs: the floor plan, `auto` (each walk's folder's `geojson_map.json`, as
     /// ms-indoor has it) or a GeoJSON file. Adds the map-aided methods (`map-gyro`, the default
-    /// with a plan, `map-fused-dl`, `map-fused`, `map-pdr`), started at landmark 1; and, the plan being
+    /// with a plan, `map-fused-dl`, `map-fused`, `map-pdr`; `map-gyro-dl` with `--map-model`), started at landmark 1; and, the plan being
     /// north-up, lets `--protocol start-position` score floor-plan waypoints.
     #[arg(long, value_name = "auto|FILE")]
     map: Option<String>,
@@ -98,6 +99,11 @@ pub struct EvalArgs {
     /// (docs/settings.md, "Map-aided"), e.g. `{"wall_weight":0.001}`: for tuning sweeps.
     #[arg(long, value_name = "JSON")]
     particle_settings: Option<String>,
+    /// With `--map`: also score `map-gyro-dl`, the gyroscope's steps as long as this
+    /// `dl-velocity` model's speed (metadata JSON, its weights beside it; e.g. a fold model that
+    /// never saw the walks scored).
+    #[arg(long, value_name = "FILE")]
+    map_model: Option<PathBuf>,
     /// With `--map`: names (or `type`/`category` values) of the plan's polygons that are walkable
     /// rather than obstacles, comma-separated (docs/map.md, "Which polygons block").
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
@@ -108,12 +114,8 @@ pub struct EvalArgs {
 /// default with a plan: `HandheldSettings::gyro_heading`), `map-fused-dl` (the fused filter with
 /// the shipped model's speed), `map-fused` and `map-pdr`.
 pub fn map_methods(particles: Option<usize>, json: Option<&str>, declination_deg: f64) -> Result<Vec<Method>, String> {
-    use inertial_nav::nav::map_aided::{MapMotion, MapSettings, ParticleSettings};
-    let base: ParticleSettings = match json {
-        Some(j) => serde_json::from_str(j).map_err(|e| format!("--particle-settings: {e}"))?,
-        None => ParticleSettings { history_steps: 4096, ..ParticleSettings::default() },
-    };
-    let p = ParticleSettings { particles: particles.unwrap_or(base.particles), ..base };
+    use inertial_nav::nav::map_aided::{MapMotion, MapSettings};
+    let p = particle_settings(ParticleSettings { history_steps: 4096, ..ParticleSettings::default() }, particles, json)?;
     let fused = MapSettings { motion: MapMotion::Fused(FusedSettings::default()), particles: p, declination_deg, ..MapSettings::default() };
     let pdr = MapSettings { motion: MapMotion::Handheld(HandheldSettings::default()), ..fused };
     let gyro = MapSettings { motion: MapMotion::Handheld(HandheldSettings::gyro_heading()), ..fused };
@@ -123,6 +125,28 @@ pub fn map_methods(particles: Option<usize>, json: Option<&str>, declination_deg
         Method { name: "map-fused", settings: NavSettings::Map(fused), model: None },
         Method { name: "map-pdr", settings: NavSettings::Map(pdr), model: None },
     ])
+}
+
+/// `map-gyro-dl` ([`MapSettings::gyro_speed`]) with `model`, under the same `--particles` and
+/// `--particle-settings` as the other map-aided methods.
+pub fn map_speed_method(model: Arc<inertial_nav::model::learned_model::LearnedModel>, particles: Option<usize>, json: Option<&str>, declination_deg: f64) -> Result<Method, String> {
+    use inertial_nav::nav::map_aided::MapSettings;
+    let d = MapSettings::gyro_speed();
+    let p = particle_settings(ParticleSettings { history_steps: 4096, ..d.particles }, particles, json)?;
+    Ok(Method { name: "map-gyro-dl", settings: NavSettings::Map(MapSettings { particles: p, declination_deg, ..d }), model: Some(model) })
+}
+
+/// `base` with the fields `json` names (any subset) and `particles` set.
+fn particle_settings(base: ParticleSettings, particles: Option<usize>, json: Option<&str>) -> Result<ParticleSettings, String> {
+    let mut p = base;
+    if let Some(j) = json {
+        let mut v = serde_json::to_value(base).map_err(|e| e.to_string())?;
+        let given: serde_json::Value = serde_json::from_str(j).map_err(|e| format!("--particle-settings: {e}"))?;
+        let (Some(o), Some(g)) = (v.as_object_mut(), given.as_object()) else { return Err("--particle-settings: not a JSON object".into()) };
+        o.extend(g.clone());
+        p = serde_json::from_value(v).map_err(|e| format!("--particle-settings: {e}"))?;
+    }
+    Ok(ParticleSettings { particles: particles.unwrap_or(p.particles), ..p })
 }
 
 /// The plan of landmark log `f` under `--map` (`auto`: its folder's `geojson_map.json`), read
@@ -172,7 +196,7 @@ pub fn set_step_length(methods: &mut [Method], l: f64, keep: &[&str]) {
             NavSettings::Fused(f) => f.handheld.stride.step_length_m = l,
             NavSettings::Map(s) => match &mut s.motion {
                 inertial_nav::nav::map_aided::MapMotion::Fused(f) => f.handheld.stride.step_length_m = l,
-                inertial_nav::nav::map_aided::MapMotion::Handheld(h) => h.stride.step_length_m = l,
+                inertial_nav::nav::map_aided::MapMotion::Handheld(h) | inertial_nav::nav::map_aided::MapMotion::HandheldSpeed(h) => h.stride.step_length_m = l,
             },
             NavSettings::Learned(_) | NavSettings::Foot(_) => {}
         }
@@ -278,6 +302,13 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             })
             .collect();
         methods.extend(on_plan);
+        if let Some(path) = &args.map_model {
+            let (method, model) = models::load(path)?;
+            if method != LearnedMethod::DlVelocity {
+                return Err(format!("--map-model {}: a {} model, not dl-velocity", path.display(), method.name()));
+            }
+            methods.push(map_speed_method(model, args.particles, args.particle_settings.as_deref(), declination_deg)?);
+        }
         methods.extend(maps);
     } else if args.particles.is_some() || args.particle_settings.is_some() || !args.open_names.is_empty() {
         return Err("--particles, --particle-settings and --open-names apply with --map".into());

@@ -105,6 +105,11 @@ pub enum MapMotion {
     /// The handheld pipeline ([`crate::nav::HandheldPdr`]: `pdr`, or with
     /// [`HandheldSettings::gyro_heading`], `gyro`, the default).
     Handheld(HandheldSettings),
+    /// The handheld pipeline's steps (on the gyroscope's heading with
+    /// [`HandheldSettings::gyro_heading`]), each as long as the learned model's speed over the
+    /// step's time (`map-gyro-dl`; needs a `dl-velocity` model; before its first window, the
+    /// pipeline's own step length).
+    HandheldSpeed(HandheldSettings),
 }
 
 /// Settings of the map-aided method.
@@ -133,11 +138,20 @@ impl Default for MapSettings {
 }
 
 impl MapSettings {
+    /// `map-gyro-dl`: the gyroscope's steps as long as the model's speed
+    /// ([`MapMotion::HandheldSpeed`]), the start scale's uncertainty 0.05 (the model measures
+    /// the walker's speed; chosen on the mall's tuning floor, docs/map.md), everything else the
+    /// default's.
+    pub fn gyro_speed() -> Self {
+        let d = Self::default();
+        Self { motion: MapMotion::HandheldSpeed(HandheldSettings::gyro_heading()), particles: ParticleSettings { start_scale_sd: 0.05, ..d.particles }, ..d }
+    }
+
     /// Checks every rule; the first broken one is the error.
     pub fn validate(&self) -> Result<(), SettingsError> {
         match &self.motion {
             MapMotion::Fused(s) => s.validate().map_err(|e| e.within("motion")),
-            MapMotion::Handheld(s) => s.validate().map_err(|e| e.within("motion")),
+            MapMotion::Handheld(s) | MapMotion::HandheldSpeed(s) => s.validate().map_err(|e| e.within("motion")),
         }?;
         check_range("declination_deg", self.declination_deg, -90.0, 90.0, "must be in [-90, 90] degrees")?;
         self.particles.validate().map_err(|e| e.within("particles"))

@@ -28,6 +28,7 @@ pub use config::{MapMotion, MapSettings, ParticleSettings};
 use crate::map::FloorPlan;
 use crate::model::learned_model::LearnedModel;
 use crate::nav::fused::{PositionCovariance, TrailView};
+use crate::nav::learned::{LearnedMethod, LearnedNav, LearnedSettings};
 use crate::nav::{FusedNav, HandheldPdr, NavDiagnostics, NavEvent, NavState, Navigate, Rejection, StepEvent};
 use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
@@ -121,6 +122,8 @@ pub struct MapDiagnostics {
 enum Motion {
     Fused(Box<FusedNav>),
     Handheld(Box<HandheldPdr>),
+    /// The handheld steps with the model's speed: the learned method runs the pipeline.
+    Speed(Box<LearnedNav>),
 }
 
 impl Motion {
@@ -128,12 +131,13 @@ impl Motion {
         match self {
             Motion::Fused(f) => f.as_ref(),
             Motion::Handheld(h) => h.as_ref(),
+            Motion::Speed(l) => l.handheld(),
         }
     }
     fn turned_rad(&self) -> f64 {
         match self {
             Motion::Fused(f) => f.frame_turned_rad(),
-            Motion::Handheld(_) => 0.0,
+            Motion::Handheld(_) | Motion::Speed(_) => 0.0,
         }
     }
 }
@@ -157,6 +161,8 @@ pub struct MapNav {
     cov: (f64, f64, f64),
     /// Time of the last sample the motion model accepted, s (NaN before any).
     t_s: f64,
+    /// [`MapMotion::HandheldSpeed`]: the step timing.
+    cadence: StepCadence,
     diag: MapDiagnostics,
 }
 
@@ -178,6 +184,11 @@ impl MapNav {
             (MapMotion::Fused(s), Some(m)) => Motion::Fused(Box::new(FusedNav::with_model(s, m)?)),
             (MapMotion::Fused(s), None) => Motion::Fused(Box::new(FusedNav::new(s)?)),
             (MapMotion::Handheld(s), _) => Motion::Handheld(Box::new(HandheldPdr::new(s)?)),
+            (MapMotion::HandheldSpeed(s), Some(m)) => {
+                let l = LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlVelocity) };
+                Motion::Speed(Box::new(LearnedNav::new(l, m)?))
+            }
+            (MapMotion::HandheldSpeed(_), None) => return Err(SettingsError::new("model", "none", "the handheld steps with the model's speed need a dl-velocity model")),
         };
         let p = settings.particles;
         let cap = motion.nav().trajectory().capacity();
@@ -195,6 +206,7 @@ impl MapNav {
             last: None,
             cov: (0.0, 0.0, 0.0),
             t_s: f64::NAN,
+            cadence: StepCadence::default(),
             diag: MapDiagnostics::default(),
         })
     }
@@ -219,7 +231,7 @@ impl MapNav {
     pub fn fused(&self) -> Option<&FusedNav> {
         match &self.motion {
             Motion::Fused(f) => Some(f),
-            Motion::Handheld(_) => None,
+            Motion::Handheld(_) | Motion::Speed(_) => None,
         }
     }
 
@@ -228,6 +240,7 @@ impl MapNav {
         match &self.motion {
             Motion::Fused(f) => f.handheld(),
             Motion::Handheld(h) => h,
+            Motion::Speed(l) => l.handheld(),
         }
     }
 
@@ -370,11 +383,62 @@ impl MapNav {
     }
 }
 
+/// [`MapMotion::HandheldSpeed`]: the walker's step period, to tell a step's own time from a
+/// pause or a missed step before it.
+#[derive(Debug, Clone, Copy)]
+struct StepCadence {
+    /// Time of the last step, s.
+    last_s: f64,
+    /// The typical time between steps (an average of those under [`Self::MAX_PERIOD_S`]), s.
+    period_s: f64,
+}
+
+impl Default for StepCadence {
+    fn default() -> Self {
+        Self { last_s: f64::NEG_INFINITY, period_s: 0.55 }
+    }
+}
+
+impl StepCadence {
+    /// Longest time between steps that is walking, s.
+    const MAX_PERIOD_S: f64 = 1.2;
+    /// Weight of a new interval in the average.
+    const ALPHA: f64 = 0.2;
+    /// Longest time one step's length is taken over, in step periods: a step after a pause or
+    /// a missed step is one step, not the pause walked (chosen on the mall's tuning floor: 1.25-2
+    /// within 0.1 m, a fixed 0.5-2 s 3.4-4.4 m; docs/map.md).
+    const MAX_STEP_PERIODS: f64 = 1.5;
+    /// Oldest window speed a step takes, s behind the step (a window's stride ends about a
+    /// second behind the samples).
+    const MAX_SPEED_AGE_S: f64 = 3.0;
+
+    /// The handheld step `s` as long as the model's last speed `speed` (its stride's end, s;
+    /// m/s) over the step's time; the pipeline's own length for a first step or without a
+    /// recent window.
+    fn step(&mut self, s: StepEvent, speed: Option<(f64, f64)>) -> StepEvent {
+        let dt = s.t_s - self.last_s;
+        self.last_s = s.t_s;
+        if dt.is_finite() && dt > 0.0 && dt < Self::MAX_PERIOD_S {
+            self.period_s += Self::ALPHA * (dt - self.period_s);
+        }
+        match speed {
+            Some((t_end, v)) if dt.is_finite() && dt > 0.0 && v.is_finite() && s.t_s - t_end <= Self::MAX_SPEED_AGE_S => {
+                StepEvent { length_m: v * dt.min(Self::MAX_STEP_PERIODS * self.period_s), ..s }
+            }
+            _ => s,
+        }
+    }
+}
+
 impl Navigate for MapNav {
     fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
         let ev = match &mut self.motion {
             Motion::Fused(f) => f.push(sample)?,
             Motion::Handheld(h) => h.push(sample)?,
+            Motion::Speed(l) => match l.push(sample)? {
+                Some(NavEvent::Step(_)) => l.last_handheld_step().map(|s| NavEvent::Step(self.cadence.step(s, l.last_window_speed()))),
+                other => other,
+            },
         };
         self.t_s = sample.t_s();
         Ok(match ev {
@@ -452,6 +516,54 @@ mod tests {
             assert_eq!(trail.len() as u64, d.steps + 1);
             assert!(trail.points().all(|p| p.x_m.is_finite() && p.y_m.is_finite()));
         }
+    }
+
+    #[test]
+    fn a_step_is_the_model_s_speed_over_its_time_and_a_pause_is_not_walked() {
+        let step = |t_s: f64| StepEvent { t_s, index: 0, length_m: 0.7, heading_rad: 0.0, x_m: 0.0, y_m: 0.0 };
+        let mut c = StepCadence::default();
+        // The first step, and steps without a recent window: the pipeline's own length.
+        assert_eq!(c.step(step(10.0), Some((9.5, 1.2))).length_m, 0.7);
+        assert_eq!(c.step(step(10.5), None).length_m, 0.7);
+        assert_eq!(c.step(step(11.0), Some((7.0, 1.2))).length_m, 0.7);
+        assert_eq!(c.step(step(11.5), Some((11.0, f64::NAN))).length_m, 0.7);
+        for k in 0..20 {
+            let t = 12.0 + 0.5 * f64::from(k);
+            let l = c.step(step(t), Some((t - 1.0, 1.2))).length_m;
+            assert!((l - 0.6).abs() < 1e-9, "{l}");
+        }
+        assert!((c.period_s - 0.5).abs() < 0.01, "{}", c.period_s);
+        // After a 5 s pause: one step of at most 1.5 periods, not 6 m.
+        let l = c.step(step(26.0), Some((25.5, 1.2))).length_m;
+        assert!((l - 1.2 * 1.5 * c.period_s).abs() < 1e-9 && l < 1.0, "{l}");
+        // A step back in time (a clock that jumped): its own length.
+        assert_eq!(c.step(step(20.0), Some((25.5, 1.2))).length_m, 0.7);
+    }
+
+    #[test]
+    fn the_gyroscope_steps_with_the_model_s_speed_walk_the_synthetic_walk_and_need_the_model() {
+        let walk = crate::synthetic::default_walk();
+        let plan = synthetic_plan(&walk, 1.5);
+        assert_eq!(MapNav::new(MapSettings::gyro_speed(), None, plan.clone()).unwrap_err().name, "model");
+        let model = Arc::new(LearnedModel::load(include_bytes!("../../../models/dl-velocity.safetensors"), include_str!("../../../models/dl-velocity.json")).unwrap());
+        let mut nav = MapNav::new(MapSettings::gyro_speed(), Some(model), plan).unwrap();
+        nav.start(MapStart { x_m: 0.0, y_m: 0.0, heading: StartHeading::Magnetic { declination_rad: 0.0 } }).unwrap();
+        // The steps' own lengths (the pipeline's 0.7 m) against those the particles took.
+        let (mut own, mut taken) = (Vec::new(), Vec::new());
+        for s in &walk.recording.samples {
+            if let Ok(Some(NavEvent::Step(st))) = nav.push(s) {
+                let Motion::Speed(l) = &nav.motion else { panic!("not the speed motion") };
+                own.push(l.last_handheld_step().unwrap().length_m);
+                taken.push(st.length_m / nav.map_diagnostics().scale);
+            }
+        }
+        let from_speed = own.iter().zip(&taken).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
+        assert!(from_speed > own.len() / 2, "{from_speed} of {} steps from the model's speed", own.len());
+        let d = nav.map_diagnostics();
+        assert!(d.steps > 50, "{d:?}");
+        let (x, y) = nav.trajectory().points().last().map(|p| (p.x_m, p.y_m)).unwrap();
+        let (tx, ty) = walk.final_position_m();
+        assert!((x - tx).hypot(y - ty) < 2.0, "ended at ({x:.1}, {y:.1}), truly ({tx:.1}, {ty:.1}); {d:?}");
     }
 
     #[test]
