@@ -161,21 +161,31 @@ fn settings_of(v: &serde_json::Value) -> Result<(NavSettings, crate::live::LiveS
 }
 
 /// The map-aided settings of JSON options on `plan`: the motion model that `method` names
-/// (`gyro`, the default, or with a model `fused`; `fused` or `pdr`) with `particles`; and the declination (rad) for a magnetic
-/// start: `declination_deg`, or without it the World Magnetic Model's at the plan's centre today
-/// (0 for a plan in metres, or past the model's 2030).
+/// (`gyro`, the default: with a model `map-gyro-dl`, a share of the particles on its speed;
+/// `fused`, with a model its learned speed; `pdr`) with `particles`; and the declination (rad)
+/// for a magnetic start: `declination_deg`, or without it the World Magnetic Model's at the
+/// plan's centre today (0 for a plan in metres, or past the model's 2030).
 fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan, with_model: bool) -> Result<(NavSettings, crate::live::LiveSettings, f64), JsError> {
     let mut o = options_of(v)?;
-    // No method on a plan: its default motion model, `gyro` (`MapSettings::default`), or with a
-    // model the fused filter, which uses it (handheld only: mode 'foot' is refused below).
+    // No method on a plan: its default motion model, `gyro` (`MapSettings::default`; with a
+    // model `MapSettings::gyro_speed`); handheld only: mode 'foot' is refused below.
     if o.method.is_none() && !matches!(o.mode, Some(Mode::Foot)) {
-        o.method = Some(if with_model { MethodName::Fused } else { MethodName::Gyro });
+        o.method = Some(MethodName::Gyro);
     }
-    let particles = o.particles.take().unwrap_or_default();
+    let on_speed = with_model && matches!(o.method, Some(MethodName::Gyro));
+    if with_model && matches!(o.method, Some(MethodName::Pdr)) {
+        return Err(JsError::new("options: a model is used by the map-aided method on 'gyro' (its speed) or 'fused', not 'pdr'"));
+    }
+    let mut particles = o.particles.take().unwrap_or_default();
+    if on_speed && v.get("particles").and_then(|p| p.get("start_scale_sd")).is_none() {
+        // `map-gyro-dl`'s own start scale, unless the options name one.
+        particles.start_scale_sd = crate::nav::MapSettings::gyro_speed().particles.start_scale_sd;
+    }
     let declination_deg = o.declination_deg.take();
     let (motion, live) = motion_settings_of(o)?;
     let motion = match motion {
         NavSettings::Fused(f) => crate::nav::MapMotion::Fused(f),
+        NavSettings::Handheld(h) if on_speed => crate::nav::MapMotion::HandheldSpeed(h),
         NavSettings::Handheld(h) => crate::nav::MapMotion::Handheld(h),
         NavSettings::Foot(_) => return Err(JsError::new("options: the map-aided method is handheld, not mode 'foot'")),
         _ => return Err(JsError::new("options: the map-aided method runs on 'gyro', 'fused' (with or without the dl-velocity model) or 'pdr'")),
@@ -187,7 +197,8 @@ fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan, with_mod
 }
 
 /// A map-aided core navigator on `plan` for `options`, with the `dl-velocity` model when
-/// `weights` and `metadata` are given (method `fused`: the learned speed); the declination, rad.
+/// `weights` and `metadata` are given (method `gyro`: its speed for a share of the particles;
+/// `fused`: the learned speed); the declination, rad.
 fn map_navigator(options: &serde_json::Value, plan: &std::sync::Arc<crate::map::FloorPlan>, weights: Option<&[u8]>, metadata: Option<&str>) -> Result<(crate::nav::Navigator, crate::live::LiveSettings, f64), JsError> {
     use crate::model::learned_model::LearnedModel;
     let (settings, live, declination_rad) = map_settings_of(options, plan, weights.is_some() || metadata.is_some())?;
@@ -195,10 +206,7 @@ fn map_navigator(options: &serde_json::Value, plan: &std::sync::Arc<crate::map::
         (Some(w), Some(m)) => {
             let model = LearnedModel::load(w, m).map_err(|e| JsError::new(&e.to_string()))?;
             if LearnedMethod::for_output(model.semantics()) != Some(LearnedMethod::DlVelocity) {
-                return Err(JsError::new("model: the map-aided method takes a dl-velocity model (the fused filter's learned speed)"));
-            }
-            if !matches!(settings, NavSettings::Map(crate::nav::MapSettings { motion: crate::nav::MapMotion::Fused(_), .. })) {
-                return Err(JsError::new("options: a model is used by the map-aided method on 'fused', not 'pdr' or 'gyro' (give method: 'fused' with the model)"));
+                return Err(JsError::new("model: the map-aided method takes a dl-velocity model (its learned speed)"));
             }
             Some(std::sync::Arc::new(model))
         }

@@ -83,8 +83,9 @@ impl Navigator {
     /// A map-aided navigator on `plan` (a `FloorPlan`): a particle filter over the plan fed by
     /// the motion model that `options.method` names (`"gyro"`, the default: `"pdr"` on the
     /// gyroscope's heading, held to magnetic north as it was at the start; `"fused"`; or
-    /// `"pdr"`; with `weights` and `metadata` of the package's `dl-velocity` model, and no method
-    /// or `"fused"`, the fused filter with the learned speed). `options` as in [`Self::with_options`],
+    /// `"pdr"`; with `weights` and `metadata` of the package's `dl-velocity` model, on `"gyro"`
+    /// (or no method) a share of the particles takes its speed's step length, `map-gyro-dl`,
+    /// and on `"fused"` the fused filter takes the learned speed). `options` as in [`Self::with_options`],
     /// plus `particles` (the filter's settings, `ParticleSettings`) and `declination_deg` (the
     /// site's magnetic declination, degrees east, for a magnetic start heading). Until
     /// [`Self::start_on_plan`] it is its motion model, in that model's frame. Throws on invalid
@@ -186,7 +187,7 @@ impl Navigator {
 
     /// Map-aided navigators: what the plan did (`MapDiagnostics`: `{ started, steps, crossed,
     /// off_plan, resamples, all_refused_steps, weight_resets, estimate_off_plan_steps,
-    /// effective_particles, start_snapped_m, offset_deg, scale }`); `null` without a plan.
+    /// effective_particles, start_snapped_m, offset_deg, scale, speed_weight }`); `null` without a plan.
     #[wasm_bindgen(js_name = mapDiagnostics, unchecked_return_type = "MapDiagnostics | null")]
     pub fn map_diagnostics(&self) -> JsValue {
         self.live.navigator().map().map_or(JsValue::NULL, |m| to_js(&m.map_diagnostics()))

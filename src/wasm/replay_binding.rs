@@ -253,8 +253,9 @@ pub fn replay_log(
 
 /// Reads a log as [`replay_log`] does and replays it on `plan` (a `FloorPlan`) with the
 /// map-aided method: the motion model as `options.method` names it (`gyro` by default: `pdr` on
-/// the gyroscope's heading; `fused`, the default with a model, with the `dl-velocity` model's
-/// learned speed when `weights` and `metadata` are given; or `pdr`) and
+/// the gyroscope's heading, with the `dl-velocity` model's speed for a share of the particles
+/// when `weights` and `metadata` are given, `map-gyro-dl`; `fused`, with the model's learned
+/// speed when given; or `pdr`) and
 /// `options.particles`, started at the log's first landmark where the plan has it, with the
 /// magnetic heading less `options.declination_deg`. The path, landmarks and errors are in the
 /// plan's frame (the errors: each landmark's, as `inav eval --map` scores them). Throws as

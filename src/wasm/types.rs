@@ -49,7 +49,7 @@ export interface ParticleSettings {
   start_sd_m?: number;
   /** Start heading-offset 1σ for a magnetic start, degrees, (0, 180]. Default 15. */
   start_heading_sd_deg?: number;
-  /** Start step-scale 1σ, (0, 0.5]. Default 0.1. */
+  /** Start step-scale 1σ, (0, 0.5]. Default 0.1 (0.05 on 'gyro' with a model). */
   start_scale_sd?: number;
   /** Step heading noise 1σ, degrees, [0, 45]. Default 5. */
   heading_noise_deg?: number;
@@ -71,6 +71,8 @@ export interface ParticleSettings {
   history_steps?: number;
   /** Turn the offsets back by the motion model's frame turns. Default false. */
   absorb_frame_turns?: boolean;
+  /** On 'gyro' with a model: the share of particles whose steps take its speed's length (the others the 0.7 m step), [0, 1]. Default 0.3. */
+  speed_share?: number;
   /** Random seed. Default 1. */
   seed?: number;
 }
@@ -158,6 +160,8 @@ export interface MapDiagnostics {
   offset_deg: number;
   /** The cloud's mean step scale. */
   scale: number;
+  /** On 'gyro' with a model: the weight of the particles on its speed, 0 to 1 (0 otherwise). */
+  speed_weight: number;
 }
 
 /** A method's state (`Navigator.state()`, `Replay.stateAt()`). */

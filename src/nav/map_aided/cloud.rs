@@ -23,6 +23,23 @@ pub struct StepOutcome {
     pub reset: bool,
 }
 
+/// A step's two lengths, m: the motion model's own, and the one from a learned speed (the same
+/// where there is none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepLengths {
+    /// The motion model's own step length, m.
+    pub own_m: f64,
+    /// The step length from the learned speed, m.
+    pub speed_m: f64,
+}
+
+impl StepLengths {
+    /// One length for every particle.
+    pub fn one(length_m: f64) -> Self {
+        Self { own_m: length_m, speed_m: length_m }
+    }
+}
+
 /// The particles.
 #[derive(Debug, Clone)]
 pub struct Cloud {
@@ -30,6 +47,8 @@ pub struct Cloud {
     pub(super) y: Vec<f64>,
     pub(super) offset: Vec<f64>,
     pub(super) scale: Vec<f64>,
+    /// Whether the particle takes the second of a step's two lengths ([`StepLengths::speed_m`]).
+    pub(super) on_speed: Vec<bool>,
     pub(super) w: Vec<f64>,
     /// Index, for each particle, of the particle it descends from in the last stored step.
     pub(super) origin: Vec<u32>,
@@ -49,6 +68,7 @@ impl Cloud {
             y: vec![0.0; n],
             offset: vec![0.0; n],
             scale: vec![1.0; n],
+            on_speed: vec![false; n],
             w: vec![1.0 / n as f64; n],
             origin: (0..n as u32).collect(),
             scratch: vec![0.0; n],
@@ -69,10 +89,13 @@ impl Cloud {
 
     /// Places the cloud around (`x_m`, `y_m`) (σ `radius_m`, on walkable ground where the plan
     /// has it within 3σ), heading offsets about `offset_rad` (σ `offset_sd_rad`; uniform when
-    /// that is infinite) and scales about 1 (σ `scale_sd`).
-    pub fn start(&mut self, plan: &FloorPlan, (x_m, y_m): (f64, f64), radius_m: f64, offset_rad: f64, offset_sd_rad: f64, scale_sd: f64) {
+    /// that is infinite) and scales about 1 (σ `scale_sd`); the first `speed_share` of the
+    /// particles take a step's second length ([`StepLengths::speed_m`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn start(&mut self, plan: &FloorPlan, (x_m, y_m): (f64, f64), radius_m: f64, offset_rad: f64, offset_sd_rad: f64, scale_sd: f64, speed_share: f64) {
         let n = self.len();
         for i in 0..n {
+            self.on_speed[i] = (i as f64) < speed_share * n as f64;
             let mut p = (x_m, y_m);
             for _ in 0..8 {
                 let q = (x_m + radius_m * self.normal(), y_m + radius_m * self.normal());
@@ -108,16 +131,18 @@ impl Cloud {
         }
     }
 
-    /// One step of `length_m` along `heading_rad` (the motion model's), each particle's own
+    /// One step of `lengths` (a particle on the speed takes [`StepLengths::speed_m`], the others
+    /// [`StepLengths::own_m`]) along `heading_rad` (the motion model's), each particle's own
     /// offset and scale applied with noise, weighed by the plan; resampled when the effective
     /// number of particles falls below the threshold.
-    pub fn step(&mut self, plan: &FloorPlan, length_m: f64, heading_rad: f64, s: &ParticleSettings) -> StepOutcome {
+    pub fn step(&mut self, plan: &FloorPlan, lengths: StepLengths, heading_rad: f64, s: &ParticleSettings) -> StepOutcome {
         let n = self.len();
         let mut out = StepOutcome::default();
         let (sd_l, sd_h) = (s.length_noise, s.heading_noise_deg.to_radians());
         let (walk_o, walk_k) = (s.offset_walk_deg.to_radians(), s.scale_walk);
         let mut refused = 0;
         for i in 0..n {
+            let length_m = if self.on_speed[i] { lengths.speed_m } else { lengths.own_m };
             let l = length_m * self.scale[i] * (1.0 + sd_l * self.normal()).max(0.0);
             let h = heading_rad + self.offset[i] + sd_h * self.normal();
             let a = (self.x[i], self.y[i]);
@@ -159,6 +184,11 @@ impl Cloud {
         out
     }
 
+    /// The weight of the particles on the speed ([`StepLengths::speed_m`]), 0 to 1.
+    pub fn speed_weight(&self) -> f64 {
+        self.w.iter().zip(&self.on_speed).filter(|(_, s)| **s).map(|(w, _)| w).sum()
+    }
+
     /// Effective number of particles, 1/Σw².
     pub fn ess(&self) -> f64 {
         1.0 / self.w.iter().map(|w| w * w).sum::<f64>()
@@ -182,6 +212,13 @@ impl Cloud {
                 self.scratch[j] = v[self.scratch_idx[j] as usize];
             }
             v.copy_from_slice(&self.scratch);
+        }
+        // The flags in place through the weights' buffer (refilled just below).
+        for j in 0..n {
+            self.w[j] = if self.on_speed[self.scratch_idx[j] as usize] { 1.0 } else { 0.0 };
+        }
+        for j in 0..n {
+            self.on_speed[j] = self.w[j] > 0.5;
         }
         // The origins the same way, through the index buffer (each source read before it is
         // overwritten: the gather goes into `scratch_idx` itself).
@@ -286,5 +323,35 @@ mod tests {
         // A block wide enough for both is the whole cloud's mean again.
         let (x, _) = c.mode_mean((mx, 0.0), 5.0);
         assert!((x - mx).abs() < 1e-9, "{x} against {mx}");
+    }
+
+    #[test]
+    fn the_walls_choose_between_the_two_step_lengths_and_resampling_keeps_each_particle_s() {
+        use crate::map::geojson::{read, Coordinates, ReadSettings};
+        // A corridor 12 m long, walked east from its west end in 15 steps: one length walks
+        // 10.5 m (0.7 m steps), the other 19.5 m, through the end wall.
+        let text = crate::map::synthetic::corridor_plan_geojson(&[(0.0, 0.0), (12.0, 0.0)], 1.0, 0.5, 3.0);
+        let plan = read(&text, &ReadSettings { coordinates: Coordinates::Metres, ..Default::default() }).unwrap();
+        // Resampled as soon as the walls weigh (each particle's flag must follow it).
+        let s = ParticleSettings { heading_noise_deg: 1.0, offset_walk_deg: 0.0, resample_below: 0.9, ..ParticleSettings::default() };
+        for (lengths, speed_wins) in [(StepLengths { own_m: 1.3, speed_m: 0.7 }, true), (StepLengths { own_m: 0.7, speed_m: 1.3 }, false)] {
+            let mut c = Cloud::new(400, 3);
+            c.start(&plan, (0.5, 0.0), 0.1, 0.0, 1f64.to_radians(), 0.02, 0.5);
+            assert!((c.speed_weight() - 0.5).abs() < 1e-9, "{}", c.speed_weight());
+            let mut resampled = false;
+            for _ in 0..15 {
+                resampled |= c.step(&plan, lengths, 0.0, &s).resampled;
+            }
+            assert!(resampled);
+            let w = c.speed_weight();
+            assert!(if speed_wins { w > 0.9 } else { w < 0.1 }, "{lengths:?}: the speed's weight {w}");
+            // Each particle stands where its own length took it (±4σ of the step noise).
+            for i in 0..c.len() {
+                let l = if c.on_speed[i] { lengths.speed_m } else { lengths.own_m };
+                if c.w[i] > 1e-3 && 15.0 * l < 11.0 {
+                    assert!((c.x[i] - 0.5 - 15.0 * l * c.scale[i]).abs() < 4.0 * 0.1 * l * 15f64.sqrt() + 0.5, "particle {i} at {} for {l} m steps", c.x[i]);
+                }
+            }
+        }
     }
 }

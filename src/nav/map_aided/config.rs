@@ -45,6 +45,11 @@ pub struct ParticleSettings {
     /// particle's offset back, keeping what the plan taught the cloud. Default false: a turn is
     /// the magnetometer's news, and the particles take it.
     pub absorb_frame_turns: bool,
+    /// [`MapMotion::HandheldSpeed`]: the share of the particles whose steps take the learned
+    /// speed's length; the others take the pipeline's own step (0.7 m), and the walls weigh the
+    /// two, [0, 1]. Default 0.3 (chosen on the mall's tuning floor with a model that had seen the
+    /// mall and one that had not, docs/map.md). Ignored by the other motion models.
+    pub speed_share: f64,
     /// Random seed (the filter is deterministic for a seed).
     pub seed: u64,
 }
@@ -66,6 +71,7 @@ impl Default for ParticleSettings {
             mode_cell_m: 2.0,
             history_steps: 512,
             absorb_frame_turns: false,
+            speed_share: 0.3,
             seed: 1,
         }
     }
@@ -90,6 +96,7 @@ impl ParticleSettings {
         check_range("wall_weight", self.wall_weight, 0.0, 1.0, "must be in [0, 1]")?;
         check_range("off_plan_weight", self.off_plan_weight, 0.0, 1.0, "must be in [0, 1]")?;
         check_range("mode_cell_m", self.mode_cell_m, 0.0, 20.0, "must be in [0, 20] m")?;
+        check_range("speed_share", self.speed_share, 0.0, 1.0, "must be in [0, 1]")?;
         check_open_closed("resample_below", self.resample_below, 0.0, 1.0, "must be in (0, 1]")
     }
 }
@@ -106,9 +113,10 @@ pub enum MapMotion {
     /// [`HandheldSettings::gyro_heading`], `gyro`, the default).
     Handheld(HandheldSettings),
     /// The handheld pipeline's steps (on the gyroscope's heading with
-    /// [`HandheldSettings::gyro_heading`]), each as long as the learned model's speed over the
-    /// step's time (`map-gyro-dl`; needs a `dl-velocity` model; before its first window, the
-    /// pipeline's own step length).
+    /// [`HandheldSettings::gyro_heading`]), for [`ParticleSettings::speed_share`] of the
+    /// particles as long as the learned model's speed over the step's time, for the others the
+    /// pipeline's own length (`map-gyro-dl`; needs a `dl-velocity` model; before its first
+    /// window, every particle on the pipeline's length).
     HandheldSpeed(HandheldSettings),
 }
 
@@ -138,10 +146,10 @@ impl Default for MapSettings {
 }
 
 impl MapSettings {
-    /// `map-gyro-dl`: the gyroscope's steps as long as the model's speed
-    /// ([`MapMotion::HandheldSpeed`]), the start scale's uncertainty 0.05 (the model measures
-    /// the walker's speed; chosen on the mall's tuning floor, docs/map.md), everything else the
-    /// default's.
+    /// `map-gyro-dl`: the gyroscope's steps, a share of the particles
+    /// ([`ParticleSettings::speed_share`]) taking them as long as the model's speed
+    /// ([`MapMotion::HandheldSpeed`]), the start scale's uncertainty 0.05 (chosen on the mall's
+    /// tuning floor, docs/map.md), everything else the default's.
     pub fn gyro_speed() -> Self {
         let d = Self::default();
         Self { motion: MapMotion::HandheldSpeed(HandheldSettings::gyro_heading()), particles: ParticleSettings { start_scale_sd: 0.05, ..d.particles }, ..d }

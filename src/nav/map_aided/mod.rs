@@ -34,7 +34,7 @@ use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::SettingsError;
 use ancestry::Ancestry;
-use cloud::Cloud;
+use cloud::{Cloud, StepLengths};
 use serde::Serialize;
 use std::sync::Arc;
 
@@ -116,6 +116,9 @@ pub struct MapDiagnostics {
     pub offset_deg: f64,
     /// The cloud's mean step scale.
     pub scale: f64,
+    /// [`MapMotion::HandheldSpeed`]: the weight of the particles on the learned speed after the
+    /// last step, 0 to 1 (how the walls chose between it and the pipeline's step; 0 otherwise).
+    pub speed_weight: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -163,6 +166,8 @@ pub struct MapNav {
     t_s: f64,
     /// [`MapMotion::HandheldSpeed`]: the step timing.
     cadence: StepCadence,
+    /// [`MapMotion::HandheldSpeed`]: the pipeline's own length of the last step, m.
+    own_length_m: f64,
     diag: MapDiagnostics,
 }
 
@@ -207,6 +212,7 @@ impl MapNav {
             cov: (0.0, 0.0, 0.0),
             t_s: f64::NAN,
             cadence: StepCadence::default(),
+            own_length_m: f64::NAN,
             diag: MapDiagnostics::default(),
         })
     }
@@ -277,7 +283,8 @@ impl MapNav {
             }
             StartHeading::Unknown => (0.0, f64::INFINITY),
         };
-        self.cloud.start(&self.plan, p, s.start_sd_m, offset, sd, s.start_scale_sd);
+        let speed_share = if matches!(self.motion, Motion::Speed(_)) { s.speed_share } else { 0.0 };
+        self.cloud.start(&self.plan, p, s.start_sd_m, offset, sd, s.start_scale_sd, speed_share);
         self.ancestry.clear();
         self.trajectory.clear();
         self.smoothed_fresh = false;
@@ -289,7 +296,7 @@ impl MapNav {
         self.trajectory.push(TrajectoryPoint { t_s: t, x_m: mx, y_m: my });
         self.last_turned = self.motion.turned_rad();
         self.last = None;
-        self.diag = MapDiagnostics { started: true, start_snapped_m: snapped, effective_particles: self.cloud.ess(), scale: 1.0, offset_deg: offset.to_degrees(), ..MapDiagnostics::default() };
+        self.diag = MapDiagnostics { started: true, start_snapped_m: snapped, effective_particles: self.cloud.ess(), scale: 1.0, offset_deg: offset.to_degrees(), speed_weight: self.cloud.speed_weight(), ..MapDiagnostics::default() };
         Ok(())
     }
 
@@ -348,7 +355,13 @@ impl MapNav {
         if let Some((heading_rad, sd_rad)) = self.pending_known.take() {
             self.cloud.set_offsets(crate::heading::wrap_pi(heading_rad - ev.heading_rad), sd_rad);
         }
-        let out = self.cloud.step(&self.plan, ev.length_m, ev.heading_rad, &self.settings.particles);
+        // The speed's particles take the step as the motion model gave it; the others, with the
+        // learned speed, the pipeline's own length.
+        let lengths = match self.motion {
+            Motion::Speed(_) if self.own_length_m.is_finite() => StepLengths { own_m: self.own_length_m, speed_m: ev.length_m },
+            _ => StepLengths::one(ev.length_m),
+        };
+        let out = self.cloud.step(&self.plan, lengths, ev.heading_rad, &self.settings.particles);
         self.smoothed_fresh = false;
         self.ancestry.store(ev.t_s, &mut self.cloud);
         let d = &mut self.diag;
@@ -376,8 +389,11 @@ impl MapNav {
         self.diag.effective_particles = self.cloud.ess();
         self.diag.offset_deg = offset.to_degrees();
         self.diag.scale = scale;
+        self.diag.speed_weight = self.cloud.speed_weight();
         self.trajectory.push(TrajectoryPoint { t_s: ev.t_s, x_m: mx, y_m: my });
-        let step = StepEvent { t_s: ev.t_s, index: ev.index, length_m: ev.length_m * scale, heading_rad: crate::heading::wrap_pi(ev.heading_rad + offset), x_m: mx, y_m: my };
+        let w = self.diag.speed_weight;
+        let length_m = (w * lengths.speed_m + (1.0 - w) * lengths.own_m) * scale;
+        let step = StepEvent { t_s: ev.t_s, index: ev.index, length_m, heading_rad: crate::heading::wrap_pi(ev.heading_rad + offset), x_m: mx, y_m: my };
         self.last = Some(step);
         step
     }
@@ -436,7 +452,10 @@ impl Navigate for MapNav {
             Motion::Fused(f) => f.push(sample)?,
             Motion::Handheld(h) => h.push(sample)?,
             Motion::Speed(l) => match l.push(sample)? {
-                Some(NavEvent::Step(_)) => l.last_handheld_step().map(|s| NavEvent::Step(self.cadence.step(s, l.last_window_speed()))),
+                Some(NavEvent::Step(_)) => l.last_handheld_step().map(|s| {
+                    self.own_length_m = s.length_m;
+                    NavEvent::Step(self.cadence.step(s, l.last_window_speed()))
+                }),
                 other => other,
             },
         };
