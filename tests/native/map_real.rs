@@ -95,6 +95,51 @@ fn the_map_aided_method_beats_the_map_free_default_on_a_report_floor() {
     assert!(g75 < 0.9 * f75, "map-gyro live p75 {g75:.2} m against fused-dl {f75:.2} m");
 }
 
+/// `map-gyro-dl` (docs/map.md, "The learned speed under the plan") on a floor its models never
+/// saw: better than `map-gyro` with a model that has seen the building (`both-b3`: IPIN and B1),
+/// level with one that has not (`lobo-mall`: the IPIN museum alone).
+#[test]
+fn the_learned_speed_on_the_plan_helps_where_its_model_knows_the_building_and_is_level_where_not() {
+    let Some(d) = shared::shared_data() else { return };
+    let p = Arc::new(plan(&d, "F1"));
+    let load = |rel: &str| {
+        let base = format!("{}/models/folds/{rel}", env!("CARGO_MANIFEST_DIR"));
+        Arc::new(inertial_nav::model::learned_model::LearnedModel::load(&std::fs::read(format!("{base}.safetensors")).unwrap(), &std::fs::read_to_string(format!("{base}.json")).unwrap()).unwrap())
+    };
+    let declination_rad = (-5.6f64).to_radians();
+    let speed = NavSettings::Map(MapSettings { declination_deg: -5.6, ..MapSettings::gyro_speed() });
+    let methods = [
+        Method { name: "map-gyro", settings: NavSettings::Map(MapSettings { declination_deg: -5.6, ..MapSettings::default() }), model: None },
+        Method { name: "map-gyro-dl", settings: speed, model: Some(load("both-warp-seed1/both-b3-velocity-speed")) },
+        Method { name: "map-gyro-dl-museum", settings: speed, model: Some(load("speed-warp-seed1/lobo-mall-velocity-speed")) },
+    ];
+    let mut errs = [Vec::new(), Vec::new(), Vec::new()];
+    let mut weight = [0.0, 0.0];
+    for f in walks(&d, "F1") {
+        let rec = read_log(&std::fs::read(f).unwrap(), &ReaderSettings::default()).unwrap();
+        let out = evaluate_recording_on_plan(&rec, &methods, Protocol::StartPosition { declination_rad }, Scoring::Live, Some(&p)).unwrap();
+        for (e, o) in errs.iter_mut().zip(&out) {
+            e.extend(o.landmarks.errors.iter().map(|e| e.error_m));
+        }
+        for (w, o) in weight.iter_mut().zip(&out[1..]) {
+            *w += o.map.map_or(0.0, |m| m.speed_weight);
+        }
+    }
+    let p75 = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[(0.75 * (v.len() - 1) as f64).round() as usize]
+    };
+    assert!(errs.iter().flatten().all(|e| e.is_finite()));
+    let [g, b, m] = &mut errs;
+    let (g75, b75, m75) = (p75(g), p75(b), p75(m));
+    eprintln!("F1, live p75: map-gyro {g75:.2}, map-gyro-dl (both-b3) {b75:.2}, (museum) {m75:.2} m; speed weight summed {weight:?}");
+    // Measured: 4.06, 3.81 and 4.14 m (on every second walk of F1 alone the museum's model is
+    // 5.6 % above: F1 is the smallest set that holds the claim); on F1-F4 (two seeds, three folds and three
+    // museum models) 3.67, 3.39 and 3.70 m.
+    assert!(b75 < 0.97 * g75, "map-gyro-dl (both-b3) live p75 {b75:.2} m against map-gyro {g75:.2} m");
+    assert!(m75 < 1.05 * g75, "map-gyro-dl (museum) live p75 {m75:.2} m against map-gyro {g75:.2} m");
+}
+
 /// A plan drawn 3 m off (one floor plan of the competition's larger set was known to be shifted
 /// by a few metres): the method still runs on every walk, finite, worse but not lost.
 #[test]
