@@ -281,3 +281,22 @@ fn map_aided_navigation_runs_in_wasm() {
     assert!(!nav.covariance().is_null() && !nav.map_diagnostics().is_null());
     assert!(nav.set_plan(&plan) && !Navigator::new().set_plan(&plan));
 }
+
+/// On a plan with the `dl-velocity` model and no method: `map-gyro-dl`, a share of the particles
+/// on the model's speed (`speed_weight`); with 'pdr' a model is refused.
+#[wasm_bindgen_test]
+fn the_model_s_speed_on_the_plan_runs_in_wasm() {
+    use inertial_nav::wasm::{replay_synthetic_on_plan, JsFloorPlan, Navigator};
+    let plan = JsFloorPlan::synthetic();
+    let (w, m) = (MODELS[1].1, MODELS[1].2);
+    let r = replay_synthetic_on_plan(&plan, None, Some(w.to_vec()), Some(m.to_string())).ok().expect("replays on the plan with the model");
+    let errors = r.landmark_errors();
+    assert!(!errors.is_empty() && errors.iter().all(|e| e.is_finite() && *e < 3.0), "{errors:?}");
+    let share = field(&r.map_diagnostics(), "speed_weight");
+    assert!(share > 0.0 && share <= 1.0, "speed weight {share}");
+    let pdr = js_sys::JSON::parse(r#"{"method": "pdr"}"#).unwrap();
+    assert!(Navigator::with_plan(&plan, Some(pdr), Some(w.to_vec()), Some(m.to_string())).is_err());
+    // Without the model the same plan runs `map-gyro`: no particle on a speed.
+    let plain = replay_synthetic_on_plan(&plan, None, None, None).ok().expect("replays on the plan");
+    assert_eq!(field(&plain.map_diagnostics(), "speed_weight"), 0.0);
+}
