@@ -310,13 +310,22 @@ describe('the default on a floor plan', () => {
     assert.ok(byDefault.map.started && byDefault.s.steps > 20, JSON.stringify(byDefault));
     assert.deepEqual(byDefault.s, gyro.s);
     assert.notDeepEqual(byDefault.s, fused.s);
-    // With the model and no method: the fused filter, which uses it (`map-fused-dl`).
+    // With the model and no method: 'gyro' with a share of the particles on the model's speed
+    // (`map-gyro-dl`, docs/map.md), not the fused filter; 'pdr' takes no model.
     const { weights, metadata } = packagedModel('dl-velocity');
     const withModel = pkg.replaySyntheticOnPlan(plan, d, weights, metadata);
-    const explicit = pkg.replaySyntheticOnPlan(plan, { method: 'fused', ...d }, weights, metadata);
+    const explicit = pkg.replaySyntheticOnPlan(plan, { method: 'gyro', ...d }, weights, metadata);
+    const fusedDl = pkg.replaySyntheticOnPlan(plan, { method: 'fused', ...d }, weights, metadata);
     assert.deepEqual(withModel.summary(), explicit.summary());
+    assert.notDeepEqual(withModel.summary(), fusedDl.summary());
+    assert.notDeepEqual(withModel.summary(), gyro.s);
+    const w = withModel.mapDiagnostics().speed_weight;
+    assert.ok(w > 0 && w <= 1, `speed weight ${w}`);
+    assert.equal(gyro.map.speed_weight, 0);
+    assert.throws(() => pkg.replaySyntheticOnPlan(plan, { method: 'pdr', ...d }, weights, metadata), /not 'pdr'/);
     withModel.free();
     explicit.free();
+    fusedDl.free();
     plan.free();
     assert.throws(() => Navigator.withOptions({ method: 'gyro', variant: 'marg' }), /variant applies to methods 'pdr' and 'fused'/);
     const nav = Navigator.withOptions({ method: 'gyro' });

@@ -186,7 +186,8 @@ impl Cloud {
 
     /// The weight of the particles on the speed ([`StepLengths::speed_m`]), 0 to 1.
     pub fn speed_weight(&self) -> f64 {
-        self.w.iter().zip(&self.on_speed).filter(|(_, s)| **s).map(|(w, _)| w).sum()
+        // A fold from +0 (an empty `sum` of floats is −0).
+        self.w.iter().zip(&self.on_speed).filter(|(_, s)| **s).fold(0.0, |a, (w, _)| a + w)
     }
 
     /// Effective number of particles, 1/Σw².
