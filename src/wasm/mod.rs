@@ -176,11 +176,12 @@ fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan, with_mod
     if with_model && matches!(o.method, Some(MethodName::Pdr)) {
         return Err(JsError::new("options: a model is used by the map-aided method on 'gyro' (its speed) or 'fused', not 'pdr'"));
     }
-    let mut particles = o.particles.take().unwrap_or_default();
-    if on_speed && v.get("particles").and_then(|p| p.get("start_scale_sd")).is_none() {
-        // `map-gyro-dl`'s own start scale, unless the options name one.
-        particles.start_scale_sd = crate::nav::MapSettings::gyro_speed().particles.start_scale_sd;
-    }
+    // The fields the options name over the method's own defaults (`map-gyro-dl`'s start scale).
+    let base = if on_speed { crate::nav::MapSettings::gyro_speed().particles } else { crate::nav::ParticleSettings::default() };
+    let particles = match (o.particles.take(), v.get("particles")) {
+        (Some(_), Some(given)) => base.with_fields(given).map_err(|e| JsError::new(&format!("options: particles: {e}")))?,
+        _ => base,
+    };
     let declination_deg = o.declination_deg.take();
     let (motion, live) = motion_settings_of(o)?;
     let motion = match motion {

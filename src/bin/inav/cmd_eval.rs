@@ -138,14 +138,10 @@ pub fn map_speed_method(model: Arc<inertial_nav::model::learned_model::LearnedMo
 
 /// `base` with the fields `json` names (any subset) and `particles` set.
 fn particle_settings(base: ParticleSettings, particles: Option<usize>, json: Option<&str>) -> Result<ParticleSettings, String> {
-    let mut p = base;
-    if let Some(j) = json {
-        let mut v = serde_json::to_value(base).map_err(|e| e.to_string())?;
-        let given: serde_json::Value = serde_json::from_str(j).map_err(|e| format!("--particle-settings: {e}"))?;
-        let (Some(o), Some(g)) = (v.as_object_mut(), given.as_object()) else { return Err("--particle-settings: not a JSON object".into()) };
-        o.extend(g.clone());
-        p = serde_json::from_value(v).map_err(|e| format!("--particle-settings: {e}"))?;
-    }
+    let p = match json {
+        Some(j) => serde_json::from_str(j).map_err(|e| e.to_string()).and_then(|g| base.with_fields(&g)).map_err(|e| format!("--particle-settings: {e}"))?,
+        None => base,
+    };
     Ok(ParticleSettings { particles: particles.unwrap_or(p.particles), ..p })
 }
 

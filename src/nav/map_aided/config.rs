@@ -78,6 +78,20 @@ impl Default for ParticleSettings {
 }
 
 impl ParticleSettings {
+    /// These settings with the fields `given` names (a JSON object of any subset of them, as a
+    /// page's `particles` option or `inav eval --particle-settings`), the others kept: the way a
+    /// method's own defaults ([`MapSettings::gyro_speed`]'s start scale) stay unless named.
+    /// Refused when `given` is not an object or names a field there is not (not checked against
+    /// the rules: [`Self::validate`]).
+    pub fn with_fields(self, given: &serde_json::Value) -> Result<Self, String> {
+        let Some(g) = given.as_object() else { return Err("not a JSON object".into()) };
+        let mut v = serde_json::to_value(self).map_err(|e| e.to_string())?;
+        if let Some(o) = v.as_object_mut() {
+            o.extend(g.iter().map(|(k, x)| (k.clone(), x.clone())));
+        }
+        serde_json::from_value(v).map_err(|e| e.to_string())
+    }
+
     /// Checks every rule; the first broken one is the error.
     pub fn validate(&self) -> Result<(), SettingsError> {
         if !(10..=20_000).contains(&self.particles) {
@@ -163,5 +177,21 @@ impl MapSettings {
         }?;
         check_range("declination_deg", self.declination_deg, -90.0, 90.0, "must be in [-90, 90] degrees")?;
         self.particles.validate().map_err(|e| e.within("particles"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn named_fields_go_over_a_method_s_own_defaults_and_unknown_ones_are_refused() {
+        let base = MapSettings::gyro_speed().particles;
+        let p = base.with_fields(&serde_json::json!({ "seed": 7 })).unwrap();
+        assert_eq!((p.seed, p.start_scale_sd), (7, 0.05));
+        let p = base.with_fields(&serde_json::json!({ "start_scale_sd": 0.2 })).unwrap();
+        assert_eq!(p.start_scale_sd, 0.2);
+        assert!(base.with_fields(&serde_json::json!({ "sede": 7 })).is_err());
+        assert!(base.with_fields(&serde_json::json!([7])).is_err());
     }
 }

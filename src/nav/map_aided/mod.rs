@@ -166,8 +166,6 @@ pub struct MapNav {
     t_s: f64,
     /// [`MapMotion::HandheldSpeed`]: the step timing.
     cadence: StepCadence,
-    /// [`MapMotion::HandheldSpeed`]: the pipeline's own length of the last step, m.
-    own_length_m: f64,
     diag: MapDiagnostics,
 }
 
@@ -212,7 +210,6 @@ impl MapNav {
             cov: (0.0, 0.0, 0.0),
             t_s: f64::NAN,
             cadence: StepCadence::default(),
-            own_length_m: f64::NAN,
             diag: MapDiagnostics::default(),
         })
     }
@@ -343,7 +340,8 @@ impl MapNav {
         self.smoothed.clone()
     }
 
-    fn on_step(&mut self, ev: StepEvent) -> StepEvent {
+    /// The motion model's step `ev` on the plan, each particle taking one of `lengths`.
+    fn on_step(&mut self, ev: StepEvent, lengths: StepLengths) -> StepEvent {
         let turned = self.motion.turned_rad();
         if self.settings.particles.absorb_frame_turns {
             let d = crate::heading::wrap_pi(turned - self.last_turned);
@@ -355,12 +353,6 @@ impl MapNav {
         if let Some((heading_rad, sd_rad)) = self.pending_known.take() {
             self.cloud.set_offsets(crate::heading::wrap_pi(heading_rad - ev.heading_rad), sd_rad);
         }
-        // The speed's particles take the step as the motion model gave it; the others, with the
-        // learned speed, the pipeline's own length.
-        let lengths = match self.motion {
-            Motion::Speed(_) if self.own_length_m.is_finite() => StepLengths { own_m: self.own_length_m, speed_m: ev.length_m },
-            _ => StepLengths::one(ev.length_m),
-        };
         let out = self.cloud.step(&self.plan, lengths, ev.heading_rad, &self.settings.particles);
         self.smoothed_fresh = false;
         self.ancestry.store(ev.t_s, &mut self.cloud);
@@ -428,10 +420,10 @@ impl StepCadence {
     /// second behind the samples).
     const MAX_SPEED_AGE_S: f64 = 3.0;
 
-    /// The handheld step `s` as long as the model's last speed `speed` (its stride's end, s;
-    /// m/s) over the step's time; the pipeline's own length for a first step or without a
-    /// recent window.
-    fn step(&mut self, s: StepEvent, speed: Option<(f64, f64)>) -> StepEvent {
+    /// The handheld step `s`'s two lengths: its own, and the model's last speed `speed` (its
+    /// stride's end, s; m/s) over the step's time (its own length for a first step or without a
+    /// recent window).
+    fn step(&mut self, s: &StepEvent, speed: Option<(f64, f64)>) -> StepLengths {
         let dt = s.t_s - self.last_s;
         self.last_s = s.t_s;
         if dt.is_finite() && dt > 0.0 && dt < Self::MAX_PERIOD_S {
@@ -439,29 +431,27 @@ impl StepCadence {
         }
         match speed {
             Some((t_end, v)) if dt.is_finite() && dt > 0.0 && v.is_finite() && s.t_s - t_end <= Self::MAX_SPEED_AGE_S => {
-                StepEvent { length_m: v * dt.min(Self::MAX_STEP_PERIODS * self.period_s), ..s }
+                StepLengths { own_m: s.length_m, speed_m: v * dt.min(Self::MAX_STEP_PERIODS * self.period_s) }
             }
-            _ => s,
+            _ => StepLengths::one(s.length_m),
         }
     }
 }
 
 impl Navigate for MapNav {
     fn push(&mut self, sample: &Sample) -> Result<Option<NavEvent>, Rejection> {
-        let ev = match &mut self.motion {
-            Motion::Fused(f) => f.push(sample)?,
-            Motion::Handheld(h) => h.push(sample)?,
-            Motion::Speed(l) => match l.push(sample)? {
-                Some(NavEvent::Step(_)) => l.last_handheld_step().map(|s| {
-                    self.own_length_m = s.length_m;
-                    NavEvent::Step(self.cadence.step(s, l.last_window_speed()))
-                }),
-                other => other,
+        // With the learned speed: the pipeline's own step, and its two lengths.
+        let (ev, lengths) = match &mut self.motion {
+            Motion::Fused(f) => (f.push(sample)?, None),
+            Motion::Handheld(h) => (h.push(sample)?, None),
+            Motion::Speed(l) => match (l.push(sample)?, l.last_handheld_step()) {
+                (Some(NavEvent::Step(_)), Some(s)) => (Some(NavEvent::Step(s)), Some(self.cadence.step(&s, l.last_window_speed()))),
+                (other, _) => (other, None),
             },
         };
         self.t_s = sample.t_s();
         Ok(match ev {
-            Some(NavEvent::Step(step)) if self.diag.started => Some(NavEvent::Step(self.on_step(step))),
+            Some(NavEvent::Step(step)) if self.diag.started => Some(NavEvent::Step(self.on_step(step, lengths.unwrap_or(StepLengths::one(step.length_m))))),
             other => other,
         })
     }
@@ -542,21 +532,21 @@ mod tests {
         let step = |t_s: f64| StepEvent { t_s, index: 0, length_m: 0.7, heading_rad: 0.0, x_m: 0.0, y_m: 0.0 };
         let mut c = StepCadence::default();
         // The first step, and steps without a recent window: the pipeline's own length.
-        assert_eq!(c.step(step(10.0), Some((9.5, 1.2))).length_m, 0.7);
-        assert_eq!(c.step(step(10.5), None).length_m, 0.7);
-        assert_eq!(c.step(step(11.0), Some((7.0, 1.2))).length_m, 0.7);
-        assert_eq!(c.step(step(11.5), Some((11.0, f64::NAN))).length_m, 0.7);
+        assert_eq!(c.step(&step(10.0), Some((9.5, 1.2))).speed_m, 0.7);
+        assert_eq!(c.step(&step(10.5), None).speed_m, 0.7);
+        assert_eq!(c.step(&step(11.0), Some((7.0, 1.2))).speed_m, 0.7);
+        assert_eq!(c.step(&step(11.5), Some((11.0, f64::NAN))).speed_m, 0.7);
         for k in 0..20 {
             let t = 12.0 + 0.5 * f64::from(k);
-            let l = c.step(step(t), Some((t - 1.0, 1.2))).length_m;
+            let l = c.step(&step(t), Some((t - 1.0, 1.2))).speed_m;
             assert!((l - 0.6).abs() < 1e-9, "{l}");
         }
         assert!((c.period_s - 0.5).abs() < 0.01, "{}", c.period_s);
         // After a 5 s pause: one step of at most 1.5 periods, not 6 m.
-        let l = c.step(step(26.0), Some((25.5, 1.2))).length_m;
+        let l = c.step(&step(26.0), Some((25.5, 1.2))).speed_m;
         assert!((l - 1.2 * 1.5 * c.period_s).abs() < 1e-9 && l < 1.0, "{l}");
         // A step back in time (a clock that jumped): its own length.
-        assert_eq!(c.step(step(20.0), Some((25.5, 1.2))).length_m, 0.7);
+        assert_eq!(c.step(&step(20.0), Some((25.5, 1.2))).speed_m, 0.7);
     }
 
     #[test]
