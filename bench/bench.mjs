@@ -242,8 +242,10 @@ if (existsSync(MALL_LOG) && existsSync(LARGEST_PLAN)) {
     const dlMs = best(3, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { method: 'fused', declination_deg: -5.6, particles: { particles: n } }, w, m); r.free(); });
     // With the model on the gyroscope's steps (`map-gyro-dl`, the default with a plan and a model).
     const gyroDlMs = best(3, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { declination_deg: -5.6, particles: { particles: n } }, w, m); r.free(); });
+    // The same, the model on every other window (`speed_window_every` 2: a setting, not the default).
+    const gyroDl2Ms = best(3, () => { const r = pkg.replayLogOnPlan(bytes, 'log', plan, { declination_deg: -5.6, particles: { particles: n, speed_window_every: 2 } }, w, m); r.free(); });
     mapRows.push([`map-aided replay (\`map-gyro\`, the default with a plan) of a ${f(duration, 0)} s site1 walk in wasm, parsing included, ${n} particles`, `${f(duration / (ms / 1000), 0)}× real time`, n === 1000 ? '≥ 1,000×' : '–',
-      `${f(ms, 0)} ms, ${f(ms / plainMs, 2)}× the same replay without the plan (\`gyro\`, ${f(plainMs, 0)} ms); on the fused filter (\`map-fused\`) ${f(fusedMs, 0)} ms, ${f(fusedMs / plainFusedMs, 2)}× \`fused\` (${f(plainFusedMs, 0)} ms); with the dl-velocity model (\`map-fused-dl\`) ${f(dlMs, 0)} ms, ${f(duration / (dlMs / 1000), 0)}× real time, ${f(dlMs / plainDlMs, 2)}× \`fused-dl\` (${f(plainDlMs, 0)} ms); its speed on the gyroscope's steps (\`map-gyro-dl\`) ${f(gyroDlMs, 0)} ms, ${f(duration / (gyroDlMs / 1000), 0)}× real time`]);
+      `${f(ms, 0)} ms, ${f(ms / plainMs, 2)}× the same replay without the plan (\`gyro\`, ${f(plainMs, 0)} ms); on the fused filter (\`map-fused\`) ${f(fusedMs, 0)} ms, ${f(fusedMs / plainFusedMs, 2)}× \`fused\` (${f(plainFusedMs, 0)} ms); with the dl-velocity model (\`map-fused-dl\`) ${f(dlMs, 0)} ms, ${f(duration / (dlMs / 1000), 0)}× real time, ${f(dlMs / plainDlMs, 2)}× \`fused-dl\` (${f(plainDlMs, 0)} ms); its speed on the gyroscope's steps (\`map-gyro-dl\`) ${f(gyroDlMs, 0)} ms, ${f(duration / (gyroDlMs / 1000), 0)}× real time, the model on every other window ${f(gyroDl2Ms, 0)} ms, ${f(duration / (gyroDl2Ms / 1000), 0)}×`]);
   }
   plan.free();
   const big = readFileSync(LARGEST_PLAN, 'utf8');

@@ -63,9 +63,12 @@ const ui = {
 };
 
 /** The methods of #method, as the page names them in its status line. */
-const METHOD_LABELS = { 'fused-dl': 'fused filter + learned speed', pdr: 'PDR', gyro: 'gyroscope heading', fused: 'fused filter', 'dl-velocity': 'learned velocity', 'dl-heading': 'thesis heading model' };
+const METHOD_LABELS = { 'fused-dl': 'fused filter + learned speed', pdr: 'PDR', gyro: 'gyroscope heading', 'gyro-dl': 'gyroscope heading + learned speed', fused: 'fused filter', 'dl-velocity': 'learned velocity', 'dl-heading': 'thesis heading model' };
 /** The model file each method needs (none for the others). */
-const MODEL_OF = { 'fused-dl': 'dl-velocity', 'dl-velocity': 'dl-velocity', 'dl-heading': 'dl-heading' };
+const MODEL_OF = { 'fused-dl': 'dl-velocity', 'gyro-dl': 'dl-velocity', 'dl-velocity': 'dl-velocity', 'dl-heading': 'dl-heading' };
+/** The methods whose model is for the plan only: off a plan, `gyro-dl` is `gyro` (the learned
+ * speed on the gyroscope's steps is the map-aided `map-gyro-dl`; docs/map.md). */
+const PLAN_ONLY_MODEL = new Set(['gyro-dl']);
 
 const params = new URLSearchParams(location.search);
 const ANIM_S = params.has('anim_s') ? Math.max(0, Math.min(120, Number(params.get('anim_s')) || 0)) : 4;
@@ -174,7 +177,7 @@ function selectedMode() {
 /** Options for the methods that need no model (`undefined`: the default, pdr). */
 function methodOptions(method) {
   if (selectedMode() === 'foot') return { mode: 'foot' };
-  if (method === 'gyro') return { method: 'gyro' };
+  if (method === 'gyro' || method === 'gyro-dl') return { method: 'gyro' };
   return method === 'fused' || method === 'fused-dl' ? { method: 'fused' } : { method: 'pdr' };
 }
 
@@ -182,6 +185,16 @@ function methodOptions(method) {
  * learned methods take the model's own. */
 function modelOptions(method) {
   return method === 'fused-dl' ? { method: 'fused' } : {};
+}
+
+/** The model a method runs with off the plan: none for the plan-only ones. */
+function offPlanModel(method, model) {
+  return PLAN_ONLY_MODEL.has(method) ? null : model;
+}
+
+/** The label of `method` off the plan. */
+function offPlanLabel(method) {
+  return PLAN_ONLY_MODEL.has(method) ? METHOD_LABELS.gyro : METHOD_LABELS[method];
 }
 
 /** The model-free methods replayed beside the selected one when #compare is on. */
@@ -225,10 +238,12 @@ function loadModel(method) {
       if (models.get(file) === p) models.delete(file);
     });
   }
-  // The default method without its model is `fused` (a clear fallback, said in the status).
-  if (method === 'fused-dl') {
+  // The defaults without their model are `fused` and, on a plan, `map-gyro` (a clear fallback,
+  // said in the status).
+  if (method === 'fused-dl' || method === 'gyro-dl') {
+    const without = method === 'fused-dl' ? 'the fused filter' : "the gyroscope's steps";
     return p.catch((err) => {
-      setStatus(`The learned speed model could not be loaded (${errorMessage(err)}): the fused filter runs without it`);
+      setStatus(`The learned speed model could not be loaded (${errorMessage(err)}): ${without} run${method === 'fused-dl' ? 's' : ''} without it`);
       return null;
     });
   }
@@ -242,7 +257,7 @@ function loadModel(method) {
 const DEMO_MAP = { declination_deg: 0, particles: { particles: 300 } };
 
 /** The motion methods the map-aided method runs on (the learned ones are not). */
-const MAP_MOTION = new Set(['gyro', 'fused-dl', 'fused', 'pdr']);
+const MAP_MOTION = new Set(['gyro-dl', 'gyro', 'fused-dl', 'fused', 'pdr']);
 
 /** Whether `method` is run on the plan: a handheld motion method with a plan in use. */
 function onPlan(method, p = plan) {
@@ -339,7 +354,7 @@ function playReplay(r, source, gen, method, extras = []) {
     for (const e of extras) e.r.free();
     return;
   }
-  const label = r.mapDiagnostics() ? `map + ${METHOD_LABELS[method]}` : METHOD_LABELS[method];
+  const label = r.mapDiagnostics() ? `map + ${METHOD_LABELS[method]}` : offPlanLabel(method);
   if (replay && replay !== r) replay.free();
   for (const e of replayExtras) e.r.free();
   replay = r;
@@ -423,8 +438,9 @@ async function replayDemo() {
     // synthetic walk's field points to true north).
     const p = demoPlan();
     usePlan(p);
-    const r = model
-      ? inav.replaySynthetic(modelOptions(method), model.weights, model.metadata)
+    const plainModel = offPlanModel(method, model);
+    const r = plainModel
+      ? inav.replaySynthetic(modelOptions(method), plainModel.weights, plainModel.metadata)
       : inav.replaySynthetic(methodOptions(method));
     r.placeOn(p.fp);
     const extras = [];
@@ -459,11 +475,12 @@ async function loadFiles(files) {
       const p = await readPlan(planFile);
       setUserPlan(p);
       usePlan(p);
-      // On a plan the best motion model is `gyro` (docs/map.md): a plan the user opens switches
-      // the default selection to it; a method the user chose stays.
+      // On a plan the best motion model is the gyroscope's steps with the learned speed
+      // (`map-gyro-dl`, docs/map.md): a plan the user opens switches the default selection to
+      // it; a method the user chose stays.
       if (ui.method && !methodChosen && ui.method.value === 'fused-dl') {
-        ui.method.value = 'gyro';
-        window.inavMethod = 'gyro';
+        ui.method.value = 'gyro-dl';
+        window.inavMethod = 'gyro-dl';
       }
       if (!logFile) {
         beginReplay();
@@ -501,8 +518,9 @@ async function loadFile(file) {
     // The reader's rule for malformed lines, as `inav replay --skip-bad-lines`.
     const reader = ui.skipBad?.checked ? { skip_bad_lines: true } : {};
     const opts = (m) => ({ ...(methodOptions(m) ?? {}), ...reader });
-    const plainReplay = () => (model
-      ? inav.replayLog(bytes, file.name, { ...modelOptions(method), ...reader }, model.weights, model.metadata)
+    const plainModel = offPlanModel(method, model);
+    const plainReplay = () => (plainModel
+      ? inav.replayLog(bytes, file.name, { ...modelOptions(method), ...reader }, plainModel.weights, plainModel.metadata)
       : inav.replayLog(bytes, file.name, opts(method)));
     if (onPlan(method)) {
       let r = null;
@@ -516,7 +534,7 @@ async function loadFile(file) {
       }
       if (r) {
         const beside = plainReplay();
-        const extras = ui.compare?.checked && beside.placeOn(plan.fp) ? [{ label: METHOD_LABELS[method], r: beside }] : (beside.free(), []);
+        const extras = ui.compare?.checked && beside.placeOn(plan.fp) ? [{ label: offPlanLabel(method), r: beside }] : (beside.free(), []);
         playReplay(r, file.name, gen, method, extras);
         return;
       }
@@ -757,8 +775,9 @@ async function startLive() {
         ? inav.Navigator.withPlan(userPlan.fp, planOptions(method, { accel_sign: accelSign }), model.weights, model.metadata)
         : inav.Navigator.withPlan(userPlan.fp, planOptions(method, { accel_sign: accelSign }));
     } else {
-      nav = model
-        ? inav.Navigator.withModel({ ...modelOptions(method), accel_sign: accelSign }, model.weights, model.metadata)
+      const plainModel = offPlanModel(method, model);
+      nav = plainModel
+        ? inav.Navigator.withModel({ ...modelOptions(method), accel_sign: accelSign }, plainModel.weights, plainModel.metadata)
         : inav.Navigator.withOptions(options);
     }
   } catch (err) {
@@ -791,7 +810,7 @@ async function startLive() {
   ui.startLive.classList.add('live');
   ui.record.disabled = false;
   if (params.has('record')) startRecording();
-  setStatus(window.isSecureContext ? `Live (${METHOD_LABELS[method]}): walk with the phone held in front of you`
+  setStatus(window.isSecureContext ? `Live (${userPlan && onPlan(method, userPlan) ? METHOD_LABELS[method] : offPlanLabel(method)}): walk with the phone held in front of you`
     : 'Live: this page is not a secure context (https), the browser may send no motion events');
 
   renderer.clearTracks();
@@ -821,7 +840,7 @@ async function startLive() {
   renderer.setFollow(Boolean(ui.follow?.checked));
   ui.cdf.hidden = true;
   ui.progress.value = 0;
-  const trackName = selectedMode() === 'foot' ? 'foot-mounted (live)' : `${mapped ? 'map + ' : ''}${METHOD_LABELS[method]} (live${mapped ? ', matched to the plan' : method.startsWith('fused') ? ', smoothed trail' : ''})`;
+  const trackName = selectedMode() === 'foot' ? 'foot-mounted (live)' : `${mapped ? `map + ${METHOD_LABELS[method]}` : offPlanLabel(method)} (live${mapped ? ', matched to the plan' : method.startsWith('fused') ? ', smoothed trail' : ''})`;
   redraw = () => {
     // Behind the walker, the trail (method fused: the walk as everything so far tells it); the
     // dot is the filter's current position, with its 1σ ellipse.
@@ -856,7 +875,7 @@ async function startLive() {
             : 'Live: no motion events: this page is not a secure context (https)');
         } else if (live.events > 0) {
           const onPlanNote = mapped ? (window.inavMap?.started ? ', on the plan' : ', tap where you stand on the plan') : '';
-          setStatus(`Live (${METHOD_LABELS[method]}${onPlanNote}${live.recording ? ', recording' : ''}): ${ratesText(c)}${s.rejected ? `, ${s.rejected} rejected samples` : ''}`);
+          setStatus(`Live (${mapped ? METHOD_LABELS[method] : offPlanLabel(method)}${onPlanNote}${live.recording ? ', recording' : ''}): ${ratesText(c)}${s.rejected ? `, ${s.rejected} rejected samples` : ''}`);
         }
       }
     } catch (err) {

@@ -47,10 +47,16 @@ impl LearnedModel {
 
     /// A window stream with this model's window, stride, rate, median and standardisation.
     pub fn window_stream(&self) -> WindowStream {
+        self.window_stream_every(1)
+    }
+
+    /// [`Self::window_stream`] with a window every `every` of the model's strides (the same
+    /// windows, fewer of them: `every` 2 runs the model half as often; 0 is taken as 1).
+    pub fn window_stream_every(&self, every: usize) -> WindowStream {
         let a = self.network.architecture();
         let m = &self.metadata;
         let s = &m.preprocessing.standardisation;
-        WindowStream::new(a.window, a.in_channels, m.stride, m.rate_hz, m.preprocessing.median_filter.kernel, &s.mean, &s.std)
+        WindowStream::new(a.window, a.in_channels, m.stride.saturating_mul(every.max(1)), m.rate_hz, m.preprocessing.median_filter.kernel, &s.mean, &s.std)
     }
 }
 
@@ -76,6 +82,12 @@ impl ModelWindows {
     /// A runner for `model` (1 to [`MAX_OUTPUTS`] outputs); refused when the resampler refuses
     /// the model's rate.
     pub fn new(model: std::sync::Arc<LearnedModel>) -> Result<Self, crate::settings::SettingsError> {
+        Self::every(model, 1)
+    }
+
+    /// [`Self::new`], the model run on every `every`-th of its windows
+    /// ([`LearnedModel::window_stream_every`]).
+    pub fn every(model: std::sync::Arc<LearnedModel>, every: usize) -> Result<Self, crate::settings::SettingsError> {
         use crate::signal::resample::{Resampler, ResamplerSettings};
         let arch = *model.network().architecture();
         if arch.n_out == 0 || arch.n_out > MAX_OUTPUTS {
@@ -87,7 +99,7 @@ impl ModelWindows {
             ..ResamplerSettings::default()
         })
         .map_err(|_| crate::settings::SettingsError::new("model.rate_hz", model.metadata().rate_hz, "the resampler refused the model's rate"))?;
-        Ok(ModelWindows { stream: model.window_stream(), input: vec![0.0; arch.window * arch.in_channels], scratch: model.network().scratch(), out: [0.0; MAX_OUTPUTS], resampler, model })
+        Ok(ModelWindows { stream: model.window_stream_every(every), input: vec![0.0; arch.window * arch.in_channels], scratch: model.network().scratch(), out: [0.0; MAX_OUTPUTS], resampler, model })
     }
 
     /// The model.

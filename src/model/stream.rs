@@ -82,6 +82,11 @@ impl WindowStream {
         }
     }
 
+    /// Frames from one window to the next.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
     /// Counters so far.
     pub fn diagnostics(&self) -> &WindowDiagnostics {
         &self.diagnostics

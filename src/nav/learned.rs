@@ -118,6 +118,9 @@ pub struct LearnedSettings {
     /// [`VelocityHeading::GyroField`]: the fit of the field's offset. Default
     /// [`FieldOffsetSettings::default`].
     pub field: FieldOffsetSettings,
+    /// Run the model on every N-th of its windows, 1 to 10 (a window every N strides: N times
+    /// less work, each window's velocity held for N strides). Default 1 (every window).
+    pub window_every: u32,
 }
 
 /// The heading `dl-velocity` turns the model's velocity by.
@@ -146,6 +149,7 @@ impl LearnedSettings {
             step_gate: true,
             heading: VelocityHeading::Attitude,
             field: FieldOffsetSettings::default(),
+            window_every: 1,
         }
     }
 
@@ -153,6 +157,9 @@ impl LearnedSettings {
     pub fn validate(&self) -> Result<(), SettingsError> {
         self.handheld.validate()?;
         self.field.validate().map_err(|e| e.within("field"))?;
+        if !(1..=10).contains(&self.window_every) {
+            return Err(SettingsError::new("window_every", self.window_every, "must be 1 to 10 windows"));
+        }
         crate::settings::check_open_closed("max_window_dt_s", self.max_window_dt_s, 0.0, 10.0, "must be a time in (0, 10] s")
     }
 }
@@ -261,7 +268,7 @@ impl LearnedNav {
             settings,
             pdr: HandheldPdr::new(if gyro { h.with_gyro_heading() } else { h })?,
             field,
-            windows: ModelWindows::new(model)?,
+            windows: ModelWindows::every(model, settings.window_every as usize)?,
             position: RhoTheta::new(0.0, 0.0),
             trajectory: Trajectory::with_capacity(settings.handheld.trajectory_capacity),
             heading_rad: None,
@@ -426,7 +433,7 @@ impl LearnedNav {
         };
         let period = 1.0 / self.windows.model().metadata().rate_hz;
         let window_s = end_s - start_s + period;
-        let stride_s = self.windows.model().metadata().stride as f64 * period;
+        let stride_s = self.windows.stream().stride() as f64 * period;
         // The stride of time centred on the window's centre ends here.
         let t_new = start_s + 0.5 * (window_s + stride_s);
         let t_prev = self.last_point_s.unwrap_or(start_s).max(start_s);
@@ -568,6 +575,28 @@ mod tests {
         assert!(s.distance_m > 10.0, "{s:?}");
         assert_eq!(nav.diagnostics().method, "dl-velocity");
         assert_eq!(nav.trajectory().len() as u64, d.windows.windows - d.no_attitude + 1);
+    }
+
+    #[test]
+    fn every_other_window_halves_the_model_s_work_and_walks_as_far() {
+        let walk = crate::synthetic::default_walk();
+        let run = |every: u32| {
+            let mut nav = LearnedNav::new(LearnedSettings { window_every: every, ..LearnedSettings::new(LearnedMethod::DlVelocity) }, model("dl-velocity")).unwrap();
+            for s in &walk.recording.samples {
+                let _ = nav.push(s);
+            }
+            (nav.learned_diagnostics().windows.windows, nav.state().distance_m, nav.last_window_speed())
+        };
+        let (w1, d1, _) = run(1);
+        let (w2, d2, v2) = run(2);
+        assert!(w2 * 2 >= w1 - 2 && w2 * 2 <= w1 + 2, "{w1} windows against {w2}");
+        // Each window's velocity stands for its two strides (within `max_window_dt_s`).
+        assert!((d2 / d1 - 1.0).abs() < 0.1, "{d1:.2} m against {d2:.2} m");
+        assert!(v2.is_some_and(|(v, _)| v.is_finite() && v > 0.0), "{v2:?}");
+        for bad in [0, 11] {
+            let e = LearnedNav::new(LearnedSettings { window_every: bad, ..LearnedSettings::new(LearnedMethod::DlVelocity) }, model("dl-velocity")).unwrap_err();
+            assert_eq!(e.name, "window_every");
+        }
     }
 
     #[test]

@@ -73,6 +73,8 @@ export interface ParticleSettings {
   absorb_frame_turns?: boolean;
   /** On 'gyro' with a model: the share of particles whose steps take its speed's length (the others the 0.7 m step), [0, 1]. Default 0.3. */
   speed_share?: number;
+  /** On 'gyro' with a model: the model runs on every N-th of its windows, 1 to 10. Default 1. */
+  speed_window_every?: number;
   /** Random seed. Default 1. */
   seed?: number;
 }

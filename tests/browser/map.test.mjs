@@ -111,8 +111,8 @@ describe('floor plans on the page', { timeout: 180_000 }, () => {
   }, async () => {
     assert.ok(HAVE_MALL, `${MALL_LOG} or its plan is missing`);
     // The native CLI's scores of the same walk under the same protocol (start at the first
-    // waypoint, the magnetic heading less the site's declination).
-    const ref = cli('eval', MALL_LOG, '--map', 'auto', '--protocol', 'start-position', '--declination', '-5.6', '--json').trials[0].errors_m;
+    // waypoint, the magnetic heading less the site's declination), with the package's model.
+    const ref = cli('eval', MALL_LOG, '--map', 'auto', '--map-model', path.join(repoRoot, 'models', 'dl-velocity.json'), '--protocol', 'start-position', '--declination', '-5.6', '--json').trials[0].errors_m;
     const { page, errors, close } = await openPage('?anim_s=0');
     try {
       await waitDone(page, 'synthetic');
@@ -127,15 +127,16 @@ describe('floor plans on the page', { timeout: 180_000 }, () => {
       assert.ok(got.plan.diagnostics.obstacles > 100, JSON.stringify(got.plan.diagnostics));
       assert.ok(final.steps > 80, `${final.steps} steps`);
       assert.ok(got.map.started && got.map.steps > 80 && got.map.weight_resets === 0, JSON.stringify(got.map));
-      // The plan switched the page's default method to the plan's default, `gyro`. The page's
-      // walk on the plan is the native method's (the same particles, seed and arithmetic in
-      // wasm), and on this walk it beats the map-free default under the same protocol.
-      assert.equal(await page.inputValue('#method'), 'gyro');
-      const onPlan = got.cdf['map + gyroscope heading'];
+      // The plan switched the page's default method to the plan's default with the model, the
+      // gyroscope's steps with the learned speed (`map-gyro-dl`). The page's walk on the plan is
+      // the native method's (the same particles, seed and model in wasm), and on this walk it
+      // beats the map-free default under the same protocol.
+      assert.equal(await page.inputValue('#method'), 'gyro-dl');
+      const onPlan = got.cdf['map + gyroscope heading + learned speed'];
       assert.ok(onPlan, Object.keys(got.cdf).join(', '));
-      assert.equal(onPlan.length, ref['map-gyro'].length);
-      onPlan.forEach((e, i) => assert.ok(Math.abs(e - ref['map-gyro'][i]) < 0.05, `waypoint ${i + 2}: page ${e.toFixed(3)} m, CLI ${ref['map-gyro'][i].toFixed(3)} m`));
-      console.log(`# on the plan: p75 ${p75(onPlan).toFixed(2)} m (map-gyro), without it fused-dl ${p75(ref['fused-dl']).toFixed(2)} m`);
+      assert.equal(onPlan.length, ref['map-gyro-dl'].length);
+      onPlan.forEach((e, i) => assert.ok(Math.abs(e - ref['map-gyro-dl'][i]) < 0.05, `waypoint ${i + 2}: page ${e.toFixed(3)} m, CLI ${ref['map-gyro-dl'][i].toFixed(3)} m`));
+      console.log(`# on the plan: p75 ${p75(onPlan).toFixed(2)} m (map-gyro-dl; its model saw this floor), without it fused-dl ${p75(ref['fused-dl']).toFixed(2)} m`);
       assert.ok(p75(onPlan) < p75(ref['fused-dl']), `p75 on the plan ${p75(onPlan).toFixed(2)} m, without ${p75(ref['fused-dl']).toFixed(2)} m`);
       assert.ok(p75(onPlan) < 6, `p75 on the plan ${p75(onPlan).toFixed(2)} m`);
       // The estimate stands on walkable ground at most steps.

@@ -50,6 +50,12 @@ pub struct ParticleSettings {
     /// two, [0, 1]. Default 0.3 (chosen on the mall's tuning floor with a model that had seen the
     /// mall and one that had not, docs/map.md). Ignored by the other motion models.
     pub speed_share: f64,
+    /// [`MapMotion::HandheldSpeed`]: the model runs on every N-th of its windows, 1 to 10
+    /// ([`crate::nav::LearnedSettings::window_every`]; the speed a step takes is then up to N
+    /// strides old). Default 1: every other window took a quarter off a walk's time but
+    /// cost 0.05 m on the floors nobody tuned on with a model that knew the building
+    /// (docs/map.md). Ignored by the other motion models.
+    pub speed_window_every: u32,
     /// Random seed (the filter is deterministic for a seed).
     pub seed: u64,
 }
@@ -72,6 +78,7 @@ impl Default for ParticleSettings {
             history_steps: 512,
             absorb_frame_turns: false,
             speed_share: 0.3,
+            speed_window_every: 1,
             seed: 1,
         }
     }
@@ -111,6 +118,9 @@ impl ParticleSettings {
         check_range("off_plan_weight", self.off_plan_weight, 0.0, 1.0, "must be in [0, 1]")?;
         check_range("mode_cell_m", self.mode_cell_m, 0.0, 20.0, "must be in [0, 20] m")?;
         check_range("speed_share", self.speed_share, 0.0, 1.0, "must be in [0, 1]")?;
+        if !(1..=10).contains(&self.speed_window_every) {
+            return Err(SettingsError::new("speed_window_every", self.speed_window_every, "must be 1 to 10 windows"));
+        }
         check_open_closed("resample_below", self.resample_below, 0.0, 1.0, "must be in (0, 1]")
     }
 }

@@ -188,7 +188,7 @@ impl MapNav {
             (MapMotion::Fused(s), None) => Motion::Fused(Box::new(FusedNav::new(s)?)),
             (MapMotion::Handheld(s), _) => Motion::Handheld(Box::new(HandheldPdr::new(s)?)),
             (MapMotion::HandheldSpeed(s), Some(m)) => {
-                let l = LearnedSettings { handheld: s, ..LearnedSettings::new(LearnedMethod::DlVelocity) };
+                let l = LearnedSettings { handheld: s, window_every: settings.particles.speed_window_every, ..LearnedSettings::new(LearnedMethod::DlVelocity) };
                 Motion::Speed(Box::new(LearnedNav::new(l, m)?))
             }
             (MapMotion::HandheldSpeed(_), None) => return Err(SettingsError::new("model", "none", "the handheld steps with the model's speed need a dl-velocity model")),
