@@ -95,11 +95,12 @@ fn the_map_aided_method_beats_the_map_free_default_on_a_report_floor() {
     assert!(g75 < 0.9 * f75, "map-gyro live p75 {g75:.2} m against fused-dl {f75:.2} m");
 }
 
-/// `map-gyro-dl` (docs/map.md, "The learned speed under the plan") on a floor its models never
-/// saw: better than `map-gyro` with a model that has seen the building (`both-b3`: IPIN and B1),
-/// level with one that has not (`lobo-mall`: the IPIN museum alone).
+/// `map-gyro-dl` (docs/map.md, "The learned speed under the plan", "The pendulum beside the
+/// learned speed") on a floor its models never saw: better than `map-gyro` with a model that has
+/// seen the building (`both-b3`: IPIN and B1) and with one that has not (`lobo-mall`: the IPIN
+/// museum alone).
 #[test]
-fn the_learned_speed_on_the_plan_helps_where_its_model_knows_the_building_and_is_level_where_not() {
+fn the_learned_speed_on_the_plan_helps_with_a_model_of_the_building_and_with_one_of_another() {
     let Some(d) = shared::shared_data() else { return };
     let p = Arc::new(plan(&d, "F1"));
     let load = |rel: &str| {
@@ -133,11 +134,11 @@ fn the_learned_speed_on_the_plan_helps_where_its_model_knows_the_building_and_is
     let [g, b, m] = &mut errs;
     let (g75, b75, m75) = (p75(g), p75(b), p75(m));
     eprintln!("F1, live p75: map-gyro {g75:.2}, map-gyro-dl (both-b3) {b75:.2}, (museum) {m75:.2} m; speed weight summed {weight:?}");
-    // Measured: 4.06, 3.81 and 4.14 m (on every second walk of F1 alone the museum's model is
-    // 5.6 % above: F1 is the smallest set that holds the claim); on F1-F4 (two seeds, three folds and three
-    // museum models) 3.67, 3.39 and 3.70 m.
-    assert!(b75 < 0.97 * g75, "map-gyro-dl (both-b3) live p75 {b75:.2} m against map-gyro {g75:.2} m");
-    assert!(m75 < 1.05 * g75, "map-gyro-dl (museum) live p75 {m75:.2} m against map-gyro {g75:.2} m");
+    // Measured: 4.05, 3.58 and 3.74 m (0.88× and 0.92×; with the fixed step beside the speed,
+    // before the pendulum, 3.81 and 4.14 m); on F1-F4 (four filter seeds, three folds and three
+    // museum models) 3.67, 3.17 and 3.33 m.
+    assert!(b75 < 0.93 * g75, "map-gyro-dl (both-b3) live p75 {b75:.2} m against map-gyro {g75:.2} m");
+    assert!(m75 < 0.97 * g75, "map-gyro-dl (museum) live p75 {m75:.2} m against map-gyro {g75:.2} m");
 }
 
 /// A plan drawn 3 m off (one floor plan of the competition's larger set was known to be shifted
@@ -253,6 +254,15 @@ fn map_gyro_takes_a_model_s_speed_in_the_cli() {
     assert_eq!(errs("map-gyro").len(), errs("map-gyro-dl").len());
     assert_ne!(errs("map-gyro"), errs("map-gyro-dl"));
     assert!(errs("map-gyro-dl").iter().all(|e| e.is_finite() && *e < 20.0), "{:?}", errs("map-gyro-dl"));
+    // `--stride fixed`: the same mixture beside the fixed 0.7 m step (`map-gyro-dl-fixed`), not
+    // the pendulum's, which `map-gyro-dl` takes: the same steps, other lengths.
+    let (code, out, err) = shared::inav(&["eval", w, "--map", "auto", "--protocol", "start-position", "--declination", "-5.6", "--map-model", model, "--stride", "fixed", "--only", "map-gyro-dl,map-gyro-dl-fixed", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let t = &v["trials"][0];
+    assert_eq!(t["map"]["map-gyro-dl"]["steps"], t["map"]["map-gyro-dl-fixed"]["steps"]);
+    let ratio = |m: &str| v["methods"][m]["distance"]["p50_ratio"].as_f64().unwrap();
+    assert!((ratio("map-gyro-dl") - ratio("map-gyro-dl-fixed")).abs() > 1e-3, "{} {}", ratio("map-gyro-dl"), ratio("map-gyro-dl-fixed"));
     let heading = concat!(env!("CARGO_MANIFEST_DIR"), "/models/dl-heading.json");
     let (code, _, err) = shared::inav(&["eval", w, "--map", "auto", "--map-model", heading, "--only", "map-gyro"]);
     assert_ne!(code, 0);

@@ -297,14 +297,25 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
                 _ => None,
             })
             .collect();
-        methods.extend(on_plan);
         if let Some(path) = &args.map_model {
             let (method, model) = models::load(path)?;
             if method != LearnedMethod::DlVelocity {
                 return Err(format!("--map-model {}: a {} model, not dl-velocity", path.display(), method.name()));
             }
-            methods.push(map_speed_method(model, args.particles, args.particle_settings.as_deref(), declination_deg)?);
+            let speed = map_speed_method(model, args.particles, args.particle_settings.as_deref(), declination_deg)?;
+            // And each `--stride` model under the speed (`map-gyro-dl-<model>`): the particles
+            // not on the speed take that model's length instead of the fixed step.
+            for m in &on_plan {
+                if let (NavSettings::Map(g), NavSettings::Map(base)) = (m.settings, speed.settings) {
+                    let inertial_nav::nav::map_aided::MapMotion::Handheld(h) = g.motion else { continue };
+                    let name: &'static str = Box::leak(m.name.replacen("map-gyro-", "map-gyro-dl-", 1).into_boxed_str());
+                    let motion = inertial_nav::nav::map_aided::MapMotion::HandheldSpeed(h);
+                    methods.push(Method { name, settings: NavSettings::Map(inertial_nav::nav::map_aided::MapSettings { motion, ..base }), model: speed.model.clone() });
+                }
+            }
+            methods.push(speed);
         }
+        methods.extend(on_plan);
         methods.extend(maps);
     } else if args.particles.is_some() || args.particle_settings.is_some() || !args.open_names.is_empty() {
         return Err("--particles, --particle-settings and --open-names apply with --map".into());

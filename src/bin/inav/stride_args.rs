@@ -56,7 +56,8 @@ pub fn apply_replay(args: &ReplayStrideArgs, settings: &mut HandheldSettings, re
 #[derive(Args, Debug, Clone)]
 pub struct EvalStrideArgs {
     /// Also score these step-length models as methods `pdr-<model>` (comma-separated); with
-    /// `--map`, also as `map-gyro-<model>` (the map-aided method on the gyroscope with that step).
+    /// `--map`, also as `map-gyro-<model>` (the map-aided method on the gyroscope with that step),
+    /// and with `--map-model` as `map-gyro-dl-<model>` (that step beside the model's speed).
     #[arg(long, value_name = "MODELS", value_delimiter = ',')]
     pub stride: Vec<StrideModel>,
     /// Calibrate K of the `--stride` models on these logs (pooled distance between the first and

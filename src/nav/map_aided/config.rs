@@ -1,6 +1,7 @@
 //! Settings of the map-aided method: the motion model it runs on and the particle filter's.
 
 use crate::nav::{FusedSettings, HandheldSettings};
+use crate::stride::{StrideModel, StrideSettings};
 use crate::settings::{check_open_closed, check_range, SettingsError};
 use serde::Serialize;
 
@@ -46,7 +47,7 @@ pub struct ParticleSettings {
     /// the magnetometer's news, and the particles take it.
     pub absorb_frame_turns: bool,
     /// [`MapMotion::HandheldSpeed`]: the share of the particles whose steps take the learned
-    /// speed's length; the others take the pipeline's own step (0.7 m), and the walls weigh the
+    /// speed's length; the others take the pipeline's own step (`map-gyro-dl`'s pendulum, [`MapSettings::speed_stride`]), and the walls weigh the
     /// two, [0, 1]. Default 0.3 (chosen on the mall's tuning floor with a model that had seen the
     /// mall and one that had not, docs/map.md). Ignored by the other motion models.
     pub speed_share: f64,
@@ -172,11 +173,21 @@ impl Default for MapSettings {
 impl MapSettings {
     /// `map-gyro-dl`: the gyroscope's steps, a share of the particles
     /// ([`ParticleSettings::speed_share`]) taking them as long as the model's speed
-    /// ([`MapMotion::HandheldSpeed`]), the start scale's uncertainty 0.05 (chosen on the mall's
+    /// ([`MapMotion::HandheldSpeed`]) and the others as long as the inverted pendulum says
+    /// ([`Self::speed_stride`]), the start scale's uncertainty 0.05 (both chosen on the mall's
     /// tuning floor, docs/map.md), everything else the default's.
     pub fn gyro_speed() -> Self {
         let d = Self::default();
-        Self { motion: MapMotion::HandheldSpeed(HandheldSettings::gyro_heading()), particles: ParticleSettings { start_scale_sd: 0.05, ..d.particles }, ..d }
+        let h = HandheldSettings { stride: Self::speed_stride(), ..HandheldSettings::gyro_heading() };
+        Self { motion: MapMotion::HandheldSpeed(h), particles: ParticleSettings { start_scale_sd: 0.05, ..d.particles }, ..d }
+    }
+
+    /// `map-gyro-dl`'s step length beside the model's speed: the inverted pendulum at its
+    /// default K and leg length (uncalibrated; on the mall's tuning floor 0.35 m better live
+    /// than the fixed 0.7 m step with a model that had not seen the mall, level with one that
+    /// had: docs/map.md).
+    pub fn speed_stride() -> StrideSettings {
+        StrideSettings::with_model(StrideModel::Pendulum)
     }
 
     /// Checks every rule; the first broken one is the error.

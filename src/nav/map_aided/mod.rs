@@ -557,7 +557,7 @@ mod tests {
         let model = Arc::new(LearnedModel::load(include_bytes!("../../../models/dl-velocity.safetensors"), include_str!("../../../models/dl-velocity.json")).unwrap());
         let mut nav = MapNav::new(MapSettings::gyro_speed(), Some(model), plan).unwrap();
         nav.start(MapStart { x_m: 0.0, y_m: 0.0, heading: StartHeading::Magnetic { declination_rad: 0.0 } }).unwrap();
-        // The steps' own lengths (the pipeline's 0.7 m) against those the particles took.
+        // The steps' own lengths (the pipeline's pendulum) against those the particles took.
         let (mut own, mut taken) = (Vec::new(), Vec::new());
         for s in &walk.recording.samples {
             if let Ok(Some(NavEvent::Step(st))) = nav.push(s) {
