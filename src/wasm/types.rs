@@ -71,7 +71,7 @@ export interface ParticleSettings {
   history_steps?: number;
   /** Turn the offsets back by the motion model's frame turns. Default false. */
   absorb_frame_turns?: boolean;
-  /** On 'gyro' with a model: the share of particles whose steps take its speed's length (the others the 0.7 m step), [0, 1]. Default 0.3. */
+  /** On 'gyro' with a model: the share of particles whose steps take its speed's length (the others the inverted pendulum's, or `step_length_m` where given), [0, 1]. Default 0.3. */
   speed_share?: number;
   /** On 'gyro' with a model: the model runs on every N-th of its windows, 1 to 10. Default 1. */
   speed_window_every?: number;

@@ -47,8 +47,8 @@ pub struct ParticleSettings {
     /// the magnetometer's news, and the particles take it.
     pub absorb_frame_turns: bool,
     /// [`MapMotion::HandheldSpeed`]: the share of the particles whose steps take the learned
-    /// speed's length; the others take the pipeline's own step (`map-gyro-dl`'s pendulum, [`MapSettings::speed_stride`]), and the walls weigh the
-    /// two, [0, 1]. Default 0.3 (chosen on the mall's tuning floor with a model that had seen the
+    /// speed's length; the others take the pipeline's own step (`map-gyro-dl`'s pendulum,
+    /// [`MapSettings::speed_stride`]), and the walls weigh the two, [0, 1]. Default 0.3 (chosen on the mall's tuning floor with a model that had seen the
     /// mall and one that had not, docs/map.md). Ignored by the other motion models.
     pub speed_share: f64,
     /// [`MapMotion::HandheldSpeed`]: the model runs on every N-th of its windows, 1 to 10
