@@ -46,8 +46,14 @@ pub struct SyntheticSettings {
     /// Each step's direction scatter about the phone's heading, degrees (1σ), one draw per step:
     /// the walk weaves about where the phone points. Default 0.
     pub step_heading_sd_deg: f64,
-    /// Vertical bounce amplitude, m/s². Default 2.5.
+    /// Vertical bounce amplitude, m/s². Default 4.5: the vertical excursion (±3.5 cm at 1.8 Hz)
+    /// that the inverted pendulum at its default K and leg length reads as the 0.7 m step, as
+    /// the mall's walks have it (K 1.01 calibrated there; docs/map.md).
     pub bounce_mps2: f64,
+    /// Fore-aft surge amplitude, m/s². Default 1.0.
+    pub surge_mps2: f64,
+    /// Lateral sway amplitude (at half the step frequency), m/s². Default 0.5.
+    pub sway_mps2: f64,
     /// Turn rate, degrees/s. Default 60.
     pub turn_rate_dps: f64,
     /// Route.
@@ -106,7 +112,9 @@ impl Default for SyntheticSettings {
             step_length_m: 0.7,
             step_length_sd: 0.0,
             step_heading_sd_deg: 0.0,
-            bounce_mps2: 2.5,
+            bounce_mps2: 4.5,
+            surge_mps2: 1.0,
+            sway_mps2: 0.5,
             turn_rate_dps: 60.0,
             route: vec![
                 Leg { length_m: 14.0, turn_deg: -90.0 },
@@ -262,8 +270,8 @@ pub fn generate(settings: &SyntheticSettings) -> SyntheticWalk {
         let ramp = if walking { ((tw * s.step_frequency_hz * 2.0).min((route.walk_end_s - tw) * s.step_frequency_hz * 2.0)).clamp(0.0, 1.0) } else { 0.0 };
         let ph = w_step * tw.max(0.0);
         let a_up = ramp * s.bounce_mps2 * ph.sin();
-        let a_fwd = ramp * 0.4 * s.bounce_mps2 * (ph + 0.5 * PI).sin();
-        let a_lat = ramp * 0.2 * s.bounce_mps2 * (0.5 * ph).sin() + if walking { speed * heading_rate } else { 0.0 };
+        let a_fwd = ramp * s.surge_mps2 * (ph + 0.5 * PI).sin();
+        let a_lat = ramp * s.sway_mps2 * (0.5 * ph).sin() + if walking { speed * heading_rate } else { 0.0 };
         let (fwd, left) = (Vector3::new(heading.cos(), heading.sin(), 0.0), Vector3::new(-heading.sin(), heading.cos(), 0.0));
         let (z_m, z_acc) = height_at(&s.climbs, t);
         let a_enu = fwd * a_fwd + left * a_lat + Vector3::new(0.0, 0.0, a_up + z_acc);

@@ -289,21 +289,18 @@ fn the_model_s_speed_on_the_plan_runs_in_wasm() {
     use inertial_nav::wasm::{replay_synthetic_on_plan, JsFloorPlan, Navigator};
     let plan = JsFloorPlan::synthetic();
     let (w, m) = (MODELS[1].1, MODELS[1].2);
-    // The synthetic walk's bounce (2.5 m/s²) is Weinberg's at its default K, too small for the
-    // pendulum's (it walks the synthetic walk 26 % short: docs/map.md): the mechanics are held
-    // with the fixed step named, the default's pendulum beside it.
-    let fixed = js_sys::JSON::parse(r#"{"step_length_m": 0.7}"#).unwrap();
-    let r = replay_synthetic_on_plan(&plan, Some(fixed), Some(w.to_vec()), Some(m.to_string())).ok().expect("replays on the plan with the model");
+    let r = replay_synthetic_on_plan(&plan, None, Some(w.to_vec()), Some(m.to_string())).ok().expect("replays on the plan with the model");
     let errors = r.landmark_errors();
     assert!(!errors.is_empty() && errors.iter().all(|e| e.is_finite() && *e < 3.0), "{errors:?}");
     let share = field(&r.map_diagnostics(), "speed_weight");
     assert!(share > 0.0 && share <= 1.0, "speed weight {share}");
     let pdr = js_sys::JSON::parse(r#"{"method": "pdr"}"#).unwrap();
     assert!(Navigator::with_plan(&plan, Some(pdr), Some(w.to_vec()), Some(m.to_string())).is_err());
-    // By default the pendulum's step beside the speed: another walk, finite.
-    let p = replay_synthetic_on_plan(&plan, None, Some(w.to_vec()), Some(m.to_string())).ok().expect("replays with the pendulum");
-    assert!(p.landmark_errors().iter().all(|e| e.is_finite()));
-    assert_ne!(p.landmark_errors(), errors, "the pendulum walked as the fixed step");
+    // The pendulum's step beside the speed by default; a step length named keeps the fixed step.
+    let fixed = js_sys::JSON::parse(r#"{"step_length_m": 0.7}"#).unwrap();
+    let f = replay_synthetic_on_plan(&plan, Some(fixed), Some(w.to_vec()), Some(m.to_string())).ok().expect("replays with the fixed step");
+    assert!(f.landmark_errors().iter().all(|e| e.is_finite() && *e < 3.0));
+    assert_ne!(f.landmark_errors(), errors, "the fixed step walked as the pendulum");
     // Without the model the same plan runs `map-gyro`: no particle on a speed.
     let plain = replay_synthetic_on_plan(&plan, None, None, None).ok().expect("replays on the plan");
     assert_eq!(field(&plain.map_diagnostics(), "speed_weight"), 0.0);

@@ -252,11 +252,9 @@ function loadModel(method) {
 
 // ---------------------------------------------------------------- floor plans
 
-/** The demo's map-aided replay: declination 0 (the synthetic walk's field points to true north),
- * 300 particles (its corridors are narrow; the page loads faster than with 1,000) and the fixed
- * 0.7 m step (the synthetic walk's bounce is too small for the pendulum's step length, which
- * `gyro-dl` takes beside the learned speed on a real walk: docs/map.md). */
-const DEMO_MAP = { declination_deg: 0, step_length_m: 0.7, particles: { particles: 300 } };
+/** The demo's map-aided replay: declination 0 (the synthetic walk's field points to true north)
+ * and 300 particles (its corridors are narrow; the page loads faster than with 1,000). */
+const DEMO_MAP = { declination_deg: 0, particles: { particles: 300 } };
 
 /** The motion methods the map-aided method runs on (the learned ones are not). */
 const MAP_MOTION = new Set(['gyro-dl', 'gyro', 'fused-dl', 'fused', 'pdr']);

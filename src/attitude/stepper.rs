@@ -219,6 +219,12 @@ impl<'a> AttitudeReplay<'a> {
         Self { samples: recording.samples.iter(), stepper: AttitudeStepper::new(filter) }
     }
 
+    /// Replays `recording` through `stepper` (its gating and heading reference, as a pipeline
+    /// sets them: [`crate::nav::HandheldSettings::attitude_stepper`]).
+    pub fn with_stepper(recording: &'a Recording, stepper: AttitudeStepper) -> Self {
+        Self { samples: recording.samples.iter(), stepper }
+    }
+
     /// The stepper: filter state and counters so far.
     pub fn stepper(&self) -> &AttitudeStepper {
         &self.stepper

@@ -421,7 +421,9 @@ mod attitude_tests {
         for s in &walk.recording.samples {
             let _ = p.push(s);
         }
-        let mut replay = AttitudeReplay::new(&walk.recording, settings.attitude);
+        // The pipeline's stepper, gate included (the walk's bounce takes the accelerometer past
+        // the gate's tolerance at each step's peak).
+        let mut replay = AttitudeReplay::with_stepper(&walk.recording, settings.attitude_stepper());
         let n = replay.by_ref().filter(|r| r.is_ok()).count() as u64;
         let f = replay.stepper().filter();
         assert!(n > 1000);

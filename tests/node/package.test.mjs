@@ -311,12 +311,10 @@ describe('the default on a floor plan', () => {
     assert.deepEqual(byDefault.s, gyro.s);
     assert.notDeepEqual(byDefault.s, fused.s);
     // With the model and no method: 'gyro' with a share of the particles on the model's speed
-    // (`map-gyro-dl`, docs/map.md), not the fused filter; 'pdr' takes no model. The fixed step
-    // named beside the speed: the synthetic walk's bounce is too small for the pendulum's, the
-    // default there (it walks this walk 26 % short).
+    // (`map-gyro-dl`, docs/map.md), not the fused filter; 'pdr' takes no model.
     const { weights, metadata } = packagedModel('dl-velocity');
-    const withModel = pkg.replaySyntheticOnPlan(plan, { step_length_m: 0.7, ...d }, weights, metadata);
-    const explicit = pkg.replaySyntheticOnPlan(plan, { method: 'gyro', step_length_m: 0.7, ...d }, weights, metadata);
+    const withModel = pkg.replaySyntheticOnPlan(plan, d, weights, metadata);
+    const explicit = pkg.replaySyntheticOnPlan(plan, { method: 'gyro', ...d }, weights, metadata);
     const fusedDl = pkg.replaySyntheticOnPlan(plan, { method: 'fused', ...d }, weights, metadata);
     assert.deepEqual(withModel.summary(), explicit.summary());
     assert.notDeepEqual(withModel.summary(), fusedDl.summary());

@@ -689,9 +689,10 @@ mod synthetic_tests {
         let dist = disturbed(&w.recording, t_walk + 12.0, t_walk + 32.0);
         let run = Replay::run(&dist, &fused).unwrap();
         let g = run.navigator.fused().unwrap().fused_diagnostics();
-        // At least half of the 20 disturbed 1 s blocks are refused (measured: 12 more than the
-        // clean walk's 5, the turns and the start); those that pass, pass as consistent.
-        assert!(g.mag_disturbed_blocks >= d.mag_disturbed_blocks + 10, "{g:?} vs {d:?}");
+        // At least 8 of the 20 disturbed 1 s blocks are refused (measured: 9 more than the clean
+        // walk's 0; with the synthetic walk's bounce at 2.5 m/s², 12 more than the clean walk's
+        // 5, the turns and the start); those that pass, pass as consistent.
+        assert!(g.mag_disturbed_blocks >= d.mag_disturbed_blocks + 8, "{g:?} vs {d:?}");
         let (x0, y0) = (clean.summary().final_x_m, clean.summary().final_y_m);
         let (x1, y1) = (run.summary().final_x_m, run.summary().final_y_m);
         let fused_shift = (x1 - x0).hypot(y1 - y0);
@@ -700,8 +701,8 @@ mod synthetic_tests {
         let (p0, p1) = (Replay::run(&w.recording, &pdr).unwrap().summary(), Replay::run(&dist, &pdr).unwrap().summary());
         let pdr_shift = (p1.final_x_m - p0.final_x_m).hypot(p1.final_y_m - p0.final_y_m);
         println!("fused shift {fused_shift:.3} m, pdr shift {pdr_shift:.3} m, bias {:.3} vs {true_bias_dps:.3} ± {sd_b:.3}, blocks {} vs {}", d.bias_dps, g.mag_disturbed_blocks, d.mag_disturbed_blocks);
-        // Measured: fused 0.04 m (0.001 m before the magnetometer's noise went from 6 to 20°),
-        // pdr 1.9 m.
+        // Measured: fused 0.06 m, pdr 1.1 m (with the synthetic bounce at 2.5 m/s², 0.04 and
+        // 1.9 m; 0.001 m for fused before the magnetometer's noise went from 6 to 20°).
         assert!(fused_shift < 0.5, "fused moved by {fused_shift:.2} m (pdr by {pdr_shift:.2} m)");
         assert!(pdr_shift > 4.0 * fused_shift.max(0.1), "pdr moved by {pdr_shift:.2} m, fused by {fused_shift:.2} m");
         // And the walk is right: within 3 % of the distance of the true end.
