@@ -267,4 +267,16 @@ fn map_gyro_takes_a_model_s_speed_in_the_cli() {
     let (code, _, err) = shared::inav(&["eval", w, "--map", "auto", "--map-model", heading, "--only", "map-gyro"]);
     assert_ne!(code, 0);
     assert!(err.contains("not dl-velocity"), "{err}");
+    // `inav replay --map --model`: the same method on one walk, the walls' weight on the speed
+    // printed; without the model, `map-gyro`, elsewhere; a dl-heading model refused.
+    let (code, with, err) = shared::inav(&["replay", w, "--map", "auto", "--declination", "-5.6", "--model", model]);
+    assert_eq!(code, 0, "{err}");
+    assert!(with.contains("weight on the learned speed"), "{with}");
+    let (code, without, err) = shared::inav(&["replay", w, "--map", "auto", "--declination", "-5.6"]);
+    assert_eq!(code, 0, "{err}");
+    let last = |o: &str| o.lines().find(|l| l.starts_with("final")).unwrap_or_default().to_string();
+    assert_ne!(last(&with), last(&without));
+    let (code, _, err) = shared::inav(&["replay", w, "--map", "auto", "--model", heading]);
+    assert_ne!(code, 0);
+    assert!(err.contains("dl-velocity --model"), "{err}");
 }

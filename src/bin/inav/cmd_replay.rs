@@ -47,7 +47,8 @@ pub struct ReplayArgs {
     #[arg(long, value_enum)]
     method: Option<MethodArg>,
     /// Model file (metadata JSON, its weight file beside it) for the learned method, instead of
-    /// the shipped one; its output decides the method.
+    /// the shipped one; its output decides the method. With `--map` (method `gyro`), a
+    /// dl-velocity model's speed for a share of the particles: `map-gyro-dl`.
     #[arg(long, value_name = "FILE.json")]
     model: Option<PathBuf>,
     /// `dl-velocity`: the heading its velocity is turned by: the MARG attitude as it is at each
@@ -78,7 +79,8 @@ pub struct ReplayArgs {
     #[command(flatten)]
     stride: ReplayStrideArgs,
     /// A floor plan (GeoJSON), or `auto` (the log's folder's `geojson_map.json`): the map-aided
-    /// method on it, fed by `--method` (`fused-dl`, `fused` or `pdr`), started at the log's
+    /// method on it, fed by `--method` (`gyro`, the default, with `--model` `map-gyro-dl`;
+    /// `fused-dl`, `fused` or `pdr`), started at the log's
     /// first landmark with the magnetic heading less `--declination`; the output and `--svg`
     /// (which draws the plan under the walk) are in the plan's frame (docs/map.md).
     #[arg(long, value_name = "auto|FILE")]
@@ -166,7 +168,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     };
     // Unless told: the default method, or with `--model` the model's own method.
     let method = args.method.unwrap_or(match args.mode {
-        Mode::Handheld if args.model.is_none() && args.map.is_some() => MethodArg::Gyro,
+        Mode::Handheld if args.map.is_some() => MethodArg::Gyro,
         Mode::Handheld if args.model.is_none() => MethodArg::FusedDl,
         _ => MethodArg::Pdr,
     });
@@ -224,9 +226,16 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
             let motion = match settings {
                 NavSettings::Fused(f) => MapMotion::Fused(f),
                 NavSettings::Handheld(h) if matches!(method, MethodArg::Pdr | MethodArg::Gyro) => MapMotion::Handheld(h),
-                _ => return Err("--map runs on --method gyro, fused-dl, fused or pdr (handheld)".into()),
+                // `gyro` with a dl-velocity model: `map-gyro-dl`, the pendulum's step beside the
+                // model's speed unless `--step-length` names a fixed one.
+                NavSettings::Learned(l) if matches!(method, MethodArg::Gyro) && l.method == LearnedMethod::DlVelocity => {
+                    let stride = if args.step_length.is_some() { l.handheld.stride } else { MapSettings::speed_stride() };
+                    MapMotion::HandheldSpeed(HandheldSettings { stride, ..l.handheld })
+                }
+                _ => return Err("--map runs on --method gyro (with or without a dl-velocity --model), fused-dl, fused or pdr (handheld)".into()),
             };
-            let p = ParticleSettings { particles: args.particles.unwrap_or(ParticleSettings::default().particles), history_steps: 4096, ..ParticleSettings::default() };
+            let base = if matches!(motion, MapMotion::HandheldSpeed(_)) { MapSettings::gyro_speed().particles } else { ParticleSettings::default() };
+            let p = ParticleSettings { particles: args.particles.unwrap_or(base.particles), history_steps: 4096, ..base };
             let now_ms = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(f64::NAN, |d| d.as_secs_f64() * 1000.0);
             let declination = args.declination.unwrap_or_else(|| plan.declination_deg(inertial_nav::wmm::decimal_year(now_ms)).unwrap_or(0.0));
             let map = NavSettings::Map(MapSettings { motion, particles: p, declination_deg: declination, ..MapSettings::default() });
@@ -269,8 +278,9 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
         if let Some(m) = replay.navigator.map() {
             let d = m.map_diagnostics();
             println!(
-                "map        {} steps on the plan, {} particle steps through a wall, {} off walkable ground, {} resamplings, {} steps with every particle refused, {} weight resets; estimate off walkable ground at {} steps; heading offset {:+.1}°, scale {:.3}, {:.0} effective particles; declination {:+.1}°",
-                d.steps, d.crossed, d.off_plan, d.resamples, d.all_refused_steps, d.weight_resets, d.estimate_off_plan_steps, d.offset_deg, d.scale, d.effective_particles, m.settings().declination_deg
+                "map        {} steps on the plan, {} particle steps through a wall, {} off walkable ground, {} resamplings, {} steps with every particle refused, {} weight resets; estimate off walkable ground at {} steps; heading offset {:+.1}°, scale {:.3}, {:.0} effective particles; declination {:+.1}°{}",
+                d.steps, d.crossed, d.off_plan, d.resamples, d.all_refused_steps, d.weight_resets, d.estimate_off_plan_steps, d.offset_deg, d.scale, d.effective_particles, m.settings().declination_deg,
+                if matches!(m.settings().motion, inertial_nav::nav::MapMotion::HandheldSpeed(_)) { format!("; weight on the learned speed {:.2}", d.speed_weight) } else { String::new() }
             );
         }
         if let Some(f) = replay.navigator.fused() {
