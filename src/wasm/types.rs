@@ -53,7 +53,7 @@ export interface ParticleSettings {
   start_scale_sd?: number;
   /** Step heading noise 1σ, degrees, [0, 45]. Default 5. */
   heading_noise_deg?: number;
-  /** Step length noise 1σ, relative, [0, 0.5]. Default 0.1. */
+  /** Step length noise 1σ, relative, [0, 0.5]. Default 0.1 (on 'gyro' with a model: 0.25). */
   length_noise?: number;
   /** Heading-offset random walk per step, degrees, [0, 10]. Default 0.5. */
   offset_walk_deg?: number;

@@ -174,12 +174,13 @@ impl MapSettings {
     /// `map-gyro-dl`: the gyroscope's steps, a share of the particles
     /// ([`ParticleSettings::speed_share`]) taking them as long as the model's speed
     /// ([`MapMotion::HandheldSpeed`]) and the others as long as the inverted pendulum says
-    /// ([`Self::speed_stride`]), the start scale's uncertainty 0.05 (both chosen on the mall's
-    /// tuning floor, docs/map.md), everything else the default's.
+    /// ([`Self::speed_stride`]), the start scale's uncertainty 0.05 and each step's length
+    /// noise 0.25 (all chosen on the mall's tuning floor, docs/map.md), everything else the
+    /// default's.
     pub fn gyro_speed() -> Self {
         let d = Self::default();
         let h = HandheldSettings { stride: Self::speed_stride(), ..HandheldSettings::gyro_heading() };
-        Self { motion: MapMotion::HandheldSpeed(h), particles: ParticleSettings { start_scale_sd: 0.05, ..d.particles }, ..d }
+        Self { motion: MapMotion::HandheldSpeed(h), particles: ParticleSettings { start_scale_sd: 0.05, length_noise: 0.25, ..d.particles }, ..d }
     }
 
     /// `map-gyro-dl`'s step length beside the model's speed: the inverted pendulum at its
