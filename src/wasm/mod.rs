@@ -189,8 +189,7 @@ fn map_settings_of(v: &serde_json::Value, plan: &crate::map::FloorPlan, with_mod
     let (motion, live) = motion_settings_of(o)?;
     let motion = match motion {
         NavSettings::Fused(f) => crate::nav::MapMotion::Fused(f),
-        NavSettings::Handheld(h) if on_speed && fixed_step => crate::nav::MapMotion::HandheldSpeed(h),
-        NavSettings::Handheld(h) if on_speed => crate::nav::MapMotion::HandheldSpeed(HandheldSettings { stride: crate::nav::MapSettings::speed_stride(), ..h }),
+        NavSettings::Handheld(h) if on_speed => crate::nav::MapSettings::speed_motion(h, fixed_step),
         NavSettings::Handheld(h) => crate::nav::MapMotion::Handheld(h),
         NavSettings::Foot(_) => return Err(JsError::new("options: the map-aided method is handheld, not mode 'foot'")),
         _ => return Err(JsError::new("options: the map-aided method runs on 'gyro', 'fused' (with or without the dl-velocity model) or 'pdr'")),

@@ -263,6 +263,14 @@ fn map_gyro_takes_a_model_s_speed_in_the_cli() {
     assert_eq!(t["map"]["map-gyro-dl"]["steps"], t["map"]["map-gyro-dl-fixed"]["steps"]);
     let ratio = |m: &str| v["methods"][m]["distance"]["p50_ratio"].as_f64().unwrap();
     assert!((ratio("map-gyro-dl") - ratio("map-gyro-dl-fixed")).abs() > 1e-3, "{} {}", ratio("map-gyro-dl"), ratio("map-gyro-dl-fixed"));
+    // `--step-length` names that fixed step for `map-gyro-dl` too (as `inav replay` and the page
+    // take it); the `--stride` methods keep their models.
+    let (code, out, err) = shared::inav(&["eval", w, "--map", "auto", "--protocol", "start-position", "--declination", "-5.6", "--map-model", model, "--stride", "fixed,pendulum", "--step-length", "0.7", "--only", "map-gyro-dl,map-gyro-dl-fixed,map-gyro-dl-pendulum", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v2: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let e2 = |m: &str| v2["trials"][0]["errors_m"][m].clone();
+    assert_eq!(e2("map-gyro-dl"), e2("map-gyro-dl-fixed"));
+    assert_eq!(e2("map-gyro-dl-pendulum"), t["errors_m"]["map-gyro-dl"], "the pendulum method kept its model");
     let heading = concat!(env!("CARGO_MANIFEST_DIR"), "/models/dl-heading.json");
     let (code, _, err) = shared::inav(&["eval", w, "--map", "auto", "--map-model", heading, "--only", "map-gyro"]);
     assert_ne!(code, 0);

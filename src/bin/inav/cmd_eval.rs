@@ -190,10 +190,24 @@ pub fn set_step_length(methods: &mut [Method], l: f64, keep: &[&str]) {
         match &mut m.settings {
             NavSettings::Handheld(h) => h.stride.step_length_m = l,
             NavSettings::Fused(f) => f.handheld.stride.step_length_m = l,
-            NavSettings::Map(s) => match &mut s.motion {
-                inertial_nav::nav::map_aided::MapMotion::Fused(f) => f.handheld.stride.step_length_m = l,
-                inertial_nav::nav::map_aided::MapMotion::Handheld(h) | inertial_nav::nav::map_aided::MapMotion::HandheldSpeed(h) => h.stride.step_length_m = l,
-            },
+            NavSettings::Map(s) => {
+                use inertial_nav::nav::map_aided::{MapMotion, MapSettings};
+                s.motion = match s.motion {
+                    MapMotion::Fused(mut f) => {
+                        f.handheld.stride.step_length_m = l;
+                        MapMotion::Fused(f)
+                    }
+                    MapMotion::Handheld(mut h) => {
+                        h.stride.step_length_m = l;
+                        MapMotion::Handheld(h)
+                    }
+                    // As `inav replay` and the page: a fixed step named beside the speed.
+                    MapMotion::HandheldSpeed(mut h) => {
+                        h.stride.step_length_m = l;
+                        MapSettings::speed_motion(h, true)
+                    }
+                };
+            }
             NavSettings::Learned(_) | NavSettings::Foot(_) => {}
         }
     }
@@ -272,6 +286,9 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         let settings = LearnedSettings { step_gate: !args.no_step_gate, heading: args.velocity_heading.heading(), ..LearnedSettings::new(method) };
         methods.push(Method { name: method.name(), settings: NavSettings::Learned(settings), model: Some(model) });
     }
+    // The `--stride` models on the plan (`map-gyro-<model>`, `map-gyro-dl-<model>`), which keep
+    // their models under `--step-length` as `pdr-<model>` does.
+    let mut keep_models: Vec<&'static str> = Vec::new();
     if args.map.is_some() {
         let declination_deg = match proto {
             Protocol::StartPosition { declination_rad } => declination_rad.to_degrees(),
@@ -315,13 +332,14 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             }
             methods.push(speed);
         }
+        keep_models.extend(methods.iter().chain(&on_plan).map(|m| m.name).filter(|n| n.starts_with("map-gyro-") && *n != "map-gyro-dl"));
         methods.extend(on_plan);
         methods.extend(maps);
     } else if args.particles.is_some() || args.particle_settings.is_some() || !args.open_names.is_empty() {
         return Err("--particles, --particle-settings and --open-names apply with --map".into());
     }
     if let Some(l) = args.step_length {
-        set_step_length(&mut methods, l, &stride_names);
+        set_step_length(&mut methods, l, &[stride_names.as_slice(), keep_models.as_slice()].concat());
     }
     if !args.only.is_empty() {
         if let Some(n) = args.only.iter().find(|n| !methods.iter().any(|m| m.name == n.as_str())) {

@@ -228,10 +228,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
                 NavSettings::Handheld(h) if matches!(method, MethodArg::Pdr | MethodArg::Gyro) => MapMotion::Handheld(h),
                 // `gyro` with a dl-velocity model: `map-gyro-dl`, the pendulum's step beside the
                 // model's speed unless `--step-length` names a fixed one.
-                NavSettings::Learned(l) if matches!(method, MethodArg::Gyro) && l.method == LearnedMethod::DlVelocity => {
-                    let stride = if args.step_length.is_some() { l.handheld.stride } else { MapSettings::speed_stride() };
-                    MapMotion::HandheldSpeed(HandheldSettings { stride, ..l.handheld })
-                }
+                NavSettings::Learned(l) if matches!(method, MethodArg::Gyro) && l.method == LearnedMethod::DlVelocity => MapSettings::speed_motion(l.handheld, args.step_length.is_some()),
                 _ => return Err("--map runs on --method gyro (with or without a dl-velocity --model), fused-dl, fused or pdr (handheld)".into()),
             };
             let base = if matches!(motion, MapMotion::HandheldSpeed(_)) { MapSettings::gyro_speed().particles } else { ParticleSettings::default() };

@@ -191,6 +191,14 @@ impl MapSettings {
         StrideSettings::with_model(StrideModel::Pendulum)
     }
 
+    /// `map-gyro-dl`'s motion on a caller's handheld settings `h`: the pendulum's step beside
+    /// the speed ([`Self::speed_stride`]), or `h`'s own stride where the caller named a fixed
+    /// step length (`fixed_step_named`: the CLI's `--step-length`, the page's `step_length_m`).
+    pub fn speed_motion(h: HandheldSettings, fixed_step_named: bool) -> MapMotion {
+        let stride = if fixed_step_named { StrideSettings { model: StrideModel::Fixed, ..h.stride } } else { Self::speed_stride() };
+        MapMotion::HandheldSpeed(HandheldSettings { stride, ..h })
+    }
+
     /// Checks every rule; the first broken one is the error.
     pub fn validate(&self) -> Result<(), SettingsError> {
         match &self.motion {

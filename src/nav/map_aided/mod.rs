@@ -444,9 +444,13 @@ impl Navigate for MapNav {
         let (ev, lengths) = match &mut self.motion {
             Motion::Fused(f) => (f.push(sample)?, None),
             Motion::Handheld(h) => (h.push(sample)?, None),
-            Motion::Speed(l) => match (l.push(sample)?, l.last_handheld_step()) {
-                (Some(NavEvent::Step(_)), Some(s)) => (Some(NavEvent::Step(s)), Some(self.cadence.step(&s, l.last_window_speed()))),
-                (other, _) => (other, None),
+            Motion::Speed(l) => match l.push(sample)? {
+                // The pipeline's step is read only when there is one.
+                Some(NavEvent::Step(e)) => match l.last_handheld_step() {
+                    Some(s) => (Some(NavEvent::Step(s)), Some(self.cadence.step(&s, l.last_window_speed()))),
+                    None => (Some(NavEvent::Step(e)), None),
+                },
+                other => (other, None),
             },
         };
         self.t_s = sample.t_s();
