@@ -12,6 +12,7 @@ import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync } from 'node:fs';
 import path from 'node:path';
 import { gunzipSync } from 'node:zlib';
+import { repoRoot } from '../../scripts/util.mjs';
 import { env, cli, WALK_FN, MM, WAIT_MS } from './harness.mjs';
 
 /** The IPIN segment the live tests feed starts here, s into the log: the walk has begun (its
@@ -109,14 +110,33 @@ export function replayText(text, name, ...args) {
   return cli('replay', file, '--json', '--trajectory', '--method', 'pdr', ...args);
 }
 
-export function assertSameTrajectory(live, ref, what) {
+let wasmPkg = null;
+
+/** Replays `text` with the package's own wasm in Node (`replayLog`, method `pdr`): the path as
+ * `[[t, x, y], …]`. The same wasm the page runs, so the same arithmetic to the bit. */
+export async function replayTextWasm(text, name) {
+  if (!wasmPkg) {
+    wasmPkg = await import(path.join(repoRoot, 'pkg', 'inertial_nav.js'));
+    wasmPkg.initSync({ module: readFileSync(path.join(repoRoot, 'pkg', 'inertial_nav_bg.wasm')) });
+  }
+  const replay = wasmPkg.replayLog(Buffer.from(text), name, { method: 'pdr' });
+  const flat = Array.from(replay.path());
+  replay.free();
+  const pts = [];
+  for (let i = 0; i + 2 < flat.length; i += 3) pts.push([flat[i], flat[i + 1], flat[i + 2]]);
+  return pts;
+}
+
+/** Asserts that two trajectories have the same points at the same times and lie within `tol`
+ * metres of each other (default 1 mm); returns the largest distance, m. */
+export function assertSameTrajectory(live, ref, what, tol = MM) {
   assert.equal(live.length, ref.length, `${what}: ${live.length} live points vs ${ref.length} replayed`);
   let worst = 0;
   for (let i = 0; i < live.length; i++) {
     assert.ok(Math.abs(live[i][0] - ref[i][0]) < 1e-9, `${what}: point ${i} at t ${live[i][0]} vs ${ref[i][0]}`);
     worst = Math.max(worst, Math.hypot(live[i][1] - ref[i][1], live[i][2] - ref[i][2]));
   }
-  assert.ok(worst <= MM, `${what}: trajectories differ by ${worst} m (> 1 mm)`);
+  assert.ok(worst <= tol, `${what}: trajectories differ by ${worst} m (> ${tol} m)`);
   return worst;
 }
 

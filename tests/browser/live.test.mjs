@@ -10,7 +10,7 @@ import { mkdirSync } from 'node:fs';
 import path from 'node:path';
 import { repoRoot } from '../../scripts/util.mjs';
 import { useBrowser, openPage, IPIN_LOG, HAVE_SHARED, CI, MM, WAIT_MS, cli } from './harness.mjs';
-import { T0, emulate, feedWalk, feedSegment, ipinSegment, startLive, stopLive, liveTrajectory, replayText, assertSameTrajectory } from './live-feed.mjs';
+import { T0, emulate, feedWalk, feedSegment, ipinSegment, startLive, stopLive, liveTrajectory, replayText, replayTextWasm, assertSameTrajectory } from './live-feed.mjs';
 
 useBrowser();
 
@@ -55,7 +55,9 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
 
       // 1. The recording, replayed by the CLI, is the live path (the same conversion, in order).
       const rec = replayText(text, 'live-ipin-session.txt');
-      assertSameTrajectory(live, rec.trajectory, 'recording vs live');
+      const wasmGap = assertSameTrajectory(live, await replayTextWasm(text, 'live-ipin-session.txt'), 'recording (wasm) vs live', 0);
+      const cliGap = assertSameTrajectory(live, rec.trajectory, 'recording (CLI) vs live');
+      console.log(`# the recording replayed: ${wasmGap} m from the live path in wasm, ${cliGap} m in the native CLI`);
 
       // 2. The live path against the CLI on the original log as a browser delivers it
       // (--sensors browser: 60 Hz, rounded, no magnetometer, the AHRS records as the heading
@@ -133,9 +135,14 @@ describe('live sensors through the DevTools sensor emulation', { concurrency: tr
       assert.match(text, /\nv,[0-9.]+,1\n/);
       assert.match(text, /\nv,[0-9.]+,0\n/);
       const replayed = replayText(text, 'hidden-session.txt');
-      assertSameTrajectory(live, replayed.trajectory, 'recording vs live (hidden)');
+      // The package's wasm replays it to the bit; the native CLI within 1 cm: its libm differs
+      // from wasm's in the last bit, which a threshold can turn into a millimetre (seen once in
+      // a CI run here: 1.38 mm; usually 0).
+      const wasmGap = assertSameTrajectory(live, await replayTextWasm(text, 'hidden-session.txt'), 'recording (wasm) vs live (hidden)', 0);
+      const cliGap = assertSameTrajectory(live, replayed.trajectory, 'recording (CLI) vs live (hidden)', 0.01);
+      console.log(`# the hidden page's recording replayed: ${wasmGap} m from the live path in wasm, ${cliGap} m in the native CLI`);
       assert.equal(replayed.gaps.length, 1, `the replay's gaps: ${JSON.stringify(replayed.gaps)}`);
-      assert.ok(Math.abs(replayed.gaps[0].from_t_s - gaps[0]) < 1e-9 && Math.abs(replayed.gaps[0].x_m - gaps[2]) <= MM);
+      assert.ok(Math.abs(replayed.gaps[0].from_t_s - gaps[0]) < 1e-9 && Math.abs(replayed.gaps[0].x_m - gaps[2]) <= 0.01);
       await page.uncheck('#compare');
       await page.setInputFiles('#log-file', { name: 'hidden-session.txt', mimeType: 'text/plain', buffer: Buffer.from(text) });
       await page.waitForFunction(() => window.inavDone === true && window.inavSource === 'hidden-session.txt', null, { timeout: WAIT_MS });
