@@ -5,7 +5,10 @@
 # last waypoint); then `map-gyro` started with that offset (σ 3°) and step length (0.7 m × the
 # scale, σ 0.03), beside the magnetic start. A diagnostic that uses the truth: it tunes nothing.
 #
-#   python research/scripts/map_oracle.py ../shared/data/ms-indoor/site1/B1 [--smoothed]
+#   python research/scripts/map_oracle.py ../shared/data/ms-indoor/site1/B1 [--smoothed] [--model FILE]
+#
+# With `--model FILE` (a dl-velocity model), the method is `map-gyro-dl` with that model, and the
+# scale is not told (its steps are the pendulum's and the model's, not a fixed step to scale).
 #
 # Needs numpy and `cargo build --release --bin inav` (INAV overrides target/release/inav).
 # docs/map.md, "How far the goal is: what the method would need to be told".
@@ -14,7 +17,10 @@ import numpy as np
 INAV = os.environ.get('INAV', 'target/release/inav')
 DECL = -5.6  # the World Magnetic Model at the site (data README)
 VIEW = '--smoothed' if '--smoothed' in sys.argv else '--live'
-files = sorted(f for d in sys.argv[1:] if not d.startswith('--') for f in glob.glob(f'{d}/*.txt.gz'))
+MODEL = next((sys.argv[i + 1] for i, a in enumerate(sys.argv) if a == '--model'), None)
+METHOD = 'map-gyro-dl' if MODEL else 'map-gyro'
+dirs = [d for i, d in enumerate(sys.argv[1:], 1) if not d.startswith('--') and sys.argv[i - 1] != '--model']
+files = sorted(f for d in dirs for f in glob.glob(f'{d}/*.txt.gz'))
 
 
 def waypoints(f):
@@ -34,8 +40,8 @@ def rot(th):
 
 def map_errors(f, decl, extra, ps):
     cmd = [INAV, 'eval', f, '--map', 'auto', '--protocol', 'start-position', '--declination', str(decl), VIEW,
-           '--only', 'map-gyro', '--json', '--particle-settings', json.dumps(ps)] + extra
-    return json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)['trials'][0]['errors_m'].get('map-gyro', [])
+           '--only', METHOD, '--json', '--particle-settings', json.dumps(ps)] + (['--map-model', MODEL] if MODEL else []) + extra
+    return json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)['trials'][0]['errors_m'].get(METHOD, [])
 
 
 offsets, scales, e_pdr, e_pdr_rot, e_map, e_map_off, e_map_both = [], [], [], [], [], [], []
@@ -59,11 +65,13 @@ for f in files:
     e_pdr_rot += list(np.hypot(*(P @ rot(th).T - Q).T))
     e_map += map_errors(f, DECL, [], {'seed': 1})
     e_map_off += map_errors(f, DECL - math.degrees(th), [], {'seed': 1, 'start_heading_sd_deg': 3.0})
-    e_map_both += map_errors(f, DECL - math.degrees(th), ['--step-length', str(0.7 * sc)], {'seed': 1, 'start_heading_sd_deg': 3.0, 'start_scale_sd': 0.03})
+    if not MODEL:
+        e_map_both += map_errors(f, DECL - math.degrees(th), ['--step-length', str(0.7 * sc)], {'seed': 1, 'start_heading_sd_deg': 3.0, 'start_scale_sd': 0.03})
 
 pc = lambda v: ' / '.join('%.2f' % np.percentile(v, q) for q in (50, 75, 90))
 a = np.abs(offsets)
 print(f'{len(offsets)} walks, {VIEW[2:]}; p50 / p75 / p90')
 print(f'hindsight offset from the magnetic start, |deg|: {pc(a)} (more than 15 deg: {np.mean(a > 15):.0%}); distance scale p10 / p50 / p90 {np.percentile(scales, 10):.2f} / {np.percentile(scales, 50):.2f} / {np.percentile(scales, 90):.2f}')
 print(f'gyro, magnetic start (m): {pc(e_pdr)}; turned by the hindsight offset: {pc(e_pdr_rot)}')
-print(f'map-gyro, magnetic start (m): {pc(e_map)}; hindsight offset: {pc(e_map_off)}; hindsight offset and distance scale: {pc(e_map_both)}')
+both = f'; hindsight offset and distance scale: {pc(e_map_both)}' if e_map_both else ''
+print(f'{METHOD}, magnetic start (m): {pc(e_map)}; hindsight offset: {pc(e_map_off)}{both}')

@@ -177,6 +177,22 @@ pub struct LearnedDiagnostics {
     pub gated: u64,
 }
 
+/// The least window speed for [`LearnedNav::last_window_lateral_rad`] to be a direction, m/s.
+pub const LATERAL_MIN_SPEED_MPS: f64 = 0.3;
+/// The largest walking direction off the phone's forward axis
+/// [`LearnedNav::last_window_lateral_rad`] gives, rad (46°).
+pub const LATERAL_MAX_RAD: f64 = 0.8;
+
+/// A window velocity's direction off the phone's forward axis, rad (see
+/// [`LearnedNav::last_window_lateral_rad`]).
+fn lateral_rad(v_fwd: f64, v_left: f64) -> f64 {
+    if v_fwd.is_finite() && v_left.is_finite() && v_fwd.hypot(v_left) >= LATERAL_MIN_SPEED_MPS {
+        v_left.atan2(v_fwd).clamp(-LATERAL_MAX_RAD, LATERAL_MAX_RAD)
+    } else {
+        0.0
+    }
+}
+
 /// A learned method, streaming.
 #[derive(Debug, Clone)]
 pub struct LearnedNav {
@@ -200,6 +216,9 @@ pub struct LearnedNav {
     /// The last window's speed as the model said it (before the step gate), m/s, and the time
     /// its stride ends, s.
     last_speed: Option<(f64, f64)>,
+    /// The last window's walking direction off the phone's forward axis, rad (see
+    /// [`Self::last_window_lateral_rad`]).
+    last_lateral_rad: Option<f64>,
     /// The handheld pipeline's last step, as it gave it (its own length and heading).
     last_pdr_step: Option<StepEvent>,
     steps: u64,
@@ -279,6 +298,7 @@ impl LearnedNav {
             last_velocity: (0.0, 0.0),
             last_sample_s: f64::NEG_INFINITY,
             last_speed: None,
+            last_lateral_rad: None,
             last_pdr_step: None,
             steps: 0,
             diagnostics: LearnedDiagnostics::default(),
@@ -310,6 +330,14 @@ impl LearnedNav {
     /// and the time its stride ends, s; `None` before the first window.
     pub fn last_window_speed(&self) -> Option<(f64, f64)> {
         self.last_speed
+    }
+
+    /// The last model window's walking direction off the phone's forward axis, rad,
+    /// counter-clockwise (left) positive: `atan2(left, forward)` of its velocity, clamped to
+    /// ±[`LATERAL_MAX_RAD`], and 0 where the window's speed is under [`LATERAL_MIN_SPEED_MPS`]
+    /// (standing: no direction). `None` before the first window.
+    pub fn last_window_lateral_rad(&self) -> Option<f64> {
+        self.last_lateral_rad
     }
 
     /// The handheld pipeline's last step as it gave it (its step length and walking heading).
@@ -442,6 +470,7 @@ impl LearnedNav {
         let (mut ve, mut vn) = (c * v_fwd - s * v_left, s * v_fwd + c * v_left);
         if ve.is_finite() && vn.is_finite() {
             self.last_speed = Some((t_new, ve.hypot(vn)));
+            self.last_lateral_rad = Some(lateral_rad(v_fwd, v_left));
         }
         if self.settings.step_gate && self.last_step_s < start_s {
             self.diagnostics.gated += 1;
@@ -546,6 +575,20 @@ mod tests {
             _ => (include_bytes!("../../models/dl-heading.safetensors"), include_str!("../../models/dl-heading.json")),
         };
         Arc::new(LearnedModel::load(w, m).unwrap())
+    }
+
+    #[test]
+    fn the_walking_direction_off_the_phone_s_axis_is_clamped_and_none_when_standing() {
+        assert_eq!(lateral_rad(1.2, 0.0), 0.0);
+        assert!((lateral_rad(1.0, 1.0) - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+        assert!((lateral_rad(1.0, -0.2) + 0.2f64.atan2(1.0)).abs() < 1e-12);
+        // Sideways or backwards: clamped.
+        assert_eq!(lateral_rad(0.0, -1.0), -LATERAL_MAX_RAD);
+        assert_eq!(lateral_rad(-1.0, 0.1), LATERAL_MAX_RAD);
+        // Standing (under 0.3 m/s) or not a number: no direction.
+        assert_eq!(lateral_rad(0.1, 0.2), 0.0);
+        assert_eq!(lateral_rad(f64::NAN, 1.0), 0.0);
+        assert_eq!(lateral_rad(1.0, f64::INFINITY), 0.0);
     }
 
     #[test]

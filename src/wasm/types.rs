@@ -75,6 +75,8 @@ export interface ParticleSettings {
   speed_share?: number;
   /** On 'gyro' with a model: the model runs on every N-th of its windows, 1 to 10. Default 1. */
   speed_window_every?: number;
+  /** On 'gyro' with a model: the share of the model's walking direction off the phone's axis that turns each step, [0, 1]. Default 0.5 there (0 otherwise). */
+  lateral_share?: number;
   /** Random seed. Default 1. */
   seed?: number;
 }

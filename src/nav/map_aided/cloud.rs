@@ -31,12 +31,15 @@ pub struct StepLengths {
     pub own_m: f64,
     /// The step length from the learned speed, m.
     pub speed_m: f64,
+    /// A turn of every particle's step off the motion model's heading, rad (the learned
+    /// model's walking direction off the phone's axis, a share of it; 0 without one).
+    pub turn_rad: f64,
 }
 
 impl StepLengths {
     /// One length for every particle.
     pub fn one(length_m: f64) -> Self {
-        Self { own_m: length_m, speed_m: length_m }
+        Self { own_m: length_m, speed_m: length_m, turn_rad: 0.0 }
     }
 }
 
@@ -141,6 +144,7 @@ impl Cloud {
         let (sd_l, sd_h) = (s.length_noise, s.heading_noise_deg.to_radians());
         let (walk_o, walk_k) = (s.offset_walk_deg.to_radians(), s.scale_walk);
         let mut refused = 0;
+        let heading_rad = heading_rad + lengths.turn_rad;
         for i in 0..n {
             let length_m = if self.on_speed[i] { lengths.speed_m } else { lengths.own_m };
             let l = length_m * self.scale[i] * (1.0 + sd_l * self.normal()).max(0.0);
@@ -327,6 +331,27 @@ mod tests {
     }
 
     #[test]
+    fn a_step_s_turn_turns_every_particle_s_step() {
+        use crate::map::geojson::{read, Coordinates, ReadSettings};
+        let text = crate::map::synthetic::corridor_plan_geojson(&[(0.0, 0.0), (12.0, 0.0)], 1.0, 0.5, 3.0);
+        let plan = read(&text, &ReadSettings { coordinates: Coordinates::Metres, ..Default::default() }).unwrap();
+        let s = ParticleSettings { heading_noise_deg: 0.0, length_noise: 0.0, offset_walk_deg: 0.0, scale_walk: 0.0, resample_below: 1e-9, ..ParticleSettings::default() };
+        for turn_rad in [0.0, 0.3, -0.5] {
+            let mut c = Cloud::new(50, 7);
+            c.start(&plan, (2.0, 0.0), 0.1, 0.2, 1e-6, 1e-6, 0.5);
+            let before: Vec<(f64, f64)> = (0..c.len()).map(|i| (c.x[i], c.y[i])).collect();
+            c.step(&plan, StepLengths { own_m: 0.7, speed_m: 0.9, turn_rad }, 0.1, &s);
+            for (i, (x0, y0)) in before.into_iter().enumerate() {
+                let (dx, dy) = (c.x[i] - x0, c.y[i] - y0);
+                // The motion model's 0.1 rad, the offset's 0.2 and the turn.
+                assert!((dy.atan2(dx) - (0.3 + turn_rad)).abs() < 1e-4, "turn {turn_rad}: particle {i} stepped at {}", dy.atan2(dx));
+                let l = if c.on_speed[i] { 0.9 } else { 0.7 };
+                assert!((dx.hypot(dy) - l).abs() < 1e-4);
+            }
+        }
+    }
+
+    #[test]
     fn the_walls_choose_between_the_two_step_lengths_and_resampling_keeps_each_particle_s() {
         use crate::map::geojson::{read, Coordinates, ReadSettings};
         // A corridor 12 m long, walked east from its west end in 15 steps: one length walks
@@ -335,7 +360,7 @@ mod tests {
         let plan = read(&text, &ReadSettings { coordinates: Coordinates::Metres, ..Default::default() }).unwrap();
         // Resampled as soon as the walls weigh (each particle's flag must follow it).
         let s = ParticleSettings { heading_noise_deg: 1.0, offset_walk_deg: 0.0, resample_below: 0.9, ..ParticleSettings::default() };
-        for (lengths, speed_wins) in [(StepLengths { own_m: 1.3, speed_m: 0.7 }, true), (StepLengths { own_m: 0.7, speed_m: 1.3 }, false)] {
+        for (lengths, speed_wins) in [(StepLengths { own_m: 1.3, speed_m: 0.7, turn_rad: 0.0 }, true), (StepLengths { own_m: 0.7, speed_m: 1.3, turn_rad: 0.0 }, false)] {
             let mut c = Cloud::new(400, 3);
             c.start(&plan, (0.5, 0.0), 0.1, 0.0, 1f64.to_radians(), 0.02, 0.5);
             assert!((c.speed_weight() - 0.5).abs() < 1e-9, "{}", c.speed_weight());

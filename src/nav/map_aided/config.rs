@@ -57,6 +57,12 @@ pub struct ParticleSettings {
     /// cost 0.05 m on the floors nobody tuned on with a model that knew the building
     /// (docs/map.md). Ignored by the other motion models.
     pub speed_window_every: u32,
+    /// [`MapMotion::HandheldSpeed`]: the share of the model's walking direction off the phone's
+    /// forward axis ([`crate::nav::LearnedNav::last_window_lateral_rad`], its last window's) that
+    /// turns every particle's step, [0, 1]. Default 0; `map-gyro-dl`
+    /// ([`MapSettings::gyro_speed`]) takes 0.5 (chosen on the mall's tuning floor, docs/map.md).
+    /// Ignored by the other motion models.
+    pub lateral_share: f64,
     /// Random seed (the filter is deterministic for a seed).
     pub seed: u64,
 }
@@ -80,6 +86,7 @@ impl Default for ParticleSettings {
             absorb_frame_turns: false,
             speed_share: 0.3,
             speed_window_every: 1,
+            lateral_share: 0.0,
             seed: 1,
         }
     }
@@ -119,6 +126,7 @@ impl ParticleSettings {
         check_range("off_plan_weight", self.off_plan_weight, 0.0, 1.0, "must be in [0, 1]")?;
         check_range("mode_cell_m", self.mode_cell_m, 0.0, 20.0, "must be in [0, 20] m")?;
         check_range("speed_share", self.speed_share, 0.0, 1.0, "must be in [0, 1]")?;
+        check_range("lateral_share", self.lateral_share, 0.0, 1.0, "must be in [0, 1]")?;
         if !(1..=10).contains(&self.speed_window_every) {
             return Err(SettingsError::new("speed_window_every", self.speed_window_every, "must be 1 to 10 windows"));
         }
@@ -175,12 +183,14 @@ impl MapSettings {
     /// ([`ParticleSettings::speed_share`]) taking them as long as the model's speed
     /// ([`MapMotion::HandheldSpeed`]) and the others as long as the inverted pendulum says
     /// ([`Self::speed_stride`]), the start scale's uncertainty 0.05 and each step's length
-    /// noise 0.25 (all chosen on the mall's tuning floor, docs/map.md), everything else the
-    /// default's.
+    /// noise 0.25, each step turned by half the model's walking direction off the phone's axis
+    /// ([`ParticleSettings::lateral_share`] 0.5; all chosen on the mall's tuning floor,
+    /// docs/map.md), everything else the default's.
     pub fn gyro_speed() -> Self {
         let d = Self::default();
         let h = HandheldSettings { stride: Self::speed_stride(), ..HandheldSettings::gyro_heading() };
-        Self { motion: MapMotion::HandheldSpeed(h), particles: ParticleSettings { start_scale_sd: 0.05, length_noise: 0.25, ..d.particles }, ..d }
+        let particles = ParticleSettings { start_scale_sd: 0.05, length_noise: 0.25, lateral_share: 0.5, ..d.particles };
+        Self { motion: MapMotion::HandheldSpeed(h), particles, ..d }
     }
 
     /// `map-gyro-dl`'s step length beside the model's speed: the inverted pendulum at its

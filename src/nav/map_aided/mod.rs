@@ -385,7 +385,8 @@ impl MapNav {
         self.trajectory.push(TrajectoryPoint { t_s: ev.t_s, x_m: mx, y_m: my });
         let w = self.diag.speed_weight;
         let length_m = (w * lengths.speed_m + (1.0 - w) * lengths.own_m) * scale;
-        let step = StepEvent { t_s: ev.t_s, index: ev.index, length_m, heading_rad: crate::heading::wrap_pi(ev.heading_rad + offset), x_m: mx, y_m: my };
+        let heading_rad = crate::heading::wrap_pi(ev.heading_rad + lengths.turn_rad + offset);
+        let step = StepEvent { t_s: ev.t_s, index: ev.index, length_m, heading_rad, x_m: mx, y_m: my };
         self.last = Some(step);
         step
     }
@@ -431,7 +432,7 @@ impl StepCadence {
         }
         match speed {
             Some((t_end, v)) if dt.is_finite() && dt > 0.0 && v.is_finite() && s.t_s - t_end <= Self::MAX_SPEED_AGE_S => {
-                StepLengths { own_m: s.length_m, speed_m: v * dt.min(Self::MAX_STEP_PERIODS * self.period_s) }
+                StepLengths { own_m: s.length_m, speed_m: v * dt.min(Self::MAX_STEP_PERIODS * self.period_s), turn_rad: 0.0 }
             }
             _ => StepLengths::one(s.length_m),
         }
@@ -447,7 +448,12 @@ impl Navigate for MapNav {
             Motion::Speed(l) => match l.push(sample)? {
                 // The pipeline's step is read only when there is one.
                 Some(NavEvent::Step(e)) => match l.last_handheld_step() {
-                    Some(s) => (Some(NavEvent::Step(s)), Some(self.cadence.step(&s, l.last_window_speed()))),
+                    Some(s) => {
+                        let mut lengths = self.cadence.step(&s, l.last_window_speed());
+                        // The model's walking direction off the phone's axis, its last window's.
+                        lengths.turn_rad = self.settings.particles.lateral_share * l.last_window_lateral_rad().unwrap_or(0.0);
+                        (Some(NavEvent::Step(s)), Some(lengths))
+                    }
                     None => (Some(NavEvent::Step(e)), None),
                 },
                 other => (other, None),
