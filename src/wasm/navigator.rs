@@ -187,7 +187,7 @@ impl Navigator {
 
     /// Map-aided navigators: what the plan did (`MapDiagnostics`: `{ started, steps, crossed,
     /// off_plan, resamples, all_refused_steps, weight_resets, estimate_off_plan_steps,
-    /// effective_particles, start_snapped_m, offset_deg, scale, speed_weight }`); `null` without a plan.
+    /// effective_particles, start_snapped_m, offset_deg, scale, speed_weight, axis_runs }`); `null` without a plan.
     #[wasm_bindgen(js_name = mapDiagnostics, unchecked_return_type = "MapDiagnostics | null")]
     pub fn map_diagnostics(&self) -> JsValue {
         self.live.navigator().map().map_or(JsValue::NULL, |m| to_js(&m.map_diagnostics()))

@@ -77,6 +77,10 @@ export interface ParticleSettings {
   speed_window_every?: number;
   /** On 'gyro' with a model: the share of the model's walking direction off the phone's axis that turns each step, [0, 1]. Default 0.5 there (0 otherwise). */
   lateral_share?: number;
+  /** Steps of a straight run (headings within 4° of their mean) after which the plan's axes weigh the particles' headings (σ 8°), 2 to 32, or 0: off. Default 6. */
+  axis_run_steps?: number;
+  /** The least factor a straight run's heading puts on a particle's weight, [0, 1]. Default 0.1. */
+  axis_floor?: number;
   /** Random seed. Default 1. */
   seed?: number;
 }
@@ -166,6 +170,8 @@ export interface MapDiagnostics {
   scale: number;
   /** On 'gyro' with a model: the weight of the particles on its speed, 0 to 1 (0 otherwise). */
   speed_weight: number;
+  /** Straight runs at which the plan's axes weighed the particles. */
+  axis_runs: number;
 }
 
 /** A method's state (`Navigator.state()`, `Replay.stateAt()`). */

@@ -247,7 +247,7 @@ fn mall_walks(d: &Path) -> Vec<PathBuf> {
 /// best map-free method's live p75 (`pdr` there).
 #[test]
 fn readme_mall_on_its_plan() {
-    const PINS: [Pin; 3] = [metres("README map-gyro live", 3.647), metres("README map-gyro smoothed", 3.515), metres("README best map-free (pdr) live, start-position", 6.070)];
+    const PINS: [Pin; 3] = [metres("README map-gyro live", 3.564), metres("README map-gyro smoothed", 3.509), metres("README best map-free (pdr) live, start-position", 6.070)];
     let Some(d) = shared::shared_data() else { return };
     let walks = strings(&mall_walks(&d));
     let run = |scoring: &str, only: &str| {

@@ -122,8 +122,9 @@ const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
     // them (the whole foot log, the learned methods); the fused filter (which runs the handheld
     // pipeline); the whole-recording replay of any method.
     ("nav", &[("handheld", 0), ("foot_tracker", 0), ("floors", 0), ("foot_log", 1), ("learned", 1), ("fused", 2), ("map_aided", 3), ("replay", 4)]),
-    // The map-aided method's stages (src/nav/map_aided/): settings; the particles; their ancestry.
-    ("nav::map_aided", &[("config", 0), ("cloud", 1), ("ancestry", 2)]),
+    // The map-aided method's stages (src/nav/map_aided/): settings; the particles; their ancestry
+    // and the plan's axes, each on the particles.
+    ("nav::map_aided", &[("config", 0), ("cloud", 1), ("ancestry", 2), ("axis", 2)]),
     // The fused filter as a folder of stages (src/nav/fused/): its settings and state layout;
     // the prediction models and the aids, each a small
     // accumulator; the smoother; the filter and the path; the method that routes samples.

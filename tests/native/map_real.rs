@@ -134,10 +134,11 @@ fn the_learned_speed_on_the_plan_helps_with_a_model_of_the_building_and_with_one
     let [g, b, m] = &mut errs;
     let (g75, b75, m75) = (p75(g), p75(b), p75(m));
     eprintln!("F1, live p75: map-gyro {g75:.2}, map-gyro-dl (both-b3) {b75:.2}, (museum) {m75:.2} m; speed weight summed {weight:?}");
-    // Measured: 4.05, 3.43 and 3.37 m (0.85× and 0.83×; before each step took half the model's
-    // walking direction off the phone's axis, 3.48 and 3.54 m; with the fixed step beside the
-    // speed, before the pendulum, 3.81 and 4.14 m); on F1-F4 (four filter seeds, three folds and
-    // three museum models) 3.67, 2.97 and 3.16 m.
+    // Measured: 3.78, 3.10 and 3.13 m (0.82× and 0.83×; before the plan's axes 4.05, 3.43 and
+    // 3.37 m; before each step took half the model's walking direction off the phone's axis,
+    // 4.05, 3.48 and 3.54 m; with the fixed step beside the speed, before the pendulum, 3.81 and
+    // 4.14 m against 4.06); on F1-F4 (four filter seeds, three folds and three museum models)
+    // 3.61, 2.91 and 3.08 m.
     assert!(b75 < 0.89 * g75, "map-gyro-dl (both-b3) live p75 {b75:.2} m against map-gyro {g75:.2} m");
     assert!(m75 < 0.88 * g75, "map-gyro-dl (museum) live p75 {m75:.2} m against map-gyro {g75:.2} m");
 }

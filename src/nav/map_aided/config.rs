@@ -5,6 +5,16 @@ use crate::stride::{StrideModel, StrideSettings};
 use crate::settings::{check_open_closed, check_range, SettingsError};
 use serde::Serialize;
 
+/// How far a straight run's step headings may lie from their mean, degrees
+/// ([`ParticleSettings::axis_run_steps`]; chosen on the mall's tuning floor with 8° for σ).
+pub const AXIS_RUN_TOLERANCE_DEG: f64 = 4.0;
+/// The spread of a straight run's heading about the plan's nearest axis, 1σ, degrees
+/// ([`ParticleSettings::axis_run_steps`]).
+pub const AXIS_SD_DEG: f64 = 8.0;
+/// The longest straight run [`ParticleSettings::axis_run_steps`] may ask for, steps (the
+/// headings are kept in a ring of this size).
+pub const AXIS_RUN_MAX_STEPS: u32 = 32;
+
 /// The particle filter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -63,6 +73,18 @@ pub struct ParticleSettings {
     /// ([`MapSettings::gyro_speed`]) takes 0.5 (chosen on the mall's tuning floor, docs/map.md).
     /// Ignored by the other motion models.
     pub lateral_share: f64,
+    /// The plan's axes on straight walks: after this many steps whose headings all lie within
+    /// [`AXIS_RUN_TOLERANCE_DEG`] of their mean (a straight run; then again after as many more),
+    /// each particle's weight is multiplied by `axis_floor + (1 − axis_floor)·exp(−d²/2σ²)`,
+    /// `d` its walking heading's angle to the nearest of the plan's four wall directions
+    /// ([`crate::map::FloorPlan::dominant_azimuth_deg`]) and σ [`AXIS_SD_DEG`]: walkers walk
+    /// straight along corridors. Steps, 2 to 32, or 0: off. Default 6 (chosen on the mall's
+    /// tuning floor, docs/map.md). A plan with no dominant direction is not weighed.
+    pub axis_run_steps: u32,
+    /// The least factor a straight run's heading puts on a particle's weight
+    /// ([`Self::axis_run_steps`]), [0, 1] (1: the axes weigh nothing). Default 0.1: soft, since
+    /// a mall's atria and diagonal corridors run along no axis.
+    pub axis_floor: f64,
     /// Random seed (the filter is deterministic for a seed).
     pub seed: u64,
 }
@@ -87,6 +109,8 @@ impl Default for ParticleSettings {
             speed_share: 0.3,
             speed_window_every: 1,
             lateral_share: 0.0,
+            axis_run_steps: 6,
+            axis_floor: 0.1,
             seed: 1,
         }
     }
@@ -127,6 +151,10 @@ impl ParticleSettings {
         check_range("mode_cell_m", self.mode_cell_m, 0.0, 20.0, "must be in [0, 20] m")?;
         check_range("speed_share", self.speed_share, 0.0, 1.0, "must be in [0, 1]")?;
         check_range("lateral_share", self.lateral_share, 0.0, 1.0, "must be in [0, 1]")?;
+        check_range("axis_floor", self.axis_floor, 0.0, 1.0, "must be in [0, 1]")?;
+        if self.axis_run_steps != 0 && !(2..=AXIS_RUN_MAX_STEPS).contains(&self.axis_run_steps) {
+            return Err(SettingsError::new("axis_run_steps", self.axis_run_steps, "must be 0 (off) or 2 to 32 steps"));
+        }
         if !(1..=10).contains(&self.speed_window_every) {
             return Err(SettingsError::new("speed_window_every", self.speed_window_every, "must be 1 to 10 windows"));
         }

@@ -20,10 +20,11 @@
 //! construction.
 
 mod ancestry;
+mod axis;
 mod cloud;
 mod config;
 
-pub use config::{MapMotion, MapSettings, ParticleSettings};
+pub use config::{MapMotion, MapSettings, ParticleSettings, AXIS_RUN_MAX_STEPS, AXIS_RUN_TOLERANCE_DEG, AXIS_SD_DEG};
 
 use crate::map::FloorPlan;
 use crate::model::learned_model::LearnedModel;
@@ -34,6 +35,7 @@ use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::SettingsError;
 use ancestry::Ancestry;
+use axis::StraightRun;
 use cloud::{Cloud, StepLengths};
 use serde::Serialize;
 use std::sync::Arc;
@@ -119,6 +121,9 @@ pub struct MapDiagnostics {
     /// [`MapMotion::HandheldSpeed`]: the weight of the particles on the learned speed after the
     /// last step, 0 to 1 (how the walls chose between it and the pipeline's step; 0 otherwise).
     pub speed_weight: f64,
+    /// Straight runs at which the plan's axes weighed the particles
+    /// ([`ParticleSettings::axis_run_steps`]).
+    pub axis_runs: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -167,6 +172,11 @@ pub struct MapNav {
     /// [`MapMotion::HandheldSpeed`]: the step timing.
     cadence: StepCadence,
     diag: MapDiagnostics,
+    /// The plan's axis, rad counter-clockwise from its east, modulo 90° (`None`: no dominant
+    /// direction, or [`ParticleSettings::axis_run_steps`] 0).
+    axis_rad: Option<f64>,
+    /// The motion model's last step headings, for the straight runs.
+    run: StraightRun,
 }
 
 impl MapNav {
@@ -198,7 +208,7 @@ impl MapNav {
         Ok(Self {
             settings,
             motion,
-            plan,
+            plan: plan.clone(),
             cloud: Cloud::new(p.particles, p.seed),
             ancestry: Ancestry::new(p.particles, p.history_steps, cap),
             trajectory: Trajectory::with_capacity(cap),
@@ -211,7 +221,15 @@ impl MapNav {
             t_s: f64::NAN,
             cadence: StepCadence::default(),
             diag: MapDiagnostics::default(),
+            axis_rad: Self::axis_of(&plan, &p),
+            run: StraightRun::new(p.axis_run_steps),
         })
+    }
+
+    /// The plan's axis for `p`'s straight runs (`None` when they are off or the plan has no
+    /// dominant direction). Computed once per plan: it reads every edge.
+    fn axis_of(plan: &FloorPlan, p: &ParticleSettings) -> Option<f64> {
+        if p.axis_run_steps == 0 { None } else { axis::axis_rad(plan.dominant_azimuth_deg()) }
     }
 
     /// Settings in use.
@@ -227,6 +245,7 @@ impl MapNav {
     /// Swaps the plan (the walker changed floors: the caller says which); the cloud stays where
     /// it is.
     pub fn set_plan(&mut self, plan: Arc<FloorPlan>) {
+        self.axis_rad = Self::axis_of(&plan, &self.settings.particles);
         self.plan = plan;
     }
 
@@ -283,6 +302,7 @@ impl MapNav {
         let speed_share = if matches!(self.motion, Motion::Speed(_)) { s.speed_share } else { 0.0 };
         self.cloud.start(&self.plan, p, s.start_sd_m, offset, sd, s.start_scale_sd, speed_share);
         self.ancestry.clear();
+        self.run.clear();
         self.trajectory.clear();
         self.smoothed_fresh = false;
         // Now: the last sample's time (a start before any sample is at time 0).
@@ -352,6 +372,11 @@ impl MapNav {
         self.last_turned = turned;
         if let Some((heading_rad, sd_rad)) = self.pending_known.take() {
             self.cloud.set_offsets(crate::heading::wrap_pi(heading_rad - ev.heading_rad), sd_rad);
+        }
+        // A straight run: the plan's axes weigh the particles' headings.
+        if let (Some(mean), Some(axis)) = (self.run.push(ev.heading_rad + lengths.turn_rad), self.axis_rad) {
+            axis::weigh(&mut self.cloud, mean, axis, self.settings.particles.axis_floor);
+            self.diag.axis_runs += 1;
         }
         let out = self.cloud.step(&self.plan, lengths, ev.heading_rad, &self.settings.particles);
         self.smoothed_fresh = false;

@@ -1,0 +1,136 @@
+//! The plan's axes as an aid: walkers walk straight along corridors, and a mall's or an
+//! office's corridors run along a few wall directions. When the motion model's last steps
+//! form a straight run, each particle is weighed by how near its walking heading (the run's
+//! heading plus its own offset) lies to one of the plan's four axes
+//! ([`crate::map::FloorPlan::dominant_azimuth_deg`]). This measures the heading offset, which
+//! the walls alone measure only at turns and in narrow corridors.
+
+use super::cloud::Cloud;
+use super::config::{AXIS_RUN_MAX_STEPS, AXIS_RUN_TOLERANCE_DEG, AXIS_SD_DEG};
+use std::f64::consts::FRAC_PI_2;
+
+/// The last steps' headings and whether they form a straight run.
+#[derive(Debug, Clone)]
+pub struct StraightRun {
+    /// Steps in a run, 2 to [`AXIS_RUN_MAX_STEPS`] (0: off).
+    steps: usize,
+    /// The last headings, rad (a ring).
+    ring: [f64; AXIS_RUN_MAX_STEPS as usize],
+    /// Headings pushed.
+    pushed: usize,
+    /// Steps since the last run was reported.
+    since_run: usize,
+}
+
+impl StraightRun {
+    /// Runs of `steps` steps (0: never a run).
+    pub fn new(steps: u32) -> Self {
+        Self { steps: steps.min(AXIS_RUN_MAX_STEPS) as usize, ring: [0.0; AXIS_RUN_MAX_STEPS as usize], pushed: 0, since_run: 0 }
+    }
+
+    /// Forgets the headings (a new start).
+    pub fn clear(&mut self) {
+        self.pushed = 0;
+        self.since_run = 0;
+    }
+
+    /// Takes the next step's heading (rad); the run's mean heading when the last `steps`
+    /// headings all lie within [`AXIS_RUN_TOLERANCE_DEG`] of it and no run was reported in
+    /// them. A heading that is not finite breaks the run.
+    pub fn push(&mut self, heading_rad: f64) -> Option<f64> {
+        let cap = self.ring.len();
+        self.ring[self.pushed % cap] = if heading_rad.is_finite() { heading_rad } else { f64::NAN };
+        self.pushed += 1;
+        self.since_run += 1;
+        if self.steps < 2 || self.pushed < self.steps || self.since_run < self.steps {
+            return None;
+        }
+        let last = || (0..self.steps).map(|k| self.ring[(self.pushed - 1 - k) % cap]);
+        let (c, s) = last().fold((0.0, 0.0), |(c, s), h| (c + h.cos(), s + h.sin()));
+        let mean = s.atan2(c);
+        let tol = AXIS_RUN_TOLERANCE_DEG.to_radians();
+        if !mean.is_finite() || last().any(|h| !(crate::heading::wrap_pi(h - mean).abs() <= tol)) {
+            return None;
+        }
+        self.since_run = 0;
+        Some(mean)
+    }
+}
+
+/// The plan's axis as an angle counter-clockwise from the plan's east, rad, modulo 90°, from
+/// its dominant azimuth (degrees clockwise from north).
+pub fn axis_rad(dominant_azimuth_deg: Option<f64>) -> Option<f64> {
+    dominant_azimuth_deg.filter(|a| a.is_finite()).map(|az| (-az).to_radians().rem_euclid(FRAC_PI_2))
+}
+
+/// Multiplies each particle's weight by `floor + (1 − floor)·exp(−d²/2σ²)`, `d` the angle from
+/// its walking heading (`run_heading_rad` plus its offset) to the nearest axis (`axis_rad`
+/// modulo 90°), σ [`AXIS_SD_DEG`], and normalises (the weights are left as they were if the
+/// sum is not positive).
+pub fn weigh(cloud: &mut Cloud, run_heading_rad: f64, axis_rad: f64, floor: f64) {
+    let sd = AXIS_SD_DEG.to_radians();
+    let mut sum = 0.0;
+    for i in 0..cloud.len() {
+        let d = (run_heading_rad + cloud.offset[i] - axis_rad).rem_euclid(FRAC_PI_2);
+        let d = d.min(FRAC_PI_2 - d);
+        cloud.w[i] *= floor + (1.0 - floor) * (-0.5 * (d / sd).powi(2)).exp();
+        sum += cloud.w[i];
+    }
+    if sum > 0.0 && sum.is_finite() {
+        for w in &mut cloud.w {
+            *w /= sum;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_run_is_straight_steps_reported_once_per_run() {
+        let mut r = StraightRun::new(6);
+        let h = |k: usize| 0.3 + 0.01 * ((k % 3) as f64 - 1.0);
+        let runs: Vec<usize> = (0..20).filter(|&k| r.push(h(k)).is_some()).collect();
+        // Steps 6, 12 and 18 end a run (indices 5, 11, 17).
+        assert_eq!(runs, vec![5, 11, 17]);
+        // A turn breaks it; six straight steps after it make one again.
+        let mut r = StraightRun::new(6);
+        for k in 0..5 {
+            assert!(r.push(h(k)).is_none());
+        }
+        assert!(r.push(0.3 + 10f64.to_radians()).is_none());
+        for k in 0..5 {
+            assert!(r.push(1.0).is_none(), "step {k}");
+        }
+        let mean = r.push(1.0).unwrap();
+        assert!((mean - 1.0).abs() < 1e-12);
+        // Off, and not a number.
+        let mut off = StraightRun::new(0);
+        assert!((0..40).all(|_| off.push(0.0).is_none()));
+        let mut r = StraightRun::new(3);
+        assert!([0.0, f64::NAN, 0.0, 0.0].iter().all(|&h| r.push(h).is_none()));
+        assert!(r.push(0.0).is_some());
+    }
+
+    #[test]
+    fn particles_along_an_axis_keep_their_weight_and_the_others_lose_it() {
+        // The plan's azimuth 78° (clockwise from north): axes at 12° and 102° from east.
+        let axis = axis_rad(Some(78.0)).unwrap();
+        assert!((axis.to_degrees() - 12.0).abs() < 1e-9);
+        assert_eq!(axis_rad(None), None);
+        assert_eq!(axis_rad(Some(f64::NAN)), None);
+        let mut c = Cloud::new(4, 1);
+        c.w.fill(0.25);
+        // Offsets putting a run at 0° on the axis, across it (+90°), 45° off and 8° off.
+        for (o, deg) in c.offset.iter_mut().zip([12.0, 102.0, 57.0, 20.0]) {
+            *o = f64::to_radians(deg);
+        }
+        weigh(&mut c, 0.0, axis, 0.1);
+        let f = [1.0, 1.0, 0.1 + 0.9 * (-0.5 * (45.0f64 / 8.0).powi(2)).exp(), 0.1 + 0.9 * (-0.5f64).exp()];
+        let total: f64 = f.iter().sum();
+        for (w, f) in c.w.iter().zip(f) {
+            assert!((w - f / total).abs() < 1e-12, "{w} against {}", f / total);
+        }
+    }
+}
