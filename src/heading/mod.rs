@@ -8,6 +8,7 @@ use crate::settings::{check_range, SettingsError};
 
 pub mod axis;
 pub mod field_offset;
+pub mod straight;
 
 /// Settings of the step-heading estimator.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]

@@ -13,7 +13,7 @@ pub const MAX_AGREE_BLOCKS: usize = 16;
 pub const MAX_SMOOTHER_EPOCHS: usize = 1_000_000;
 
 /// Most steps a straight stretch can span ([`StraightSettings::steps`]).
-pub const MAX_STRAIGHT_STEPS: usize = 32;
+pub const MAX_STRAIGHT_STEPS: usize = crate::heading::straight::MAX_RUN_STEPS;
 
 /// The window step distance at which [`SpeedSettings::noise`] is the relative noise, m (about
 /// four steps: a 2 s window of walking).

@@ -4,7 +4,8 @@
 //! stretch within [`StraightSettings::capture_deg`] of it proposes a measurement of the drift.
 //! Diagonals and curved walking are left alone.
 
-use super::config::{StraightSettings, MAX_STRAIGHT_STEPS};
+use super::config::StraightSettings;
+use crate::heading::straight::StraightRun;
 use crate::heading::wrap_pi;
 use std::f64::consts::FRAC_PI_2;
 
@@ -24,9 +25,8 @@ pub(super) struct DriftMeasurement {
 /// The stretch detector and what it learnt of the dominant direction.
 #[derive(Debug, Clone)]
 pub(super) struct StraightStretches {
-    recent: [f64; MAX_STRAIGHT_STEPS],
-    recent_n: usize,
-    recent_i: usize,
+    /// The last step headings.
+    recent: StraightRun,
     /// Sums of cos 4θ and sin 4θ of the stretches' headings, and their count.
     c4: f64,
     s4: f64,
@@ -39,7 +39,7 @@ pub(super) struct StraightStretches {
 
 impl Default for StraightStretches {
     fn default() -> Self {
-        Self { recent: [0.0; MAX_STRAIGHT_STEPS], recent_n: 0, recent_i: 0, c4: 0.0, s4: 0.0, n4: 0, ring: [0.0; STRAIGHT_RING], ring_n: 0, ring_i: 0 }
+        Self { recent: StraightRun::default(), c4: 0.0, s4: 0.0, n4: 0, ring: [0.0; STRAIGHT_RING], ring_n: 0, ring_i: 0 }
     }
 }
 
@@ -48,18 +48,7 @@ impl StraightStretches {
     /// last steps make one (drift elimination enabled), counted into the dominant direction;
     /// `learning` keeps it for the direction's mode too.
     pub(super) fn push(&mut self, s: &StraightSettings, psi: f64, learning: bool) -> Option<f64> {
-        self.recent[self.recent_i] = psi;
-        self.recent_i = (self.recent_i + 1) % s.steps;
-        self.recent_n = (self.recent_n + 1).min(s.steps);
-        if !s.enabled || self.recent_n < s.steps {
-            return None;
-        }
-        let (sc, ss) = self.recent[..s.steps].iter().fold((0.0, 0.0), |(c, si), h| (c + h.cos(), si + h.sin()));
-        let mean = ss.atan2(sc);
-        let max_dev = self.recent[..s.steps].iter().map(|h| wrap_pi(h - mean).abs()).fold(0.0, f64::max);
-        if max_dev > s.sd_deg.to_radians() {
-            return None;
-        }
+        let mean = self.recent.push(psi, s.steps, s.sd_deg.to_radians()).filter(|_| s.enabled)?;
         self.c4 += (4.0 * mean).cos();
         self.s4 += (4.0 * mean).sin();
         self.n4 += 1;
@@ -127,9 +116,7 @@ impl StraightStretches {
 
     /// The recent step headings turned by `angle` (the first absolute heading).
     pub(super) fn turn_recent(&mut self, angle: f64) {
-        for h in &mut self.recent {
-            *h = wrap_pi(*h + angle);
-        }
+        self.recent.turn(angle);
     }
 }
 

@@ -7,30 +7,30 @@
 
 use super::cloud::Cloud;
 use super::config::{AXIS_RUN_MAX_STEPS, AXIS_RUN_TOLERANCE_DEG, AXIS_SD_DEG};
+use crate::heading::straight::StraightRun;
 use std::f64::consts::FRAC_PI_2;
 
-/// The last steps' headings and whether they form a straight run.
+/// The straight runs the axes weigh at: [`crate::heading::straight::StraightRun`]'s, each
+/// reported once (the next one [`Self::steps`] steps later at the earliest), so that a long
+/// straight walk weighs once per run's length, not at every step.
 #[derive(Debug, Clone)]
-pub struct StraightRun {
+pub struct AxisRuns {
     /// Steps in a run, 2 to [`AXIS_RUN_MAX_STEPS`] (0: off).
     steps: usize,
-    /// The last headings, rad (a ring).
-    ring: [f64; AXIS_RUN_MAX_STEPS as usize],
-    /// Headings pushed.
-    pushed: usize,
+    run: StraightRun,
     /// Steps since the last run was reported.
     since_run: usize,
 }
 
-impl StraightRun {
+impl AxisRuns {
     /// Runs of `steps` steps (0: never a run).
     pub fn new(steps: u32) -> Self {
-        Self { steps: steps.min(AXIS_RUN_MAX_STEPS) as usize, ring: [0.0; AXIS_RUN_MAX_STEPS as usize], pushed: 0, since_run: 0 }
+        Self { steps: steps.min(AXIS_RUN_MAX_STEPS) as usize, run: StraightRun::default(), since_run: 0 }
     }
 
     /// Forgets the headings (a new start).
     pub fn clear(&mut self) {
-        self.pushed = 0;
+        self.run.clear();
         self.since_run = 0;
     }
 
@@ -38,20 +38,11 @@ impl StraightRun {
     /// headings all lie within [`AXIS_RUN_TOLERANCE_DEG`] of it and no run was reported in
     /// them. A heading that is not finite breaks the run.
     pub fn push(&mut self, heading_rad: f64) -> Option<f64> {
-        let cap = self.ring.len();
-        self.ring[self.pushed % cap] = if heading_rad.is_finite() { heading_rad } else { f64::NAN };
-        self.pushed += 1;
+        if self.steps < 2 {
+            return None;
+        }
         self.since_run += 1;
-        if self.steps < 2 || self.pushed < self.steps || self.since_run < self.steps {
-            return None;
-        }
-        let last = || (0..self.steps).map(|k| self.ring[(self.pushed - 1 - k) % cap]);
-        let (c, s) = last().fold((0.0, 0.0), |(c, s), h| (c + h.cos(), s + h.sin()));
-        let mean = s.atan2(c);
-        let tol = AXIS_RUN_TOLERANCE_DEG.to_radians();
-        if !mean.is_finite() || last().any(|h| !(crate::heading::wrap_pi(h - mean).abs() <= tol)) {
-            return None;
-        }
+        let mean = self.run.push(heading_rad, self.steps, AXIS_RUN_TOLERANCE_DEG.to_radians()).filter(|_| self.since_run >= self.steps)?;
         self.since_run = 0;
         Some(mean)
     }
@@ -89,13 +80,13 @@ mod tests {
 
     #[test]
     fn a_run_is_straight_steps_reported_once_per_run() {
-        let mut r = StraightRun::new(6);
+        let mut r = AxisRuns::new(6);
         let h = |k: usize| 0.3 + 0.01 * ((k % 3) as f64 - 1.0);
         let runs: Vec<usize> = (0..20).filter(|&k| r.push(h(k)).is_some()).collect();
         // Steps 6, 12 and 18 end a run (indices 5, 11, 17).
         assert_eq!(runs, vec![5, 11, 17]);
         // A turn breaks it; six straight steps after it make one again.
-        let mut r = StraightRun::new(6);
+        let mut r = AxisRuns::new(6);
         for k in 0..5 {
             assert!(r.push(h(k)).is_none());
         }
@@ -106,9 +97,9 @@ mod tests {
         let mean = r.push(1.0).unwrap();
         assert!((mean - 1.0).abs() < 1e-12);
         // Off, and not a number.
-        let mut off = StraightRun::new(0);
+        let mut off = AxisRuns::new(0);
         assert!((0..40).all(|_| off.push(0.0).is_none()));
-        let mut r = StraightRun::new(3);
+        let mut r = AxisRuns::new(3);
         assert!([0.0, f64::NAN, 0.0, 0.0].iter().all(|&h| r.push(h).is_none()));
         assert!(r.push(0.0).is_some());
     }

@@ -13,7 +13,7 @@ pub const AXIS_RUN_TOLERANCE_DEG: f64 = 4.0;
 pub const AXIS_SD_DEG: f64 = 8.0;
 /// The longest straight run [`ParticleSettings::axis_run_steps`] may ask for, steps (the
 /// headings are kept in a ring of this size).
-pub const AXIS_RUN_MAX_STEPS: u32 = 32;
+pub const AXIS_RUN_MAX_STEPS: u32 = crate::heading::straight::MAX_RUN_STEPS as u32;
 
 /// The particle filter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]

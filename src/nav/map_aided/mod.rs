@@ -35,7 +35,7 @@ use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::SettingsError;
 use ancestry::Ancestry;
-use axis::StraightRun;
+use axis::AxisRuns;
 use cloud::{Cloud, StepLengths};
 use serde::Serialize;
 use std::sync::Arc;
@@ -176,7 +176,7 @@ pub struct MapNav {
     /// direction, or [`ParticleSettings::axis_run_steps`] 0).
     axis_rad: Option<f64>,
     /// The motion model's last step headings, for the straight runs.
-    run: StraightRun,
+    run: AxisRuns,
 }
 
 impl MapNav {
@@ -205,10 +205,11 @@ impl MapNav {
         };
         let p = settings.particles;
         let cap = motion.nav().trajectory().capacity();
+        let axis_rad = Self::axis_of(&plan, &p);
         Ok(Self {
             settings,
             motion,
-            plan: plan.clone(),
+            plan,
             cloud: Cloud::new(p.particles, p.seed),
             ancestry: Ancestry::new(p.particles, p.history_steps, cap),
             trajectory: Trajectory::with_capacity(cap),
@@ -221,8 +222,8 @@ impl MapNav {
             t_s: f64::NAN,
             cadence: StepCadence::default(),
             diag: MapDiagnostics::default(),
-            axis_rad: Self::axis_of(&plan, &p),
-            run: StraightRun::new(p.axis_run_steps),
+            axis_rad,
+            run: AxisRuns::new(p.axis_run_steps),
         })
     }
 
