@@ -19,6 +19,7 @@
 //! A plan that cannot be used is an error ([`PlanError`]); one that can be used with care is
 //! flagged in [`PlanDiagnostics`] (rings that cross themselves, rooms dropped as unusable).
 
+pub mod axes;
 pub mod geojson;
 pub mod index;
 pub mod synthetic;
@@ -275,40 +276,19 @@ impl FloorPlan {
     /// histogram of every outline and obstacle edge, 1° bins, smoothed over ±3°.
     pub fn dominant_azimuth_deg(&self) -> Option<f64> {
         let mut bins = [0.0f64; 90];
-        let mut total = 0.0;
-        let rings = self.walkable.iter().chain(self.areas.iter().filter(|a| a.blocks).map(|a| &a.polygon)).flat_map(|p| std::iter::once(&p.outer).chain(&p.holes));
-        for r in rings {
+        for r in self.blocking_rings() {
             for i in 0..r.len() {
                 let (a, b) = (r[i], r[(i + 1) % r.len()]);
                 let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-                let l = dx.hypot(dy);
-                if !(l > 0.0 && l.is_finite()) {
-                    continue;
-                }
-                // Azimuth clockwise from north, modulo 90°.
-                let az = dx.atan2(dy).to_degrees().rem_euclid(90.0);
-                bins[(az as usize).min(89)] += l;
-                total += l;
+                axes::add_edge(&mut bins, (dx, dy), dx.hypot(dy));
             }
         }
-        if total <= 0.0 {
-            return None;
-        }
-        let smooth = |k: i32| (-3..=3).map(|d| bins[(k + d).rem_euclid(90) as usize]).sum::<f64>();
-        let (best, peak) = (0..90).map(|k| (k, smooth(k))).fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
-        // A direction stands out when its ±3° hold at least twice a uniform share (7/90).
-        if peak < 2.0 * total * 7.0 / 90.0 {
-            return None;
-        }
-        // Refined: the length-weighted circular mean (period 90°) of the bins around the peak.
-        let (mut c, mut s) = (0.0, 0.0);
-        for d in -3..=3 {
-            let k = (best + d).rem_euclid(90);
-            let ang = ((k as f64 + 0.5) * 4.0).to_radians();
-            c += bins[k as usize] * ang.cos();
-            s += bins[k as usize] * ang.sin();
-        }
-        Some((s.atan2(c).to_degrees() / 4.0).rem_euclid(90.0))
+        axes::peak_azimuth_deg(&bins)
+    }
+
+    /// Every ring whose edges are walls: the walkable outlines' and the blocking areas'.
+    pub(crate) fn blocking_rings(&self) -> impl Iterator<Item = &Vec<(f64, f64)>> {
+        self.walkable.iter().chain(self.areas.iter().filter(|a| a.blocks).map(|a| &a.polygon)).flat_map(|p| std::iter::once(&p.outer).chain(&p.holes))
     }
 
     /// Edges in the index (outline and obstacle edges).

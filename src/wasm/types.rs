@@ -81,6 +81,8 @@ export interface ParticleSettings {
   axis_run_steps?: number;
   /** The least factor a straight run's heading puts on a particle's weight, [0, 1]. Default 0.1. */
   axis_floor?: number;
+  /** The axes a straight run is weighed against: 0 the floor's dominant axis, otherwise each place's own from the walls within this radius of the estimate, m, [0, 100]. Default 0. */
+  axis_radius_m?: number;
   /** Random seed. Default 1. */
   seed?: number;
 }

@@ -62,8 +62,9 @@ const LAYERS: &[(&str, u32)] = &[
 const FOLDER_LAYERS: &[(&str, &[(&str, u32)])] = &[
     // The Madgwick filter and the gating of its corrections; the stepper pairs samples into updates.
     ("attitude", &[("madgwick", 0), ("gating", 0), ("stepper", 1)]),
-    // The plan's indexes; the GeoJSON reader building plans on them; the generated plan.
-    ("map", &[("index", 0), ("geojson", 1), ("synthetic", 2)]),
+    // The plan's indexes and its local axes; the GeoJSON reader building plans on them; the
+    // generated plan.
+    ("map", &[("index", 0), ("axes", 0), ("geojson", 1), ("synthetic", 2)]),
     // Statistics and the landmark protocols; the scores built on them; the foot-mounted trials;
     // the report over every method.
     (

@@ -137,7 +137,7 @@ pub fn map_speed_method(model: Arc<inertial_nav::model::learned_model::LearnedMo
 }
 
 /// `base` with the fields `json` names (any subset) and `particles` set.
-fn particle_settings(base: ParticleSettings, particles: Option<usize>, json: Option<&str>) -> Result<ParticleSettings, String> {
+pub fn particle_settings(base: ParticleSettings, particles: Option<usize>, json: Option<&str>) -> Result<ParticleSettings, String> {
     let p = match json {
         Some(j) => serde_json::from_str(j).map_err(|e| e.to_string()).and_then(|g| base.with_fields(&g)).map_err(|e| format!("--particle-settings: {e}"))?,
         None => base,

@@ -66,6 +66,10 @@ pub struct ExperimentArgs {
     /// s (`FusedSettings::speed.settle_s`; default 1; 0 counts each window at its end).
     #[arg(long, value_name = "S")]
     speed_settle: Option<f64>,
+    /// `fused-dl*`: the step-length model under the scale (`FusedSettings::handheld.stride`;
+    /// default `fixed`, 0.7 m), at its default K.
+    #[arg(long, value_name = "MODEL")]
+    fused_stride: Option<inertial_nav::stride::StrideModel>,
     /// `fused-dl*`: the step-length scale's initial uncertainty, 1σ relative
     /// (`FusedSettings::scale.initial_sd`; default 0.1).
     #[arg(long, value_name = "REL")]
@@ -126,6 +130,9 @@ impl ExperimentArgs {
         s.speed.min_cadence_share = self.speed_min_cadence.unwrap_or(d.speed.min_cadence_share);
         s.speed.settle_s = self.speed_settle.unwrap_or(d.speed.settle_s);
         s.scale.initial_sd = self.initial_scale_sd.unwrap_or(d.scale.initial_sd);
+        if let Some(m) = self.fused_stride {
+            s.handheld.stride = inertial_nav::stride::StrideSettings::with_model(m);
+        }
         s.field_error.sd_deg = self.mag_error_sd.unwrap_or(d.field_error.sd_deg);
         s.field_error.length_m = self.mag_error_length.unwrap_or(d.field_error.length_m);
         s.magnetometer.noise_deg = self.mag_noise.unwrap_or(d.magnetometer.noise_deg);

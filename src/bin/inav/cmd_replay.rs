@@ -96,6 +96,10 @@ pub struct ReplayArgs {
     /// rather than obstacles, comma-separated (docs/map.md, "Which polygons block").
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     open_names: Vec<String>,
+    /// With `--map`: the particle settings as JSON, any subset of their fields (docs/settings.md,
+    /// "Map-aided"), e.g. `{"seed":2}`, as `inav eval --particle-settings` takes them.
+    #[arg(long, value_name = "JSON")]
+    particle_settings: Option<String>,
 }
 
 /// `--method`.
@@ -198,8 +202,8 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
     };
     let plan = match &args.map {
         None => {
-            if args.particles.is_some() || args.declination.is_some() || !args.open_names.is_empty() {
-                return Err("--particles, --declination and --open-names apply with --map".into());
+            if args.particles.is_some() || args.declination.is_some() || !args.open_names.is_empty() || args.particle_settings.is_some() {
+                return Err("--particles, --particle-settings, --declination and --open-names apply with --map".into());
             }
             None
         }
@@ -232,7 +236,7 @@ pub fn run(args: ReplayArgs) -> Result<(), String> {
                 _ => return Err("--map runs on --method gyro (with or without a dl-velocity --model), fused-dl, fused or pdr (handheld)".into()),
             };
             let base = if matches!(motion, MapMotion::HandheldSpeed(_)) { MapSettings::gyro_speed().particles } else { ParticleSettings::default() };
-            let p = ParticleSettings { particles: args.particles.unwrap_or(base.particles), history_steps: 4096, ..base };
+            let p = crate::cmd_eval::particle_settings(ParticleSettings { history_steps: 4096, ..base }, args.particles, args.particle_settings.as_deref())?;
             let now_ms = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(f64::NAN, |d| d.as_secs_f64() * 1000.0);
             let declination = args.declination.unwrap_or_else(|| plan.declination_deg(inertial_nav::wmm::decimal_year(now_ms)).unwrap_or(0.0));
             let map = NavSettings::Map(MapSettings { motion, particles: p, declination_deg: declination, ..MapSettings::default() });

@@ -6,7 +6,9 @@
 //! the walls alone measure only at turns and in narrow corridors.
 
 use super::cloud::Cloud;
-use super::config::{AXIS_RUN_MAX_STEPS, AXIS_RUN_TOLERANCE_DEG, AXIS_SD_DEG};
+use super::config::{ParticleSettings, AXIS_RUN_MAX_STEPS, AXIS_RUN_TOLERANCE_DEG, AXIS_SD_DEG, LOCAL_AXES_CELL_M};
+use crate::map::axes::LocalAxes;
+use crate::map::FloorPlan;
 use crate::heading::straight::StraightRun;
 use std::f64::consts::FRAC_PI_2;
 
@@ -48,6 +50,40 @@ impl AxisRuns {
     }
 }
 
+/// The plan's axes the straight runs are weighed against, built once per plan.
+#[derive(Debug, Clone)]
+pub enum PlanAxes {
+    /// None: the runs are off ([`ParticleSettings::axis_run_steps`] 0), or the plan has no
+    /// direction that stands out.
+    None,
+    /// The floor's dominant axis, rad counter-clockwise from the plan's east, modulo 90°.
+    Floor(f64),
+    /// Each part's own ([`ParticleSettings::axis_radius_m`]).
+    Local(Box<LocalAxes>),
+}
+
+impl PlanAxes {
+    /// The axes `p` asks for on `plan`.
+    pub fn of(plan: &FloorPlan, p: &ParticleSettings) -> Self {
+        if p.axis_run_steps == 0 {
+            Self::None
+        } else if p.axis_radius_m > 0.0 {
+            Self::Local(Box::new(LocalAxes::new(plan, LOCAL_AXES_CELL_M, p.axis_radius_m)))
+        } else {
+            axis_rad(plan.dominant_azimuth_deg()).map_or(Self::None, Self::Floor)
+        }
+    }
+
+    /// The axis at `at` (m), rad counter-clockwise from the plan's east, modulo 90°.
+    pub fn at(&self, at: (f64, f64)) -> Option<f64> {
+        match self {
+            Self::None => None,
+            Self::Floor(a) => Some(*a),
+            Self::Local(l) => axis_rad(l.azimuth_deg_at(at.0, at.1)),
+        }
+    }
+}
+
 /// The plan's axis as an angle counter-clockwise from the plan's east, rad, modulo 90°, from
 /// its dominant azimuth (degrees clockwise from north).
 pub fn axis_rad(dominant_azimuth_deg: Option<f64>) -> Option<f64> {
@@ -77,6 +113,7 @@ pub fn weigh(cloud: &mut Cloud, run_heading_rad: f64, axis_rad: f64, floor: f64)
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::map::{PlanDiagnostics, Polygon};
 
     #[test]
     fn a_run_is_straight_steps_reported_once_per_run() {
@@ -123,5 +160,28 @@ mod tests {
         for (w, f) in c.w.iter().zip(f) {
             assert!((w - f / total).abs() < 1e-12, "{w} against {}", f / total);
         }
+    }
+
+    #[test]
+    fn each_part_s_own_axes_are_read_where_the_walker_is() {
+        // An L of two corridors, one along east and one turned 30°: with a radius the axis read
+        // in each is its own; without one, the floor's; with the runs off, none.
+        let rect = |x0: f64, y0: f64, x1: f64, y1: f64| vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
+        let (s, k) = 30f64.to_radians().sin_cos();
+        let turned = |r: Vec<(f64, f64)>| r.into_iter().map(|(x, y)| (300.0 + k * x - s * y, s * x + k * y)).collect::<Vec<_>>();
+        let walkable = vec![Polygon { outer: rect(0.0, 0.0, 300.0, 10.0), holes: vec![] }, Polygon { outer: turned(rect(0.0, 0.0, 100.0, 10.0)), holes: vec![] }];
+        let plan = FloorPlan::new(walkable, vec![], None, PlanDiagnostics::default()).unwrap();
+        let local = PlanAxes::of(&plan, &ParticleSettings { axis_radius_m: 8.0, ..ParticleSettings::default() });
+        let deg = |a: Option<f64>| a.map(f64::to_degrees);
+        let east = deg(local.at((100.0, 5.0))).unwrap();
+        assert!(east.min(90.0 - east) < 1.0, "{east}");
+        let p = (300.0 + k * 60.0 - s * 5.0, s * 60.0 + k * 5.0);
+        assert!((deg(local.at(p)).unwrap() - 30.0).abs() < 1.0);
+        assert_eq!(local.at((f64::NAN, 0.0)), None);
+        // The floor's: the longer corridor's direction, everywhere.
+        let floor = PlanAxes::of(&plan, &ParticleSettings::default());
+        let a = deg(floor.at(p)).unwrap();
+        assert!(a.min(90.0 - a) < 1.0, "{a}");
+        assert_eq!(PlanAxes::of(&plan, &ParticleSettings { axis_run_steps: 0, ..ParticleSettings::default() }).at((100.0, 5.0)), None);
     }
 }

@@ -11,6 +11,8 @@ pub const AXIS_RUN_TOLERANCE_DEG: f64 = 4.0;
 /// The spread of a straight run's heading about the plan's nearest axis, 1σ, degrees
 /// ([`ParticleSettings::axis_run_steps`]).
 pub const AXIS_SD_DEG: f64 = 8.0;
+/// The local axes' cell ([`ParticleSettings::axis_radius_m`]), m.
+pub const LOCAL_AXES_CELL_M: f64 = 4.0;
 /// The longest straight run [`ParticleSettings::axis_run_steps`] may ask for, steps (the
 /// headings are kept in a ring of this size).
 pub const AXIS_RUN_MAX_STEPS: u32 = crate::heading::straight::MAX_RUN_STEPS as u32;
@@ -85,6 +87,11 @@ pub struct ParticleSettings {
     /// ([`Self::axis_run_steps`]), [0, 1] (1: the axes weigh nothing). Default 0.1: soft, since
     /// a mall's atria and diagonal corridors run along no axis.
     pub axis_floor: f64,
+    /// The axes the straight runs are weighed against, m, [0, 100]: 0 the floor's dominant
+    /// axis; otherwise each place's own, from the walls within this radius of the estimate
+    /// ([`crate::map::axes::LocalAxes`], cells of [`LOCAL_AXES_CELL_M`]), none where no
+    /// direction stands out there. Default 0.
+    pub axis_radius_m: f64,
     /// Random seed (the filter is deterministic for a seed).
     pub seed: u64,
 }
@@ -111,6 +118,7 @@ impl Default for ParticleSettings {
             lateral_share: 0.0,
             axis_run_steps: 6,
             axis_floor: 0.1,
+            axis_radius_m: 0.0,
             seed: 1,
         }
     }
@@ -152,6 +160,7 @@ impl ParticleSettings {
         check_range("speed_share", self.speed_share, 0.0, 1.0, "must be in [0, 1]")?;
         check_range("lateral_share", self.lateral_share, 0.0, 1.0, "must be in [0, 1]")?;
         check_range("axis_floor", self.axis_floor, 0.0, 1.0, "must be in [0, 1]")?;
+        check_range("axis_radius_m", self.axis_radius_m, 0.0, 100.0, "must be in [0, 100] m")?;
         if self.axis_run_steps != 0 && !(2..=AXIS_RUN_MAX_STEPS).contains(&self.axis_run_steps) {
             return Err(SettingsError::new("axis_run_steps", self.axis_run_steps, "must be 0 (off) or 2 to 32 steps"));
         }

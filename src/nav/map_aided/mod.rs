@@ -35,7 +35,7 @@ use crate::position::{Trajectory, TrajectoryPoint};
 use crate::sample::Sample;
 use crate::settings::SettingsError;
 use ancestry::Ancestry;
-use axis::AxisRuns;
+use axis::{AxisRuns, PlanAxes};
 use cloud::{Cloud, StepLengths};
 use serde::Serialize;
 use std::sync::Arc;
@@ -172,9 +172,9 @@ pub struct MapNav {
     /// [`MapMotion::HandheldSpeed`]: the step timing.
     cadence: StepCadence,
     diag: MapDiagnostics,
-    /// The plan's axis, rad counter-clockwise from its east, modulo 90° (`None`: no dominant
-    /// direction, or [`ParticleSettings::axis_run_steps`] 0).
-    axis_rad: Option<f64>,
+    /// The plan's axes for the straight runs: the floor's, or each part's
+    /// ([`ParticleSettings::axis_radius_m`]).
+    axes: PlanAxes,
     /// The motion model's last step headings, for the straight runs.
     run: AxisRuns,
 }
@@ -205,7 +205,7 @@ impl MapNav {
         };
         let p = settings.particles;
         let cap = motion.nav().trajectory().capacity();
-        let axis_rad = Self::axis_of(&plan, &p);
+        let axes = PlanAxes::of(&plan, &p);
         Ok(Self {
             settings,
             motion,
@@ -222,15 +222,9 @@ impl MapNav {
             t_s: f64::NAN,
             cadence: StepCadence::default(),
             diag: MapDiagnostics::default(),
-            axis_rad,
+            axes,
             run: AxisRuns::new(p.axis_run_steps),
         })
-    }
-
-    /// The plan's axis for `p`'s straight runs (`None` when they are off or the plan has no
-    /// dominant direction). Computed once per plan: it reads every edge.
-    fn axis_of(plan: &FloorPlan, p: &ParticleSettings) -> Option<f64> {
-        if p.axis_run_steps == 0 { None } else { axis::axis_rad(plan.dominant_azimuth_deg()) }
     }
 
     /// Settings in use.
@@ -246,7 +240,7 @@ impl MapNav {
     /// Swaps the plan (the walker changed floors: the caller says which); the cloud stays where
     /// it is.
     pub fn set_plan(&mut self, plan: Arc<FloorPlan>) {
-        self.axis_rad = Self::axis_of(&plan, &self.settings.particles);
+        self.axes = PlanAxes::of(&plan, &self.settings.particles);
         self.plan = plan;
     }
 
@@ -375,9 +369,13 @@ impl MapNav {
             self.cloud.set_offsets(crate::heading::wrap_pi(heading_rad - ev.heading_rad), sd_rad);
         }
         // A straight run: the plan's axes weigh the particles' headings.
-        if let (Some(mean), Some(axis)) = (self.run.push(ev.heading_rad + lengths.turn_rad), self.axis_rad) {
-            axis::weigh(&mut self.cloud, mean, axis, self.settings.particles.axis_floor);
-            self.diag.axis_runs += 1;
+        if let Some(mean) = self.run.push(ev.heading_rad + lengths.turn_rad) {
+            // Each part's own axes are read where the walker was last shown.
+            let at = self.last.map_or_else(|| self.cloud.mean_cov().0, |l| (l.x_m, l.y_m));
+            if let Some(axis) = self.axes.at(at) {
+                axis::weigh(&mut self.cloud, mean, axis, self.settings.particles.axis_floor);
+                self.diag.axis_runs += 1;
+            }
         }
         let out = self.cloud.step(&self.plan, lengths, ev.heading_rad, &self.settings.particles);
         self.smoothed_fresh = false;
