@@ -88,11 +88,13 @@ impl LocalAxes {
         }
         let (nx, ny) = ((w / cell).ceil() as usize + 1, (h / cell).ceil() as usize + 1);
         let r = if radius_m > 0.0 && radius_m.is_finite() { radius_m } else { 10.0 };
-        // The edges, bucketed on a grid of buckets `r` wide (an edge in each bucket its box
-        // meets), so that a cell's disc meets at most 3 × 3 buckets.
+        // The edges, bucketed on a grid of buckets at least `r` wide (an edge in each bucket its
+        // box meets), so that a cell's disc meets at most 3 × 3 buckets; no more buckets than
+        // cells.
         let edges: Vec<((f64, f64), (f64, f64))> = plan.blocking_rings().flat_map(|ring| (0..ring.len()).map(move |i| (ring[i], ring[(i + 1) % ring.len()]))).collect();
-        let (bx, by) = ((w / r).ceil() as usize + 1, (h / r).ceil() as usize + 1);
-        let bucket_of = |v: f64, o: f64, n: usize| (((v - o) / r).floor().max(0.0) as usize).min(n - 1);
+        let bucket_m = r.max(cell);
+        let (bx, by) = ((w / bucket_m).ceil() as usize + 1, (h / bucket_m).ceil() as usize + 1);
+        let bucket_of = |v: f64, o: f64, n: usize| (((v - o) / bucket_m).floor().max(0.0) as usize).min(n - 1);
         let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); bx * by];
         for (i, &(a, b)) in edges.iter().enumerate() {
             let (x0, x1) = (bucket_of(a.0.min(b.0), lo.0, bx), bucket_of(a.0.max(b.0), lo.0, bx));
@@ -194,6 +196,21 @@ mod tests {
         assert!((east - 60.0).abs() < 1.0, "{east}");
         assert_eq!(axes.azimuth_deg_at(f64::NAN, 0.0), None);
         assert_eq!(axes.azimuth_deg_at(-10.0, 0.0), None);
+    }
+
+    #[test]
+    fn a_large_plan_gets_larger_cells_not_more_memory() {
+        let shop = Area { name: String::new(), blocks: true, polygon: Polygon { outer: rect(100.0, 100.0, 140.0, 120.0), holes: vec![] } };
+        let plan = FloorPlan::new(vec![Polygon { outer: rect(0.0, 0.0, 4000.0, 4000.0), holes: vec![] }], vec![shop], None, PlanDiagnostics::default()).unwrap();
+        let axes = LocalAxes::new(&plan, 4.0, 8.0);
+        assert!(axes.cell_m() >= 16.0, "{}", axes.cell_m());
+        assert!(axes.bytes() <= MAX_CELLS * 4);
+        // Next to the shop its walls stand out; in the open floor nothing does.
+        assert!(axes.azimuth_deg_at(120.0, 122.0).is_some());
+        assert_eq!(axes.azimuth_deg_at(2000.0, 2000.0), None);
+        // A radius or cell that is not a positive number falls back to the defaults.
+        let d = LocalAxes::new(&plan, f64::NAN, -1.0);
+        assert!(d.cell_m() > 0.0);
     }
 
     #[test]
