@@ -1,9 +1,11 @@
 //! The plan's axes as an aid: walkers walk straight along corridors, and a mall's or an
 //! office's corridors run along a few wall directions. When the motion model's last steps
 //! form a straight run, each particle is weighed by how near its walking heading (the run's
-//! heading plus its own offset) lies to one of the plan's four axes
-//! ([`crate::map::FloorPlan::dominant_azimuth_deg`]). This measures the heading offset, which
-//! the walls alone measure only at turns and in narrow corridors.
+//! heading plus its own offset) lies to one of the plan's four axes: the floor's
+//! ([`crate::map::FloorPlan::dominant_azimuth_deg`]), or with
+//! [`ParticleSettings::axis_radius_m`] the part of the plan the walker is in
+//! ([`crate::map::axes::LocalAxes`]). This measures the heading offset, which the walls alone
+//! measure only at turns and in narrow corridors.
 
 use super::cloud::Cloud;
 use super::config::{ParticleSettings, AXIS_RUN_MAX_STEPS, AXIS_RUN_TOLERANCE_DEG, AXIS_SD_DEG, LOCAL_AXES_CELL_M};

@@ -79,7 +79,8 @@ pub struct ParticleSettings {
     /// [`AXIS_RUN_TOLERANCE_DEG`] of their mean (a straight run; then again after as many more),
     /// each particle's weight is multiplied by `axis_floor + (1 − axis_floor)·exp(−d²/2σ²)`,
     /// `d` its walking heading's angle to the nearest of the plan's four wall directions
-    /// ([`crate::map::FloorPlan::dominant_azimuth_deg`]) and σ [`AXIS_SD_DEG`]: walkers walk
+    /// ([`crate::map::FloorPlan::dominant_azimuth_deg`], or its part's:
+    /// [`Self::axis_radius_m`]) and σ [`AXIS_SD_DEG`]: walkers walk
     /// straight along corridors. Steps, 2 to 32, or 0: off. Default 6 (chosen on the mall's
     /// tuning floor, docs/map.md). A plan with no dominant direction is not weighed.
     pub axis_run_steps: u32,
