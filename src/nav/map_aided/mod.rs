@@ -24,7 +24,7 @@ mod axis;
 mod cloud;
 mod config;
 
-pub use config::{MapMotion, MapSettings, ParticleSettings, AXIS_RUN_MAX_STEPS, AXIS_RUN_TOLERANCE_DEG, AXIS_SD_DEG};
+pub use config::{MapMotion, MapSettings, ParticleSettings, AXIS_RUN_MAX_STEPS, AXIS_RUN_TOLERANCE_DEG, AXIS_SD_DEG, LOCAL_AXES_CELL_M};
 
 use crate::map::FloorPlan;
 use crate::model::learned_model::LearnedModel;
